@@ -10,6 +10,7 @@
 // own knots (the longest piece that meets the bound); segments of max_segment_frames
 // cut the chains for streaming and seeking. Only the very first piece stores its start.
 #include "codec/encode.h"
+#include "codec/parts.h"
 
 #include <algorithm>
 #include <atomic>
@@ -644,6 +645,54 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
   return finishHeader(anim, bounds, bound_abs, fit_error, out);
 }
 
+
+// Number of motion-frame parts for `anim` when the caller asked for automatic.
+uint32_t autoPartCount(const Animation& anim) {
+  // A part's knots cost ~6 numbers per frame whatever its size, so parts scale with the
+  // mesh: about one per 64 vertices, at most 64.
+  return std::max(1u, std::min(64u, (anim.vertex_count + 32) / 64));
+}
+
+// Auto mode with the bound verified by the runtime path: motion frames (if any), curves
+// on the local residual, then every source frame evaluated exactly as a decoder will.
+Status encodeVerifiedAuto(const Animation& anim, const EncodeOptions& options, double bound, const Bounds& bounds,
+                          Encoded* out, EncodeStats* stats) {
+  Motion motion;
+  Animation local_storage;
+  const Animation* curves_input = &anim;
+  if (options.parts != 0) {
+    MotionFitOptions mo;
+    mo.parts = options.parts < 0 ? autoPartCount(anim) : static_cast<uint32_t>(options.parts);
+    mo.bound = bound;
+    mo.step_fraction = options.motion_step;
+    const std::vector<uint32_t> part = partitionVertices(anim, mo);
+    PDEANIM_RETURN_IF_ERROR(fitMotion(anim, part, mo, &motion, &local_storage));
+    curves_input = &local_storage;
+  }
+  double inner = bound;
+  for (uint32_t attempt = 1; attempt <= 4; ++attempt) {
+    stats->attempts = attempt;
+    PDEANIM_RETURN_IF_ERROR(encodeAuto(*curves_input, options, inner, bounds, out, stats));
+    out->motion = motion;
+    if (!motion.empty()) out->header.flags |= kHeaderFlagMotion;
+    Evaluator ev;
+    PDEANIM_RETURN_IF_ERROR(ev.init(*out));
+    ErrorStats err;
+    PDEANIM_RETURN_IF_ERROR(measureError(ev, anim, &err));
+    if (err.max <= bound) {
+      out->header.max_error = static_cast<float>(err.max);
+      out->header.error_bound = static_cast<float>(bound);
+      stats->verified_max_error = err.max;
+      stats->parts = motion.part_count;
+      return Status();
+    }
+    inner *= 0.8;  // float evaluation missed what the double-precision fit met: tighten
+  }
+  return Status(ErrorCode::BadInput, "the bound " + std::to_string(bound) +
+                                         " cannot be met in float32 evaluation after 4 attempts (is it below the "
+                                         "float32 precision of the coordinates?); no file written");
+}
+
 // ---------------------------------------------------------------------------------
 Status encodePaper(const Animation& anim, const EncodeOptions& options, const Bounds& bounds, Encoded* out,
                    EncodeStats* stats) {
@@ -740,7 +789,7 @@ Status encode(const Animation& anim, const EncodeOptions& options, Encoded* out,
     if (!(bound > 0) || !std::isfinite(bound))
       return Status(ErrorCode::InvalidArgument, "the error bound must be a positive finite number");
     stats->bound_abs = bound;
-    PDEANIM_RETURN_IF_ERROR(encodeAuto(anim, options, bound, bounds, out, stats));
+    PDEANIM_RETURN_IF_ERROR(encodeVerifiedAuto(anim, options, bound, bounds, out, stats));
   }
   stats->curves = out->header.curve_count;
   stats->segments = out->header.segment_count;

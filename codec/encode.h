@@ -30,6 +30,10 @@ struct EncodeOptions {
   // e^{±Ku}, cos Ku, sin Ku). Off by default: on the PBD scenes it did not pay for
   // its doubled coefficient count (see the encoder issue's notes).
   bool pde_space_basis = false;
+  // Auto mode, format 2.0 motion frames: -1 = automatic part count, 0 = none (a 1.0-style
+  // model), N = at most N parts moving rigidly, the curves carrying the residual.
+  int parts = -1;
+  double motion_step = 0.5;     // knot quantization step, as a fraction of the bound (MotionFitOptions)
   uint32_t max_segment_frames = 120;  // auto mode: time segment length in source frames (streaming/seek unit)
   // Called with the fraction done (0..1), from the calling thread. May be empty.
   std::function<void(double)> progress;
@@ -41,11 +45,16 @@ struct EncodeStats {
   uint32_t curves = 0, segments = 0, terms = 0, split_curves = 0;
   uint32_t chord_curves = 0, per_axis_curves = 0, offset_curves = 0, pde_curves = 0;
   double fit_max_error = 0.0;    // the encoder's own double-precision estimate
+  uint32_t parts = 0;            // motion-frame parts (0: none)
+  double verified_max_error = 0.0;  // auto mode: measured by the runtime Evaluator on every source frame
+  uint32_t attempts = 0;         // auto mode: encodes needed to meet the bound in float
 };
 
-// Encodes `anim`. The result is validated data ready for format::writeEncoded; its
-// header.max_error is the encoder's estimate (the caller should verify by decoding,
-// see measureError, and store the verified value).
+// Encodes `anim`. The result is validated data ready for format::writeEncoded. Auto
+// mode guarantees the bound: the result is evaluated with the runtime Evaluator on
+// every source frame (tightening the internal target and refitting if float evaluation
+// misses), header.max_error is that measured error and header.error_bound the bound
+// requested; a bound that cannot be met is an error, never a file over it.
 Status encode(const Animation& anim, const EncodeOptions& options, Encoded* out, EncodeStats* stats);
 
 // Errors of a decoder against the source on every source frame (MODEL.md §5).

@@ -17,7 +17,7 @@ Status corrupt(const std::string& what) { return Status(ErrorCode::Corrupt, what
 
 }  // namespace
 
-Status Evaluator::initStatic(const Header& header, const std::vector<Curve>& curves,
+Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& curves,
                              const std::vector<uint32_t>& triangles, const EvaluatorOptions& options) {
   *this = Evaluator();
   options_ = options;
@@ -26,6 +26,8 @@ Status Evaluator::initStatic(const Header& header, const std::vector<Curve>& cur
   curve_count_ = static_cast<uint32_t>(curves.size());
   segment_count_ = header.segment_count;
   t_start_ = header.t_start;
+  fps_ = header.fps;
+  motion_ = Motion();
   t_end_ = header.t_end;
   if (curve_count_ != header.curve_count) return corrupt("curve count does not match the header");
   if (!(header.u_bits >= 1 && header.u_bits <= 24)) return corrupt("u_bits out of range");
@@ -101,8 +103,27 @@ Status Evaluator::initStatic(const Header& header, const std::vector<Curve>& cur
   return Status();
 }
 
+Status Evaluator::setMotion(const Motion& motion) {
+  if (!motion.empty()) {
+    if (motion.vertex_part.size() != vertex_count_ || motion.pivot.size() != motion.part_count ||
+        motion.rot_exp.size() != motion.part_count ||
+        motion.rot.size() != 3ull * motion.part_count * motion.knot_count ||
+        motion.trans.size() != motion.rot.size() || motion.knot_count == 0)
+      return corrupt("motion frames do not match the vertices");
+    for (uint32_t p : motion.vertex_part)
+      if (p >= motion.part_count) return corrupt("a vertex's part is out of range");
+  }
+  motion_ = motion;
+  return Status();
+}
+
+Status Evaluator::initStatic(const Encoded& e, const EvaluatorOptions& options) {
+  PDEANIM_RETURN_IF_ERROR(initCurves(e.header, e.curves, e.triangles, options));
+  return setMotion(e.motion);
+}
+
 Status Evaluator::init(const Encoded& encoded, const EvaluatorOptions& options) {
-  PDEANIM_RETURN_IF_ERROR(initStatic(encoded.header, encoded.curves, encoded.triangles, options));
+  PDEANIM_RETURN_IF_ERROR(initStatic(encoded, options));
   if (encoded.segments.size() != segment_count_) return corrupt("segment count does not match the header");
   for (const Segment& s : encoded.segments) PDEANIM_RETURN_IF_ERROR(addSegment(s));
   return Status();
@@ -370,6 +391,11 @@ Status Evaluator::evaluate(double t, float* positions, float* normals) const {
   const SegmentData& seg = segments_[s];
   const double tau = seg.t1 > seg.t0 ? (t - seg.t0) / (seg.t1 - seg.t0) : 0.0;
   PDEANIM_RETURN_IF_ERROR(evaluateSegment(static_cast<uint32_t>(s), tau, positions));
+  if (!motion_.empty()) {
+    std::vector<PartTransform> transforms;
+    motionAt(motion_, t_start_, fps_, t, &transforms);
+    applyMotion(motion_, transforms, positions);
+  }
   if (normals) computeNormals(positions, normals);
   return Status();
 }
@@ -398,6 +424,8 @@ size_t Evaluator::memoryBytes() const {
                  block_start_.size() * sizeof(uint32_t) + curves_.size() * sizeof(CurveData) +
                  triangles_.size() * sizeof(uint32_t);
   bytes += offsets_.size() * sizeof(float);
+  bytes += motion_.vertex_part.size() * sizeof(uint32_t) + (motion_.rot.size() + motion_.trans.size()) * sizeof(int32_t) +
+           motion_.pivot.size() * sizeof(motion_.pivot[0]);
   for (const SegmentData& s : segments_)
     bytes += s.axes.size() * sizeof(AxisData) + s.chains.size() * sizeof(ChainData) + s.knots.size() * sizeof(double) +
              s.q.size() * sizeof(int32_t) + s.scale.size() * sizeof(double) + s.extras.size() * sizeof(Resolved);

@@ -18,6 +18,7 @@
 
 #include "format/encoded.h"
 #include "format/status.h"
+#include "codec/model.h"
 
 namespace pdeanim {
 
@@ -33,10 +34,11 @@ struct EvaluatorOptions {
 
 class Evaluator {
  public:
-  // Static part: header, curves (u, bases) and triangles (kept for normals). Validates
-  // what it needs (indices, enums) and precomputes S_b(u_n).
-  Status initStatic(const Header& header, const std::vector<Curve>& curves,
-                    const std::vector<uint32_t>& triangles, const EvaluatorOptions& options = {});
+  // Static part of a file (FileIndex::staticPart(), StreamDecoder::encoded(), or a
+  // whole Encoded, whose segments are ignored): header, curves (u, bases), triangles
+  // (kept for normals) and motion frames. Validates what it needs (indices, enums) and
+  // precomputes S_b(u_n).
+  Status initStatic(const Encoded& static_part, const EvaluatorOptions& options = {});
   // Everything at once: initStatic + addSegment for every segment.
   Status init(const Encoded& encoded, const EvaluatorOptions& options = {});
 
@@ -61,7 +63,8 @@ class Evaluator {
   // null): vertexCount()*3 floats, area-weighted unit vertex normals of the triangles
   // (zero for vertices on no triangle). NotAvailable if t's segment is not loaded.
   Status evaluate(double t, float* positions, float* normals = nullptr) const;
-  // Evaluates segment `segment` at local time tau in [0,1] (the encoder's verification).
+  // Evaluates the curves of segment `segment` at local time tau in [0,1], without the
+  // motion frames: the local positions (the encoder's check of its curves).
   Status evaluateSegment(uint32_t segment, double tau, float* positions) const;
 
   // Bytes held: static per-point data + per-segment resolved terms.
@@ -107,6 +110,9 @@ class Evaluator {
   };
   static constexpr uint32_t kNoOffsets = 0xFFFFFFFFu;
 
+  Status initCurves(const Header& header, const std::vector<Curve>& curves, const std::vector<uint32_t>& triangles,
+                    const EvaluatorOptions& options);
+  Status setMotion(const Motion& motion);
   Status resolveSegment(const Segment& segment, const SegmentData* previous, SegmentData* out) const;
   int segmentForPolicyTime(double t) const;  // t already through policyTime()
   void evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
@@ -116,6 +122,7 @@ class Evaluator {
   EvaluatorOptions options_;
   uint32_t vertex_count_ = 0, curve_count_ = 0, segment_count_ = 0;
   double t_start_ = 0, t_end_ = 0;
+  double fps_ = 0;                    // knot rate of the motion frames
   std::vector<uint32_t> chain_;       // vertex index per point, curves concatenated
   std::vector<CurveData> curves_;
   std::vector<uint32_t> block_start_; // per basis block: offset into s_ (4*count floats)
@@ -123,6 +130,7 @@ class Evaluator {
   std::vector<float> offsets_;        // dequantized static offsets of the curves that have them
   std::vector<uint32_t> triangles_;
   std::vector<SegmentData> segments_;
+  Motion motion_;                     // empty: positions are the curves'
   uint32_t added_ = 0;                // segments appended by addSegment
   uint32_t max_curve_points_ = 0;
 };

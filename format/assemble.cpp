@@ -15,7 +15,7 @@ Status corruptAt(const std::string& where, const std::string& what) {
 bool isKnown(uint32_t type) {
   switch (type) {
     case kChunkHead: case kChunkTopo: case kChunkCrvs: case kChunkParm: case kChunkDetl:
-    case kChunkMeta: case kChunkSegm: case kChunkSeek: case kChunkCorr:
+    case kChunkMeta: case kChunkSegm: case kChunkSeek: case kChunkCorr: case kChunkPart: case kChunkMotn:
       return true;
   }
   return false;
@@ -26,7 +26,7 @@ bool isKnown(uint32_t type) {
 Status Assembler::outOfOrder(const std::string& where) const {
   // Indexed by stage_.
   static const char* const kExpected[] = {"'HEAD'", "'TOPO'", "'CRVS'", "'PARM'", "'DETL'",
-                                          "'meta' or 'SEGM'", "'SEGM' or 'SEEK'", "the footer"};
+                                          "'PART', 'meta' or 'SEGM'", "'SEGM' or 'SEEK'", "the footer"};
   return corruptAt(where, "chunk out of order or repeated (expected " + std::string(kExpected[static_cast<int>(stage_)]) + ")");
 }
 
@@ -90,7 +90,25 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       stage_ = Stage::AfterStatic;
       return Status();
 
+    case kChunkPart:
+      if ((h.flags & kHeaderFlagMotion) == 0)
+        return corruptAt(where, "'PART' in a file whose header does not announce motion frames");
+      if (stage_ != Stage::AfterStatic || meta_seen_ || part_seen_) return outOfOrder(where);
+      PDEANIM_RETURN_IF_ERROR(withContext(decodeParts(payload, size, h, &encoded_.motion), where));
+      part_seen_ = true;
+      return Status();
+
+    case kChunkMotn:
+      if (stage_ != Stage::AfterStatic || !part_seen_ || motn_seen_)
+        return corruptAt(where, "'MOTN' must follow 'PART' (once), before 'meta' and the first 'SEGM'");
+      PDEANIM_RETURN_IF_ERROR(withContext(decodeMotion(payload, size, h, &encoded_.motion), where));
+      PDEANIM_RETURN_IF_ERROR(withContext(validateMotion(h, encoded_.motion), where));
+      motn_seen_ = true;
+      return Status();
+
     case kChunkMeta: {
+      if (stage_ == Stage::AfterStatic && !staticReady())
+        return corruptAt(where, "the header announces motion frames, but 'PART' and 'MOTN' did not follow 'DETL'");
       if (stage_ != Stage::AfterStatic || meta_seen_) {
         if (stage_ == Stage::Segments) return corruptAt(where, "'meta' must come before the first 'SEGM'");
         return outOfOrder(where);
@@ -108,6 +126,8 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
 
     case kChunkSegm: {
       if (stage_ != Stage::AfterStatic && stage_ != Stage::Segments) return outOfOrder(where);
+      if (!staticReady())
+        return corruptAt(where, "the header announces motion frames, but 'PART' and 'MOTN' did not follow 'DETL'");
       const size_t index = encoded_.segments.size();
       if (index >= h.segment_count)
         return corruptAt(where, "more 'SEGM' chunks than segment_count " + std::to_string(h.segment_count));

@@ -19,7 +19,11 @@ class Assembler {
   // The footer arrived after 'SEEK'.
   Status onEnd() const;
 
-  bool staticReady() const { return stage_ >= Stage::AfterStatic; }
+  // The static part is complete: after 'DETL', and after 'MOTN' when the header's
+  // motion flag announces motion frames.
+  bool staticReady() const {
+    return stage_ >= Stage::AfterStatic && motn_seen_ == ((encoded_.header.flags & kHeaderFlagMotion) != 0);
+  }
   bool seekSeen() const { return stage_ == Stage::Done; }
   size_t segmentsReady() const { return encoded_.segments.size(); }
   const Encoded& encoded() const { return encoded_; }
@@ -32,6 +36,7 @@ class Assembler {
   Limits limits_;
   Stage stage_ = Stage::ExpectHead;
   bool meta_seen_ = false;
+  bool part_seen_ = false, motn_seen_ = false;  // 2.0 motion frames
   Encoded encoded_;
   std::vector<SeekEntry> actual_;  // where each 'SEGM' chunk really was
 };

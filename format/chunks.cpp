@@ -68,10 +68,12 @@ Status parseFileHeader(const uint8_t* data, size_t available) {
                                             " of 16 header bytes");
   // "Version_Major", "Version_Minor": same major, minor <= ours.
   const uint16_t major = loadLE16(data + 8), minor = loadLE16(data + 10);
-  if (major != kFormatVersionMajor || minor > kFormatVersionMinor)
+  // 1.0 files are 2.0 files without motion frames and still decode (spec "Versions").
+  const bool v1 = major == kFormatVersionOldestMajor && minor == 0;
+  if (!v1 && (major != kFormatVersionMajor || minor > kFormatVersionMinor))
     return Status(ErrorCode::UnsupportedVersion,
                   "file header at offset 0: format version " + std::to_string(major) + "." + std::to_string(minor) +
-                      ", this decoder reads " + std::to_string(kFormatVersionMajor) + ".0 to " +
+                      ", this decoder reads 1.0 and " + std::to_string(kFormatVersionMajor) + ".0 to " +
                       std::to_string(kFormatVersionMajor) + "." + std::to_string(kFormatVersionMinor));
   // "Reserved" (u32): must be zero.
   const uint32_t reserved = loadLE32(data + 12);

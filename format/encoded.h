@@ -14,10 +14,12 @@
 
 namespace pdeanim {
 
-// Format version (spec/pdeanim-format.md, "Versions"). A reader accepts files whose
-// major version equals kFormatVersionMajor and whose minor version is <= its own.
-constexpr uint16_t kFormatVersionMajor = 1;
+// Format version (spec/pdeanim-format.md, "Versions"). Writers write 2.0. A reader
+// accepts 2.x files whose minor version is <= its own, and 1.0 files (a 1.0 file is a
+// 2.0 file without motion frames: the same chunks, 'PART' and 'MOTN' absent).
+constexpr uint16_t kFormatVersionMajor = 2;
 constexpr uint16_t kFormatVersionMinor = 0;
+constexpr uint16_t kFormatVersionOldestMajor = 1;  // 1.0 files still decode
 
 // Time functions T_0(tau), T_1(tau) of one term; tau in [0,1] is the segment-local time.
 // Normalized so that |T_a| <= 1 on [0,1] (spec "Evaluation").
@@ -126,8 +128,11 @@ struct Segment {
   std::vector<Term> terms;
 };
 
+// Header_Flags bit 0 (2.0): the file has motion frames ('PART' + 'MOTN' follow 'DETL').
+constexpr uint32_t kHeaderFlagMotion = 1u;
+
 struct Header {
-  uint32_t flags = 0;               // reserved, must be 0 in v1.0
+  uint32_t flags = 0;               // kHeaderFlagMotion or 0; other bits reserved (0)
   uint32_t vertex_count = 0;
   uint32_t triangle_count = 0;
   uint32_t curve_count = 0;
@@ -142,11 +147,37 @@ struct Header {
   uint8_t param = 0;                // 0 all curves Chord, 1 all PerAxis, 2 mixed
 };
 
+// Motion frames (format 2.0, spec "Motion frames"). The vertices fall into parts; part
+// p moves rigidly about its pivot c_p:
+//   x(t) = R_p(t) (l(t) - c_p) + c_p + T_p(t),
+// l(t) the position the curves give (the vertex in its part's local frame). R_p(t) =
+// exp([r_p(t)]x) of a rotation vector r_p(t); r_p and T_p are cubic Hermite (Catmull-Rom)
+// interpolants of values stored at knots t_k = t_start + k / fps, k = 0..knot_count-1
+// (one per source frame). part_count == 0: no motion frames, x(t) = l(t).
+struct Motion {
+  uint32_t part_count = 0;
+  uint32_t knot_count = 0;                   // == Header::frame_count when part_count > 0
+  std::vector<uint32_t> vertex_part;         // vertex_count entries, each < part_count
+  std::vector<std::array<float, 3>> pivot;   // c_p, part_count entries
+  std::vector<int8_t> rot_exp;               // per part: rotation step 2^rot_exp radians
+  int8_t trans_exp = 0;                      // translation step 2^trans_exp scene units
+  // Quantized knot values, [part][knot][axis]: r = rot * 2^rot_exp[p], T = trans * 2^trans_exp.
+  std::vector<int32_t> rot, trans;
+
+  bool empty() const { return part_count == 0; }
+  size_t at(uint32_t part, uint32_t knot) const { return (static_cast<size_t>(part) * knot_count + knot) * 3; }
+};
+// Largest |quantized value| of a 'MOTN' knot and the range of its step exponents: with
+// them every decoded rotation vector and translation is finite (spec "Motion frames").
+constexpr int32_t kMotionMaxQ = 1 << 24;
+constexpr int kMotionMinExp = -40, kMotionMaxExp = 16;
+
 struct Encoded {
   Header header;
   std::vector<uint32_t> triangles;  // 3 * triangle_count vertex indices
   std::vector<Curve> curves;        // their vertices form a permutation of [0, vertex_count)
   std::vector<Segment> segments;    // in time order, contiguous: segments[i].t1 == segments[i+1].t0
+  Motion motion;                    // format 2.0; empty in 1.0 files
   std::string metadata_json;        // UTF-8 JSON object (encoder, settings, sources, units)
 };
 

@@ -461,6 +461,109 @@ Status decodeDetail(const uint8_t* p, size_t size, std::vector<Curve>* curves) {
   return finishReader(r);
 }
 
+// --- 'PART' and 'MOTN' (2.0) ------------------------------------------------------
+
+void encodeParts(const Motion& m, std::vector<uint8_t>* out) {
+  putLE32(out, m.part_count);                      // "Part_Count"
+  for (const auto& c : m.pivot)                    // "Pivots"
+    for (float v : c) putF32(out, v);
+  for (uint32_t p : m.vertex_part) putVarint(out, p);  // "Vertex_Parts"
+}
+
+Status decodeParts(const uint8_t* p, size_t size, const Header& h, Motion* m) {
+  ByteReader r(p, size);
+  *m = Motion();
+  r.le32(&m->part_count);
+  if (!r.ok()) return r.status();
+  if (m->part_count == 0 || m->part_count > h.vertex_count)
+    return Status(ErrorCode::Corrupt, "part count " + std::to_string(m->part_count) + " is not in 1..vertex_count " +
+                                          std::to_string(h.vertex_count));
+  if (!r.need(12ull * m->part_count + h.vertex_count, "pivots and vertex parts")) return r.status();
+  m->pivot.resize(m->part_count);
+  for (auto& c : m->pivot)
+    for (float& v : c) r.f32(&v);
+  m->vertex_part.resize(h.vertex_count);
+  for (uint32_t& v : m->vertex_part) r.varint(&v);
+  return finishReader(r);
+}
+
+namespace {
+// The prediction of knot k of one channel from the knots before it ("Predictor").
+inline int64_t predictKnot(const int32_t* q, uint32_t k, uint8_t order) {
+  if (order == 0 || k == 0) return 0;
+  if (order == 1 || k == 1) return q[3 * (k - 1)];
+  return 2 * int64_t(q[3 * (k - 1)]) - q[3 * (k - 2)];
+}
+// Channel c of part p: c 0..2 rotation axes, 3..5 translation axes; stride 3 in the array.
+inline const int32_t* channel(const Motion& m, uint32_t p, int c) {
+  return (c < 3 ? m.rot.data() : m.trans.data()) + m.at(p, 0) + (c % 3);
+}
+}  // namespace
+
+void encodeMotion(const Motion& m, std::vector<uint8_t>* out) {
+  putLE32(out, m.knot_count);                          // "Knot_Count"
+  putU8(out, static_cast<uint8_t>(m.trans_exp));       // "Trans_Exp"
+  for (int8_t e : m.rot_exp) putU8(out, static_cast<uint8_t>(e));  // "Rot_Exps"
+  for (uint32_t p = 0; p < m.part_count; ++p) {
+    for (int c = 0; c < 6; ++c) {
+      const int32_t* q = channel(m, p, c);
+      // The predictor whose residuals take the fewest varint bytes (ties: lower order).
+      uint8_t best = 0;
+      size_t best_bytes = SIZE_MAX;
+      for (uint8_t order = 0; order <= 2; ++order) {
+        size_t bytes = 0;
+        for (uint32_t k = 0; k < m.knot_count; ++k)
+          bytes += varintSize(zigzagEncode(static_cast<int32_t>(q[3 * k] - predictKnot(q, k, order))));
+        if (bytes < best_bytes) best_bytes = bytes, best = order;
+      }
+      putU8(out, best);                                // "Predictor"
+      for (uint32_t k = 0; k < m.knot_count; ++k)      // "Residuals"
+        putZigzag(out, static_cast<int32_t>(q[3 * k] - predictKnot(q, k, best)));
+    }
+  }
+}
+
+Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m) {
+  ByteReader r(p, size);
+  r.le32(&m->knot_count);
+  if (!r.ok()) return r.status();
+  if (m->knot_count != h.frame_count)
+    return Status(ErrorCode::Corrupt, "knot count " + std::to_string(m->knot_count) + " differs from frame_count " +
+                                          std::to_string(h.frame_count));
+  const uint64_t values = 3ull * m->part_count * m->knot_count;
+  if (!r.need(1 + m->part_count + 6ull * m->part_count + 2 * values, "motion knots")) return r.status();
+  uint8_t e = 0;
+  r.u8(&e);
+  m->trans_exp = static_cast<int8_t>(e);
+  m->rot_exp.resize(m->part_count);
+  for (int8_t& x : m->rot_exp) {
+    r.u8(&e);
+    x = static_cast<int8_t>(e);
+  }
+  m->rot.assign(values, 0);
+  m->trans.assign(values, 0);
+  for (uint32_t part = 0; part < m->part_count && r.ok(); ++part) {
+    for (int c = 0; c < 6 && r.ok(); ++c) {
+      int32_t* q = const_cast<int32_t*>(channel(*m, part, c));
+      uint8_t order = 0;
+      r.u8(&order);
+      if (order > 2)
+        return Status(ErrorCode::Corrupt, "part " + std::to_string(part) + ": predictor " + std::to_string(order) +
+                                              " is not 0, 1 or 2");
+      for (uint32_t k = 0; k < m->knot_count; ++k) {
+        int32_t d = 0;
+        if (!r.zigzag(&d)) break;
+        const int64_t v = predictKnot(q, k, order) + d;
+        if (v > kMotionMaxQ || v < -kMotionMaxQ)
+          return Status(ErrorCode::Corrupt, "part " + std::to_string(part) + " knot " + std::to_string(k) +
+                                                ": quantized value " + std::to_string(v) + " exceeds 2^24");
+        q[3 * k] = static_cast<int32_t>(v);
+      }
+    }
+  }
+  return finishReader(r);
+}
+
 // --- 'SEEK' -----------------------------------------------------------------------
 
 void encodeSeek(const std::vector<SeekEntry>& entries, std::vector<uint8_t>* out) {

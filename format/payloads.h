@@ -40,6 +40,12 @@ Status decodeParams(const uint8_t* p, size_t size, std::vector<Curve>* curves);
 void encodeDetail(const std::vector<Curve>& curves, std::vector<uint8_t>* out);
 Status decodeDetail(const uint8_t* p, size_t size, std::vector<Curve>* curves);
 
+// Motion frames ('PART': part count, pivots, vertex parts; 'MOTN': knot values).
+void encodeParts(const Motion& motion, std::vector<uint8_t>* out);
+Status decodeParts(const uint8_t* p, size_t size, const Header& header, Motion* out);
+void encodeMotion(const Motion& motion, std::vector<uint8_t>* out);
+Status decodeMotion(const uint8_t* p, size_t size, const Header& header, Motion* motion);
+
 void encodeSegment(const Segment& segment, std::vector<uint8_t>* out);
 Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* out);
 

@@ -38,6 +38,8 @@ constexpr uint32_t kChunkTopo = chunkTypeFromChars('T', 'O', 'P', 'O');  // tria
 constexpr uint32_t kChunkCrvs = chunkTypeFromChars('C', 'R', 'V', 'S');  // curve chains + space bases
 constexpr uint32_t kChunkParm = chunkTypeFromChars('P', 'A', 'R', 'M');  // param kinds + quantized u
 constexpr uint32_t kChunkDetl = chunkTypeFromChars('D', 'E', 'T', 'L');  // static per-point offsets
+constexpr uint32_t kChunkPart = chunkTypeFromChars('P', 'A', 'R', 'T');  // 2.0: vertex parts + pivots
+constexpr uint32_t kChunkMotn = chunkTypeFromChars('M', 'O', 'T', 'N');  // 2.0: part motion knots
 constexpr uint32_t kChunkMeta = chunkTypeFromChars('m', 'e', 't', 'a');  // UTF-8 JSON (skippable)
 constexpr uint32_t kChunkSegm = chunkTypeFromChars('S', 'E', 'G', 'M');  // one time segment
 constexpr uint32_t kChunkCorr = chunkTypeFromChars('C', 'O', 'R', 'R');  // reserved for v1.x corrections
@@ -155,12 +157,13 @@ struct FileBytes {
   uint64_t curves = 0;        // 'CRVS': curve chains and space bases
   uint64_t parameters = 0;    // 'PARM': param kinds and quantized u
   uint64_t detail = 0;        // 'DETL': static per-point offsets (the detail layer)
+  uint64_t motion = 0;        // 'PART' + 'MOTN': motion frames (2.0)
   uint64_t coefficients = 0;  // all 'SEGM'
   uint64_t metadata = 0;      // 'meta'
   uint64_t seek = 0;          // 'SEEK'
   uint64_t other = 0;         // unknown skippable chunks
   uint64_t total() const {
-    return header + topology + curves + parameters + detail + coefficients + metadata + seek + other;
+    return header + topology + curves + parameters + detail + motion + coefficients + metadata + seek + other;
   }
 };
 // Accounts the chunks of a complete file (framing checked as by listChunks).

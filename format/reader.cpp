@@ -99,6 +99,13 @@ bool sameCurve(const Curve& a, const Curve& b) {
   return true;
 }
 
+bool sameMotion(const Motion& a, const Motion& b) {
+  return a.part_count == b.part_count && a.knot_count == b.knot_count && a.vertex_part == b.vertex_part &&
+         sameBits(a.pivot.size(), b.pivot.size()) &&
+         (a.pivot.empty() || std::memcmp(a.pivot.data(), b.pivot.data(), a.pivot.size() * sizeof(a.pivot[0])) == 0) &&
+         a.rot_exp == b.rot_exp && a.trans_exp == b.trans_exp && a.rot == b.rot && a.trans == b.trans;
+}
+
 bool sameSegment(const Segment& a, const Segment& b) {
   if (doubleBits(a.t0) != doubleBits(b.t0) || doubleBits(a.t1) != doubleBits(b.t1) ||
       a.frame_begin != b.frame_begin || a.frame_end != b.frame_end || a.term_offsets != b.term_offsets ||
@@ -166,6 +173,7 @@ Status measureFile(const uint8_t* data, size_t size, FileBytes* out, const Limit
       case kChunkCrvs: out->curves += n; break;
       case kChunkParm: out->parameters += n; break;
       case kChunkDetl: out->detail += n; break;
+      case kChunkPart: case kChunkMotn: out->motion += n; break;
       case kChunkSegm: out->coefficients += n; break;
       case kChunkMeta: out->metadata += n; break;
       case kChunkSeek: out->seek += n; break;
@@ -203,7 +211,7 @@ Status readFile(const std::string& path, std::vector<uint8_t>* out) {
 
 bool encodedEqual(const Encoded& a, const Encoded& b) {
   if (!sameHeader(a.header, b.header) || a.triangles != b.triangles || a.metadata_json != b.metadata_json ||
-      a.curves.size() != b.curves.size() || a.segments.size() != b.segments.size())
+      a.curves.size() != b.curves.size() || a.segments.size() != b.segments.size() || !sameMotion(a.motion, b.motion))
     return false;
   for (size_t i = 0; i < a.curves.size(); ++i)
     if (!sameCurve(a.curves[i], b.curves[i])) return false;
@@ -267,7 +275,8 @@ Status FileIndex::open(const uint8_t* data, size_t size, const Limits& limits) {
     offset += h.totalSize();
   }
   if (!assembler.staticReady())
-    return Status(ErrorCode::Corrupt, chunkContext(kChunkSegm, offset) + ": before 'HEAD', 'TOPO', 'CRVS', 'PARM' and 'DETL'");
+    return Status(ErrorCode::Corrupt, chunkContext(kChunkSegm, offset) +
+                                          ": before 'HEAD', 'TOPO', 'CRVS', 'PARM' and 'DETL' (and 'MOTN' after 'PART')");
   static_ = std::move(assembler.mutableEncoded());
   const Header& h = static_.header;
 

@@ -26,7 +26,9 @@ std::string curveAxis(size_t c, size_t a) {
 }  // namespace
 
 Status validateHeader(const Header& h, const Limits& limits) {
-  if (h.flags != 0) return Status(ErrorCode::ReservedBitSet, "header flags are " + std::to_string(h.flags) + ", must be 0");
+  if ((h.flags & ~kHeaderFlagMotion) != 0)
+    return Status(ErrorCode::ReservedBitSet, "header flags are " + std::to_string(h.flags) +
+                                                 ", only bit 0 (motion frames) is defined");
   if (h.vertex_count == 0) return corrupt("vertex_count is 0");
   if (h.vertex_count > limits.max_vertices) return overLimit("vertex_count", h.vertex_count, limits.max_vertices);
   if (h.triangle_count > limits.max_triangles) return overLimit("triangle_count", h.triangle_count, limits.max_triangles);
@@ -264,6 +266,48 @@ Status validateSegmentTime(const Header& h, const Segment* previous, const Segme
   return Status();
 }
 
+Status validateMotion(const Header& h, const Motion& m) {
+  if (((h.flags & kHeaderFlagMotion) != 0) != (m.part_count != 0))
+    return corrupt(m.part_count ? "motion frames present but header flag 0 (motion) is clear"
+                                : "header flag 0 (motion) is set but there are no motion frames");
+  if (m.part_count == 0) {
+    if (!m.vertex_part.empty() || !m.pivot.empty() || !m.rot_exp.empty() || !m.rot.empty() || !m.trans.empty())
+      return corrupt("motion arrays are not empty but part_count is 0");
+    return Status();
+  }
+  if (m.part_count > h.vertex_count)
+    return corrupt("part_count " + std::to_string(m.part_count) + " exceeds vertex_count");
+  if (m.vertex_part.size() != h.vertex_count)
+    return corrupt(std::to_string(m.vertex_part.size()) + " vertex parts for " + std::to_string(h.vertex_count) +
+                   " vertices");
+  for (size_t v = 0; v < m.vertex_part.size(); ++v)
+    if (m.vertex_part[v] >= m.part_count)
+      return corrupt("vertex " + std::to_string(v) + " is in part " + std::to_string(m.vertex_part[v]) +
+                     ", part_count is " + std::to_string(m.part_count));
+  if (m.pivot.size() != m.part_count || m.rot_exp.size() != m.part_count)
+    return corrupt("pivot or rotation-step count differs from part_count");
+  for (size_t p = 0; p < m.pivot.size(); ++p)
+    for (float c : m.pivot[p])
+      if (!std::isfinite(c) || std::fabs(c) > 0x1p64f)
+        return corrupt("part " + std::to_string(p) + ": pivot coordinate is not finite or exceeds 2^64");
+  if (m.knot_count != h.frame_count)
+    return corrupt("knot_count " + std::to_string(m.knot_count) + " differs from frame_count " +
+                   std::to_string(h.frame_count));
+  auto expOk = [](int e) { return e >= kMotionMinExp && e <= kMotionMaxExp; };
+  if (!expOk(m.trans_exp)) return corrupt("translation step exponent " + std::to_string(m.trans_exp) + " out of range");
+  for (size_t p = 0; p < m.rot_exp.size(); ++p)
+    if (!expOk(m.rot_exp[p]))
+      return corrupt("part " + std::to_string(p) + ": rotation step exponent " + std::to_string(m.rot_exp[p]) +
+                     " out of range");
+  const size_t values = 3ull * m.part_count * m.knot_count;
+  if (m.rot.size() != values || m.trans.size() != values)
+    return corrupt("motion knot arrays do not hold 3 * part_count * knot_count values");
+  for (const std::vector<int32_t>* a : {&m.rot, &m.trans})
+    for (int32_t q : *a)
+      if (q > kMotionMaxQ || q < -kMotionMaxQ) return corrupt("a motion knot value exceeds 2^24 in magnitude");
+  return Status();
+}
+
 Status validateEncoded(const Encoded& e, const Limits& limits) {
   const Header& h = e.header;
   PDEANIM_RETURN_IF_ERROR(withContext(validateHeader(h, limits), "header"));
@@ -271,6 +315,7 @@ Status validateEncoded(const Encoded& e, const Limits& limits) {
   PDEANIM_RETURN_IF_ERROR(withContext(validateChains(h, e.curves, limits), "curves"));
   PDEANIM_RETURN_IF_ERROR(withContext(validateParams(h, e.curves), "curves"));
   PDEANIM_RETURN_IF_ERROR(withContext(validateDetail(e.curves), "curves"));
+  PDEANIM_RETURN_IF_ERROR(withContext(validateMotion(h, e.motion), "motion"));
   PDEANIM_RETURN_IF_ERROR(withContext(validateMetadata(e.metadata_json, limits), "metadata"));
   if (e.segments.size() != h.segment_count)
     return corrupt(std::to_string(e.segments.size()) + " segments, segment_count is " + std::to_string(h.segment_count));

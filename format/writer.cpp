@@ -65,6 +65,14 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   payload.clear();
   encodeDetail(e.curves, &payload);
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkDetl, payload, options, cctx.get(), &total_raw));
+  if (!e.motion.empty()) {  // 2.0 motion frames: 'PART' then 'MOTN'
+    payload.clear();
+    encodeParts(e.motion, &payload);
+    PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkPart, payload, options, cctx.get(), &total_raw));
+    payload.clear();
+    encodeMotion(e.motion, &payload);
+    PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkMotn, payload, options, cctx.get(), &total_raw));
+  }
   if (!e.metadata_json.empty()) {
     payload.assign(e.metadata_json.begin(), e.metadata_json.end());
     PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkMeta, payload, options, cctx.get(), &total_raw));

@@ -311,7 +311,7 @@ TEST(Evaluator, RandomAccessAndStreamingAvailability) {
   const Encoded e = makeRandom(8);
   Evaluator full, partial;
   ASSERT_TRUE(full.init(e).ok());
-  ASSERT_TRUE(partial.initStatic(e.header, e.curves, e.triangles).ok());
+  ASSERT_TRUE(partial.initStatic(e).ok());
   std::vector<float> x(3 * e.header.vertex_count), y(x.size());
   const double t = 0.5 * (e.segments[2].t0 + e.segments[2].t1);
   EXPECT_EQ(partial.evaluate(t, y.data()).code(), ErrorCode::NotAvailable);

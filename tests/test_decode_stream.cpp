@@ -77,7 +77,7 @@ TEST(DecodeStream, RandomPiecesGiveTheWholeFilePositions) {
       off += piece;
       if (!static_done && stream.staticReady()) {
         const Encoded& e = stream.encoded();
-        ASSERT_TRUE(ev.initStatic(e.header, e.curves, e.triangles).ok());
+        ASSERT_TRUE(ev.initStatic(e).ok());
         static_done = true;
       }
       if (!static_done) continue;
@@ -110,7 +110,7 @@ std::vector<float> randomAccess(const std::vector<uint8_t>& bytes, double t, Sta
   if (!status->ok()) return {};
   const Encoded& s = index.staticPart();
   Evaluator ev;
-  *status = ev.initStatic(s.header, s.curves, s.triangles);
+  *status = ev.initStatic(s);
   if (!status->ok()) return {};
   const size_t i = index.findSegment(t);
   Segment seg, prev;

@@ -112,8 +112,9 @@ TEST(FormatCorruption, BadMagic) {
 
 TEST(FormatCorruption, UnsupportedVersions) {
   std::vector<uint8_t> bytes = writeBytes(tinyEncoded(), 0);
-  bytes[8] = 2;  // major 2
-  expectRejected(bytes, ErrorCode::UnsupportedVersion, "major 2");
+  ASSERT_EQ(bytes[8], 2);  // writers write 2.0
+  bytes[8] = 3;  // major 3
+  expectRejected(bytes, ErrorCode::UnsupportedVersion, "major 3");
   bytes = writeBytes(tinyEncoded(), 0);
   bytes[8] = 0;  // major 0
   expectRejected(bytes, ErrorCode::UnsupportedVersion, "major 0");
@@ -121,7 +122,13 @@ TEST(FormatCorruption, UnsupportedVersions) {
   bytes[10] = 1;  // minor 1 (newer than this decoder)
   expectRejected(bytes, ErrorCode::UnsupportedVersion, "minor 1");
   EXPECT_EQ(readStatus(bytes).message(),
-            "file header at offset 0: format version 1.1, this decoder reads 1.0 to 1.0");
+            "file header at offset 0: format version 2.1, this decoder reads 1.0 and 2.0 to 2.0");
+  // 1.0 is read (a 1.0 file is a 2.0 file without motion frames); 1.1 never existed.
+  bytes = writeBytes(tinyEncoded(), 0);
+  bytes[8] = 1;
+  EXPECT_TRUE(readStatus(bytes).ok());
+  bytes[10] = 1;
+  expectRejected(bytes, ErrorCode::UnsupportedVersion, "1.1");
 }
 
 TEST(FormatCorruption, ReservedBitsAreRejected) {
@@ -142,7 +149,7 @@ TEST(FormatCorruption, ReservedBitsAreRejected) {
   for (size_t field : {size_t(0), size_t(82)}) {
     bytes = good;
     const size_t head = chunkOffset(bytes, kChunkHead);
-    bytes[head + kChunkHeaderSize + field] = 1;
+    bytes[head + kChunkHeaderSize + field] = 2;  // bit 1 (bit 0 is the 2.0 motion flag)
     fixChecksum(&bytes, head);
     expectRejected(bytes, ErrorCode::ReservedBitSet, "HEAD field " + std::to_string(field));
   }

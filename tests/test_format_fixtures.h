@@ -68,6 +68,26 @@ inline Encoded minimalEncoded() {
   return e;
 }
 
+// minimalEncoded() with motion frames (2.0): two parts (vertices 0, 1 in part 0; vertex 2
+// in part 1), pivots (0,0,0) and (1,1,0); part 0 turns about z from 0 at t = 0 to
+// 1608 * 2^-10 rad (about 90 degrees) at t = 1 and moves by (1, 0, 0); part 1 stays put
+// but for a translation of (0, 0, -3 * 2^-2) at t = 1.
+inline Encoded motionEncoded() {
+  Encoded e = minimalEncoded();
+  e.header.flags = kHeaderFlagMotion;
+  Motion& m = e.motion;
+  m.part_count = 2;
+  m.knot_count = 2;
+  m.vertex_part = {0, 0, 1};
+  m.pivot = {{{0.0f, 0.0f, 0.0f}}, {{1.0f, 1.0f, 0.0f}}};
+  m.rot_exp = {-10, -10};
+  m.trans_exp = -2;
+  // [part][knot][axis]
+  m.rot = {0, 0, 0, 0, 0, 1608, /* part 1 */ 0, 0, 0, 0, 0, 0};
+  m.trans = {0, 0, 0, 4, 0, 0, /* part 1 */ 0, 0, 0, 0, 0, -3};
+  return e;
+}
+
 // Several curves (both param kinds, 1-point curve, an axis without terms, static
 // offsets), all time and space kinds (a Hermite chain continued across segments), three
 // segments, negative and extreme q's, UTF-8 metadata.

@@ -71,6 +71,8 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
   std::vector<RawChunk> chunks = splitFile(tiny19);
   chunks.insert(chunks.begin() + 5, RawChunk{chunkTypeFromChars('x', 't', 'R', 'A'), {1, 2, 3}});
   put("valid-tiny-skippable", joinFile(chunks));
+  put("valid-motion-raw", writeBytes(motionEncoded(), 0));
+  put("valid-motion-zstd", writeBytes(motionEncoded(), 19));
   // Broken ones.
   put("broken-truncated", std::vector<uint8_t>(tiny19.begin(), tiny19.begin() + tiny19.size() / 2));
   std::vector<uint8_t> b = tiny19;

@@ -1,5 +1,6 @@
-// Golden bytes: the bitstream of v1.0 pinned as a byte array (meshoptimizer's
-// kVertexDataV1 style) and as files per version in tests/data/v1.0/.
+// Golden bytes: the bitstream pinned as a byte array (meshoptimizer's kVertexDataV1
+// style) and as files per version in tests/data/v1.0/ and tests/data/v2.0/. A 2.0
+// decoder reads the 1.0 files unchanged (spec "Versions").
 //
 // If one of these fails, the bytes the writer produces changed: that is a format change
 // and needs a new version (spec "Versions"), not an updated array. The files were
@@ -84,7 +85,10 @@ const uint8_t kMinimalV1[] = {
     0x89, 0x50, 0x44, 0x41, 0x45, 0x4e, 0x44, 0x0a,
 };
 
-std::string dataPath(const std::string& name) { return std::string(PDEANIM_TEST_DATA_DIR) + "/v1.0/" + name; }
+std::string dataPath(const std::string& name, const char* version = "v1.0") {
+  return std::string(PDEANIM_TEST_DATA_DIR) + "/" + version + "/" + name;
+}
+std::string dataPath2(const std::string& name) { return dataPath(name, "v2.0"); }
 
 std::vector<uint8_t> readOrEmpty(const std::string& path) {
   std::vector<uint8_t> bytes;
@@ -92,40 +96,73 @@ std::vector<uint8_t> readOrEmpty(const std::string& path) {
   return bytes;
 }
 
-TEST(FormatGolden, MinimalBytesArePinned) {
-  const std::vector<uint8_t> bytes = writeBytes(minimalEncoded(), 0);
-  const std::vector<uint8_t> expected(kMinimalV1, kMinimalV1 + sizeof(kMinimalV1));
-  ASSERT_EQ(bytes.size(), expected.size());
-  for (size_t i = 0; i < bytes.size(); ++i) ASSERT_EQ(bytes[i], expected[i]) << "byte " << i;
+TEST(FormatGolden, MinimalV1BytesStillDecode) {
   Encoded back;
   ASSERT_TRUE(readEncoded(kMinimalV1, sizeof(kMinimalV1), &back).ok());
   EXPECT_TRUE(encodedEqual(back, minimalEncoded()));
 }
 
-TEST(FormatGolden, TinyRawFileIsPinned) {
-  // Every feature (both param kinds, all kinds, K and M fields, metadata), chunks raw.
-  const std::vector<uint8_t> golden = readOrEmpty(dataPath("tiny-raw.pdeanim"));
-  ASSERT_FALSE(golden.empty()) << dataPath("tiny-raw.pdeanim");
-  EXPECT_EQ(writeBytes(tinyEncoded(), 0), golden);
-  Encoded back;
-  ASSERT_TRUE(readEncoded(golden.data(), golden.size(), &back).ok());
-  EXPECT_TRUE(encodedEqual(back, tinyEncoded()));
+TEST(FormatGolden, MinimalBytesArePinned) {
+  // A 2.0 file without motion frames is the 1.0 file with Version_Major 2 (the file
+  // header is outside every checksum).
+  std::vector<uint8_t> expected(kMinimalV1, kMinimalV1 + sizeof(kMinimalV1));
+  expected[8] = 0x02;
+  const std::vector<uint8_t> bytes = writeBytes(minimalEncoded(), 0);
+  ASSERT_EQ(bytes.size(), expected.size());
+  for (size_t i = 0; i < bytes.size(); ++i) ASSERT_EQ(bytes[i], expected[i]) << "byte " << i;
+  EXPECT_EQ(readOrEmpty(dataPath2("minimal.pdeanim")), bytes);
 }
 
-TEST(FormatGolden, TinyCompressedFileReadsBack) {
-  // Written at level 19: its zstd bytes may differ with another zstd version, so only
-  // the decoded content is compared, which must never change.
-  const std::vector<uint8_t> golden = readOrEmpty(dataPath("tiny.pdeanim"));
-  ASSERT_FALSE(golden.empty()) << dataPath("tiny.pdeanim");
+TEST(FormatGolden, TinyRawFileIsPinned) {
+  // Every feature (both param kinds, all kinds, K and M fields, metadata), chunks raw.
+  // The 1.0 file still reads back to the same content; the 2.0 writer's bytes are pinned.
+  const std::vector<uint8_t> golden1 = readOrEmpty(dataPath("tiny-raw.pdeanim"));
+  ASSERT_FALSE(golden1.empty()) << dataPath("tiny-raw.pdeanim");
+  Encoded back;
+  ASSERT_TRUE(readEncoded(golden1.data(), golden1.size(), &back).ok());
+  EXPECT_TRUE(encodedEqual(back, tinyEncoded()));
+  const std::vector<uint8_t> golden2 = readOrEmpty(dataPath2("tiny-raw.pdeanim"));
+  ASSERT_FALSE(golden2.empty()) << dataPath2("tiny-raw.pdeanim");
+  EXPECT_EQ(writeBytes(tinyEncoded(), 0), golden2);
+}
+
+TEST(FormatGolden, MotionRawFileIsPinned) {
+  // Motion frames: 'PART' and 'MOTN' after 'DETL', the header's motion flag.
+  const std::vector<uint8_t> golden = readOrEmpty(dataPath2("motion-raw.pdeanim"));
+  ASSERT_FALSE(golden.empty()) << dataPath2("motion-raw.pdeanim");
+  EXPECT_EQ(writeBytes(fixtures::motionEncoded(), 0), golden);
+  Encoded back;
+  ASSERT_TRUE(readEncoded(golden.data(), golden.size(), &back).ok());
+  EXPECT_TRUE(encodedEqual(back, fixtures::motionEncoded()));
   std::vector<ChunkInfo> chunks;
   ASSERT_TRUE(listChunks(golden.data(), golden.size(), &chunks).ok());
-  bool any_compressed = false;
-  for (const ChunkInfo& c : chunks) any_compressed |= (c.flags & kChunkFlagZstd) != 0;
-  EXPECT_TRUE(any_compressed);
-  Encoded back;
-  const Status s = readEncoded(golden.data(), golden.size(), &back);
-  ASSERT_TRUE(s.ok()) << s.toString();
-  EXPECT_TRUE(encodedEqual(back, tinyEncoded()));
+  ASSERT_GE(chunks.size(), 7u);
+  EXPECT_EQ(chunks[5].type, kChunkPart);
+  EXPECT_EQ(chunks[6].type, kChunkMotn);
+}
+
+TEST(FormatGolden, CompressedFilesReadBack) {
+  // Written at level 19: their zstd bytes may differ with another zstd version, so only
+  // the decoded content is compared, which must never change.
+  const struct {
+    std::string path;
+    Encoded expected;
+  } files[] = {{dataPath("tiny.pdeanim"), tinyEncoded()},
+               {dataPath2("tiny.pdeanim"), tinyEncoded()},
+               {dataPath2("motion.pdeanim"), fixtures::motionEncoded()}};
+  for (const auto& f : files) {
+    const std::vector<uint8_t> golden = readOrEmpty(f.path);
+    ASSERT_FALSE(golden.empty()) << f.path;
+    std::vector<ChunkInfo> chunks;
+    ASSERT_TRUE(listChunks(golden.data(), golden.size(), &chunks).ok()) << f.path;
+    bool any_compressed = false;
+    for (const ChunkInfo& c : chunks) any_compressed |= (c.flags & kChunkFlagZstd) != 0;
+    EXPECT_TRUE(any_compressed) << f.path;
+    Encoded back;
+    const Status s = readEncoded(golden.data(), golden.size(), &back);
+    ASSERT_TRUE(s.ok()) << f.path << ": " << s.toString();
+    EXPECT_TRUE(encodedEqual(back, f.expected)) << f.path;
+  }
 }
 
 void writeOut(const std::string& path, const std::vector<uint8_t>& bytes) {
@@ -133,9 +170,12 @@ void writeOut(const std::string& path, const std::vector<uint8_t>& bytes) {
 }
 
 TEST(FormatGolden, DISABLED_RegenerateGoldenFiles) {
-  writeOut(dataPath("tiny.pdeanim"), writeBytes(tinyEncoded(), 19));
-  writeOut(dataPath("tiny-raw.pdeanim"), writeBytes(tinyEncoded(), 0));
-  writeOut(dataPath("minimal.pdeanim"), writeBytes(minimalEncoded(), 0));
+  // Writes the current version's files only; tests/data/v1.0/ stays as 1.0 wrote it.
+  writeOut(dataPath2("tiny.pdeanim"), writeBytes(tinyEncoded(), 19));
+  writeOut(dataPath2("tiny-raw.pdeanim"), writeBytes(tinyEncoded(), 0));
+  writeOut(dataPath2("minimal.pdeanim"), writeBytes(minimalEncoded(), 0));
+  writeOut(dataPath2("motion-raw.pdeanim"), writeBytes(fixtures::motionEncoded(), 0));
+  writeOut(dataPath2("motion.pdeanim"), writeBytes(fixtures::motionEncoded(), 19));
   const std::vector<uint8_t> m = writeBytes(minimalEncoded(), 0);
   for (size_t i = 0; i < m.size(); ++i) std::printf("0x%02x,%s", m[i], i % 16 == 15 ? "\n" : " ");
   std::printf("\n");

@@ -169,7 +169,8 @@ TEST(FormatValidate, EveryInvariantIsChecked) {
   const float kNan = std::numeric_limits<float>::quiet_NaN();
   const float kInf = std::numeric_limits<float>::infinity();
   const std::vector<Mutation> mutations = {
-      {"header flags", [](Encoded* e) { e->header.flags = 1; }, ErrorCode::ReservedBitSet},
+      {"header flags", [](Encoded* e) { e->header.flags = 2; }, ErrorCode::ReservedBitSet},
+      {"motion flag without motion frames", [](Encoded* e) { e->header.flags = kHeaderFlagMotion; }, ErrorCode::Corrupt},
       {"vertex_count 0", [](Encoded* e) { e->header.vertex_count = 0; }, ErrorCode::Corrupt},
       {"vertex_count mismatch", [](Encoded* e) { e->header.vertex_count = 8; }, ErrorCode::Corrupt},
       {"vertex_count limit", [](Encoded* e) { e->header.vertex_count = 0xFFFFFFFFu; }, ErrorCode::LimitExceeded},

@@ -132,7 +132,7 @@ Status evaluateAt(const std::vector<uint8_t>& bytes, double t, TimePolicy policy
   EvaluatorOptions eo;
   eo.policy = policy;
   Evaluator ev;
-  PDEANIM_RETURN_IF_ERROR(ev.initStatic(s.header, s.curves, s.triangles, eo));
+  PDEANIM_RETURN_IF_ERROR(ev.initStatic(s, eo));
   const size_t i = index.findSegment(ev.policyTime(t));
   Segment seg, prev;
   PDEANIM_RETURN_IF_ERROR(index.loadSegment(i, &seg));

@@ -19,6 +19,8 @@ struct EncodeArgs {
   std::string mesh, cache, output, json_path, mode = "auto", keyframes, curves_file, param = "paper";
   double max_error = 1e-3, max_error_abs = 0.0, fps = 60.0;
   uint32_t threads = 1, curve_length = 0, max_segment = 120;
+  int parts = -1;
+  double motion_step = 0.5;
   bool quiet = false, pde_basis = false;
 };
 
@@ -48,7 +50,13 @@ std::string metadataJson(const EncodeArgs& args, const EncodeOptions& o) {
   j["encoder"] = "pdeanim 0.1.0";
   j["settings"] = {{"mode", args.mode}, {"max_error", args.max_error}, {"max_error_abs", args.max_error_abs},
                    {"curve_length", o.curve_length}, {"max_segment_frames", o.max_segment_frames}};
-  j["source"] = {{"mesh", args.mesh}, {"cache", args.cache}, {"fps", args.fps}};
+  // File names only: a file never embeds the encoding machine's directories.
+  auto base = [](const std::string& p) {
+    const size_t s = p.find_last_of('/');
+    return s == std::string::npos ? p : p.substr(s + 1);
+  };
+  j["settings"]["parts"] = o.parts;
+  j["source"] = {{"mesh", base(args.mesh)}, {"cache", base(args.cache)}, {"fps", args.fps}};
   j["units"] = "source scene units; time in seconds";
   return j.dump();
 }
@@ -68,6 +76,8 @@ int runEncode(const EncodeArgs& args) {
   o.curve_length = args.curve_length;
   o.max_segment_frames = std::max<uint32_t>(1, args.max_segment);
   o.pde_space_basis = args.pde_basis;
+  o.parts = args.parts;
+  o.motion_step = args.motion_step;
   o.paper_param = args.param == "chord" ? ParamKind::Chord : ParamKind::PerAxis;
   if (!args.keyframes.empty()) {
     if (std::sscanf(args.keyframes.c_str(), "%d,%d", &o.keyframe_a, &o.keyframe_b) != 2) {
@@ -123,11 +133,12 @@ int runEncode(const EncodeArgs& args) {
   j["chord_curves"] = r.stats.chord_curves;
   j["per_axis_curves"] = r.stats.per_axis_curves;
   j["segments"] = r.stats.segments;
+  j["parts"] = r.stats.parts;
   j["terms"] = r.stats.terms;
   j["attempts"] = r.attempts;
   j["encode_seconds"] = r.encode_seconds;
   j["bytes_per_kind"] = {{"header", kinds.header}, {"detail", kinds.detail}, {"topology", kinds.topology}, {"curves", kinds.curves},
-                         {"parameters", kinds.parameters}, {"coefficients", kinds.coefficients},
+                         {"parameters", kinds.parameters}, {"motion", kinds.motion}, {"coefficients", kinds.coefficients},
                          {"metadata", kinds.metadata}, {"seek", kinds.seek}};
   if (!args.json_path.empty()) {
     const std::string text = j.dump(2) + "\n";
@@ -148,13 +159,13 @@ int runEncode(const EncodeArgs& args) {
     if (args.mode != "paper") std::snprintf(bound, sizeof bound, "%.3g", r.stats.bound_abs / diag);
     std::printf("error (rel. to bbox diagonal %.4g): max %.3e  mean %.3e  rms %.3e  (bound %s)  KG %.4f\n", diag,
                 r.errors.max / diag, r.errors.mean / diag, r.errors.rms / diag, bound, r.errors.karni_gotsman);
-    std::printf("%u curves (%u splits, %u chord / %u per-axis u), %u segments, %u terms, %.2f s\n", r.stats.curves,
-                r.stats.split_curves, r.stats.chord_curves, r.stats.per_axis_curves, r.stats.segments, r.stats.terms,
-                r.encode_seconds);
-    std::printf("bytes: topology %llu, curves %llu, parameters %llu, detail %llu, coefficients %llu, "
+    std::printf("%u parts, %u curves (%u splits, %u chord / %u per-axis u), %u segments, %u terms, %.2f s\n",
+                r.stats.parts, r.stats.curves, r.stats.split_curves, r.stats.chord_curves, r.stats.per_axis_curves,
+                r.stats.segments, r.stats.terms, r.encode_seconds);
+    std::printf("bytes: topology %llu, curves %llu, parameters %llu, detail %llu, motion %llu, coefficients %llu, "
                 "metadata %llu, seek %llu, header %llu\n",
                 (unsigned long long)kinds.topology, (unsigned long long)kinds.curves,
-                (unsigned long long)kinds.parameters, (unsigned long long)kinds.detail,
+                (unsigned long long)kinds.parameters, (unsigned long long)kinds.detail, (unsigned long long)kinds.motion,
                 (unsigned long long)kinds.coefficients, (unsigned long long)kinds.metadata,
                 (unsigned long long)kinds.seek, (unsigned long long)kinds.header);
   }
@@ -189,6 +200,12 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--curve-length", args->curve_length, "Target points per extracted curve (0 = mode default)");
   sub->add_option("--max-segment", args->max_segment, "Auto mode: time segment length in frames (streaming/seek unit)")
       ->capture_default_str();
+  sub->add_option("--parts", args->parts,
+                  "Auto mode: motion-frame parts, -1 = automatic (about one per 64 vertices, at most 64), 0 = none")
+      ->capture_default_str()->check(CLI::Range(-1, 4096));
+  sub->add_option("--motion-step", args->motion_step,
+                  "Auto mode: motion knot quantization step as a fraction of the bound (0.01 to 4)")
+      ->capture_default_str()->check(CLI::Range(0.01, 4.0));
   sub->add_flag("--pde-basis", args->pde_basis,
                 "Auto mode: before splitting a curve, try the PDE space basis ExpTrig(K) as a second basis");
   sub->callback([args, exit_code] { *exit_code = runEncode(*args); });

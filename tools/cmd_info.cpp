@@ -32,6 +32,7 @@ struct Summary {
   std::vector<ChunkInfo> chunks;
   FileBytes bytes;
   size_t file_size = 0;
+  unsigned version_major = 0, version_minor = 0;  // of the file (a 2.0 reader also reads 1.0)
   size_t terms = 0, curves_with_offsets = 0, bases = 0;
 };
 
@@ -40,6 +41,8 @@ Status summarize(const std::string& path, Summary* s) {
   PDEANIM_RETURN_IF_ERROR(readFile(path, &data));
   s->file_size = data.size();
   PDEANIM_RETURN_IF_ERROR(readEncoded(data.data(), data.size(), &s->encoded));
+  s->version_major = data[8] | (data[9] << 8);  // "Version_Major", "Version_Minor" (checked by readEncoded)
+  s->version_minor = data[10] | (data[11] << 8);
   PDEANIM_RETURN_IF_ERROR(listChunks(data.data(), data.size(), &s->chunks));
   PDEANIM_RETURN_IF_ERROR(measureFile(data.data(), data.size(), &s->bytes));
   for (const Segment& seg : s->encoded.segments) s->terms += seg.terms.size();
@@ -65,7 +68,7 @@ std::string hexFlags(uint32_t flags) {
 
 void printText(const Summary& s, const std::string& path) {
   const Header& h = s.encoded.header;
-  std::printf("%s: %zu bytes, .pdeanim v%u.%u\n", path.c_str(), s.file_size, kFormatVersionMajor, kFormatVersionMinor);
+  std::printf("%s: %zu bytes, .pdeanim v%u.%u\n", path.c_str(), s.file_size, s.version_major, s.version_minor);
   std::printf("header\n");
   std::printf("  vertices %u, triangles %u, curves %u (%zu with offsets, %zu space bases), segments %u, terms %zu\n",
               h.vertex_count, h.triangle_count, h.curve_count, s.curves_with_offsets, s.bases, h.segment_count, s.terms);
@@ -74,6 +77,8 @@ void printText(const Summary& s, const std::string& path) {
               h.bbox_max[1], h.bbox_max[2]);
   std::printf("  max_error %g, error_bound %g%s, u_bits %u, param %s, flags %s\n", h.max_error, h.error_bound,
               h.error_bound == 0.0f ? " (none)" : "", h.u_bits, paramName(h.param), hexFlags(h.flags).c_str());
+  if (!s.encoded.motion.empty())
+    std::printf("  motion frames: %u parts, %u knots\n", s.encoded.motion.part_count, s.encoded.motion.knot_count);
   std::printf("  %.3f bits per vertex per frame\n", bitsPerVertexFrame(s));
 
   std::printf("chunks\n  %3s  %-6s %10s %10s %10s  %s\n", "#", "type", "offset", "stored", "raw", "flags");
@@ -94,6 +99,7 @@ void printText(const Summary& s, const std::string& path) {
   row("curves", b.curves, "'CRVS' curve chains + space bases");
   row("parameters", b.parameters, "'PARM' quantized u");
   row("detail", b.detail, "'DETL' static offsets");
+  row("motion", b.motion, "'PART' + 'MOTN' motion frames");
   row("coefficients", b.coefficients, "'SEGM' terms");
   row("metadata", b.metadata, "'meta' JSON");
   row("seek", b.seek, "'SEEK' seek table");
@@ -119,7 +125,8 @@ void printJson(const Summary& s, const std::string& path) {
   json j;
   j["file"] = path;
   j["size"] = s.file_size;
-  j["version"] = std::to_string(kFormatVersionMajor) + "." + std::to_string(kFormatVersionMinor);
+  j["version"] = std::to_string(s.version_major) + "." + std::to_string(s.version_minor);
+  j["parts"] = s.encoded.motion.part_count;
   j["header"] = {{"flags", h.flags},
                  {"vertex_count", h.vertex_count},
                  {"triangle_count", h.triangle_count},
@@ -149,7 +156,7 @@ void printJson(const Summary& s, const std::string& path) {
   j["chunks"] = chunks;
   const FileBytes& b = s.bytes;
   j["bytes"] = {{"header", b.header},   {"topology", b.topology},         {"curves", b.curves},
-                {"parameters", b.parameters}, {"detail", b.detail},   {"coefficients", b.coefficients},
+                {"parameters", b.parameters}, {"detail", b.detail}, {"motion", b.motion}, {"coefficients", b.coefficients},
                 {"metadata", b.metadata}, {"seek", b.seek},             {"other", b.other},
                 {"total", b.total()}};
   json segments = json::array();

@@ -1,13 +1,55 @@
 #include "tools/encode_pipeline.h"
 
+#include <algorithm>
 #include <chrono>
 
 #include "codec/evaluate.h"
 
 namespace pdeanim {
 
+namespace {
+Status encodeOnce(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
+                  EncodeResult* result);
+}  // namespace
+
+std::vector<int> partCandidates(const Animation& anim) {
+  // None (the curves alone), and part counts that scale with the mesh; the smallest
+  // file wins. Small meshes get a second, finer count: their best count varies most.
+  const uint32_t v = anim.vertex_count;
+  const int coarse = static_cast<int>(std::max(1u, std::min(64u, v / 16)));
+  std::vector<int> c = {0, coarse};
+  if (v < 2048) c.push_back(std::min<int>(static_cast<int>(v), std::max(2 * coarse, 24)));
+  return c;
+}
+
 Status encodeVerified(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
                       EncodeResult* result) {
+  if (options.mode != EncodeMode::Auto || options.parts >= 0) return encodeOnce(anim, options, metadata_json, result);
+  // Automatic motion frames: encode with each candidate part count, keep the smallest.
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<int> candidates = partCandidates(anim);
+  EncodeResult best;
+  bool have = false;
+  Status last;
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    EncodeOptions o = options;
+    o.parts = candidates[i];
+    if (options.progress)
+      o.progress = [&, i](double x) { options.progress((i + x) / static_cast<double>(candidates.size())); };
+    EncodeResult r;
+    last = encodeOnce(anim, o, metadata_json, &r);
+    if (!last.ok()) continue;
+    if (!have || r.bytes.size() < best.bytes.size()) best = std::move(r), have = true;
+  }
+  if (!have) return last;
+  *result = std::move(best);
+  result->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return Status();
+}
+
+namespace {
+Status encodeOnce(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
+                  EncodeResult* result) {
   *result = EncodeResult();
   const auto start = std::chrono::steady_clock::now();
   EncodeOptions opts = options;
@@ -45,6 +87,7 @@ Status encodeVerified(const Animation& anim, const EncodeOptions& options, const
                                          " exceeds the bound " + std::to_string(bound) +
                                          " after 4 attempts; no file written");
 }
+}  // namespace
 
 }  // namespace pdeanim
 

@@ -23,6 +23,10 @@ struct EncodeResult {
 // every source frame. Auto mode: if the decoded error exceeds the bound the encode is
 // repeated with a tighter internal target; never returns bytes that violate the bound
 // (ErrorCode::Internal instead). Paper mode: no bound, the reached error is reported.
+// options.parts < 0 (automatic motion frames): encodes with each of partCandidates()
+// and keeps the smallest file.
+std::vector<int> partCandidates(const Animation& anim);
+
 Status encodeVerified(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
                       EncodeResult* result);
 

@@ -52,7 +52,7 @@ int openBytes(const uint8_t* data, size_t size, pdeanim_decoder** out) {
 Status syncStream(pdeanim_decoder* d) {
   if (!d->ready && d->stream.staticReady()) {
     const pdeanim::Encoded& e = d->stream.encoded();
-    PDEANIM_RETURN_IF_ERROR(d->evaluator.initStatic(e.header, e.curves, e.triangles, d->options));
+    PDEANIM_RETURN_IF_ERROR(d->evaluator.initStatic(e, d->options));
     d->ready = true;
   }
   if (d->ready) {

@@ -1,0 +1,34 @@
+// pdeanim codec — motion frames: partition the mesh into parts that move together and
+// fit each part a rigid motion over time (spec "Motion frames"; MODEL.md §9 in the
+// design notes). Encoder side only.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "codec/pdeanim_codec.h"
+
+namespace pdeanim {
+
+struct MotionFitOptions {
+  uint32_t parts = 16;          // target part count (>= 1); empty parts are dropped
+  double bound = 0.0;           // the position bound, scene units (> 0)
+  // Quantization steps: translation step_fraction * bound, rotation step_fraction *
+  // bound / part radius. The residual absorbs the quantization, so this trades knot
+  // bits against residual smoothness; it never costs the bound.
+  double step_fraction = 0.5;
+  uint32_t sample_frames = 16;  // frames used to cluster
+  uint32_t iterations = 4;      // rigid reassignment rounds after k-means
+};
+
+// Partitions the vertices (k-means on sampled trajectories, then reassignment to the
+// part whose rigid motion explains each vertex best) and returns vertex -> part.
+std::vector<uint32_t> partitionVertices(const Animation& anim, const MotionFitOptions& options);
+
+// Fits and quantizes the motion of the given partition on every frame, and computes
+// the local animation l = M^-1 (x - o) with the quantized transforms exactly as the
+// runtime evaluates them (codec/model.h), so that |x' - x| = |l' - l| for any l'.
+Status fitMotion(const Animation& anim, const std::vector<uint32_t>& vertex_part, const MotionFitOptions& options,
+                 Motion* motion, Animation* local);
+
+}  // namespace pdeanim

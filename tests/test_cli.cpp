@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -154,6 +155,82 @@ TEST_F(Cli, BadInputsAndOutputsLeaveNoFiles) {
   const CmdResult ls = run("info " + dir_ + "/keep.pdeanim");
   EXPECT_EQ(ls.code, 0);
   EXPECT_NE(std::system(("ls " + dir_ + " | grep -q tmp").c_str()), 0);
+}
+
+TEST_F(Cli, SimulateSceneWritesMeshCacheAndMeta) {
+  const std::string out = dir_ + "/cloth";
+  CmdResult r = run("simulate --scene cloth --resolution 6 --frames 8 -o " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("simulation time"), std::string::npos) << r.out;
+  io::ObjMesh mesh;
+  ASSERT_TRUE(io::readObj(out + "/mesh.obj", &mesh).ok());
+  io::PointCache cache;
+  ASSERT_TRUE(io::readPc2(out + "/anim.pc2", &cache).ok());
+  EXPECT_EQ(cache.point_count, 49u);  // 7 x 7 particles
+  EXPECT_EQ(cache.sample_count, 8u);
+  EXPECT_EQ(mesh.positions.size(), 3u * 49u);
+  const nlohmann::json meta = nlohmann::json::parse(slurp(out + "/meta.json"));
+  EXPECT_EQ(meta["name"], "cloth");
+  EXPECT_EQ(meta["vertices"].get<uint32_t>(), 49u);
+  EXPECT_EQ(meta["frames"].get<uint32_t>(), 8u);
+  EXPECT_EQ(meta["faces"].get<uint32_t>(), 72u);
+  for (const char* key : {"simulator", "method", "fps", "bbox_diagonal", "max_displacement",
+                          "max_displacement_over_bbox_diagonal", "bbox_min_all_frames", "bbox_max_all_frames",
+                          "description", "parameters", "simulation_wall_time_s"})
+    EXPECT_TRUE(meta.contains(key)) << key;
+  EXPECT_GT(meta["max_displacement"].get<double>(), 0.0);
+  // Two runs give the same bytes.
+  ASSERT_EQ(run("simulate --scene cloth --resolution 6 --frames 8 -o " + out + "2").code, 0);
+  EXPECT_EQ(slurp(out + "/anim.pc2"), slurp(out + "2/anim.pc2"));
+  EXPECT_EQ(slurp(out + "/mesh.obj"), slurp(out + "2/mesh.obj"));
+  // The soft bodies too (smallest lattices).
+  for (const char* scene : {"twist-bar", "drop"}) {
+    r = run(std::string("simulate --scene ") + scene + " --resolution 2 --frames 4 -o " + dir_ + "/" + scene);
+    EXPECT_EQ(r.code, 0) << scene << ": " << r.err;
+    EXPECT_TRUE(exists(dir_ + "/" + scene + "/meta.json")) << scene;
+  }
+  EXPECT_NE(std::system(("ls -a " + out + " | grep -q tmp").c_str()), 0);
+}
+
+TEST_F(Cli, SimulateRejectsBadOptions) {
+  const std::string o = " -o " + dir_ + "/bad";
+  for (const std::string& args : {"simulate --scene nope" + o, "simulate --scene cloth --motion twist" + o,
+                                 "simulate --scene cloth --resolution 0" + o, "simulate --scene cloth --frames 0" + o,
+                                 "simulate --scene cloth --rings 5" + o, std::string("simulate --scene cloth"),
+                                 "simulate --scene drop --resolution 5000" + o, "simulate --motion nope" + o,
+                                 "demo --replace-frames 1" + o, "demo --motion twist --replace-frames 2" + o}) {
+    const CmdResult r = run(args);
+    EXPECT_EQ(r.code, 2) << args << ": " << r.err;
+  }
+  EXPECT_FALSE(exists(dir_ + "/bad/anim.pc2"));
+  // An output directory that cannot be made: runtime failure, one line.
+  const CmdResult r = run("simulate --scene cloth --resolution 4 --frames 3 -o " + dir_ + "/mesh.obj/sub");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+TEST_F(Cli, DemoWritesFileTablePlotAndReplaceFrames) {
+  const std::string out = dir_ + "/demo";
+  const CmdResult r = run("demo --scene cloth --resolution 6 --frames 17 --replace-frames 2,4 -o " + out + " --json " +
+                          dir_ + "/demo.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"mesh.obj", "anim.pc2", "meta.json", "demo.pdeanim", "decoded.pc2", "error.svg"})
+    EXPECT_TRUE(exists(out + "/" + f)) << f;
+  EXPECT_NE(r.out.find("Draco per frame"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("glTF float32 morph targets"), std::string::npos) << r.out;
+  EXPECT_EQ(slurp(out + "/error.svg").rfind("<svg", 0), 0u);
+  const nlohmann::json rep = nlohmann::json::parse(slurp(dir_ + "/demo.json"));
+  ASSERT_EQ(rep["table"].size(), 3u);
+  EXPECT_EQ(rep["table"][0]["codec"], "pdeanim");
+  EXPECT_LE(rep["table"][0]["max_error_rel"].get<double>(), 1e-3);
+  EXPECT_EQ(rep["table"][0]["bytes"].get<size_t>(), slurp(out + "/demo.pdeanim").size());
+  ASSERT_EQ(rep["replace_frames"].size(), 2u);
+  EXPECT_EQ(rep["replace_frames"][1]["k"].get<uint32_t>(), 4u);
+  EXPECT_EQ(rep["replace_frames"][1]["keyframes"].get<uint32_t>(), 5u);
+  EXPECT_EQ(rep["replace_frames"][1]["inbetween_frames"].get<uint32_t>(), 12u);
+  EXPECT_GT(rep["replace_frames"][1]["lerp_max_rel"].get<double>(), 0.0);
+  // The file decodes with the CLI too.
+  EXPECT_EQ(run("info " + out + "/demo.pdeanim").code, 0);
 }
 
 }  // namespace

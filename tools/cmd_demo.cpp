@@ -314,14 +314,6 @@ std::string errorPlotSvg(const std::string& title, double fps, double bound, con
 // ---------------------------------------------------------------------------------
 // The replace-frames study
 
-struct ReplaceRow {
-  uint32_t k = 0, keyframes = 0, compared_frames = 0;
-  double sim_s = 0, encode_s = 0, eval_s = 0, bytes = 0;
-  double key_max = 0;                  // coarse simulation vs full-rate at the keyframes
-  double cf_max = 0, cf_mean = 0;      // closed form at the in-between frames vs full-rate
-  double lerp_max = 0, lerp_mean = 0;  // linear interpolation of the keyframes, same frames
-};
-
 // Euclidean vertex errors of pose a vs b: max and sum (for the mean).
 void poseError(const float* a, const float* b, uint32_t n, double* max, double* sum) {
   for (uint32_t v = 0; v < n; ++v) {
@@ -330,6 +322,69 @@ void poseError(const float* a, const float* b, uint32_t n, double* max, double* 
     *max = std::max(*max, d);
     *sum += d;
   }
+}
+
+struct ReplaceRow {
+  uint32_t k = 0, keyframes = 0, compared_frames = 0;
+  double sim_s = 0, encode_s = 0, eval_s = 0, bytes = 0;
+  double key_max = 0;                  // coarse simulation vs full-rate at the keyframes
+  double cf_max = 0, cf_mean = 0;      // closed form at the in-between frames vs full-rate
+  double lerp_max = 0, lerp_mean = 0;  // linear interpolation of the keyframes, same frames
+  // The same with every K-th frame of the full-rate run as keyframes (no simulation
+  // drift: the in-betweening alone).
+  double sub_cf_max = 0, sub_cf_mean = 0, sub_lerp_max = 0, sub_lerp_mean = 0;
+};
+
+// Encodes `key` (keyframes at fps/k), evaluates the closed form at every full-rate frame
+// up to the last keyframe into *poses. Returns the encode result through *r.
+Status closedFormInbetween(const Animation& key, uint32_t k, double fps, double max_error, EncodeResult* r,
+                           std::vector<float>* poses, double* eval_seconds) {
+  EncodeOptions o;
+  o.max_error = max_error;
+  o.threads = 1;
+  PDEANIM_RETURN_IF_ERROR(encodeVerified(key, o, "{}", r));
+  const uint32_t last = (key.frame_count - 1) * k;
+  poses->assign(static_cast<size_t>(last + 1) * key.vertex_count * 3, 0.0f);
+  // Timed: parsing the file and evaluating the frames is the work that replaces the
+  // in-between simulation.
+  const auto t0 = Clock::now();
+  Encoded enc;
+  Evaluator ev;
+  PDEANIM_RETURN_IF_ERROR(readEncoded(r->bytes.data(), r->bytes.size(), &enc));
+  PDEANIM_RETURN_IF_ERROR(ev.init(enc));
+  for (uint32_t f = 0; f <= last; ++f)
+    PDEANIM_RETURN_IF_ERROR(ev.evaluate(f / fps, poses->data() + static_cast<size_t>(f) * key.vertex_count * 3));
+  *eval_seconds = secondsSince(t0);
+  return Status();
+}
+
+// Errors at the in-between frames (f % k != 0) of the closed form and of linear
+// interpolation of `key` against the full-rate `ref`; the keyframes' own error vs ref.
+void inbetweenErrors(const Animation& ref, const Animation& key, uint32_t k, const std::vector<float>& poses,
+                     double* key_max, double* cf_max, double* cf_mean, double* lerp_max, double* lerp_mean,
+                     uint32_t* compared) {
+  const uint32_t last = (key.frame_count - 1) * k;
+  double cf_sum = 0, lerp_sum = 0, key_sum = 0;
+  uint32_t n = 0;
+  std::vector<float> lerp(static_cast<size_t>(ref.vertex_count) * 3);
+  for (uint32_t f = 0; f <= last; ++f) {
+    const uint32_t i = f / k, j = f % k;
+    if (j == 0) {
+      poseError(key.frame(i), ref.frame(f), ref.vertex_count, key_max, &key_sum);
+      continue;
+    }
+    const float s = static_cast<float>(j) / k;
+    const float *p0 = key.frame(i), *p1 = key.frame(i + 1);
+    for (size_t c = 0; c < lerp.size(); ++c) lerp[c] = p0[c] + s * (p1[c] - p0[c]);
+    poseError(poses.data() + static_cast<size_t>(f) * ref.vertex_count * 3, ref.frame(f), ref.vertex_count, cf_max,
+              &cf_sum);
+    poseError(lerp.data(), ref.frame(f), ref.vertex_count, lerp_max, &lerp_sum);
+    ++n;
+  }
+  const double count = std::max(1.0, static_cast<double>(n) * ref.vertex_count);
+  *cf_mean = cf_sum / count;
+  *lerp_mean = lerp_sum / count;
+  *compared = n;
 }
 
 int runReplaceFrames(const SimArgs& a, const Input& full, nlohmann::json* report) {
@@ -344,47 +399,29 @@ int runReplaceFrames(const SimArgs& a, const Input& full, nlohmann::json* report
     const Animation& key = coarse.anim;
     row.keyframes = key.frame_count;
     row.sim_s = coarse.sim_seconds;
-    EncodeOptions o;
-    o.max_error = a.max_error;
-    o.threads = 1;
     EncodeResult r;
-    Status st = encodeVerified(key, o, "{}", &r);
+    std::vector<float> poses;
+    Status st = closedFormInbetween(key, k, a.fps, a.max_error, &r, &poses, &row.eval_s);
     if (!st.ok()) return fail("demo", st);
     row.encode_s = r.encode_seconds;
     row.bytes = static_cast<double>(r.bytes.size());
-    // Evaluate the closed form at every full-rate frame time up to the last keyframe
-    // (timed: this is the work that replaces the in-between simulation).
-    const uint32_t last = (key.frame_count - 1) * k;
-    std::vector<float> poses(static_cast<size_t>(last + 1) * ref.vertex_count * 3);
-    const auto t0 = Clock::now();
-    Encoded enc;
-    Evaluator ev;
-    st = readEncoded(r.bytes.data(), r.bytes.size(), &enc);
-    if (st.ok()) st = ev.init(enc);
-    for (uint32_t f = 0; st.ok() && f <= last; ++f)
-      st = ev.evaluate(f / a.fps, poses.data() + static_cast<size_t>(f) * ref.vertex_count * 3);
-    row.eval_s = secondsSince(t0);
+    inbetweenErrors(ref, key, k, poses, &row.key_max, &row.cf_max, &row.cf_mean, &row.lerp_max, &row.lerp_mean,
+                    &row.compared_frames);
+    // The same keyframe count taken from the full-rate run.
+    Animation sub;
+    sub.vertex_count = ref.vertex_count;
+    sub.fps = ref.fps / k;
+    sub.triangles = ref.triangles;
+    sub.frame_count = key.frame_count;
+    for (uint32_t i = 0; i < sub.frame_count; ++i)
+      sub.positions.insert(sub.positions.end(), ref.frame(i * k), ref.frame(i * k) + 3 * size_t{ref.vertex_count});
+    EncodeResult rs;
+    double sub_eval = 0, sub_key = 0;
+    uint32_t sub_n = 0;
+    st = closedFormInbetween(sub, k, a.fps, a.max_error, &rs, &poses, &sub_eval);
     if (!st.ok()) return fail("demo", st);
-    double cf_sum = 0, lerp_sum = 0;
-    std::vector<float> lerp(static_cast<size_t>(ref.vertex_count) * 3);
-    for (uint32_t f = 0; f <= last; ++f) {
-      const uint32_t i = f / k, j = f % k;
-      if (j == 0) {
-        double sum = 0;
-        poseError(key.frame(i), ref.frame(f), ref.vertex_count, &row.key_max, &sum);
-        continue;
-      }
-      const float s = static_cast<float>(j) / k;
-      const float *p0 = key.frame(i), *p1 = key.frame(i + 1);
-      for (size_t c = 0; c < lerp.size(); ++c) lerp[c] = p0[c] + s * (p1[c] - p0[c]);
-      poseError(poses.data() + static_cast<size_t>(f) * ref.vertex_count * 3, ref.frame(f), ref.vertex_count,
-                &row.cf_max, &cf_sum);
-      poseError(lerp.data(), ref.frame(f), ref.vertex_count, &row.lerp_max, &lerp_sum);
-      ++row.compared_frames;
-    }
-    const double count = std::max(1.0, static_cast<double>(row.compared_frames) * ref.vertex_count);
-    row.cf_mean = cf_sum / count;
-    row.lerp_mean = lerp_sum / count;
+    inbetweenErrors(ref, sub, k, poses, &sub_key, &row.sub_cf_max, &row.sub_cf_mean, &row.sub_lerp_max,
+                    &row.sub_lerp_mean, &sub_n);
     rows.push_back(row);
   }
   std::printf("replace-frames: full-rate simulation %u frames, %.1f ms; errors relative to the bbox diagonal %.4g,\n"
@@ -411,8 +448,17 @@ int runReplaceFrames(const SimArgs& a, const Input& full, nlohmann::json* report
                      {"closed_form_mean_rel", r.cf_mean / diag},
                      {"lerp_max_rel", r.lerp_max / diag},
                      {"lerp_mean_rel", r.lerp_mean / diag},
-                     {"bytes", r.bytes}});
+                     {"bytes", r.bytes},
+                     {"subsampled_closed_form_max_rel", r.sub_cf_max / diag},
+                     {"subsampled_closed_form_mean_rel", r.sub_cf_mean / diag},
+                     {"subsampled_lerp_max_rel", r.sub_lerp_max / diag},
+                     {"subsampled_lerp_mean_rel", r.sub_lerp_mean / diag}});
   }
+  std::printf("\nkeyframes = every K-th frame of the full-rate run (no simulation drift; in-betweening only):\n\n");
+  std::printf("| K | closed form max | closed form mean | lerp max | lerp mean |\n|---|---|---|---|---|\n");
+  for (const ReplaceRow& r : rows)
+    std::printf("| %u | %.3e | %.3e | %.3e | %.3e |\n", r.k, r.sub_cf_max / diag, r.sub_cf_mean / diag,
+                r.sub_lerp_max / diag, r.sub_lerp_mean / diag);
   (*report)["replace_frames"] = jrows;
   return 0;
 }
@@ -421,6 +467,10 @@ int runReplaceFrames(const SimArgs& a, const Input& full, nlohmann::json* report
 // demo
 
 int runDemo(const SimArgs& a) {
+  if (!a.replace_frames.empty() && !a.motion.empty()) {
+    std::fprintf(stderr, "pdeanim demo: --replace-frames needs a simulated --scene, not --motion\n");
+    return 2;
+  }
   Input in;
   if (const int rc = makeInput("demo", a, 1, &in)) return rc;
   Status st = writeSource(in, a.out_dir);

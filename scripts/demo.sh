@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs the main job on the built-in default input:
-# a procedural animation is generated, encoded to a bounded error, decoded and verified.
+# the XPBD twist-bar scene is simulated, encoded to a bounded error, verified, decoded,
+# compared with Draco per frame and glTF morph targets, and plotted (build/demo/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh

@@ -1,4 +1,5 @@
-// pdeanim tools — procedural animations: the built-in default input of `pdeanim demo`
+// pdeanim tools — procedural animations: `pdeanim simulate --motion` (the XPBD scenes of
+// tools/sim/scenes.h are the default input of `pdeanim demo`)
 // and the synthetic inputs of the tests (the project stands alone without shared data).
 #pragma once
 

@@ -180,9 +180,13 @@ int makeInput(const char* cmd, const SimArgs& a, uint32_t stride, Input* in) {
     std::fprintf(stderr, "pdeanim %s: unknown scene '%s' (twist-bar, drop, cloth)\n", cmd, a.scene.c_str());
     return 2;
   }
-  if (a.resolution > (kind == sim::SceneKind::Cloth ? 1000u : 64u)) {
+  // Soft bodies: memory (the bar at 64 has 1.8 M particles). Cloth: with 20 substeps of
+  // one iteration the 10 x 10 cloth was seen to blow up at 100 cells across (edges
+  // stretched > 50% where it hits the sphere); 64 was stable.
+  constexpr uint32_t kMaxResolution = 64;
+  if (a.resolution > kMaxResolution) {
     std::fprintf(stderr, "pdeanim %s: --resolution %u is too large for scene '%s' (max %u)\n", cmd, a.resolution,
-                 sim::sceneName(kind), kind == sim::SceneKind::Cloth ? 1000u : 64u);
+                 sim::sceneName(kind), kMaxResolution);
     return 2;
   }
   *in = simulateInput(kind, a, stride);

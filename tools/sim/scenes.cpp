@@ -321,8 +321,13 @@ Scene makeCloth(uint32_t r) {
       const uint32_t a = s.triangles[t + e], b = s.triangles[t + (e + 1) % 3], o = s.triangles[t + (e + 2) % 3];
       opposite[{std::min(a, b), std::max(a, b)}].push_back(o);
     }
-  const double stretch_compliance = 0.0, bending_compliance = 1e-3;
-  for (const auto& kv : opposite) addDistance(&s.model, kv.first.first, kv.first.second, stretch_compliance);
+  const double stretch_compliance = 0.0, shear_compliance = 1e-3, bending_compliance = 3.0;
+  for (const auto& kv : opposite) {
+    // The quad diagonals resist shear only: softer, so that the sheet can take the
+    // Gaussian curvature of the sphere without every triangle being rigid (locking).
+    const bool diagonal = kv.first.first % n != kv.first.second % n && kv.first.first / n != kv.first.second / n;
+    addDistance(&s.model, kv.first.first, kv.first.second, diagonal ? shear_compliance : stretch_compliance);
+  }
   for (const auto& kv : opposite)
     if (kv.second.size() == 2)
       addIsometricBending(&s.model, kv.first.first, kv.first.second, kv.second[0], kv.second[1], bending_compliance);
@@ -332,16 +337,16 @@ Scene makeCloth(uint32_t r) {
   s.options.ground_y = 0.0;
   s.options.friction = 0.2;
   s.options.contact_margin = 0.02;
-  // Damping 1/s: without it the free corners of the inextensible cloth whip (an
-  // undamped, non-converged single Gauss-Seidel sweep lets them reach > 100 m/s).
+  // Damping 1/s: with less, the free corners of the inextensible cloth whip (seen at
+  // > 100 m/s with 0.2/s and the cloth hanging from two corners).
   s.options.damping = 1.0;
   for (uint32_t p = 0; p < s.model.particleCount(); ++p) {
     s.surface.node.insert(s.surface.node.end(), {p, p, p, p});
     s.surface.weight.insert(s.surface.weight.end(), {1.0, 0.0, 0.0, 0.0});
   }
   s.default_frames = 151;  // t = 0 .. 2.5 s
-  s.method = "XPBD cloth: distance constraints on every triangle edge (compliance 0) + isometric bending "
-             "(compliance 1e-3), small steps; particle-vs-sphere and -ground contacts, friction 0.2";
+  s.method = "XPBD cloth: distance constraints on every triangle edge (compliance 0, the quad diagonals 1e-3) + "
+             "isometric bending (compliance 3), small steps; particle-vs-sphere and -ground contacts, friction 0.2";
   s.description =
       "Square cloth 10 x 10 released flat at height 7, slightly tilted, falling onto a static sphere of radius "
       "2.5 (centre (0,3,0), top at 5.5) above the ground plane y=0; it wraps the sphere and its rim folds onto "

@@ -55,10 +55,9 @@ void addIsometricBending(XpbdModel* m, uint32_t p0, uint32_t p1, uint32_t p2, ui
   const double c01 = cotAngle(e0, e1), c02 = cotAngle(e0, e2);
   const double c03 = cotAngle(-1.0 * e0, e3), c04 = cotAngle(-1.0 * e0, e4);
   const double a0 = 0.5 * norm(cross(e0, e1)), a1 = 0.5 * norm(cross(e0, e2));
-  const double coef = a0 + a1 > 0.0 ? 3.0 / (2.0 * (a0 + a1)) : 0.0;
+  const double scale = a0 + a1 > 0.0 ? std::sqrt(3.0 / (2.0 * (a0 + a1))) : 0.0;
   const double k[4] = {c03 + c04, c01 + c02, -c01 - c03, -c02 - c04};
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) b.q[r][c] = coef * k[r] * k[c];
+  for (int r = 0; r < 4; ++r) b.k[r] = scale * k[r];
   m->bendings.push_back(b);
 }
 
@@ -108,20 +107,18 @@ void XpbdSolver::solveConstraints(double h) {
   }
   for (size_t c = 0; c < model_.bendings.size(); ++c) {
     const BendingConstraint& b = model_.bendings[c];
-    Vec3 grad[4];
-    double energy = 0.0;
-    for (int r = 0; r < 4; ++r) {
-      for (int k = 0; k < 4; ++k) grad[r] += b.q[r][k] * x[b.p[k]];
-      energy += dot(x[b.p[r]], grad[r]);
-    }
-    energy *= 0.5;
+    Vec3 sum;  // sum_i k_i x_i: zero when the stencil is flat
+    for (int r = 0; r < 4; ++r) sum += b.k[r] * x[b.p[r]];
+    const double len = norm(sum);
+    if (len < 1e-12) continue;
+    const Vec3 n = (1.0 / len) * sum;  // grad_i C = k_i n
     double denom = 0.0;
-    for (int r = 0; r < 4; ++r) denom += w[b.p[r]] * dot(grad[r], grad[r]);
+    for (int r = 0; r < 4; ++r) denom += w[b.p[r]] * b.k[r] * b.k[r];
     const double alpha = b.compliance * inv_h2;
     if (denom + alpha < 1e-18) continue;
-    const double dl = (-energy - alpha * lambda_bending_[c]) / (denom + alpha);
+    const double dl = (-len - alpha * lambda_bending_[c]) / (denom + alpha);
     lambda_bending_[c] += dl;
-    for (int r = 0; r < 4; ++r) x[b.p[r]] += (w[b.p[r]] * dl) * grad[r];
+    for (int r = 0; r < 4; ++r) x[b.p[r]] += (w[b.p[r]] * b.k[r] * dl) * n;
   }
   for (size_t c = 0; c < model_.volumes.size(); ++c) {
     const VolumeConstraint& t = model_.volumes[c];

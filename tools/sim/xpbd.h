@@ -10,10 +10,15 @@
 // substeps of one iteration each (options.iterations > 1 is allowed and accumulates
 // lambda over the iterations).
 //
-// Constraints: distance (cloth edges, tet edges), isometric bending (Bergou et al. 2006,
-// as in Bender et al. 2014's PBD survey: C = 1/2 sum_ij Q_ij x_i.x_j on the four
-// vertices of two triangles sharing an edge, zero for a flat rest state), tetrahedral
-// volume (C = V - V_rest). Contacts: a ground plane y >= ground_y and static spheres,
+// Constraints: distance (cloth edges, tet edges), isometric bending (Bergou et al. 2006;
+// Bender et al. 2014's PBD survey), tetrahedral volume (C = V - V_rest). The bending
+// energy of two triangles sharing an edge is 1/2 x^T Q x with Q = k k^T (k: the
+// stencil's cotangent weights, scaled by sqrt(3 / (2 (A0 + A1)))); here it is the
+// constraint C = |sum_i k_i x_i| (C^2 / 2 = that energy), so that with compliance alpha
+// the potential C^2 / (2 alpha) is the quadratic isometric bending energy with stiffness
+// 1/alpha. (Using the energy itself as C, as the PBD library's non-compliant version
+// does, makes the XPBD potential quartic: no resistance to small bends.) Zero for a
+// flat rest state: bending constraints assume the stencil is flat at rest. Contacts: a ground plane y >= ground_y and static spheres,
 // resolved as zero-compliance inequality constraints after the other constraints, with
 // Coulomb-like position friction and a velocity-level restitution (as in Müller et al.
 // 2020). Particles with inverse mass 0 are pinned; kinematic groups are moved to a
@@ -41,8 +46,8 @@ struct DistanceConstraint {
 
 struct BendingConstraint {  // isometric bending on the stencil (edge p0 p1, opposite p2 p3)
   uint32_t p[4];
-  double q[4][4];           // the stencil's Q matrix (Bergou et al. 2006)
-  double compliance;
+  double k[4];              // scaled cotangent weights: Q = k k^T (Bergou et al. 2006); sum k = 0
+  double compliance;        // 1 / bending stiffness
 };
 
 struct VolumeConstraint {

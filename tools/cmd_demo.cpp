@@ -523,8 +523,9 @@ int runDemo(const SimArgs& a) {
   const std::vector<TableRow> rows = printComparisonTable(anim, r, &draco_err);
   std::vector<double> ours(r.errors.frame_max.size());
   for (size_t f = 0; f < ours.size(); ++f) ours[f] = r.errors.frame_max[f] / diag;
-  const std::string svg = errorPlotSvg("pdeanim demo: " + in.name + " at " + std::to_string(a.max_error).substr(0, 6),
-                                       anim.fps, a.max_error, ours, draco_err);
+  char title[160];
+  std::snprintf(title, sizeof title, "pdeanim demo: %s, bound %.0e of the bbox diagonal", in.name.c_str(), a.max_error);
+  const std::string svg = errorPlotSvg(title, anim.fps, a.max_error, ours, draco_err);
   st = writeFileAtomic(a.out_dir + "/error.svg", reinterpret_cast<const uint8_t*>(svg.data()), svg.size());
   if (!st.ok()) return fail("demo", st);
   std::printf("plot: %s/error.svg\n", a.out_dir.c_str());

@@ -139,8 +139,7 @@ void XpbdSolver::solveConstraints(double h) {
   }
 }
 
-void XpbdSolver::solveContacts(double h) {
-  (void)h;
+void XpbdSolver::solveContacts() {
   std::vector<Vec3>& x = model_.x;
   const double margin = options_.contact_margin;
   // One contact per particle: the deepest of the ground and the spheres.
@@ -199,7 +198,7 @@ void XpbdSolver::step(double dt) {
     std::fill(in_contact_.begin(), in_contact_.end(), 0);
     for (uint32_t it = 0; it < std::max<uint32_t>(options_.iterations, 1); ++it) {
       solveConstraints(h);
-      solveContacts(h);
+      solveContacts();
     }
     for (size_t p = 0; p < x.size(); ++p) {
       v[p] = (1.0 / h) * (x[p] - prev_[p]);

@@ -121,7 +121,7 @@ class XpbdSolver {
  private:
   void applyKinematic(double t);
   void solveConstraints(double h);
-  void solveContacts(double h);
+  void solveContacts();
 
   XpbdModel model_;
   XpbdOptions options_;

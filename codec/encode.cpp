@@ -665,6 +665,8 @@ Status encodeVerifiedAuto(const Animation& anim, const EncodeOptions& options, d
     mo.parts = options.parts < 0 ? autoPartCount(anim) : static_cast<uint32_t>(options.parts);
     mo.bound = bound;
     mo.step_fraction = options.motion_step;
+    mo.knot_step = options.motion_knot_step;
+    mo.knot_tolerance = options.motion_knot_tolerance;
     const std::vector<uint32_t> part = partitionVertices(anim, mo);
     PDEANIM_RETURN_IF_ERROR(fitMotion(anim, part, mo, &motion, &local_storage));
     curves_input = &local_storage;

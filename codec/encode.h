@@ -34,6 +34,8 @@ struct EncodeOptions {
   // model), N = at most N parts moving rigidly, the curves carrying the residual.
   int parts = -1;
   double motion_step = 0.5;     // knot quantization step, as a fraction of the bound (MotionFitOptions)
+  uint32_t motion_knot_step = 0;   // source frames per motion knot; 0 = automatic (MotionFitOptions)
+  double motion_knot_tolerance = 1.0;  // automatic knot step: allowed deviation, fraction of the bound
   uint32_t max_segment_frames = 120;  // auto mode: time segment length in source frames (streaming/seek unit)
   // Called with the fraction done (0..1), from the calling thread. May be empty.
   std::function<void(double)> progress;

@@ -108,7 +108,7 @@ Status Evaluator::setMotion(const Motion& motion) {
     if (motion.vertex_part.size() != vertex_count_ || motion.pivot.size() != motion.part_count ||
         motion.rot_exp.size() != motion.part_count ||
         motion.rot.size() != 3ull * motion.part_count * motion.knot_count ||
-        motion.trans.size() != motion.rot.size() || motion.knot_count == 0)
+        motion.trans.size() != motion.rot.size() || motion.knot_count == 0 || motion.knot_step == 0)
       return corrupt("motion frames do not match the vertices");
     for (uint32_t p : motion.vertex_part)
       if (p >= motion.part_count) return corrupt("a vertex's part is out of range");

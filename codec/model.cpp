@@ -31,7 +31,7 @@ void rotationFromVector(const double v[3], double r[9]) {
 
 double motionKnotCoordinate(const Motion& m, double t_start, double fps, double t) {
   if (m.knot_count <= 1 || !std::isfinite(t)) return 0.0;
-  double s = (t - t_start) * fps;
+  double s = (t - t_start) * fps / m.knot_step;
   const double last = static_cast<double>(m.knot_count - 1);
   if (!(s > 0.0)) return 0.0;
   if (s > last) return last;

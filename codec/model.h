@@ -20,7 +20,7 @@ struct PartTransform {
 // R = exp([v]x) (Rodrigues), row-major, in double.
 void rotationFromVector(const double v[3], double r[9]);
 
-// The knot coordinate s = (t - t_start) * fps of time t, clamped to [0, knot_count - 1]
+// The knot coordinate s = (t - t_start) * fps / knot_step of time t, clamped to [0, knot_count - 1]
 // and snapped to the nearest integer when within 1e-9 of it (so a source frame time
 // always lands exactly on its knot).
 double motionKnotCoordinate(const Motion& motion, double t_start, double fps, double t);

@@ -79,6 +79,46 @@ uint32_t compact(std::vector<uint32_t>* part) {
   return n;
 }
 
+// Quantized knots every `step` frames from per-frame rigid fits (rig[p * frames + f]):
+// rotation vectors kept continuous in time (the equivalent vector nearest the previous
+// knot's), translations of the centroid.
+void buildKnots(const std::vector<Rigid>& rig, uint32_t frames, uint32_t step, Motion* m) {
+  const uint32_t parts = m->part_count;
+  m->knot_step = step;
+  m->knot_count = motionKnotCount(frames, step);
+  const uint32_t nk = m->knot_count;
+  m->rot.assign(3ull * parts * nk, 0);
+  m->trans.assign(3ull * parts * nk, 0);
+  const double kPi = 3.14159265358979323846;
+  auto quant = [](double v, double s) {
+    const double q = std::nearbyint(v / s);
+    return static_cast<int32_t>(std::max<double>(-kMotionMaxQ, std::min<double>(kMotionMaxQ, q)));
+  };
+  for (uint32_t p = 0; p < parts; ++p) {
+    const double rstep = std::ldexp(1.0, m->rot_exp[p]), tstep = std::ldexp(1.0, m->trans_exp);
+    Vector3d prev = Vector3d::Zero();
+    for (uint32_t k = 0; k < nk; ++k) {
+      const uint32_t f = std::min(k * step, frames - 1);
+      const Rigid& r = rig[static_cast<size_t>(p) * frames + f];
+      const Eigen::AngleAxisd aa(r.r);
+      Vector3d best = aa.angle() * aa.axis();
+      if (aa.angle() > 1e-12) {
+        double best_d = (best - prev).norm();
+        for (int turn = -3; turn <= 3; ++turn) {
+          const Vector3d cand = (aa.angle() + 2 * kPi * turn) * aa.axis();
+          const double d = (cand - prev).norm();
+          if (d < best_d) best_d = d, best = cand;
+        }
+      }
+      prev = best;
+      for (int i = 0; i < 3; ++i) {
+        m->rot[m->at(p, k) + i] = quant(best[i], rstep);
+        m->trans[m->at(p, k) + i] = quant(r.t[i], tstep);
+      }
+    }
+  }
+}
+
 }  // namespace
 
 std::vector<uint32_t> partitionVertices(const Animation& a, const MotionFitOptions& o) {
@@ -173,7 +213,6 @@ Status fitMotion(const Animation& a, const std::vector<uint32_t>& vertex_part, c
   *m = Motion();
   m->vertex_part = vertex_part;
   m->part_count = compact(&m->vertex_part);
-  m->knot_count = a.frame_count;
   const uint32_t parts = m->part_count, nk = a.frame_count;
   std::vector<uint32_t> frames(nk);
   for (uint32_t f = 0; f < nk; ++f) frames[f] = f;
@@ -198,41 +237,39 @@ Status fitMotion(const Animation& a, const std::vector<uint32_t>& vertex_part, c
   m->rot_exp.resize(parts);
   for (uint32_t p = 0; p < parts; ++p) m->rot_exp[p] = floorExp(o.step_fraction * o.bound / std::max(radius[p], o.bound));
 
-  // Quantized knots: rotation vectors kept continuous in time (the equivalent vector
-  // nearest the previous knot's), translations of the centroid.
-  m->rot.assign(3ull * parts * nk, 0);
-  m->trans.assign(3ull * parts * nk, 0);
-  const double kPi = 3.14159265358979323846;
-  auto quant = [](double v, double step) {
-    const double q = std::nearbyint(v / step);
-    return static_cast<int32_t>(std::max<double>(-kMotionMaxQ, std::min<double>(kMotionMaxQ, q)));
-  };
-  for (uint32_t p = 0; p < parts; ++p) {
-    const double rstep = std::ldexp(1.0, m->rot_exp[p]), tstep = std::ldexp(1.0, m->trans_exp);
-    Vector3d prev = Vector3d::Zero();
-    for (uint32_t k = 0; k < nk; ++k) {
-      const Rigid& r = rig[static_cast<size_t>(p) * nk + k];
-      const Eigen::AngleAxisd aa(r.r);
-      Vector3d best = aa.angle() * aa.axis();
-      if (aa.angle() > 1e-12) {
-        double best_d = (best - prev).norm();
-        for (int turn = -3; turn <= 3; ++turn) {
-          const Vector3d cand = (aa.angle() + 2 * kPi * turn) * aa.axis();
-          const double d = (cand - prev).norm();
-          if (d < best_d) best_d = d, best = cand;
+  // Knot spacing: the longest whose interpolated motion stays within knot_tolerance *
+  // bound of the per-frame rigid fits (the curves carry whatever it leaves).
+  std::vector<uint32_t> steps;
+  if (o.knot_step > 0) {
+    steps = {std::min(o.knot_step, kMotionMaxKnotStep)};
+  } else {
+    for (uint32_t st : {8u, 4u, 2u, 1u})
+      if (st == 1 || st < nk) steps.push_back(st);
+  }
+  std::vector<PartTransform> tr;
+  for (uint32_t st : steps) {
+    buildKnots(rig, nk, st, m);
+    if (st == 1 || steps.size() == 1) break;
+    double dev = 0;
+    for (uint32_t f = 0; f < nk && dev <= o.knot_tolerance * o.bound; ++f) {
+      motionAt(*m, 0.0, a.fps, a.frameTime(f), &tr);
+      for (uint32_t v = 0; v < a.vertex_count; ++v) {
+        const uint32_t p = m->vertex_part[v];
+        const Rigid& r = rig[static_cast<size_t>(p) * nk + f];
+        const Vector3d x0 = pos(a, 0, v);
+        const Vector3d fit = r.r * (x0 - c[p]) + c[p] + r.t;
+        const PartTransform& x = tr[p];
+        for (int i = 0; i < 3; ++i) {
+          const double e = x.m[3 * i] * x0[0] + x.m[3 * i + 1] * x0[1] + x.m[3 * i + 2] * x0[2] + x.o[i] - fit[i];
+          dev = std::max(dev, std::fabs(e));
         }
       }
-      prev = best;
-      for (int i = 0; i < 3; ++i) {
-        m->rot[m->at(p, k) + i] = quant(best[i], rstep);
-        m->trans[m->at(p, k) + i] = quant(r.t[i], tstep);
-      }
     }
+    if (dev <= o.knot_tolerance * o.bound) break;
   }
 
   // The local animation, with the transforms exactly as the runtime evaluates them.
   *local = a;
-  std::vector<PartTransform> tr;
   for (uint32_t f = 0; f < nk; ++f) {
     motionAt(*m, 0.0, a.fps, a.frameTime(f), &tr);
     float* out = local->frame(f);

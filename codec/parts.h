@@ -17,6 +17,10 @@ struct MotionFitOptions {
   // bound / part radius. The residual absorbs the quantization, so this trades knot
   // bits against residual smoothness; it never costs the bound.
   double step_fraction = 0.5;
+  // Knots every knot_step source frames; 0 = the longest of 8, 4, 2, 1 whose
+  // interpolated motion stays within knot_tolerance * bound of the per-frame fits.
+  uint32_t knot_step = 0;
+  double knot_tolerance = 1.0;
   uint32_t sample_frames = 16;  // frames used to cluster
   uint32_t iterations = 4;      // rigid reassignment rounds after k-means
 };

@@ -152,11 +152,13 @@ struct Header {
 //   x(t) = R_p(t) (l(t) - c_p) + c_p + T_p(t),
 // l(t) the position the curves give (the vertex in its part's local frame). R_p(t) =
 // exp([r_p(t)]x) of a rotation vector r_p(t); r_p and T_p are cubic Hermite (Catmull-Rom)
-// interpolants of values stored at knots t_k = t_start + k / fps, k = 0..knot_count-1
-// (one per source frame). part_count == 0: no motion frames, x(t) = l(t).
+// interpolants of values stored at knots t_k = t_start + k * knot_step / fps,
+// k = 0..knot_count-1 (every knot_step-th source frame, the last knot at or after the
+// last frame). part_count == 0: no motion frames, x(t) = l(t).
 struct Motion {
   uint32_t part_count = 0;
-  uint32_t knot_count = 0;                   // == Header::frame_count when part_count > 0
+  uint32_t knot_step = 1;                    // source frames per knot, 1..kMotionMaxKnotStep
+  uint32_t knot_count = 0;                   // == motionKnotCount(frame_count, knot_step)
   std::vector<uint32_t> vertex_part;         // vertex_count entries, each < part_count
   std::vector<std::array<float, 3>> pivot;   // c_p, part_count entries
   std::vector<int8_t> rot_exp;               // per part: rotation step 2^rot_exp radians
@@ -171,6 +173,11 @@ struct Motion {
 // them every decoded rotation vector and translation is finite (spec "Motion frames").
 constexpr int32_t kMotionMaxQ = 1 << 24;
 constexpr int kMotionMinExp = -40, kMotionMaxExp = 16;
+constexpr uint32_t kMotionMaxKnotStep = 1u << 16;
+// Knots needed to cover frames 0..frame_count-1 every `step` frames.
+inline uint32_t motionKnotCount(uint32_t frame_count, uint32_t step) {
+  return frame_count <= 1 ? frame_count : (frame_count - 2) / step + 2;
+}
 
 struct Encoded {
   Header header;

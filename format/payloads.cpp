@@ -502,6 +502,7 @@ inline const int32_t* channel(const Motion& m, uint32_t p, int c) {
 
 void encodeMotion(const Motion& m, std::vector<uint8_t>* out) {
   putLE32(out, m.knot_count);                          // "Knot_Count"
+  putLE32(out, m.knot_step);                           // "Knot_Step"
   putU8(out, static_cast<uint8_t>(m.trans_exp));       // "Trans_Exp"
   for (int8_t e : m.rot_exp) putU8(out, static_cast<uint8_t>(e));  // "Rot_Exps"
   for (uint32_t p = 0; p < m.part_count; ++p) {
@@ -526,10 +527,14 @@ void encodeMotion(const Motion& m, std::vector<uint8_t>* out) {
 Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m) {
   ByteReader r(p, size);
   r.le32(&m->knot_count);
+  r.le32(&m->knot_step);
   if (!r.ok()) return r.status();
-  if (m->knot_count != h.frame_count)
-    return Status(ErrorCode::Corrupt, "knot count " + std::to_string(m->knot_count) + " differs from frame_count " +
-                                          std::to_string(h.frame_count));
+  if (m->knot_step == 0 || m->knot_step > kMotionMaxKnotStep)
+    return Status(ErrorCode::Corrupt, "knot step " + std::to_string(m->knot_step) + " is not in 1..2^16");
+  if (m->knot_count != motionKnotCount(h.frame_count, m->knot_step))
+    return Status(ErrorCode::Corrupt, "knot count " + std::to_string(m->knot_count) + " does not cover " +
+                                          std::to_string(h.frame_count) + " frames at a knot every " +
+                                          std::to_string(m->knot_step) + " frames");
   const uint64_t values = 3ull * m->part_count * m->knot_count;
   if (!r.need(1 + m->part_count + 6ull * m->part_count + 2 * values, "motion knots")) return r.status();
   uint8_t e = 0;

@@ -100,7 +100,7 @@ bool sameCurve(const Curve& a, const Curve& b) {
 }
 
 bool sameMotion(const Motion& a, const Motion& b) {
-  return a.part_count == b.part_count && a.knot_count == b.knot_count && a.vertex_part == b.vertex_part &&
+  return a.part_count == b.part_count && a.knot_count == b.knot_count && a.knot_step == b.knot_step && a.vertex_part == b.vertex_part &&
          sameBits(a.pivot.size(), b.pivot.size()) &&
          (a.pivot.empty() || std::memcmp(a.pivot.data(), b.pivot.data(), a.pivot.size() * sizeof(a.pivot[0])) == 0) &&
          a.rot_exp == b.rot_exp && a.trans_exp == b.trans_exp && a.rot == b.rot && a.trans == b.trans;

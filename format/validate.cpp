@@ -290,9 +290,11 @@ Status validateMotion(const Header& h, const Motion& m) {
     for (float c : m.pivot[p])
       if (!std::isfinite(c) || std::fabs(c) > 0x1p64f)
         return corrupt("part " + std::to_string(p) + ": pivot coordinate is not finite or exceeds 2^64");
-  if (m.knot_count != h.frame_count)
-    return corrupt("knot_count " + std::to_string(m.knot_count) + " differs from frame_count " +
-                   std::to_string(h.frame_count));
+  if (m.knot_step == 0 || m.knot_step > kMotionMaxKnotStep)
+    return corrupt("knot_step " + std::to_string(m.knot_step) + " is not in 1..2^16");
+  if (m.knot_count != motionKnotCount(h.frame_count, m.knot_step))
+    return corrupt("knot_count " + std::to_string(m.knot_count) + " does not cover frame_count " +
+                   std::to_string(h.frame_count) + " at knot_step " + std::to_string(m.knot_step));
   auto expOk = [](int e) { return e >= kMotionMinExp && e <= kMotionMaxExp; };
   if (!expOk(m.trans_exp)) return corrupt("translation step exponent " + std::to_string(m.trans_exp) + " out of range");
   for (size_t p = 0; p < m.rot_exp.size(); ++p)

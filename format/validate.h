@@ -29,7 +29,7 @@ Status validateParams(const Header& header, const std::vector<Curve>& curves);
 // Detail layer: offsets empty or 3N per curve.
 Status validateDetail(const std::vector<Curve>& curves);
 // Motion frames (2.0): empty, or vertex_part has vertex_count entries < part_count,
-// part_count finite pivots with |c| <= 2^64, knot_count == frame_count, exponents in
+// part_count finite pivots with |c| <= 2^64, knot_step 1..2^16, knot_count == motionKnotCount(frame_count, knot_step), exponents in
 // [kMotionMinExp, kMotionMaxExp], |q| <= kMotionMaxQ, array sizes 3 * parts * knots.
 // With these bounds every decoded position is finite (spec "Motion frames").
 Status validateMotion(const Header& header, const Motion& motion);

@@ -20,7 +20,8 @@ struct EncodeArgs {
   double max_error = 1e-3, max_error_abs = 0.0, fps = 60.0;
   uint32_t threads = 1, curve_length = 0, max_segment = 120;
   int parts = -1;
-  double motion_step = 0.5;
+  double motion_step = 0.5, knot_tolerance = 1.0;
+  uint32_t knot_step = 0;
   bool quiet = false, pde_basis = false;
 };
 
@@ -78,6 +79,8 @@ int runEncode(const EncodeArgs& args) {
   o.pde_space_basis = args.pde_basis;
   o.parts = args.parts;
   o.motion_step = args.motion_step;
+  o.motion_knot_step = args.knot_step;
+  o.motion_knot_tolerance = args.knot_tolerance;
   o.paper_param = args.param == "chord" ? ParamKind::Chord : ParamKind::PerAxis;
   if (!args.keyframes.empty()) {
     if (std::sscanf(args.keyframes.c_str(), "%d,%d", &o.keyframe_a, &o.keyframe_b) != 2) {
@@ -206,6 +209,14 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--motion-step", args->motion_step,
                   "Auto mode: motion knot quantization step as a fraction of the bound (0.01 to 4)")
       ->capture_default_str()->check(CLI::Range(0.01, 4.0));
+  sub->add_option("--knot-step", args->knot_step,
+                  "Auto mode: source frames per motion knot, 0 = automatic (the longest of 8, 4, 2, 1 that follows "
+                  "the parts' motion within --knot-tolerance of the bound)")
+      ->capture_default_str()->check(CLI::Range(0u, 65536u));
+  sub->add_option("--knot-tolerance", args->knot_tolerance,
+                  "Auto mode: how far the interpolated motion may leave the per-frame fit, as a fraction of the bound "
+                  "(0.01 to 100)")
+      ->capture_default_str()->check(CLI::Range(0.01, 100.0));
   sub->add_flag("--pde-basis", args->pde_basis,
                 "Auto mode: before splitting a curve, try the PDE space basis ExpTrig(K) as a second basis");
   sub->callback([args, exit_code] { *exit_code = runEncode(*args); });

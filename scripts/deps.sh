@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages pdeanim needs, only if some are missing.
 set -euo pipefail
-PKGS="cmake g++ make pkg-config libeigen3-dev libzstd-dev libxxhash-dev libdraco-dev libtinygltf-dev
+PKGS="cmake g++ make pkg-config libeigen3-dev libzstd-dev libxxhash-dev libdraco-dev libtinygltf-dev libmeshoptimizer-dev
       libgtest-dev libcli11-dev nlohmann-json3-dev clang libclang-rt-14-dev"
 missing=""
 for p in $PKGS; do

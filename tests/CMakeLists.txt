@@ -22,7 +22,8 @@ if(PDEANIM_BUILD_TOOLS)
     target_link_libraries(pdeanim_tests PRIVATE pdeanim_tools Eigen3::Eigen GTest::gtest_main)
     target_compile_definitions(pdeanim_tests PRIVATE
       PDEANIM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-      PDEANIM_BINARY="$<TARGET_FILE:pdeanim>")
+      PDEANIM_BINARY="$<TARGET_FILE:pdeanim>"
+      PDEANIM_REGRESSION_DIR="${CMAKE_CURRENT_SOURCE_DIR}/regression")
     gtest_discover_tests(pdeanim_tests PROPERTIES LABELS "main" DISCOVERY_TIMEOUT 60)
   endif()
 endif()

@@ -1,5 +1,5 @@
-// pdeanim bench / bench-decode — size and error against Draco per frame and float32
-// glTF morph targets, measured side by side in one run; decode speed at random t.
+// pdeanim bench / bench-decode — the rate-distortion benchmark of every method on
+// scene directories (tools/bench/bench_run.h does one scene); decode speed at random t.
 #include <dirent.h>
 #include <sys/stat.h>
 
@@ -18,6 +18,7 @@
 
 #include "codec/evaluate.h"
 #include "format/pdeanim_format.h"
+#include "tools/bench/bench_run.h"
 #include "tools/bench/draco_frames.h"
 #include "tools/commands.h"
 #include "tools/encode_pipeline.h"
@@ -57,49 +58,75 @@ std::string baseName(const std::string& p) {
   return s == std::string::npos ? p : p.substr(s + 1);
 }
 
-// Bytes of an uncompressed glTF 2.0 .glb holding the mesh with one float32 morph
-// target per frame after the first (positions, uint32 indices, accessor JSON).
-double float32MorphBytes(const Animation& anim) {
-  const double positions = 12.0 * anim.vertex_count * anim.frame_count;
-  const double indices = 4.0 * anim.triangles.size();
-  const double json = 400.0 + 180.0 * anim.frame_count;  // accessors + bufferViews + weights
-  return positions + indices + json + 28.0;                // glb header + chunk headers
-}
-
 struct BenchArgs {
-  std::string data, mesh, cache, bounds = "1e-2,1e-3,1e-4", json_path;
+  std::vector<std::string> dirs;
+  std::string data, mesh, cache, bounds = "1e-2,1e-3,1e-4", methods, json_path, csv_path, md_path, svg_path, keep_dir;
   double fps = 60.0;
   uint32_t threads = 1, frames = 0;
   bool paper = false, quiet = false;
 };
 
+Status writeText(const std::string& path, const std::string& text) {
+  if (path == "-") {
+    std::fputs(text.c_str(), stdout);
+    return Status();
+  }
+  return writeFileAtomic(path, reinterpret_cast<const uint8_t*>(text.data()), text.size());
+}
+
+int usage(const std::string& why) {
+  std::fprintf(stderr, "pdeanim bench: %s\n", why.c_str());
+  return 2;
+}
+
 int runBench(const BenchArgs& args) {
-  std::vector<std::string> scenes;
-  if (!args.mesh.empty()) {
-    scenes.push_back("");
-  } else {
-    scenes = findScenes(args.data);
-    if (scenes.empty()) {
-      std::fprintf(stderr, "pdeanim bench: no scene (mesh.obj + anim.pc2) under %s\n", args.data.c_str());
+  // Scenes: (name, mesh, cache).
+  struct Scene {
+    std::string name, mesh, cache;
+  };
+  std::vector<Scene> scenes;
+  if (!args.mesh.empty()) scenes.push_back({baseName(args.mesh), args.mesh, args.cache});
+  std::vector<std::string> dirs = args.dirs;
+  if (!args.data.empty()) dirs.push_back(args.data);
+  for (const std::string& d : dirs) {
+    const std::vector<std::string> found = findScenes(d);
+    if (found.empty()) {
+      std::fprintf(stderr, "pdeanim bench: no scene (mesh.obj + anim.pc2) under %s\n", d.c_str());
       return 1;
     }
+    for (const std::string& s : found) scenes.push_back({baseName(s), s + "/mesh.obj", s + "/anim.pc2"});
   }
-  std::vector<double> bounds;
+  bench::BenchOptions opt;
+  opt.bounds.clear();
   {
     std::stringstream ss(args.bounds);
     std::string item;
-    while (std::getline(ss, item, ',')) bounds.push_back(std::atof(item.c_str()));
+    while (std::getline(ss, item, ',')) {
+      char* end = nullptr;
+      const double b = std::strtod(item.c_str(), &end);
+      if (end == item.c_str() || *end != '\0' || !(b > 0) || !(b < 1)) return usage("bad bound '" + item + "'");
+      opt.bounds.push_back(b);
+    }
+    if (opt.bounds.empty()) return usage("no bound given");
   }
-  nlohmann::json report = nlohmann::json::array();
-  std::map<double, std::vector<double>> log_ours, log_draco;
-  if (!args.quiet)
-    std::printf("%-18s %6s %4s %7s | %9s %7s %9s %7s | %9s %7s | %6s %7s\n", "scene", "verts", "frm", "bound",
-                "pdeanim B", "bpvf", "max err", "enc s", "draco B", "bpvf", "f32 mt", "x draco");
-  for (const std::string& scene : scenes) {
+  if (!args.methods.empty()) {
+    opt.methods.clear();
+    std::stringstream ss(args.methods);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+      bench::Method m;
+      if (!bench::parseMethod(item, &m)) return usage("unknown method '" + item + "'");
+      opt.methods.push_back(m);
+    }
+  }
+  opt.threads = std::max(1u, args.threads);
+  opt.keep_dir = args.keep_dir;
+  opt.verbose = !args.quiet;
+  std::vector<bench::BenchRow> rows;
+  std::vector<bench::DecodeSpeed> speeds;
+  for (const Scene& sc : scenes) {
     Animation anim;
-    const std::string mesh = scene.empty() ? args.mesh : scene + "/mesh.obj";
-    const std::string cache = scene.empty() ? args.cache : scene + "/anim.pc2";
-    Status st = io::loadAnimation(mesh, cache, args.fps, &anim);
+    Status st = io::loadAnimation(sc.mesh, sc.cache, args.fps, &anim);
     if (!st.ok()) {
       std::fprintf(stderr, "pdeanim bench: %s\n", st.toString().c_str());
       return 1;
@@ -108,90 +135,30 @@ int runBench(const BenchArgs& args) {
       anim.frame_count = args.frames;
       anim.positions.resize(static_cast<size_t>(anim.frame_count) * anim.vertex_count * 3);
     }
-    const std::string name = scene.empty() ? baseName(mesh) : baseName(scene);
-    const double diag = frameBounds(anim, 0).diagonal();
-    const double vf = static_cast<double>(anim.vertex_count) * anim.frame_count;
-    const double f32 = 8.0 * float32MorphBytes(anim) / vf;
-    for (double rel : bounds) {
-      EncodeOptions o;
-      o.max_error = rel;
-      o.threads = args.threads;
-      EncodeResult r;
-      st = encodeVerified(anim, o, "{}", &r);
-      if (!st.ok()) {
-        std::fprintf(stderr, "pdeanim bench: %s at %g: %s\n", name.c_str(), rel, st.toString().c_str());
-        return 1;
-      }
-      bench::DracoFrames draco;
-      st = bench::dracoEncodeFrames(anim, r.stats.bound_abs, 5, &draco);
-      if (!st.ok()) {
-        std::fprintf(stderr, "pdeanim bench: %s\n", st.toString().c_str());
-        return 1;
-      }
-      FileBytes kinds;
-      measureFile(r.bytes.data(), r.bytes.size(), &kinds);
-      const double ours = 8.0 * r.bytes.size() / vf, theirs = 8.0 * draco.total_bytes / vf;
-      log_ours[rel].push_back(std::log(ours));
-      log_draco[rel].push_back(std::log(theirs));
-      if (!args.quiet)
-        std::printf("%-18s %6u %4u %7.0e | %9zu %7.3f %9.2e %7.2f | %9zu %7.3f | %6.1f %7.2f\n", name.c_str(),
-                    anim.vertex_count, anim.frame_count, rel, r.bytes.size(), ours, r.errors.max / diag,
-                    r.encode_seconds, draco.total_bytes, theirs, f32, theirs / ours);
-      nlohmann::json row = {{"scene", name}, {"vertices", anim.vertex_count}, {"frames", anim.frame_count},
-                            {"bound_rel", rel}, {"bytes", r.bytes.size()}, {"bpvf", ours},
-                            {"max_error_rel", r.errors.max / diag}, {"mean_error_rel", r.errors.mean / diag},
-                            {"rms_error_rel", r.errors.rms / diag}, {"karni_gotsman", r.errors.karni_gotsman},
-                            {"encode_seconds", r.encode_seconds}, {"curves", r.stats.curves},
-                            {"segments", r.stats.segments}, {"terms", r.stats.terms},
-                            {"draco_bytes", draco.total_bytes}, {"draco_bpvf", theirs},
-                            {"draco_max_error_rel", draco.max_error / diag}, {"float32_morph_bpvf", f32},
-                            {"bytes_per_kind", {{"topology", kinds.topology}, {"curves", kinds.curves},
-                                                {"parameters", kinds.parameters}, {"coefficients", kinds.coefficients},
-                                                {"metadata", kinds.metadata}, {"seek", kinds.seek},
-                                                {"header", kinds.header}, {"detail", kinds.detail}}}};
-      report.push_back(row);
-    }
-    if (args.paper) {
-      EncodeOptions o;
-      o.mode = EncodeMode::Paper;
-      o.threads = args.threads;
-      EncodeResult r;
-      st = encodeVerified(anim, o, "{}", &r);
-      if (!st.ok()) {
-        std::fprintf(stderr, "pdeanim bench: %s paper mode: %s\n", name.c_str(), st.toString().c_str());
-        return 1;
-      }
-      const double ours = 8.0 * r.bytes.size() / vf;
-      if (!args.quiet)
-        std::printf("%-18s %6u %4u %7s | %9zu %7.3f %9.2e %7.2f | (paper mode: mean err %.2e)\n", name.c_str(),
-                    anim.vertex_count, anim.frame_count, "paper", r.bytes.size(), ours, r.errors.max / diag,
-                    r.encode_seconds, r.errors.mean / diag);
-      report.push_back({{"scene", name}, {"mode", "paper"}, {"bytes", r.bytes.size()}, {"bpvf", ours},
-                        {"max_error_rel", r.errors.max / diag}, {"mean_error_rel", r.errors.mean / diag},
-                        {"encode_seconds", r.encode_seconds}, {"curves", r.stats.curves}});
-    }
-  }
-  nlohmann::json summary = nlohmann::json::array();
-  for (double rel : bounds) {
-    double a = 0, b = 0;
-    for (double x : log_ours[rel]) a += x;
-    for (double x : log_draco[rel]) b += x;
-    const double n = static_cast<double>(log_ours[rel].size());
-    const double ga = std::exp(a / n), gb = std::exp(b / n);
     if (!args.quiet)
-      std::printf("geometric mean at %.0e: pdeanim %.3f bpvf, Draco per frame %.3f bpvf (%.2fx)\n", rel, ga, gb, gb / ga);
-    summary.push_back({{"bound_rel", rel}, {"pdeanim_bpvf_geomean", ga}, {"draco_bpvf_geomean", gb}});
+      std::fprintf(stderr, "%s: %u vertices, %u frames\n", sc.name.c_str(), anim.vertex_count, anim.frame_count);
+    bench::SceneResult res;
+    st = bench::benchScene(sc.name, anim, opt, &res);
+    if (!st.ok()) {
+      std::fprintf(stderr, "pdeanim bench: %s: %s\n", sc.name.c_str(), st.toString().c_str());
+      return 1;
+    }
+    rows.insert(rows.end(), res.rows.begin(), res.rows.end());
+    speeds.insert(speeds.end(), res.speeds.begin(), res.speeds.end());
   }
-  if (!args.json_path.empty()) {
-    const std::string text = nlohmann::json{{"rows", report}, {"summary", summary}}.dump(2) + "\n";
-    if (args.json_path == "-") {
-      std::fputs(text.c_str(), stdout);
-    } else {
-      const Status st = writeFileAtomic(args.json_path, reinterpret_cast<const uint8_t*>(text.data()), text.size());
-      if (!st.ok()) {
-        std::fprintf(stderr, "pdeanim bench: %s\n", st.toString().c_str());
-        return 1;
-      }
+  const std::string md = bench::markdownReport(rows, opt.bounds, speeds);
+  if (!args.quiet && args.md_path != "-") std::fputs(md.c_str(), stdout);
+  const std::pair<const std::string*, std::string> outputs[] = {
+      {&args.md_path, md},
+      {&args.csv_path, args.csv_path.empty() ? "" : bench::csvReport(rows)},
+      {&args.json_path, args.json_path.empty() ? "" : bench::jsonReport(rows, speeds)},
+      {&args.svg_path, args.svg_path.empty() ? "" : bench::svgPlot(rows, opt.bounds)}};
+  for (const auto& out : outputs) {
+    if (out.first->empty()) continue;
+    const Status st = writeText(*out.first, out.second);
+    if (!st.ok()) {
+      std::fprintf(stderr, "pdeanim bench: %s\n", st.toString().c_str());
+      return 1;
     }
   }
   return 0;
@@ -303,21 +270,37 @@ int runBenchDecode(const DecodeBenchArgs& args) {
 
 void addBenchCommands(CLI::App& app, int* exit_code) {
   auto b = std::make_shared<BenchArgs>();
-  CLI::App* sub = app.add_subcommand("bench", "Size and error vs Draco per frame and float32 morph targets");
-  sub->add_option("--data", b->data, "A scene directory (mesh.obj + anim.pc2) or a directory of scenes")
+  CLI::App* sub = app.add_subcommand(
+      "bench", "Rate-distortion benchmark: pdeanim, Draco, glTF morph targets (f32, quantized, meshopt), PCA, raw zstd");
+  sub->add_option("dirs", b->dirs, "Scene directories (mesh.obj + anim.pc2) or directories of scenes")
       ->check(CLI::ExistingDirectory);
-  sub->add_option("--mesh", b->mesh, "Mesh (OBJ), instead of --data")->check(CLI::ExistingFile);
+  sub->add_option("--data", b->data, "A scene directory or a directory of scenes (same as a positional DIR)")
+      ->check(CLI::ExistingDirectory);
+  sub->add_option("--mesh", b->mesh, "Mesh (OBJ), with --cache: one more scene")->check(CLI::ExistingFile);
   sub->add_option("--cache", b->cache, "Point cache (PC2), with --mesh")->check(CLI::ExistingFile);
-  sub->add_option("--bounds", b->bounds, "Relative bounds to measure")->capture_default_str();
-  sub->add_option("--threads", b->threads, "Encoder threads")->capture_default_str();
-  sub->add_option("--frames", b->frames, "Use only the first N frames (0 = all)");
+  sub->add_option("--max-errors,--bounds", b->bounds, "Relative bounds (of the frame-0 bbox diagonal)")
+      ->capture_default_str();
+  sub->add_option("--methods", b->methods,
+                  "Comma-separated subset of pdeanim,pdeanim-paper,draco,gltf-f32,gltf-quant,gltf-meshopt,pca,raw-zstd");
+  sub->add_option("--threads", b->threads, "pdeanim encoder threads")->capture_default_str();
+  sub->add_option("--frames", b->frames, "Use only the first N frames of each scene (0 = all)");
   sub->add_option("--fps", b->fps, "Frame rate of the caches")->capture_default_str();
-  sub->add_flag("--paper", b->paper, "Also run paper mode per scene");
-  sub->add_option("--json", b->json_path, "Write all rows as JSON to this file ('-' = stdout)");
-  sub->add_flag("--quiet", b->quiet, "No table");
+  sub->add_option("--md", b->md_path, "Write the Markdown tables (one per bound, geometric means) ('-' = stdout)");
+  sub->add_option("--csv", b->csv_path, "Write every row as CSV ('-' = stdout)");
+  sub->add_option("--json", b->json_path, "Write every row and the decode speeds as JSON ('-' = stdout)");
+  sub->add_option("--svg", b->svg_path, "Write the rate-distortion plot (SVG)");
+  sub->add_option("--keep-dir", b->keep_dir, "Also write every encoded file into this directory")
+      ->check(CLI::ExistingDirectory);
+  sub->add_flag("--paper", b->paper, "Accepted for old scripts (paper mode is always measured)");
+  sub->add_flag("--quiet", b->quiet, "No progress on stderr, no tables on stdout");
   sub->callback([b, exit_code] {
-    if (b->mesh.empty() == b->data.empty() || b->mesh.empty() != b->cache.empty()) {
-      std::fprintf(stderr, "pdeanim bench: give --data DIR, or --mesh and --cache\n");
+    if (b->mesh.empty() != b->cache.empty()) {
+      std::fprintf(stderr, "pdeanim bench: --mesh and --cache go together\n");
+      *exit_code = 2;
+      return;
+    }
+    if (b->dirs.empty() && b->data.empty() && b->mesh.empty()) {
+      std::fprintf(stderr, "pdeanim bench: give one or more scene directories (or --mesh and --cache)\n");
       *exit_code = 2;
       return;
     }

@@ -11,6 +11,7 @@ void addEncodeCommand(CLI::App& app, int* exit_code);       // tools/cmd_encode.
 void addDecodeCommands(CLI::App& app, int* exit_code);      // tools/cmd_decode.cpp: decode, eval
 void addInfoCommand(CLI::App& app, int* exit_code);         // tools/cmd_info.cpp
 void addBenchCommands(CLI::App& app, int* exit_code);       // tools/cmd_bench.cpp: bench, bench-decode
+void addDiffCommand(CLI::App& app, int* exit_code);         // tools/cmd_diff.cpp
 void addDemoCommands(CLI::App& app, int* exit_code);        // tools/cmd_demo.cpp: demo, simulate
 
 }  // namespace pdeanim::cli

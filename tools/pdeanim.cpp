@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   pdeanim::cli::addInfoCommand(app, &exit_code);
   pdeanim::cli::addCompareCommand(app, &exit_code);
   pdeanim::cli::addBenchCommands(app, &exit_code);
+  pdeanim::cli::addDiffCommand(app, &exit_code);
   pdeanim::cli::addDemoCommands(app, &exit_code);
   try {
     app.parse(argc, argv);

@@ -43,14 +43,13 @@ double dracoQuantizationError(const float* p, uint32_t vertex_count, int bits) {
 
 namespace {
 
-Status encodeFrame(const Animation& anim, uint32_t f, int bits, int speed, std::vector<uint8_t>* out) {
+Status encodePositions(const Animation& anim, const float* p, int bits, int speed, std::vector<uint8_t>* out) {
   draco::Mesh mesh;
   mesh.set_num_points(anim.vertex_count);
   draco::GeometryAttribute ga;
   ga.Init(draco::GeometryAttribute::POSITION, nullptr, 3, draco::DT_FLOAT32, false, sizeof(float) * 3, 0);
   const int att_id = mesh.AddAttribute(ga, true, anim.vertex_count);
   draco::PointAttribute* att = mesh.attribute(att_id);
-  const float* p = anim.frame(f);
   for (uint32_t v = 0; v < anim.vertex_count; ++v) att->SetAttributeValue(draco::AttributeValueIndex(v), p + 3 * v);
   for (size_t t = 0; t + 2 < anim.triangles.size(); t += 3) {
     draco::Mesh::Face face;
@@ -80,7 +79,7 @@ Status dracoEncodeFrames(const Animation& anim, double bound_abs, int speed, Dra
     while (bits < 30 && dracoQuantizationError(anim.frame(f), anim.vertex_count, bits) > bound_abs) ++bits;
     out->max_error = std::max(out->max_error, dracoQuantizationError(anim.frame(f), anim.vertex_count, bits));
     std::vector<uint8_t> buf;
-    PDEANIM_RETURN_IF_ERROR(encodeFrame(anim, f, bits, speed, &buf));
+    PDEANIM_RETURN_IF_ERROR(encodePositions(anim, anim.frame(f), bits, speed, &buf));
     out->total_bytes += buf.size();
     out->frames.push_back(std::move(buf));
     out->bits.push_back(bits);
@@ -102,6 +101,27 @@ Status dracoDecodeFrame(const std::vector<uint8_t>& buffer, std::vector<float>* 
   positions->resize(3 * static_cast<size_t>(pc->num_points()));
   for (draco::PointIndex i(0); i < pc->num_points(); ++i)
     att->GetMappedValue(i, positions->data() + 3 * i.value());
+  return Status();
+}
+
+Status dracoPointOrder(const Animation& anim, int speed, std::vector<uint32_t>* order) {
+  const uint32_t V = anim.vertex_count;
+  std::vector<float> probe(3 * static_cast<size_t>(V), 0.0f);
+  for (uint32_t v = 0; v < V; ++v) probe[3 * v] = static_cast<float>(v);
+  // Quantization step (V - 1) / (2^bits - 1) < 0.5 recovers every index exactly.
+  int bits = 2;
+  while (bits < 30 && (static_cast<double>(V) - 1) / ((1u << bits) - 1u) >= 0.25) ++bits;
+  std::vector<uint8_t> buf;
+  PDEANIM_RETURN_IF_ERROR(encodePositions(anim, probe.data(), bits, speed, &buf));
+  std::vector<float> decoded;
+  uint32_t n = 0;
+  PDEANIM_RETURN_IF_ERROR(dracoDecodeFrame(buf, &decoded, &n));
+  order->resize(n);
+  for (uint32_t i = 0; i < n; ++i) {
+    const long v = std::lround(decoded[3 * i]);
+    if (v < 0 || v >= static_cast<long>(V)) return Status(ErrorCode::Internal, "draco probe: index out of range");
+    (*order)[i] = static_cast<uint32_t>(v);
+  }
   return Status();
 }
 

@@ -33,4 +33,10 @@ Status dracoEncodeFrames(const Animation& anim, double bound_abs, int speed, Dra
 // count through *vertices. For timing decode in bench-decode.
 Status dracoDecodeFrame(const std::vector<uint8_t>& buffer, std::vector<float>* positions, uint32_t* vertices);
 
+// Draco's Edgebreaker renumbers the vertices in traversal order, which depends on the
+// connectivity only: the decoded point i of every frame is source vertex (*order)[i].
+// Found by encoding a probe frame whose x coordinate is the vertex index. There may be
+// more points than vertices (Draco splits non-manifold vertices).
+Status dracoPointOrder(const Animation& anim, int speed, std::vector<uint32_t>* order);
+
 }  // namespace pdeanim::bench

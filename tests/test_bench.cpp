@@ -240,6 +240,21 @@ TEST(BenchRun, OneSceneEveryMethodAndTheReports) {
   EXPECT_EQ(csv.rfind("scene,method,setting,bound,vertices,frames,bytes,bpvf,max_error,mean_error,rms_error,"
                       "kg_error,encode_s,decode_s", 0), 0u);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(r.rows.size() + 1));
+  // The CSV reads back into the same rows (to the printed precision) and speeds.
+  std::vector<bench::BenchRow> back;
+  ASSERT_TRUE(bench::parseCsvReport(csv, &back).ok());
+  ASSERT_EQ(back.size(), r.rows.size());
+  for (size_t i = 0; i < back.size(); ++i) {
+    EXPECT_EQ(back[i].method, r.rows[i].method);
+    EXPECT_EQ(back[i].setting, r.rows[i].setting);
+    EXPECT_EQ(back[i].bytes, r.rows[i].bytes);
+    EXPECT_EQ(back[i].meets, r.rows[i].meets);
+    EXPECT_NEAR(back[i].max_error, r.rows[i].max_error, 1e-5 * r.rows[i].max_error);
+  }
+  const auto speeds = bench::speedsFromRows(back, o.bounds);
+  ASSERT_EQ(speeds.size(), r.speeds.size());
+  EXPECT_NEAR(speeds[1].draco, r.speeds[1].draco, 1e-3 * r.speeds[1].draco);
+  EXPECT_FALSE(bench::parseCsvReport("h\nbar,pca,x\n", &back).ok());
   const std::string svg = bench::svgPlot(r.rows, o.bounds);
   EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
   EXPECT_NE(svg.find("</svg>"), std::string::npos);

@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -154,6 +155,84 @@ TEST_F(Cli, BadInputsAndOutputsLeaveNoFiles) {
   const CmdResult ls = run("info " + dir_ + "/keep.pdeanim");
   EXPECT_EQ(ls.code, 0);
   EXPECT_NE(std::system(("ls " + dir_ + " | grep -q tmp").c_str()), 0);
+}
+
+}  // namespace
+}  // namespace pdeanim
+
+namespace pdeanim {
+namespace {
+
+TEST_F(Cli, BenchWritesEveryReport) {
+  const std::string d = dir_;
+  CmdResult r = run("bench " + d + " --max-errors 1e-2 --threads 1 --csv " + d + "/b.csv --md " + d + "/b.md --json " +
+                    d + "/b.json --svg " + d + "/b.svg --quiet");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(r.out.empty());
+  const std::string csv = slurp(d + "/b.csv");
+  for (const char* m : {",pdeanim,", ",pdeanim-paper,", ",draco,", ",gltf-f32,", ",gltf-quant,", ",gltf-meshopt,",
+                        ",pca,", ",raw-zstd,"})
+    EXPECT_NE(csv.find(m), std::string::npos) << m;
+  const auto j = nlohmann::json::parse(slurp(d + "/b.json"));
+  EXPECT_EQ(j["rows"].size(), 8u);
+  ASSERT_EQ(j["decode_speed"].size(), 1u);
+  EXPECT_GT(j["decode_speed"][0]["pdeanim_over_draco"].get<double>(), 0.0);
+  EXPECT_NE(slurp(d + "/b.md").find("**geomean**"), std::string::npos);
+  EXPECT_NE(slurp(d + "/b.svg").find("</svg>"), std::string::npos);
+  // Redrawn from the CSV alone.
+  r = run("bench --from-csv " + d + "/b.csv --max-errors 1e-2 --md -");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string md = slurp(d + "/b.md"), tables = md.substr(0, md.find("### Decode speed"));
+  EXPECT_EQ(r.out.substr(0, r.out.find("### Decode speed")), tables);  // speeds: rounded in the CSV
+  EXPECT_NE(r.out.find("### Decode speed"), std::string::npos);
+  // The old spelling (--data) and a method subset, CSV to stdout.
+  r = run("bench --data " + d + " --methods draco,raw-zstd --bounds 1e-3 --quiet --csv -");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 3);
+}
+
+TEST_F(Cli, BenchBadUsageExits2) {
+  for (const std::string& args : {std::string("bench"), "bench " + dir_ + " --max-errors abc",
+                                  "bench " + dir_ + " --methods nope", "bench " + dir_ + " --max-errors 2"}) {
+    const CmdResult r = run(args);
+    EXPECT_EQ(r.code, 2) << args;
+    EXPECT_FALSE(r.err.empty()) << args;
+  }
+  ASSERT_EQ(::mkdir((dir_ + "/empty").c_str(), 0755), 0);
+  const CmdResult r = run("bench " + dir_ + "/empty --quiet");  // a directory without scenes: a failure
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+TEST_F(Cli, DiffTableSvgAndErrorColouredGlb) {
+  const std::string d = dir_;
+  ASSERT_EQ(run("encode " + src() + " -o " + d + "/a.pdeanim --max-error 1e-3 --quiet").code, 0);
+  CmdResult r = run("diff " + d + "/a.pdeanim " + src() + " -o " + d + "/err.glb --svg " + d + "/err.svg --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["frame_max_rel"].size(), 40u);
+  ASSERT_EQ(j["frame_mean_rel"].size(), 40u);
+  EXPECT_LE(j["max_error_rel"].get<double>(), 1e-3);
+  EXPECT_GT(j["max_error_rel"].get<double>(), 0.0);
+  const int worst = j["worst_frame"];
+  EXPECT_DOUBLE_EQ(j["frame_max_rel"][worst].get<double>(), j["max_error_rel"].get<double>());
+  EXPECT_EQ(j["glb_frame"].get<int>(), worst);
+  const std::string glb = slurp(d + "/err.glb");
+  ASSERT_GT(glb.size(), 20u);
+  EXPECT_EQ(glb.substr(0, 4), "glTF");
+  EXPECT_NE(glb.find("COLOR_0"), std::string::npos);
+  EXPECT_NE(slurp(d + "/err.svg").find("</svg>"), std::string::npos);
+  r = run("diff " + d + "/a.pdeanim " + src() + " --frame 3 -o " + d + "/f3.glb");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("<- worst"), std::string::npos);
+  EXPECT_NE(r.out.find("frame 3"), std::string::npos);
+  EXPECT_EQ(run("diff " + d + "/a.pdeanim " + src() + " --frame 99 -o " + d + "/x.glb").code, 2);
+  EXPECT_FALSE(exists(d + "/x.glb"));
+  EXPECT_EQ(run("diff " + d + "/a.pdeanim --cache " + d + "/anim.pc2").code, 2);  // --mesh missing
+  std::ofstream(d + "/bad.pdeanim") << "not a pdeanim file";
+  r = run("diff " + d + "/bad.pdeanim " + src());
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
 }
 
 }  // namespace

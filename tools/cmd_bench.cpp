@@ -60,7 +60,7 @@ std::string baseName(const std::string& p) {
 
 struct BenchArgs {
   std::vector<std::string> dirs;
-  std::string data, mesh, cache, bounds = "1e-2,1e-3,1e-4", methods, json_path, csv_path, md_path, svg_path, keep_dir;
+  std::string data, mesh, cache, from_csv, bounds = "1e-2,1e-3,1e-4", methods, json_path, csv_path, md_path, svg_path, keep_dir;
   double fps = 60.0;
   uint32_t threads = 1, frames = 0;
   bool paper = false, quiet = false;
@@ -124,6 +124,16 @@ int runBench(const BenchArgs& args) {
   opt.verbose = !args.quiet;
   std::vector<bench::BenchRow> rows;
   std::vector<bench::DecodeSpeed> speeds;
+  if (!args.from_csv.empty()) {
+    std::vector<uint8_t> bytes;
+    Status st = readFile(args.from_csv, &bytes);
+    if (st.ok()) st = bench::parseCsvReport(std::string(bytes.begin(), bytes.end()), &rows);
+    if (!st.ok()) {
+      std::fprintf(stderr, "pdeanim bench: %s\n", st.toString().c_str());
+      return 1;
+    }
+    speeds = bench::speedsFromRows(rows, opt.bounds);
+  }
   for (const Scene& sc : scenes) {
     Animation anim;
     Status st = io::loadAnimation(sc.mesh, sc.cache, args.fps, &anim);
@@ -289,6 +299,8 @@ void addBenchCommands(CLI::App& app, int* exit_code) {
   sub->add_option("--csv", b->csv_path, "Write every row as CSV ('-' = stdout)");
   sub->add_option("--json", b->json_path, "Write every row and the decode speeds as JSON ('-' = stdout)");
   sub->add_option("--svg", b->svg_path, "Write the rate-distortion plot (SVG)");
+  sub->add_option("--from-csv", b->from_csv, "Redraw the reports from a CSV this command wrote (no encoding)")
+      ->check(CLI::ExistingFile);
   sub->add_option("--keep-dir", b->keep_dir, "Also write every encoded file into this directory")
       ->check(CLI::ExistingDirectory);
   sub->add_flag("--paper", b->paper, "Accepted for old scripts (paper mode is always measured)");
@@ -299,7 +311,7 @@ void addBenchCommands(CLI::App& app, int* exit_code) {
       *exit_code = 2;
       return;
     }
-    if (b->dirs.empty() && b->data.empty() && b->mesh.empty()) {
+    if (b->dirs.empty() && b->data.empty() && b->mesh.empty() && b->from_csv.empty()) {
       std::fprintf(stderr, "pdeanim bench: give one or more scene directories (or --mesh and --cache)\n");
       *exit_code = 2;
       return;

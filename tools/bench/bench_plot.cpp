@@ -131,13 +131,17 @@ double gm(const std::vector<double>& v) {
 
 std::string svgPlot(const std::vector<BenchRow>& rows, const std::vector<double>& bounds) {
   std::vector<std::string> scenes, methods;
-  for (const BenchRow& r : rows) {
+  for (const BenchRow& r : rows)
     if (std::find(scenes.begin(), scenes.end(), r.scene) == scenes.end()) scenes.push_back(r.scene);
-    if (std::find(methods.begin(), methods.end(), r.method) == methods.end()) methods.push_back(r.method);
-  }
+  for (Method m : allMethods())  // legend in the canonical order
+    for (const BenchRow& r : rows)
+      if (r.method == methodId(m)) {
+        methods.push_back(r.method);
+        break;
+      }
   const int panels = static_cast<int>(scenes.size()) + 1, cols = std::min(4, panels);
   const int prow = (panels + cols - 1) / cols;
-  const double pw = 380, ph = 300, top = 70;
+  const double pw = 380, ph = 300, top = 100;
   const double W = cols * pw, H = top + prow * ph + 10;
   std::ostringstream o;
   char b[512];
@@ -148,19 +152,23 @@ std::string svgPlot(const std::vector<BenchRow>& rows, const std::vector<double>
                 "max vertex error, every frame decoded from each method's own bytes</text>\n",
                 W, H, W, H);
   o << b;
-  // Legend.
-  double lx = 12;
+  // Legend (wraps to a second line on narrow pictures), then the note.
+  double lx = 12, ly = 45;
   for (const auto& m : methods) {
+    const double item = 40 + 7.0 * m.size();
+    if (lx + item > W - 10) lx = 12, ly += 18;
     std::snprintf(b, sizeof b,
-                  "<line x1='%.0f' y1='45' x2='%.0f' y2='45' stroke='%s' stroke-width='3'/><circle cx='%.0f' cy='45' "
-                  "r='3' fill='%s'/><text x='%.0f' y='49' font-size='12'>%s</text>\n",
-                  lx, lx + 22, colorOf(m), lx + 11, colorOf(m), lx + 27, m.c_str());
+                  "<line x1='%.0f' y1='%.0f' x2='%.0f' y2='%.0f' stroke='%s' stroke-width='3'/><circle cx='%.0f' "
+                  "cy='%.0f' r='3' fill='%s'/><text x='%.0f' y='%.0f' font-size='12'>%s</text>\n",
+                  lx, ly, lx + 22, ly, colorOf(m), lx + 11, ly, colorOf(m), lx + 27, ly + 4, m.c_str());
     o << b;
-    lx += 40 + 7.0 * m.size();
+    lx += item;
   }
   std::snprintf(b, sizeof b,
-                "<text x='%.0f' y='49' font-size='11' fill='#555'>squares at the left edge: lossless (error < 1e-6); "
-                "only files meeting their bound are drawn</text>\n", lx + 10);
+                "<text x='12' y='%.0f' font-size='11' fill='#555'>Squares at the left edge: lossless (max error "
+                "below 1e-6). Only files meeting their bound are drawn;</text>\n<text x='12' y='%.0f' "
+                "font-size='11' fill='#555'>a method's geometric mean is over the scenes where it meets the "
+                "bound.</text>\n", ly + 20, ly + 34);
   o << b;
   auto collect = [&](const std::string& scene) {
     Series s;

@@ -335,12 +335,73 @@ std::string csvReport(const std::vector<BenchRow>& rows) {
        "decode_s,meets\n";
   char buf[512];
   for (const BenchRow& r : rows) {
-    std::snprintf(buf, sizeof buf, "%s,%s,%s,%g,%u,%u,%zu,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%.4g,%d\n", r.scene.c_str(),
+    std::snprintf(buf, sizeof buf, "%s,%s,%s,%g,%u,%u,%zu,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d\n", r.scene.c_str(),
                   r.method.c_str(), r.setting.c_str(), r.bound, r.vertices, r.frames, r.bytes, r.bpvf, r.max_error,
                   r.mean_error, r.rms_error, r.kg_error, r.encode_s, r.decode_s, r.meets ? 1 : 0);
     o << buf;
   }
   return o.str();
+}
+
+Status parseCsvReport(const std::string& text, std::vector<BenchRow>* rows) {
+  rows->clear();
+  std::istringstream in(text);
+  std::string line;
+  size_t n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (n == 1 || line.empty()) continue;  // header
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    std::string item;
+    while (std::getline(ss, item, ',')) f.push_back(item);
+    if (f.size() < 15) return Status(ErrorCode::BadInput, "csv line " + std::to_string(n) + ": expected 15 columns");
+    try {
+      BenchRow r;
+      r.scene = f[0];
+      r.method = f[1];
+      r.setting = f[2];
+      r.bound = std::stod(f[3]);
+      r.vertices = static_cast<uint32_t>(std::stoul(f[4]));
+      r.frames = static_cast<uint32_t>(std::stoul(f[5]));
+      r.bytes = std::stoull(f[6]);
+      r.bpvf = std::stod(f[7]);
+      r.max_error = std::stod(f[8]);
+      r.mean_error = std::stod(f[9]);
+      r.rms_error = std::stod(f[10]);
+      r.kg_error = std::stod(f[11]);
+      r.encode_s = std::stod(f[12]);
+      r.decode_s = std::stod(f[13]);
+      r.meets = f[14] == "1";
+      rows->push_back(r);
+    } catch (const std::exception&) {
+      return Status(ErrorCode::BadInput, "csv line " + std::to_string(n) + ": not a number");
+    }
+  }
+  return Status();
+}
+
+std::vector<DecodeSpeed> speedsFromRows(const std::vector<BenchRow>& rows, const std::vector<double>& bounds) {
+  std::vector<DecodeSpeed> out;
+  std::vector<std::string> scenes;
+  for (const BenchRow& r : rows)
+    if (std::find(scenes.begin(), scenes.end(), r.scene) == scenes.end()) scenes.push_back(r.scene);
+  for (const std::string& sc : scenes)
+    for (double b : bounds) {
+      DecodeSpeed s;
+      s.scene = sc;
+      s.bound = b;
+      bool any = false;
+      for (const BenchRow& r : rows) {
+        if (r.scene != sc || r.bound <= 0 || std::fabs(r.bound - b) > 1e-9 * b || !(r.decode_s > 0)) continue;
+        const double rate = static_cast<double>(r.vertices) * r.frames / r.decode_s;
+        if (r.method == "pdeanim") s.pdeanim = rate, any = true;
+        if (r.method == "draco") s.draco = rate, any = true;
+        if (r.method == "gltf-meshopt") s.meshopt = rate, any = true;
+      }
+      if (any) out.push_back(s);
+    }
+  return out;
 }
 
 std::string jsonReport(const std::vector<BenchRow>& rows, const std::vector<DecodeSpeed>& speeds) {

@@ -73,6 +73,11 @@ bool rowMeets(const BenchRow& row, double bound);
 
 // Reports over all scenes' rows.
 std::string csvReport(const std::vector<BenchRow>& rows);
+// Reads csvReport's text back (to redraw the reports without re-running: bench --from-csv).
+Status parseCsvReport(const std::string& text, std::vector<BenchRow>* rows);
+// The decode speeds (V F / decode_s of pdeanim, draco and gltf-meshopt) at each bound of
+// each scene, as benchScene reports them.
+std::vector<DecodeSpeed> speedsFromRows(const std::vector<BenchRow>& rows, const std::vector<double>& bounds);
 std::string jsonReport(const std::vector<BenchRow>& rows, const std::vector<DecodeSpeed>& speeds);
 // One table of bpvf per bound (scenes x methods, "fails" where a method cannot meet
 // the bound) with geometric means over the scenes a method meets; then decode speed.

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "codec/pdeanim_codec.h"
@@ -86,6 +87,14 @@ TEST(GltfMorph, Int16MeetsItsStepAndMeshoptDecodesToTheSameFrames) {
   ASSERT_TRUE(io::writeGltfMorph(a, {}, o, &quant, &info).ok());
   EXPECT_DOUBLE_EQ(info.step, o.step);
   EXPECT_NE(jsonChunk(quant).find("KHR_mesh_quantization"), std::string::npos);
+  {  // POSITION min/max hold the stored int16 values of the (centred) base frame.
+    const auto j = nlohmann::json::parse(jsonChunk(quant));
+    const auto& acc = j["accessors"][j["meshes"][0]["primitives"][0]["attributes"]["POSITION"].get<int>()];
+    EXPECT_TRUE(acc["normalized"].get<bool>());
+    EXPECT_GT(acc["max"][0].get<double>(), 100.0);
+    EXPECT_LT(acc["min"][0].get<double>(), -100.0);
+    EXPECT_LE(acc["max"][0].get<double>(), 32767.0);
+  }
   o.meshopt = true;
   ASSERT_TRUE(io::writeGltfMorph(a, {}, o, &meshopt).ok());
   const std::string mj = jsonChunk(meshopt);

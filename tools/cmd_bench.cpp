@@ -63,6 +63,7 @@ struct BenchArgs {
   std::string data, mesh, cache, from_csv, bounds = "1e-2,1e-3,1e-4", methods, json_path, csv_path, md_path, svg_path, keep_dir;
   double fps = 60.0;
   uint32_t threads = 1, frames = 0;
+  int draco_speed = 5;
   bool paper = false, quiet = false;
 };
 
@@ -120,6 +121,7 @@ int runBench(const BenchArgs& args) {
     }
   }
   opt.threads = std::max(1u, args.threads);
+  opt.draco_speed = args.draco_speed;
   opt.keep_dir = args.keep_dir;
   opt.verbose = !args.quiet;
   std::vector<bench::BenchRow> rows;
@@ -295,6 +297,9 @@ void addBenchCommands(CLI::App& app, int* exit_code) {
   sub->add_option("--threads", b->threads, "pdeanim encoder threads")->capture_default_str();
   sub->add_option("--frames", b->frames, "Use only the first N frames of each scene (0 = all)");
   sub->add_option("--fps", b->fps, "Frame rate of the caches")->capture_default_str();
+  sub->add_option("--draco-speed", b->draco_speed, "Draco encoder/decoder speed 0..10 (5 = Draco's default)")
+      ->check(CLI::Range(0, 10))
+      ->capture_default_str();
   sub->add_option("--md", b->md_path, "Write the Markdown tables (one per bound, geometric means) ('-' = stdout)");
   sub->add_option("--csv", b->csv_path, "Write every row as CSV ('-' = stdout)");
   sub->add_option("--json", b->json_path, "Write every row and the decode speeds as JSON ('-' = stdout)");

@@ -307,14 +307,16 @@ Status writeGltfMorph(const Animation& anim, const std::vector<double>& times_in
       for (size_t i = 0; i < n; ++i) q0[i] = q(anim.frame(0)[i], static_cast<int>(i % 3));
       for (uint32_t f = 0; f < F; ++f) {
         const float* p = anim.frame(f);
-        std::vector<double> mn(3, 1.0), mx(3, -1.0);
+        // min/max in the stored component type (integers, as the glTF accessor
+        // schema asks for non-float components; tinygltf writes them as ints).
+        std::vector<double> mn(3, kInt16Max), mx(3, -kInt16Max);
         for (uint32_t v = 0; v < V; ++v)
           for (int a = 0; a < 3; ++a) {
             const size_t i = 3 * static_cast<size_t>(v) + a;
             const int32_t d = f == 0 ? q0[i] : std::clamp(q(p[i], a) - q0[i], -kInt16Max, kInt16Max);
             buf[4 * static_cast<size_t>(v) + a] = static_cast<int16_t>(d);
-            mn[a] = std::min(mn[a], d / double(kInt16Max));
-            mx[a] = std::max(mx[a], d / double(kInt16Max));
+            mn[a] = std::min(mn[a], double(d));
+            mx[a] = std::max(mx[a], double(d));
           }
         const int view = b.addView(buf.data(), V, 8, TINYGLTF_TARGET_ARRAY_BUFFER);
         const int acc = b.addAccessor(view, TINYGLTF_COMPONENT_TYPE_SHORT, TINYGLTF_TYPE_VEC3, V, true, mn, mx);

@@ -48,7 +48,7 @@ std::string errorSvg(const std::vector<double>& fmax, const std::vector<double>&
   if (bound > 0) hi = std::max(hi, bound);
   if (!(hi > 0)) hi = 1e-3;
   if (lo > hi) lo = hi / 10;
-  const int e0 = static_cast<int>(std::floor(std::log10(lo))), e1 = std::max(e0 + 1, static_cast<int>(std::ceil(std::log10(hi))));
+  const int e0 = static_cast<int>(std::floor(std::log10(lo))), e1 = std::max(e0 + 1, static_cast<int>(std::ceil(std::log10(hi * 1.5))));
   const size_t n = fmax.size();
   auto X = [&](size_t f) { return L + pw * (n > 1 ? static_cast<double>(f) / (n - 1) : 0.5); };
   auto Y = [&](double v) {
@@ -95,11 +95,12 @@ std::string errorSvg(const std::vector<double>& fmax, const std::vector<double>&
     std::snprintf(b, sizeof b,
                   "<line x1='%.0f' y1='%.0f' x2='%.0f' y2='%.0f' stroke='%s' stroke-width='3'/><text x='%.0f' "
                   "y='%.0f' font-size='12'>%s</text>\n",
-                  L + pw - 150, ly, L + pw - 128, ly, col, L + pw - 122, ly + 4, name);
+                  L + pw - 270 + (ly - T) * 7, T - 8.0, L + pw - 248 + (ly - T) * 7, T - 8.0, col,
+                  L + pw - 242 + (ly - T) * 7, T - 4.0, name);
     s += b;
   };
-  line(fmax, "#d62728", "max error", T + 14);
-  line(fmean, "#1f77b4", "mean error", T + 30);
+  line(fmax, "#d62728", "max error", T);        // legend above the plot, left item
+  line(fmean, "#1f77b4", "mean error", T + 16);  // right item
   if (bound > 0) {
     std::snprintf(b, sizeof b,
                   "<line x1='%.0f' y1='%.1f' x2='%.0f' y2='%.1f' stroke='#555' stroke-dasharray='6 4'/><text "

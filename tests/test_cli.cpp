@@ -182,8 +182,12 @@ TEST_F(Cli, BenchWritesEveryReport) {
   // Redrawn from the CSV alone.
   r = run("bench --from-csv " + d + "/b.csv --max-errors 1e-2 --md -");
   ASSERT_EQ(r.code, 0) << r.err;
-  const std::string md = slurp(d + "/b.md"), tables = md.substr(0, md.find("### Decode speed"));
-  EXPECT_EQ(r.out.substr(0, r.out.find("### Decode speed")), tables);  // speeds: rounded in the CSV
+  // The scene's row is the same (geomeans and speeds may differ in the last digit: the
+  // CSV is rounded).
+  const std::string md = slurp(d + "/b.md");
+  const std::string row = md.substr(md.find("| pdeanim_cli_"), md.find("\n| **geomean**") - md.find("| pdeanim_cli_"));
+  EXPECT_NE(r.out.find(row), std::string::npos) << row;
+  EXPECT_NE(r.out.find("| **geomean** |"), std::string::npos);
   EXPECT_NE(r.out.find("### Decode speed"), std::string::npos);
   // The old spelling (--data) and a method subset, CSV to stdout.
   r = run("bench --data " + d + " --methods draco,raw-zstd --bounds 1e-3 --quiet --csv -");

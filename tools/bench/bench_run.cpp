@@ -335,7 +335,7 @@ std::string csvReport(const std::vector<BenchRow>& rows) {
        "decode_s,meets\n";
   char buf[512];
   for (const BenchRow& r : rows) {
-    std::snprintf(buf, sizeof buf, "%s,%s,%s,%g,%u,%u,%zu,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d\n", r.scene.c_str(),
+    std::snprintf(buf, sizeof buf, "%s,%s,%s,%g,%u,%u,%zu,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%.6g,%d\n", r.scene.c_str(),
                   r.method.c_str(), r.setting.c_str(), r.bound, r.vertices, r.frames, r.bytes, r.bpvf, r.max_error,
                   r.mean_error, r.rms_error, r.kg_error, r.encode_s, r.decode_s, r.meets ? 1 : 0);
     o << buf;

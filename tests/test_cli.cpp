@@ -190,9 +190,10 @@ TEST_F(Cli, BenchWritesEveryReport) {
   EXPECT_NE(r.out.find("| **geomean** |"), std::string::npos);
   EXPECT_NE(r.out.find("### Decode speed"), std::string::npos);
   // The old spelling (--data) and a method subset, CSV to stdout.
-  r = run("bench --data " + d + " --methods draco,raw-zstd --bounds 1e-3 --quiet --csv -");
+  r = run("bench --data " + d + " --methods draco,raw-zstd --bounds 1e-3 --csv -");
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 3);
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 3) << r.out;  // header + 2 rows, no tables
+  EXPECT_FALSE(r.err.empty());  // progress
 }
 
 TEST_F(Cli, BenchBadUsageExits2) {

@@ -159,7 +159,9 @@ int runBench(const BenchArgs& args) {
     speeds.insert(speeds.end(), res.speeds.begin(), res.speeds.end());
   }
   const std::string md = bench::markdownReport(rows, opt.bounds, speeds);
-  if (!args.quiet && args.md_path != "-") std::fputs(md.c_str(), stdout);
+  // The tables go to stdout unless stdout already carries a report ('-').
+  const bool stdout_taken = args.md_path == "-" || args.csv_path == "-" || args.json_path == "-" || args.svg_path == "-";
+  if (!args.quiet && !stdout_taken) std::fputs(md.c_str(), stdout);
   const std::pair<const std::string*, std::string> outputs[] = {
       {&args.md_path, md},
       {&args.csv_path, args.csv_path.empty() ? "" : bench::csvReport(rows)},

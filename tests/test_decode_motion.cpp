@@ -56,6 +56,28 @@ TEST(DecodeMotion, PartsTurnAndMoveAsSpecified) {
   }
 }
 
+TEST(DecodeMotion, KnotStepSpacesTheKnots) {
+  // Knots every 2 frames: the knot coordinate is t * fps / 2, and frame 2's time lands
+  // exactly on knot 1.
+  Encoded e = motionEncoded();
+  e.header.frame_count = 3;  // knots at frames 0 and 2 cover frames 0..2
+  e.header.t_end = 1.0;
+  e.header.fps = 2.0;
+  e.segments[0].frame_end = 2;
+  e.motion.knot_step = 2;
+  ASSERT_TRUE(validateEncoded(e).ok()) << validateEncoded(e).toString();
+  EXPECT_EQ(motionKnotCoordinate(e.motion, 0.0, 2.0, 1.0), 1.0);
+  EXPECT_EQ(motionKnotCoordinate(e.motion, 0.0, 2.0, 0.5), 0.5);
+  const std::vector<uint8_t> bytes = writeBytes(e, 0);
+  Encoded back;
+  ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &back).ok());
+  EXPECT_EQ(back.motion.knot_step, 2u);
+  e.motion.knot_count = 3;  // one knot too many for 3 frames at step 2
+  e.motion.rot.resize(18);
+  e.motion.trans.resize(18);
+  EXPECT_EQ(validateEncoded(e).code(), ErrorCode::Corrupt);
+}
+
 TEST(DecodeMotion, KnotsAreExactAtSourceFrames) {
   // At a knot the interpolant is the knot value itself, also when t * fps rounds.
   Motion m = motionEncoded().motion;
@@ -145,10 +167,17 @@ TEST(DecodeMotion, BadMotionChunksAreCorrupt) {
   EXPECT_EQ(readStatus(patched(kChunkPart, 4 + 24 + 2, {2})).code(), ErrorCode::Corrupt);
   // A pivot that is NaN.
   EXPECT_EQ(readStatus(patched(kChunkPart, 4, {0x00, 0x00, 0xc0, 0x7f})).code(), ErrorCode::Corrupt);
-  // 'MOTN': knot count != frame count; exponent out of range; predictor 3.
+  // 'MOTN': knot count that does not cover the frames; knot step 0; exponent out of
+  // range; predictor 3.
   EXPECT_EQ(readStatus(patched(kChunkMotn, 0, {3, 0, 0, 0})).code(), ErrorCode::Corrupt);
-  EXPECT_EQ(readStatus(patched(kChunkMotn, 4, {100})).code(), ErrorCode::Corrupt);
-  EXPECT_EQ(readStatus(patched(kChunkMotn, 4 + 1 + 2, {3})).code(), ErrorCode::Corrupt);
+  EXPECT_EQ(readStatus(patched(kChunkMotn, 4, {0, 0, 0, 0})).code(), ErrorCode::Corrupt);
+  EXPECT_EQ(readStatus(patched(kChunkMotn, 8, {100})).code(), ErrorCode::Corrupt);
+  EXPECT_EQ(readStatus(patched(kChunkMotn, 8 + 1 + 2, {3})).code(), ErrorCode::Corrupt);
+  // A knot step of 2 over 2 frames still needs 2 knots (frame 0, and one at or after 1).
+  EXPECT_EQ(motionKnotCount(2, 2), 2u);
+  EXPECT_EQ(motionKnotCount(241, 4), 61u);
+  EXPECT_EQ(motionKnotCount(242, 4), 62u);
+  EXPECT_EQ(motionKnotCount(1, 4), 1u);
   // A residual that takes a knot value past 2^24: the first channel's knot 0 as a
   // 5-byte varint would not fit, so patch the predictor to 0 and knot 0 to 2^25.
   {

@@ -257,6 +257,10 @@ double Evaluator::policyTime(double t) const {
   return std::min(std::max(t, t_start_), t_end_);
 }
 
+void Evaluator::dropSegment(uint32_t index) {
+  if (index < segment_count_) segments_[index] = SegmentData();
+}
+
 int Evaluator::segmentForTime(double t) const {
   if (!std::isfinite(t)) return -1;
   return segmentForPolicyTime(policyTime(t));

@@ -49,6 +49,11 @@ class Evaluator {
   // `previous` must be segment index-1 when the segment has HermiteCont terms.
   Status setSegment(uint32_t index, const Segment& segment, const Segment* previous);
 
+  // Random access with bounded memory: frees segment `index` (it evaluates as not
+  // available until set again). Not concurrently with evaluate().
+  void dropSegment(uint32_t index);
+  bool segmentLoaded(uint32_t index) const { return index < segment_count_ && segments_[index].loaded; }
+
   uint32_t vertexCount() const { return vertex_count_; }
   uint32_t segmentCount() const { return segment_count_; }
   double timeStart() const { return t_start_; }

@@ -19,7 +19,7 @@ if(PDEANIM_BUILD_TOOLS)
   list(REMOVE_ITEM PDEANIM_ALL_TESTS ${PDEANIM_SAFE_TESTS})
   if(PDEANIM_ALL_TESTS)
     add_executable(pdeanim_tests ${PDEANIM_ALL_TESTS})
-    target_link_libraries(pdeanim_tests PRIVATE pdeanim_tools Eigen3::Eigen GTest::gtest_main)
+    target_link_libraries(pdeanim_tests PRIVATE pdeanim_tools pdeanim_c Eigen3::Eigen GTest::gtest_main)
     target_compile_definitions(pdeanim_tests PRIVATE
       PDEANIM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
       PDEANIM_BINARY="$<TARGET_FILE:pdeanim>"

@@ -16,7 +16,10 @@
 #include <thread>
 #include <vector>
 
+#include <meshoptimizer.h>
+
 #include "codec/evaluate.h"
+#include "tools/capi/pdeanim.h"
 #include "format/pdeanim_format.h"
 #include "tools/bench/bench_run.h"
 #include "tools/bench/draco_frames.h"
@@ -259,12 +262,56 @@ int runBenchDecode(const DecodeBenchArgs& args) {
     }
   } while (seconds(dstart) < args.seconds);
   const double draco_rate = dcalls / seconds(dstart);
-  const double vps = eval1 * V, vps_n = evaln * V, mem = copy * V, dr = draco_rate * V;
+  // meshoptimizer's vertex codec on the same frames quantized to 16 bits (x, y, z, pad).
+  std::vector<std::vector<uint8_t>> mo_frames(frames.frame_count);
+  {
+    const Bounds bb = frameBounds(frames, 0);
+    std::vector<uint16_t> q(4 * static_cast<size_t>(V));
+    for (uint32_t f = 0; f < frames.frame_count; ++f) {
+      for (uint32_t v = 0; v < V; ++v)
+        for (int a = 0; a < 3; ++a) {
+          const double ext = std::max(1e-30, double(bb.max[a]) - bb.min[a]) * 4;  // room for motion
+          const double x = (frames.frame(f)[3 * v + a] - (bb.min[a] - ext / 4 * 1.5)) / ext;
+          q[4 * v + a] = static_cast<uint16_t>(std::lround(std::min(1.0, std::max(0.0, x)) * 65535));
+        }
+      std::vector<uint8_t>& e = mo_frames[f];
+      e.resize(meshopt_encodeVertexBufferBound(V, 8));
+      e.resize(meshopt_encodeVertexBuffer(e.data(), e.size(), q.data(), V, 8));
+    }
+  }
+  std::vector<uint16_t> mo_out(4 * static_cast<size_t>(V));
+  const auto mstart = Clock::now();
+  uint64_t mcalls = 0;
+  do {
+    for (const auto& e : mo_frames) {
+      if (meshopt_decodeVertexBuffer(mo_out.data(), V, 8, e.data(), e.size()) != 0) {
+        std::fprintf(stderr, "pdeanim bench-decode: meshoptimizer failed to decode its own frame\n");
+        return 1;
+      }
+      ++mcalls;
+    }
+  } while (seconds(mstart) < args.seconds);
+  const double meshopt_rate = mcalls / seconds(mstart);
+  // Memory held by the runtime's lazy C API handle after evaluating at random times.
+  size_t capi_bytes = 0;
+  {
+    pdeanim_decoder* h = nullptr;
+    if (pdeanim_open_memory(bytes.data(), bytes.size(), &h) == PDEANIM_OK) {
+      for (int i = 0; i < 64; ++i) (void)pdeanim_evaluate(h, times[i], out.data(), nullptr);
+      capi_bytes = pdeanim_memory_bytes(h);
+    }
+    pdeanim_close(h);
+  }
+  const double vps = eval1 * V, vps_n = evaln * V, mem = copy * V, dr = draco_rate * V, mr = meshopt_rate * V;
   if (args.json) {
     nlohmann::json j = {{"file", args.input}, {"vertices", V}, {"evaluations_per_s", eval1},
                         {"vertices_per_s", vps}, {"vertices_per_s_all_threads", vps_n}, {"threads", mo.threads},
                         {"vertices_per_s_with_normals", evalnorm * V}, {"memcpy_vertices_per_s", mem},
                         {"ratio_to_memcpy", vps / mem}, {"draco_vertices_per_s", dr}, {"ratio_to_draco", vps / dr},
+                        {"meshopt_vertices_per_s", mr}, {"ratio_to_meshopt", vps / mr},
+                        {"memory_bytes", capi_bytes}, {"file_bytes", bytes.size()},
+                        {"memory_bytes_over_file_per_vertex",
+                         (static_cast<double>(capi_bytes) - static_cast<double>(bytes.size())) / V},
                         {"evaluator_bytes", single.memoryBytes()},
                         {"evaluator_bytes_per_vertex", static_cast<double>(single.memoryBytes()) / V}};
     std::printf("%s\n", j.dump(2).c_str());
@@ -276,6 +323,9 @@ int runBenchDecode(const DecodeBenchArgs& args) {
     std::printf("evaluate + normals:     %10.3e vertices/s\n", evalnorm * V);
     std::printf("memcpy of the output:   %10.3e vertices/s\n", mem);
     std::printf("Draco decode per frame: %10.3e vertices/s\n", dr);
+    std::printf("meshopt decode (16-bit):%10.3e vertices/s (pdeanim %.2f x meshopt)\n", mr, vps / mr);
+    std::printf("C API handle holds %zu bytes: file %zu + %.1f per vertex\n", capi_bytes, bytes.size(),
+                (static_cast<double>(capi_bytes) - static_cast<double>(bytes.size())) / V);
   }
   return 0;
 }

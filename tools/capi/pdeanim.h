@@ -42,7 +42,10 @@ typedef struct pdeanim_decoder pdeanim_decoder;
 /* A static, human-readable name for a result code ("Truncated", ...). Never NULL. */
 const char* pdeanim_result_string(int result);
 
-/* Opens a complete file held in memory (copied; the caller may free data after). */
+/* Opens a complete file held in memory (copied; the caller may free data after). The
+ * whole file is verified once; then only its static part stays decoded, and segments
+ * are decoded when an evaluation needs them (a few are cached), so the memory held is
+ * about the file's size plus a few tens of bytes per vertex. */
 int pdeanim_open_memory(const void* data, size_t size, pdeanim_decoder** out);
 /* Opens a complete file from disk. */
 int pdeanim_open_file(const char* path, pdeanim_decoder** out);
@@ -77,8 +80,12 @@ int pdeanim_available(const pdeanim_decoder* decoder, double t);
 /* Evaluates the pose at time t (seconds) into caller-owned buffers of
  * 3 * pdeanim_vertex_count() floats each, in the source vertex order. normals may be
  * NULL; if given, it receives area-weighted unit vertex normals. PDEANIM_NOT_AVAILABLE
- * if t's segment has not been streamed in yet. */
+ * if t's segment has not been streamed in yet; PDEANIM_BAD_INPUT if t is NaN or
+ * infinite. Thread-safe on one handle (segments are loaded under a lock). */
 int pdeanim_evaluate(const pdeanim_decoder* decoder, double t, float* positions, float* normals);
+
+/* Bytes this handle holds (file bytes, decoded static part, cached segments). */
+size_t pdeanim_memory_bytes(const pdeanim_decoder* decoder);
 
 /* The message of the last failure on this handle ("" if none). Not synchronized: read
  * it from the thread that got the error, before calling into the handle again. */

@@ -1,7 +1,10 @@
 // The C API over format/ (reading, streaming) and codec/ (the Evaluator).
 #include "tools/capi/pdeanim.h"
 
+#include <cmath>
+#include <mutex>
 #include <new>
+#include <shared_mutex>
 #include <string>
 #include <vector>
 
@@ -11,9 +14,19 @@
 using pdeanim::ErrorCode;
 using pdeanim::Status;
 
+// Complete files are held as their bytes and decoded lazily: the static part once, then
+// each segment when an evaluation needs it, keeping at most kCachedSegments resolved
+// (the least recently used is dropped). Memory is the file plus the static part's
+// per-vertex data plus a few segments, however long the animation.
+constexpr size_t kCachedSegments = 2;  // the segment being played and its neighbour
+
 struct pdeanim_decoder {
   bool streaming = false;
-  pdeanim::Encoded encoded;           // complete files
+  std::vector<uint8_t> bytes;         // complete files: the file itself
+  pdeanim::FileIndex index;           // over `bytes`
+  mutable std::shared_mutex cache_mutex;  // evaluate: shared; loading a segment: exclusive
+  mutable std::vector<uint32_t> cached;   // loaded segments, most recently used last
+  pdeanim::Encoded encoded;           // streams: unused; complete files: unused (index holds the static part)
   pdeanim::StreamDecoder stream;      // streams
   pdeanim::Evaluator evaluator;
   pdeanim::EvaluatorOptions options;
@@ -27,17 +40,51 @@ struct pdeanim_decoder {
   }
   const pdeanim::Header* header() const {
     if (!ready) return nullptr;
-    return streaming ? &stream.encoded().header : &encoded.header;
+    return streaming ? &stream.encoded().header : &index.staticPart().header;
   }
 };
 
 namespace {
 
+// Installs segment i (and decodes i-1 for a continued Hermite chain) if it is not
+// loaded, dropping the least recently used one beyond kCachedSegments. The caller holds
+// cache_mutex exclusively.
+Status ensureSegmentLocked(pdeanim_decoder* d, uint32_t i) {
+  for (size_t k = 0; k < d->cached.size(); ++k)
+    if (d->cached[k] == i) {
+      d->cached.erase(d->cached.begin() + static_cast<long>(k));
+      d->cached.push_back(i);
+      return Status();
+    }
+  pdeanim::Segment seg, prev;
+  PDEANIM_RETURN_IF_ERROR(d->index.loadSegment(i, &seg));
+  bool needs_prev = false;
+  for (const pdeanim::Term& t : seg.terms) needs_prev |= t.time == pdeanim::TimeKind::HermiteCont;
+  if (needs_prev) PDEANIM_RETURN_IF_ERROR(d->index.loadSegment(i - 1, &prev));
+  PDEANIM_RETURN_IF_ERROR(d->evaluator.setSegment(i, seg, needs_prev ? &prev : nullptr));
+  d->cached.push_back(i);
+  while (d->cached.size() > kCachedSegments) {
+    d->evaluator.dropSegment(d->cached.front());
+    d->cached.erase(d->cached.begin());
+  }
+  return Status();
+}
+
 int openBytes(const uint8_t* data, size_t size, pdeanim_decoder** out) {
   pdeanim_decoder* d = new (std::nothrow) pdeanim_decoder();
   if (!d) return PDEANIM_LIMIT_EXCEEDED;
-  Status s = pdeanim::readEncoded(data, size, &d->encoded);
-  if (s.ok()) s = d->evaluator.init(d->encoded, d->options);
+  // The whole file is checked once (checksums, structure, every segment), then only
+  // the static part is kept decoded.
+  Status s;
+  {
+    pdeanim::Encoded whole;
+    s = pdeanim::readEncoded(data, size, &whole);
+  }
+  if (s.ok()) {
+    d->bytes.assign(data, data + size);
+    s = d->index.open(d->bytes.data(), d->bytes.size());
+  }
+  if (s.ok()) s = d->evaluator.initStatic(d->index.staticPart(), d->options);
   if (!s.ok()) {
     const int code = static_cast<int>(s.code());
     delete d;
@@ -129,7 +176,7 @@ uint32_t pdeanim_source_frames(const pdeanim_decoder* d) { return d && d->header
 int pdeanim_triangles(const pdeanim_decoder* d, uint32_t* indices) {
   if (!d || !indices) return PDEANIM_INVALID_ARGUMENT;
   if (!d->ready) return PDEANIM_NOT_AVAILABLE;
-  const std::vector<uint32_t>& t = d->streaming ? d->stream.encoded().triangles : d->encoded.triangles;
+  const std::vector<uint32_t>& t = d->streaming ? d->stream.encoded().triangles : d->index.staticPart().triangles;
   for (size_t i = 0; i < t.size(); ++i) indices[i] = t[i];
   return PDEANIM_OK;
 }
@@ -141,7 +188,9 @@ int pdeanim_set_time_policy(pdeanim_decoder* d, int policy) {
   // Rebuild with the new policy (cheap next to decoding; not concurrent with evaluate).
   Status s;
   if (!d->streaming) {
-    s = d->evaluator.init(d->encoded, d->options);
+    std::unique_lock<std::shared_mutex> lock(d->cache_mutex);
+    d->cached.clear();
+    s = d->evaluator.initStatic(d->index.staticPart(), d->options);
   } else {
     d->ready = false;
     d->segments_added = 0;
@@ -151,14 +200,37 @@ int pdeanim_set_time_policy(pdeanim_decoder* d, int policy) {
 }
 
 int pdeanim_available(const pdeanim_decoder* d, double t) {
-  return d && d->ready && d->evaluator.available(t) ? 1 : 0;
+  if (!d || !d->ready) return 0;
+  if (!d->streaming) return std::isfinite(t) ? 1 : 0;  // complete files: every t (lazily)
+  return d->evaluator.available(t) ? 1 : 0;
 }
 
 int pdeanim_evaluate(const pdeanim_decoder* d, double t, float* positions, float* normals) {
   if (!d || !positions) return PDEANIM_INVALID_ARGUMENT;
   if (!d->ready) return PDEANIM_NOT_AVAILABLE;
-  const Status s = d->evaluator.evaluate(t, positions, normals);
-  return static_cast<int>(s.code());  // no message on this read-only path (thread-safety)
+  if (!std::isfinite(t)) return PDEANIM_BAD_INPUT;  // never "not available": that would wait forever
+  if (d->streaming) {
+    const Status s = d->evaluator.evaluate(t, positions, normals);
+    return static_cast<int>(s.code());  // no message on this read-only path (thread-safety)
+  }
+  const uint32_t i = static_cast<uint32_t>(d->index.findSegment(d->evaluator.policyTime(t)));
+  {
+    std::shared_lock<std::shared_mutex> lock(d->cache_mutex);
+    if (d->evaluator.segmentLoaded(i)) return static_cast<int>(d->evaluator.evaluate(t, positions, normals).code());
+  }
+  // Load it and evaluate before any other thread can evict it. The cache is logically
+  // const: it changes what is resident, never a result.
+  pdeanim_decoder* m = const_cast<pdeanim_decoder*>(d);
+  std::unique_lock<std::shared_mutex> lock(m->cache_mutex);
+  const Status s = ensureSegmentLocked(m, i);
+  if (!s.ok()) return static_cast<int>(s.code());
+  return static_cast<int>(d->evaluator.evaluate(t, positions, normals).code());
+}
+
+size_t pdeanim_memory_bytes(const pdeanim_decoder* d) {
+  if (!d) return 0;
+  std::shared_lock<std::shared_mutex> lock(d->cache_mutex);
+  return d->bytes.size() + d->evaluator.memoryBytes();
 }
 
 const char* pdeanim_last_error(const pdeanim_decoder* d) { return d ? d->error.c_str() : ""; }

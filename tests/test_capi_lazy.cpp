@@ -1,0 +1,97 @@
+// The C API's lazy random access (pdeanim_open_memory): segments are decoded on demand
+// into a small cache, in any order, and the poses equal a fully decoded Evaluator's.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <thread>
+
+#include "codec/evaluate.h"
+#include "format/pdeanim_format.h"
+#include "tools/capi/pdeanim.h"
+#include "tools/encode_pipeline.h"
+#include "tools/sim/procedural.h"
+
+namespace pdeanim {
+namespace {
+
+std::vector<uint8_t> manySegmentFile(Animation* anim_out) {
+  sim::BarOptions b;
+  b.rings = 21;
+  b.sides = 8;
+  b.frames = 90;
+  b.motion = sim::Motion::Wave;
+  const Animation anim = sim::makeBar(b);
+  EncodeOptions o;
+  o.max_error = 1e-3;
+  o.max_segment_frames = 10;  // 9 segments, more than the cache holds
+  EncodeResult r;
+  EXPECT_TRUE(encodeVerified(anim, o, "{}", &r).ok());
+  *anim_out = anim;
+  return r.bytes;
+}
+
+TEST(CapiLazy, RandomOrderMatchesTheFullDecoderWithBoundedMemory) {
+  Animation anim;
+  const std::vector<uint8_t> bytes = manySegmentFile(&anim);
+  Encoded whole;
+  ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &whole).ok());
+  ASSERT_GT(whole.segments.size(), 5u);
+  Evaluator full;
+  ASSERT_TRUE(full.init(whole).ok());
+
+  pdeanim_decoder* d = nullptr;
+  ASSERT_EQ(pdeanim_open_memory(bytes.data(), bytes.size(), &d), PDEANIM_OK);
+  const size_t n = 3 * static_cast<size_t>(anim.vertex_count);
+  std::vector<float> a(n), b(n);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(full.timeStart(), full.timeEnd());
+  size_t most = 0;
+  for (int i = 0; i < 200; ++i) {
+    const double t = i % 10 == 0 ? full.timeEnd() : u(rng);
+    ASSERT_EQ(pdeanim_evaluate(d, t, a.data(), nullptr), PDEANIM_OK) << t;
+    ASSERT_TRUE(full.evaluate(t, b.data()).ok());
+    ASSERT_EQ(a, b) << t;
+    most = std::max(most, pdeanim_memory_bytes(d));
+  }
+  // Never more than the file, the static part and a few segments: less than the full
+  // decoder holds with every segment resolved.
+  EXPECT_LT(most, bytes.size() + full.memoryBytes());
+  EXPECT_LT(most - bytes.size(), full.memoryBytes());
+  // Non-finite times are bad input, never "not available".
+  EXPECT_EQ(pdeanim_evaluate(d, std::nan(""), a.data(), nullptr), PDEANIM_BAD_INPUT);
+  EXPECT_EQ(pdeanim_evaluate(d, INFINITY, a.data(), nullptr), PDEANIM_BAD_INPUT);
+  EXPECT_EQ(pdeanim_available(d, std::nan("")), 0);
+  pdeanim_close(d);
+}
+
+TEST(CapiLazy, ConcurrentEvaluationsAgree) {
+  Animation anim;
+  const std::vector<uint8_t> bytes = manySegmentFile(&anim);
+  Encoded whole;
+  ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &whole).ok());
+  Evaluator full;
+  ASSERT_TRUE(full.init(whole).ok());
+  pdeanim_decoder* d = nullptr;
+  ASSERT_EQ(pdeanim_open_memory(bytes.data(), bytes.size(), &d), PDEANIM_OK);
+  std::atomic<int> mismatches{0};
+  auto worker = [&](int seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(full.timeStart(), full.timeEnd());
+    std::vector<float> a(3 * static_cast<size_t>(anim.vertex_count)), b(a.size());
+    for (int i = 0; i < 100; ++i) {
+      const double t = u(rng);
+      if (pdeanim_evaluate(d, t, a.data(), nullptr) != PDEANIM_OK || !full.evaluate(t, b.data()).ok() || a != b)
+        ++mismatches;
+    }
+  };
+  std::thread t1(worker, 1), t2(worker, 2), t3(worker, 3);
+  t1.join();
+  t2.join();
+  t3.join();
+  EXPECT_EQ(mismatches.load(), 0);
+  pdeanim_close(d);
+}
+
+}  // namespace
+}  // namespace pdeanim

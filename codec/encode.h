@@ -36,6 +36,9 @@ struct EncodeOptions {
   double motion_step = 0.5;     // knot quantization step, as a fraction of the bound (MotionFitOptions)
   uint32_t motion_knot_step = 0;   // source frames per motion knot; 0 = automatic (MotionFitOptions)
   double motion_knot_tolerance = 1.0;  // automatic knot step: allowed deviation, fraction of the bound
+  // Auto mode through tools' encodeVerified: replace segments by quantized positions
+  // ('SEGG') where that is smaller (never worse than the plain fallback).
+  bool grid_fallback = true;
   uint32_t max_segment_frames = 120;  // auto mode: time segment length in source frames (streaming/seek unit)
   // Called with the fraction done (0..1), from the calling thread. May be empty.
   std::function<void(double)> progress;
@@ -48,6 +51,7 @@ struct EncodeStats {
   uint32_t chord_curves = 0, per_axis_curves = 0, offset_curves = 0, pde_curves = 0;
   double fit_max_error = 0.0;    // the encoder's own double-precision estimate
   uint32_t parts = 0;            // motion-frame parts (0: none)
+  uint32_t grid_segments = 0;    // segments stored as quantized positions (the fallback)
   double verified_max_error = 0.0;  // auto mode: measured by the runtime Evaluator on every source frame
   uint32_t attempts = 0;         // auto mode: encodes needed to meet the bound in float
 };

@@ -130,6 +130,29 @@ Status Evaluator::init(const Encoded& encoded, const EvaluatorOptions& options) 
 }
 
 Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* previous, SegmentData* out) const {
+  if (segment.grid) {
+    const uint64_t frames = uint64_t(segment.frame_end) - segment.frame_begin + 1;
+    if (segment.frame_end < segment.frame_begin || segment.grid_q.size() != frames * 3 * vertex_count_ ||
+        !(segment.grid_step >= kGridMinStep && segment.grid_step <= kGridMaxStep))
+      return corrupt("grid segment does not match the vertices");
+    if (!std::isfinite(segment.t0) || !std::isfinite(segment.t1) || segment.t1 < segment.t0)
+      return corrupt("segment has a bad time range");
+    for (int32_t q : segment.grid_q)
+      if (q > kGridMaxQ || q < -kGridMaxQ) return corrupt("a grid value exceeds 2^30 in magnitude");
+    *out = SegmentData();
+    out->t0 = segment.t0;
+    out->t1 = segment.t1;
+    out->grid = true;
+    out->frame_begin = segment.frame_begin;
+    out->frames = static_cast<uint32_t>(frames);
+    out->grid_step = segment.grid_step;
+    out->grid_q = segment.grid_q;
+    out->loaded = true;
+    return Status();
+  }
+  if (previous && previous->grid)
+    for (const Term& t : segment.terms)
+      if (t.time == TimeKind::HermiteCont) return corrupt("HermiteCont term after a grid segment");
   if (segment.term_offsets.size() != 3 * static_cast<size_t>(curve_count_) + 1 || segment.term_offsets[0] != 0 ||
       segment.term_offsets.back() != segment.terms.size())
     return corrupt("segment term offsets do not match the curves");
@@ -372,6 +395,10 @@ Status Evaluator::evaluateSegment(uint32_t segment, double tau, float* positions
     return Status(ErrorCode::NotAvailable, "segment " + std::to_string(segment) + " is not loaded");
   if (!positions) return Status(ErrorCode::InvalidArgument, "null output buffer");
   const SegmentData& seg = segments_[segment];
+  if (seg.grid) {
+    evaluateGrid(seg, seg.t0 + tau * (seg.t1 - seg.t0), positions);
+    return Status();
+  }
   // Threads are started per call (no pool): worth it only for large meshes.
   const uint32_t threads = std::min<uint32_t>(options_.threads, std::max<uint32_t>(1, curve_count_ / 4096));
   if (threads <= 1) {
@@ -395,13 +422,36 @@ Status Evaluator::evaluate(double t, float* positions, float* normals) const {
   const SegmentData& seg = segments_[s];
   const double tau = seg.t1 > seg.t0 ? (t - seg.t0) / (seg.t1 - seg.t0) : 0.0;
   PDEANIM_RETURN_IF_ERROR(evaluateSegment(static_cast<uint32_t>(s), tau, positions));
-  if (!motion_.empty()) {
+  if (!motion_.empty() && !seg.grid) {
     std::vector<PartTransform> transforms;
     motionAt(motion_, t_start_, fps_, t, &transforms);
     applyMotion(motion_, transforms, positions);
   }
   if (normals) computeNormals(positions, normals);
   return Status();
+}
+
+void Evaluator::evaluateGrid(const SegmentData& seg, double t, float* positions) const {
+  // Frame coordinate of t among the segment's frames (spec "Grid segments"), snapped to
+  // a frame within 1e-9 so that source frame times are exact.
+  double s = (t - t_start_) * fps_ - seg.frame_begin;
+  const double last = static_cast<double>(seg.frames - 1);
+  if (!(s > 0)) s = 0;
+  if (s > last) s = last;
+  const double r = std::nearbyint(s);
+  if (std::fabs(s - r) < 1e-9) s = r;
+  uint32_t k = static_cast<uint32_t>(s);
+  if (k + 1 >= seg.frames) k = seg.frames > 1 ? seg.frames - 2 : 0;
+  const double w = s - k;
+  const size_t n = 3 * static_cast<size_t>(vertex_count_);
+  const int32_t* a = seg.grid_q.data() + k * n;
+  if (w == 0.0 || seg.frames == 1) {
+    for (size_t i = 0; i < n; ++i) positions[i] = static_cast<float>(a[i] * seg.grid_step);
+    return;
+  }
+  const int32_t* b = a + n;
+  for (size_t i = 0; i < n; ++i)
+    positions[i] = static_cast<float>((1.0 - w) * (a[i] * seg.grid_step) + w * (b[i] * seg.grid_step));
 }
 
 void Evaluator::computeNormals(const float* p, float* normals) const {
@@ -431,7 +481,7 @@ size_t Evaluator::memoryBytes() const {
   bytes += motion_.vertex_part.size() * sizeof(uint32_t) + (motion_.rot.size() + motion_.trans.size()) * sizeof(int32_t) +
            motion_.pivot.size() * sizeof(motion_.pivot[0]);
   for (const SegmentData& s : segments_)
-    bytes += s.axes.size() * sizeof(AxisData) + s.chains.size() * sizeof(ChainData) + s.knots.size() * sizeof(double) +
+    bytes += s.grid_q.size() * sizeof(int32_t) + s.axes.size() * sizeof(AxisData) + s.chains.size() * sizeof(ChainData) + s.knots.size() * sizeof(double) +
              s.q.size() * sizeof(int32_t) + s.scale.size() * sizeof(double) + s.extras.size() * sizeof(Resolved);
   return bytes;
 }

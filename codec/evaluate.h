@@ -106,6 +106,11 @@ class Evaluator {
       return q[8 * static_cast<size_t>(k) + j] * (j >= 4 ? scale[k] * (1 << kHermiteSlopeStepShift) : scale[k]);
     }
     double knotLo(const ChainData& c, uint32_t k) const { return k == c.piece_begin ? 0.0 : knots[k - 1]; }
+    // Grid segments (spec "Grid segments"): quantized world positions per source frame.
+    bool grid = false;
+    uint32_t frame_begin = 0, frames = 0;
+    double grid_step = 0;
+    std::vector<int32_t> grid_q;
   };
   struct CurveData {
     uint32_t first_point = 0;  // into chain_ (points of all curves, concatenated)
@@ -123,6 +128,7 @@ class Evaluator {
   void evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
                       float* positions) const;
   void computeNormals(const float* positions, float* normals) const;
+  void evaluateGrid(const SegmentData& seg, double t, float* positions) const;
 
   EvaluatorOptions options_;
   uint32_t vertex_count_ = 0, curve_count_ = 0, segment_count_ = 0;

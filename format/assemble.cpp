@@ -15,7 +15,7 @@ Status corruptAt(const std::string& where, const std::string& what) {
 bool isKnown(uint32_t type) {
   switch (type) {
     case kChunkHead: case kChunkTopo: case kChunkCrvs: case kChunkParm: case kChunkDetl:
-    case kChunkMeta: case kChunkSegm: case kChunkSeek: case kChunkCorr: case kChunkPart: case kChunkMotn:
+    case kChunkMeta: case kChunkSegm: case kChunkSeek: case kChunkCorr: case kChunkPart: case kChunkMotn: case kChunkSegg:
       return true;
   }
   return false;
@@ -34,7 +34,7 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
   const uint32_t type = info.type;
   const size_t size = info.raw_size;
   const std::string where =
-      chunkContext(type, info.offset, type == kChunkSegm ? static_cast<long>(encoded_.segments.size()) : -1);
+      chunkContext(type, info.offset, chunkIsSegment(type) ? static_cast<long>(encoded_.segments.size()) : -1);
   Header& h = encoded_.header;
 
   if (stage_ == Stage::Done) return corruptAt(where, "chunk after 'SEEK'");
@@ -124,7 +124,8 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       return Status();
     }
 
-    case kChunkSegm: {
+    case kChunkSegm:
+    case kChunkSegg: {
       if (stage_ != Stage::AfterStatic && stage_ != Stage::Segments) return outOfOrder(where);
       if (!staticReady())
         return corruptAt(where, "the header announces motion frames, but 'PART' and 'MOTN' did not follow 'DETL'");
@@ -132,7 +133,10 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       if (index >= h.segment_count)
         return corruptAt(where, "more 'SEGM' chunks than segment_count " + std::to_string(h.segment_count));
       Segment s;
-      PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, size, h.curve_count, limits_, &s), where));
+      if (type == kChunkSegg)
+        PDEANIM_RETURN_IF_ERROR(withContext(decodeGridSegment(payload, size, h, &s), where));
+      else
+        PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, size, h.curve_count, limits_, &s), where));
       const Segment* previous = index == 0 ? nullptr : &encoded_.segments[index - 1];
       PDEANIM_RETURN_IF_ERROR(withContext(validateSegment(encoded_, s, index, previous, limits_), where));
       PDEANIM_RETURN_IF_ERROR(withContext(validateSegmentTime(h, previous, s, index), where));

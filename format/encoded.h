@@ -123,6 +123,13 @@ struct Curve {
 struct Segment {
   double t0 = 0.0, t1 = 0.0;
   uint32_t frame_begin = 0, frame_end = 0;  // source frames covered, [begin, end] inclusive
+  // 2.0 grid segment ('SEGG', spec "Grid segments"): instead of terms, the world position
+  // of every vertex at every source frame frame_begin..frame_end, on a grid of step
+  // grid_step (x = q * grid_step), linearly interpolated between frames; motion frames
+  // do not apply. The encoder's plain fallback, kept where it is smaller than the model.
+  bool grid = false;
+  float grid_step = 0.0f;
+  std::vector<int32_t> grid_q;  // frame-major [frame][vertex][axis]; term_offsets, terms empty
   // Terms of curve c, axis a are terms[term_offsets[3c+a] .. term_offsets[3c+a+1]).
   std::vector<uint32_t> term_offsets;  // 3*curve_count + 1 entries, non-decreasing, [0] = 0
   std::vector<Term> terms;
@@ -174,6 +181,9 @@ struct Motion {
 constexpr int32_t kMotionMaxQ = 1 << 24;
 constexpr int kMotionMinExp = -40, kMotionMaxExp = 16;
 constexpr uint32_t kMotionMaxKnotStep = 1u << 16;
+// Grid segments: |q| <= 2^30 and step in [2^-40, 2^30], so every position is finite.
+constexpr int32_t kGridMaxQ = 1 << 30;
+constexpr float kGridMinStep = 0x1p-40f, kGridMaxStep = 0x1p30f;
 // Knots needed to cover frames 0..frame_count-1 every `step` frames.
 inline uint32_t motionKnotCount(uint32_t frame_count, uint32_t step) {
   return frame_count <= 1 ? frame_count : (frame_count - 2) / step + 2;

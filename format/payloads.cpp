@@ -569,6 +569,71 @@ Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m) {
   return finishReader(r);
 }
 
+// --- 'SEGG' (2.0) -----------------------------------------------------------------
+
+namespace {
+// Prediction of value i (frame-major, stride 3V per frame) of a grid segment.
+inline int64_t predictGrid(const int32_t* q, size_t i, size_t per_frame, uint8_t order) {
+  if (i < per_frame) return i >= 3 ? q[i - 3] : 0;  // first frame: the previous vertex, same axis
+  if (order == 2 && i >= 2 * per_frame) return 2 * int64_t(q[i - per_frame]) - q[i - 2 * per_frame];
+  return q[i - per_frame];
+}
+}  // namespace
+
+void encodeGridSegment(const Segment& s, std::vector<uint8_t>* out) {
+  putF64(out, s.t0);
+  putF64(out, s.t1);
+  putLE32(out, s.frame_begin);
+  putLE32(out, s.frame_end);
+  putF32(out, s.grid_step);  // "Grid_Step"
+  const size_t frames = s.frame_end - s.frame_begin + 1;
+  const size_t per_frame = frames ? s.grid_q.size() / frames : 0;
+  uint8_t best = 1;
+  size_t best_bytes = SIZE_MAX;
+  for (uint8_t order = 1; order <= 2; ++order) {
+    size_t bytes = 0;
+    for (size_t i = 0; i < s.grid_q.size(); ++i)
+      bytes += varintSize(zigzagEncode(static_cast<int32_t>(s.grid_q[i] - predictGrid(s.grid_q.data(), i, per_frame, order))));
+    if (bytes < best_bytes) best_bytes = bytes, best = order;
+  }
+  putU8(out, best);  // "Grid_Predictor"
+  for (size_t i = 0; i < s.grid_q.size(); ++i)  // "Grid_Residuals"
+    putZigzag(out, static_cast<int32_t>(s.grid_q[i] - predictGrid(s.grid_q.data(), i, per_frame, best)));
+}
+
+Status decodeGridSegment(const uint8_t* p, size_t size, const Header& h, Segment* s) {
+  ByteReader r(p, size);
+  r.f64(&s->t0);
+  r.f64(&s->t1);
+  r.le32(&s->frame_begin);
+  r.le32(&s->frame_end);
+  r.f32(&s->grid_step);
+  uint8_t order = 0;
+  r.u8(&order);
+  if (!r.ok()) return r.status();
+  if (s->frame_begin > s->frame_end || s->frame_end >= h.frame_count)
+    return Status(ErrorCode::Corrupt, "frame range [" + std::to_string(s->frame_begin) + ", " +
+                                          std::to_string(s->frame_end) + "] is not inside [0, frame_count)");
+  if (order < 1 || order > 2)
+    return Status(ErrorCode::Corrupt, "grid predictor " + std::to_string(order) + " is not 1 or 2");
+  const uint64_t per_frame = 3ull * h.vertex_count;
+  const uint64_t values = per_frame * (uint64_t(s->frame_end) - s->frame_begin + 1);
+  if (!r.need(values, "grid positions")) return r.status();
+  s->grid = true;
+  s->terms.clear();
+  s->term_offsets.clear();
+  s->grid_q.assign(values, 0);
+  for (uint64_t i = 0; i < values; ++i) {
+    int32_t d = 0;
+    if (!r.zigzag(&d)) break;
+    const int64_t v = predictGrid(s->grid_q.data(), i, per_frame, order) + d;
+    if (v > kGridMaxQ || v < -kGridMaxQ)
+      return Status(ErrorCode::Corrupt, "grid value " + std::to_string(v) + " exceeds 2^30 in magnitude");
+    s->grid_q[i] = static_cast<int32_t>(v);
+  }
+  return finishReader(r);
+}
+
 // --- 'SEEK' -----------------------------------------------------------------------
 
 void encodeSeek(const std::vector<SeekEntry>& entries, std::vector<uint8_t>* out) {

@@ -47,6 +47,9 @@ void encodeMotion(const Motion& motion, std::vector<uint8_t>* out);
 Status decodeMotion(const uint8_t* p, size_t size, const Header& header, Motion* motion);
 
 void encodeSegment(const Segment& segment, std::vector<uint8_t>* out);
+// Grid segments ('SEGG').
+void encodeGridSegment(const Segment& segment, std::vector<uint8_t>* out);
+Status decodeGridSegment(const uint8_t* p, size_t size, const Header& header, Segment* out);
 Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* out);
 
 void encodeSeek(const std::vector<SeekEntry>& entries, std::vector<uint8_t>* out);

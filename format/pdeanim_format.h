@@ -42,6 +42,8 @@ constexpr uint32_t kChunkPart = chunkTypeFromChars('P', 'A', 'R', 'T');  // 2.0:
 constexpr uint32_t kChunkMotn = chunkTypeFromChars('M', 'O', 'T', 'N');  // 2.0: part motion knots
 constexpr uint32_t kChunkMeta = chunkTypeFromChars('m', 'e', 't', 'a');  // UTF-8 JSON (skippable)
 constexpr uint32_t kChunkSegm = chunkTypeFromChars('S', 'E', 'G', 'M');  // one time segment
+constexpr uint32_t kChunkSegg = chunkTypeFromChars('S', 'E', 'G', 'G');  // 2.0: one grid segment
+inline bool chunkIsSegment(uint32_t type) { return type == kChunkSegm || type == kChunkSegg; }
 constexpr uint32_t kChunkCorr = chunkTypeFromChars('C', 'O', 'R', 'R');  // reserved for v1.x corrections
 constexpr uint32_t kChunkSeek = chunkTypeFromChars('S', 'E', 'E', 'K');  // seek table
 

@@ -107,6 +107,7 @@ bool sameMotion(const Motion& a, const Motion& b) {
 }
 
 bool sameSegment(const Segment& a, const Segment& b) {
+  if (a.grid != b.grid || floatBits(a.grid_step) != floatBits(b.grid_step) || a.grid_q != b.grid_q) return false;
   if (doubleBits(a.t0) != doubleBits(b.t0) || doubleBits(a.t1) != doubleBits(b.t1) ||
       a.frame_begin != b.frame_begin || a.frame_end != b.frame_end || a.term_offsets != b.term_offsets ||
       a.terms.size() != b.terms.size())
@@ -174,7 +175,7 @@ Status measureFile(const uint8_t* data, size_t size, FileBytes* out, const Limit
       case kChunkParm: out->parameters += n; break;
       case kChunkDetl: out->detail += n; break;
       case kChunkPart: case kChunkMotn: out->motion += n; break;
-      case kChunkSegm: out->coefficients += n; break;
+      case kChunkSegm: case kChunkSegg: out->coefficients += n; break;
       case kChunkMeta: out->metadata += n; break;
       case kChunkSeek: out->seek += n; break;
       default: out->other += n; break;
@@ -262,7 +263,7 @@ Status FileIndex::open(const uint8_t* data, size_t size, const Limits& limits) {
   while (true) {
     if (offset >= f.seek_offset)
       return Status(ErrorCode::Corrupt, "no 'SEGM' chunk before the 'SEEK' chunk at offset " + std::to_string(f.seek_offset));
-    if (f.seek_offset - offset >= kChunkHeaderSize && loadLE32(data + offset) == kChunkSegm) break;
+    if (f.seek_offset - offset >= kChunkHeaderSize && chunkIsSegment(loadLE32(data + offset))) break;
     ChunkHeader h;
     PDEANIM_RETURN_IF_ERROR(readChunkAt(data, f.seek_offset, offset, limits, &h));  // must end before 'SEEK'
     total_raw += h.raw_size;
@@ -317,14 +318,17 @@ Status FileIndex::loadSegment(size_t index, Segment* out) const {
   const std::string where = chunkContext(kChunkSegm, e.offset, static_cast<long>(index));
   ChunkHeader h;
   PDEANIM_RETURN_IF_ERROR(readChunkAt(data_, size_, e.offset, limits_, &h));
-  if (h.type != kChunkSegm || h.totalSize() != e.size)
-    return Status(ErrorCode::Corrupt, where + ": the seek table entry does not point at a 'SEGM' chunk of " +
+  if (!chunkIsSegment(h.type) || h.totalSize() != e.size)
+    return Status(ErrorCode::Corrupt, where + ": the seek table entry does not point at a 'SEGM' or 'SEGG' chunk of " +
                                           std::to_string(e.size) + " bytes");
   std::vector<uint8_t> storage;
   const uint8_t* payload = nullptr;
   PDEANIM_RETURN_IF_ERROR(chunkPayload(data_ + e.offset, h, e.offset, &storage, &payload));
   Segment s;
-  PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, h.raw_size, static_.header.curve_count, limits_, &s), where));
+  if (h.type == kChunkSegg)
+    PDEANIM_RETURN_IF_ERROR(withContext(decodeGridSegment(payload, h.raw_size, static_.header, &s), where));
+  else
+    PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, h.raw_size, static_.header.curve_count, limits_, &s), where));
   // The previous segment is not read (random access touches one chunk), so the
   // HermiteCont checks that need it are left to readEncoded / StreamDecoder.
   PDEANIM_RETURN_IF_ERROR(withContext(validateSegment(static_, s, index, nullptr, limits_), where));

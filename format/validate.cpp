@@ -187,6 +187,19 @@ Status validateSegment(const Encoded& st, const Segment& s, size_t index, const 
   if (s.frame_begin > s.frame_end || s.frame_end >= h.frame_count)
     return corrupt("frame range [" + std::to_string(s.frame_begin) + ", " + std::to_string(s.frame_end) +
                    "] is not inside [0, frame_count " + std::to_string(h.frame_count) + ")");
+  if (s.grid) {  // 2.0 grid segment
+    if (!s.terms.empty() || !s.term_offsets.empty()) return corrupt("a grid segment has terms");
+    if (!(s.grid_step >= kGridMinStep && s.grid_step <= kGridMaxStep))
+      return corrupt("grid step is not a finite number in [2^-40, 2^30]");
+    if (s.grid_q.size() != 3ull * h.vertex_count * (uint64_t(s.frame_end) - s.frame_begin + 1))
+      return corrupt("grid segment does not hold 3 * vertex_count values per frame");
+    for (int32_t q : s.grid_q)
+      if (q > kGridMaxQ || q < -kGridMaxQ) return corrupt("a grid value exceeds 2^30 in magnitude");
+    (void)limits;
+    (void)previous;
+    (void)index;
+    return Status();
+  }
   const size_t slots = 3ull * st.curves.size();
   if (s.term_offsets.size() != slots + 1)
     return corrupt("term_offsets has " + std::to_string(s.term_offsets.size()) + " entries, expected 3 * curve_count + 1 = " +
@@ -229,6 +242,8 @@ Status validateSegment(const Encoded& st, const Segment& s, size_t index, const 
           if (index == 0) return corrupt(where + ": HermiteCont in the first segment");
           if (term.step_exp != 0 || term.q != std::array<int32_t, 8>{})
             return corrupt(where + ": HermiteCont with non-zero q or step_exp");
+          if (previous != nullptr && previous->grid)
+            return corrupt(where + ": HermiteCont after a grid segment (it has no chain to continue)");
           if (previous_ok && !hasChain(*previous, slot, b))
             return corrupt(where + ": HermiteCont without a chain on basis " + std::to_string(b) +
                            " in the previous segment");

@@ -85,8 +85,13 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
     entry.t1 = s.t1;
     entry.offset = file.size();
     payload.clear();
-    encodeSegment(s, &payload);
-    PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSegm, payload, options, cctx.get(), &total_raw));
+    if (s.grid) {
+      encodeGridSegment(s, &payload);
+      PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSegg, payload, options, cctx.get(), &total_raw));
+    } else {
+      encodeSegment(s, &payload);
+      PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSegm, payload, options, cctx.get(), &total_raw));
+    }
     entry.size = static_cast<uint32_t>(file.size() - entry.offset);
     seek.push_back(entry);
   }

@@ -213,3 +213,60 @@ TEST(DecodeMotion, TruncatedMotionPayloadNeverAllocatesFromCounts) {
 
 }  // namespace
 }  // namespace pdeanim
+
+namespace pdeanim {
+namespace {
+
+// Grid segments (2.0 'SEGG'): positions on the grid at the frames, linear between.
+TEST(DecodeGrid, PositionsAtAndBetweenFrames) {
+  const Encoded e = fixtures::gridEncoded();
+  Evaluator ev;
+  ASSERT_TRUE(ev.init(e).ok());
+  const std::vector<float> p0 = poseAt(ev, 0.0), p1 = poseAt(ev, 1.0), ph = poseAt(ev, 0.25);
+  const float want0[9] = {0, 0, 0, 0.5f, 0.25f, 0, 1, 1, 0};
+  const float want1[9] = {0.5f, 0, 0, 1, 0.25f, 0, 1.5f, 1, -0.125f};
+  for (int i = 0; i < 9; ++i) {
+    EXPECT_EQ(p0[i], want0[i]) << i;
+    EXPECT_EQ(p1[i], want1[i]) << i;
+    EXPECT_FLOAT_EQ(ph[i], 0.75f * want0[i] + 0.25f * want1[i]) << i;
+  }
+}
+
+TEST(DecodeGrid, BadGridSegmentsAreCorrupt) {
+  std::vector<uint8_t> bytes = writeBytes(fixtures::gridEncoded(), 0);
+  EXPECT_TRUE(readStatus(bytes).ok());
+  const size_t off = chunkOffset(bytes, kChunkSegg);
+  auto with = [&](size_t at, std::vector<uint8_t> put) {
+    std::vector<uint8_t> b = bytes;
+    for (size_t i = 0; i < put.size(); ++i) b[off + kChunkHeaderSize + at + i] = put[i];
+    fixChecksum(&b, off);
+    return readStatus(b).code();
+  };
+  // Layout: t0 (8), t1 (8), frame_begin (4), frame_end (4), step (4), predictor (1).
+  EXPECT_EQ(with(20, {2, 0, 0, 0}), ErrorCode::Corrupt);           // frame_end beyond frame_count
+  EXPECT_EQ(with(24, {0x00, 0x00, 0xc0, 0x7f}), ErrorCode::Corrupt);  // step NaN
+  EXPECT_EQ(with(24, {0, 0, 0, 0}), ErrorCode::Corrupt);           // step 0
+  EXPECT_EQ(with(28, {3}), ErrorCode::Corrupt);                    // predictor 3
+  // A value past 2^30: the writer refuses it, so a reader never sees one from it.
+  Encoded e = fixtures::gridEncoded();
+  e.segments[0].grid_q[0] = kGridMaxQ + 1;
+  std::vector<uint8_t> out;
+  EXPECT_FALSE(writeEncoded(e, WriteOptions(), &out).ok());
+  // A grid segment with too few values for the vertices.
+  e = fixtures::gridEncoded();
+  e.segments[0].grid_q.pop_back();
+  EXPECT_EQ(validateEncoded(e).code(), ErrorCode::Corrupt);
+}
+
+TEST(DecodeGrid, RandomAccessReadsGridSegments) {
+  const std::vector<uint8_t> bytes = writeBytes(fixtures::gridEncoded(), 19);
+  FileIndex index;
+  ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok());
+  Segment s;
+  ASSERT_TRUE(index.loadSegment(0, &s).ok());
+  EXPECT_TRUE(s.grid);
+  EXPECT_EQ(s.grid_q, fixtures::gridEncoded().segments[0].grid_q);
+}
+
+}  // namespace
+}  // namespace pdeanim

@@ -88,6 +88,20 @@ inline Encoded motionEncoded() {
   return e;
 }
 
+// minimalEncoded() with its one segment stored as a grid segment (2.0 'SEGG'): the
+// three vertices at frames 0 and 1 on a grid of step 2^-3.
+inline Encoded gridEncoded() {
+  Encoded e = minimalEncoded();
+  Segment& s = e.segments[0];
+  s.grid = true;
+  s.grid_step = 0.125f;
+  s.terms.clear();
+  s.term_offsets.clear();
+  // frame 0: (0,0,0) (4,2,0)/8 (8,8,0)/8; frame 1: x + 0.5
+  s.grid_q = {0, 0, 0, 4, 2, 0, 8, 8, 0, /* frame 1 */ 4, 0, 0, 8, 2, 0, 12, 8, -1};
+  return e;
+}
+
 // Several curves (both param kinds, 1-point curve, an axis without terms, static
 // offsets), all time and space kinds (a Hermite chain continued across segments), three
 // segments, negative and extreme q's, UTF-8 metadata.

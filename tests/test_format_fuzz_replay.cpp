@@ -73,6 +73,7 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
   put("valid-tiny-skippable", joinFile(chunks));
   put("valid-motion-raw", writeBytes(motionEncoded(), 0));
   put("valid-motion-zstd", writeBytes(motionEncoded(), 19));
+  put("valid-grid-raw", writeBytes(gridEncoded(), 0));
   // Broken ones.
   put("broken-truncated", std::vector<uint8_t>(tiny19.begin(), tiny19.begin() + tiny19.size() / 2));
   std::vector<uint8_t> b = tiny19;

@@ -126,6 +126,15 @@ TEST(FormatGolden, TinyRawFileIsPinned) {
   EXPECT_EQ(writeBytes(tinyEncoded(), 0), golden2);
 }
 
+TEST(FormatGolden, GridRawFileIsPinned) {
+  const std::vector<uint8_t> golden = readOrEmpty(dataPath2("grid-raw.pdeanim"));
+  ASSERT_FALSE(golden.empty()) << dataPath2("grid-raw.pdeanim");
+  EXPECT_EQ(writeBytes(fixtures::gridEncoded(), 0), golden);
+  Encoded back;
+  ASSERT_TRUE(readEncoded(golden.data(), golden.size(), &back).ok());
+  EXPECT_TRUE(encodedEqual(back, fixtures::gridEncoded()));
+}
+
 TEST(FormatGolden, MotionRawFileIsPinned) {
   // Motion frames: 'PART' and 'MOTN' after 'DETL', the header's motion flag.
   const std::vector<uint8_t> golden = readOrEmpty(dataPath2("motion-raw.pdeanim"));
@@ -176,6 +185,7 @@ TEST(FormatGolden, DISABLED_RegenerateGoldenFiles) {
   writeOut(dataPath2("minimal.pdeanim"), writeBytes(minimalEncoded(), 0));
   writeOut(dataPath2("motion-raw.pdeanim"), writeBytes(fixtures::motionEncoded(), 0));
   writeOut(dataPath2("motion.pdeanim"), writeBytes(fixtures::motionEncoded(), 19));
+  writeOut(dataPath2("grid-raw.pdeanim"), writeBytes(fixtures::gridEncoded(), 0));
   const std::vector<uint8_t> m = writeBytes(minimalEncoded(), 0);
   for (size_t i = 0; i < m.size(); ++i) std::printf("0x%02x,%s", m[i], i % 16 == 15 ? "\n" : " ");
   std::printf("\n");

@@ -7,6 +7,7 @@
 
 #include "codec/encode.h"
 #include "codec/model.h"
+#include "codec/grid.h"
 #include "codec/parts.h"
 #include "format/pdeanim_format.h"
 #include "tools/encode_pipeline.h"
@@ -138,6 +139,38 @@ TEST(MotionFit, EncodeItselfGuaranteesTheBound) {
   ASSERT_TRUE(measureError(ev, a, &err).ok());
   EXPECT_LE(err.max, st.bound_abs);
   EXPECT_DOUBLE_EQ(err.max, st.verified_max_error);
+}
+
+}  // namespace
+}  // namespace pdeanim
+
+namespace pdeanim {
+namespace {
+
+TEST(GridFallback, ASourceOnAGridIsCodedExactlyAtATightBound) {
+  // A game-style source: positions on a 1/64 grid, jittery (no smooth model pays).
+  Animation a = twoRigidTubes(24, 0.05);
+  for (float& x : a.positions) x = std::round(x * 64.0f) / 64.0f;
+  EXPECT_EQ(detectSourceGrid(a), 1.0 / 64);
+  EncodeOptions o;
+  o.max_error = 1e-4;
+  EncodeResult r;
+  ASSERT_TRUE(encodeVerified(a, o, "{}", &r).ok());
+  EXPECT_GT(r.stats.grid_segments, 0u);
+  EXPECT_EQ(r.errors.max, 0.0);  // lossless on the source's own grid
+  o.grid_fallback = false;
+  EncodeResult no_grid;
+  ASSERT_TRUE(encodeVerified(a, o, "{}", &no_grid).ok());
+  EXPECT_LT(r.bytes.size(), no_grid.bytes.size());
+  EXPECT_EQ(no_grid.stats.grid_segments, 0u);
+}
+
+TEST(GridFallback, StepForBound) {
+  EXPECT_EQ(gridStepForBound(1e-3, 0.0), 0x1p-10);  // 2^-10 * sqrt(3)/2 <= 1e-3 < 2^-9 * sqrt(3)/2
+  // A source on a grid coarser than the bound's step is coded on its own grid: exactly.
+  EXPECT_EQ(gridStepForBound(1e-3, 1.0 / 64), 1.0 / 64);
+  // A source grid finer than the bound's step: the bound's step (lossy within the bound).
+  EXPECT_EQ(gridStepForBound(1e-2, 0x1p-12), 0x1p-7);
 }
 
 }  // namespace

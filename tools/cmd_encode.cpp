@@ -22,7 +22,7 @@ struct EncodeArgs {
   int parts = -1;
   double motion_step = 0.5, knot_tolerance = 1.0;
   uint32_t knot_step = 0;
-  bool quiet = false, pde_basis = false;
+  bool quiet = false, pde_basis = false, no_grid = false;
 };
 
 class ProgressBar {
@@ -79,6 +79,7 @@ int runEncode(const EncodeArgs& args) {
   o.pde_space_basis = args.pde_basis;
   o.parts = args.parts;
   o.motion_step = args.motion_step;
+  o.grid_fallback = !args.no_grid;
   o.motion_knot_step = args.knot_step;
   o.motion_knot_tolerance = args.knot_tolerance;
   o.paper_param = args.param == "chord" ? ParamKind::Chord : ParamKind::PerAxis;
@@ -137,6 +138,7 @@ int runEncode(const EncodeArgs& args) {
   j["per_axis_curves"] = r.stats.per_axis_curves;
   j["segments"] = r.stats.segments;
   j["parts"] = r.stats.parts;
+  j["grid_segments"] = r.stats.grid_segments;
   j["terms"] = r.stats.terms;
   j["attempts"] = r.attempts;
   j["encode_seconds"] = r.encode_seconds;
@@ -162,6 +164,7 @@ int runEncode(const EncodeArgs& args) {
     if (args.mode != "paper") std::snprintf(bound, sizeof bound, "%.3g", r.stats.bound_abs / diag);
     std::printf("error (rel. to bbox diagonal %.4g): max %.3e  mean %.3e  rms %.3e  (bound %s)  KG %.4f\n", diag,
                 r.errors.max / diag, r.errors.mean / diag, r.errors.rms / diag, bound, r.errors.karni_gotsman);
+    if (r.stats.grid_segments) std::printf("%u of %u segments as quantized positions (grid fallback)\n", r.stats.grid_segments, r.stats.segments);
     std::printf("%u parts, %u curves (%u splits, %u chord / %u per-axis u), %u segments, %u terms, %.2f s\n",
                 r.stats.parts, r.stats.curves, r.stats.split_curves, r.stats.chord_curves, r.stats.per_axis_curves,
                 r.stats.segments, r.stats.terms, r.encode_seconds);
@@ -217,6 +220,8 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
                   "Auto mode: how far the interpolated motion may leave the per-frame fit, as a fraction of the bound "
                   "(0.01 to 100)")
       ->capture_default_str()->check(CLI::Range(0.01, 100.0));
+  sub->add_flag("--no-grid", args->no_grid,
+                "Auto mode: never store a segment as quantized positions (the fallback used where it is smaller)");
   sub->add_flag("--pde-basis", args->pde_basis,
                 "Auto mode: before splitting a curve, try the PDE space basis ExpTrig(K) as a second basis");
   sub->callback([args, exit_code] { *exit_code = runEncode(*args); });

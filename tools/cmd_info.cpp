@@ -110,7 +110,7 @@ void printText(const Summary& s, const std::string& path) {
   size_t k = 0;
   for (size_t i = 0; i < s.encoded.segments.size(); ++i) {
     const Segment& seg = s.encoded.segments[i];
-    while (k < s.chunks.size() && s.chunks[k].type != kChunkSegm) ++k;
+    while (k < s.chunks.size() && !chunkIsSegment(s.chunks[k].type)) ++k;
     const uint64_t bytes = k < s.chunks.size() ? s.chunks[k++].totalSize() : 0;
     char frames[32];
     std::snprintf(frames, sizeof frames, "%u..%u", seg.frame_begin, seg.frame_end);
@@ -162,7 +162,7 @@ void printJson(const Summary& s, const std::string& path) {
   json segments = json::array();
   size_t k = 0;
   for (const Segment& seg : s.encoded.segments) {
-    while (k < s.chunks.size() && s.chunks[k].type != kChunkSegm) ++k;
+    while (k < s.chunks.size() && !chunkIsSegment(s.chunks[k].type)) ++k;
     const ChunkInfo* c = k < s.chunks.size() ? &s.chunks[k++] : nullptr;
     segments.push_back({{"t0", seg.t0},
                         {"t1", seg.t1},

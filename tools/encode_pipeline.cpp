@@ -4,12 +4,73 @@
 #include <chrono>
 
 #include "codec/evaluate.h"
+#include "codec/grid.h"
 
 namespace pdeanim {
 
 namespace {
 Status encodeOnce(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
                   EncodeResult* result);
+
+size_t sizeAt(const Encoded& e, int level) {
+  WriteOptions w;
+  w.zstd_level = level;
+  std::vector<uint8_t> bytes;
+  return writeEncoded(e, w, &bytes).ok() ? bytes.size() : SIZE_MAX;
+}
+
+bool hasContinuation(const Segment& s) {
+  for (const Term& t : s.terms)
+    if (t.time == TimeKind::HermiteCont) return true;
+  return false;
+}
+
+// The plain fallback (spec "Grid segments"): from the last segment back, a segment
+// becomes a grid segment where that makes the file smaller (compared at zstd level 3)
+// and no later segment continues its chains; motion frames go if no segment uses them.
+// The result is verified like any encode.
+Status applyGridFallback(const Animation& anim, EncodeResult* result) {
+  Encoded e;
+  PDEANIM_RETURN_IF_ERROR(readEncoded(result->bytes.data(), result->bytes.size(), &e));
+  const double bound = result->stats.bound_abs;
+  if (!(bound > 0)) return Status();
+  const double step = gridStepForBound(bound, detectSourceGrid(anim));
+  if (!(step >= kGridMinStep && step <= kGridMaxStep)) return Status();
+  Encoded best = e;
+  size_t best_size = sizeAt(best, 3);
+  bool changed = false;
+  for (size_t i = e.segments.size(); i-- > 0;) {
+    if (i + 1 < best.segments.size() && !best.segments[i + 1].grid && hasContinuation(best.segments[i + 1])) continue;
+    Encoded trial = best;
+    const Segment& s = best.segments[i];
+    if (!makeGridSegment(anim, s.frame_begin, s.frame_end, s.t0, s.t1, step, &trial.segments[i]).ok()) continue;
+    const size_t n = sizeAt(trial, 3);
+    if (n < best_size) best = std::move(trial), best_size = n, changed = true;
+  }
+  if (!changed) return Status();
+  bool any_curves = false;
+  for (const Segment& s : best.segments) any_curves |= !s.grid;
+  if (!any_curves && !best.motion.empty()) {
+    best.motion = Motion();
+    best.header.flags &= ~kHeaderFlagMotion;
+  }
+  // Verify through the runtime path, then keep it only if it holds the bound.
+  Evaluator ev;
+  PDEANIM_RETURN_IF_ERROR(ev.init(best));
+  ErrorStats err;
+  PDEANIM_RETURN_IF_ERROR(measureError(ev, anim, &err));
+  if (err.max > bound) return Status();
+  best.header.max_error = static_cast<float>(err.max);
+  std::vector<uint8_t> bytes;
+  PDEANIM_RETURN_IF_ERROR(writeEncoded(best, WriteOptions(), &bytes));
+  if (bytes.size() >= result->bytes.size()) return Status();
+  result->bytes = std::move(bytes);
+  result->errors = err;
+  result->stats.grid_segments = 0;
+  for (const Segment& s : best.segments) result->stats.grid_segments += s.grid ? 1 : 0;
+  if (best.motion.empty()) result->stats.parts = 0;
+  return Status();
+}
 }  // namespace
 
 std::vector<int> partCandidates(const Animation& anim) {
@@ -24,7 +85,11 @@ std::vector<int> partCandidates(const Animation& anim) {
 
 Status encodeVerified(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
                       EncodeResult* result) {
-  if (options.mode != EncodeMode::Auto || options.parts >= 0) return encodeOnce(anim, options, metadata_json, result);
+  if (options.mode != EncodeMode::Auto) return encodeOnce(anim, options, metadata_json, result);
+  if (options.parts >= 0) {
+    PDEANIM_RETURN_IF_ERROR(encodeOnce(anim, options, metadata_json, result));
+    return options.grid_fallback ? applyGridFallback(anim, result) : Status();
+  }
   // Automatic motion frames: encode with each candidate part count, keep the smallest.
   const auto start = std::chrono::steady_clock::now();
   const std::vector<int> candidates = partCandidates(anim);
@@ -43,6 +108,7 @@ Status encodeVerified(const Animation& anim, const EncodeOptions& options, const
   }
   if (!have) return last;
   *result = std::move(best);
+  if (options.grid_fallback) PDEANIM_RETURN_IF_ERROR(applyGridFallback(anim, result));
   result->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return Status();
 }

@@ -18,6 +18,8 @@
 #include <string>
 #include <thread>
 
+#include <cstdio>
+
 #include <Eigen/Dense>
 
 #include "codec/basis.h"
@@ -73,7 +75,35 @@ struct CurveWork {
   bool started = false;
   // Output: per segment, per axis, the chain's terms.
   std::vector<std::array<std::vector<Term>, 3>> terms;
+  double fit_error = 0.0;  // largest fitted error; < 0 if some piece missed the target
 };
+
+// Replaces every curve whose fit failed (error < 0) and has more than one point by the
+// pieces `refit` makes of it (refit also fits them and returns their errors), until
+// all fit or only single points fail. Deterministic: curves are visited in order.
+template <class Refit>
+void refitFailedCurves(std::vector<CurveWork>* work, std::vector<double>* errors, Refit&& refit) {
+  for (size_t c = 0; c < work->size(); ++c) (*work)[c].fit_error = (*errors)[c];
+  for (bool again = true; again;) {
+    again = false;
+    std::vector<CurveWork> next;
+    for (CurveWork& cw : *work) {
+      if (cw.fit_error >= 0 || cw.chain.size() <= 1) {
+        next.push_back(std::move(cw));
+        continue;
+      }
+      std::vector<CurveWork> pieces;
+      const std::vector<double> piece_errors = refit(cw, &pieces);
+      for (size_t k = 0; k < pieces.size(); ++k) {
+        pieces[k].fit_error = piece_errors[k];
+        again |= piece_errors[k] < 0 && pieces[k].chain.size() > 1;
+        next.push_back(std::move(pieces[k]));
+      }
+    }
+    *work = std::move(next);
+  }
+  errors->clear();
+}
 
 // One curve's fit of one piece.
 struct PieceFit {
@@ -555,54 +585,63 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
   // recursively. (Measured: halving beats the greedy longest-prefix split on the PBD
   // scenes, because pieces that barely pass the shape test leave little of the bound
   // for time, so their Hermite pieces get short.)
-  std::vector<std::vector<CurveWork>> parts(chains.size());
-  parallelFor(static_cast<uint32_t>(chains.size()), threads, [&](uint32_t i) {
-    std::vector<Chain> todo = {chains[i]};
+  auto describeOrSplit = [&](const Chain& whole, std::vector<CurveWork>* out_parts) {
+    std::vector<Chain> todo = {whole};
     while (!todo.empty()) {
       Chain chain = std::move(todo.back());
       todo.pop_back();
       CurveWork cw;
       if (describe(chain, &cw)) {
-        parts[i].push_back(std::move(cw));
+        out_parts->push_back(std::move(cw));
         continue;
       }
       std::vector<Chain> halves = splitChain(chain, 2);
       todo.push_back(std::move(halves[1]));
       todo.push_back(std::move(halves[0]));
     }
-  });
+  };
+  std::vector<std::vector<CurveWork>> parts(chains.size());
+  parallelFor(static_cast<uint32_t>(chains.size()), threads, [&](uint32_t i) { describeOrSplit(chains[i], &parts[i]); });
   std::vector<CurveWork> work;
-  uint32_t split_count = 0;
-  for (auto& p : parts) {
-    split_count += static_cast<uint32_t>(p.size() - 1);
+  for (auto& p : parts)
     for (CurveWork& cw : p) work.push_back(std::move(cw));
-  }
   // Deterministic curve order whatever the split history: by first vertex of the chain.
   std::sort(work.begin(), work.end(), [](const CurveWork& a, const CurveWork& b) { return a.chain[0] < b.chain[0]; });
   report(0.1);
 
   // 2. Time: fixed segments of max_segment_frames (the unit of streaming and seeking);
   //    inside them every curve places its own knots (longest pieces that meet the target).
-  const uint32_t curve_count = static_cast<uint32_t>(work.size());
   const uint32_t last_frame = anim.frame_count - 1;
   std::vector<std::pair<uint32_t, uint32_t>> spans;
   const uint32_t seg_len = std::max<uint32_t>(1, options.max_segment_frames);
   if (last_frame == 0) spans.push_back({0, 0});
   for (uint32_t f = 0; f < last_frame; f += seg_len) spans.push_back({f, std::min(last_frame, f + seg_len)});
-  std::vector<double> curve_error(curve_count, 0.0);
-  std::atomic<uint32_t> finished{0};
-  parallelFor(curve_count, threads, [&](uint32_t c) {
-    curve_error[c] = encodeCurveChain(anim, spans, target, &work[c]);
-    ++finished;
+  std::vector<double> curve_error(work.size(), 0.0);
+  parallelFor(static_cast<uint32_t>(work.size()), threads,
+              [&](uint32_t c) { curve_error[c] = encodeCurveChain(anim, spans, target, &work[c]); });
+  // Every valid mesh encodes (issue 9): a curve whose time fit cannot meet the target
+  // -- typically 2..4 points whose u values nearly coincide (a degenerate or sliver
+  // triangle, an edge spanning the mesh), so the cubic in u is ill-conditioned -- is
+  // split again and refit, down to single points if need be. A one-point curve has one
+  // active space function (S_0 = 1): its fit is the point's own trajectory, which
+  // meets any bound above the float32 precision that encode() checks up front.
+  refitFailedCurves(&work, &curve_error, [&](const CurveWork& failed, std::vector<CurveWork>* pieces) {
+    for (Chain& half : splitChain(failed.chain, 2)) describeOrSplit(half, pieces);
+    std::vector<double> errors(pieces->size());
+    parallelFor(static_cast<uint32_t>(pieces->size()), threads,
+                [&](uint32_t k) { errors[k] = encodeCurveChain(anim, spans, target, &(*pieces)[k]); });
+    return errors;
   });
+  std::sort(work.begin(), work.end(), [](const CurveWork& a, const CurveWork& b) { return a.chain[0] < b.chain[0]; });
+  const uint32_t curve_count = static_cast<uint32_t>(work.size());
   report(0.95);
   double fit_error = 0.0;
-  for (uint32_t c = 0; c < curve_count; ++c) {
-    if (curve_error[c] < 0)
+  for (uint32_t c = 0; c < work.size(); ++c) fit_error = std::max(fit_error, work[c].fit_error);
+  for (uint32_t c = 0; c < work.size(); ++c)
+    if (work[c].fit_error < 0)
       return Status(ErrorCode::Internal, "curve " + std::to_string(c) + " (first vertex " +
-                                             std::to_string(work[c].chain[0]) + ") cannot meet the bound");
-    fit_error = std::max(fit_error, curve_error[c]);
-  }
+                                             std::to_string(work[c].chain[0]) + ", " +
+                                             std::to_string(work[c].chain.size()) + " points) cannot meet the bound");
 
   // 3. The Encoded.
   for (size_t g = 0; g < spans.size(); ++g) {
@@ -639,7 +678,7 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
   }
   out->header.t_start = 0.0;
   out->header.t_end = last_frame / anim.fps;
-  stats->split_curves = split_count;
+  stats->split_curves = static_cast<uint32_t>(work.size() - chains.size());  // including refit splits
   stats->fit_max_error = fit_error;
   return finishHeader(anim, bounds, bound_abs, fit_error, out);
 }
@@ -659,8 +698,10 @@ Status encodePaper(const Animation& anim, const EncodeOptions& options, const Bo
   const std::vector<uint32_t> keys = {static_cast<uint32_t>(ka), static_cast<uint32_t>(kb)};
   out->curves.resize(curve_count);
   Segment seg;
-  seg.frame_begin = ka;
-  seg.frame_end = kb;
+  // The file covers source frames ka..kb: they are its frames 0..kb-ka, frame f at
+  // t_start + f / fps (spec "Frame count"; the reader checks frame_count against it).
+  seg.frame_begin = 0;
+  seg.frame_end = static_cast<uint32_t>(kb - ka);
   seg.t0 = ka / anim.fps;
   seg.t1 = kb / anim.fps;
   std::vector<std::array<Term, 3>> terms(curve_count);
@@ -714,7 +755,41 @@ Status encodePaper(const Animation& anim, const EncodeOptions& options, const Bo
   out->header.t_end = kb / anim.fps;
   stats->chord_curves = options.paper_param == ParamKind::Chord ? curve_count : 0;
   stats->per_axis_curves = curve_count - stats->chord_curves;
-  return finishHeader(anim, bounds, 0.0, 0.0, out);
+  PDEANIM_RETURN_IF_ERROR(finishHeader(anim, bounds, 0.0, 0.0, out));
+  out->header.frame_count = static_cast<uint32_t>(kb - ka + 1);  // the frames the file covers
+  return Status();
+}
+
+// The reference length of a relative bound (spec "Reference length"; issue 9: a
+// degenerate first frame must not change the bound silently, so the choice is
+// recorded in the stats and printed by the CLI).
+void chooseReferenceLength(const Animation& anim, const Bounds& first, EncodeStats* stats) {
+  const double d0 = first.diagonal();
+  if (d0 > 0) {
+    stats->reference = ReferenceLength::FirstFrame;
+    stats->reference_length = d0;
+  } else {
+    const double all = allFramesDiagonal(anim);
+    stats->reference = all > 0 ? ReferenceLength::AllFrames : ReferenceLength::Unit;
+    stats->reference_length = all > 0 ? all : 1.0;
+  }
+}
+
+// A bound below kMinBoundUlps float32 spacings at the largest coordinate cannot be met
+// by any float32 decoder: InvalidArgument that says so and what the smallest bound is.
+Status checkBoundAboveFloatPrecision(const Animation& anim, double bound, double reference_length) {
+  float largest = 0.0f;
+  for (float v : anim.positions) largest = std::max(largest, std::fabs(v));
+  const double ulp = static_cast<double>(std::nextafter(largest, INFINITY)) - largest;
+  const double smallest = kMinBoundUlps * ulp;
+  if (bound >= smallest) return Status();
+  char text[320];
+  std::snprintf(text, sizeof text,
+                "the bound %.3g (%.3g of the reference length) cannot be met: positions are float32, and at the "
+                "largest coordinate magnitude %.6g their spacing is %.3g; the smallest bound this animation can "
+                "be encoded to is %.3g (%.3g relative)",
+                bound, bound / reference_length, static_cast<double>(largest), ulp, smallest, smallest / reference_length);
+  return Status(ErrorCode::InvalidArgument, text);
 }
 
 }  // namespace
@@ -731,14 +806,11 @@ Status encode(const Animation& anim, const EncodeOptions& options, Encoded* out,
   if (options.mode == EncodeMode::Paper) {
     PDEANIM_RETURN_IF_ERROR(encodePaper(anim, options, bounds, out, stats));
   } else {
-    double bound = options.max_error_abs > 0 ? options.max_error_abs : options.max_error * bounds.diagonal();
-    if (!(bound > 0)) {
-      // A zero-size first frame: fall back to the whole animation's extent, then to 1.
-      const double diag = allFramesDiagonal(anim);
-      bound = options.max_error * (diag > 0 ? diag : 1.0);
-    }
+    chooseReferenceLength(anim, bounds, stats);
+    const double bound = options.max_error_abs > 0 ? options.max_error_abs : options.max_error * stats->reference_length;
     if (!(bound > 0) || !std::isfinite(bound))
       return Status(ErrorCode::InvalidArgument, "the error bound must be a positive finite number");
+    PDEANIM_RETURN_IF_ERROR(checkBoundAboveFloatPrecision(anim, bound, stats->reference_length));
     stats->bound_abs = bound;
     PDEANIM_RETURN_IF_ERROR(encodeAuto(anim, options, bound, bounds, out, stats));
   }

@@ -35,9 +35,22 @@ struct EncodeOptions {
   std::function<void(double)> progress;
 };
 
+// What a relative bound (EncodeOptions::max_error) is relative to (spec "Reference
+// length"): the first frame's bbox diagonal; if the first frame is a single point
+// (diagonal 0), the diagonal of the bbox of all frames; if every frame is that one
+// point, 1 scene unit. (Also set when max_error_abs is given: relative errors use it.)
+enum class ReferenceLength : uint8_t { FirstFrame = 0, AllFrames = 1, Unit = 2 };
+
+// The smallest bound an encode accepts, in units of the float32 spacing (ulp) at the
+// largest coordinate magnitude of the animation: decoded positions are float32, so a
+// bound below a few ulps cannot be met. A smaller request is InvalidArgument saying so.
+constexpr double kMinBoundUlps = 8.0;
+
 struct EncodeStats {
   double bound_abs = 0.0;        // the bound in scene units (0 in paper mode: none)
   double bbox_diagonal = 0.0;    // of the first frame
+  ReferenceLength reference = ReferenceLength::FirstFrame;
+  double reference_length = 0.0; // the length max_error and relative errors refer to (> 0)
   uint32_t curves = 0, segments = 0, terms = 0, split_curves = 0;
   uint32_t chord_curves = 0, per_axis_curves = 0, offset_curves = 0, pde_curves = 0;
   double fit_max_error = 0.0;    // the encoder's own double-precision estimate

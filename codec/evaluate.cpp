@@ -15,6 +15,22 @@ constexpr uint32_t kMaxTermsPerAxis = 1024;  // as format Limits::max_terms_per_
 
 Status corrupt(const std::string& what) { return Status(ErrorCode::Corrupt, what); }
 
+// The bound on the per-curve factors k_b = sum_a c_ab T_a(tau) that keeps every position
+// finite: |w| <= |offset| + sum over <= 8 bases of 4 |k_b| (|S_b| <= 1), so with
+// |k_b| <= 2^100 and offsets <= 2^64 (the spec's value bounds) |w| < 2^106, far inside
+// float32. Files within the spec's value bounds stay below 2^76 without Hermite slope
+// rescaling; only extreme knot spacings can get here, and NaN always does.
+constexpr double kMaxFactor = 1.2676506002282294e30;  // 2^100
+inline bool factorsInBounds(const double k[4]) {
+  bool ok = true;
+  for (int b = 0; b < 4; ++b) ok &= std::fabs(k[b]) <= kMaxFactor;  // false for NaN
+  return ok;
+}
+Status nonFinite(uint32_t segment) {
+  return corrupt("segment " + std::to_string(segment) +
+                 ": the coefficients give a position outside float32 range (not a valid file)");
+}
+
 }  // namespace
 
 Status Evaluator::initStatic(const Header& header, const std::vector<Curve>& curves,
@@ -92,7 +108,12 @@ Status Evaluator::initStatic(const Header& header, const std::vector<Curve>& cur
     if (!curve.offsets.empty()) {
       if (curve.offsets.size() != 3 * static_cast<size_t>(n)) return corrupt("curve " + std::to_string(c) + " has a wrong offset count");
       cd.offset_start = static_cast<uint32_t>(offsets_.size());
-      for (int32_t q : curve.offsets) offsets_.push_back(static_cast<float>(std::ldexp(static_cast<double>(q), curve.offset_exp)));
+      for (int32_t q : curve.offsets) {
+        const double v = std::ldexp(static_cast<double>(q), curve.offset_exp);
+        if (!(std::fabs(v) <= 1.8446744073709552e19))  // 2^64: the spec's value bound
+          return corrupt("curve " + std::to_string(c) + " has an offset beyond the spec's value bound");
+        offsets_.push_back(static_cast<float>(v));
+      }
     }
   }
   block_start_.push_back(static_cast<uint32_t>(cursor));
@@ -253,8 +274,9 @@ int Evaluator::segmentForPolicyTime(double t) const {
   return -1;
 }
 
-void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
+bool Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
                                float* positions) const {
+  bool finite = true;
   std::vector<float> acc(max_curve_points_);
   // The piece of each chain holding tau: the first whose upper knot is above tau (the
   // last piece also holds tau = 1). Knots are contiguous per chain.
@@ -320,6 +342,9 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
         timeFunctions(r.time, r.m, tau, T);
         for (int b = 0; b < 4; ++b) kd[r.basis][b] += r.c[b] * T[0] + r.c[4 + b] * T[1];
       }
+      // Never a non-finite position (issue 9): the factors are bounded per curve and
+      // axis (4 per basis, cheap next to the per-point loop), which bounds every point.
+      for (uint32_t beta = 0; beta < nb; ++beta) finite &= factorsInBounds(kd[beta]);
       float* out = acc.data();
       if (cd.offset_start != kNoOffsets) {
         const float* off = offsets_.data() + cd.offset_start + static_cast<size_t>(a) * n;
@@ -340,6 +365,7 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
       for (uint32_t i = 0; i < n; ++i) positions[3 * static_cast<size_t>(chain[i]) + a] = out[i];
     }
   }
+  return finite;
 }
 
 Status Evaluator::evaluateSegment(uint32_t segment, double tau, float* positions) const {
@@ -349,17 +375,17 @@ Status Evaluator::evaluateSegment(uint32_t segment, double tau, float* positions
   const SegmentData& seg = segments_[segment];
   // Threads are started per call (no pool): worth it only for large meshes.
   const uint32_t threads = std::min<uint32_t>(options_.threads, std::max<uint32_t>(1, curve_count_ / 4096));
-  if (threads <= 1) {
-    evaluateCurves(seg, tau, 0, curve_count_, positions);
-    return Status();
-  }
+  if (threads <= 1) return evaluateCurves(seg, tau, 0, curve_count_, positions) ? Status() : nonFinite(segment);
   std::vector<std::thread> pool;
+  std::vector<uint8_t> ok(threads, 1);
   for (uint32_t k = 0; k < threads; ++k) {
     const uint32_t b = static_cast<uint32_t>(static_cast<uint64_t>(curve_count_) * k / threads);
     const uint32_t e = static_cast<uint32_t>(static_cast<uint64_t>(curve_count_) * (k + 1) / threads);
-    pool.emplace_back([this, &seg, tau, b, e, positions] { evaluateCurves(seg, tau, b, e, positions); });
+    pool.emplace_back([this, &seg, &ok, k, tau, b, e, positions] { ok[k] = evaluateCurves(seg, tau, b, e, positions); });
   }
   for (std::thread& t : pool) t.join();
+  for (uint8_t x : ok)
+    if (!x) return nonFinite(segment);
   return Status();
 }
 

@@ -60,6 +60,8 @@ class Evaluator {
   // positions: vertexCount()*3 floats, source vertex order. normals (optional, may be
   // null): vertexCount()*3 floats, area-weighted unit vertex normals of the triangles
   // (zero for vertices on no triangle). NotAvailable if t's segment is not loaded.
+  // Never writes a non-finite position as a success: coefficients that would give one
+  // (a file outside the spec's value bounds) are Corrupt.
   Status evaluate(double t, float* positions, float* normals = nullptr) const;
   // Evaluates segment `segment` at local time tau in [0,1] (the encoder's verification).
   Status evaluateSegment(uint32_t segment, double tau, float* positions) const;
@@ -109,7 +111,8 @@ class Evaluator {
 
   Status resolveSegment(const Segment& segment, const SegmentData* previous, SegmentData* out) const;
   int segmentForPolicyTime(double t) const;  // t already through policyTime()
-  void evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
+  // False if some curve's factors were outside the bound that keeps positions finite.
+  bool evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
                       float* positions) const;
   void computeNormals(const float* positions, float* normals) const;
 

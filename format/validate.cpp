@@ -25,6 +25,43 @@ std::string curveAxis(size_t c, size_t a) {
 
 }  // namespace
 
+// --- Issue 9 value rules (spec "Value bounds", "Frame count"); one function each so the
+// --- v2.0 reader can take them over as they are.
+
+// Frame_Count against the time range and fps: source frame f is at t_start + f / fps,
+// so the range [t_start, t_end] spans frame_count - 1 frame intervals, to within less
+// than one frame (kFrameTolerance: a v1.0 file may end part of a frame after its last
+// source frame, as tests/data/v1.0/tiny.pdeanim does). A count that does not match is
+// Corrupt: a reader never sizes anything from a count that disagrees with what it
+// describes, and this leaves a patched Frame_Count no room beyond one frame.
+constexpr double kFrameTolerance = 1.0;  // frames, exclusive
+Status checkFrameCount(const Header& h) {
+  const double span = (h.t_end - h.t_start) * h.fps;  // fps, times finite (checked before)
+  if (!(std::fabs(span - (static_cast<double>(h.frame_count) - 1.0)) < kFrameTolerance))  // also NaN/Inf
+    return corrupt("frame_count " + std::to_string(h.frame_count) + " does not match the time range and fps: (t_end - t_start) * fps + 1 = " +
+                   std::to_string(span + 1.0));
+  return Status();
+}
+
+// A segment's source frames against its time range: frame_begin is at t0, frame_end at t1.
+Status checkSegmentFrames(const Header& h, const Segment& s) {
+  const double begin = (s.t0 - h.t_start) * h.fps, end = (s.t1 - h.t_start) * h.fps;
+  if (!(std::fabs(begin - s.frame_begin) < kFrameTolerance && std::fabs(end - s.frame_end) < kFrameTolerance))
+    return corrupt("frame range [" + std::to_string(s.frame_begin) + ", " + std::to_string(s.frame_end) +
+                   "] does not match the segment's times at fps");
+  return Status();
+}
+
+// Every stored value is bounded so that a decoded position is always finite: each
+// coefficient |q * 2^stepExp(j)| and each detail offset |q * 2^offset_exp| is at most
+// 2^kMaxValueExp (about 1.8e19 scene units). With |T_a|, |S_b| <= 1 and at most 1024
+// terms a curve and axis, the plain (non-Hermite) sum stays below 2^76, far inside
+// float32 (2^128). A file outside these bounds is Corrupt.
+constexpr int kMaxValueExp = 64;
+bool valueInBounds(int32_t q, int exp) {
+  return q == 0 || std::ldexp(std::fabs(static_cast<double>(q)), exp) <= std::ldexp(1.0, kMaxValueExp);
+}
+
 Status validateHeader(const Header& h, const Limits& limits) {
   if (h.flags != 0) return Status(ErrorCode::ReservedBitSet, "header flags are " + std::to_string(h.flags) + ", must be 0");
   if (h.vertex_count == 0) return corrupt("vertex_count is 0");
@@ -47,7 +84,7 @@ Status validateHeader(const Header& h, const Limits& limits) {
   if (!finiteNonNegative(h.error_bound)) return corrupt("error_bound is not finite and >= 0");
   if (h.u_bits < 1 || h.u_bits > 24) return corrupt("u_bits " + std::to_string(h.u_bits) + " is not in 1..24");
   if (h.param > 2) return corrupt("param " + std::to_string(h.param) + " is not 0, 1 or 2");
-  return Status();
+  return checkFrameCount(h);
 }
 
 Status validateTriangles(const Header& h, const std::vector<uint32_t>& triangles) {
@@ -158,6 +195,10 @@ Status validateDetail(const std::vector<Curve>& curves) {
     if (n != 0 && n != 3 * curves[c].vertices.size())
       return corrupt("curve " + std::to_string(c) + ": " + std::to_string(n) + " offsets, expected 0 or " +
                      std::to_string(3 * curves[c].vertices.size()));
+    for (size_t i = 0; i < n; ++i)
+      if (!valueInBounds(curves[c].offsets[i], curves[c].offset_exp))
+        return corrupt("curve " + std::to_string(c) + ": offset " + std::to_string(i) + " exceeds 2^" +
+                       std::to_string(kMaxValueExp) + " in magnitude");
   }
   return Status();
 }
@@ -185,6 +226,7 @@ Status validateSegment(const Encoded& st, const Segment& s, size_t index, const 
   if (s.frame_begin > s.frame_end || s.frame_end >= h.frame_count)
     return corrupt("frame range [" + std::to_string(s.frame_begin) + ", " + std::to_string(s.frame_end) +
                    "] is not inside [0, frame_count " + std::to_string(h.frame_count) + ")");
+  PDEANIM_RETURN_IF_ERROR(checkSegmentFrames(h, s));
   const size_t slots = 3ull * st.curves.size();
   if (s.term_offsets.size() != slots + 1)
     return corrupt("term_offsets has " + std::to_string(s.term_offsets.size()) + " entries, expected 3 * curve_count + 1 = " +
@@ -217,6 +259,10 @@ Status validateSegment(const Encoded& st, const Segment& s, size_t index, const 
       const uint8_t kind = static_cast<uint8_t>(term.time);
       if (kind >= kTimeKindCount)
         return corrupt(where + ": time kind " + std::to_string(kind) + " is not 0.." + std::to_string(kTimeKindCount - 1));
+      for (int j = 0; j < 8; ++j)
+        if (!valueInBounds(term.q[j], term.stepExp(j)))
+          return corrupt(where + ": coefficient " + std::to_string(j) + " exceeds 2^" + std::to_string(kMaxValueExp) +
+                         " in magnitude");
       const uint8_t b = term.basis;
       switch (term.time) {
         case TimeKind::Exp:

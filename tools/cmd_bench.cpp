@@ -19,9 +19,11 @@
 #include "codec/evaluate.h"
 #include "format/pdeanim_format.h"
 #include "tools/bench/draco_frames.h"
+#include "tools/cli_check.h"
 #include "tools/commands.h"
 #include "tools/encode_pipeline.h"
 #include "tools/io/animation_io.h"
+#include "tools/io/output_files.h"
 
 namespace pdeanim::cli {
 namespace {
@@ -88,7 +90,28 @@ int runBench(const BenchArgs& args) {
   {
     std::stringstream ss(args.bounds);
     std::string item;
-    while (std::getline(ss, item, ',')) bounds.push_back(std::atof(item.c_str()));
+    while (std::getline(ss, item, ',')) {
+      double rel = 0.0;
+      if (!parseFiniteNumber(item, &rel) || !(rel > 0.0) || rel > kMaxRelativeError) {
+        std::fprintf(stderr, "pdeanim bench: --bounds takes comma-separated numbers greater than 0 and at most %s "
+                             "(fractions of the bbox diagonal); got '%s'\n", humanNumber(kMaxRelativeError).c_str(), item.c_str());
+        return 2;
+      }
+      bounds.push_back(rel);
+    }
+  }
+  {
+    // The report must not replace an input.
+    std::vector<std::string> inputs;
+    for (const std::string& scene : scenes) {
+      inputs.push_back(scene.empty() ? args.mesh : scene + "/mesh.obj");
+      inputs.push_back(scene.empty() ? args.cache : scene + "/anim.pc2");
+    }
+    const Status st = io::checkOutputs(inputs, {args.json_path == "-" ? std::string() : args.json_path});
+    if (!st.ok()) {
+      std::fprintf(stderr, "pdeanim bench: %s\n", st.toString().c_str());
+      return 1;
+    }
   }
   nlohmann::json report = nlohmann::json::array();
   std::map<double, std::vector<double>> log_ours, log_draco;
@@ -187,7 +210,9 @@ int runBench(const BenchArgs& args) {
     if (args.json_path == "-") {
       std::fputs(text.c_str(), stdout);
     } else {
-      const Status st = writeFileAtomic(args.json_path, reinterpret_cast<const uint8_t*>(text.data()), text.size());
+      io::OutputFiles outputs;
+      Status st = outputs.stageBytes(args.json_path, text.data(), text.size());
+      if (st.ok()) st = outputs.commit();
       if (!st.ok()) {
         std::fprintf(stderr, "pdeanim bench: %s\n", st.toString().c_str());
         return 1;
@@ -249,13 +274,27 @@ int runBenchDecode(const DecodeBenchArgs& args) {
   });
   // Draco: the same frames (decoded at the source frame times), encoded per frame with
   // the coarsest quantization meeting the file's recorded bound (or its error).
+  // At most kMaxDracoFrames frames, evenly spread over the source frames, and at most
+  // kMaxDracoBytes of positions: memory is bounded whatever the header's frame_count
+  // (the reader checks it against the time range, but a long animation is still long).
+  constexpr uint32_t kMaxDracoFrames = 240;
+  constexpr double kMaxDracoBytes = 256.0 * 1024 * 1024;
+  const uint32_t by_bytes = static_cast<uint32_t>(std::max(1.0, std::floor(kMaxDracoBytes / (12.0 * V))));
+  const uint32_t sample = std::min({enc.header.frame_count, kMaxDracoFrames, by_bytes});
   Animation frames;
   frames.vertex_count = V;
-  frames.frame_count = enc.header.frame_count;
+  frames.frame_count = sample;
   frames.fps = enc.header.fps;
   frames.triangles = enc.triangles;
   frames.positions.resize(static_cast<size_t>(frames.frame_count) * V * 3);
-  for (uint32_t f = 0; f < frames.frame_count; ++f) (void)single.evaluate(f / frames.fps, frames.frame(f));
+  for (uint32_t i = 0; i < sample; ++i) {
+    const uint64_t f = sample > 1 ? static_cast<uint64_t>(i) * (enc.header.frame_count - 1) / (sample - 1) : 0;
+    st = single.evaluate(enc.header.t_start + f / enc.header.fps, frames.frame(i));
+    if (!st.ok()) {
+      std::fprintf(stderr, "pdeanim bench-decode: %s\n", st.toString().c_str());
+      return 1;
+    }
+  }
   const double bound = enc.header.error_bound > 0 ? enc.header.error_bound : std::max(1e-6f, enc.header.max_error);
   bench::DracoFrames draco;
   st = bench::dracoEncodeFrames(frames, bound, 5, &draco);
@@ -309,9 +348,10 @@ void addBenchCommands(CLI::App& app, int* exit_code) {
   sub->add_option("--mesh", b->mesh, "Mesh (OBJ), instead of --data")->check(CLI::ExistingFile);
   sub->add_option("--cache", b->cache, "Point cache (PC2), with --mesh")->check(CLI::ExistingFile);
   sub->add_option("--bounds", b->bounds, "Relative bounds to measure")->capture_default_str();
-  sub->add_option("--threads", b->threads, "Encoder threads")->capture_default_str();
-  sub->add_option("--frames", b->frames, "Use only the first N frames (0 = all)");
-  sub->add_option("--fps", b->fps, "Frame rate of the caches")->capture_default_str();
+  sub->add_option("--threads", b->threads, "Encoder threads")->capture_default_str()->check(threadsCheck());
+  sub->add_option("--frames", b->frames, "Use only the first N frames (0 = all)")
+      ->check(wholeIn(0, 100000000, "frames; 0 = all"));
+  sub->add_option("--fps", b->fps, "Frame rate of the caches")->capture_default_str()->check(fpsCheck());
   sub->add_flag("--paper", b->paper, "Also run paper mode per scene");
   sub->add_option("--json", b->json_path, "Write all rows as JSON to this file ('-' = stdout)");
   sub->add_flag("--quiet", b->quiet, "No table");
@@ -327,7 +367,8 @@ void addBenchCommands(CLI::App& app, int* exit_code) {
   auto d = std::make_shared<DecodeBenchArgs>();
   CLI::App* dec = app.add_subcommand("bench-decode", "Evaluation speed at random t vs memcpy and Draco decode");
   dec->add_option("input", d->input, "Input .pdeanim")->required();
-  dec->add_option("--seconds", d->seconds, "Time per measurement")->capture_default_str();
+  dec->add_option("--seconds", d->seconds, "Time per measurement")->capture_default_str()
+      ->check(numberIn(0.0, 3600.0, "seconds per measurement", true));
   dec->add_flag("--json", d->json, "Print a JSON object");
   dec->callback([d, exit_code] { *exit_code = runBenchDecode(*d); });
 }

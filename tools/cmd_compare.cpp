@@ -14,6 +14,7 @@
 #include "codec/curves.h"
 #include "codec/fit.h"
 #include "codec/params.h"
+#include "tools/cli_check.h"
 #include "tools/commands.h"
 #include "tools/io/animation_io.h"
 
@@ -402,9 +403,10 @@ void addCompareCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--cache", opt->cache, "point cache (PC2)");
   sub->add_option("--frames", opt->frames, "the two keyframes 'F1,F2' (0-based, F1 < F2), e.g. 20,100");
   sub->add_option("--curves", opt->curves, "curve list (one curve per line, 0-based vertex indices)");
-  sub->add_option("--curve-length", opt->curve_length, "target points per extracted curve (default 70)");
+  sub->add_option("--curve-length", opt->curve_length, "target points per extracted curve (default 70)")
+      ->check(wholeIn(1, 1000000, "points"));
   sub->add_option("--param", opt->param, "u values: paper (per axis, Eqs. 9-10, default) or chord");
-  sub->add_option("--fps", opt->fps, "frame rate of the cache (default 60; recorded only)");
+  sub->add_option("--fps", opt->fps, "frame rate of the cache (default 60; recorded only)")->check(fpsCheck());
   sub->add_flag("--per-curve", opt->per_curve, "also print one row per curve");
   sub->add_flag("--json", opt->json, "print one JSON object instead of tables");
   sub->callback([opt, exit_code] { *exit_code = runCompare(*opt); });

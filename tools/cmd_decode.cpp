@@ -3,15 +3,27 @@
 #include <cstdio>
 #include <sstream>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "codec/evaluate.h"
 #include "format/pdeanim_format.h"
+#include "tools/cli_check.h"
 #include "tools/commands.h"
 #include "tools/io/animation_io.h"
+#include "tools/io/output_files.h"
 
 namespace pdeanim::cli {
 namespace {
+
+// A message about a temporary file names the file the user asked for instead.
+Status withPath(const Status& st, const std::string& temp, const std::string& path) {
+  if (temp.empty()) return st;
+  std::string m = st.message();
+  for (size_t at = m.find(temp); at != std::string::npos; at = m.find(temp, at + path.size()))
+    m.replace(at, temp.size(), path);
+  return Status(st.code(), m);
+}
 
 Status openEvaluator(const std::string& path, Encoded* encoded, Evaluator* evaluator, TimePolicy policy) {
   std::vector<uint8_t> bytes;
@@ -26,23 +38,34 @@ bool parseTimes(const std::string& text, std::vector<double>* times) {
   std::stringstream ss(text);
   std::string item;
   while (std::getline(ss, item, ',')) {
-    char* end = nullptr;
-    const double t = std::strtod(item.c_str(), &end);
-    if (end == item.c_str() || *end != '\0' || !std::isfinite(t)) return false;
+    double t = 0.0;
+    if (!parseFiniteNumber(item, &t) || std::fabs(t) > kMaxSeconds) return false;
     times->push_back(t);
   }
   return !times->empty();
 }
 
-// "pose_%04d.obj" -> "pose_0007.obj". Only one %d-style conversion is accepted.
+// At most this many frames are written by one decode (about 2.8 hours at 100 fps): the
+// output frame count is derived from the file's time range and fps (or --fps), both
+// untrusted, so it is checked before any frame is evaluated.
+constexpr double kMaxOutputFrames = 1e6;
+// A %d field wider than this is refused: snprintf would truncate it, and two frames
+// could then share one file name.
+constexpr int kMaxPatternWidth = 32;
+
+// "pose_%04d.obj" -> "pose_0007.obj". Exactly one %d conversion, optionally with a
+// width of at most kMaxPatternWidth digits; no other '%'.
 bool formatFramePath(const std::string& pattern, uint32_t index, std::string* out) {
   const size_t p = pattern.find('%');
   if (p == std::string::npos) return false;
   size_t q = p + 1;
   while (q < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[q]))) ++q;
   if (q >= pattern.size() || pattern[q] != 'd' || pattern.find('%', q) != std::string::npos) return false;
+  const std::string width = pattern.substr(p + 1, q - p - 1);
+  if (width.size() > 3 || (!width.empty() && std::atoi(width.c_str()) > kMaxPatternWidth)) return false;
   char buf[64];
-  std::snprintf(buf, sizeof buf, ("%" + pattern.substr(p + 1, q - p - 1) + "u").c_str(), index);
+  const int n = std::snprintf(buf, sizeof buf, ("%" + width + "u").c_str(), index);
+  if (n < 0 || n >= static_cast<int>(sizeof buf)) return false;
   *out = pattern.substr(0, p) + buf + pattern.substr(q + 1);
   return true;
 }
@@ -55,6 +78,10 @@ int fail(const char* cmd, const Status& st) {
   std::fprintf(stderr, "pdeanim %s: %s\n", cmd, st.toString().c_str());
   return 1;
 }
+int usage(const char* cmd, const std::string& what) {
+  std::fprintf(stderr, "pdeanim %s: %s\n", cmd, what.c_str());
+  return 2;
+}
 
 struct DecodeArgs {
   std::string input, output, times;
@@ -62,57 +89,98 @@ struct DecodeArgs {
   bool loop = false;
 };
 
+// The output times: --times, or every 1/fps over the file's range, or the source frames.
+// LimitExceeded if that is more than kMaxOutputFrames (counted in double: the header's
+// fields are untrusted and a product of them may not fit any integer).
+Status outputTimes(const DecodeArgs& args, const Header& h, std::vector<double>* times) {
+  const double dur = h.t_end - h.t_start;
+  if (!args.times.empty()) return Status();  // parsed by the caller
+  const double fps = args.fps > 0 ? args.fps : h.fps;
+  const double frames = args.fps > 0 ? std::floor(dur * fps + 1e-9) + 1.0 : static_cast<double>(h.frame_count);
+  if (!(frames <= kMaxOutputFrames)) {
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  "the output would have %.4g frames (%.4g s at %.4g fps); at most %.0f frames are written: "
+                  "use a lower --fps or --times",
+                  frames, dur, fps, kMaxOutputFrames);
+    return Status(ErrorCode::LimitExceeded, text);
+  }
+  const uint32_t n = static_cast<uint32_t>(frames);
+  times->reserve(n);
+  for (uint32_t i = 0; i < n; ++i) times->push_back(h.t_start + i / fps);
+  return Status();
+}
+
 int runDecode(const DecodeArgs& args) {
   const bool obj = endsWith(args.output, ".obj");
   std::string probe;
-  if (obj && !formatFramePath(args.output, 0, &probe)) {
-    std::fprintf(stderr, "pdeanim decode: an OBJ output needs one frame pattern such as pose_%%04d.obj\n");
-    return 2;
-  }
-  if (!obj && !endsWith(args.output, ".pc2")) {
-    std::fprintf(stderr, "pdeanim decode: output must end in .pc2 or .obj (with a %%d frame pattern)\n");
-    return 2;
-  }
+  if (obj && !formatFramePath(args.output, 0, &probe))
+    return usage("decode", "an OBJ output needs one frame pattern such as pose_%04d.obj (width at most " +
+                               std::to_string(kMaxPatternWidth) + ")");
+  if (!obj && !endsWith(args.output, ".pc2"))
+    return usage("decode", "output must end in .pc2 or .obj (with a %d frame pattern)");
+  std::vector<double> times;
+  if (!args.times.empty() && !parseTimes(args.times, &times))
+    return usage("decode", "--times takes comma-separated seconds, each a finite number from " +
+                               humanNumber(-kMaxSeconds) + " to " + humanNumber(kMaxSeconds));
+  // Every output name first: two frames must never map to one file, and no output may
+  // be the input. Nothing is read or written before these checks.
   Encoded enc;
   Evaluator ev;
   Status st = openEvaluator(args.input, &enc, &ev, args.loop ? TimePolicy::Loop : TimePolicy::Clamp);
   if (!st.ok()) return fail("decode", st);
-  std::vector<double> times;
-  if (!args.times.empty()) {
-    if (!parseTimes(args.times, &times)) {
-      std::fprintf(stderr, "pdeanim decode: --times takes comma-separated seconds\n");
-      return 2;
+  st = outputTimes(args, enc.header, &times);
+  if (!st.ok()) return fail("decode", st);
+  std::vector<std::string> names;
+  if (obj) {
+    std::unordered_map<std::string, size_t> seen;
+    for (size_t i = 0; i < times.size(); ++i) {
+      std::string path;
+      if (!formatFramePath(args.output, static_cast<uint32_t>(i), &path))
+        return usage("decode", "cannot format frame " + std::to_string(i) + " with the pattern " + args.output);
+      const auto [it, fresh] = seen.emplace(path, i);
+      if (!fresh)
+        return usage("decode", "the pattern " + args.output + " maps frames " + std::to_string(it->second) + " and " +
+                                   std::to_string(i) + " to the same file " + path + "; nothing written");
+      names.push_back(std::move(path));
     }
-  } else if (args.fps > 0) {
-    const double dur = enc.header.t_end - enc.header.t_start;
-    const uint32_t n = static_cast<uint32_t>(std::floor(dur * args.fps + 1e-9)) + 1;
-    for (uint32_t i = 0; i < n; ++i) times.push_back(enc.header.t_start + i / args.fps);
   } else {
-    // Default: exactly the source frame times.
-    for (uint32_t f = 0; f < enc.header.frame_count; ++f) times.push_back(f / enc.header.fps);
+    names.push_back(args.output);
   }
+  st = io::checkOutputs({args.input}, names);
+  if (!st.ok()) return fail("decode", st);
+
+  // Frames are evaluated and written one at a time (memory does not grow with the
+  // frame count), each file to a temporary that is renamed only when all are written.
+  io::OutputFiles outputs;
   const size_t per = static_cast<size_t>(ev.vertexCount()) * 3;
-  io::PointCache cache;
-  cache.point_count = ev.vertexCount();
-  cache.sample_count = static_cast<uint32_t>(times.size());
-  cache.sample_rate = 1.0f;
-  if (!obj) cache.positions.resize(per * times.size());
   std::vector<float> pose(per);
+  io::Pc2Writer pc2;
+  std::string pc2_temp;
+  if (!obj) {
+    st = outputs.stage(args.output, &pc2_temp);
+    if (st.ok()) st = pc2.open(pc2_temp, ev.vertexCount(), static_cast<uint32_t>(times.size()));
+    if (!st.ok()) return fail("decode", withPath(st, pc2_temp, args.output));
+  }
   for (size_t i = 0; i < times.size(); ++i) {
-    float* dst = obj ? pose.data() : cache.positions.data() + i * per;
-    st = ev.evaluate(times[i], dst);
+    st = ev.evaluate(times[i], pose.data());
     if (!st.ok()) return fail("decode", st);
     if (obj) {
-      std::string path;
-      formatFramePath(args.output, static_cast<uint32_t>(i), &path);
-      st = io::writeObj(path, dst, ev.vertexCount(), enc.triangles);
-      if (!st.ok()) return fail("decode", st);
+      std::string temp;
+      st = outputs.stage(names[i], &temp);
+      if (st.ok()) st = io::writeObj(temp, pose.data(), ev.vertexCount(), enc.triangles);
+      if (!st.ok()) return fail("decode", withPath(st, temp, names[i]));
+    } else {
+      st = pc2.writeSample(pose.data());
+      if (!st.ok()) return fail("decode", withPath(st, pc2_temp, args.output));
     }
   }
   if (!obj) {
-    st = io::writePc2(args.output, cache);
-    if (!st.ok()) return fail("decode", st);
+    st = pc2.close();
+    if (!st.ok()) return fail("decode", withPath(st, pc2_temp, args.output));
   }
+  st = outputs.commit();
+  if (!st.ok()) return fail("decode", st);
   return 0;
 }
 
@@ -146,14 +214,20 @@ Status evaluateAt(const std::vector<uint8_t>& bytes, double t, TimePolicy policy
 }
 
 int runEval(const EvalArgs& args) {
+  Status st = io::checkOutputs({args.input}, {args.output});
+  if (!st.ok()) return fail("eval", st);
   std::vector<uint8_t> bytes;
-  Status st = readFile(args.input, &bytes);
+  st = readFile(args.input, &bytes);
   std::vector<float> pose;
   std::vector<uint32_t> triangles;
   if (st.ok()) st = evaluateAt(bytes, args.t, args.loop ? TimePolicy::Loop : TimePolicy::Clamp, &pose, &triangles);
   if (!st.ok()) return fail("eval", st);
-  st = io::writeObj(args.output, pose.data(), static_cast<uint32_t>(pose.size() / 3), triangles);
-  if (!st.ok()) return fail("eval", st);
+  io::OutputFiles outputs;
+  std::string temp;
+  st = outputs.stage(args.output, &temp);
+  if (st.ok()) st = io::writeObj(temp, pose.data(), static_cast<uint32_t>(pose.size() / 3), triangles);
+  if (st.ok()) st = outputs.commit();
+  if (!st.ok()) return fail("eval", withPath(st, temp, args.output));
   return 0;
 }
 
@@ -164,7 +238,8 @@ void addDecodeCommands(CLI::App& app, int* exit_code) {
   CLI::App* sub = app.add_subcommand("decode", "Decode .pdeanim to PC2, or to OBJ frames (pattern with %d)");
   sub->add_option("input", d->input, "Input .pdeanim")->required();
   sub->add_option("-o,--output", d->output, "OUT.pc2, or OUT_%04d.obj for one OBJ per frame")->required();
-  auto* fps = sub->add_option("--fps", d->fps, "Resample at this frame rate over the file's time range");
+  auto* fps = sub->add_option("--fps", d->fps, "Resample at this frame rate over the file's time range")
+                  ->check(fpsCheck());
   sub->add_option("--times", d->times, "Comma-separated times in seconds")->excludes(fps);
   sub->add_flag("--loop", d->loop, "Times outside the range wrap around (default: clamp)");
   sub->callback([d, exit_code] { *exit_code = runDecode(*d); });
@@ -172,7 +247,8 @@ void addDecodeCommands(CLI::App& app, int* exit_code) {
   auto e = std::make_shared<EvalArgs>();
   CLI::App* ev = app.add_subcommand("eval", "Evaluate one pose at any time t (seconds) to OBJ");
   ev->add_option("input", e->input, "Input .pdeanim")->required();
-  ev->add_option("--t", e->t, "Time in seconds (clamped to the file's range unless --loop)")->required();
+  ev->add_option("--t", e->t, "Time in seconds (clamped to the file's range unless --loop)")
+      ->required()->check(secondsCheck());
   ev->add_option("-o,--output", e->output, "Output OBJ")->required();
   ev->add_flag("--loop", e->loop, "Times outside the range wrap around");
   ev->callback([e, exit_code] { *exit_code = runEval(*e); });

@@ -8,6 +8,7 @@
 
 #include "codec/evaluate.h"
 #include "format/pdeanim_format.h"
+#include "tools/cli_check.h"
 #include "tools/commands.h"
 #include "tools/encode_pipeline.h"
 #include "tools/io/animation_io.h"
@@ -116,11 +117,12 @@ int runDemo(const SimArgs& a) {
 
 void addCommonOptions(CLI::App* sub, SimArgs* a) {
   sub->add_option("--motion", a->motion, "rigid, bend, twist, noise or wave")->capture_default_str();
-  sub->add_option("--frames", a->frames, "Frames")->capture_default_str()->check(CLI::Range(1u, 100000u));
-  sub->add_option("--rings", a->rings, "Cross sections along the bar")->capture_default_str()->check(CLI::Range(2u, 10000u));
-  sub->add_option("--sides", a->sides, "Vertices per cross section")->capture_default_str()->check(CLI::Range(3u, 10000u));
-  sub->add_option("--fps", a->fps, "Frame rate")->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--noise", a->noise, "Per-vertex jitter for --motion noise")->capture_default_str();
+  sub->add_option("--frames", a->frames, "Frames")->capture_default_str()->check(wholeIn(1, 100000, "frames"));
+  sub->add_option("--rings", a->rings, "Cross sections along the bar")->capture_default_str()->check(wholeIn(2, 10000, "rings"));
+  sub->add_option("--sides", a->sides, "Vertices per cross section")->capture_default_str()->check(wholeIn(3, 10000, "vertices per ring"));
+  sub->add_option("--fps", a->fps, "Frame rate")->capture_default_str()->check(fpsCheck());
+  sub->add_option("--noise", a->noise, "Per-vertex jitter for --motion noise")->capture_default_str()
+      ->check(numberIn(0.0, 1e6, "scene units"));
 }
 
 }  // namespace
@@ -130,8 +132,9 @@ void addDemoCommands(CLI::App& app, int* exit_code) {
   CLI::App* demo = app.add_subcommand("demo", "Run the main job on the built-in procedural input");
   addCommonOptions(demo, d.get());
   demo->add_option("--out-dir", d->out_dir, "Where the input, the file and a pose are written")->capture_default_str();
-  demo->add_option("--max-error", d->max_error, "Bound relative to the bbox diagonal")->capture_default_str();
-  demo->add_option("--threads", d->threads, "Encoder threads")->capture_default_str();
+  demo->add_option("--max-error", d->max_error, "Bound relative to the bbox diagonal")->capture_default_str()
+      ->check(relativeErrorCheck());
+  demo->add_option("--threads", d->threads, "Encoder threads")->capture_default_str()->check(threadsCheck());
   demo->callback([d, exit_code] { *exit_code = runDemo(*d); });
 
   auto s = std::make_shared<SimArgs>();

@@ -8,9 +8,11 @@
 #include <sstream>
 #include <string>
 
+#include "tools/cli_check.h"
 #include "tools/commands.h"
 #include "tools/encode_pipeline.h"
 #include "tools/io/animation_io.h"
+#include "tools/io/output_files.h"
 
 namespace pdeanim::cli {
 namespace {
@@ -43,6 +45,16 @@ class ProgressBar {
   int last_ = -1;
 };
 
+// How the reference length of a relative bound was chosen (spec "Reference length").
+const char* referenceName(ReferenceLength r) {
+  switch (r) {
+    case ReferenceLength::FirstFrame: return "bbox diagonal of frame 0";
+    case ReferenceLength::AllFrames: return "bbox diagonal of all frames (frame 0 is a single point)";
+    case ReferenceLength::Unit: return "1 scene unit (every frame is a single point)";
+  }
+  return "bbox diagonal";
+}
+
 std::string metadataJson(const EncodeArgs& args, const EncodeOptions& o) {
   nlohmann::json j;
   j["encoder"] = "pdeanim 0.1.0";
@@ -54,12 +66,22 @@ std::string metadataJson(const EncodeArgs& args, const EncodeOptions& o) {
 }
 
 int runEncode(const EncodeArgs& args) {
-  Animation anim;
-  Status st = io::loadAnimation(args.mesh, args.cache, args.fps, &anim);
+  // No output may be an input (or another output): checked on the files themselves
+  // before anything is read or written.
+  Status st = io::checkOutputs({args.mesh, args.cache, args.curves_file},
+                               {args.output, args.json_path == "-" ? std::string() : args.json_path});
   if (!st.ok()) {
     std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
     return 1;
   }
+  Animation anim;
+  std::string warning;
+  st = io::loadAnimation(args.mesh, args.cache, args.fps, &anim, &warning);
+  if (!st.ok()) {
+    std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
+    return 1;
+  }
+  if (!warning.empty()) std::fprintf(stderr, "pdeanim encode: warning: %s\n", warning.c_str());
   EncodeOptions o;
   o.mode = args.mode == "paper" ? EncodeMode::Paper : EncodeMode::Auto;
   o.max_error = args.max_error;
@@ -89,16 +111,22 @@ int runEncode(const EncodeArgs& args) {
   bar.finish();
   if (!st.ok()) {
     std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
-    return 1;
+    // A request that cannot be met (a bound below the float32 precision of the input,
+    // curves that do not cover the mesh) is bad usage, not a failure of the encoder.
+    return st.code() == ErrorCode::InvalidArgument ? 2 : 1;
   }
-  st = writeFileAtomic(args.output, r.bytes.data(), r.bytes.size());
+  // Both outputs go to temporaries first and are renamed together: a failure on the
+  // report leaves no .pdeanim behind (and an existing one untouched).
+  io::OutputFiles outputs;
+  st = outputs.stageBytes(args.output, r.bytes.data(), r.bytes.size());
   if (!st.ok()) {
     std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
     return 1;
   }
   FileBytes kinds;
   measureFile(r.bytes.data(), r.bytes.size(), &kinds);
-  const double diag = r.stats.bbox_diagonal > 0 ? r.stats.bbox_diagonal : 1.0;
+  // The length a relative bound and relative errors refer to (spec "Reference length").
+  const double diag = r.stats.reference_length > 0 ? r.stats.reference_length : 1.0;
   const double vf = static_cast<double>(anim.vertex_count) * anim.frame_count;
   const double bpvf = 8.0 * r.bytes.size() / vf;
   const double raw = vf * 12.0;
@@ -113,6 +141,8 @@ int runEncode(const EncodeArgs& args) {
   j["bound_abs"] = r.stats.bound_abs;
   j["bound_rel"] = r.stats.bound_abs / diag;
   j["bbox_diagonal"] = r.stats.bbox_diagonal;
+  j["reference_length"] = diag;
+  j["reference"] = referenceName(r.stats.reference);
   j["max_error_abs"] = r.errors.max;
   j["max_error_rel"] = r.errors.max / diag;
   j["mean_error_rel"] = r.errors.mean / diag;
@@ -129,24 +159,26 @@ int runEncode(const EncodeArgs& args) {
   j["bytes_per_kind"] = {{"header", kinds.header}, {"detail", kinds.detail}, {"topology", kinds.topology}, {"curves", kinds.curves},
                          {"parameters", kinds.parameters}, {"coefficients", kinds.coefficients},
                          {"metadata", kinds.metadata}, {"seek", kinds.seek}};
-  if (!args.json_path.empty()) {
-    const std::string text = j.dump(2) + "\n";
-    if (args.json_path == "-") {
-      std::fputs(text.c_str(), stdout);
-    } else {
-      st = writeFileAtomic(args.json_path, reinterpret_cast<const uint8_t*>(text.data()), text.size());
-      if (!st.ok()) {
-        std::fprintf(stderr, "pdeanim encode: report: %s\n", st.toString().c_str());
-        return 1;
-      }
+  const std::string report = j.dump(2) + "\n";
+  if (!args.json_path.empty() && args.json_path != "-") {
+    st = outputs.stageBytes(args.json_path, report.data(), report.size());
+    if (!st.ok()) {
+      std::fprintf(stderr, "pdeanim encode: report: %s; no file written\n", st.toString().c_str());
+      return 1;
     }
   }
+  st = outputs.commit();
+  if (!st.ok()) {
+    std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
+    return 1;
+  }
+  if (args.json_path == "-") std::fputs(report.c_str(), stdout);
   if (!args.quiet && args.json_path != "-") {
     std::printf("%s: %zu bytes, %.3f bpvf, %.1fx smaller than float32\n", args.output.c_str(), r.bytes.size(), bpvf,
                 raw / r.bytes.size());
     char bound[32] = "none (paper mode)";
     if (args.mode != "paper") std::snprintf(bound, sizeof bound, "%.3g", r.stats.bound_abs / diag);
-    std::printf("error (rel. to bbox diagonal %.4g): max %.3e  mean %.3e  rms %.3e  (bound %s)  KG %.4f\n", diag,
+    std::printf("error (rel. to %s %.4g): max %.3e  mean %.3e  rms %.3e  (bound %s)  KG %.4f\n", referenceName(r.stats.reference), diag,
                 r.errors.max / diag, r.errors.mean / diag, r.errors.rms / diag, bound, r.errors.karni_gotsman);
     std::printf("%u curves (%u splits, %u chord / %u per-axis u), %u segments, %u terms, %.2f s\n", r.stats.curves,
                 r.stats.split_curves, r.stats.chord_curves, r.stats.per_axis_curves, r.stats.segments, r.stats.terms,
@@ -170,25 +202,28 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--cache", args->cache, "Point cache (PC2), vertex order of the mesh")->required()->check(CLI::ExistingFile);
   sub->add_option("-o,--output", args->output, "Output .pdeanim (written atomically)")->required();
   sub->add_option("--max-error", args->max_error,
-                  "Largest vertex distance on any source frame, relative to the first frame's bbox diagonal")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+                  "Largest vertex distance on any source frame, relative to the reference length: the first "
+                  "frame's bbox diagonal; if the first frame is a single point, the diagonal of all frames' bbox; "
+                  "if that is 0 too, 1 scene unit (the summary prints the one used)")
+      ->capture_default_str()->check(relativeErrorCheck());
   sub->add_option("--max-error-abs", args->max_error_abs, "The same bound in scene units (overrides --max-error)")
-      ->check(CLI::PositiveNumber);
+      ->check(positiveUpTo(kMaxAbsoluteError, "scene units"));
   sub->add_option("--mode", args->mode, "auto (the codec) or paper (the paper's method, no bound)")
       ->capture_default_str()->check(CLI::IsMember({"auto", "paper"}));
   sub->add_option("--threads", args->threads, "Worker threads (the output does not depend on it)")
-      ->capture_default_str()->check(CLI::Range(1u, 256u));
+      ->capture_default_str()->check(threadsCheck());
   sub->add_option("--json", args->json_path, "Write the report as JSON to this file ('-' = stdout)");
   sub->add_flag("--quiet", args->quiet, "No progress bar, no summary");
-  sub->add_option("--fps", args->fps, "Frame rate of the point cache")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("--fps", args->fps, "Frame rate of the point cache")->capture_default_str()->check(fpsCheck());
   sub->add_option("--keyframes", args->keyframes, "Paper mode: the two keyframes A,B (default first,last)");
   sub->add_option("--param", args->param, "Paper mode: u parameterization, paper (per axis) or chord")
       ->capture_default_str()->check(CLI::IsMember({"paper", "chord"}));
   sub->add_option("--curves", args->curves_file, "Explicit curves: one vertex-index chain per line")
       ->check(CLI::ExistingFile);
-  sub->add_option("--curve-length", args->curve_length, "Target points per extracted curve (0 = mode default)");
+  sub->add_option("--curve-length", args->curve_length, "Target points per extracted curve (0 = mode default)")
+      ->check(wholeIn(0, 1000000, "points; 0 = mode default"));
   sub->add_option("--max-segment", args->max_segment, "Auto mode: time segment length in frames (streaming/seek unit)")
-      ->capture_default_str();
+      ->capture_default_str()->check(wholeIn(1, 1000000, "frames"));
   sub->add_flag("--pde-basis", args->pde_basis,
                 "Auto mode: before splitting a curve, try the PDE space basis ExpTrig(K) as a second basis");
   sub->callback([args, exit_code] { *exit_code = runEncode(*args); });

@@ -32,6 +32,9 @@ Status encodeVerified(const Animation& anim, const EncodeOptions& options, const
       // Record the verified error in the header (the coefficients do not change).
       decoded.header.max_error = static_cast<float>(result->errors.max);
       encoded.header.max_error = decoded.header.max_error;
+      // error_bound is the bound that was asked for (spec §8.1), not the tightened
+      // internal target of a retry.
+      if (options.mode != EncodeMode::Paper) encoded.header.error_bound = static_cast<float>(bound);
       PDEANIM_RETURN_IF_ERROR(writeEncoded(encoded, WriteOptions(), &result->bytes));
       result->encode_seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

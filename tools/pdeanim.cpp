@@ -1,5 +1,6 @@
 // pdeanim — the command-line tool. One binary, one subcommand per job.
 #include <cstdio>
+#include <string>
 
 #include "tools/commands.h"
 
@@ -13,6 +14,8 @@ int main(int argc, char** argv) {
   pdeanim::cli::addCompareCommand(app, &exit_code);
   pdeanim::cli::addBenchCommands(app, &exit_code);
   pdeanim::cli::addDemoCommands(app, &exit_code);
+  // Bad usage is one line (CLI11's default adds "Run with --help for more information.").
+  app.failure_message([](const CLI::App*, const CLI::Error& e) { return std::string("pdeanim: ") + e.what() + "\n"; });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -145,6 +145,24 @@ int main(int argc, char** argv) {
     free(pb);
   }
 
+  /* Issue 9: t = NaN or +-Inf is bad input with a message, never NOT_AVAILABLE (an
+   * engine waiting for data would wait forever), on complete files and streams alike. */
+  {
+    const double bad_t[3] = {NAN, INFINITY, -INFINITY};
+    int k;
+    for (k = 0; k < 3; ++k) {
+      CHECK(pdeanim_evaluate(d, bad_t[k], pos, NULL) == PDEANIM_BAD_INPUT);
+      CHECK(strstr(pdeanim_evaluate_error(), "finite") != NULL);
+    }
+    CHECK(pdeanim_evaluate(d, 0.0, pos, NULL) == PDEANIM_OK);
+    {
+      pdeanim_decoder* s = NULL;
+      CHECK(pdeanim_stream_create(&s) == PDEANIM_OK);
+      CHECK(pdeanim_evaluate(s, NAN, pos, NULL) == PDEANIM_BAD_INPUT);
+      pdeanim_close(s);
+    }
+  }
+
   /* Streaming in 7-byte pieces: not available before its segment arrives, then equal. */
   {
     pdeanim_decoder* s = NULL;

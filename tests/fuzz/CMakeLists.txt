@@ -1,4 +1,4 @@
-# The libFuzzer target for format/'s readers. Built only with Clang when it supports
+# The libFuzzer target for format/'s readers and the runtime Evaluator. Built only with Clang when it supports
 # -fsanitize=fuzzer (scripts/fuzz.sh configures such a build); GCC builds skip it.
 # The corpus in corpus/ is also replayed by tests/test_format_fuzz_replay.cpp in every build.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
@@ -31,7 +31,14 @@ target_link_libraries(pdeanim_format_fuzz PRIVATE PkgConfig::ZSTD PkgConfig::XXH
 # them into the payload decoders. The replay test repairs checksums instead.
 target_compile_definitions(pdeanim_format_fuzz PRIVATE FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
 
+# The runtime Evaluator (codec/evaluate.cpp + basis.cpp: no Eigen, no I/O), so that
+# accepted inputs are also evaluated and checked for finite output.
+add_library(pdeanim_eval_fuzz STATIC ${PROJECT_SOURCE_DIR}/codec/evaluate.cpp ${PROJECT_SOURCE_DIR}/codec/basis.cpp)
+target_include_directories(pdeanim_eval_fuzz PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(pdeanim_eval_fuzz PRIVATE ${PDEANIM_FUZZ_FLAGS})
+target_link_libraries(pdeanim_eval_fuzz PUBLIC pdeanim_format_fuzz Threads::Threads)
+
 add_executable(pdeanim_fuzz_reader fuzz_reader.cpp)
 target_compile_options(pdeanim_fuzz_reader PRIVATE ${PDEANIM_FUZZ_FLAGS})
 target_link_options(pdeanim_fuzz_reader PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_libraries(pdeanim_fuzz_reader PRIVATE pdeanim_format_fuzz)
+target_link_libraries(pdeanim_fuzz_reader PRIVATE pdeanim_eval_fuzz pdeanim_format_fuzz)

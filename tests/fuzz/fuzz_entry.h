@@ -2,8 +2,11 @@
 // and tests/test_format_fuzz_replay.cpp (the corpus replay in the normal test suite,
 // like zstd's regression_driver.c).
 //
-// Beyond "no crash, no UB, no leak" (the sanitizers' job) it checks that the readers
-// agree: readEncoded, listChunks, FileIndex and StreamDecoder (fed in pieces whose sizes
+// Beyond "no crash, no UB, no leak" (the sanitizers' job) it checks that an accepted
+// file reaches the runtime Evaluator and never decodes to a non-finite position (at
+// several t: frame times, between frames, outside the range, with clamp and loop; both
+// the whole-file Evaluator and the random-access path of `pdeanim eval`), and that the
+// readers agree: readEncoded, listChunks, FileIndex and StreamDecoder (fed in pieces whose sizes
 // come from the input) must accept the same files and produce the same Encoded; and an
 // accepted file must write back and read back to the same Encoded.
 #pragma once
@@ -16,6 +19,7 @@
 #define XXH_INLINE_ALL  // header-only use: no link dependency for the fuzz target or the tests
 #include <xxhash.h>
 
+#include "codec/evaluate.h"
 #include "format/pdeanim_format.h"
 
 namespace pdeanim::fuzz {
@@ -33,6 +37,72 @@ inline Limits fuzzLimits() {
   l.max_total_decoded_bytes = 1u << 24;
   l.max_metadata_bytes = 1u << 16;
   return l;
+}
+
+inline bool allFinite(const std::vector<float>& v) {
+  for (float x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
+
+// The times probed: both ends, the middle, between the first source frames, a quarter
+// into each segment, and outside the range on both sides.
+inline std::vector<double> probeTimes(const Encoded& e) {
+  const Header& h = e.header;
+  const double dur = h.t_end - h.t_start;
+  std::vector<double> t = {h.t_start, h.t_end, h.t_start + 0.5 * dur, h.t_start - 1.0 - dur, h.t_end + 0.37 + dur};
+  if (h.fps > 0) t.push_back(h.t_start + 0.5 / h.fps);
+  for (size_t i = 0; i < e.segments.size() && i < 8; ++i)
+    t.push_back(e.segments[i].t0 + 0.25 * (e.segments[i].t1 - e.segments[i].t0));
+  return t;
+}
+
+// An accepted file through the Evaluator: every successful evaluation is finite; a
+// failure may only be Corrupt (values the Evaluator refuses), never NotAvailable for a
+// complete file. Returns nullptr or what failed.
+inline const char* fuzzEvaluate(const Encoded& e) {
+  const std::vector<double> times = probeTimes(e);
+  for (TimePolicy policy : {TimePolicy::Clamp, TimePolicy::Loop}) {
+    EvaluatorOptions eo;
+    eo.policy = policy;
+    Evaluator ev;
+    const Status init = ev.init(e, eo);
+    if (!init.ok()) {
+      if (init.code() != ErrorCode::Corrupt) return "the Evaluator refused an accepted file with a non-Corrupt error";
+      return nullptr;
+    }
+    std::vector<float> pos(3 * static_cast<size_t>(ev.vertexCount())), nrm(pos.size());
+    for (double t : times) {
+      const Status st = ev.evaluate(t, pos.data(), nrm.data());
+      if (st.ok()) {
+        if (!allFinite(pos)) return "the Evaluator returned a non-finite position";
+        if (!allFinite(nrm)) return "the Evaluator returned a non-finite normal";
+      } else if (st.code() != ErrorCode::Corrupt) {
+        return "evaluating a complete file failed with a non-Corrupt error";
+      }
+    }
+  }
+  return nullptr;
+}
+
+// The random-access path (FileIndex + Evaluator::setSegment), as `pdeanim eval` uses it.
+inline const char* fuzzEvaluateIndexed(const FileIndex& index, const std::vector<double>& times) {
+  const Encoded& s = index.staticPart();
+  Evaluator ev;
+  if (!ev.initStatic(s.header, s.curves, s.triangles).ok()) return nullptr;
+  std::vector<float> pos(3 * static_cast<size_t>(ev.vertexCount()));
+  for (double t : times) {
+    const size_t i = index.findSegment(ev.policyTime(t));
+    Segment seg, prev;
+    if (!index.loadSegment(i, &seg).ok()) continue;
+    bool needs_prev = false;
+    for (const Term& term : seg.terms) needs_prev |= term.time == TimeKind::HermiteCont;
+    if (needs_prev && (i == 0 || !index.loadSegment(i - 1, &prev).ok())) continue;
+    if (!ev.setSegment(static_cast<uint32_t>(i), seg, needs_prev ? &prev : nullptr).ok()) continue;
+    const Status st = ev.evaluate(t, pos.data());
+    if (st.ok() && !allFinite(pos)) return "random-access evaluation returned a non-finite position";
+  }
+  return nullptr;
 }
 
 // Returns nullptr if every property held, else what failed.
@@ -90,10 +160,14 @@ inline const char* fuzzReaderOne(const uint8_t* data, size_t size) {
     const double probes[] = {h.t_start, h.t_end, 0.5 * (h.t_start + h.t_end), h.t_start - 1.0, h.t_end + 1.0, NAN};
     for (double t : probes)
       if (index.findSegment(t) >= index.segmentCount()) return "FileIndex::findSegment out of range";
+    Encoded probe_source = index.staticPart();
+    if (read.ok()) probe_source.segments = whole.segments;
+    if (const char* failure = fuzzEvaluateIndexed(index, probeTimes(probe_source))) return failure;
   }
 
   if (read.ok()) {
     if (!validateEncoded(whole, limits).ok()) return "readEncoded returned an invalid Encoded";
+    if (const char* failure = fuzzEvaluate(whole)) return failure;
     std::vector<uint8_t> again;
     WriteOptions o;
     o.zstd_level = 0;  // fast; compression is exercised by the seed corpus

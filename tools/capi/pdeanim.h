@@ -76,9 +76,19 @@ int pdeanim_available(const pdeanim_decoder* decoder, double t);
 
 /* Evaluates the pose at time t (seconds) into caller-owned buffers of
  * 3 * pdeanim_vertex_count() floats each, in the source vertex order. normals may be
- * NULL; if given, it receives area-weighted unit vertex normals. PDEANIM_NOT_AVAILABLE
- * if t's segment has not been streamed in yet. */
+ * NULL; if given, it receives area-weighted unit vertex normals.
+ * Results: PDEANIM_OK; PDEANIM_NOT_AVAILABLE if t's segment has not been streamed in
+ * yet (retry once more bytes arrived); PDEANIM_BAD_INPUT if t is NaN or +-Inf (never
+ * NOT_AVAILABLE: waiting would not help); PDEANIM_INVALID_ARGUMENT for a NULL decoder
+ * or positions; PDEANIM_CORRUPT if the file's values would give a non-finite position
+ * (no position is ever NaN or Inf on PDEANIM_OK). On failure the message is
+ * pdeanim_evaluate_error(). */
 int pdeanim_evaluate(const pdeanim_decoder* decoder, double t, float* positions, float* normals);
+
+/* The message of the calling thread's last failed pdeanim_evaluate ("" if none). Per
+ * thread (pdeanim_evaluate may run on several threads at once): valid until that
+ * thread's next pdeanim_evaluate call. */
+const char* pdeanim_evaluate_error(void);
 
 /* The message of the last failure on this handle ("" if none). Not synchronized: read
  * it from the thread that got the error, before calling into the handle again. */

@@ -1,6 +1,7 @@
 // The C API over format/ (reading, streaming) and codec/ (the Evaluator).
 #include "tools/capi/pdeanim.h"
 
+#include <cmath>
 #include <new>
 #include <string>
 #include <vector>
@@ -32,6 +33,14 @@ struct pdeanim_decoder {
 };
 
 namespace {
+
+// pdeanim_evaluate is read-only on its handle (callable from several threads at once),
+// so its message goes to a per-thread string rather than the handle.
+thread_local std::string t_evaluate_error;
+int evaluateFailed(const Status& s) {
+  t_evaluate_error = s.toString();
+  return static_cast<int>(s.code());
+}
 
 int openBytes(const uint8_t* data, size_t size, pdeanim_decoder** out) {
   pdeanim_decoder* d = new (std::nothrow) pdeanim_decoder();
@@ -155,11 +164,19 @@ int pdeanim_available(const pdeanim_decoder* d, double t) {
 }
 
 int pdeanim_evaluate(const pdeanim_decoder* d, double t, float* positions, float* normals) {
-  if (!d || !positions) return PDEANIM_INVALID_ARGUMENT;
-  if (!d->ready) return PDEANIM_NOT_AVAILABLE;
+  if (!d || !positions) return evaluateFailed(Status(ErrorCode::InvalidArgument, "pdeanim_evaluate: null decoder or positions"));
+  // A time that is not a number is the caller's mistake, never "not yet streamed in":
+  // an engine that waits for NOT_AVAILABLE to clear would wait forever.
+  if (!std::isfinite(t))
+    return evaluateFailed(Status(ErrorCode::BadInput, std::string("pdeanim_evaluate: t is ") +
+                                                         (std::isnan(t) ? "NaN" : (t > 0 ? "+Inf" : "-Inf")) +
+                                                         "; it must be a finite number of seconds"));
+  if (!d->ready) return evaluateFailed(Status(ErrorCode::NotAvailable, "pdeanim_evaluate: the static part has not arrived"));
   const Status s = d->evaluator.evaluate(t, positions, normals);
-  return static_cast<int>(s.code());  // no message on this read-only path (thread-safety)
+  return s.ok() ? PDEANIM_OK : evaluateFailed(s);
 }
+
+const char* pdeanim_evaluate_error(void) { return t_evaluate_error.c_str(); }
 
 const char* pdeanim_last_error(const pdeanim_decoder* d) { return d ? d->error.c_str() : ""; }
 

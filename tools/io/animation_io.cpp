@@ -1,4 +1,7 @@
 // mesh.obj + anim.pc2 -> Animation.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <new>
 #include <string>
 #include <utility>
@@ -7,8 +10,44 @@
 
 namespace pdeanim::io {
 
+namespace {
+
+// The largest distance between the OBJ's vertices and the cache's frame 0, and where.
+std::string objCacheMismatch(const std::string& mesh_path, const std::string& cache_path,
+                             const std::vector<float>& obj, const std::vector<float>& cache, size_t vertices) {
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  double worst = 0.0;
+  size_t worst_v = 0;
+  for (size_t v = 0; v < vertices; ++v) {
+    double d2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      const double c = cache[3 * v + a];
+      lo[a] = std::min(lo[a], c);
+      hi[a] = std::max(hi[a], c);
+      const double d = static_cast<double>(obj[3 * v + a]) - c;
+      d2 += d * d;
+    }
+    if (d2 > worst * worst) {
+      worst = std::sqrt(d2);
+      worst_v = v;
+    }
+  }
+  const double diag = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                                (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  const double tolerance = diag > 0 ? kObjCacheTolerance * diag : 0.0;
+  if (worst <= tolerance) return std::string();
+  char text[160];
+  std::snprintf(text, sizeof text, "differ from frame 0 of the cache by up to %.3g (%.3g of its bbox diagonal) at vertex %zu",
+                worst, diag > 0 ? worst / diag : INFINITY, worst_v);
+  return mesh_path + " positions " + text + " of " + cache_path +
+         "; the cache's positions are encoded, the OBJ gives only the triangles";
+}
+
+}  // namespace
+
 Status loadAnimation(const std::string& mesh_path, const std::string& cache_path, double fps,
-                     Animation* anim) {
+                     Animation* anim, std::string* warning) {
+  if (warning) warning->clear();
   try {
     ObjMesh mesh;
     PDEANIM_RETURN_IF_ERROR(readObj(mesh_path, &mesh));
@@ -19,6 +58,7 @@ Status loadAnimation(const std::string& mesh_path, const std::string& cache_path
       return Status(ErrorCode::BadInput, cache_path + ": point cache has " + std::to_string(cache.point_count) +
                                              " points but " + mesh_path + " has " +
                                              std::to_string(mesh_vertices) + " vertices");
+    if (warning) *warning = objCacheMismatch(mesh_path, cache_path, mesh.positions, cache.positions, mesh_vertices);
     Animation result;
     result.vertex_count = cache.point_count;
     result.frame_count = cache.sample_count;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -38,10 +39,37 @@ struct PointCache {
 Status readPc2(const std::string& path, PointCache* cache);
 Status writePc2(const std::string& path, const PointCache& cache);
 
+// Writes a PC2 one sample at a time (header first), so that memory does not grow with
+// the sample count: open(), sample_count x writeSample(), close(). Errors carry
+// strerror. The file is whatever was written so far if close() is not reached (the
+// caller writes to a temporary: tools/io/output_files.h).
+class Pc2Writer {
+ public:
+  Pc2Writer() = default;
+  ~Pc2Writer();
+  Pc2Writer(const Pc2Writer&) = delete;
+  Pc2Writer& operator=(const Pc2Writer&) = delete;
+  Status open(const std::string& path, uint32_t point_count, uint32_t sample_count, float start_frame = 0.0f,
+              float sample_rate = 1.0f);
+  Status writeSample(const float* positions);  // point_count * 3 floats
+  Status close();                              // flush + fsync; all samples must be written
+
+ private:
+  std::FILE* file_ = nullptr;
+  std::string path_;
+  uint32_t points_ = 0, samples_ = 0, written_ = 0;
+  std::vector<unsigned char> block_;
+};
+
 // mesh.obj + anim.pc2 -> Animation (vertex counts must match; positions finite).
 // fps is the frame rate to record (PC2 has no absolute rate).
+// The positions come from the cache; the OBJ gives the topology. If warning is given and
+// the OBJ's positions differ from the cache's frame 0 by more than
+// kObjCacheTolerance x the frame-0 bbox diagonal (printed rounding of a float32 is far
+// below that), *warning says by how much and where (else it is cleared).
+constexpr double kObjCacheTolerance = 1e-5;
 Status loadAnimation(const std::string& mesh_path, const std::string& cache_path, double fps,
-                     Animation* anim);
+                     Animation* anim, std::string* warning = nullptr);
 
 // An explicit curve list: one curve per line, whitespace-separated 0-based vertex
 // indices; '#' starts a comment; blank lines ignored. Indices must be < vertex_count.

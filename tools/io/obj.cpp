@@ -2,7 +2,9 @@
 // (vn, vt, o, g, s, usemtl, mtllib, comments ...) is skipped. The whole file is read
 // at once and parsed with std::from_chars: iostream per-token parsing is ~10x slower
 // on the 500k-line meshes we care about.
+#include <cerrno>
 #include <charconv>
+#include <cstring>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
@@ -172,7 +174,12 @@ Status readObj(const std::string& path, ObjMesh* mesh) {
     result.positions.reserve(text.size() / 30);
     result.triangles.reserve(text.size() / 15);
     ObjParser parser(path, &result);
-    PDEANIM_RETURN_IF_ERROR(forEachLine(text, [&](std::string_view line, size_t line_number) {
+    std::string_view body = text;
+    // A UTF-8 byte-order mark (some Windows exporters write one) is not part of the
+    // first line: left in, it would turn "v ..." into an unknown keyword and drop the
+    // first vertex without a word.
+    if (body.size() >= 3 && body.compare(0, 3, "\xEF\xBB\xBF") == 0) body.remove_prefix(3);
+    PDEANIM_RETURN_IF_ERROR(forEachLine(body, [&](std::string_view line, size_t line_number) {
       return parser.parseLine(line, line_number);
     }));
     PDEANIM_RETURN_IF_ERROR(parser.finish());
@@ -199,7 +206,7 @@ Status writeObj(const std::string& path, const float* positions, uint32_t vertex
                                                     " of " + std::to_string(vertex_count));
   try {
     FileCloser file(std::fopen(path.c_str(), "wb"));
-    if (!file.get()) return Status(ErrorCode::Io, path + ": cannot open for writing");
+    if (!file.get()) return Status(ErrorCode::Io, path + ": cannot open for writing: " + std::strerror(errno));
     // Formatted in a memory buffer, flushed in large blocks.
     std::string out;
     out.reserve(1 << 20);
@@ -224,7 +231,10 @@ Status writeObj(const std::string& path, const float* positions, uint32_t vertex
       flush(false);
     }
     flush(true);
-    if (!file.close() || !write_ok) return Status(ErrorCode::Io, path + ": write failed");
+    errno = 0;
+    const bool closed = file.close();
+    if (!closed || !write_ok)
+      return Status(ErrorCode::Io, path + ": write failed: " + std::strerror(errno != 0 ? errno : EIO));
     return Status();
   } catch (const std::bad_alloc&) {
     return Status(ErrorCode::LimitExceeded, path + ": out of memory");

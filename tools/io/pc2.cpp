@@ -4,6 +4,8 @@
 //   float32 startFrame | float32 sampleRate | int32 numSamples |
 //   numSamples x numPoints x {float32 x, y, z}   (sample-major)
 // Every value is decoded byte by byte, so the reader is correct on any host byte order.
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -172,11 +174,71 @@ Status writePc2(const std::string& path, const PointCache& cache) {
       ok = std::fwrite(block.data(), 1, n * 4, file.get()) == n * 4;
       done += n;
     }
-    if (!file.close() || !ok) return Status(ErrorCode::Io, path + ": write failed");
+    errno = 0;
+    const bool closed = file.close();
+    if (!closed || !ok) return Status(ErrorCode::Io, path + ": write failed: " + std::strerror(errno != 0 ? errno : EIO));
     return Status();
   } catch (const std::bad_alloc&) {
     return Status(ErrorCode::LimitExceeded, path + ": out of memory");
   }
+}
+
+Pc2Writer::~Pc2Writer() {
+  if (file_) std::fclose(file_);
+}
+
+Status Pc2Writer::open(const std::string& path, uint32_t point_count, uint32_t sample_count, float start_frame,
+                       float sample_rate) {
+  if (file_) return Status(ErrorCode::Internal, path + ": Pc2Writer already open");
+  if (point_count == 0 || sample_count == 0)
+    return Status(ErrorCode::InvalidArgument, path + ": PC2 needs at least one point and one sample");
+  if (point_count > INT32_MAX || sample_count > INT32_MAX)
+    return Status(ErrorCode::InvalidArgument, path + ": PC2 counts must fit in int32");
+  path_ = path;
+  points_ = point_count;
+  samples_ = sample_count;
+  written_ = 0;
+  file_ = std::fopen(path.c_str(), "wb");
+  if (!file_) return Status(ErrorCode::Io, path + ": cannot open for writing: " + std::strerror(errno));
+  unsigned char header[kPc2HeaderBytes];
+  std::memcpy(header, kPc2Magic, sizeof(kPc2Magic));
+  writeLE32(header + 12, static_cast<uint32_t>(kPc2Version));
+  writeLE32(header + 16, point_count);
+  writeLEFloat(header + 20, start_frame);
+  writeLEFloat(header + 24, sample_rate);
+  writeLE32(header + 28, sample_count);
+  if (std::fwrite(header, 1, sizeof(header), file_) != sizeof(header))
+    return Status(ErrorCode::Io, path + ": write failed: " + std::strerror(errno));
+  block_.resize(static_cast<size_t>(point_count) * kPc2BytesPerPoint);
+  return Status();
+}
+
+Status Pc2Writer::writeSample(const float* positions) {
+  if (!file_) return Status(ErrorCode::Internal, path_ + ": Pc2Writer not open");
+  if (written_ >= samples_) return Status(ErrorCode::Internal, path_ + ": more samples than the PC2 header declares");
+  const size_t floats = static_cast<size_t>(points_) * 3;
+  for (size_t i = 0; i < floats; ++i) writeLEFloat(block_.data() + 4 * i, positions[i]);
+  if (std::fwrite(block_.data(), 1, block_.size(), file_) != block_.size())
+    return Status(ErrorCode::Io, path_ + ": write failed: " + std::strerror(errno));
+  ++written_;
+  return Status();
+}
+
+Status Pc2Writer::close() {
+  if (!file_) return Status(ErrorCode::Internal, path_ + ": Pc2Writer not open");
+  std::FILE* f = file_;
+  file_ = nullptr;
+  if (written_ != samples_) {
+    std::fclose(f);
+    return Status(ErrorCode::Internal, path_ + ": " + std::to_string(written_) + " of " + std::to_string(samples_) +
+                                           " samples written");
+  }
+  errno = 0;
+  const bool flushed = std::fflush(f) == 0 && ::fsync(fileno(f)) == 0;
+  const int err = errno;
+  if (std::fclose(f) != 0 || !flushed)
+    return Status(ErrorCode::Io, path_ + ": write failed: " + std::strerror(err != 0 ? err : EIO));
+  return Status();
 }
 
 }  // namespace pdeanim::io

@@ -1,0 +1,92 @@
+// pdeanim CLI — one checker for every numeric option of every subcommand.
+//
+// CLI11's own PositiveNumber lets NaN through (NaN <= 0 is false) and Range prints its
+// limits with std::to_string (309 digits for DBL_MAX). These validators parse the text
+// themselves, refuse anything that is not a finite number inside the range, and say the
+// range in words on one line, e.g.
+//   --fps: must be a number from 0.001 to 10000 (frames per second); got 'nan'
+// A failed check is bad usage: the CLI exits 2 (tools/pdeanim.cpp).
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+namespace pdeanim::cli {
+
+// "%g" without the exponent noise for round numbers: 0.001, 10000, 1e+30 -> "1e30".
+inline std::string humanNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  std::string s = buf;
+  const size_t e = s.find("e+");
+  if (e != std::string::npos) s.erase(e + 1, 1);
+  return s;
+}
+
+// Parses the whole of `text` as a finite double.
+inline bool parseFiniteNumber(const std::string& text, double* value) {
+  if (text.empty()) return false;
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  // Overflow gives +-HUGE_VAL (refused as not finite); underflow a tiny finite value (kept).
+  if (end == text.c_str() || *end != '\0' || !std::isfinite(v)) return false;
+  *value = v;
+  return true;
+}
+
+// A real number in [lo, hi], or (lo, hi] when lo_open. `unit` is shown in parentheses.
+inline CLI::Validator numberIn(double lo, double hi, const std::string& unit, bool lo_open = false) {
+  const std::string range = lo_open ? "a number greater than " + humanNumber(lo) + " and at most " + humanNumber(hi)
+                                    : "a number from " + humanNumber(lo) + " to " + humanNumber(hi);
+  const std::string text = "must be " + range + (unit.empty() ? "" : " (" + unit + ")");
+  return CLI::Validator(
+      [lo, hi, lo_open, text](std::string& input) -> std::string {
+        double v = 0.0;
+        const bool ok = parseFiniteNumber(input, &v) && (lo_open ? v > lo : v >= lo) && v <= hi;
+        return ok ? std::string() : text + "; got '" + input + "'";
+      },
+      range);
+}
+
+// A positive real number of at most hi: (0, hi].
+inline CLI::Validator positiveUpTo(double hi, const std::string& unit) { return numberIn(0.0, hi, unit, true); }
+
+// A whole number in [lo, hi] (no sign tricks: "-1" is refused for unsigned options).
+inline CLI::Validator wholeIn(uint64_t lo, uint64_t hi, const std::string& unit = "") {
+  const std::string range = "a whole number from " + std::to_string(lo) + " to " + std::to_string(hi);
+  const std::string text = "must be " + range + (unit.empty() ? "" : " (" + unit + ")");
+  return CLI::Validator(
+      [lo, hi, text](std::string& input) -> std::string {
+        bool ok = !input.empty() && input.size() <= 20;
+        for (char c : input) ok = ok && c >= '0' && c <= '9';
+        if (ok) {
+          errno = 0;
+          const unsigned long long v = std::strtoull(input.c_str(), nullptr, 10);
+          ok = errno == 0 && v >= lo && v <= hi;
+        }
+        return ok ? std::string() : text + "; got '" + input + "'";
+      },
+      range);
+}
+
+// Shared ranges, so that every subcommand states the same limits.
+constexpr double kMinFps = 0.001;      // frames per second
+constexpr double kMaxFps = 10000.0;
+constexpr double kMaxRelativeError = 1.0;  // a bound larger than the reference length says nothing
+constexpr double kMaxAbsoluteError = 1e30; // stored as float32 (error_bound)
+constexpr double kMaxSeconds = 1e9;        // |t| of eval / --times: about 31 years
+constexpr uint32_t kMaxThreads = 256;
+
+inline CLI::Validator fpsCheck() { return numberIn(kMinFps, kMaxFps, "frames per second"); }
+inline CLI::Validator relativeErrorCheck() {
+  return positiveUpTo(kMaxRelativeError, "fraction of the reference length, e.g. 1e-3");
+}
+inline CLI::Validator threadsCheck() { return wholeIn(1, kMaxThreads, "threads"); }
+inline CLI::Validator secondsCheck() { return numberIn(-kMaxSeconds, kMaxSeconds, "seconds"); }
+
+}  // namespace pdeanim::cli

@@ -23,8 +23,15 @@ inline std::string humanNumber(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g", v);
   std::string s = buf;
-  const size_t e = s.find("e+");
-  if (e != std::string::npos) s.erase(e + 1, 1);
+  // "1e+09" -> "1e9", "1e-05" -> "1e-5".
+  const size_t e = s.find('e');
+  if (e != std::string::npos) {
+    std::string exp = s.substr(e + 1);
+    const bool negative = !exp.empty() && exp[0] == '-';
+    if (!exp.empty() && (exp[0] == '+' || exp[0] == '-')) exp.erase(0, 1);
+    while (exp.size() > 1 && exp[0] == '0') exp.erase(0, 1);
+    s = s.substr(0, e + 1) + (negative ? "-" : "") + exp;
+  }
   return s;
 }
 

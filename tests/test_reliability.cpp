@@ -296,6 +296,8 @@ TEST_F(Reliability, EveryNumericOptionIsCheckedWithOneLineStatingTheRange) {
       {enc + "--threads -1", "1 to 256"},
       {enc + "--max-segment 0", "1 to 1000000"},
       {enc + "--curve-length -3", "0 to 1000000"},
+      {enc + "--mode paper --keyframes 1e9,2", "0 to 100000000"},
+      {enc + "--mode paper --keyframes 99999999999,2", "0 to 100000000"},
       {"bench-decode " + file + " --seconds nan", "greater than 0 and at most 3600"},
       {"bench --mesh " + dir_ + "/mesh.obj --cache " + dir_ + "/anim.pc2 --bounds 1e-3,nan", "greater than 0"},
       {"bench --mesh " + dir_ + "/mesh.obj --cache " + dir_ + "/anim.pc2 --fps 0", "0.001 to 10000"},

@@ -81,6 +81,22 @@ inline CLI::Validator wholeIn(uint64_t lo, uint64_t hi, const std::string& unit 
       range);
 }
 
+// "A,B": two whole numbers from 0 to 10^8 (frame indices), nothing else.
+inline bool parseFramePair(const std::string& text, int* a, int* b) {
+  const size_t comma = text.find(',');
+  if (comma == std::string::npos) return false;
+  auto one = [](const std::string& t, int* out) {
+    if (t.empty() || t.size() > 9) return false;
+    for (char c : t)
+      if (c < '0' || c > '9') return false;
+    const long v = std::strtol(t.c_str(), nullptr, 10);
+    if (v > 100000000) return false;
+    *out = static_cast<int>(v);
+    return true;
+  };
+  return one(text.substr(0, comma), a) && one(text.substr(comma + 1), b);
+}
+
 // Shared ranges, so that every subcommand states the same limits.
 constexpr double kMinFps = 0.001;      // frames per second
 constexpr double kMaxFps = 10000.0;

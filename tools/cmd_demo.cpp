@@ -12,6 +12,7 @@
 #include "tools/commands.h"
 #include "tools/encode_pipeline.h"
 #include "tools/io/animation_io.h"
+#include "tools/io/output_files.h"
 #include "tools/sim/procedural.h"
 
 namespace pdeanim::cli {
@@ -35,14 +36,18 @@ sim::BarOptions barOptions(const SimArgs& a, sim::Motion motion) {
   return o;
 }
 
-Status writeSource(const Animation& anim, const std::string& dir) {
+// Stages mesh.obj and anim.pc2 in `outputs` (written for real by its commit()).
+Status writeSource(const Animation& anim, const std::string& dir, io::OutputFiles* outputs) {
   ::mkdir(dir.c_str(), 0755);  // an existing directory is fine; failures surface on write
-  PDEANIM_RETURN_IF_ERROR(io::writeObj(dir + "/mesh.obj", anim.frame(0), anim.vertex_count, anim.triangles));
+  std::string temp;
+  PDEANIM_RETURN_IF_ERROR(outputs->stage(dir + "/mesh.obj", &temp));
+  PDEANIM_RETURN_IF_ERROR(io::writeObj(temp, anim.frame(0), anim.vertex_count, anim.triangles));
   io::PointCache cache;
   cache.point_count = anim.vertex_count;
   cache.sample_count = anim.frame_count;
   cache.positions = anim.positions;
-  return io::writePc2(dir + "/anim.pc2", cache);
+  PDEANIM_RETURN_IF_ERROR(outputs->stage(dir + "/anim.pc2", &temp));
+  return io::writePc2(temp, cache);
 }
 
 int runSimulate(const SimArgs& a) {
@@ -52,7 +57,9 @@ int runSimulate(const SimArgs& a) {
     return 2;
   }
   const Animation anim = sim::makeBar(barOptions(a, motion));
-  const Status st = writeSource(anim, a.out_dir);
+  io::OutputFiles outputs;
+  Status st = writeSource(anim, a.out_dir, &outputs);
+  if (st.ok()) st = outputs.commit();
   if (!st.ok()) {
     std::fprintf(stderr, "pdeanim simulate: %s\n", st.toString().c_str());
     return 1;
@@ -69,7 +76,9 @@ int runDemo(const SimArgs& a) {
     return 2;
   }
   const Animation anim = sim::makeBar(barOptions(a, motion));
-  Status st = writeSource(anim, a.out_dir);
+  // All four outputs are staged and renamed together at the end.
+  io::OutputFiles outputs;
+  Status st = writeSource(anim, a.out_dir, &outputs);
   if (!st.ok()) {
     std::fprintf(stderr, "pdeanim demo: %s\n", st.toString().c_str());
     return 1;
@@ -87,12 +96,12 @@ int runDemo(const SimArgs& a) {
     return 1;
   }
   const std::string path = a.out_dir + "/demo.pdeanim";
-  st = writeFileAtomic(path, r.bytes.data(), r.bytes.size());
+  st = outputs.stageBytes(path, r.bytes.data(), r.bytes.size());
   if (!st.ok()) {
     std::fprintf(stderr, "pdeanim demo: %s\n", st.toString().c_str());
     return 1;
   }
-  const double diag = r.stats.bbox_diagonal;
+  const double diag = r.stats.reference_length;  // what --max-error is relative to
   const double vf = static_cast<double>(anim.vertex_count) * anim.frame_count;
   std::printf("encoded: %s, %zu bytes, %.3f bits/vertex/frame, %.1fx smaller than float32, %.2f s\n", path.c_str(),
               r.bytes.size(), 8.0 * r.bytes.size() / vf, vf * 12.0 / r.bytes.size(), r.encode_seconds);
@@ -106,7 +115,10 @@ int runDemo(const SimArgs& a) {
   std::vector<float> pose(static_cast<size_t>(anim.vertex_count) * 3);
   const double t_mid = 0.5 * (enc.header.t_start + enc.header.t_end) + 0.25 / anim.fps;
   if (st.ok()) st = ev.evaluate(t_mid, pose.data());
-  if (st.ok()) st = io::writeObj(a.out_dir + "/pose_between_frames.obj", pose.data(), anim.vertex_count, anim.triangles);
+  std::string pose_temp;
+  if (st.ok()) st = outputs.stage(a.out_dir + "/pose_between_frames.obj", &pose_temp);
+  if (st.ok()) st = io::writeObj(pose_temp, pose.data(), anim.vertex_count, anim.triangles);
+  if (st.ok()) st = outputs.commit();
   if (!st.ok()) {
     std::fprintf(stderr, "pdeanim demo: %s\n", st.toString().c_str());
     return 1;

@@ -92,8 +92,8 @@ int runEncode(const EncodeArgs& args) {
   o.pde_space_basis = args.pde_basis;
   o.paper_param = args.param == "chord" ? ParamKind::Chord : ParamKind::PerAxis;
   if (!args.keyframes.empty()) {
-    if (std::sscanf(args.keyframes.c_str(), "%d,%d", &o.keyframe_a, &o.keyframe_b) != 2) {
-      std::fprintf(stderr, "pdeanim encode: --keyframes takes A,B (two frame indices)\n");
+    if (!parseFramePair(args.keyframes, &o.keyframe_a, &o.keyframe_b)) {
+      std::fprintf(stderr, "pdeanim encode: --keyframes takes A,B: two frame indices from 0 to 100000000\n");
       return 2;
     }
   }

@@ -14,11 +14,10 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <thread>
-
-#include <cstdio>
 
 #include <Eigen/Dense>
 

@@ -1,5 +1,7 @@
 // pdeanim — the command-line tool. One binary, one subcommand per job.
 #include <cstdio>
+#include <exception>
+#include <new>
 #include <string>
 
 #include "tools/commands.h"
@@ -21,6 +23,14 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // --help / --version print and exit 0; any other parse error is bad usage: 2.
     return app.exit(e) == 0 ? 0 : 2;
+  } catch (const std::bad_alloc&) {
+    // The commands report their own failures; this is the net under them: one line,
+    // exit 1, never an uncaught exception (exit 134).
+    std::fprintf(stderr, "pdeanim: out of memory\n");
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "pdeanim: internal error: %s\n", e.what());
+    return 1;
   }
   return exit_code;
 }

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -320,28 +321,37 @@ TEST_F(Reliability, EveryNumericOptionIsCheckedWithOneLineStatingTheRange) {
 
 // The scene plus one of the issue's awkward shapes; each encodes at 1e-3 and 1e-4
 // with the bound met and the header's error_bound equal to the requested bound.
+// (Before issue 9 the first two failed with "Internal: curve 42 (first vertex 170)
+// cannot meet the bound" at 1e-3 / 1e-4 and encoded at 1e-2: points a hair apart on
+// frame 0 share a quantized chord u, so no cubic in u fits a short curve holding both.)
 TEST_F(Reliability, MeshesWithDegenerateSpanningAndSliverTrianglesEncode) {
   io::ObjMesh mesh;
   io::PointCache cache;
   ASSERT_TRUE(io::readObj(dir_ + "/mesh.obj", &mesh).ok());
   ASSERT_TRUE(io::readPc2(dir_ + "/anim.pc2", &cache).ok());
-  const uint32_t n = cache.point_count;
+  const uint32_t n = cache.point_count, frames = cache.sample_count;
   std::vector<std::vector<uint32_t>> faces;
   for (size_t t = 0; t < mesh.triangles.size(); t += 3)
     faces.push_back({mesh.triangles[t], mesh.triangles[t + 1], mesh.triangles[t + 2]});
-  // New vertices as affine combinations of old ones on every frame: p = (1-s) a + s b (+ bump).
-  auto withPoints = [&](const std::vector<std::array<double, 4>>& defs) {  // a, b, s, bump in y
+  const uint32_t a = faces[0][0], b = faces[0][1];  // an edge of the mesh
+  // New points on the line from a towards b, at a distance that grows from offset(0)
+  // (a hair, 1e-6) to 0.03 (3e-3 of the bbox diagonal) over the animation.
+  auto withPoints = [&](const std::vector<std::function<double(double)>>& offsets) {
     io::PointCache c = cache;
-    c.point_count = n + static_cast<uint32_t>(defs.size());
+    c.point_count = n + static_cast<uint32_t>(offsets.size());
     c.positions.clear();
-    for (uint32_t f = 0; f < cache.sample_count; ++f) {
+    for (uint32_t f = 0; f < frames; ++f) {
       const float* p = cache.positions.data() + size_t{f} * n * 3;
       c.positions.insert(c.positions.end(), p, p + size_t{n} * 3);
-      for (const auto& d : defs)
-        for (int a = 0; a < 3; ++a) {
-          const double pa = p[3 * size_t(d[0]) + a], pb = p[3 * size_t(d[1]) + a];
-          c.positions.push_back(static_cast<float>((1 - d[2]) * pa + d[2] * pb + (a == 1 ? d[3] : 0.0)));
-        }
+      double d[3], len = 0;
+      for (int k = 0; k < 3; ++k) {
+        d[k] = double(p[3 * b + k]) - p[3 * a + k];
+        len += d[k] * d[k];
+      }
+      len = std::sqrt(len);
+      for (const auto& off : offsets)
+        for (int k = 0; k < 3; ++k)
+          c.positions.push_back(static_cast<float>(p[3 * a + k] + d[k] / len * off(f / double(frames - 1))));
     }
     return c;
   };
@@ -351,26 +361,21 @@ TEST_F(Reliability, MeshesWithDegenerateSpanningAndSliverTrianglesEncode) {
     std::vector<std::vector<uint32_t>> faces;
   };
   std::vector<Shape> shapes;
-  {  // one collinear triangle: (a, midpoint of a-b, b)
-    Shape s{"degenerate", withPoints({{double(faces[0][0]), double(faces[0][1]), 0.5, 0.0}}), faces};
-    s.faces.push_back({faces[0][0], n, faces[0][1]});
+  {  // one collinear triangle (a, m, b), m next to a on frame 0
+    Shape s{"degenerate", withPoints({[](double x) { return 1e-6 + 0.03 * x; }}), faces};
+    s.faces.push_back({a, n, b});
+    shapes.push_back(s);
+  }
+  {  // a pentagon a, p1, p2, p3, b with p_j clustered next to a, fanned from a into slivers
+    std::vector<std::function<double(double)>> offsets;
+    for (int j = 1; j <= 3; ++j) offsets.push_back([j](double x) { return 1e-6 * j + 0.01 * j * x; });
+    Shape s{"sliver", withPoints(offsets), faces};
+    s.faces.push_back({a, n, n + 1, n + 2, b});
     shapes.push_back(s);
   }
   {  // a triangle from one end of the bar to the other
     Shape s{"spanning", cache, faces};
     s.faces.push_back({0, n / 2, n - 1});
-    shapes.push_back(s);
-  }
-  {  // a 16-gon on a nearly flat arc between the two ends, fanned into slivers
-    std::vector<std::array<double, 4>> defs;
-    std::vector<uint32_t> polygon = {0};
-    for (int j = 1; j <= 14; ++j) {
-      defs.push_back({0.0, double(n - 1), j / 15.0, 1e-4 * std::sin(M_PI * j / 15.0)});
-      polygon.push_back(n + j - 1);
-    }
-    polygon.push_back(n - 1);
-    Shape s{"sliver", withPoints(defs), faces};
-    s.faces.push_back(polygon);
     shapes.push_back(s);
   }
   for (const Shape& s : shapes) {

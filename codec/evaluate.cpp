@@ -15,21 +15,14 @@ constexpr uint32_t kMaxTermsPerAxis = 1024;  // as format Limits::max_terms_per_
 
 Status corrupt(const std::string& what) { return Status(ErrorCode::Corrupt, what); }
 
-// The bound on the per-curve factors k_b = sum_a c_ab T_a(tau) that keeps every position
-// finite: |w| <= |offset| + sum over <= 8 bases of 4 |k_b| (|S_b| <= 1), so with
-// |k_b| <= 2^100 and offsets <= 2^64 (the spec's value bounds) |w| < 2^106, far inside
-// float32. Files within the spec's value bounds stay below 2^76 without Hermite slope
-// rescaling; only extreme knot spacings can get here, and NaN always does.
+// Never a non-finite position (issue 9). |w| <= |offset| + sum over <= 8 bases of
+// sum_b |kappa_b| |S_b| with |S_b| <= 1, so positions are finite in binary32 if every
+// factor kappa is at most 2^100 for every tau (offsets are at most 2^64, the spec's
+// value bound). Files within the spec's value bounds (|c| <= 2^64) stay far below that;
+// only a hostile file gets there (Hermite slopes rescaled across extreme knot spacings,
+// or values beyond the bounds handed to the Evaluator without the reader's checks).
 constexpr double kMaxFactor = 1.2676506002282294e30;  // 2^100
-inline bool factorsInBounds(const double k[4]) {
-  bool ok = true;
-  for (int b = 0; b < 4; ++b) ok &= std::fabs(k[b]) <= kMaxFactor;  // false for NaN
-  return ok;
-}
-Status nonFinite(uint32_t segment) {
-  return corrupt("segment " + std::to_string(segment) +
-                 ": the coefficients give a position outside float32 range (not a valid file)");
-}
+constexpr double kMaxOffset = 1.8446744073709552e19;  // 2^64
 
 }  // namespace
 
@@ -110,7 +103,7 @@ Status Evaluator::initStatic(const Header& header, const std::vector<Curve>& cur
       cd.offset_start = static_cast<uint32_t>(offsets_.size());
       for (int32_t q : curve.offsets) {
         const double v = std::ldexp(static_cast<double>(q), curve.offset_exp);
-        if (!(std::fabs(v) <= 1.8446744073709552e19))  // 2^64: the spec's value bound
+        if (!(std::fabs(v) <= kMaxOffset))
           return corrupt("curve " + std::to_string(c) + " has an offset beyond the spec's value bound");
         offsets_.push_back(static_cast<float>(v));
       }
@@ -217,10 +210,41 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
         out->chains.push_back(cd);
       }
       ad.chain_end = static_cast<uint32_t>(out->chains.size());
+      if (!factorsBounded(*out, ad))
+        return corrupt("curve " + std::to_string(c) + " axis " + std::to_string(a) +
+                       ": the coefficients could give a position outside float32 range (not a valid file)");
     }
   }
   out->loaded = true;
   return Status();
+}
+
+// An upper bound on |kappa_b| over every b and every tau in [0, 1] (|T| <= 1, |h| <= 1),
+// checked once per segment so that evaluate() needs no per-call test: the sum of the
+// absolute coefficients of the extra terms plus, per chain, the largest such sum over
+// its pieces (start, possibly rescaled, and end). False if above kMaxFactor or NaN.
+bool Evaluator::factorsBounded(const SegmentData& seg, const AxisData& ad) {
+  double bound = 0.0;
+  for (uint32_t i = ad.extra_begin; i < ad.extra_end; ++i)
+    for (int j = 0; j < 8; ++j) bound += std::fabs(seg.extras[i].c[j]);
+  for (uint32_t ch = ad.chain_begin; ch < ad.chain_end; ++ch) {
+    const ChainData& c = seg.chains[ch];
+    double worst = 0.0;
+    for (uint32_t k = c.piece_begin; k < c.piece_end; ++k) {
+      double piece = 0.0;
+      for (int j = 0; j < 8; ++j) piece += std::fabs(seg.endCoef(k, j));
+      if (k == c.piece_begin) {
+        for (int j = 0; j < 8; ++j) piece += std::fabs(c.start[j]);
+      } else {
+        const double hi = seg.knots[k], lo = seg.knotLo(c, k);
+        const double ratio = (hi - lo) / (lo - seg.knotLo(c, k - 1));  // as evaluateCurves
+        for (int b = 0; b < 4; ++b) piece += std::fabs(seg.endCoef(k - 1, b)) + std::fabs(seg.endCoef(k - 1, 4 + b) * ratio);
+      }
+      if (!(piece <= worst)) worst = piece;  // keeps NaN
+    }
+    bound += worst;
+  }
+  return bound <= kMaxFactor;  // false for NaN
 }
 
 Status Evaluator::addSegment(const Segment& segment) {
@@ -274,9 +298,8 @@ int Evaluator::segmentForPolicyTime(double t) const {
   return -1;
 }
 
-bool Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
+void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
                                float* positions) const {
-  bool finite = true;
   std::vector<float> acc(max_curve_points_);
   // The piece of each chain holding tau: the first whose upper knot is above tau (the
   // last piece also holds tau = 1). Knots are contiguous per chain.
@@ -342,9 +365,6 @@ bool Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
         timeFunctions(r.time, r.m, tau, T);
         for (int b = 0; b < 4; ++b) kd[r.basis][b] += r.c[b] * T[0] + r.c[4 + b] * T[1];
       }
-      // Never a non-finite position (issue 9): the factors are bounded per curve and
-      // axis (4 per basis, cheap next to the per-point loop), which bounds every point.
-      for (uint32_t beta = 0; beta < nb; ++beta) finite &= factorsInBounds(kd[beta]);
       float* out = acc.data();
       if (cd.offset_start != kNoOffsets) {
         const float* off = offsets_.data() + cd.offset_start + static_cast<size_t>(a) * n;
@@ -365,7 +385,6 @@ bool Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
       for (uint32_t i = 0; i < n; ++i) positions[3 * static_cast<size_t>(chain[i]) + a] = out[i];
     }
   }
-  return finite;
 }
 
 Status Evaluator::evaluateSegment(uint32_t segment, double tau, float* positions) const {
@@ -375,17 +394,17 @@ Status Evaluator::evaluateSegment(uint32_t segment, double tau, float* positions
   const SegmentData& seg = segments_[segment];
   // Threads are started per call (no pool): worth it only for large meshes.
   const uint32_t threads = std::min<uint32_t>(options_.threads, std::max<uint32_t>(1, curve_count_ / 4096));
-  if (threads <= 1) return evaluateCurves(seg, tau, 0, curve_count_, positions) ? Status() : nonFinite(segment);
+  if (threads <= 1) {
+    evaluateCurves(seg, tau, 0, curve_count_, positions);
+    return Status();
+  }
   std::vector<std::thread> pool;
-  std::vector<uint8_t> ok(threads, 1);
   for (uint32_t k = 0; k < threads; ++k) {
     const uint32_t b = static_cast<uint32_t>(static_cast<uint64_t>(curve_count_) * k / threads);
     const uint32_t e = static_cast<uint32_t>(static_cast<uint64_t>(curve_count_) * (k + 1) / threads);
-    pool.emplace_back([this, &seg, &ok, k, tau, b, e, positions] { ok[k] = evaluateCurves(seg, tau, b, e, positions); });
+    pool.emplace_back([this, &seg, tau, b, e, positions] { evaluateCurves(seg, tau, b, e, positions); });
   }
   for (std::thread& t : pool) t.join();
-  for (uint8_t x : ok)
-    if (!x) return nonFinite(segment);
   return Status();
 }
 

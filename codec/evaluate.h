@@ -60,8 +60,8 @@ class Evaluator {
   // positions: vertexCount()*3 floats, source vertex order. normals (optional, may be
   // null): vertexCount()*3 floats, area-weighted unit vertex normals of the triangles
   // (zero for vertices on no triangle). NotAvailable if t's segment is not loaded.
-  // Never writes a non-finite position as a success: coefficients that would give one
-  // (a file outside the spec's value bounds) are Corrupt.
+  // Never writes a non-finite position: a segment whose coefficients could give one (a
+  // file outside the spec's value bounds) is refused as Corrupt when it is added.
   Status evaluate(double t, float* positions, float* normals = nullptr) const;
   // Evaluates segment `segment` at local time tau in [0,1] (the encoder's verification).
   Status evaluateSegment(uint32_t segment, double tau, float* positions) const;
@@ -110,9 +110,11 @@ class Evaluator {
   static constexpr uint32_t kNoOffsets = 0xFFFFFFFFu;
 
   Status resolveSegment(const Segment& segment, const SegmentData* previous, SegmentData* out) const;
+  // True if every factor kappa of the axis stays within the bound that keeps every
+  // position finite, for any tau (checked once per segment, in resolveSegment).
+  static bool factorsBounded(const SegmentData& seg, const AxisData& ad);
   int segmentForPolicyTime(double t) const;  // t already through policyTime()
-  // False if some curve's factors were outside the bound that keeps positions finite.
-  bool evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
+  void evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
                       float* positions) const;
   void computeNormals(const float* positions, float* normals) const;
 

@@ -95,31 +95,37 @@ TEST(DecodeValueBounds, EveryReaderRejectsAnOutOfBoundsCoefficient) {
   EXPECT_EQ(stream.finish().code(), ErrorCode::Corrupt);
 }
 
-// Bypassing the reader: the Evaluator itself refuses values that would not be finite,
-// at every t, instead of writing NaN or Inf.
+// Bypassing the reader: the Evaluator itself refuses values that could give a
+// non-finite position (when the segment is added), instead of writing NaN or Inf.
 TEST(DecodeValueBounds, TheEvaluatorNeverReturnsANonFinitePosition) {
   for (int exp : {100, 127}) {
     Encoded e = tinyEncoded();
-    for (Segment& s : e.segments) {
-      s.terms[0].q[0] = 0x7fffffff;
-      s.terms[0].step_exp = static_cast<int8_t>(exp);
-    }
-    for (uint32_t threads : {1u, 4u}) {
-      EvaluatorOptions o;
-      o.threads = threads;
-      Evaluator ev;
-      ASSERT_TRUE(ev.init(e, o).ok());
-      std::vector<float> pos(3 * size_t{ev.vertexCount()});
-      for (double t : {0.0, 0.3, 0.75, 1.25, 7.0}) {
-        const Status st = ev.evaluate(t, pos.data());
-        if (st.ok()) {
-          EXPECT_TRUE(allFinite(pos)) << "t " << t << " exp " << exp;
-        } else {
-          EXPECT_EQ(st.code(), ErrorCode::Corrupt) << st.toString();
-        }
-      }
-      // Segment 0 holds the term on curve 0, axis x: it must be refused.
-      EXPECT_EQ(ev.evaluate(0.1, pos.data()).code(), ErrorCode::Corrupt);
+    e.segments[1].terms[0].q[0] = 0x7fffffff;
+    e.segments[1].terms[0].step_exp = static_cast<int8_t>(exp);
+    Evaluator ev;
+    const Status st = ev.init(e);
+    EXPECT_EQ(st.code(), ErrorCode::Corrupt) << st.toString();
+    // Random access: only that segment is refused; the others evaluate, finitely.
+    Evaluator ra;
+    ASSERT_TRUE(ra.initStatic(e.header, e.curves, e.triangles).ok());
+    EXPECT_TRUE(ra.setSegment(0, e.segments[0], nullptr).ok());
+    EXPECT_EQ(ra.setSegment(1, e.segments[1], &e.segments[0]).code(), ErrorCode::Corrupt);
+    std::vector<float> pos(3 * size_t{ra.vertexCount()});
+    ASSERT_TRUE(ra.evaluate(0.25, pos.data()).ok());
+    EXPECT_TRUE(allFinite(pos));
+    EXPECT_EQ(ra.evaluate(0.75, pos.data()).code(), ErrorCode::NotAvailable);
+  }
+  // 2^64 is still fine (the spec's bound), and finite everywhere.
+  {
+    Encoded e = tinyEncoded();
+    e.segments[0].terms[0].q = {1, 0, 0, 0, 0, 0, 0, -1};
+    e.segments[0].terms[0].step_exp = 64;
+    Evaluator ev;
+    ASSERT_TRUE(ev.init(e).ok());
+    std::vector<float> pos(3 * size_t{ev.vertexCount()});
+    for (double t : {0.0, 0.1, 0.49}) {
+      ASSERT_TRUE(ev.evaluate(t, pos.data()).ok());
+      EXPECT_TRUE(allFinite(pos));
     }
   }
   // An offset beyond the bound is refused when the static part is built.

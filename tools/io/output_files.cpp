@@ -7,6 +7,8 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <map>
+#include <tuple>
 
 namespace pdeanim::io {
 namespace {
@@ -17,7 +19,6 @@ struct FileKey {
   dev_t dev = 0;
   ino_t ino = 0;
   std::string name;  // empty for an existing file
-  bool operator==(const FileKey& o) const { return dev == o.dev && ino == o.ino && name == o.name; }
 };
 
 void splitPath(const std::string& path, std::string* dir, std::string* name) {
@@ -54,20 +55,27 @@ bool skipped(const std::string& path) { return path.empty() || path == "-"; }
 }  // namespace
 
 Status checkOutputs(const std::vector<std::string>& inputs, const std::vector<std::string>& outputs) {
-  std::vector<FileKey> in_keys(inputs.size()), out_keys(outputs.size());
-  for (size_t i = 0; i < inputs.size(); ++i)
-    if (!skipped(inputs[i])) PDEANIM_RETURN_IF_ERROR(keyOf(inputs[i], true, &in_keys[i]));
+  // Keys in a map: a decode may write a million frames, so no pairwise comparison.
+  std::map<std::tuple<dev_t, ino_t, std::string>, size_t> in_keys, out_keys;
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    if (skipped(inputs[i])) continue;
+    FileKey k;
+    PDEANIM_RETURN_IF_ERROR(keyOf(inputs[i], true, &k));
+    in_keys.emplace(std::make_tuple(k.dev, k.ino, k.name), i);
+  }
   for (size_t o = 0; o < outputs.size(); ++o) {
     if (skipped(outputs[o])) continue;
-    PDEANIM_RETURN_IF_ERROR(keyOf(outputs[o], false, &out_keys[o]));
-    for (size_t i = 0; i < inputs.size(); ++i)
-      if (!skipped(inputs[i]) && out_keys[o] == in_keys[i])
-        return Status(ErrorCode::BadInput, "output '" + outputs[o] + "' is the input '" + inputs[i] +
-                                               "' (the same file); refusing to overwrite an input");
-    for (size_t p = 0; p < o; ++p)
-      if (!skipped(outputs[p]) && out_keys[o] == out_keys[p])
-        return Status(ErrorCode::BadInput,
-                      "outputs '" + outputs[p] + "' and '" + outputs[o] + "' are the same file");
+    FileKey k;
+    PDEANIM_RETURN_IF_ERROR(keyOf(outputs[o], false, &k));
+    const auto key = std::make_tuple(k.dev, k.ino, k.name);
+    const auto in = in_keys.find(key);
+    if (in != in_keys.end())
+      return Status(ErrorCode::BadInput, "output '" + outputs[o] + "' is the input '" + inputs[in->second] +
+                                             "' (the same file); refusing to overwrite an input");
+    const auto [it, fresh] = out_keys.emplace(key, o);
+    if (!fresh)
+      return Status(ErrorCode::BadInput,
+                    "outputs '" + outputs[it->second] + "' and '" + outputs[o] + "' are the same file");
   }
   return Status();
 }

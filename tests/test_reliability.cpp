@@ -271,6 +271,29 @@ TEST_F(Reliability, DecodeMemoryStaysBoundedHoweverLongTheOutput) {
   EXPECT_LT(worst, 0.5);
 }
 
+// The output frame count comes from the file's time range and fps (or --fps): a valid
+// file of 1000 s at 10000 fps would be 10^7 frames; refused in one line before anything
+// is written (at most 10^6 frames), while the source frames decode.
+TEST_F(Reliability, TheOutputFrameCountIsCapped) {
+  Encoded e = fixtures::minimalEncoded();  // 1 fps
+  e.header.frame_count = 1001;
+  e.header.t_end = 1000.0;
+  e.segments[0].t1 = 1000.0;
+  e.segments[0].frame_end = 1000;
+  ASSERT_TRUE(validateEncoded(e).ok());
+  spit(dir_ + "/long.pdeanim", fixtures::writeBytes(e, 3));
+  CmdResult r = run("decode " + dir_ + "/long.pdeanim -o " + dir_ + "/x.pc2 --fps 10000");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.lines(), 1u) << r.err;
+  EXPECT_NE(r.err.find("at most 1000000 frames"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists(dir_ + "/x.pc2"));
+  r = run("decode " + dir_ + "/long.pdeanim -o " + dir_ + "/x.pc2");
+  EXPECT_EQ(r.code, 0) << r.err;
+  io::PointCache dec;
+  ASSERT_TRUE(io::readPc2(dir_ + "/x.pc2", &dec).ok());
+  EXPECT_EQ(dec.sample_count, 1001u);
+}
+
 TEST_F(Reliability, EveryNumericOptionIsCheckedWithOneLineStatingTheRange) {
   const std::string file = encodeFile();
   struct Case {

@@ -94,7 +94,10 @@ struct DecodeArgs {
 // fields are untrusted and a product of them may not fit any integer).
 Status outputTimes(const DecodeArgs& args, const Header& h, std::vector<double>* times) {
   const double dur = h.t_end - h.t_start;
-  if (!args.times.empty()) return Status();  // parsed by the caller
+  if (!args.times.empty())  // parsed by the caller
+    return times->size() <= kMaxOutputFrames
+               ? Status()
+               : Status(ErrorCode::LimitExceeded, "--times lists more than 1000000 times");
   const double fps = args.fps > 0 ? args.fps : h.fps;
   const double frames = args.fps > 0 ? std::floor(dur * fps + 1e-9) + 1.0 : static_cast<double>(h.frame_count);
   if (!(frames <= kMaxOutputFrames)) {
@@ -124,7 +127,7 @@ int runDecode(const DecodeArgs& args) {
     return usage("decode", "--times takes comma-separated seconds, each a finite number from " +
                                humanNumber(-kMaxSeconds) + " to " + humanNumber(kMaxSeconds));
   // Every output name first: two frames must never map to one file, and no output may
-  // be the input. Nothing is read or written before these checks.
+  // be the input. Nothing is written before these checks.
   Encoded enc;
   Evaluator ev;
   Status st = openEvaluator(args.input, &enc, &ev, args.loop ? TimePolicy::Loop : TimePolicy::Clamp);

@@ -25,8 +25,9 @@ std::string curveAxis(size_t c, size_t a) {
 
 }  // namespace
 
-// --- Issue 9 value rules (spec "Value bounds", "Frame count"); one function each so the
-// --- v2.0 reader can take them over as they are.
+// --- Issue 9 value rules (spec invariants 11 "Frame count" and 12 "Value bounds"); one
+// --- function each so the v2.0 reader can take them over as they are.
+namespace {
 
 // Frame_Count against the time range and fps: source frame f is at t_start + f / fps,
 // so the range [t_start, t_end] spans frame_count - 1 frame intervals, to within less
@@ -61,6 +62,8 @@ constexpr int kMaxValueExp = 64;
 bool valueInBounds(int32_t q, int exp) {
   return q == 0 || std::ldexp(std::fabs(static_cast<double>(q)), exp) <= std::ldexp(1.0, kMaxValueExp);
 }
+
+}  // namespace
 
 Status validateHeader(const Header& h, const Limits& limits) {
   if (h.flags != 0) return Status(ErrorCode::ReservedBitSet, "header flags are " + std::to_string(h.flags) + ", must be 0");

@@ -122,11 +122,13 @@ int runBench(const BenchArgs& args) {
     Animation anim;
     const std::string mesh = scene.empty() ? args.mesh : scene + "/mesh.obj";
     const std::string cache = scene.empty() ? args.cache : scene + "/anim.pc2";
-    Status st = io::loadAnimation(mesh, cache, args.fps, &anim);
+    std::string warning;
+    Status st = io::loadAnimation(mesh, cache, args.fps, &anim, &warning);
     if (!st.ok()) {
       std::fprintf(stderr, "pdeanim bench: %s\n", st.toString().c_str());
       return 1;
     }
+    if (!warning.empty()) std::fprintf(stderr, "pdeanim bench: warning: %s\n", warning.c_str());
     if (args.frames > 0 && args.frames < anim.frame_count) {
       anim.frame_count = args.frames;
       anim.positions.resize(static_cast<size_t>(anim.frame_count) * anim.vertex_count * 3);

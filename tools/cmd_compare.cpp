@@ -156,8 +156,10 @@ int runCompare(const Options& opt) {
   if (opt.curve_length < 1) return usage("--curve-length must be at least 1");
 
   Animation anim;
-  Status status = io::loadAnimation(opt.mesh, opt.cache, opt.fps, &anim);
+  std::string warning;
+  Status status = io::loadAnimation(opt.mesh, opt.cache, opt.fps, &anim, &warning);
   if (!status.ok()) return failure(status.toString());
+  if (!warning.empty()) std::fprintf(stderr, "pdeanim compare: warning: %s\n", warning.c_str());
   if (static_cast<unsigned long>(f2) >= anim.frame_count)
     return failure("frame " + std::to_string(f2) + " out of range: " + opt.cache + " has " +
                    std::to_string(anim.frame_count) + " frames (0-based)");

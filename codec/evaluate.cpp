@@ -15,6 +15,15 @@ constexpr uint32_t kMaxTermsPerAxis = 1024;  // as format Limits::max_terms_per_
 
 Status corrupt(const std::string& what) { return Status(ErrorCode::Corrupt, what); }
 
+// Never a non-finite position (issue 9). |w| <= |offset| + sum over <= 8 bases of
+// sum_b |kappa_b| |S_b| with |S_b| <= 1, so positions are finite in binary32 if every
+// factor kappa is at most 2^100 for every tau (offsets are at most 2^64, the spec's
+// value bound). Files within the spec's value bounds (|c| <= 2^64) stay far below that;
+// only a hostile file gets there (Hermite slopes rescaled across extreme knot spacings,
+// or values beyond the bounds handed to the Evaluator without the reader's checks).
+constexpr double kMaxFactor = 1.2676506002282294e30;  // 2^100
+constexpr double kMaxOffset = 1.8446744073709552e19;  // 2^64
+
 }  // namespace
 
 Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& curves,
@@ -94,7 +103,12 @@ Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& cur
     if (!curve.offsets.empty()) {
       if (curve.offsets.size() != 3 * static_cast<size_t>(n)) return corrupt("curve " + std::to_string(c) + " has a wrong offset count");
       cd.offset_start = static_cast<uint32_t>(offsets_.size());
-      for (int32_t q : curve.offsets) offsets_.push_back(static_cast<float>(std::ldexp(static_cast<double>(q), curve.offset_exp)));
+      for (int32_t q : curve.offsets) {
+        const double v = std::ldexp(static_cast<double>(q), curve.offset_exp);
+        if (!(std::fabs(v) <= kMaxOffset))
+          return corrupt("curve " + std::to_string(c) + " has an offset beyond the spec's value bound");
+        offsets_.push_back(static_cast<float>(v));
+      }
     }
   }
   block_start_.push_back(static_cast<uint32_t>(cursor));
@@ -240,10 +254,41 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
         out->chains.push_back(cd);
       }
       ad.chain_end = static_cast<uint32_t>(out->chains.size());
+      if (!factorsBounded(*out, ad))
+        return corrupt("curve " + std::to_string(c) + " axis " + std::to_string(a) +
+                       ": the coefficients could give a position outside float32 range (not a valid file)");
     }
   }
   out->loaded = true;
   return Status();
+}
+
+// An upper bound on |kappa_b| over every b and every tau in [0, 1] (|T| <= 1, |h| <= 1),
+// checked once per segment so that evaluate() needs no per-call test: the sum of the
+// absolute coefficients of the extra terms plus, per chain, the largest such sum over
+// its pieces (start, possibly rescaled, and end). False if above kMaxFactor or NaN.
+bool Evaluator::factorsBounded(const SegmentData& seg, const AxisData& ad) {
+  double bound = 0.0;
+  for (uint32_t i = ad.extra_begin; i < ad.extra_end; ++i)
+    for (int j = 0; j < 8; ++j) bound += std::fabs(seg.extras[i].c[j]);
+  for (uint32_t ch = ad.chain_begin; ch < ad.chain_end; ++ch) {
+    const ChainData& c = seg.chains[ch];
+    double worst = 0.0;
+    for (uint32_t k = c.piece_begin; k < c.piece_end; ++k) {
+      double piece = 0.0;
+      for (int j = 0; j < 8; ++j) piece += std::fabs(seg.endCoef(k, j));
+      if (k == c.piece_begin) {
+        for (int j = 0; j < 8; ++j) piece += std::fabs(c.start[j]);
+      } else {
+        const double hi = seg.knots[k], lo = seg.knotLo(c, k);
+        const double ratio = (hi - lo) / (lo - seg.knotLo(c, k - 1));  // as evaluateCurves
+        for (int b = 0; b < 4; ++b) piece += std::fabs(seg.endCoef(k - 1, b)) + std::fabs(seg.endCoef(k - 1, 4 + b) * ratio);
+      }
+      if (!(piece <= worst)) worst = piece;  // keeps NaN
+    }
+    bound += worst;
+  }
+  return bound <= kMaxFactor;  // false for NaN
 }
 
 Status Evaluator::addSegment(const Segment& segment) {

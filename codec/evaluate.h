@@ -67,6 +67,8 @@ class Evaluator {
   // positions: vertexCount()*3 floats, source vertex order. normals (optional, may be
   // null): vertexCount()*3 floats, area-weighted unit vertex normals of the triangles
   // (zero for vertices on no triangle). NotAvailable if t's segment is not loaded.
+  // Never writes a non-finite position: a segment whose coefficients could give one (a
+  // file outside the spec's value bounds) is refused as Corrupt when it is added.
   Status evaluate(double t, float* positions, float* normals = nullptr) const;
   // Evaluates the curves of segment `segment` at local time tau in [0,1], without the
   // motion frames: the local positions (the encoder's check of its curves).
@@ -124,6 +126,9 @@ class Evaluator {
                     const EvaluatorOptions& options);
   Status setMotion(const Motion& motion);
   Status resolveSegment(const Segment& segment, const SegmentData* previous, SegmentData* out) const;
+  // True if every factor kappa of the axis stays within the bound that keeps every
+  // position finite, for any tau (checked once per segment, in resolveSegment).
+  static bool factorsBounded(const SegmentData& seg, const AxisData& ad);
   int segmentForPolicyTime(double t) const;  // t already through policyTime()
   void evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
                       float* positions) const;

@@ -23,9 +23,11 @@
 #include "format/pdeanim_format.h"
 #include "tools/bench/bench_run.h"
 #include "tools/bench/draco_frames.h"
+#include "tools/cli_check.h"
 #include "tools/commands.h"
 #include "tools/encode_pipeline.h"
 #include "tools/io/animation_io.h"
+#include "tools/io/output_files.h"
 
 namespace pdeanim::cli {
 namespace {
@@ -106,12 +108,30 @@ int runBench(const BenchArgs& args) {
     std::stringstream ss(args.bounds);
     std::string item;
     while (std::getline(ss, item, ',')) {
-      char* end = nullptr;
-      const double b = std::strtod(item.c_str(), &end);
-      if (end == item.c_str() || *end != '\0' || !(b > 0) || !(b < 1)) return usage("bad bound '" + item + "'");
+      double b = 0.0;
+      if (!parseFiniteNumber(item, &b) || !(b > 0.0) || b > kMaxRelativeError)
+        return usage("--max-errors takes comma-separated numbers greater than 0 and at most " +
+                     humanNumber(kMaxRelativeError) + " (fractions of the bbox diagonal); got '" + item + "'");
       opt.bounds.push_back(b);
     }
     if (opt.bounds.empty()) return usage("no bound given");
+  }
+  {
+    // No report may replace an input (compared as files: device and inode).
+    std::vector<std::string> inputs;
+    for (const Scene& sc : scenes) {
+      inputs.push_back(sc.mesh);
+      inputs.push_back(sc.cache);
+    }
+    if (!args.from_csv.empty()) inputs.push_back(args.from_csv);
+    std::vector<std::string> outputs;
+    for (const std::string* p : {&args.md_path, &args.csv_path, &args.json_path, &args.svg_path})
+      if (!p->empty() && *p != "-") outputs.push_back(*p);
+    const Status st = io::checkOutputs(inputs, outputs);
+    if (!st.ok()) {
+      std::fprintf(stderr, "pdeanim bench: %s\n", st.toString().c_str());
+      return 2;
+    }
   }
   if (!args.methods.empty()) {
     opt.methods.clear();
@@ -141,11 +161,13 @@ int runBench(const BenchArgs& args) {
   }
   for (const Scene& sc : scenes) {
     Animation anim;
-    Status st = io::loadAnimation(sc.mesh, sc.cache, args.fps, &anim);
+    std::string warning;
+    Status st = io::loadAnimation(sc.mesh, sc.cache, args.fps, &anim, &warning);
     if (!st.ok()) {
       std::fprintf(stderr, "pdeanim bench: %s\n", st.toString().c_str());
       return 1;
     }
+    if (!warning.empty()) std::fprintf(stderr, "pdeanim bench: warning: %s\n", warning.c_str());
     if (args.frames > 0 && args.frames < anim.frame_count) {
       anim.frame_count = args.frames;
       anim.positions.resize(static_cast<size_t>(anim.frame_count) * anim.vertex_count * 3);
@@ -233,13 +255,27 @@ int runBenchDecode(const DecodeBenchArgs& args) {
   });
   // Draco: the same frames (decoded at the source frame times), encoded per frame with
   // the coarsest quantization meeting the file's recorded bound (or its error).
+  // At most kMaxDracoFrames frames, evenly spread over the source frames, and at most
+  // kMaxDracoBytes of positions: memory is bounded whatever the header's frame_count
+  // (the reader checks it against the time range, but a long animation is still long).
+  constexpr uint32_t kMaxDracoFrames = 240;
+  constexpr double kMaxDracoBytes = 256.0 * 1024 * 1024;
+  const uint32_t by_bytes = static_cast<uint32_t>(std::max(1.0, std::floor(kMaxDracoBytes / (12.0 * V))));
+  const uint32_t sample = std::min({enc.header.frame_count, kMaxDracoFrames, by_bytes});
   Animation frames;
   frames.vertex_count = V;
-  frames.frame_count = enc.header.frame_count;
+  frames.frame_count = sample;
   frames.fps = enc.header.fps;
   frames.triangles = enc.triangles;
   frames.positions.resize(static_cast<size_t>(frames.frame_count) * V * 3);
-  for (uint32_t f = 0; f < frames.frame_count; ++f) (void)single.evaluate(f / frames.fps, frames.frame(f));
+  for (uint32_t i = 0; i < sample; ++i) {
+    const uint64_t f = sample > 1 ? static_cast<uint64_t>(i) * (enc.header.frame_count - 1) / (sample - 1) : 0;
+    st = single.evaluate(enc.header.t_start + f / enc.header.fps, frames.frame(i));
+    if (!st.ok()) {
+      std::fprintf(stderr, "pdeanim bench-decode: %s\n", st.toString().c_str());
+      return 1;
+    }
+  }
   const double bound = enc.header.error_bound > 0 ? enc.header.error_bound : std::max(1e-6f, enc.header.max_error);
   bench::DracoFrames draco;
   st = bench::dracoEncodeFrames(frames, bound, 5, &draco);
@@ -346,11 +382,12 @@ void addBenchCommands(CLI::App& app, int* exit_code) {
       ->capture_default_str();
   sub->add_option("--methods", b->methods,
                   "Comma-separated subset of pdeanim,pdeanim-paper,draco,gltf-f32,gltf-quant,gltf-meshopt,pca,raw-zstd");
-  sub->add_option("--threads", b->threads, "pdeanim encoder threads")->capture_default_str();
-  sub->add_option("--frames", b->frames, "Use only the first N frames of each scene (0 = all)");
-  sub->add_option("--fps", b->fps, "Frame rate of the caches")->capture_default_str();
+  sub->add_option("--threads", b->threads, "pdeanim encoder threads")->capture_default_str()->check(threadsCheck());
+  sub->add_option("--frames", b->frames, "Use only the first N frames of each scene (0 = all)")
+      ->check(wholeIn(0, 1000000, "frames, 0 = all"));
+  sub->add_option("--fps", b->fps, "Frame rate of the caches")->capture_default_str()->check(fpsCheck());
   sub->add_option("--draco-speed", b->draco_speed, "Draco encoder/decoder speed 0..10 (5 = Draco's default)")
-      ->check(CLI::Range(0, 10))
+      ->check(wholeIn(0, 10, "Draco speed"))
       ->capture_default_str();
   sub->add_option("--md", b->md_path, "Write the Markdown tables (one per bound, geometric means) ('-' = stdout)");
   sub->add_option("--csv", b->csv_path, "Write every row as CSV ('-' = stdout)");
@@ -379,7 +416,8 @@ void addBenchCommands(CLI::App& app, int* exit_code) {
   auto d = std::make_shared<DecodeBenchArgs>();
   CLI::App* dec = app.add_subcommand("bench-decode", "Evaluation speed at random t vs memcpy and Draco decode");
   dec->add_option("input", d->input, "Input .pdeanim")->required();
-  dec->add_option("--seconds", d->seconds, "Time per measurement")->capture_default_str();
+  dec->add_option("--seconds", d->seconds, "Time per measurement")->capture_default_str()
+      ->check(numberIn(0.0, 3600.0, "seconds per measurement", true));
   dec->add_flag("--json", d->json, "Print a JSON object");
   dec->callback([d, exit_code] { *exit_code = runBenchDecode(*d); });
 }

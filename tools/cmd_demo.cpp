@@ -17,9 +17,11 @@
 #include "codec/evaluate.h"
 #include "format/pdeanim_format.h"
 #include "tools/bench/draco_frames.h"
+#include "tools/cli_check.h"
 #include "tools/commands.h"
 #include "tools/encode_pipeline.h"
 #include "tools/io/animation_io.h"
+#include "tools/io/output_files.h"
 #include "tools/sim/procedural.h"
 #include "tools/sim/scenes.h"
 
@@ -550,20 +552,23 @@ void addInputOptions(CLI::App* sub, SimArgs* a) {
   CLI::Option* scene = sub->add_option("--scene", a->scene, "XPBD scene: twist-bar (default), drop, cloth");
   CLI::Option* motion = sub->add_option("--motion", a->motion, "Procedural bar instead: rigid, bend, twist, noise, wave");
   scene->excludes(motion);
-  sub->add_option("--frames", a->frames, "Frames (default: the scene's)")->check(CLI::Range(1u, 100000u));
+  sub->add_option("--frames", a->frames, "Frames (default: the scene's)")->check(wholeIn(1, 100000, "frames"));
   sub->add_option("--resolution", a->resolution, "Cells across (default: twist-bar 6, drop 8, cloth 50)")
-      ->check(CLI::Range(1u, 100000u))
+      ->check(wholeIn(1, 100000, "cells across"))
       ->excludes(motion);
-  sub->add_option("--fps", a->fps, "Frame rate")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("--fps", a->fps, "Frame rate")->capture_default_str()->check(fpsCheck());
   sub->add_option("--rings", a->rings, "--motion: cross sections along the bar")
       ->capture_default_str()
-      ->check(CLI::Range(2u, 10000u))
+      ->check(wholeIn(2, 10000, "cross sections"))
       ->excludes(scene);
   sub->add_option("--sides", a->sides, "--motion: vertices per cross section")
       ->capture_default_str()
-      ->check(CLI::Range(3u, 10000u))
+      ->check(wholeIn(3, 10000, "vertices per cross section"))
       ->excludes(scene);
-  sub->add_option("--noise", a->noise, "--motion noise: per-vertex jitter")->capture_default_str()->excludes(scene);
+  sub->add_option("--noise", a->noise, "--motion noise: per-vertex jitter")
+      ->capture_default_str()
+      ->check(numberIn(0.0, 1e6, "scene units"))
+      ->excludes(scene);
 }
 
 }  // namespace
@@ -578,13 +583,13 @@ void addDemoCommands(CLI::App& app, int* exit_code) {
       ->capture_default_str();
   demo->add_option("--max-error", d->max_error, "Bound relative to the bbox diagonal")
       ->capture_default_str()
-      ->check(CLI::Range(1e-7, 1.0));
-  demo->add_option("--threads", d->threads, "Encoder threads")->capture_default_str()->check(CLI::Range(1u, 256u));
+      ->check(relativeErrorCheck());
+  demo->add_option("--threads", d->threads, "Encoder threads")->capture_default_str()->check(threadsCheck());
   demo->add_option("--replace-frames", d->replace_frames,
                    "K[,K...]: also simulate every K-th frame only, encode those, evaluate the in-between frames in "
                    "closed form and compare with the full-rate simulation and with linear interpolation")
       ->delimiter(',')
-      ->check(CLI::Range(2u, 1000u));
+      ->check(wholeIn(2, 1000, "frame steps"));
   demo->add_option("--json", d->json_path, "Write the figures as JSON");
   demo->callback([d, exit_code] { *exit_code = runDemo(*d); });
 

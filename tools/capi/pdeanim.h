@@ -79,10 +79,20 @@ int pdeanim_available(const pdeanim_decoder* decoder, double t);
 
 /* Evaluates the pose at time t (seconds) into caller-owned buffers of
  * 3 * pdeanim_vertex_count() floats each, in the source vertex order. normals may be
- * NULL; if given, it receives area-weighted unit vertex normals. PDEANIM_NOT_AVAILABLE
- * if t's segment has not been streamed in yet; PDEANIM_BAD_INPUT if t is NaN or
- * infinite. Thread-safe on one handle (segments are loaded under a lock). */
+ * NULL; if given, it receives area-weighted unit vertex normals. Thread-safe on one
+ * handle (a complete file's segments are decoded on demand under a lock).
+ * Results: PDEANIM_OK; PDEANIM_NOT_AVAILABLE if t's segment has not been streamed in
+ * yet (retry once more bytes arrived); PDEANIM_BAD_INPUT if t is NaN or +-Inf (never
+ * NOT_AVAILABLE: waiting would not help); PDEANIM_INVALID_ARGUMENT for a NULL decoder
+ * or positions; PDEANIM_CORRUPT if the file's values would give a non-finite position
+ * (no position is ever NaN or Inf on PDEANIM_OK). On failure the message is
+ * pdeanim_evaluate_error(). */
 int pdeanim_evaluate(const pdeanim_decoder* decoder, double t, float* positions, float* normals);
+
+/* The message of the calling thread's last failed pdeanim_evaluate ("" if none). Per
+ * thread (pdeanim_evaluate may run on several threads at once): valid until that
+ * thread's next pdeanim_evaluate call. */
+const char* pdeanim_evaluate_error(void);
 
 /* Bytes this handle holds (file bytes, decoded static part, cached segments). */
 size_t pdeanim_memory_bytes(const pdeanim_decoder* decoder);

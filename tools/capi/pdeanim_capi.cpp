@@ -46,6 +46,14 @@ struct pdeanim_decoder {
 
 namespace {
 
+// pdeanim_evaluate is read-only on its handle (callable from several threads at once),
+// so its message goes to a per-thread string rather than the handle.
+thread_local std::string t_evaluate_error;
+int evaluateFailed(const Status& s) {
+  t_evaluate_error = s.toString();
+  return static_cast<int>(s.code());
+}
+
 // Installs segment i (and decodes i-1 for a continued Hermite chain) if it is not
 // loaded, dropping the least recently used one beyond kCachedSegments. The caller holds
 // cache_mutex exclusively.
@@ -206,25 +214,33 @@ int pdeanim_available(const pdeanim_decoder* d, double t) {
 }
 
 int pdeanim_evaluate(const pdeanim_decoder* d, double t, float* positions, float* normals) {
-  if (!d || !positions) return PDEANIM_INVALID_ARGUMENT;
-  if (!d->ready) return PDEANIM_NOT_AVAILABLE;
-  if (!std::isfinite(t)) return PDEANIM_BAD_INPUT;  // never "not available": that would wait forever
+  if (!d || !positions) return evaluateFailed(Status(ErrorCode::InvalidArgument, "pdeanim_evaluate: null decoder or positions"));
+  // A time that is not a number is the caller's mistake, never "not yet streamed in":
+  // an engine that waits for NOT_AVAILABLE to clear would wait forever.
+  if (!std::isfinite(t))
+    return evaluateFailed(Status(ErrorCode::BadInput, std::string("pdeanim_evaluate: t is ") +
+                                                         (std::isnan(t) ? "NaN" : (t > 0 ? "+Inf" : "-Inf")) +
+                                                         "; it must be a finite number of seconds"));
+  if (!d->ready) return evaluateFailed(Status(ErrorCode::NotAvailable, "pdeanim_evaluate: the static part has not arrived"));
   if (d->streaming) {
     const Status s = d->evaluator.evaluate(t, positions, normals);
-    return static_cast<int>(s.code());  // no message on this read-only path (thread-safety)
+    return s.ok() ? PDEANIM_OK : evaluateFailed(s);
   }
   const uint32_t i = static_cast<uint32_t>(d->index.findSegment(d->evaluator.policyTime(t)));
   {
     std::shared_lock<std::shared_mutex> lock(d->cache_mutex);
-    if (d->evaluator.segmentLoaded(i)) return static_cast<int>(d->evaluator.evaluate(t, positions, normals).code());
+    if (d->evaluator.segmentLoaded(i)) {
+      const Status s = d->evaluator.evaluate(t, positions, normals);
+      return s.ok() ? PDEANIM_OK : evaluateFailed(s);
+    }
   }
   // Load it and evaluate before any other thread can evict it. The cache is logically
   // const: it changes what is resident, never a result.
   pdeanim_decoder* m = const_cast<pdeanim_decoder*>(d);
   std::unique_lock<std::shared_mutex> lock(m->cache_mutex);
-  const Status s = ensureSegmentLocked(m, i);
-  if (!s.ok()) return static_cast<int>(s.code());
-  return static_cast<int>(d->evaluator.evaluate(t, positions, normals).code());
+  Status s = ensureSegmentLocked(m, i);
+  if (s.ok()) s = d->evaluator.evaluate(t, positions, normals);
+  return s.ok() ? PDEANIM_OK : evaluateFailed(s);
 }
 
 size_t pdeanim_memory_bytes(const pdeanim_decoder* d) {
@@ -232,6 +248,8 @@ size_t pdeanim_memory_bytes(const pdeanim_decoder* d) {
   std::shared_lock<std::shared_mutex> lock(d->cache_mutex);
   return d->bytes.size() + d->evaluator.memoryBytes();
 }
+
+const char* pdeanim_evaluate_error(void) { return t_evaluate_error.c_str(); }
 
 const char* pdeanim_last_error(const pdeanim_decoder* d) { return d ? d->error.c_str() : ""; }
 

@@ -18,9 +18,11 @@
 #include "format/pdeanim_format.h"
 #include "tools/bench/draco_frames.h"
 #include "tools/cli_check.h"
+#include "tools/bench/bench_run.h"
 #include "tools/commands.h"
 #include "tools/encode_pipeline.h"
 #include "tools/io/animation_io.h"
+#include "tools/io/gltf_morph.h"
 #include "tools/io/output_files.h"
 #include "tools/sim/procedural.h"
 #include "tools/sim/scenes.h"
@@ -209,48 +211,51 @@ int runSimulate(const SimArgs& a) {
 }
 
 // ---------------------------------------------------------------------------------
-// The comparison table (one function: the bench module's table replaces it at merge)
-
-// Bytes of an uncompressed glTF 2.0 .glb holding the mesh with one float32 morph
-// target per frame after the first (the same estimate as cmd_bench.cpp's).
-double float32MorphBytes(const Animation& anim) {
-  const double positions = 12.0 * anim.vertex_count * anim.frame_count;
-  const double indices = 4.0 * anim.triangles.size();
-  const double json = 400.0 + 180.0 * anim.frame_count;
-  return positions + indices + json + 28.0;
-}
+// The comparison table: pdeanim (the file the demo wrote) next to the bench module's
+// baselines at the same bound, each decoded from its own bytes (tools/bench/bench_run.h).
 
 struct TableRow {
   std::string codec;
   double bytes = 0, max_error_rel = 0, seconds = 0;
 };
 
-// Measures Draco per frame at the same bound and prints pdeanim / Draco / float32 glTF
-// morph targets; returns the rows (and Draco's per-frame error through *draco_frame_error).
-std::vector<TableRow> printComparisonTable(const Animation& anim, const EncodeResult& r,
+std::vector<TableRow> printComparisonTable(const Animation& anim, const EncodeResult& r, double bound_rel,
                                            std::vector<double>* draco_frame_error) {
   const double diag = r.stats.bbox_diagonal;
   const double vf = static_cast<double>(anim.vertex_count) * anim.frame_count;
   std::vector<TableRow> rows;
   rows.push_back({"pdeanim", static_cast<double>(r.bytes.size()), r.errors.max / diag, r.encode_seconds});
-  bench::DracoFrames draco;
-  const Status st = bench::dracoEncodeFrames(anim, r.stats.bound_abs, 5, &draco);
+  bench::BenchOptions bo;
+  bo.bounds = {bound_rel};
+  bo.methods = {bench::Method::Draco, bench::Method::GltfF32, bench::Method::GltfMeshopt, bench::Method::Pca,
+                bench::Method::RawZstd};
+  bench::SceneResult sr;
+  const Status st = bench::benchScene("demo", anim, bo, &sr);
   if (st.ok()) {
-    rows.push_back({"Draco per frame", static_cast<double>(draco.total_bytes), draco.max_error / diag, draco.encode_seconds});
+    for (const bench::BenchRow& row : sr.rows) {
+      if (!bench::rowMeets(row, bound_rel) && row.method != "gltf-f32") continue;
+      rows.push_back({row.method + (row.meets ? "" : " (misses the bound)"), static_cast<double>(row.bytes),
+                      row.max_error, row.encode_s});
+    }
+  } else {
+    std::fprintf(stderr, "pdeanim demo: baselines skipped: %s\n", st.toString().c_str());
+  }
+  // Draco's per-frame error for the plot.
+  bench::DracoFrames draco;
+  if (bench::dracoEncodeFrames(anim, r.stats.bound_abs, 5, &draco).ok()) {
     draco_frame_error->clear();
     for (uint32_t f = 0; f < anim.frame_count; ++f)
       draco_frame_error->push_back(
           bench::dracoQuantizationError(anim.frame(f), anim.vertex_count, draco.bits[f]) / diag);
-  } else {
-    std::fprintf(stderr, "pdeanim demo: Draco baseline skipped: %s\n", st.toString().c_str());
   }
-  rows.push_back({"glTF float32 morph targets", float32MorphBytes(anim), 0.0, 0.0});
-  std::printf("\n| codec | bytes | bits/vertex/frame | x smaller than glTF | max error / diag | encode s |\n");
+  double gltf = 0;
+  for (const TableRow& row : rows)
+    if (row.codec == "gltf-f32") gltf = row.bytes;
+  std::printf("\n| codec | bytes | bits/vertex/frame | x smaller than glTF f32 | max error / diag | encode s |\n");
   std::printf("|---|---|---|---|---|---|\n");
-  const double gltf = rows.back().bytes;
   for (const TableRow& row : rows)
     std::printf("| %s | %.0f | %.3f | %.1f | %.3e | %.2f |\n", row.codec.c_str(), row.bytes, 8.0 * row.bytes / vf,
-                gltf / row.bytes, row.max_error_rel, row.seconds);
+                gltf > 0 ? gltf / row.bytes : 0.0, row.max_error_rel, row.seconds);
   std::printf("\n");
   return rows;
 }
@@ -518,11 +523,20 @@ int runDemo(const SimArgs& a) {
   const double t_mid = 0.5 * (enc.header.t_start + enc.header.t_end) + 0.25 / anim.fps;
   if (st.ok()) st = ev.evaluate(t_mid, pose.data());
   if (st.ok()) st = io::writeObj(a.out_dir + "/pose_between_frames.obj", pose.data(), anim.vertex_count, anim.triangles);
+  if (st.ok()) {
+    // The decoded animation as glTF morph targets (float32, one-hot STEP weights).
+    Animation dec_anim = anim;
+    dec_anim.positions = decoded.positions;
+    std::vector<double> times(anim.frame_count);
+    for (uint32_t f = 0; f < anim.frame_count; ++f) times[f] = anim.frameTime(f);
+    st = io::writeGltfMorphFile(a.out_dir + "/decoded.glb", dec_anim, times, io::GltfMorphOptions());
+  }
   if (!st.ok()) return fail("demo", st);
-  std::printf("decoded: %u frames in %.1f ms -> %s/decoded.pc2; t = %.4f s (between frames) -> pose_between_frames.obj\n",
+  std::printf("decoded: %u frames in %.1f ms -> %s/decoded.pc2 and decoded.glb; t = %.4f s (between frames) -> "
+              "pose_between_frames.obj\n",
               anim.frame_count, 1e3 * dec_s, a.out_dir.c_str(), t_mid);
   std::vector<double> draco_err;
-  const std::vector<TableRow> rows = printComparisonTable(anim, r, &draco_err);
+  const std::vector<TableRow> rows = printComparisonTable(anim, r, a.max_error, &draco_err);
   std::vector<double> ours(r.errors.frame_max.size());
   for (size_t f = 0; f < ours.size(); ++f) ours[f] = r.errors.frame_max[f] / diag;
   char title[160];

@@ -214,13 +214,14 @@ TEST_F(Cli, DemoWritesFileTablePlotAndReplaceFrames) {
   const CmdResult r = run("demo --scene cloth --resolution 6 --frames 17 --replace-frames 2,4 -o " + out + " --json " +
                           dir_ + "/demo.json");
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const char* f : {"mesh.obj", "anim.pc2", "meta.json", "demo.pdeanim", "decoded.pc2", "error.svg"})
+  for (const char* f : {"mesh.obj", "anim.pc2", "meta.json", "demo.pdeanim", "decoded.pc2", "decoded.glb", "error.svg"})
     EXPECT_TRUE(exists(out + "/" + f)) << f;
-  EXPECT_NE(r.out.find("Draco per frame"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("glTF float32 morph targets"), std::string::npos) << r.out;
+  for (const char* method : {"| draco |", "| gltf-f32 |", "| gltf-meshopt |", "| raw-zstd |"})
+    EXPECT_NE(r.out.find(method), std::string::npos) << method << "\n" << r.out;
   EXPECT_EQ(slurp(out + "/error.svg").rfind("<svg", 0), 0u);
+  EXPECT_EQ(slurp(out + "/decoded.glb").rfind("glTF", 0), 0u);
   const nlohmann::json rep = nlohmann::json::parse(slurp(dir_ + "/demo.json"));
-  ASSERT_EQ(rep["table"].size(), 3u);
+  ASSERT_GE(rep["table"].size(), 5u);
   EXPECT_EQ(rep["table"][0]["codec"], "pdeanim");
   EXPECT_LE(rep["table"][0]["max_error_rel"].get<double>(), 1e-3);
   EXPECT_EQ(rep["table"][0]["bytes"].get<size_t>(), slurp(out + "/demo.pdeanim").size());

@@ -129,6 +129,7 @@ struct Segment {
   // do not apply. The encoder's plain fallback, kept where it is smaller than the model.
   bool grid = false;
   float grid_step = 0.0f;
+  uint8_t grid_predictor = 1;   // 1..4 (spec "Grid segments"); the encoder picks it
   std::vector<int32_t> grid_q;  // frame-major [frame][vertex][axis]; term_offsets, terms empty
   // Terms of curve c, axis a are terms[term_offsets[3c+a] .. term_offsets[3c+a+1]).
   std::vector<uint32_t> term_offsets;  // 3*curve_count + 1 entries, non-decreasing, [0] = 0

@@ -49,6 +49,8 @@ Status decodeMotion(const uint8_t* p, size_t size, const Header& header, Motion*
 void encodeSegment(const Segment& segment, std::vector<uint8_t>* out);
 // Grid segments ('SEGG').
 void encodeGridSegment(const Segment& segment, std::vector<uint8_t>* out);
+// Every residual of the segment's predictor fits an int32 (checked before writing).
+bool gridResidualsFit(const Segment& segment, uint32_t vertex_count);
 Status decodeGridSegment(const uint8_t* p, size_t size, const Header& header, Segment* out);
 Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* out);
 

@@ -107,7 +107,9 @@ bool sameMotion(const Motion& a, const Motion& b) {
 }
 
 bool sameSegment(const Segment& a, const Segment& b) {
-  if (a.grid != b.grid || floatBits(a.grid_step) != floatBits(b.grid_step) || a.grid_q != b.grid_q) return false;
+  if (a.grid != b.grid || floatBits(a.grid_step) != floatBits(b.grid_step) || a.grid_predictor != b.grid_predictor ||
+      a.grid_q != b.grid_q)
+    return false;
   if (doubleBits(a.t0) != doubleBits(b.t0) || doubleBits(a.t1) != doubleBits(b.t1) ||
       a.frame_begin != b.frame_begin || a.frame_end != b.frame_end || a.term_offsets != b.term_offsets ||
       a.terms.size() != b.terms.size())

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "format/chunks.h"
+#include "format/payloads.h"
 
 namespace pdeanim {
 namespace {
@@ -240,6 +241,8 @@ Status validateSegment(const Encoded& st, const Segment& s, size_t index, const 
       return corrupt("grid segment does not hold 3 * vertex_count values per frame");
     for (int32_t q : s.grid_q)
       if (q > kGridMaxQ || q < -kGridMaxQ) return corrupt("a grid value exceeds 2^30 in magnitude");
+    if (s.grid_predictor < 1 || s.grid_predictor > 4) return corrupt("grid predictor is not 1 to 4");
+    if (!gridResidualsFit(s, h.vertex_count)) return corrupt("a grid residual does not fit 32 bits");
     (void)limits;
     (void)previous;
     (void)index;

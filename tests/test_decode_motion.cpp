@@ -246,7 +246,8 @@ TEST(DecodeGrid, BadGridSegmentsAreCorrupt) {
   EXPECT_EQ(with(20, {2, 0, 0, 0}), ErrorCode::Corrupt);           // frame_end beyond frame_count
   EXPECT_EQ(with(24, {0x00, 0x00, 0xc0, 0x7f}), ErrorCode::Corrupt);  // step NaN
   EXPECT_EQ(with(24, {0, 0, 0, 0}), ErrorCode::Corrupt);           // step 0
-  EXPECT_EQ(with(28, {3}), ErrorCode::Corrupt);                    // predictor 3
+  EXPECT_EQ(with(28, {5}), ErrorCode::Corrupt);                    // predictor 5
+  EXPECT_EQ(with(28, {0}), ErrorCode::Corrupt);                    // predictor 0
   // A value past 2^30: the writer refuses it, so a reader never sees one from it.
   Encoded e = fixtures::gridEncoded();
   e.segments[0].grid_q[0] = kGridMaxQ + 1;
@@ -256,6 +257,24 @@ TEST(DecodeGrid, BadGridSegmentsAreCorrupt) {
   e = fixtures::gridEncoded();
   e.segments[0].grid_q.pop_back();
   EXPECT_EQ(validateEncoded(e).code(), ErrorCode::Corrupt);
+}
+
+TEST(DecodeGrid, EveryPredictorRoundTrips) {
+  for (uint8_t predictor = 1; predictor <= 4; ++predictor) {
+    Encoded e = fixtures::gridEncoded();
+    e.segments[0].grid_predictor = predictor;
+    const std::vector<uint8_t> bytes = writeBytes(e, 0);
+    Encoded back;
+    ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &back).ok()) << int(predictor);
+    EXPECT_TRUE(encodedEqual(back, e)) << int(predictor);
+  }
+  // A predictor whose residuals would not fit 32 bits is refused by the writer.
+  Encoded e = fixtures::gridEncoded();
+  e.segments[0].grid_predictor = 2;
+  e.segments[0].grid_q[0] = -kGridMaxQ;
+  e.segments[0].grid_q[9] = kGridMaxQ;  // frame 1: residual vs frame 0 under predictor 1 = 2^31
+  std::vector<uint8_t> out;
+  EXPECT_FALSE(writeEncoded(e, WriteOptions(), &out).ok());
 }
 
 TEST(DecodeGrid, RandomAccessReadsGridSegments) {

@@ -41,11 +41,20 @@ Status applyGridFallback(const Animation& anim, EncodeResult* result) {
   bool changed = false;
   for (size_t i = e.segments.size(); i-- > 0;) {
     if (i + 1 < best.segments.size() && !best.segments[i + 1].grid && hasContinuation(best.segments[i + 1])) continue;
-    Encoded trial = best;
     const Segment& s = best.segments[i];
-    if (!makeGridSegment(anim, s.frame_begin, s.frame_end, s.t0, s.t1, step, &trial.segments[i]).ok()) continue;
-    const size_t n = sizeAt(trial, 3);
-    if (n < best_size) best = std::move(trial), best_size = n, changed = true;
+    Segment grid;
+    if (!makeGridSegment(anim, s.frame_begin, s.frame_end, s.t0, s.t1, step, &grid).ok()) continue;
+    // The predictor whose file is smallest (what zstd makes of the residuals decides).
+    Encoded trial = best;
+    size_t trial_size = SIZE_MAX;
+    for (uint8_t predictor = 1; predictor <= 4; ++predictor) {
+      Encoded t = best;
+      grid.grid_predictor = predictor;
+      t.segments[i] = grid;
+      const size_t n = sizeAt(t, 3);
+      if (n < trial_size) trial_size = n, trial = std::move(t);
+    }
+    if (trial_size < best_size) best = std::move(trial), best_size = trial_size, changed = true;
   }
   if (!changed) return Status();
   bool any_curves = false;

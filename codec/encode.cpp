@@ -870,43 +870,50 @@ Status encode(const Animation& anim, const EncodeOptions& options, Encoded* out,
   return Status();
 }
 
+void ErrorAccumulator::addFrame(const float* src, const float* dec, uint32_t vertex_count) {
+  double mean_src[3] = {0, 0, 0};
+  for (uint32_t v = 0; v < vertex_count; ++v)
+    for (int a = 0; a < 3; ++a) mean_src[a] += src[3 * v + a];
+  for (double& m : mean_src) m /= vertex_count;
+  double fmax = 0, fsum = 0;
+  for (uint32_t v = 0; v < vertex_count; ++v) {
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double d = static_cast<double>(dec[3 * v + a]) - src[3 * v + a];
+      const double m = src[3 * v + a] - mean_src[a];
+      d2 += d * d;
+      dev2_ += m * m;
+    }
+    const double d = std::sqrt(d2);
+    fmax = std::max(fmax, d);
+    fsum += d;
+    sum2_ += d2;
+  }
+  sum_ += fsum;
+  count_ += vertex_count;
+  stats_.frame_max.push_back(fmax);
+  stats_.frame_mean.push_back(fsum / vertex_count);
+  stats_.max = std::max(stats_.max, fmax);
+}
+
+ErrorStats ErrorAccumulator::finish() const {
+  ErrorStats s = stats_;
+  s.mean = count_ > 0 ? sum_ / count_ : 0.0;
+  s.rms = count_ > 0 ? std::sqrt(sum2_ / count_) : 0.0;
+  s.karni_gotsman = dev2_ > 0 ? 100.0 * std::sqrt(sum2_) / std::sqrt(dev2_) : 0.0;
+  return s;
+}
+
 Status measureError(const Evaluator& evaluator, const Animation& anim, ErrorStats* stats, double t_offset) {
   if (evaluator.vertexCount() != anim.vertex_count)
     return Status(ErrorCode::InvalidArgument, "vertex count of the decoded file and the source differ");
-  *stats = ErrorStats();
-  const size_t per_frame = static_cast<size_t>(anim.vertex_count) * 3;
-  std::vector<float> pos(per_frame);
-  double sum = 0, sum2 = 0, dev2 = 0;
+  std::vector<float> pos(static_cast<size_t>(anim.vertex_count) * 3);
+  ErrorAccumulator acc;
   for (uint32_t f = 0; f < anim.frame_count; ++f) {
     PDEANIM_RETURN_IF_ERROR(evaluator.evaluate(t_offset + f / anim.fps, pos.data()));
-    const float* src = anim.frame(f);
-    double mean_src[3] = {0, 0, 0};
-    for (uint32_t v = 0; v < anim.vertex_count; ++v)
-      for (int a = 0; a < 3; ++a) mean_src[a] += src[3 * v + a];
-    for (double& m : mean_src) m /= anim.vertex_count;
-    double fmax = 0, fsum = 0;
-    for (uint32_t v = 0; v < anim.vertex_count; ++v) {
-      double d2 = 0;
-      for (int a = 0; a < 3; ++a) {
-        const double d = static_cast<double>(pos[3 * v + a]) - src[3 * v + a];
-        const double m = src[3 * v + a] - mean_src[a];
-        d2 += d * d;
-        dev2 += m * m;
-      }
-      const double d = std::sqrt(d2);
-      fmax = std::max(fmax, d);
-      fsum += d;
-      sum2 += d2;
-    }
-    sum += fsum;
-    stats->frame_max.push_back(fmax);
-    stats->frame_mean.push_back(fsum / anim.vertex_count);
-    stats->max = std::max(stats->max, fmax);
+    acc.addFrame(anim.frame(f), pos.data(), anim.vertex_count);
   }
-  const double count = static_cast<double>(anim.vertex_count) * anim.frame_count;
-  stats->mean = sum / count;
-  stats->rms = std::sqrt(sum2 / count);
-  stats->karni_gotsman = dev2 > 0 ? 100.0 * std::sqrt(sum2) / std::sqrt(dev2) : 0.0;
+  *stats = acc.finish();
   return Status();
 }
 

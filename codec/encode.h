@@ -83,6 +83,17 @@ struct ErrorStats {
   std::vector<double> frame_max, frame_mean;
 };
 
+// The measures of ErrorStats over frames added one at a time (decoded vs source).
+class ErrorAccumulator {
+ public:
+  void addFrame(const float* source, const float* decoded, uint32_t vertex_count);
+  ErrorStats finish() const;
+
+ private:
+  ErrorStats stats_;
+  double sum_ = 0, sum2_ = 0, dev2_ = 0, count_ = 0;
+};
+
 // Evaluates `evaluator` at every source frame time f / fps (+ t_offset) and compares.
 Status measureError(const Evaluator& evaluator, const Animation& anim, ErrorStats* stats, double t_offset = 0.0);
 

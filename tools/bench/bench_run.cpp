@@ -28,40 +28,10 @@ constexpr const char* kIds[kMethodCount] = {"pdeanim",    "pdeanim-paper", "drac
 
 // The error of decoded frames against the source, the same measures as measureError.
 ErrorStats compareFrames(const Animation& src, const std::vector<float>& dec) {
-  ErrorStats s;
-  const uint32_t V = src.vertex_count;
-  double sum = 0, sum2 = 0, dev2 = 0;
-  for (uint32_t f = 0; f < src.frame_count; ++f) {
-    const float* a = src.frame(f);
-    const float* b = dec.data() + static_cast<size_t>(f) * V * 3;
-    double mean[3] = {0, 0, 0};
-    for (uint32_t v = 0; v < V; ++v)
-      for (int k = 0; k < 3; ++k) mean[k] += a[3 * v + k];
-    for (double& m : mean) m /= V;
-    double fmax = 0, fsum = 0;
-    for (uint32_t v = 0; v < V; ++v) {
-      double d2 = 0;
-      for (int k = 0; k < 3; ++k) {
-        const double d = static_cast<double>(b[3 * v + k]) - a[3 * v + k];
-        const double m = a[3 * v + k] - mean[k];
-        d2 += d * d;
-        dev2 += m * m;
-      }
-      const double d = std::sqrt(d2);
-      fmax = std::max(fmax, d);
-      fsum += d;
-      sum2 += d2;
-    }
-    sum += fsum;
-    s.frame_max.push_back(fmax);
-    s.frame_mean.push_back(fsum / V);
-    s.max = std::max(s.max, fmax);
-  }
-  const double n = static_cast<double>(V) * src.frame_count;
-  s.mean = sum / n;
-  s.rms = std::sqrt(sum2 / n);
-  s.karni_gotsman = dev2 > 0 ? 100.0 * std::sqrt(sum2) / std::sqrt(dev2) : 0.0;
-  return s;
+  ErrorAccumulator acc;
+  const size_t per_frame = 3 * static_cast<size_t>(src.vertex_count);
+  for (uint32_t f = 0; f < src.frame_count; ++f) acc.addFrame(src.frame(f), dec.data() + f * per_frame, src.vertex_count);
+  return acc.finish();
 }
 
 // Runs decode at least once and again while the total is under 0.2 s (at most 5

@@ -4,16 +4,6 @@
 #include <random>
 
 namespace pdeanim::sim {
-namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-
-double smoothstep(double x) {
-  x = std::min(1.0, std::max(0.0, x));
-  return x * x * (3.0 - 2.0 * x);
-}
-
-}  // namespace
 
 bool parseMotion(const std::string& name, Motion* motion) {
   if (name == "rigid") *motion = Motion::Rigid;

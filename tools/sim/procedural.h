@@ -10,6 +10,14 @@
 
 namespace pdeanim::sim {
 
+constexpr double kPi = 3.14159265358979323846;
+
+// 0 below 0, 1 above 1, 3x^2 - 2x^3 between: the ease-in/out of driven motions.
+inline double smoothstep(double x) {
+  x = x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x);
+  return x * x * (3.0 - 2.0 * x);
+}
+
 enum class Motion : uint8_t {
   Rigid = 0,    // rotation + translation of the whole mesh
   Bend = 1,     // the bar bends up and down like a cantilever beam's first mode

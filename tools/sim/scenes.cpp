@@ -1,5 +1,7 @@
 #include "tools/sim/scenes.h"
 
+#include "tools/sim/procedural.h"
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -10,12 +12,6 @@
 namespace pdeanim::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
-double smoothstep(double x) {
-  x = std::min(1.0, std::max(0.0, x));
-  return x * x * (3.0 - 2.0 * x);
-}
 
 Vec3 sub(const Vec3& a, const Vec3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
 double dot3(const Vec3& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }

@@ -1,13 +1,19 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs the whole test suite:
 #  1. the Release build and every ctest test;
-#  2. the format/decoder tests and the fuzz-corpus replay under ASan + UBSan.
+#  2. the libFuzzer target (clang) built and run over its seed corpus;
+#  3. the format/decoder tests and the fuzz-corpus replay under ASan + UBSan.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j2
 ctest --test-dir build --output-on-failure -j2
+# The libFuzzer target still builds (clang) and accepts its seed corpus (scripts/fuzz.sh
+# runs it for real).
+CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPDEANIM_BUILD_TOOLS=OFF >/dev/null
+cmake --build build-fuzz -j2 --target pdeanim_fuzz_reader
+build-fuzz/bin/pdeanim_fuzz_reader -runs=0 tests/fuzz/corpus
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPDEANIM_SANITIZE=ON -DPDEANIM_BUILD_TOOLS=OFF
 cmake --build build-asan -j2 --target pdeanim_safe_tests
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \

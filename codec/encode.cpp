@@ -717,12 +717,10 @@ Status encodeVerifiedAuto(const Animation& anim, const EncodeOptions& options, d
     if (!motion.empty()) out->header.flags |= kHeaderFlagMotion;
     Evaluator ev;
     PDEANIM_RETURN_IF_ERROR(ev.init(*out));
-    ErrorStats err;
-    PDEANIM_RETURN_IF_ERROR(measureError(ev, anim, &err));
-    if (err.max <= bound) {
-      out->header.max_error = static_cast<float>(err.max);
+    PDEANIM_RETURN_IF_ERROR(measureError(ev, anim, &stats->errors));
+    if (stats->errors.max <= bound) {
+      out->header.max_error = static_cast<float>(stats->errors.max);
       out->header.error_bound = static_cast<float>(bound);
-      stats->verified_max_error = err.max;
       stats->parts = motion.part_count;
       return Status();
     }
@@ -855,6 +853,12 @@ Status encode(const Animation& anim, const EncodeOptions& options, Encoded* out,
   stats->bbox_diagonal = bounds.diagonal();
   if (options.mode == EncodeMode::Paper) {
     PDEANIM_RETURN_IF_ERROR(encodePaper(anim, options, bounds, out, stats));
+    // No bound to meet: the error reached, measured as a decoder will see it.
+    Evaluator ev;
+    PDEANIM_RETURN_IF_ERROR(ev.init(*out));
+    PDEANIM_RETURN_IF_ERROR(measureError(ev, anim, &stats->errors));
+    out->header.max_error = static_cast<float>(stats->errors.max);
+    stats->attempts = 1;
   } else {
     chooseReferenceLength(anim, bounds, stats);
     const double bound = options.max_error_abs > 0 ? options.max_error_abs : options.max_error * stats->reference_length;

@@ -55,6 +55,13 @@ enum class ReferenceLength : uint8_t { FirstFrame = 0, AllFrames = 1, Unit = 2 }
 // bound below a few ulps cannot be met. A smaller request is InvalidArgument saying so.
 constexpr double kMinBoundUlps = 8.0;
 
+// Errors of a decoder against the source on every source frame (MODEL.md §5).
+struct ErrorStats {
+  double max = 0.0, mean = 0.0, rms = 0.0;  // Euclidean vertex distances, scene units
+  double karni_gotsman = 0.0;               // 100 ||A - A'||_F / ||A - E(A)||_F (0 if static)
+  std::vector<double> frame_max, frame_mean;
+};
+
 struct EncodeStats {
   double bound_abs = 0.0;        // the bound in scene units (0 in paper mode: none)
   double bbox_diagonal = 0.0;    // of the first frame
@@ -65,23 +72,16 @@ struct EncodeStats {
   double fit_max_error = 0.0;    // the encoder's own double-precision estimate
   uint32_t parts = 0;            // motion-frame parts (0: none)
   uint32_t grid_segments = 0;    // segments stored as quantized positions (the fallback)
-  double verified_max_error = 0.0;  // auto mode: measured by the runtime Evaluator on every source frame
-  uint32_t attempts = 0;         // auto mode: encodes needed to meet the bound in float
+  ErrorStats errors;             // of the result, measured with the runtime Evaluator on every source frame
+  uint32_t attempts = 0;         // encodes needed to meet the bound in float (paper mode: 1)
 };
 
-// Encodes `anim`. The result is validated data ready for format::writeEncoded. Auto
-// mode guarantees the bound: the result is evaluated with the runtime Evaluator on
-// every source frame (tightening the internal target and refitting if float evaluation
-// misses), header.max_error is that measured error and header.error_bound the bound
-// requested; a bound that cannot be met is an error, never a file over it.
+// Encodes `anim`. The result is validated data ready for format::writeEncoded. It is
+// evaluated with the runtime Evaluator on every source frame (stats->errors,
+// header.max_error). Auto mode guarantees the bound: if float evaluation misses it, the
+// internal target is tightened and the fit repeated; header.error_bound is the bound
+// requested, and a bound that cannot be met is an error, never a file over it.
 Status encode(const Animation& anim, const EncodeOptions& options, Encoded* out, EncodeStats* stats);
-
-// Errors of a decoder against the source on every source frame (MODEL.md §5).
-struct ErrorStats {
-  double max = 0.0, mean = 0.0, rms = 0.0;  // Euclidean vertex distances, scene units
-  double karni_gotsman = 0.0;               // 100 ||A - A'||_F / ||A - E(A)||_F (0 if static)
-  std::vector<double> frame_max, frame_mean;
-};
 
 // The measures of ErrorStats over frames added one at a time (decoded vs source).
 class ErrorAccumulator {

@@ -128,7 +128,7 @@ void expectBoundHolds(const Animation& anim, double rel, const char* what) {
   EXPECT_NEAR(r.stats.bound_abs, bound, 1e-12 * bound);
   const double measured = decodedMaxError(r.bytes, anim);
   EXPECT_LE(measured, bound) << what << " at " << rel;
-  EXPECT_NEAR(measured, r.errors.max, 1e-9 + 1e-6 * bound) << what;
+  EXPECT_NEAR(measured, r.stats.errors.max, 1e-9 + 1e-6 * bound) << what;
   // And the file is smaller than raw float32 frames.
   EXPECT_LT(r.bytes.size(), 12.0 * anim.vertex_count * anim.frame_count) << what;
 }
@@ -288,8 +288,8 @@ TEST(Encode, PaperModeReproducesTheFitter) {
   // The paper's mode reports its error honestly on every frame (no bound).
   EncodeResult r;
   ASSERT_TRUE(encodeVerified(anim, o, "{}", &r).ok());
-  EXPECT_GT(r.errors.max, 0.0);
-  EXPECT_EQ(r.errors.frame_max.size(), anim.frame_count);
+  EXPECT_GT(r.stats.errors.max, 0.0);
+  EXPECT_EQ(r.stats.errors.frame_max.size(), anim.frame_count);
 }
 
 }  // namespace

@@ -110,7 +110,7 @@ TEST(MotionFit, EncodeWithPartsMeetsTheBoundAndIsSmaller) {
     o.parts = parts;
     EncodeResult r;
     ASSERT_TRUE(encodeVerified(a, o, "{}", &r).ok());
-    EXPECT_LE(r.errors.max, 1e-3 * diag);
+    EXPECT_LE(r.stats.errors.max, 1e-3 * diag);
     Encoded back;
     ASSERT_TRUE(readEncoded(r.bytes.data(), r.bytes.size(), &back).ok());
     EXPECT_EQ(back.motion.part_count, parts == 0 ? 0u : 2u);
@@ -138,7 +138,7 @@ TEST(MotionFit, EncodeItselfGuaranteesTheBound) {
   ErrorStats err;
   ASSERT_TRUE(measureError(ev, a, &err).ok());
   EXPECT_LE(err.max, st.bound_abs);
-  EXPECT_DOUBLE_EQ(err.max, st.verified_max_error);
+  EXPECT_DOUBLE_EQ(err.max, st.errors.max);
 }
 
 }  // namespace
@@ -157,7 +157,7 @@ TEST(GridFallback, ASourceOnAGridIsCodedExactlyAtATightBound) {
   EncodeResult r;
   ASSERT_TRUE(encodeVerified(a, o, "{}", &r).ok());
   EXPECT_GT(r.stats.grid_segments, 0u);
-  EXPECT_EQ(r.errors.max, 0.0);  // lossless on the source's own grid
+  EXPECT_EQ(r.stats.errors.max, 0.0);  // lossless on the source's own grid
   o.grid_fallback = false;
   EncodeResult no_grid;
   ASSERT_TRUE(encodeVerified(a, o, "{}", &no_grid).ok());

@@ -142,8 +142,8 @@ TEST(Sim, SimulatedClothEncodesWithinTheBoundOnEveryFrame) {
   o.max_error = 1e-3;
   EncodeResult r;
   ASSERT_TRUE(encodeVerified(sim.anim, o, "{}", &r).ok());
-  ASSERT_EQ(r.errors.frame_max.size(), sim.anim.frame_count);
-  for (uint32_t f = 0; f < sim.anim.frame_count; ++f) EXPECT_LE(r.errors.frame_max[f], r.stats.bound_abs) << f;
+  ASSERT_EQ(r.stats.errors.frame_max.size(), sim.anim.frame_count);
+  for (uint32_t f = 0; f < sim.anim.frame_count; ++f) EXPECT_LE(r.stats.errors.frame_max[f], r.stats.bound_abs) << f;
   EXPECT_GT(r.stats.bound_abs, 0.0);
 }
 

@@ -224,7 +224,7 @@ std::vector<TableRow> printComparisonTable(const Animation& anim, const EncodeRe
   const double diag = r.stats.bbox_diagonal;
   const double vf = static_cast<double>(anim.vertex_count) * anim.frame_count;
   std::vector<TableRow> rows;
-  rows.push_back({"pdeanim", static_cast<double>(r.bytes.size()), r.errors.max / diag, r.encode_seconds});
+  rows.push_back({"pdeanim", static_cast<double>(r.bytes.size()), r.stats.errors.max / diag, r.encode_seconds});
   bench::BenchOptions bo;
   bo.bounds = {bound_rel};
   bo.methods = {bench::Method::Draco, bench::Method::GltfF32, bench::Method::GltfMeshopt, bench::Method::Pca,
@@ -503,8 +503,8 @@ int runDemo(const SimArgs& a) {
   const double diag = r.stats.bbox_diagonal;
   std::printf("encoded: %s, %zu bytes, %.2f s; verified on all %u frames: max error %.3e of the bbox diagonal "
               "(bound %.1e), mean %.3e\n",
-              path.c_str(), r.bytes.size(), r.encode_seconds, anim.frame_count, r.errors.max / diag, a.max_error,
-              r.errors.mean / diag);
+              path.c_str(), r.bytes.size(), r.encode_seconds, anim.frame_count, r.stats.errors.max / diag, a.max_error,
+              r.stats.errors.mean / diag);
   // Decode: the source frame times into decoded.pc2, and one pose between frames.
   Encoded enc;
   st = readEncoded(r.bytes.data(), r.bytes.size(), &enc);
@@ -537,8 +537,8 @@ int runDemo(const SimArgs& a) {
               anim.frame_count, 1e3 * dec_s, a.out_dir.c_str(), t_mid);
   std::vector<double> draco_err;
   const std::vector<TableRow> rows = printComparisonTable(anim, r, a.max_error, &draco_err);
-  std::vector<double> ours(r.errors.frame_max.size());
-  for (size_t f = 0; f < ours.size(); ++f) ours[f] = r.errors.frame_max[f] / diag;
+  std::vector<double> ours(r.stats.errors.frame_max.size());
+  for (size_t f = 0; f < ours.size(); ++f) ours[f] = r.stats.errors.frame_max[f] / diag;
   char title[160];
   std::snprintf(title, sizeof title, "pdeanim demo: %s, bound %.0e of the bbox diagonal", in.name.c_str(), a.max_error);
   const std::string svg = errorPlotSvg(title, anim.fps, a.max_error, ours, draco_err);

@@ -157,11 +157,11 @@ int runEncode(const EncodeArgs& args) {
   j["bbox_diagonal"] = r.stats.bbox_diagonal;
   j["reference_length"] = diag;
   j["reference"] = referenceName(r.stats.reference);
-  j["max_error_abs"] = r.errors.max;
-  j["max_error_rel"] = r.errors.max / diag;
-  j["mean_error_rel"] = r.errors.mean / diag;
-  j["rms_error_rel"] = r.errors.rms / diag;
-  j["karni_gotsman"] = r.errors.karni_gotsman;
+  j["max_error_abs"] = r.stats.errors.max;
+  j["max_error_rel"] = r.stats.errors.max / diag;
+  j["mean_error_rel"] = r.stats.errors.mean / diag;
+  j["rms_error_rel"] = r.stats.errors.rms / diag;
+  j["karni_gotsman"] = r.stats.errors.karni_gotsman;
   j["curves"] = r.stats.curves;
   j["split_curves"] = r.stats.split_curves;
   j["chord_curves"] = r.stats.chord_curves;
@@ -170,7 +170,7 @@ int runEncode(const EncodeArgs& args) {
   j["parts"] = r.stats.parts;
   j["grid_segments"] = r.stats.grid_segments;
   j["terms"] = r.stats.terms;
-  j["attempts"] = r.attempts;
+  j["attempts"] = r.stats.attempts;
   j["encode_seconds"] = r.encode_seconds;
   j["bytes_per_kind"] = {{"header", kinds.header}, {"detail", kinds.detail}, {"topology", kinds.topology}, {"curves", kinds.curves},
                          {"parameters", kinds.parameters}, {"motion", kinds.motion}, {"coefficients", kinds.coefficients},
@@ -195,7 +195,7 @@ int runEncode(const EncodeArgs& args) {
     char bound[32] = "none (paper mode)";
     if (args.mode != "paper") std::snprintf(bound, sizeof bound, "%.3g", r.stats.bound_abs / diag);
     std::printf("error (rel. to %s %.4g): max %.3e  mean %.3e  rms %.3e  (bound %s)  KG %.4f\n", referenceName(r.stats.reference), diag,
-                r.errors.max / diag, r.errors.mean / diag, r.errors.rms / diag, bound, r.errors.karni_gotsman);
+                r.stats.errors.max / diag, r.stats.errors.mean / diag, r.stats.errors.rms / diag, bound, r.stats.errors.karni_gotsman);
     if (r.stats.grid_segments) std::printf("%u of %u segments as quantized positions (grid fallback)\n", r.stats.grid_segments, r.stats.segments);
     std::printf("%u parts, %u curves (%u splits, %u chord / %u per-axis u), %u segments, %u terms, %.2f s\n",
                 r.stats.parts, r.stats.curves, r.stats.split_curves, r.stats.chord_curves, r.stats.per_axis_curves,

@@ -74,7 +74,7 @@ Status applyGridFallback(const Animation& anim, EncodeResult* result) {
   PDEANIM_RETURN_IF_ERROR(writeEncoded(best, WriteOptions(), &bytes));
   if (bytes.size() >= result->bytes.size()) return Status();
   result->bytes = std::move(bytes);
-  result->errors = err;
+  result->stats.errors = err;
   result->stats.grid_segments = 0;
   for (const Segment& s : best.segments) result->stats.grid_segments += s.grid ? 1 : 0;
   if (best.motion.empty()) result->stats.parts = 0;
@@ -123,47 +123,25 @@ Status encodeVerified(const Animation& anim, const EncodeOptions& options, const
 }
 
 namespace {
+// One encode (which measured its result with the runtime Evaluator on every source
+// frame and, in auto mode, guaranteed the bound), serialized; the bytes must read back
+// to exactly what was encoded, so the file evaluates to exactly what encode() measured.
 Status encodeOnce(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
                   EncodeResult* result) {
   *result = EncodeResult();
   const auto start = std::chrono::steady_clock::now();
-  EncodeOptions opts = options;
-  double tighten = 1.0, bound = 0.0;
-  for (uint32_t attempt = 1; attempt <= 4; ++attempt) {
-    result->attempts = attempt;
-    Encoded encoded;
-    PDEANIM_RETURN_IF_ERROR(encode(anim, opts, &encoded, &result->stats));
-    encoded.metadata_json = metadata_json;
-    std::vector<uint8_t> bytes;
-    PDEANIM_RETURN_IF_ERROR(writeEncoded(encoded, WriteOptions(), &bytes));
-    // Verify through the runtime path: parse the bytes, build the Evaluator, evaluate
-    // every source frame.
-    Encoded decoded;
-    PDEANIM_RETURN_IF_ERROR(readEncoded(bytes.data(), bytes.size(), &decoded));
-    Evaluator evaluator;
-    PDEANIM_RETURN_IF_ERROR(evaluator.init(decoded));
-    PDEANIM_RETURN_IF_ERROR(measureError(evaluator, anim, &result->errors));
-    if (attempt == 1) bound = result->stats.bound_abs;
-    result->stats.bound_abs = bound;
-    if (options.mode == EncodeMode::Paper || result->errors.max <= bound) {
-      // Record the verified error in the header (the coefficients do not change).
-      decoded.header.max_error = static_cast<float>(result->errors.max);
-      encoded.header.max_error = decoded.header.max_error;
-      // error_bound is the bound that was asked for (spec §8.1), not the tightened
-      // internal target of a retry.
-      if (options.mode != EncodeMode::Paper) encoded.header.error_bound = static_cast<float>(bound);
-      PDEANIM_RETURN_IF_ERROR(writeEncoded(encoded, WriteOptions(), &result->bytes));
-      result->encode_seconds =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      return Status();
-    }
-    // The float runtime missed the bound the double-precision fit met: tighten, retry.
-    tighten *= 0.8;
-    opts.max_error_abs = bound * tighten;
+  Encoded encoded;
+  PDEANIM_RETURN_IF_ERROR(encode(anim, options, &encoded, &result->stats));
+  encoded.metadata_json = metadata_json;
+  PDEANIM_RETURN_IF_ERROR(writeEncoded(encoded, WriteOptions(), &result->bytes));
+  Encoded decoded;
+  PDEANIM_RETURN_IF_ERROR(readEncoded(result->bytes.data(), result->bytes.size(), &decoded));
+  if (!encodedEqual(decoded, encoded)) {
+    result->bytes.clear();
+    return Status(ErrorCode::Internal, "the written file does not read back to what was encoded; no file written");
   }
-  return Status(ErrorCode::Internal, "the decoded error " + std::to_string(result->errors.max) +
-                                         " exceeds the bound " + std::to_string(bound) +
-                                         " after 4 attempts; no file written");
+  result->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return Status();
 }
 }  // namespace
 

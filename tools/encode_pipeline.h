@@ -1,5 +1,7 @@
-// pdeanim tools — encode, write to bytes, decode those bytes with the runtime path and
-// check the bound on every source frame; shared by `encode`, `demo` and `bench`.
+// pdeanim tools — encode (which measures its result with the runtime Evaluator on every
+// source frame and guarantees the bound), write to bytes, check that the bytes read back
+// to exactly what was encoded; choose the part count and the grid fallback by file size.
+// Shared by `encode`, `demo` and `bench`.
 #pragma once
 
 #include <cstdint>
@@ -13,16 +15,13 @@ namespace pdeanim {
 
 struct EncodeResult {
   std::vector<uint8_t> bytes;    // the verified file
-  EncodeStats stats;
-  ErrorStats errors;             // measured by decoding `bytes`, every source frame
+  EncodeStats stats;             // stats.errors: of `bytes`, every source frame
   double encode_seconds = 0.0;
-  uint32_t attempts = 0;         // encodes needed to meet the bound (tightened retries)
 };
 
-// Encodes, serializes with `metadata_json`, decodes the bytes and measures the error on
-// every source frame. Auto mode: if the decoded error exceeds the bound the encode is
-// repeated with a tighter internal target; never returns bytes that violate the bound
-// (ErrorCode::Internal instead). Paper mode: no bound, the reached error is reported.
+// Encodes and serializes with `metadata_json`; the bytes read back to exactly the
+// encoded data, whose errors encode() measured (stats.errors). Auto mode never returns
+// bytes that violate the bound; paper mode reports the error it reached.
 // options.parts < 0 (automatic motion frames): encodes with each of partCandidates()
 // and keeps the smallest file.
 std::vector<int> partCandidates(const Animation& anim);

@@ -495,7 +495,9 @@ inline int64_t predictKnot(const int32_t* q, uint32_t k, uint8_t order) {
   return 2 * int64_t(q[3 * (k - 1)]) - q[3 * (k - 2)];
 }
 // Channel c of part p: c 0..2 rotation axes, 3..5 translation axes; stride 3 in the array.
-inline const int32_t* channel(const Motion& m, uint32_t p, int c) {
+// (const Motion: a const pointer for the writer; Motion: a writable one for the reader.)
+template <class M>
+inline auto channel(M& m, uint32_t p, int c) -> decltype(m.rot.data()) {
   return (c < 3 ? m.rot.data() : m.trans.data()) + m.at(p, 0) + (c % 3);
 }
 }  // namespace
@@ -549,7 +551,7 @@ Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m) {
   m->trans.assign(values, 0);
   for (uint32_t part = 0; part < m->part_count && r.ok(); ++part) {
     for (int c = 0; c < 6 && r.ok(); ++c) {
-      int32_t* q = const_cast<int32_t*>(channel(*m, part, c));
+      int32_t* q = channel(*m, part, c);
       uint8_t order = 0;
       r.u8(&order);
       if (order > 2)

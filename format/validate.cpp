@@ -243,9 +243,6 @@ Status validateSegment(const Encoded& st, const Segment& s, size_t index, const 
       if (q > kGridMaxQ || q < -kGridMaxQ) return corrupt("a grid value exceeds 2^30 in magnitude");
     if (s.grid_predictor < 1 || s.grid_predictor > 4) return corrupt("grid predictor is not 1 to 4");
     if (!gridResidualsFit(s, h.vertex_count)) return corrupt("a grid residual does not fit 32 bits");
-    (void)limits;
-    (void)previous;
-    (void)index;
     return Status();
   }
   const size_t slots = 3ull * st.curves.size();

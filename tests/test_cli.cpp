@@ -13,50 +13,15 @@
 #include <sstream>
 #include <string>
 
+#include "tests/cli_fixture.h"
 #include "tools/io/animation_io.h"
 
 namespace pdeanim {
 namespace {
 
-struct CmdResult {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-class Cli : public ::testing::Test {
- protected:
-  void SetUp() override {
-    char tmpl[] = "/tmp/pdeanim_cli_XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl), nullptr);
-    dir_ = tmpl;
-    ASSERT_EQ(run("simulate --motion wave --rings 21 --sides 8 --frames 40 --out-dir " + dir_).code, 0);
-  }
-  void TearDown() override { std::system(("rm -rf " + dir_).c_str()); }
-
-  CmdResult run(const std::string& args) {
-    CmdResult r;
-    const std::string out = dir_ + "/stdout.txt", err = dir_ + "/stderr.txt";
-    const int status = std::system((std::string(PDEANIM_BINARY) + " " + args + " >" + out + " 2>" + err).c_str());
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
-  }
-  bool exists(const std::string& p) {
-    struct stat st;
-    return ::stat(p.c_str(), &st) == 0;
-  }
-  std::string src() { return "--mesh " + dir_ + "/mesh.obj --cache " + dir_ + "/anim.pc2"; }
-
-  std::string dir_;
-};
+using testing_cli::CmdResult;
+using testing_cli::slurp;
+using Cli = testing_cli::CliFixture;
 
 TEST_F(Cli, EncodeInfoDecodeEval) {
   CmdResult r = run("encode " + src() + " -o " + dir_ + "/a.pdeanim --max-error 1e-3 --json " + dir_ + "/report.json --quiet");

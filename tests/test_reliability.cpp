@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "format/payloads.h"
+#include "tests/cli_fixture.h"
 #include "tests/fuzz/fuzz_entry.h"
 #include "tests/test_format_fixtures.h"
 #include "tools/io/animation_io.h"
@@ -25,46 +26,15 @@
 namespace pdeanim {
 namespace {
 
-struct CmdResult {
-  int code = -1;
-  std::string out, err;
-  size_t lines() const { return static_cast<size_t>(std::count(err.begin(), err.end(), '\n')); }
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using testing_cli::CmdResult;
+using testing_cli::slurp;
 void spit(const std::string& path, const std::string& bytes) { std::ofstream(path, std::ios::binary) << bytes; }
 void spit(const std::string& path, const std::vector<uint8_t>& bytes) {
   spit(path, std::string(bytes.begin(), bytes.end()));
 }
 
-class Reliability : public ::testing::Test {
+class Reliability : public testing_cli::CliFixture {
  protected:
-  void SetUp() override {
-    char tmpl[] = "/tmp/pdeanim_rel_XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl), nullptr);
-    dir_ = tmpl;
-    ASSERT_EQ(run("simulate --motion wave --rings 21 --sides 8 --frames 40 --out-dir " + dir_).code, 0);
-  }
-  void TearDown() override { std::system(("rm -rf " + dir_).c_str()); }
-
-  CmdResult run(const std::string& args, const std::string& shell_prefix = "") {
-    CmdResult r;
-    const std::string out = dir_ + "/.stdout", err = dir_ + "/.stderr";
-    const int status = std::system((shell_prefix + std::string(PDEANIM_BINARY) + " " + args + " >" + out + " 2>" + err).c_str());
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
-  }
-  bool exists(const std::string& p) {
-    struct stat st;
-    return ::lstat(p.c_str(), &st) == 0;
-  }
   // Names in dir_ other than the fixture's own files (temporaries included).
   std::vector<std::string> listing() {
     std::vector<std::string> names;
@@ -74,7 +44,6 @@ class Reliability : public ::testing::Test {
       if (n[0] != '.' || n.find("tmp") != std::string::npos) names.push_back(n);
     return names;
   }
-  std::string src() { return "--mesh " + dir_ + "/mesh.obj --cache " + dir_ + "/anim.pc2"; }
   std::string encodeFile(const std::string& name = "a.pdeanim") {
     const CmdResult r = run("encode " + src() + " -o " + dir_ + "/" + name + " --quiet");
     EXPECT_EQ(r.code, 0) << r.err;
@@ -99,8 +68,6 @@ class Reliability : public ::testing::Test {
     spit(dir_ + "/" + name + "/mesh.obj", obj);
     ASSERT_TRUE(io::writePc2(dir_ + "/" + name + "/anim.pc2", cache).ok());
   }
-
-  std::string dir_;
 };
 
 // --- Nothing the user has is lost ---------------------------------------------------

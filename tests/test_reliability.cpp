@@ -482,3 +482,40 @@ TEST_F(Reliability, TheFuzzBodyReachesTheEvaluator) {
 
 }  // namespace
 }  // namespace pdeanim
+
+namespace pdeanim {
+namespace {
+
+TEST_F(Reliability, BenchReportsNeverReplaceAScene) {
+  const std::string mesh_before = slurp(dir_ + "/mesh.obj");
+  const CmdResult r = run("bench --mesh " + dir_ + "/mesh.obj --cache " + dir_ + "/anim.pc2 --methods raw-zstd " +
+                          "--max-errors 1e-2 --json " + dir_ + "/mesh.obj");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(r.lines(), 1u) << r.err;
+  EXPECT_EQ(slurp(dir_ + "/mesh.obj"), mesh_before);
+}
+
+TEST_F(Reliability, AFailedDemoLeavesNoneOfItsOutputs) {
+  // --json in a directory that does not exist: the demo fails at its last write, after
+  // every other output was made, and must leave none of them.
+  const std::string out = dir_ + "/demo";
+  CmdResult r = run("demo --scene cloth --resolution 4 --frames 5 -o " + out + " --json " + dir_ + "/no/such/d.json");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(r.lines(), 1u) << r.err;
+  for (const char* f : {"mesh.obj", "anim.pc2", "meta.json", "demo.pdeanim", "decoded.pc2", "decoded.glb",
+                        "pose_between_frames.obj", "error.svg"})
+    EXPECT_FALSE(exists(out + "/" + f)) << f;
+  // --json that names one of the demo's own outputs is refused before anything is written.
+  r = run("demo --scene cloth --resolution 4 --frames 5 -o " + out + " --json " + out + "/demo.pdeanim");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_FALSE(exists(out + "/demo.pdeanim"));
+  EXPECT_FALSE(exists(out + "/mesh.obj"));
+  // And the same command with a good --json writes everything.
+  r = run("demo --scene cloth --resolution 4 --frames 5 -o " + out + " --json " + dir_ + "/d.json");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(exists(out + "/decoded.glb"));
+  EXPECT_TRUE(exists(dir_ + "/d.json"));
+}
+
+}  // namespace
+}  // namespace pdeanim

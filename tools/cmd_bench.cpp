@@ -130,7 +130,7 @@ int runBench(const BenchArgs& args) {
     const Status st = io::checkOutputs(inputs, outputs);
     if (!st.ok()) {
       std::fprintf(stderr, "pdeanim bench: %s\n", st.toString().c_str());
-      return 2;
+      return 1;
     }
   }
   if (!args.methods.empty()) {

@@ -7,7 +7,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -137,30 +139,26 @@ Input proceduralInput(sim::Motion motion, const SimArgs& a) {
   return in;
 }
 
-// Writes mesh.obj, anim.pc2 and meta.json into dir, each to a temporary name first and
-// renamed when all three are complete.
-Status writeSource(const Input& in, const std::string& dir) {
+// Stages mesh.obj, anim.pc2 and meta.json in dir (created if missing): written for real
+// by outputs->commit(), together with the command's other outputs, or not at all.
+Status stageSource(const Input& in, const std::string& dir, io::OutputFiles* outputs) {
   ::mkdir(dir.c_str(), 0755);  // an existing directory is fine
   struct stat st;
   if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
-    return Status(ErrorCode::Io, dir + ": cannot create the output directory");
+    return Status(ErrorCode::Io, dir + ": cannot create the output directory: " + std::strerror(errno));
   const Animation& anim = in.anim;
-  const std::string obj = dir + "/mesh.obj", pc2 = dir + "/anim.pc2";
-  const std::string obj_tmp = dir + "/.mesh.obj.tmp", pc2_tmp = dir + "/.anim.pc2.tmp";
   io::PointCache cache;
   cache.point_count = anim.vertex_count;
   cache.sample_count = anim.frame_count;
   cache.sample_rate = 1.0f;
   cache.positions = anim.positions;
-  Status s = io::writeObj(obj_tmp, anim.frame(0), anim.vertex_count, anim.triangles);
-  if (s.ok()) s = io::writePc2(pc2_tmp, cache);
-  if (s.ok() && (std::rename(obj_tmp.c_str(), obj.c_str()) != 0 || std::rename(pc2_tmp.c_str(), pc2.c_str()) != 0))
-    s = Status(ErrorCode::Io, dir + ": cannot rename the output files into place");
-  std::remove(obj_tmp.c_str());
-  std::remove(pc2_tmp.c_str());
-  if (!s.ok()) return s;
+  std::string temp;
+  PDEANIM_RETURN_IF_ERROR(outputs->stage(dir + "/mesh.obj", &temp));
+  PDEANIM_RETURN_IF_ERROR(io::writeObj(temp, anim.frame(0), anim.vertex_count, anim.triangles));
+  PDEANIM_RETURN_IF_ERROR(outputs->stage(dir + "/anim.pc2", &temp));
+  PDEANIM_RETURN_IF_ERROR(io::writePc2(temp, cache));
   const std::string meta = in.meta.dump(2) + "\n";
-  return writeFileAtomic(dir + "/meta.json", reinterpret_cast<const uint8_t*>(meta.data()), meta.size());
+  return outputs->stageBytes(dir + "/meta.json", meta.data(), meta.size());
 }
 
 int fail(const char* cmd, const Status& s) {
@@ -200,7 +198,9 @@ int makeInput(const char* cmd, const SimArgs& a, uint32_t stride, Input* in) {
 int runSimulate(const SimArgs& a) {
   Input in;
   if (const int rc = makeInput("simulate", a, 1, &in)) return rc;
-  const Status st = writeSource(in, a.out_dir);
+  io::OutputFiles outputs;
+  Status st = stageSource(in, a.out_dir, &outputs);
+  if (st.ok()) st = outputs.commit();
   if (!st.ok()) return fail("simulate", st);
   const Animation& anim = in.anim;
   std::printf("wrote %s/{mesh.obj,anim.pc2,meta.json}: %s, %u vertices, %u frames at %g fps\n", a.out_dir.c_str(),
@@ -484,7 +484,15 @@ int runDemo(const SimArgs& a) {
   }
   Input in;
   if (const int rc = makeInput("demo", a, 1, &in)) return rc;
-  Status st = writeSource(in, a.out_dir);
+  // Every output is staged and all are renamed together at the end: a demo that fails
+  // leaves none of them behind, and none may be the same file as another (--json).
+  const std::string dir = a.out_dir;
+  const std::vector<std::string> names = {dir + "/mesh.obj",    dir + "/anim.pc2",    dir + "/meta.json",
+                                          dir + "/demo.pdeanim", dir + "/decoded.pc2", dir + "/decoded.glb",
+                                          dir + "/pose_between_frames.obj", dir + "/error.svg", a.json_path};
+  io::OutputFiles outputs;
+  Status st = stageSource(in, dir, &outputs);
+  if (st.ok()) st = io::checkOutputs({}, names);
   if (!st.ok()) return fail("demo", st);
   const Animation& anim = in.anim;
   std::printf("input: %s, %u vertices, %u triangles, %u frames at %g fps, simulated in %.2f s (%s/mesh.obj, "
@@ -498,7 +506,7 @@ int runDemo(const SimArgs& a) {
   st = encodeVerified(anim, o, "{\"encoder\":\"pdeanim 0.1.0\",\"source\":\"pdeanim demo " + in.name + "\"}", &r);
   if (!st.ok()) return fail("demo", st);
   const std::string path = a.out_dir + "/demo.pdeanim";
-  st = writeFileAtomic(path, r.bytes.data(), r.bytes.size());
+  st = outputs.stageBytes(path, r.bytes.data(), r.bytes.size());
   if (!st.ok()) return fail("demo", st);
   const double diag = r.stats.bbox_diagonal;
   std::printf("encoded: %s, %zu bytes, %.2f s; verified on all %u frames: max error %.3e of the bbox diagonal "
@@ -518,18 +526,23 @@ int runDemo(const SimArgs& a) {
   for (uint32_t f = 0; st.ok() && f < anim.frame_count; ++f)
     st = ev.evaluate(anim.frameTime(f), decoded.positions.data() + static_cast<size_t>(f) * anim.vertex_count * 3);
   const double dec_s = secondsSince(t_dec);
-  if (st.ok()) st = io::writePc2(a.out_dir + "/decoded.pc2", decoded);
+  std::string temp;
+  if (st.ok()) st = outputs.stage(dir + "/decoded.pc2", &temp);
+  if (st.ok()) st = io::writePc2(temp, decoded);
   std::vector<float> pose(static_cast<size_t>(anim.vertex_count) * 3);
   const double t_mid = 0.5 * (enc.header.t_start + enc.header.t_end) + 0.25 / anim.fps;
   if (st.ok()) st = ev.evaluate(t_mid, pose.data());
-  if (st.ok()) st = io::writeObj(a.out_dir + "/pose_between_frames.obj", pose.data(), anim.vertex_count, anim.triangles);
+  if (st.ok()) st = outputs.stage(dir + "/pose_between_frames.obj", &temp);
+  if (st.ok()) st = io::writeObj(temp, pose.data(), anim.vertex_count, anim.triangles);
   if (st.ok()) {
     // The decoded animation as glTF morph targets (float32, one-hot STEP weights).
     Animation dec_anim = anim;
     dec_anim.positions = decoded.positions;
     std::vector<double> times(anim.frame_count);
     for (uint32_t f = 0; f < anim.frame_count; ++f) times[f] = anim.frameTime(f);
-    st = io::writeGltfMorphFile(a.out_dir + "/decoded.glb", dec_anim, times, io::GltfMorphOptions());
+    std::vector<uint8_t> glb;
+    st = io::writeGltfMorph(dec_anim, times, io::GltfMorphOptions(), &glb);
+    if (st.ok()) st = outputs.stageBytes(dir + "/decoded.glb", glb.data(), glb.size());
   }
   if (!st.ok()) return fail("demo", st);
   std::printf("decoded: %u frames in %.1f ms -> %s/decoded.pc2 and decoded.glb; t = %.4f s (between frames) -> "
@@ -542,7 +555,7 @@ int runDemo(const SimArgs& a) {
   char title[160];
   std::snprintf(title, sizeof title, "pdeanim demo: %s, bound %.0e of the bbox diagonal", in.name.c_str(), a.max_error);
   const std::string svg = errorPlotSvg(title, anim.fps, a.max_error, ours, draco_err);
-  st = writeFileAtomic(a.out_dir + "/error.svg", reinterpret_cast<const uint8_t*>(svg.data()), svg.size());
+  st = outputs.stageBytes(dir + "/error.svg", svg.data(), svg.size());
   if (!st.ok()) return fail("demo", st);
   std::printf("plot: %s/error.svg\n", a.out_dir.c_str());
   nlohmann::json report;
@@ -556,9 +569,11 @@ int runDemo(const SimArgs& a) {
   }
   if (!a.json_path.empty()) {
     const std::string text = report.dump(2) + "\n";
-    st = writeFileAtomic(a.json_path, reinterpret_cast<const uint8_t*>(text.data()), text.size());
+    st = outputs.stageBytes(a.json_path, text.data(), text.size());
     if (!st.ok()) return fail("demo", st);
   }
+  st = outputs.commit();
+  if (!st.ok()) return fail("demo", st);
   return 0;
 }
 

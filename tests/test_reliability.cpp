@@ -495,6 +495,22 @@ TEST_F(Reliability, BenchReportsNeverReplaceAScene) {
   EXPECT_EQ(slurp(dir_ + "/mesh.obj"), mesh_before);
 }
 
+TEST_F(Reliability, DiffNeverReplacesAnInputAndLeavesNothingOnFailure) {
+  const std::string file = encodeFile();
+  const std::string mesh_before = slurp(dir_ + "/mesh.obj");
+  CmdResult r = run("diff " + file + " " + src() + " -o " + dir_ + "/mesh.obj");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(slurp(dir_ + "/mesh.obj"), mesh_before);
+  // One output cannot be written (no such directory): the other is not written either.
+  r = run("diff " + file + " " + src() + " -o " + dir_ + "/e.glb --svg " + dir_ + "/no/such/e.svg");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(r.lines(), 1u) << r.err;
+  EXPECT_FALSE(exists(dir_ + "/e.glb"));
+  r = run("diff " + file + " " + src() + " --fps nan");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("0 to 10000"), std::string::npos) << r.err;
+}
+
 TEST_F(Reliability, AFailedDemoLeavesNoneOfItsOutputs) {
   // --json in a directory that does not exist: the demo fails at its last write, after
   // every other output was made, and must leave none of them.

@@ -13,6 +13,8 @@
 #include "codec/evaluate.h"
 #include "format/pdeanim_format.h"
 #include "tools/commands.h"
+#include "tools/cli_check.h"
+#include "tools/io/output_files.h"
 #include "tools/io/animation_io.h"
 #include "tools/io/gltf_morph.h"
 
@@ -118,9 +120,14 @@ int fail(const Status& st) {
 }
 
 int runDiff(const DiffArgs& a) {
+  // Neither output may be an input or the other output; both are written together at
+  // the end, or neither.
+  Status st = io::checkOutputs({a.input, a.mesh, a.cache}, {a.glb, a.svg});
+  if (!st.ok()) return fail(st);
+  io::OutputFiles outputs;
   std::vector<uint8_t> bytes;
   Encoded enc;
-  Status st = readFile(a.input, &bytes);
+  st = readFile(a.input, &bytes);
   if (st.ok()) st = readEncoded(bytes.data(), bytes.size(), &enc);
   Evaluator ev;
   if (st.ok()) st = ev.init(enc);
@@ -152,7 +159,9 @@ int runDiff(const DiffArgs& a) {
       for (int k = 0; k < 3; ++k) d2 += std::pow(static_cast<double>(pos[3 * v + k]) - src[3 * v + k], 2);
       heat(std::sqrt(d2) / top, &col[3 * v]);
     }
-    st = io::writeGltfColoredMeshFile(a.glb, pos.data(), col.data(), anim.vertex_count, anim.triangles);
+    std::string temp;
+    st = outputs.stage(a.glb, &temp);
+    if (st.ok()) st = io::writeGltfColoredMeshFile(temp, pos.data(), col.data(), anim.vertex_count, anim.triangles);
     if (!st.ok()) return fail(st);
   }
   std::vector<double> rmax, rmean;
@@ -165,9 +174,11 @@ int runDiff(const DiffArgs& a) {
     std::snprintf(title, sizeof title, "pdeanim diff: vertex error per frame (max %.3g, mean %.3g of the diagonal)",
                   e.max / diag, e.mean / diag);
     const std::string svg = errorSvg(rmax, rmean, bound / diag, title);
-    st = writeFileAtomic(a.svg, reinterpret_cast<const uint8_t*>(svg.data()), svg.size());
+    st = outputs.stageBytes(a.svg, svg.data(), svg.size());
     if (!st.ok()) return fail(st);
   }
+  st = outputs.commit();
+  if (!st.ok()) return fail(st);
   if (a.json) {
     nlohmann::json j = {{"file", a.input}, {"vertices", anim.vertex_count}, {"frames", anim.frame_count},
                         {"bbox_diagonal", diag}, {"bound_rel", bound / diag}, {"max_error_rel", e.max / diag},
@@ -198,9 +209,11 @@ void addDiffCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--mesh", a->mesh, "Source mesh (OBJ)")->required()->check(CLI::ExistingFile);
   sub->add_option("--cache", a->cache, "Source point cache (PC2)")->required()->check(CLI::ExistingFile);
   sub->add_option("-o,--out", a->glb, "Write one frame as .glb with the vertex error as COLOR_0");
-  sub->add_option("--frame", a->frame, "Frame for -o (default: the worst)");
+  sub->add_option("--frame", a->frame, "Frame for -o (default: the worst)")
+      ->check(numberIn(-1, 1e9, "frame index, -1 = the worst"));
   sub->add_option("--svg", a->svg, "Write the error over time as SVG");
-  sub->add_option("--fps", a->fps, "Frame rate of the cache (default: the file's)");
+  sub->add_option("--fps", a->fps, "Frame rate of the cache (default: the file's)")
+      ->check(numberIn(0.0, kMaxFps, "frames per second, 0 = the file's"));
   sub->add_flag("--json", a->json, "Print a JSON object instead of the table");
   sub->callback([a, exit_code] { *exit_code = runDiff(*a); });
 }

@@ -72,13 +72,6 @@ struct BenchArgs {
   bool paper = false, quiet = false;
 };
 
-Status writeText(const std::string& path, const std::string& text) {
-  if (path == "-") {
-    std::fputs(text.c_str(), stdout);
-    return Status();
-  }
-  return writeFileAtomic(path, reinterpret_cast<const uint8_t*>(text.data()), text.size());
-}
 
 int usage(const std::string& why) {
   std::fprintf(stderr, "pdeanim bench: %s\n", why.c_str());
@@ -192,14 +185,23 @@ int runBench(const BenchArgs& args) {
       {&args.csv_path, args.csv_path.empty() ? "" : bench::csvReport(rows)},
       {&args.json_path, args.json_path.empty() ? "" : bench::jsonReport(rows, speeds)},
       {&args.svg_path, args.svg_path.empty() ? "" : bench::svgPlot(rows, opt.bounds)}};
+  // The report files are written together, or none of them ('-' goes to stdout).
+  io::OutputFiles files;
   for (const auto& out : outputs) {
-    if (out.first->empty()) continue;
-    const Status st = writeText(*out.first, out.second);
+    if (out.first->empty() || *out.first == "-") continue;
+    const Status st = files.stageBytes(*out.first, out.second.data(), out.second.size());
     if (!st.ok()) {
       std::fprintf(stderr, "pdeanim bench: %s\n", st.toString().c_str());
       return 1;
     }
   }
+  const Status st = files.commit();
+  if (!st.ok()) {
+    std::fprintf(stderr, "pdeanim bench: %s\n", st.toString().c_str());
+    return 1;
+  }
+  for (const auto& out : outputs)
+    if (*out.first == "-") std::fputs(out.second.c_str(), stdout);
   return 0;
 }
 

@@ -90,19 +90,6 @@ struct CurveResult {
   double m[3] = {0, 0, 0}, k[3] = {0, 0, 0};
 };
 
-bool parseFrames(const std::string& text, long* f1, long* f2) {
-  const size_t comma = text.find(',');
-  if (comma == std::string::npos) return false;
-  auto parse = [](const std::string& s, long* out) {
-    if (s.empty() || s.size() > 9) return false;
-    for (char c : s)
-      if (c < '0' || c > '9') return false;
-    *out = std::stol(s);
-    return true;
-  };
-  return parse(text.substr(0, comma), f1) && parse(text.substr(comma + 1), f2);
-}
-
 double distance3(const double a[3], const float* b) {
   double s = 0.0;
   for (int c = 0; c < 3; ++c) {
@@ -147,8 +134,8 @@ int runCompare(const Options& opt) {
   };
   if (opt.mesh.empty() || opt.cache.empty() || opt.frames.empty())
     return usage("--mesh, --cache and --frames are required (see --help)");
-  long f1 = 0, f2 = 0;
-  if (!parseFrames(opt.frames, &f1, &f2) || f1 >= f2)
+  int f1 = 0, f2 = 0;
+  if (!parseFramePair(opt.frames, &f1, &f2) || f1 >= f2)
     return usage("--frames must be two increasing 0-based frame indices 'F1,F2', got '" + opt.frames + "'");
   if (opt.param != "paper" && opt.param != "chord")
     return usage("--param must be 'paper' or 'chord', got '" + opt.param + "'");

@@ -1,5 +1,23 @@
-# codec/: math only (fitting, evaluation). May use format's plain data types; never does I/O.
-file(GLOB PDEANIM_CODEC_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(pdeanim_codec STATIC ${PDEANIM_CODEC_SOURCES})
+# codec/: math only, never I/O. Three libraries, so that each user links only what it needs:
+#   pdeanim_runtime  the closed-form model and the Evaluator (evaluate, basis, model): what a
+#                    game or web runtime links with format/ and the C API. No Eigen.
+#   pdeanim_codec    the encoder (curves, parts, grid, fitting with Eigen's QR).
+#   pdeanim_paper    the paper's reproduction (codec/paper/: variable-projection fit,
+#                    Bezier/B-spline baselines, paper mode), used by `compare` and the bench.
+add_library(pdeanim_runtime STATIC evaluate.cpp basis.cpp model.cpp)
+target_include_directories(pdeanim_runtime PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(pdeanim_runtime PUBLIC pdeanim_format Threads::Threads)
+
+if(PDEANIM_RUNTIME_ONLY)
+  return()
+endif()
+
+add_library(pdeanim_codec STATIC animation.cpp curves.cpp encode.cpp encode_util.cpp grid.cpp lsq.cpp params.cpp
+  parts.cpp)
 target_include_directories(pdeanim_codec PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(pdeanim_codec PUBLIC pdeanim_format Threads::Threads PRIVATE Eigen3::Eigen)
+target_link_libraries(pdeanim_codec PUBLIC pdeanim_runtime pdeanim_format Threads::Threads PRIVATE Eigen3::Eigen)
+
+file(GLOB PDEANIM_PAPER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/paper/*.cpp)
+add_library(pdeanim_paper STATIC ${PDEANIM_PAPER_SOURCES})
+target_include_directories(pdeanim_paper PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(pdeanim_paper PUBLIC pdeanim_codec)

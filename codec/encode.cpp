@@ -23,7 +23,8 @@
 #include <Eigen/Dense>
 
 #include "codec/basis.h"
-#include "codec/fit.h"
+#include "codec/encode_util.h"
+#include "codec/lsq.h"
 #include "codec/params.h"
 
 namespace pdeanim {
@@ -33,29 +34,6 @@ constexpr double kTargetFraction = 0.99;   // internal target vs bound: room for
 constexpr double kSpatialFraction = 0.85;  // share of the bound a curve's shape fit may use (measured: 0.25-0.92)
 constexpr double kSlopeWeight = 0.05;      // slope-row weight per sqrt(frames of the piece) (measured: 0.02-1.0)
 constexpr int kQuantTries = 10;            // step exponents tried per fit, coarse to fine
-
-template <class F>
-void parallelFor(uint32_t count, uint32_t threads, F&& body) {
-  threads = std::max<uint32_t>(1, std::min(threads, count));
-  if (threads == 1) {
-    for (uint32_t i = 0; i < count; ++i) body(i);
-    return;
-  }
-  std::atomic<uint32_t> next{0};
-  std::vector<std::thread> pool;
-  for (uint32_t k = 0; k < threads; ++k)
-    pool.emplace_back([&] {
-      for (uint32_t i = next++; i < count; i = next++) body(i);
-    });
-  for (std::thread& t : pool) t.join();
-}
-
-bool quantize(double c, int e, int32_t* q) {
-  const double v = std::ldexp(c, -e);
-  if (!(std::fabs(v) < 2.0e9)) return false;
-  *q = static_cast<int32_t>(std::llround(v));
-  return true;
-}
 
 struct CurveWork {
   Chain chain;
@@ -133,13 +111,6 @@ void buildBasisValues(CurveWork* cw, uint32_t u_bits) {
       if (cw->nb > 1) spaceFunctions(SpaceKind::ExpTrig, static_cast<double>(cw->k), u, &cw->s[a][stride * i + 4]);
     }
   }
-}
-
-void quantizeU(const std::vector<double>& u, uint32_t u_bits, std::vector<uint32_t>* uq) {
-  const double scale = static_cast<double>((1u << u_bits) - 1u);
-  uq->resize(u.size());
-  for (size_t i = 0; i < u.size(); ++i)
-    (*uq)[i] = static_cast<uint32_t>(std::llround(std::min(1.0, std::max(0.0, u[i])) * scale));
 }
 
 // Cubic-in-u least-squares fit of samples[f*n + i] (all frames at once) for one axis;
@@ -474,45 +445,6 @@ double encodeCurveChain(const Animation& anim, const std::vector<std::pair<uint3
   return worst;
 }
 
-Status finishHeader(const Animation& anim, const Bounds& bounds, double bound_abs, double fit_error, Encoded* out) {
-  Header& h = out->header;
-  h.vertex_count = anim.vertex_count;
-  h.triangle_count = static_cast<uint32_t>(anim.triangles.size() / 3);
-  h.curve_count = static_cast<uint32_t>(out->curves.size());
-  h.segment_count = static_cast<uint32_t>(out->segments.size());
-  h.frame_count = anim.frame_count;
-  h.fps = anim.fps;
-  for (int a = 0; a < 3; ++a) {
-    h.bbox_min[a] = bounds.min[a];
-    h.bbox_max[a] = bounds.max[a];
-  }
-  h.max_error = static_cast<float>(fit_error);
-  h.error_bound = static_cast<float>(bound_abs);
-  bool any_chord = false, any_axis = false;
-  for (const Curve& c : out->curves) (c.param == ParamKind::Chord ? any_chord : any_axis) = true;
-  h.param = any_chord && any_axis ? 2 : (any_axis ? 1 : 0);
-  out->triangles = anim.triangles;
-  return Status();
-}
-
-Status prepareCurves(const Animation& anim, const EncodeOptions& options, uint32_t default_length,
-                     std::vector<Chain>* chains) {
-  if (!options.curves.empty()) {
-    if (!coversExactlyOnce(anim.vertex_count, options.curves))
-      return Status(ErrorCode::InvalidArgument, "the given curves do not cover every vertex exactly once");
-    for (const Chain& c : options.curves)
-      if (c.empty()) return Status(ErrorCode::InvalidArgument, "the given curves include an empty curve");
-    *chains = options.curves;
-    return Status();
-  }
-  CurveOptions co;
-  co.target_length = options.curve_length ? options.curve_length : default_length;
-  *chains = extractCurves(anim.vertex_count, anim.triangles, anim.frame(0), co);
-  if (!coversExactlyOnce(anim.vertex_count, *chains))
-    return Status(ErrorCode::Internal, "curve extraction did not cover every vertex exactly once");
-  return Status();
-}
-
 double allFramesDiagonal(const Animation& anim) {
   Bounds b = frameBounds(anim, 0);
   for (uint32_t f = 1; f < anim.frame_count; ++f) {
@@ -530,7 +462,7 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
                   Encoded* out, EncodeStats* stats) {
   const double target = bound_abs * kTargetFraction;
   std::vector<Chain> chains;
-  PDEANIM_RETURN_IF_ERROR(prepareCurves(anim, options, 24, &chains));
+  PDEANIM_RETURN_IF_ERROR(prepareCurves(anim, options.curves, options.curve_length, 24, &chains));
   const double extent = std::max(allFramesDiagonal(anim), 1e-30);
   const uint32_t u_bits = chooseUBits(bound_abs, extent);
   const uint32_t threads = std::max<uint32_t>(1, options.threads);
@@ -684,13 +616,6 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
 }
 
 
-// Number of motion-frame parts for `anim` when the caller asked for automatic.
-uint32_t autoPartCount(const Animation& anim) {
-  // A part's knots cost ~6 numbers per frame whatever its size, so parts scale with the
-  // mesh: about one per 64 vertices, at most 64.
-  return std::max(1u, std::min(64u, (anim.vertex_count + 32) / 64));
-}
-
 // Auto mode with the bound verified by the runtime path: motion frames (if any), curves
 // on the local residual, then every source frame evaluated exactly as a decoder will.
 Status encodeVerifiedAuto(const Animation& anim, const EncodeOptions& options, double bound, const Bounds& bounds,
@@ -700,7 +625,7 @@ Status encodeVerifiedAuto(const Animation& anim, const EncodeOptions& options, d
   const Animation* curves_input = &anim;
   if (options.parts != 0) {
     MotionFitOptions mo;
-    mo.parts = options.parts < 0 ? autoPartCount(anim) : static_cast<uint32_t>(options.parts);
+    mo.parts = options.parts < 0 ? static_cast<uint32_t>(partCandidates(anim)[1]) : static_cast<uint32_t>(options.parts);
     mo.bound = bound;
     mo.step_fraction = options.motion_step;
     mo.knot_step = options.motion_knot_step;
@@ -729,83 +654,6 @@ Status encodeVerifiedAuto(const Animation& anim, const EncodeOptions& options, d
   return Status(ErrorCode::BadInput, "the bound " + std::to_string(bound) +
                                          " cannot be met in float32 evaluation after 4 attempts (is it below the "
                                          "float32 precision of the coordinates?); no file written");
-}
-
-// ---------------------------------------------------------------------------------
-Status encodePaper(const Animation& anim, const EncodeOptions& options, const Bounds& bounds, Encoded* out,
-                   EncodeStats* stats) {
-  const int last = static_cast<int>(anim.frame_count) - 1;
-  const int ka = options.keyframe_a >= 0 ? options.keyframe_a : 0;
-  const int kb = options.keyframe_b >= 0 ? options.keyframe_b : last;
-  if (ka > last || kb > last || (kb <= ka && last > 0))
-    return Status(ErrorCode::InvalidArgument, "keyframes must satisfy 0 <= A < B < frame count");
-  std::vector<Chain> chains;
-  PDEANIM_RETURN_IF_ERROR(prepareCurves(anim, options, 70, &chains));
-  const uint32_t u_bits = 16;
-  const uint32_t curve_count = static_cast<uint32_t>(chains.size());
-  const std::vector<uint32_t> keys = {static_cast<uint32_t>(ka), static_cast<uint32_t>(kb)};
-  out->curves.resize(curve_count);
-  Segment seg;
-  // The file covers source frames ka..kb: they are its frames 0..kb-ka, frame f at
-  // t_start + f / fps (spec "Frame count"; the reader checks frame_count against it).
-  seg.frame_begin = 0;
-  seg.frame_end = static_cast<uint32_t>(kb - ka);
-  seg.t0 = ka / anim.fps;
-  seg.t1 = kb / anim.fps;
-  std::vector<std::array<Term, 3>> terms(curve_count);
-  std::vector<double> errs(curve_count, 0.0);
-  parallelFor(curve_count, std::max<uint32_t>(1, options.threads), [&](uint32_t c) {
-    Curve& curve = out->curves[c];
-    curve.vertices = chains[c];
-    curve.param = options.paper_param;
-    const size_t n = chains[c].size();
-    std::vector<double> u = curve.param == ParamKind::PerAxis ? paperParam(chains[c], anim, keys)
-                                                              : chordParam(chains[c], anim.frame(ka));
-    quantizeU(u, u_bits, &curve.uq);
-    const double u_scale = 1.0 / static_cast<double>((1u << u_bits) - 1u);
-    for (int a = 0; a < 3; ++a) {
-      std::vector<double> ua(n), samples(2 * n);
-      for (size_t i = 0; i < n; ++i) {
-        ua[i] = curve.uq[curve.uIndex(a, static_cast<uint32_t>(i))] * u_scale;
-        samples[i] = anim.frame(ka)[3 * chains[c][i] + a];
-        samples[n + i] = anim.frame(kb)[3 * chains[c][i] + a];
-      }
-      const double tau[2] = {0.0, 1.0};
-      AxisFit fit = fitAxis(ua.data(), static_cast<int>(n), tau, 2, samples.data(), FitOptions());
-      // Keep M and K exactly as stored (float32) and refit the coefficients for them.
-      const float m = static_cast<float>(fit.m), k = static_cast<float>(fit.k);
-      curve.bases[a] = {SpaceBasis{formSpaceKind(fit.form), k}};
-      Term t;
-      t.basis = 0;
-      t.time = formTimeKind(fit.form);
-      t.m = m;
-      const TermSpec spec{t.time, formSpaceKind(fit.form), static_cast<double>(m), static_cast<double>(k)};
-      fitTerms(ua.data(), static_cast<int>(n), tau, 2, samples.data(), &spec, 1, fit.c);
-      // ~24 significant bits per coefficient: paper mode has no bound to budget for.
-      double cmax = 0;
-      for (double v : fit.c) cmax = std::max(cmax, std::fabs(v));
-      const int e = cmax > 0 ? static_cast<int>(std::ceil(std::log2(cmax))) - 24 : -24;
-      t.step_exp = static_cast<int8_t>(std::max(-127, std::min(127, e)));
-      for (int j = 0; j < 8; ++j)
-        if (!quantize(fit.c[j], t.step_exp, &t.q[j])) t.q[j] = 0;
-      terms[c][a] = t;
-    }
-  });
-  seg.term_offsets.push_back(0);
-  for (uint32_t c = 0; c < curve_count; ++c)
-    for (int a = 0; a < 3; ++a) {
-      seg.terms.push_back(terms[c][a]);
-      seg.term_offsets.push_back(static_cast<uint32_t>(seg.terms.size()));
-    }
-  out->segments.push_back(std::move(seg));
-  out->header.u_bits = static_cast<uint8_t>(u_bits);
-  out->header.t_start = ka / anim.fps;
-  out->header.t_end = kb / anim.fps;
-  stats->chord_curves = options.paper_param == ParamKind::Chord ? curve_count : 0;
-  stats->per_axis_curves = curve_count - stats->chord_curves;
-  PDEANIM_RETURN_IF_ERROR(finishHeader(anim, bounds, 0.0, 0.0, out));
-  out->header.frame_count = static_cast<uint32_t>(kb - ka + 1);  // the frames the file covers
-  return Status();
 }
 
 // The reference length of a relative bound (spec "Reference length"; issue 9: a
@@ -851,23 +699,13 @@ Status encode(const Animation& anim, const EncodeOptions& options, Encoded* out,
   *stats = EncodeStats();
   const Bounds bounds = frameBounds(anim, 0);
   stats->bbox_diagonal = bounds.diagonal();
-  if (options.mode == EncodeMode::Paper) {
-    PDEANIM_RETURN_IF_ERROR(encodePaper(anim, options, bounds, out, stats));
-    // No bound to meet: the error reached, measured as a decoder will see it.
-    Evaluator ev;
-    PDEANIM_RETURN_IF_ERROR(ev.init(*out));
-    PDEANIM_RETURN_IF_ERROR(measureError(ev, anim, &stats->errors));
-    out->header.max_error = static_cast<float>(stats->errors.max);
-    stats->attempts = 1;
-  } else {
-    chooseReferenceLength(anim, bounds, stats);
-    const double bound = options.max_error_abs > 0 ? options.max_error_abs : options.max_error * stats->reference_length;
-    if (!(bound > 0) || !std::isfinite(bound))
-      return Status(ErrorCode::InvalidArgument, "the error bound must be a positive finite number");
-    PDEANIM_RETURN_IF_ERROR(checkBoundAboveFloatPrecision(anim, bound, stats->reference_length));
-    stats->bound_abs = bound;
-    PDEANIM_RETURN_IF_ERROR(encodeVerifiedAuto(anim, options, bound, bounds, out, stats));
-  }
+  chooseReferenceLength(anim, bounds, stats);
+  const double bound = options.max_error_abs > 0 ? options.max_error_abs : options.max_error * stats->reference_length;
+  if (!(bound > 0) || !std::isfinite(bound))
+    return Status(ErrorCode::InvalidArgument, "the error bound must be a positive finite number");
+  PDEANIM_RETURN_IF_ERROR(checkBoundAboveFloatPrecision(anim, bound, stats->reference_length));
+  stats->bound_abs = bound;
+  PDEANIM_RETURN_IF_ERROR(encodeVerifiedAuto(anim, options, bound, bounds, out, stats));
   stats->curves = out->header.curve_count;
   stats->segments = out->header.segment_count;
   for (const Segment& s : out->segments) stats->terms += static_cast<uint32_t>(s.terms.size());

@@ -1,4 +1,5 @@
 // pdeanim codec — the encoder: Animation -> Encoded, to a maximum vertex error.
+// (The paper's method, with no bound, is codec/paper/paper.h.)
 #pragma once
 
 #include <cstdint>
@@ -11,35 +12,27 @@
 
 namespace pdeanim {
 
-enum class EncodeMode : uint8_t {
-  Auto = 0,   // the codec: adaptive segments, C1 Hermite-time terms, curve splitting, bound
-  Paper = 1,  // the paper's method: one segment, one closed-form term per curve and axis
-};
-
 struct EncodeOptions {
-  EncodeMode mode = EncodeMode::Auto;
   double max_error = 1e-3;      // relative to the first frame's bounding-box diagonal
   double max_error_abs = 0.0;   // > 0: the bound in scene units (overrides max_error)
   uint32_t threads = 1;         // the output does not depend on it
-  uint32_t curve_length = 0;    // target points per curve; 0 = mode default (auto 24, paper 70)
+  uint32_t curve_length = 0;    // target points per curve; 0 = 24
   std::vector<Chain> curves;    // explicit curves (must cover every vertex once); empty = extract
-  // Paper mode: the two keyframes (default first and last) and the parameterization.
-  int keyframe_a = -1, keyframe_b = -1;
-  ParamKind paper_param = ParamKind::PerAxis;
-  // Auto mode: before splitting a curve, try a second space basis ExpTrig(K) (the PDE's
+  // Before splitting a curve, try a second space basis ExpTrig(K) (the PDE's
   // e^{±Ku}, cos Ku, sin Ku). Off by default: on the PBD scenes it did not pay for
   // its doubled coefficient count (see the encoder issue's notes).
   bool pde_space_basis = false;
-  // Auto mode, format 2.0 motion frames: -1 = automatic part count, 0 = none (a 1.0-style
+  // Format 2.0 motion frames: -1 = automatic part count (partCandidates(anim)[1] in
+  // encode(); tools/encode_pipeline tries every candidate), 0 = none (a 1.0-style
   // model), N = at most N parts moving rigidly, the curves carrying the residual.
   int parts = -1;
   double motion_step = 0.5;     // knot quantization step, as a fraction of the bound (MotionFitOptions)
   uint32_t motion_knot_step = 0;   // source frames per motion knot; 0 = automatic (MotionFitOptions)
   double motion_knot_tolerance = 1.0;  // automatic knot step: allowed deviation, fraction of the bound
-  // Auto mode through tools' encodeVerified: replace segments by quantized positions
+  // Through tools' encodeVerified: replace segments by quantized positions
   // ('SEGG') where that is smaller (never worse than the plain fallback).
   bool grid_fallback = true;
-  uint32_t max_segment_frames = 120;  // auto mode: time segment length in source frames (streaming/seek unit)
+  uint32_t max_segment_frames = 120;  // time segment length in source frames (streaming/seek unit)
   // Called with the fraction done (0..1), from the calling thread. May be empty.
   std::function<void(double)> progress;
 };
@@ -78,7 +71,7 @@ struct EncodeStats {
 
 // Encodes `anim`. The result is validated data ready for format::writeEncoded. It is
 // evaluated with the runtime Evaluator on every source frame (stats->errors,
-// header.max_error). Auto mode guarantees the bound: if float evaluation misses it, the
+// header.max_error). It guarantees the bound: if float evaluation misses it, the
 // internal target is tightened and the fit repeated; header.error_bound is the bound
 // requested, and a bound that cannot be met is an error, never a file over it.
 Status encode(const Animation& anim, const EncodeOptions& options, Encoded* out, EncodeStats* stats);

@@ -121,6 +121,14 @@ void buildKnots(const std::vector<Rigid>& rig, uint32_t frames, uint32_t step, M
 
 }  // namespace
 
+std::vector<int> partCandidates(const Animation& anim) {
+  const uint32_t v = anim.vertex_count;
+  const int coarse = static_cast<int>(std::max(1u, std::min(64u, v / 16)));
+  std::vector<int> c = {0, coarse};
+  if (v < 2048) c.push_back(std::min<int>(static_cast<int>(v), std::max(2 * coarse, 24)));
+  return c;
+}
+
 std::vector<uint32_t> partitionVertices(const Animation& a, const MotionFitOptions& o) {
   const uint32_t nv = a.vertex_count;
   const uint32_t parts = std::max(1u, std::min(o.parts, nv));

@@ -25,6 +25,13 @@ struct MotionFitOptions {
   uint32_t iterations = 4;      // rigid reassignment rounds after k-means
 };
 
+// The part counts worth trying for `anim` (EncodeOptions::parts = -1): 0 (no motion
+// frames: the curves alone) and counts that scale with the mesh, about one part per 16
+// vertices (at most 64), plus a finer max(2x that, 24) for meshes under 2048 vertices,
+// whose best count varies most (measured on both data families, issue #8 notes). The
+// tools encode with each and keep the smallest file; encode() alone uses the second.
+std::vector<int> partCandidates(const Animation& anim);
+
 // Partitions the vertices (k-means on sampled trajectories, then reassignment to the
 // part whose rigid motion explains each vertex best) and returns vertex -> part.
 std::vector<uint32_t> partitionVertices(const Animation& anim, const MotionFitOptions& options);

@@ -5,7 +5,7 @@
 #include <random>
 #include <vector>
 
-#include "codec/baselines.h"
+#include "codec/paper/baselines.h"
 
 namespace pdeanim {
 namespace {

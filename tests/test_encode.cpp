@@ -7,7 +7,7 @@
 #include <limits>
 
 #include "codec/encode.h"
-#include "codec/fit.h"
+#include "codec/paper/fit.h"
 #include "codec/params.h"
 #include "format/pdeanim_format.h"
 #include "tools/encode_pipeline.h"
@@ -247,8 +247,7 @@ TEST(Encode, BadInputsAreClearErrors) {
 TEST(Encode, PaperModeReproducesTheFitter) {
   const Animation anim = smallBar(sim::Motion::Bend, 30);
   // Explicit curves: the rings' rows along the bar (one curve per side).
-  EncodeOptions o;
-  o.mode = EncodeMode::Paper;
+  PaperOptions o;
   const uint32_t sides = 8, rings = 21;
   for (uint32_t s = 0; s < sides; ++s) {
     Chain c;
@@ -261,7 +260,7 @@ TEST(Encode, PaperModeReproducesTheFitter) {
   o.keyframe_b = 25;
   Encoded enc;
   EncodeStats stats;
-  ASSERT_TRUE(encode(anim, o, &enc, &stats).ok());
+  ASSERT_TRUE(encodePaper(anim, o, &enc, &stats).ok());
   ASSERT_EQ(enc.segments.size(), 1u);
   ASSERT_EQ(enc.curves.size(), o.curves.size());
   const std::vector<uint32_t> keys = {3, 25};
@@ -287,7 +286,7 @@ TEST(Encode, PaperModeReproducesTheFitter) {
   }
   // The paper's mode reports its error honestly on every frame (no bound).
   EncodeResult r;
-  ASSERT_TRUE(encodeVerified(anim, o, "{}", &r).ok());
+  ASSERT_TRUE(encodePaperVerified(anim, o, "{}", &r).ok());
   EXPECT_GT(r.stats.errors.max, 0.0);
   EXPECT_EQ(r.stats.errors.frame_max.size(), anim.frame_count);
 }

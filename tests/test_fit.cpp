@@ -12,7 +12,8 @@
 #include <vector>
 
 #include "codec/basis.h"
-#include "codec/fit.h"
+#include "codec/lsq.h"
+#include "codec/paper/fit.h"
 
 namespace pdeanim {
 namespace {
@@ -376,6 +377,18 @@ TEST(FitAxis, EmptyAndTinyInputs) {
   EXPECT_LT(flat.sse, 1e-20);
 }
 
+// sum over blocks of c[8q + 4a + b] T_a(tau) S_b(u): the model fitTerms fits.
+double evalTerms(const TermSpec* terms, int term_count, const double* c, double u, double tau) {
+  double w = 0.0, t[2], s[4];
+  for (int q = 0; q < term_count; ++q) {
+    timeFunctions(terms[q].time, terms[q].m, tau, t);
+    spaceFunctions(terms[q].space, terms[q].k, u, s);
+    for (int a = 0; a < 2; ++a)
+      for (int b = 0; b < 4; ++b) w += c[8 * q + 4 * a + b] * t[a] * s[b];
+  }
+  return w;
+}
+
 TEST(FitTerms, RecoversSumOfBlocks) {
   const std::vector<double> u = testU(14), tau = testTau(7);
   const TermSpec terms[2] = {{TimeKind::Poly01, SpaceKind::Poly, 0.0, 0.0},
@@ -397,45 +410,6 @@ TEST(FitTerms, RecoversSumOfBlocks) {
   for (int a = 0; a < 2; ++a)
     for (int q = 0; q < 4; ++q) poly += truth[4 * a + q] * (a == 0 ? 1.0 : tt) * std::pow(uu, q);
   EXPECT_NEAR(evalTerms(terms, 1, truth, uu, tt), poly, 1e-14);
-}
-
-TEST(FitAxisWithFixed, JointFitBeatsSequentialAndReproduces) {
-  const std::vector<double> u = testU(12), tau = testTau(10);
-  const TermSpec poly = {TimeKind::Poly01, SpaceKind::Poly, 0.0, 0.0};
-  const TermSpec hidden = {TimeKind::Trig, SpaceKind::Damped, 2.3, 6.1};  // form 4
-  const TermSpec both[2] = {poly, hidden};
-  std::mt19937 rng(12);
-  std::uniform_real_distribution<double> d(-1, 1);
-  double truth[16];
-  for (double& c : truth) c = d(rng);
-  std::vector<double> b(120);
-  for (int j = 0; j < 10; ++j)
-    for (int i = 0; i < 12; ++i) b[j * 12 + i] = evalTerms(both, 2, truth, u[i], tau[j]);
-  FitOptions options;
-  options.grid = 6;
-  options.forms_mask = 0x9;
-  double fixed_c[8];
-  const AxisFit joint = fitAxisWithFixed(u.data(), 12, tau.data(), 10, b.data(), &poly, 1, options, fixed_c);
-  EXPECT_LT(std::sqrt(joint.sse / sumSquares(b)), 1e-7);
-  // The reported SSE is that of the returned coefficients.
-  double direct = 0.0, all_c[16];
-  std::copy(fixed_c, fixed_c + 8, all_c);
-  std::copy(joint.c, joint.c + 8, all_c + 8);
-  const TermSpec found[2] = {poly, {formTimeKind(joint.form), formSpaceKind(joint.form), joint.m, joint.k}};
-  for (int j = 0; j < 10; ++j)
-    for (int i = 0; i < 12; ++i) {
-      const double e = evalTerms(found, 2, all_c, u[i], tau[j]) - b[j * 12 + i];
-      direct += e * e;
-    }
-  EXPECT_NEAR(joint.sse, direct, 1e-12 * sumSquares(b));
-  // Sequential: polynomial block first, then fitAxis on what is left.
-  double pc[8];
-  fitTerms(u.data(), 12, tau.data(), 10, b.data(), &poly, 1, pc);
-  std::vector<double> rest(120);
-  for (int j = 0; j < 10; ++j)
-    for (int i = 0; i < 12; ++i) rest[j * 12 + i] = b[j * 12 + i] - evalTerms(&poly, 1, pc, u[i], tau[j]);
-  const AxisFit seq = fitAxis(u.data(), 12, tau.data(), 10, rest.data(), options);
-  EXPECT_LE(joint.sse, seq.sse);
 }
 
 }  // namespace

@@ -12,7 +12,7 @@ file(GLOB PDEANIM_TOOLS_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 add_library(pdeanim_tools STATIC ${PDEANIM_TOOLS_SOURCES})
 target_include_directories(pdeanim_tools PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(pdeanim_tools PUBLIC pdeanim_c pdeanim_codec pdeanim_format CLI11::CLI11 draco::draco
+target_link_libraries(pdeanim_tools PUBLIC pdeanim_c pdeanim_paper pdeanim_codec pdeanim_format CLI11::CLI11 draco::draco
   PRIVATE Eigen3::Eigen TinyGLTF::TinyGLTF meshoptimizer::meshoptimizer PkgConfig::ZSTD)
 
 add_executable(pdeanim pdeanim.cpp)

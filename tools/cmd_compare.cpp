@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "codec/baselines.h"
+#include "codec/paper/baselines.h"
 #include "codec/curves.h"
-#include "codec/fit.h"
+#include "codec/paper/fit.h"
 #include "codec/params.h"
 #include "tools/cli_check.h"
 #include "tools/commands.h"

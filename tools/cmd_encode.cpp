@@ -92,7 +92,6 @@ int runEncode(const EncodeArgs& args) {
   }
   if (!warning.empty()) std::fprintf(stderr, "pdeanim encode: warning: %s\n", warning.c_str());
   EncodeOptions o;
-  o.mode = args.mode == "paper" ? EncodeMode::Paper : EncodeMode::Auto;
   o.max_error = args.max_error;
   o.max_error_abs = args.max_error_abs;
   o.threads = args.threads;
@@ -104,9 +103,12 @@ int runEncode(const EncodeArgs& args) {
   o.grid_fallback = !args.no_grid;
   o.motion_knot_step = args.knot_step;
   o.motion_knot_tolerance = args.knot_tolerance;
-  o.paper_param = args.param == "chord" ? ParamKind::Chord : ParamKind::PerAxis;
+  PaperOptions po;  // --mode paper
+  po.param = args.param == "chord" ? ParamKind::Chord : ParamKind::PerAxis;
+  po.curve_length = args.curve_length;
+  po.threads = args.threads;
   if (!args.keyframes.empty()) {
-    if (!parseFramePair(args.keyframes, &o.keyframe_a, &o.keyframe_b)) {
+    if (!parseFramePair(args.keyframes, &po.keyframe_a, &po.keyframe_b)) {
       std::fprintf(stderr, "pdeanim encode: --keyframes takes A,B: two frame indices from 0 to 100000000\n");
       return 2;
     }
@@ -121,7 +123,9 @@ int runEncode(const EncodeArgs& args) {
   ProgressBar bar(!args.quiet && isatty(2));
   o.progress = [&bar](double x) { bar.update(x); };
   EncodeResult r;
-  st = encodeVerified(anim, o, metadataJson(args, o), &r);
+  po.curves = o.curves;
+  st = args.mode == "paper" ? encodePaperVerified(anim, po, metadataJson(args, o), &r)
+                            : encodeVerified(anim, o, metadataJson(args, o), &r);
   bar.finish();
   if (!st.ok()) {
     std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
@@ -242,7 +246,7 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--max-segment", args->max_segment, "Auto mode: time segment length in frames (streaming/seek unit)")
       ->capture_default_str()->check(wholeIn(1, 1000000, "frames"));
   sub->add_option("--parts", args->parts,
-                  "Auto mode: motion-frame parts, -1 = automatic (about one per 64 vertices, at most 64), 0 = none")
+                  "Auto mode: motion-frame parts, -1 = automatic (tries none, about one per 16 vertices (at most 64) and, under 2048 vertices, a finer count; keeps the smallest file), 0 = none")
       ->capture_default_str()->check(numberIn(-1, 4096, "parts, -1 = automatic"));
   sub->add_option("--motion-step", args->motion_step,
                   "Auto mode: motion knot quantization step as a fraction of the bound (0.01 to 4)")

@@ -82,19 +82,8 @@ Status applyGridFallback(const Animation& anim, EncodeResult* result) {
 }
 }  // namespace
 
-std::vector<int> partCandidates(const Animation& anim) {
-  // None (the curves alone), and part counts that scale with the mesh; the smallest
-  // file wins. Small meshes get a second, finer count: their best count varies most.
-  const uint32_t v = anim.vertex_count;
-  const int coarse = static_cast<int>(std::max(1u, std::min(64u, v / 16)));
-  std::vector<int> c = {0, coarse};
-  if (v < 2048) c.push_back(std::min<int>(static_cast<int>(v), std::max(2 * coarse, 24)));
-  return c;
-}
-
 Status encodeVerified(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
                       EncodeResult* result) {
-  if (options.mode != EncodeMode::Auto) return encodeOnce(anim, options, metadata_json, result);
   if (options.parts >= 0) {
     PDEANIM_RETURN_IF_ERROR(encodeOnce(anim, options, metadata_json, result));
     return options.grid_fallback ? applyGridFallback(anim, result) : Status();
@@ -126,24 +115,40 @@ namespace {
 // One encode (which measured its result with the runtime Evaluator on every source
 // frame and, in auto mode, guaranteed the bound), serialized; the bytes must read back
 // to exactly what was encoded, so the file evaluates to exactly what encode() measured.
+// The bytes of `encoded` (with metadata_json), which must read back to exactly it.
+Status serializeChecked(Encoded* encoded, const std::string& metadata_json, EncodeResult* result) {
+  encoded->metadata_json = metadata_json;
+  PDEANIM_RETURN_IF_ERROR(writeEncoded(*encoded, WriteOptions(), &result->bytes));
+  Encoded decoded;
+  PDEANIM_RETURN_IF_ERROR(readEncoded(result->bytes.data(), result->bytes.size(), &decoded));
+  if (!encodedEqual(decoded, *encoded)) {
+    result->bytes.clear();
+    return Status(ErrorCode::Internal, "the written file does not read back to what was encoded; no file written");
+  }
+  return Status();
+}
+
 Status encodeOnce(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
                   EncodeResult* result) {
   *result = EncodeResult();
   const auto start = std::chrono::steady_clock::now();
   Encoded encoded;
   PDEANIM_RETURN_IF_ERROR(encode(anim, options, &encoded, &result->stats));
-  encoded.metadata_json = metadata_json;
-  PDEANIM_RETURN_IF_ERROR(writeEncoded(encoded, WriteOptions(), &result->bytes));
-  Encoded decoded;
-  PDEANIM_RETURN_IF_ERROR(readEncoded(result->bytes.data(), result->bytes.size(), &decoded));
-  if (!encodedEqual(decoded, encoded)) {
-    result->bytes.clear();
-    return Status(ErrorCode::Internal, "the written file does not read back to what was encoded; no file written");
-  }
+  PDEANIM_RETURN_IF_ERROR(serializeChecked(&encoded, metadata_json, result));
   result->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return Status();
 }
 }  // namespace
 
-}  // namespace pdeanim
+Status encodePaperVerified(const Animation& anim, const PaperOptions& options, const std::string& metadata_json,
+                           EncodeResult* result) {
+  *result = EncodeResult();
+  const auto start = std::chrono::steady_clock::now();
+  Encoded encoded;
+  PDEANIM_RETURN_IF_ERROR(encodePaper(anim, options, &encoded, &result->stats));
+  PDEANIM_RETURN_IF_ERROR(serializeChecked(&encoded, metadata_json, result));
+  result->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return Status();
+}
 
+}  // namespace pdeanim

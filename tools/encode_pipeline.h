@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "codec/encode.h"
+#include "codec/parts.h"
+#include "codec/paper/paper.h"
 #include "format/pdeanim_format.h"
 
 namespace pdeanim {
@@ -20,13 +22,16 @@ struct EncodeResult {
 };
 
 // Encodes and serializes with `metadata_json`; the bytes read back to exactly the
-// encoded data, whose errors encode() measured (stats.errors). Auto mode never returns
-// bytes that violate the bound; paper mode reports the error it reached.
+// encoded data, whose errors encode() measured (stats.errors); never bytes that violate
+// the bound.
 // options.parts < 0 (automatic motion frames): encodes with each of partCandidates()
-// and keeps the smallest file.
-std::vector<int> partCandidates(const Animation& anim);
-
+// (codec/parts.h) and keeps the smallest file.
 Status encodeVerified(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
                       EncodeResult* result);
+
+// The paper's method (codec/paper/paper.h), serialized and read back the same way; it
+// has no bound and reports the error it reached (stats.errors).
+Status encodePaperVerified(const Animation& anim, const PaperOptions& options, const std::string& metadata_json,
+                           EncodeResult* result);
 
 }  // namespace pdeanim

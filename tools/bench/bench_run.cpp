@@ -155,11 +155,10 @@ Status benchScene(const std::string& scene, const Animation& anim, const BenchOp
 
   // Bound-free methods first.
   if (c.want(Method::PdeanimPaper)) {
-    EncodeOptions o;
-    o.mode = EncodeMode::Paper;
+    PaperOptions o;
     o.threads = opt.threads;
     EncodeResult r;
-    PDEANIM_RETURN_IF_ERROR(encodeVerified(anim, o, "{}", &r));
+    PDEANIM_RETURN_IF_ERROR(encodePaperVerified(anim, o, "{}", &r));
     PDEANIM_RETURN_IF_ERROR(c.add(Method::PdeanimPaper, "paper", 0, r.bytes, r.encode_seconds,
                                   [&](std::vector<float>* f) { return pdeanimDecode(r.bytes, anim, f); }, "pdeanim"));
   }

@@ -1,7 +1,8 @@
 /* pdeanim — the C API for runtimes (game engines, web players, bindings).
  *
- * Compiles as C99 and C++. Links against pdeanim_c (format + codec only: no Draco, no
- * tinygltf, no Eigen at run time beyond the codec library).
+ * Compiles as C99 and C++. Links against pdeanim_c = format/ + the runtime Evaluator
+ * (pdeanim_runtime) + zstd + xxhash: no encoder, no Eigen, no Draco, no tinygltf
+ * (configure with -DPDEANIM_RUNTIME_ONLY=ON to build just these).
  *
  * Thread-safety: separate handles may be used from separate threads freely. On one
  * handle, pdeanim_evaluate and the query functions are read-only and may be called

@@ -1,8 +1,9 @@
-#include "codec/baselines.h"
+#include "codec/paper/baselines.h"
 
+#include <cstddef>
 #include <vector>
 
-#include "codec/fit.h"
+#include "codec/lsq.h"
 
 namespace pdeanim {
 

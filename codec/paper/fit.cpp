@@ -1,17 +1,17 @@
-// pdeanim codec — separable least squares for the closed forms (see codec/fit.h).
+// pdeanim paper — separable least squares for the closed forms (see codec/paper/fit.h).
 //
 // Layout conventions used throughout: the samples of one axis form the n x F matrix
 // B(i, j) = samples[j*n + i] (column-major, point i, frame j); the space matrix S is
 // n x 4, S(i, b) = S_b(u_i); the time matrix T is F x 2, T(j, a) = T_a(tau_j). The
 // design matrix of one block is then kron(T, S): row j*n + i, column 4a + b (paper order).
-#include "codec/fit.h"
+#include "codec/paper/fit.h"
 
-#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "codec/basis.h"
+#include "codec/lsq.h"
 
 namespace pdeanim {
 
@@ -466,48 +466,6 @@ void fillDesign(const double* u, int n, const double* tau, int frames, const Ter
 
 }  // namespace
 
-double solveLeastSquares(const double* A, int rows, int cols, const double* b, int nrhs, double* x) {
-  return solveLeastSquares(A, rows, cols, b, nrhs, x, kRankThreshold);
-}
-
-double solveLeastSquares(const double* A, int rows, int cols, const double* b, int nrhs, double* x,
-                         double rank_threshold) {
-  if (nrhs <= 0) return 0.0;
-  if (cols > 0) std::fill(x, x + static_cast<size_t>(cols) * nrhs, 0.0);
-  double total = 0.0;
-  if (rows <= 0) return 0.0;
-  if (cols <= 0) {
-    for (size_t i = 0; i < static_cast<size_t>(rows) * nrhs; ++i) total += b[i] * b[i];
-    return total;
-  }
-  Eigen::Map<const Eigen::MatrixXd> a_map(A, rows, cols);
-  Eigen::Map<const Eigen::MatrixXd> b_map(b, rows, nrhs);
-  // Unit-norm columns: the rank decision then compares directions, not units (the
-  // e^{+-Ku} columns differ by orders of magnitude in the un-normalized basis).
-  Eigen::VectorXd scale(cols);
-  Eigen::MatrixXd as = a_map;
-  for (int c = 0; c < cols; ++c) {
-    const double norm = as.col(c).norm();
-    scale[c] = (norm > 0.0 && std::isfinite(norm)) ? 1.0 / norm : 0.0;
-    as.col(c) *= scale[c];
-  }
-  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(as);
-  qr.setThreshold(rank_threshold);
-  // Eigen's solve() uses its own (epsilon) pivot cut; the rank here follows rank_threshold.
-  const int rank = static_cast<int>(qr.rank());
-  Eigen::Map<Eigen::MatrixXd> x_map(x, cols, nrhs);
-  if (rank > 0) {
-    Eigen::MatrixXd y = b_map;
-    y.applyOnTheLeft(qr.householderQ().setLength(rank).adjoint());
-    Eigen::MatrixXd z = qr.matrixQR().topLeftCorner(rank, rank).triangularView<Eigen::Upper>().solve(y.topRows(rank));
-    const auto& perm = qr.colsPermutation().indices();
-    for (int i = 0; i < rank; ++i) x_map.row(perm[i]) = z.row(i) * scale[perm[i]];
-  }
-  // The residual of the solution actually returned (not Eigen's estimate).
-  total = (a_map * x_map - b_map).squaredNorm();
-  return total;
-}
-
 double logGridValue(double lo, double hi, int count, int i) {
   if (count <= 1 || !(hi > lo)) return std::sqrt(lo * hi);
   if (i <= 0) return lo;
@@ -616,138 +574,6 @@ double fitTerms(const double* u, int n, const double* tau, int frames, const dou
   std::vector<double> design(static_cast<size_t>(rows) * cols);
   if (rows > 0 && cols > 0) fillDesign(u, n, tau, frames, terms, term_count, design.data());
   return solveLeastSquares(design.data(), rows, cols, samples, 1, c);
-}
-
-double evalTerms(const TermSpec* terms, int term_count, const double* c, double u, double tau) {
-  double w = 0.0, t[2], s[4];
-  for (int q = 0; q < term_count; ++q) {
-    timeFunctions(terms[q].time, terms[q].m, tau, t);
-    spaceFunctions(terms[q].space, terms[q].k, u, s);
-    for (int a = 0; a < 2; ++a)
-      for (int b = 0; b < 4; ++b) w += c[8 * q + 4 * a + b] * t[a] * s[b];
-  }
-  return w;
-}
-
-namespace {
-
-// Variable projection with fixed blocks: the fixed columns are orthonormalized once
-// (Q_f), b' = b - Q_f Q_f^T b; for each (form, M, K) the searched block's eight
-// columns are orthonormalized against Q_f and each other (Q_a) and the residual is
-// b' - Q_a Q_a^T b'.
-class FixedResidual {
- public:
-  FixedResidual(const Problem& pr, const std::vector<double>& basis, int fixed_rank, const std::vector<double>& rhs,
-                int form)
-      : pr_(pr), basis_(basis), fixed_rank_(fixed_rank), rhs_(rhs), form_(form) {
-    rows_ = pr.n * pr.frames;
-    work_.resize(static_cast<size_t>(rows_) * (fixed_rank_ + 8));
-  }
-
-  double operator()(double m, double k, double* r) {
-    std::copy(basis_.begin(), basis_.begin() + static_cast<size_t>(rows_) * fixed_rank_, work_.begin());
-    TermSpec spec{formTimeKind(form_), formSpaceKind(form_), m, k};
-    fillDesign(pr_.u, pr_.n, pr_.tau, pr_.frames, &spec, 1, work_.data() + static_cast<size_t>(rows_) * fixed_rank_);
-    const int rank = orthonormalize(work_.data(), rows_, fixed_rank_, fixed_rank_ + 8);
-    std::copy(rhs_.begin(), rhs_.end(), r);
-    for (int pass = 0; pass < 2; ++pass)
-      for (int q = fixed_rank_; q < rank; ++q) {
-        const double* w = work_.data() + static_cast<size_t>(q) * rows_;
-        double d = 0.0;
-        for (int i = 0; i < rows_; ++i) d += w[i] * r[i];
-        for (int i = 0; i < rows_; ++i) r[i] -= d * w[i];
-      }
-    double sse = 0.0;
-    for (int i = 0; i < rows_; ++i) sse += r[i] * r[i];
-    return sse;
-  }
-
- private:
-  const Problem& pr_;
-  const std::vector<double>& basis_;
-  int fixed_rank_;
-  const std::vector<double>& rhs_;
-  int form_;
-  int rows_ = 0;
-  std::vector<double> work_;
-};
-
-}  // namespace
-
-AxisFit fitAxisWithFixed(const double* u, int n, const double* tau, int frames, const double* samples,
-                         const TermSpec* fixed, int fixed_count, const FitOptions& options, double* fixed_c) {
-  if (fixed_count <= 0) return fitAxis(u, n, tau, frames, samples, options);
-  AxisFit best;
-  if (n <= 0 || frames <= 0) {
-    std::fill(fixed_c, fixed_c + 8 * fixed_count, 0.0);
-    return best;
-  }
-  Problem pr;
-  setProblem(&pr, u, n, tau, frames, samples);
-  const int rows = n * frames;
-  std::vector<double> basis(static_cast<size_t>(rows) * 8 * fixed_count);
-  fillDesign(u, n, tau, frames, fixed, fixed_count, basis.data());
-  const int fixed_rank = orthonormalize(basis.data(), rows, 0, 8 * fixed_count);
-  std::vector<double> rhs(samples, samples + rows);
-  for (int pass = 0; pass < 2; ++pass)
-    for (int q = 0; q < fixed_rank; ++q) {
-      const double* w = basis.data() + static_cast<size_t>(q) * rows;
-      double d = 0.0;
-      for (int i = 0; i < rows; ++i) d += w[i] * rhs[i];
-      for (int i = 0; i < rows; ++i) rhs[i] -= d * w[i];
-    }
-
-  const Bounds2 box = logBounds(options);
-  const int grid = gridCount(options);
-  const double m_lo = box.lo_value[0], m_hi = box.hi_value[0];
-  const double k_lo = box.lo_value[1], k_hi = box.hi_value[1];
-  int mask = options.forms_mask & 0xF;
-  if (mask == 0) mask = 0xF;
-  const double tie = kTieTolerance * pr.b_norm2;
-  std::vector<double> r(rows);
-  Candidate per_form[4];
-  int candidate_count = 0;
-  for (int form = 1; form <= 4; ++form) {
-    if (!(mask & (1 << (form - 1)))) continue;
-    FixedResidual residual(pr, basis, fixed_rank, rhs, form);
-    Candidate c;
-    c.form = form;
-    for (int im = 0; im < grid; ++im)
-      for (int ik = 0; ik < grid; ++ik) {
-        const double m = logGridValue(m_lo, m_hi, grid, im), k = logGridValue(k_lo, k_hi, grid, ik);
-        const double v = residual(m, k, r.data());
-        if (v < c.value - tie) {
-          c.value = v;
-          c.m = m;
-          c.k = k;
-        }
-      }
-    per_form[candidate_count++] = c;
-  }
-  orderCandidates(per_form, candidate_count, tie);
-  Candidate chosen = per_form[0];
-  const int starts = std::min(std::max(options.refine_starts, 0), candidate_count);
-  if (options.refine_iterations > 0 && starts > 0) {
-    chosen.value = std::numeric_limits<double>::infinity();
-    std::vector<double> lm_work;
-    for (int s = 0; s < starts; ++s) {
-      Candidate c = per_form[s];
-      FixedResidual residual(pr, basis, fixed_rank, rhs, c.form);
-      c.value = refineLm(residual, rows, pr.b_norm2, box, options.refine_iterations, &lm_work, &c.m, &c.k);
-      if (c.value < chosen.value - tie) chosen = c;
-    }
-  }
-
-  std::vector<TermSpec> all(fixed, fixed + fixed_count);
-  all.push_back(TermSpec{formTimeKind(chosen.form), formSpaceKind(chosen.form), chosen.m, chosen.k});
-  std::vector<double> c(8 * all.size());
-  best.form = chosen.form;
-  best.m = chosen.m;
-  best.k = chosen.k;
-  best.sse = fitTerms(u, n, tau, frames, samples, all.data(), static_cast<int>(all.size()), c.data());
-  std::copy(c.begin(), c.begin() + 8 * fixed_count, fixed_c);
-  std::copy(c.begin() + 8 * fixed_count, c.end(), best.c);
-  return best;
 }
 
 }  // namespace pdeanim

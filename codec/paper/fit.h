@@ -1,4 +1,6 @@
-// pdeanim codec — fitting the closed forms to one curve (MODEL.md §4, paper Eqs. 11-16).
+// pdeanim paper — the paper's fit of the closed forms to one curve (paper Eqs. 11-16):
+// variable projection over the form, M and K, used by paper mode and `compare`. The
+// codec's encoder does not use it (it fits coefficients for fixed bases, codec/lsq.h).
 //
 // All functions here are pure math: no I/O, no exceptions, deterministic (same input,
 // same output bits on the same build), and thread-safe (scratch memory is thread_local).
@@ -10,21 +12,6 @@
 #include "format/encoded.h"
 
 namespace pdeanim {
-
-// Relative rank threshold of solveLeastSquares: after scaling the columns to unit norm,
-// a pivot |R_ii| <= kRankThreshold * |R_00| of the column-pivoted QR counts as zero.
-constexpr double kRankThreshold = 1e-10;
-
-// Dense least squares min ||A x - b||_2 for a column-major rows x cols matrix A,
-// solved on unit-norm scaled columns with a rank-revealing QR (Eigen
-// ColPivHouseholderQR). Columns that are numerically dependent get coefficient 0.
-// b may hold several right-hand sides (nrhs columns, column-major); x gets cols*nrhs.
-// Returns the sum of squared residuals over all right-hand sides.
-// Numerically dependent: pivot below rank_threshold (relative, see kRankThreshold).
-// All-zero columns get coefficient 0. rows or cols == 0 is allowed (x = 0).
-double solveLeastSquares(const double* A, int rows, int cols, const double* b, int nrhs, double* x);
-double solveLeastSquares(const double* A, int rows, int cols, const double* b, int nrhs, double* x,
-                         double rank_threshold);
 
 struct FitOptions {
   int forms_mask = 0xF;     // bit (form-1) set: form 1..4 allowed
@@ -94,17 +81,5 @@ struct TermSpec {
 // block). Dependent columns (e.g. two blocks sharing a basis) get 0. Returns the SSE.
 double fitTerms(const double* u, int n, const double* tau, int frames, const double* samples,
                 const TermSpec* terms, int term_count, double* c);
-
-// Evaluates such a block list at (u, tau).
-double evalTerms(const TermSpec* terms, int term_count, const double* c, double u, double tau);
-
-// fitAxis for the block that is added to fixed blocks: minimises over (form, M, K) and
-// all coefficients jointly the error of  fixed blocks + one searched block. Same grid
-// and refinement as fitAxis, but each evaluation needs a full QR of the joint design
-// (about 10x the cost of fitAxis per cell), so use a small grid. fixed_c receives
-// 8 * fixed_count coefficients; fit->c and fit->sse are the searched block's
-// coefficients and the joint SSE. fixed_count == 0 is the same as fitAxis.
-AxisFit fitAxisWithFixed(const double* u, int n, const double* tau, int frames, const double* samples,
-                         const TermSpec* fixed, int fixed_count, const FitOptions& options, double* fixed_c);
 
 }  // namespace pdeanim

@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <thread>
 
 #include "codec/basis.h"
 
 namespace pdeanim {
+
 namespace {
 
 constexpr uint32_t kMaxBasesPerAxis = 8;  // note: also a decoder limit in the spec
@@ -83,9 +85,23 @@ Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& cur
     }
     for (uint32_t a = 0; a < 3; ++a) {
       cd.basis_offset[a] = block;
-      for (const SpaceBasis& basis : curve.bases[a]) {
+      for (size_t beta = 0; beta < curve.bases[a].size(); ++beta) {
+        const SpaceBasis& basis = curve.bases[a][beta];
         if (static_cast<uint8_t>(basis.kind) >= kSpaceKindCount || !std::isfinite(basis.k) || basis.k < 0)
           return corrupt("curve " + std::to_string(c) + " has a bad space basis");
+        // With one u per point (Chord) an axis whose basis equals an earlier axis's has
+        // the same S_b(u_n): the block is shared (about a third of the memory).
+        bool shared = false;
+        for (uint32_t a2 = 0; a2 < a && curve.param == ParamKind::Chord && !shared; ++a2)
+          if (beta < curve.bases[a2].size() && curve.bases[a2][beta].kind == basis.kind &&
+              std::memcmp(&curve.bases[a2][beta].k, &basis.k, sizeof basis.k) == 0) {
+            block_start_.push_back(block_start_[cd.basis_offset[a2] + beta]);
+            shared = true;
+          }
+        if (shared) {
+          ++block;
+          continue;
+        }
         block_start_.push_back(static_cast<uint32_t>(cursor));
         for (uint32_t i = 0; i < n; ++i) {
           const uint32_t uq = curve.uq[curve.uIndex(a, i)];
@@ -112,6 +128,8 @@ Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& cur
     }
   }
   block_start_.push_back(static_cast<uint32_t>(cursor));
+  s_.resize(cursor);
+  s_.shrink_to_fit();
   if (chain_.size() != vertex_count_) return corrupt("curves do not cover every vertex");
   segments_.resize(segment_count_);
   return Status();
@@ -248,7 +266,7 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
         for (const Term* t : chain_ends) {
           out->knots.push_back(t->m);
           out->q.insert(out->q.end(), t->q.begin(), t->q.end());
-          out->scale.push_back(std::ldexp(1.0, t->step_exp));
+          out->step_exp.push_back(t->step_exp);
         }
         cd.piece_end = static_cast<uint32_t>(out->knots.size());
         out->chains.push_back(cd);
@@ -352,8 +370,8 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
   // The piece of each chain holding tau: the first whose upper knot is above tau (the
   // last piece also holds tau = 1). Knots are contiguous per chain.
   auto findPiece = [&seg, tau](const ChainData& chain_data) {
-    const double* first = seg.knots.data() + chain_data.piece_begin;
-    const double* last = seg.knots.data() + chain_data.piece_end - 1;
+    const float* first = seg.knots.data() + chain_data.piece_begin;
+    const float* last = seg.knots.data() + chain_data.piece_end - 1;
     return chain_data.piece_begin + static_cast<uint32_t>(std::upper_bound(first, last, tau) - first);
   };
   // Pieces are read once per chain at scattered addresses: fetch a few curves ahead
@@ -366,7 +384,7 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
         const uint32_t k = findPiece(seg.chains[ch]);
         __builtin_prefetch(seg.q.data() + 8 * static_cast<size_t>(k) - (k > 0 ? 8 : 0));  // pieces k-1, k: 64 bytes
         __builtin_prefetch(seg.q.data() + 8 * static_cast<size_t>(k) + 7);
-        __builtin_prefetch(seg.scale.data() + k);
+        __builtin_prefetch(seg.step_exp.data() + k);
       }
     }
   };
@@ -526,8 +544,8 @@ size_t Evaluator::memoryBytes() const {
   bytes += motion_.vertex_part.size() * sizeof(uint32_t) + (motion_.rot.size() + motion_.trans.size()) * sizeof(int32_t) +
            motion_.pivot.size() * sizeof(motion_.pivot[0]);
   for (const SegmentData& s : segments_)
-    bytes += s.grid_q.size() * sizeof(int32_t) + s.axes.size() * sizeof(AxisData) + s.chains.size() * sizeof(ChainData) + s.knots.size() * sizeof(double) +
-             s.q.size() * sizeof(int32_t) + s.scale.size() * sizeof(double) + s.extras.size() * sizeof(Resolved);
+    bytes += s.grid_q.size() * sizeof(int32_t) + s.axes.size() * sizeof(AxisData) + s.chains.size() * sizeof(ChainData) + s.knots.size() * sizeof(float) +
+             s.q.size() * sizeof(int32_t) + s.step_exp.size() * sizeof(int8_t) + s.extras.size() * sizeof(Resolved);
   return bytes;
 }
 

@@ -22,6 +22,18 @@
 
 namespace pdeanim {
 
+// 2^(i - 128) for i < 256, by exact doublings and halvings (all normal doubles).
+struct Pow2Table {
+  double v[256] = {};
+  constexpr Pow2Table() {
+    double up = 1.0, down = 1.0;
+    v[128] = 1.0;
+    for (int i = 1; i <= 127; ++i) v[128 + i] = (up *= 2.0);
+    for (int i = 1; i <= 128; ++i) v[128 - i] = (down *= 0.5);
+  }
+};
+inline constexpr Pow2Table kPow2Table{};
+
 enum class TimePolicy : uint8_t {
   Clamp = 0,  // t outside [t_start, t_end] evaluates at the nearest end (default)
   Loop = 1,   // t wraps around modulo (t_end - t_start)
@@ -93,19 +105,21 @@ class Evaluator {
     uint32_t chain_begin = 0, chain_end = 0;  // into SegmentData::chains
     uint32_t extra_begin = 0, extra_end = 0;  // into SegmentData::extras
   };
-  // Per piece only the quantized end coefficients are kept (the start of piece k > 0 is
-  // piece k-1's end, its slope rescaled): 48 bytes a piece.
+  // Per piece only the quantized end coefficients, its knot (the term's float M) and its
+  // step exponent are kept (the start of piece k > 0 is piece k-1's end, its slope
+  // rescaled): 37 bytes a piece.
   struct SegmentData {
     bool loaded = false;
     double t0 = 0, t1 = 0;
     std::vector<AxisData> axes;   // 3*curve_count
     std::vector<ChainData> chains;
-    std::vector<double> knots;    // per piece its upper knot, contiguous per chain
+    std::vector<float> knots;     // per piece its upper knot (Term::m), contiguous per chain
     std::vector<int32_t> q;       // per piece the end term's 8 quantized coefficients
-    std::vector<double> scale;    // per piece 2^step_exp of the end term
+    std::vector<int8_t> step_exp; // per piece the end term's step exponent
     std::vector<Resolved> extras;
     double endCoef(uint32_t k, int j) const {  // == Term::coef(j) of the end term, exactly
-      return q[8 * static_cast<size_t>(k) + j] * (j >= 4 ? scale[k] * (1 << kHermiteSlopeStepShift) : scale[k]);
+      const double scale = pow2(step_exp[k]);
+      return q[8 * static_cast<size_t>(k) + j] * (j >= 4 ? scale * (1 << kHermiteSlopeStepShift) : scale);
     }
     double knotLo(const ChainData& c, uint32_t k) const { return k == c.piece_begin ? 0.0 : knots[k - 1]; }
     // Grid segments (spec "Grid segments"): quantized world positions per source frame.
@@ -121,6 +135,8 @@ class Evaluator {
     uint32_t offset_start = 0;  // into offsets_ (3*count floats), or kNoOffsets
   };
   static constexpr uint32_t kNoOffsets = 0xFFFFFFFFu;
+  // 2^e for a step exponent e, exactly (std::ldexp(1.0, e)), from a table.
+  static double pow2(int8_t e) { return kPow2Table.v[static_cast<int>(e) + 128]; }
 
   Status initCurves(const Header& header, const std::vector<Curve>& curves, const std::vector<uint32_t>& triangles,
                     const EvaluatorOptions& options);

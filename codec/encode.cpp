@@ -691,14 +691,10 @@ Status checkBoundAboveFloatPrecision(const Animation& anim, double bound, double
 }  // namespace
 
 Status encode(const Animation& anim, const EncodeOptions& options, Encoded* out, EncodeStats* stats) {
-  PDEANIM_RETURN_IF_ERROR(validateAnimation(anim));
-  if (!out) return Status(ErrorCode::InvalidArgument, "null output");
   EncodeStats local;
   if (!stats) stats = &local;
-  *out = Encoded();
-  *stats = EncodeStats();
-  const Bounds bounds = frameBounds(anim, 0);
-  stats->bbox_diagonal = bounds.diagonal();
+  Bounds bounds;
+  PDEANIM_RETURN_IF_ERROR(startEncode(anim, out, stats, &bounds));
   chooseReferenceLength(anim, bounds, stats);
   const double bound = options.max_error_abs > 0 ? options.max_error_abs : options.max_error * stats->reference_length;
   if (!(bound > 0) || !std::isfinite(bound))
@@ -706,9 +702,7 @@ Status encode(const Animation& anim, const EncodeOptions& options, Encoded* out,
   PDEANIM_RETURN_IF_ERROR(checkBoundAboveFloatPrecision(anim, bound, stats->reference_length));
   stats->bound_abs = bound;
   PDEANIM_RETURN_IF_ERROR(encodeVerifiedAuto(anim, options, bound, bounds, out, stats));
-  stats->curves = out->header.curve_count;
-  stats->segments = out->header.segment_count;
-  for (const Segment& s : out->segments) stats->terms += static_cast<uint32_t>(s.terms.size());
+  countResult(*out, stats);
   return Status();
 }
 

@@ -6,6 +6,22 @@
 
 namespace pdeanim {
 
+Status startEncode(const Animation& anim, Encoded* out, EncodeStats* stats, Bounds* first) {
+  PDEANIM_RETURN_IF_ERROR(validateAnimation(anim));
+  if (!out) return Status(ErrorCode::InvalidArgument, "null output");
+  *out = Encoded();
+  *stats = EncodeStats();
+  *first = frameBounds(anim, 0);
+  stats->bbox_diagonal = first->diagonal();
+  return Status();
+}
+
+void countResult(const Encoded& out, EncodeStats* stats) {
+  stats->curves = out.header.curve_count;
+  stats->segments = out.header.segment_count;
+  for (const Segment& s : out.segments) stats->terms += static_cast<uint32_t>(s.terms.size());
+}
+
 bool quantize(double c, int e, int32_t* q) {
   const double v = std::ldexp(c, -e);
   if (!(std::fabs(v) < 2.0e9)) return false;

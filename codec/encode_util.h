@@ -10,9 +10,17 @@
 #include <vector>
 
 #include "codec/curves.h"
+#include "codec/encode.h"
 #include "codec/pdeanim_codec.h"
 
 namespace pdeanim {
+
+// What every encoder does first: the animation checked (BadInput), out and stats reset,
+// the first frame's bounds (stats->bbox_diagonal).
+Status startEncode(const Animation& anim, Encoded* out, EncodeStats* stats, Bounds* first);
+
+// The counts in stats (curves, segments, terms) of an encoded result.
+void countResult(const Encoded& out, EncodeStats* stats);
 
 // body(i) for i < count on up to `threads` threads (results must not depend on the order).
 template <class F>

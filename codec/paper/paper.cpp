@@ -93,14 +93,10 @@ Status encodeKeyframes(const Animation& anim, const PaperOptions& options, const
 }  // namespace
 
 Status encodePaper(const Animation& anim, const PaperOptions& options, Encoded* out, EncodeStats* stats) {
-  PDEANIM_RETURN_IF_ERROR(validateAnimation(anim));
-  if (!out) return Status(ErrorCode::InvalidArgument, "null output");
   EncodeStats local;
   if (!stats) stats = &local;
-  *out = Encoded();
-  *stats = EncodeStats();
-  const Bounds bounds = frameBounds(anim, 0);
-  stats->bbox_diagonal = bounds.diagonal();
+  Bounds bounds;
+  PDEANIM_RETURN_IF_ERROR(startEncode(anim, out, stats, &bounds));
   stats->reference_length = stats->bbox_diagonal > 0 ? stats->bbox_diagonal : 1.0;
   PDEANIM_RETURN_IF_ERROR(encodeKeyframes(anim, options, bounds, out, stats));
   // No bound to meet: the error reached, measured as a decoder will see it.
@@ -109,9 +105,7 @@ Status encodePaper(const Animation& anim, const PaperOptions& options, Encoded* 
   PDEANIM_RETURN_IF_ERROR(measureError(ev, anim, &stats->errors));
   out->header.max_error = static_cast<float>(stats->errors.max);
   stats->attempts = 1;
-  stats->curves = out->header.curve_count;
-  stats->segments = out->header.segment_count;
-  for (const Segment& s : out->segments) stats->terms += static_cast<uint32_t>(s.terms.size());
+  countResult(*out, stats);
   return Status();
 }
 

@@ -9,18 +9,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "tests/capi/check.h"
 #include "tools/capi/pdeanim.h"
 
-static int passed = 0, failed = 0;
-#define CHECK(cond)                                                            \
-  do {                                                                         \
-    if (cond) {                                                                \
-      ++passed;                                                                \
-    } else {                                                                   \
-      ++failed;                                                                \
-      fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond); \
-    }                                                                          \
-  } while (0)
 
 /* Evaluates `path` at frame times and midpoints; returns a checksum of all positions. */
 static double evaluateAll(const char* path) {

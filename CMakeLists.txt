@@ -32,6 +32,7 @@ add_subdirectory(codec)
 add_subdirectory(tools/capi)
 if(PDEANIM_BUILD_TOOLS)
   add_subdirectory(tools)
+  add_subdirectory(scripts/study)  # EXCLUDE_FROM_ALL study programs
 endif()
 if(PDEANIM_BUILD_TESTS)
   enable_testing()

@@ -1,0 +1,4 @@
+# Measurement studies (not part of the normal build or CI): build on demand, e.g.
+#   cmake --build build --target pdeanim_skinning_study
+add_executable(pdeanim_skinning_study EXCLUDE_FROM_ALL skinning_study.cpp)
+target_link_libraries(pdeanim_skinning_study PRIVATE pdeanim_tools pdeanim_codec Eigen3::Eigen)

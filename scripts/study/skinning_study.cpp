@@ -4,8 +4,8 @@
 // the variants compare fairly. See scripts/study/README.md for the estimator and the
 // results.
 //
-//   pdeanim_skinning_study [--bounds 1e-2,1e-3,1e-4] [--iterations 6] [--max-weights 4]
-//                          [--two-weights] SCENE_DIR...
+//   pdeanim_skinning_study [--bounds 1e-2,1e-3,1e-4] [--iterations 10] [--two-weights]
+//                          [--affine] SCENE_DIR...
 //
 // Each SCENE_DIR holds mesh.obj + anim.pc2 (+ meta.json). One row per scene x variant x
 // bound on stdout (tab-separated), progress on stderr. Single-threaded.
@@ -70,6 +70,7 @@ struct Skin {
   std::vector<Matrix3d> r;  // [f * bones + j]
   std::vector<Vector3d> t;
   std::vector<std::vector<Influence>> inf;  // per vertex
+  bool affine = false;  // r is a general 3x3 matrix (variant BA) instead of a rotation
 };
 
 Matrix3d kabsch(const Matrix3d& h) {
@@ -126,7 +127,15 @@ void updateBones(const Animation& a, Skin* s) {
         h += (w * w) * (rest[v] - cp) * (q / w - cy).transpose();
       }
       // Fewer than 3 vertices: translation only (as codec/parts.cpp does).
-      const Matrix3d r = m.size() >= 3 ? kabsch(h) : Matrix3d::Identity();
+      Matrix3d r = m.size() >= 3 ? kabsch(h) : Matrix3d::Identity();
+      if (s->affine && m.size() >= 4) {
+        // Affine: A (C + mu I) = H^T + mu R, C the weighted rest covariance; the small
+        // ridge towards the rigid fit keeps flat or thin bones (cloth) well posed.
+        Matrix3d c = Matrix3d::Zero();
+        for (const auto& [v, w] : m) c += (w * w) * (rest[v] - cp) * (rest[v] - cp).transpose();
+        const double mu = 1e-3 * c.trace() / 3 + 1e-300;
+        r = (h.transpose() + mu * r) * (c + mu * Matrix3d::Identity()).inverse();
+      }
       const Vector3d t = cy - r * cp;
       for (const auto& [v, w] : m) pred[v] += w * ((r * rest[v] + t) - (s->r[k] * rest[v] + s->t[k]));
       s->r[k] = r;
@@ -331,8 +340,32 @@ Estimate estimate(const Animation& a, const Skin* s, double bound) {
     const double tstep = std::ldexp(1.0, static_cast<int>(std::floor(std::log2(0.5 * bound))));
     qr.resize(s->r.size());
     qt.resize(s->t.size());
-    std::vector<int64_t> streams[6];
-    for (uint32_t j = 0; j < nb; ++j) {
+    std::vector<int64_t> streams[12];
+    for (uint32_t j = 0; j < nb && s->affine; ++j) {
+      // Affine bones: the 9 matrix entries at the rotation step (an entry error da moves
+      // a vertex by <= |da| radius), the pivot translation as for rigid bones.
+      const double mstep =
+          std::ldexp(1.0, static_cast<int>(std::floor(std::log2(0.5 * bound / std::max(radius[j], bound)))));
+      int64_t last[12] = {0};
+      for (uint32_t f = 0; f < nf; ++f) {
+        const size_t k = static_cast<size_t>(f) * nb + j;
+        const Vector3d tr = s->r[k] * pivot[j] + s->t[k] - pivot[j];
+        Matrix3d qm;
+        Vector3d qtr;
+        for (int e = 0; e < 12; ++e) {
+          const double val = e < 9 ? s->r[k](e / 3, e % 3) : tr[e - 9];
+          const double st = e < 9 ? mstep : tstep;
+          const int64_t q = std::llround(val / st);
+          streams[e].push_back(q - last[e]);
+          last[e] = q;
+          if (e < 9) qm(e / 3, e % 3) = q * st;
+          else qtr[e - 9] = q * st;
+        }
+        qr[k] = qm;
+        qt[k] = pivot[j] + qtr - qm * pivot[j];
+      }
+    }
+    for (uint32_t j = 0; j < nb && !s->affine; ++j) {
       const double rstep =
           std::ldexp(1.0, static_cast<int>(std::floor(std::log2(0.5 * bound / std::max(radius[j], bound)))));
       Vector3d prev = Vector3d::Zero();
@@ -417,7 +450,7 @@ Estimate estimate(const Animation& a, const Skin* s, double bound) {
         rot = qr[static_cast<size_t>(f) * s->bones + dominant[v]];
       }
       const Vector3d e = pos(a, f, v) - x;
-      const Vector3d el = rot.transpose() * e;
+      const Vector3d el = s && s->affine ? e : Vector3d(rot.transpose() * e);  // affine: world only
       sum2 += e.squaredNorm();
       est.max = std::max(est.max, e.norm());
       for (int c = 0; c < 3; ++c) {
@@ -455,21 +488,22 @@ std::vector<double> parseList(const std::string& s) {
 
 int main(int argc, char** argv) {
   std::vector<double> bounds = {1e-2, 1e-3, 1e-4};
-  int iterations = 6;
-  bool two = false;
+  int iterations = 10;
+  bool two = false, affine = false;
   std::vector<std::string> scenes;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--bounds" && i + 1 < argc) bounds = parseList(argv[++i]);
     else if (arg == "--iterations" && i + 1 < argc) iterations = std::atoi(argv[++i]);
     else if (arg == "--two-weights") two = true;
+    else if (arg == "--affine") affine = true;
     else if (!arg.empty() && arg[0] == '-') {
-      std::fprintf(stderr, "usage: %s [--bounds a,b,..] [--iterations n] [--two-weights] SCENE_DIR...\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--bounds a,b,..] [--iterations n] [--two-weights] [--affine] SCENE_DIR...\n", argv[0]);
       return 2;
     } else scenes.push_back(arg);
   }
   if (scenes.empty() || bounds.empty() || iterations < 0) {
-    std::fprintf(stderr, "usage: %s [--bounds a,b,..] [--iterations n] [--two-weights] SCENE_DIR...\n", argv[0]);
+    std::fprintf(stderr, "usage: %s [--bounds a,b,..] [--iterations n] [--two-weights] [--affine] SCENE_DIR...\n", argv[0]);
     return 2;
   }
   std::printf("scene\tV\tF\tvariant\tparts\tbound\tbpvf_local\tbpvf_world\trest\tbones\tskin\tres_local\tres_world"
@@ -505,16 +539,22 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s parts=%d bones=%u rigid rms %.4g (%.1fs)\n", name.c_str(), parts, rigid.bones,
                    fitError(a, rigid), rigid_s);
       for (double rel : bounds) row("R", static_cast<int>(rigid.bones), rel, estimate(a, &rigid, rel * diag), rigid_s);
-      for (int mw : two ? std::vector<int>{kMaxInfluences, 2} : std::vector<int>{kMaxInfluences}) {
+      std::vector<int> variants = {kMaxInfluences};  // max weights; -1 = affine with kMaxInfluences
+      if (two) variants.push_back(2);
+      if (affine) variants.push_back(-1);
+      for (int var : variants) {
+        const int mw = var < 0 ? kMaxInfluences : var;
         t0 = std::chrono::steady_clock::now();
         Skin b = rigid;
+        b.affine = var < 0;
         for (int it = 0; it < iterations; ++it) {
           updateWeights(a, mw, &b);
           updateBones(a, &b);
-          std::fprintf(stderr, "  B%d iter %d rms %.4g (%.1fs)\n", mw, it, fitError(a, b), seconds(t0));
+          std::fprintf(stderr, "  B%d%s iter %d rms %.4g (%.1fs)\n", mw, b.affine ? "A" : "", it, fitError(a, b),
+                       seconds(t0));
         }
         const double blend_s = seconds(t0);
-        const std::string variant = mw == kMaxInfluences ? "B" : "B" + std::to_string(mw);
+        const std::string variant = var < 0 ? "BA" : mw == kMaxInfluences ? "B" : "B" + std::to_string(mw);
         for (double rel : bounds)
           row(variant.c_str(), static_cast<int>(b.bones), rel, estimate(a, &b, rel * diag), rigid_s + blend_s);
       }

@@ -5,7 +5,7 @@
 // results.
 //
 //   pdeanim_skinning_study [--bounds 1e-2,1e-3,1e-4] [--iterations 10] [--two-weights]
-//                          [--affine] SCENE_DIR...
+//                          [--affine] [--weight-bits 8] SCENE_DIR...
 //
 // Each SCENE_DIR holds mesh.obj + anim.pc2 (+ meta.json). One row per scene x variant x
 // bound on stdout (tab-separated), progress on stderr. Single-threaded.
@@ -32,7 +32,7 @@ using pdeanim::Animation;
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kMaxInfluences = 4;
 constexpr int kCandidates = 8;       // bones tried per vertex in the weight solve
-constexpr int kWeightBits = 8;       // quantized weights (k-1 stored, the last implied)
+int g_weight_bits = 8;  // quantized weights (k-1 stored, the last implied); --weight-bits
 constexpr int kCandidateFrameStep = 3;  // frames used to rank the candidate bones
 
 double seconds(std::chrono::steady_clock::time_point t0) {
@@ -289,7 +289,7 @@ Skin rigidSkin(const Animation& a, const std::vector<uint32_t>& part) {
 //           2^floor(log2(0.5 bound / radius)), radius = max_v w_vj |p_v - c_j|), order-0 entropy of their temporal deltas,
 //           one stream per component;
 //   skin  — rigid: order-0 entropy of the part labels; blended: entropy of the influence
-//           count (1..4), entropy of the bone indices, kWeightBits per stored weight
+//           count (1..4), entropy of the bone indices, g_weight_bits per stored weight
 //           (count - 1, the last is implied by sum = 1);
 //   residual — e = x - prediction (with the quantized rest, bones and weights, as a
 //           decoder would have them), quantized at s per coordinate (so |error| <= bound),
@@ -408,12 +408,12 @@ Estimate estimate(const Animation& a, const Skin* s, double bound) {
       for (const Influence& i : s->inf[v]) index.push_back(i.bone);
     }
     est.skin = streamBits(index) + (rigid ? 0.0 : streamBits(count));
-    if (!rigid) est.skin += kWeightBits * static_cast<double>(index.size() - count.size());
+    if (!rigid) est.skin += g_weight_bits * static_cast<double>(index.size() - count.size());
   }
   // Quantized weights (largest remainder to 2^bits - 1 units, so they sum to 1 exactly).
   std::vector<std::vector<Influence>> qinf;
   if (s) {
-    const int units = (1 << kWeightBits) - 1;
+    const int units = (1 << g_weight_bits) - 1;
     qinf = s->inf;
     for (auto& inf : qinf) {
       if (inf.size() == 1) {
@@ -497,13 +497,14 @@ int main(int argc, char** argv) {
     else if (arg == "--iterations" && i + 1 < argc) iterations = std::atoi(argv[++i]);
     else if (arg == "--two-weights") two = true;
     else if (arg == "--affine") affine = true;
+    else if (arg == "--weight-bits" && i + 1 < argc) g_weight_bits = std::atoi(argv[++i]);
     else if (!arg.empty() && arg[0] == '-') {
-      std::fprintf(stderr, "usage: %s [--bounds a,b,..] [--iterations n] [--two-weights] [--affine] SCENE_DIR...\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--bounds a,b,..] [--iterations n] [--two-weights] [--affine] [--weight-bits b] SCENE_DIR...\n", argv[0]);
       return 2;
     } else scenes.push_back(arg);
   }
-  if (scenes.empty() || bounds.empty() || iterations < 0) {
-    std::fprintf(stderr, "usage: %s [--bounds a,b,..] [--iterations n] [--two-weights] [--affine] SCENE_DIR...\n", argv[0]);
+  if (scenes.empty() || bounds.empty() || iterations < 0 || g_weight_bits < 1 || g_weight_bits > 16) {
+    std::fprintf(stderr, "usage: %s [--bounds a,b,..] [--iterations n] [--two-weights] [--affine] [--weight-bits b] SCENE_DIR...\n", argv[0]);
     return 2;
   }
   std::printf("scene\tV\tF\tvariant\tparts\tbound\tbpvf_local\tbpvf_world\trest\tbones\tskin\tres_local\tres_world"

@@ -59,6 +59,13 @@ def main():
                   " | ".join(f"{float(r['rms_over_bound']):.2f}/{float(r['max_over_bound']):.1f}"
                              for v, r in zip(variants, rows) if v != "R0") +
                   f" | {rb['parts']} | {float(rb['fit_s']):.1f} |")
+        wins = []
+        for v in variants:
+            if v in ("R0", "R"):
+                continue
+            n = [s for s in order if (s, v, b) in best and (s, "R", b) in best]
+            w = [s for s in n if float(best[(s, v, b)][col]) < float(best[(s, "R", b)][col])]
+            wins.append(f"{v} < R on {len(w)}/{len(n)} scenes")
         for f_ in ("pbd", "articulated", "all"):
             if not logs[f_]:
                 continue
@@ -67,6 +74,7 @@ def main():
             print(f"| **geomean {f_}** (n={len(logs[f_]['R'])}) | | | " +
                   " | ".join(f"**{g[v]:.3f}**" for v in variants) + " | " +
                   " | ".join("" for v in variants if v != "R0") + f" | {rel} | |")
+        print("\n" + "; ".join(wins) + ".")
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 # Installs the Debian packages pdeanim needs, only if some are missing.
 set -euo pipefail
 PKGS="cmake g++ make pkg-config libeigen3-dev libzstd-dev libxxhash-dev libdraco-dev libtinygltf-dev libmeshoptimizer-dev
-      libgtest-dev libcli11-dev nlohmann-json3-dev clang libclang-rt-14-dev"
+      libgtest-dev libcli11-dev nlohmann-json3-dev clang libclang-rt-14-dev gltfpack nodejs"
 missing=""
 for p in $PKGS; do
   dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"
@@ -12,4 +12,22 @@ if [ -n "$missing" ]; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends $missing
+fi
+
+# The glTF tests' outside tools (tests/test_gltf.cpp skips them, saying so, when absent):
+# the Khronos glTF-Validator and @gltf-transform/core from npm, into a project-local
+# folder (never global). An unreachable registry is a warning, not a failure.
+NODE_TOOLS_DIR="${NODE_TOOLS_DIR:-$(cd "$(dirname "$0")/.." && pwd)/build/node_tools}"
+if ! command -v npm >/dev/null 2>&1; then
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends npm >/dev/null 2>&1 ||
+    echo "deps: warning: npm is not available; the glTF validator tests will be skipped"
+fi
+if command -v npm >/dev/null 2>&1 && [ ! -d "$NODE_TOOLS_DIR/node_modules/gltf-validator" -o ! -d "$NODE_TOOLS_DIR/node_modules/@gltf-transform/core" ]; then
+  mkdir -p "$NODE_TOOLS_DIR"
+  if timeout 300 npm install --no-audit --no-fund --silent --prefix "$NODE_TOOLS_DIR" gltf-validator @gltf-transform/core@4 >/dev/null 2>&1; then
+    echo "deps: npm packages in $NODE_TOOLS_DIR"
+  else
+    echo "deps: warning: npm install failed (registry unreachable?); the glTF validator tests will be skipped"
+  fi
 fi

@@ -23,7 +23,9 @@ if(PDEANIM_BUILD_TOOLS)
     target_compile_definitions(pdeanim_tests PRIVATE
       PDEANIM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
       PDEANIM_BINARY="$<TARGET_FILE:pdeanim>"
-      PDEANIM_REGRESSION_DIR="${CMAKE_CURRENT_SOURCE_DIR}/regression")
+      PDEANIM_REGRESSION_DIR="${CMAKE_CURRENT_SOURCE_DIR}/regression"
+      PDEANIM_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts"
+      PDEANIM_NODE_TOOLS_DIR="${PROJECT_BINARY_DIR}/node_tools")
     gtest_discover_tests(pdeanim_tests PROPERTIES LABELS "main" DISCOVERY_TIMEOUT 60)
   endif()
 endif()

@@ -11,6 +11,7 @@
 #include "tools/cli_check.h"
 #include "tools/commands.h"
 #include "tools/io/animation_io.h"
+#include "tools/io/gltf_morph.h"
 #include "tools/io/output_files.h"
 
 namespace pdeanim::cli {
@@ -49,26 +50,12 @@ bool parseTimes(const std::string& text, std::vector<double>* times) {
 // output frame count is derived from the file's time range and fps (or --fps), both
 // untrusted, so it is checked before any frame is evaluated.
 constexpr double kMaxOutputFrames = 1e6;
-// A %d field wider than this is refused: snprintf would truncate it, and two frames
-// could then share one file name.
-constexpr int kMaxPatternWidth = 32;
+using io::formatFramePath;
+using io::kMaxPatternWidth;
 
-// "pose_%04d.obj" -> "pose_0007.obj". Exactly one %d conversion, optionally with a
-// width of at most kMaxPatternWidth digits; no other '%'.
-bool formatFramePath(const std::string& pattern, uint32_t index, std::string* out) {
-  const size_t p = pattern.find('%');
-  if (p == std::string::npos) return false;
-  size_t q = p + 1;
-  while (q < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[q]))) ++q;
-  if (q >= pattern.size() || pattern[q] != 'd' || pattern.find('%', q) != std::string::npos) return false;
-  const std::string width = pattern.substr(p + 1, q - p - 1);
-  if (width.size() > 3 || (!width.empty() && std::atoi(width.c_str()) > kMaxPatternWidth)) return false;
-  char buf[64];
-  const int n = std::snprintf(buf, sizeof buf, ("%" + width + "u").c_str(), index);
-  if (n < 0 || n >= static_cast<int>(sizeof buf)) return false;
-  *out = pattern.substr(0, p) + buf + pattern.substr(q + 1);
-  return true;
-}
+// A glTF output holds every frame as a morph target and F x (F - 1) weights (the
+// one-hot animation), so its frame count is capped lower than the other outputs'.
+constexpr size_t kMaxGltfFrames = 4096;
 
 bool endsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
@@ -86,7 +73,7 @@ int usage(const char* cmd, const std::string& what) {
 struct DecodeArgs {
   std::string input, output, times;
   double fps = 0.0;
-  bool loop = false;
+  bool loop = false, gltf_compress = false;
 };
 
 // The output times: --times, or every 1/fps over the file's range, or the source frames.
@@ -114,14 +101,74 @@ Status outputTimes(const DecodeArgs& args, const Header& h, std::vector<double>*
   return Status();
 }
 
+// .glb / .gltf / .mdd: every frame is evaluated first (these formats are written in one
+// piece), then the file is staged and renamed.
+int writeWholeAnimation(const DecodeArgs& args, const Encoded& enc, Evaluator& ev, const std::vector<double>& times,
+                        bool glb, bool gltf) {
+  if ((glb || gltf) && times.size() > kMaxGltfFrames)
+    return fail("decode", Status(ErrorCode::LimitExceeded,
+                                 "a glTF output holds at most " + std::to_string(kMaxGltfFrames) + " frames (one morph target each), "
+                                 "this one would have " + std::to_string(times.size()) + ": use a lower --fps or --times"));
+  Animation anim;
+  anim.vertex_count = ev.vertexCount();
+  anim.frame_count = static_cast<uint32_t>(times.size());
+  anim.fps = enc.header.fps > 0 ? enc.header.fps : 60.0;
+  anim.triangles = enc.triangles;
+  const size_t per = static_cast<size_t>(ev.vertexCount()) * 3;
+  if (times.size() * per > (size_t(1) << 28))
+    return fail("decode", Status(ErrorCode::LimitExceeded, "the output would hold more than 2^28 coordinates: use a lower --fps"));
+  anim.positions.resize(times.size() * per);
+  for (size_t i = 0; i < times.size(); ++i) {
+    const Status st = ev.evaluate(times[i], anim.frame(static_cast<uint32_t>(i)));
+    if (!st.ok()) return fail("decode", st);
+  }
+  std::vector<uint8_t> bytes;
+  Status st;
+  if (glb || gltf) {
+    if (anim.triangles.empty()) return fail("decode", Status(ErrorCode::BadInput, "the file has no triangles: glTF needs a mesh"));
+    io::GltfMorphOptions o;
+    o.normals = true;
+    o.linear = true;
+    if (args.gltf_compress) {
+      o.positions = io::GltfPositions::Int16;
+      o.meshopt = true;
+    }
+    st = io::writeGltfMorph(anim, times, o, &bytes);
+    if (st.ok() && gltf) {
+      std::string text;
+      st = io::gltfTextFromGlb(bytes, &text);
+      bytes.assign(text.begin(), text.end());
+    }
+    if (!st.ok()) return fail("decode", st);
+  }
+  io::OutputFiles outputs;
+  if (glb || gltf) {
+    st = outputs.stageBytes(args.output, bytes.data(), bytes.size());
+  } else {
+    io::MddCache cache;
+    cache.point_count = anim.vertex_count;
+    cache.frame_count = anim.frame_count;
+    cache.times.assign(times.begin(), times.end());
+    cache.positions = std::move(anim.positions);
+    std::string temp;
+    st = outputs.stage(args.output, &temp);
+    if (st.ok()) st = withPath(io::writeMdd(temp, cache), temp, args.output);
+  }
+  if (st.ok()) st = outputs.commit();
+  if (!st.ok()) return fail("decode", st);
+  return 0;
+}
+
 int runDecode(const DecodeArgs& args) {
   const bool obj = endsWith(args.output, ".obj");
   std::string probe;
   if (obj && !formatFramePath(args.output, 0, &probe))
     return usage("decode", "an OBJ output needs one frame pattern such as pose_%04d.obj (width at most " +
                                std::to_string(kMaxPatternWidth) + ")");
-  if (!obj && !endsWith(args.output, ".pc2"))
-    return usage("decode", "output must end in .pc2 or .obj (with a %d frame pattern)");
+  const bool glb = endsWith(args.output, ".glb"), gltf = endsWith(args.output, ".gltf"), mdd = endsWith(args.output, ".mdd");
+  if (!obj && !glb && !gltf && !mdd && !endsWith(args.output, ".pc2"))
+    return usage("decode", "output must end in .pc2, .mdd, .glb, .gltf or .obj (with a %d frame pattern)");
+  if (args.gltf_compress && !glb && !gltf) return usage("decode", "--gltf-compress needs a .glb or .gltf output");
   std::vector<double> times;
   if (!args.times.empty() && !parseTimes(args.times, &times))
     return usage("decode", "--times takes comma-separated seconds, each a finite number from " +
@@ -152,6 +199,8 @@ int runDecode(const DecodeArgs& args) {
   }
   st = io::checkOutputs({args.input}, names);
   if (!st.ok()) return fail("decode", st);
+
+  if (glb || gltf || mdd) return writeWholeAnimation(args, enc, ev, times, glb, gltf);
 
   // Frames are evaluated and written one at a time (memory does not grow with the
   // frame count), each file to a temporary that is renamed only when all are written.
@@ -238,13 +287,15 @@ int runEval(const EvalArgs& args) {
 
 void addDecodeCommands(CLI::App& app, int* exit_code) {
   auto d = std::make_shared<DecodeArgs>();
-  CLI::App* sub = app.add_subcommand("decode", "Decode .pdeanim to PC2, or to OBJ frames (pattern with %d)");
+  CLI::App* sub = app.add_subcommand("decode", "Decode .pdeanim to PC2, MDD, glTF (.glb/.gltf morph targets) or OBJ frames (pattern with %d)");
   sub->add_option("input", d->input, "Input .pdeanim")->required();
-  sub->add_option("-o,--output", d->output, "OUT.pc2, or OUT_%04d.obj for one OBJ per frame")->required();
+  sub->add_option("-o,--output", d->output, "OUT.pc2, OUT.mdd, OUT.glb, OUT.gltf, or OUT_%04d.obj for one OBJ per frame")->required();
   auto* fps = sub->add_option("--fps", d->fps, "Resample at this frame rate over the file's time range")
                   ->check(fpsCheck());
   sub->add_option("--times", d->times, "Comma-separated times in seconds")->excludes(fps);
   sub->add_flag("--loop", d->loop, "Times outside the range wrap around (default: clamp)");
+  sub->add_flag("--gltf-compress", d->gltf_compress,
+                "glTF output: KHR_mesh_quantization (int16 positions) + EXT_meshopt_compression");
   sub->callback([d, exit_code] { *exit_code = runDecode(*d); });
 
   auto e = std::make_shared<EvalArgs>();

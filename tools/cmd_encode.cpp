@@ -1,4 +1,5 @@
-// pdeanim encode — OBJ + PC2 in, a verified .pdeanim out.
+// pdeanim encode — OBJ + PC2 (or MDD, an OBJ sequence, a glTF morph-target animation)
+// in, a verified .pdeanim out.
 #include <unistd.h>
 
 #include <cmath>
@@ -12,6 +13,7 @@
 #include "tools/commands.h"
 #include "tools/encode_pipeline.h"
 #include "tools/io/animation_io.h"
+#include "tools/io/gltf_morph.h"
 #include "tools/io/output_files.h"
 
 namespace pdeanim::cli {
@@ -19,7 +21,9 @@ namespace {
 
 struct EncodeArgs {
   std::string mesh, cache, output, json_path, mode = "auto", keyframes, curves_file, param = "paper";
+  std::string gltf, mesh_name, obj_sequence, mdd;
   double max_error = 1e-3, max_error_abs = 0.0, fps = 60.0;
+  bool fps_given = false;
   uint32_t threads = 1, curve_length = 0, max_segment = 120;
   int parts = -1;
   double motion_step = 0.5, knot_tolerance = 1.0;
@@ -69,15 +73,63 @@ std::string metadataJson(const EncodeArgs& args, const EncodeOptions& o) {
     return s == std::string::npos ? p : p.substr(s + 1);
   };
   j["settings"]["parts"] = o.parts;
-  j["source"] = {{"mesh", base(args.mesh)}, {"cache", base(args.cache)}, {"fps", args.fps}};
+  if (!args.gltf.empty())
+    j["source"] = {{"gltf", base(args.gltf)}, {"mesh_name", args.mesh_name}};
+  else if (!args.obj_sequence.empty())
+    j["source"] = {{"obj_sequence", base(args.obj_sequence)}};
+  else
+    j["source"] = {{"mesh", base(args.mesh)}, {args.mdd.empty() ? "cache" : "mdd", base(args.mdd.empty() ? args.cache : args.mdd)}};
+  j["source"]["fps"] = args.fps;
   j["units"] = "source scene units; time in seconds";
   return j.dump();
 }
 
-int runEncode(const EncodeArgs& args) {
+// Reads the source named by the options (exactly one of them; checked by the caller).
+Status loadSource(EncodeArgs* args, Animation* anim, std::string* warning) {
+  if (!args->gltf.empty()) {
+    io::GltfReadOptions o;
+    o.mesh_name = args->mesh_name;
+    o.fps = args->fps_given ? args->fps : 0.0;
+    io::GltfReadInfo info;
+    PDEANIM_RETURN_IF_ERROR(io::readGltfAnimationFile(args->gltf, o, anim, nullptr, &info));
+    if (info.resampled && !args->fps_given) {
+      char text[256];
+      std::snprintf(text, sizeof text, "the %u key times of '%s' are not uniform: resampled at %g fps (1 / the smallest "
+                    "key interval, rounded); --fps sets the rate", info.keys, info.mesh_name.c_str(), info.fps);
+      *warning = text;
+    }
+    args->fps = anim->fps;
+    return Status();
+  }
+  if (!args->obj_sequence.empty()) return io::loadObjSequence(args->obj_sequence, args->fps, anim);
+  if (!args->mdd.empty()) {
+    PDEANIM_RETURN_IF_ERROR(io::loadMddAnimation(args->mesh, args->mdd, args->fps_given ? args->fps : 0.0, anim, warning));
+    args->fps = anim->fps;
+    return Status();
+  }
+  return io::loadAnimation(args->mesh, args->cache, args->fps, anim, warning);
+}
+
+int runEncode(EncodeArgs args) {
+  const int sources = !args.gltf.empty() + !args.obj_sequence.empty() + (!args.mesh.empty() || !args.cache.empty() || !args.mdd.empty());
+  if (sources != 1 || (!args.mesh.empty() && args.cache.empty() && args.mdd.empty()) ||
+      (args.mesh.empty() && (!args.cache.empty() || !args.mdd.empty())) || (!args.cache.empty() && !args.mdd.empty())) {
+    std::fprintf(stderr, "pdeanim encode: give one source: --mesh M.obj --cache A.pc2, --mesh M.obj --mdd A.mdd, "
+                         "--gltf IN.glb|IN.gltf, or --obj-sequence 'f_%%04d.obj'\n");
+    return 2;
+  }
+  if (!args.mesh_name.empty() && args.gltf.empty()) {
+    std::fprintf(stderr, "pdeanim encode: --mesh-name needs --gltf\n");
+    return 2;
+  }
+  std::string probe;
+  if (!args.obj_sequence.empty() && !io::formatFramePath(args.obj_sequence, 0, &probe)) {
+    std::fprintf(stderr, "pdeanim encode: --obj-sequence needs one frame pattern such as 'frames/f_%%04d.obj'\n");
+    return 2;
+  }
   // No output may be an input (or another output): checked on the files themselves
   // before anything is read or written.
-  Status st = io::checkOutputs({args.mesh, args.cache, args.curves_file},
+  Status st = io::checkOutputs({args.mesh, args.cache, args.mdd, args.gltf, args.curves_file},
                                {args.output, args.json_path == "-" ? std::string() : args.json_path});
   if (!st.ok()) {
     std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
@@ -85,7 +137,7 @@ int runEncode(const EncodeArgs& args) {
   }
   Animation anim;
   std::string warning;
-  st = io::loadAnimation(args.mesh, args.cache, args.fps, &anim, &warning);
+  st = loadSource(&args, &anim, &warning);
   if (!st.ok()) {
     std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
     return 1;
@@ -214,9 +266,18 @@ int runEncode(const EncodeArgs& args) {
 
 void addEncodeCommand(CLI::App& app, int* exit_code) {
   auto args = std::make_shared<EncodeArgs>();
-  CLI::App* sub = app.add_subcommand("encode", "Encode an OBJ + PC2 animation to .pdeanim (verified bound)");
-  sub->add_option("--mesh", args->mesh, "Mesh (OBJ), frame 0 / topology")->required()->check(CLI::ExistingFile);
-  sub->add_option("--cache", args->cache, "Point cache (PC2), vertex order of the mesh")->required()->check(CLI::ExistingFile);
+  CLI::App* sub = app.add_subcommand("encode", "Encode an animation (OBJ + PC2/MDD, OBJ sequence, glTF) to .pdeanim (verified bound)");
+  sub->add_option("--mesh", args->mesh, "Mesh (OBJ), frame 0 / topology (with --cache or --mdd)")->check(CLI::ExistingFile);
+  sub->add_option("--cache", args->cache, "Point cache (PC2), vertex order of the mesh")->check(CLI::ExistingFile);
+  sub->add_option("--mdd", args->mdd, "Point cache (MDD, big-endian; its times give the fps), vertex order of the mesh")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--gltf", args->gltf,
+                  "glTF 2.0 morph-target animation (.glb or .gltf), sampled at its weights keys (or at --fps)")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--mesh-name", args->mesh_name, "--gltf: the mesh (or node) to read when several are animated");
+  sub->add_option("--obj-sequence", args->obj_sequence,
+                  "One OBJ per frame, a printf pattern such as 'frames/f_%04d.obj' (from index 0 or 1 to the first "
+                  "missing index; one connectivity)");
   sub->add_option("-o,--output", args->output, "Output .pdeanim (written atomically)")->required();
   sub->add_option("--max-error", args->max_error,
                   "Largest vertex distance on any source frame, relative to the reference length: the first "
@@ -231,7 +292,10 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
       ->capture_default_str()->check(threadsCheck());
   sub->add_option("--json", args->json_path, "Write the report as JSON to this file ('-' = stdout)");
   sub->add_flag("--quiet", args->quiet, "No progress bar, no summary");
-  sub->add_option("--fps", args->fps, "Frame rate of the point cache")->capture_default_str()->check(fpsCheck());
+  auto* fps = sub->add_option("--fps", args->fps,
+                              "Frame rate of the PC2 cache or OBJ sequence; --gltf: resample at this rate; --mdd: "
+                              "overrides the MDD's times")
+                  ->capture_default_str()->check(fpsCheck());
   sub->add_option("--keyframes", args->keyframes, "Paper mode: the two keyframes A,B (default first,last)");
   sub->add_option("--param", args->param, "Paper mode: u parameterization, paper (per axis) or chord")
       ->capture_default_str()->check(CLI::IsMember({"paper", "chord"}));
@@ -259,7 +323,10 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
                 "Auto mode: never store a segment as quantized positions (the fallback used where it is smaller)");
   sub->add_flag("--pde-basis", args->pde_basis,
                 "Auto mode: before splitting a curve, try the PDE space basis ExpTrig(K) as a second basis");
-  sub->callback([args, exit_code] { *exit_code = runEncode(*args); });
+  sub->callback([args, exit_code, fps] {
+    args->fps_given = fps->count() > 0;
+    *exit_code = runEncode(*args);
+  });
 }
 
 }  // namespace pdeanim::cli

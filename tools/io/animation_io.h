@@ -71,6 +71,37 @@ constexpr double kObjCacheTolerance = 1e-5;
 Status loadAnimation(const std::string& mesh_path, const std::string& cache_path, double fps,
                      Animation* anim, std::string* warning = nullptr);
 
+// MDD point cache (Blender, LightWave), big-endian: int32 frames, int32 points,
+// float32 times[frames] (seconds), then frames x points x {float32 x, y, z}. Positions
+// are read and written as stored (no axis swap). Counts are checked against the file
+// length before anything is allocated.
+struct MddCache {
+  uint32_t point_count = 0, frame_count = 0;
+  std::vector<float> times;      // frame_count
+  std::vector<float> positions;  // frame-major, frame_count * point_count * 3
+};
+Status readMdd(const std::string& path, MddCache* cache);
+Status writeMdd(const std::string& path, const MddCache& cache);
+
+// mesh.obj + cache.mdd -> Animation. The frame rate: `fps` if > 0, else from the MDD's
+// times, which must then be uniform (within 0.1 % of the interval; one frame: 60).
+// warning as for loadAnimation.
+Status loadMddAnimation(const std::string& mesh_path, const std::string& mdd_path, double fps, Animation* anim,
+                        std::string* warning = nullptr);
+
+// "pose_%04d.obj" -> "pose_0007.obj": exactly one %d conversion, optionally with a width
+// of at most kMaxPatternWidth digits (wider ones could truncate, and two frames could
+// then share a file name); no other '%'. False if the pattern is not of that form.
+constexpr int kMaxPatternWidth = 32;
+bool formatFramePath(const std::string& pattern, uint32_t index, std::string* out);
+
+// One OBJ per frame: `pattern` as for formatFramePath. The first frame is index 0 if
+// that file exists, else index 1; frames follow until the first missing index. Every
+// frame must have the first frame's vertex count and face list (else BadInput naming
+// the first file that differs). *files (optional) gets the files read.
+Status loadObjSequence(const std::string& pattern, double fps, Animation* anim,
+                       std::vector<std::string>* files = nullptr);
+
 // An explicit curve list: one curve per line, whitespace-separated 0-based vertex
 // indices; '#' starts a comment; blank lines ignored. Indices must be < vertex_count.
 // (Coverage is not required here; the caller decides what it needs.)

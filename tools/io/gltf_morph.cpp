@@ -192,7 +192,60 @@ void frameRange(const Animation& anim, double lo[3], double hi[3]) {
     }
 }
 
+// Unit area-weighted vertex normals of frame f (a vertex on no triangle, or whose
+// triangles cancel, gets +Z so that every NORMAL is a unit vector).
+void vertexNormals(const Animation& anim, uint32_t f, std::vector<float>* out) {
+  const size_t V = anim.vertex_count;
+  std::vector<double> acc(3 * V, 0.0);
+  const float* p = anim.frame(f);
+  for (size_t t = 0; t + 2 < anim.triangles.size(); t += 3) {
+    const uint32_t a = anim.triangles[t], b = anim.triangles[t + 1], c = anim.triangles[t + 2];
+    const double e1[3] = {p[3 * b] - double(p[3 * a]), p[3 * b + 1] - double(p[3 * a + 1]), p[3 * b + 2] - double(p[3 * a + 2])};
+    const double e2[3] = {p[3 * c] - double(p[3 * a]), p[3 * c + 1] - double(p[3 * a + 1]), p[3 * c + 2] - double(p[3 * a + 2])};
+    const double nx = e1[1] * e2[2] - e1[2] * e2[1], ny = e1[2] * e2[0] - e1[0] * e2[2], nz = e1[0] * e2[1] - e1[1] * e2[0];
+    for (uint32_t v : {a, b, c}) {
+      acc[3 * v] += nx;
+      acc[3 * v + 1] += ny;
+      acc[3 * v + 2] += nz;
+    }
+  }
+  out->resize(3 * V);
+  for (size_t v = 0; v < V; ++v) {
+    const double len = std::sqrt(acc[3 * v] * acc[3 * v] + acc[3 * v + 1] * acc[3 * v + 1] + acc[3 * v + 2] * acc[3 * v + 2]);
+    for (int a = 0; a < 3; ++a)
+      (*out)[3 * v + a] = len > 0 && std::isfinite(len) ? static_cast<float>(acc[3 * v + a] / len) : (a == 2 ? 1.0f : 0.0f);
+  }
+}
+
+const char kBase64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+
+std::string base64(const std::vector<uint8_t>& in) {
+  std::string out;
+  out.reserve((in.size() + 2) / 3 * 4);
+  for (size_t i = 0; i < in.size(); i += 3) {
+    const uint32_t n = (uint32_t(in[i]) << 16) | (i + 1 < in.size() ? uint32_t(in[i + 1]) << 8 : 0) |
+                       (i + 2 < in.size() ? uint32_t(in[i + 2]) : 0);
+    out.push_back(kBase64[(n >> 18) & 63]);
+    out.push_back(kBase64[(n >> 12) & 63]);
+    out.push_back(i + 1 < in.size() ? kBase64[(n >> 6) & 63] : '=');
+    out.push_back(i + 2 < in.size() ? kBase64[n & 63] : '=');
+  }
+  return out;
+}
+
 }  // namespace
+
+Status gltfTextFromGlb(const std::vector<uint8_t>& glb, std::string* gltf) {
+  Glb parts;
+  PDEANIM_RETURN_IF_ERROR(parseGlb(glb.data(), glb.size(), &parts));
+  nlohmann::json j = nlohmann::json::parse(parts.json, nullptr, false);
+  if (j.is_discarded() || !j.contains("buffers") || !j["buffers"].is_array() || j["buffers"].empty())
+    return Status(ErrorCode::Internal, "glTF writer: unexpected .glb JSON");
+  parts.bin.resize(j["buffers"][0].value("byteLength", size_t(0)));
+  j["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64(parts.bin);
+  *gltf = j.dump(1) + "\n";
+  return Status();
+}
 
 double gltfMinInt16Step(const Animation& anim) {
   double lo[3], hi[3];
@@ -326,6 +379,21 @@ Status writeGltfMorph(const Animation& anim, const std::vector<double>& times_in
           prim.targets.push_back({{"POSITION", acc}});
       }
     }
+    if (options.normals) {
+      // Area-weighted vertex normals of every frame: the base's as NORMAL, the others
+      // as displacements from it in the targets (what a renderer adds up).
+      std::vector<float> n0, nf, buf(n);
+      for (uint32_t f = 0; f < F; ++f) {
+        vertexNormals(anim, f, f == 0 ? &n0 : &nf);
+        for (size_t i = 0; i < n; ++i) buf[i] = f == 0 ? n0[i] : nf[i] - n0[i];
+        const int view = b.addView(buf.data(), V, 12, TINYGLTF_TARGET_ARRAY_BUFFER);
+        const int acc = b.addAccessor(view, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, V, false);
+        if (f == 0)
+          prim.attributes["NORMAL"] = acc;
+        else
+          prim.targets[f - 1]["NORMAL"] = acc;
+      }
+    }
     tinygltf::Mesh mesh;
     mesh.name = "pdeanim";
     mesh.primitives.push_back(prim);
@@ -352,7 +420,7 @@ Status writeGltfMorph(const Animation& anim, const std::vector<double>& times_in
       tinygltf::AnimationSampler s;
       s.input = tacc;
       s.output = wacc;
-      s.interpolation = "STEP";
+      s.interpolation = options.linear ? "LINEAR" : "STEP";
       an.samplers.push_back(s);
       tinygltf::AnimationChannel c;
       c.sampler = 0;
@@ -372,218 +440,6 @@ Status writeGltfMorphFile(const std::string& path, const Animation& anim, const 
   std::vector<uint8_t> glb;
   PDEANIM_RETURN_IF_ERROR(writeGltfMorph(anim, times, options, &glb, info));
   return writeFileAtomic(path, glb.data(), glb.size());
-}
-
-namespace {
-
-// Replaces every EXT_meshopt_compression view by its decoded bytes in one new BIN
-// chunk (buffer 0), drops the fallback buffer: the result is a plain .glb.
-Status decodeMeshopt(Glb* glb) {
-  nlohmann::json j = nlohmann::json::parse(glb->json, nullptr, false);
-  if (j.is_discarded() || !j.is_object()) return Status(ErrorCode::Corrupt, "glb JSON does not parse");
-  if (!j.contains("bufferViews") || !j["bufferViews"].is_array() || !j.contains("buffers") ||
-      !j["buffers"].is_array() || j["buffers"].size() > 2)
-    return Status(ErrorCode::Corrupt, "glb: unexpected buffers");
-  std::vector<uint8_t> out;
-  auto append = [&out](size_t n) {
-    out.resize(align4(out.size()));
-    const size_t at = out.size();
-    out.resize(at + n);
-    return at;
-  };
-  try {
-    for (auto& v : j["bufferViews"]) {
-      const size_t len = v.value("byteLength", size_t(0)), off = v.value("byteOffset", size_t(0));
-      const int buffer = v.value("buffer", -1);
-      if (v.contains("extensions") && v["extensions"].contains(kMeshopt)) {
-        const auto& e = v["extensions"][kMeshopt];
-        const size_t eoff = e.value("byteOffset", size_t(0)), elen = e.value("byteLength", size_t(0));
-        const size_t stride = e.value("byteStride", size_t(0)), count = e.value("count", size_t(0));
-        const std::string mode = e.value("mode", std::string()), filter = e.value("filter", std::string("NONE"));
-        if (e.value("buffer", -1) != 0 || eoff > glb->bin.size() || elen > glb->bin.size() - eoff)
-          return Status(ErrorCode::Corrupt, "meshopt view outside the BIN chunk");
-        if (stride == 0 || stride > 256 || count > (size_t(1) << 28) || count * stride != len)
-          return Status(ErrorCode::Corrupt, "meshopt view: bad count/stride");
-        const size_t at = append(len);
-        const uint8_t* src = glb->bin.data() + eoff;
-        int rc = -1;
-        if (mode == "ATTRIBUTES") {
-          rc = meshopt_decodeVertexBuffer(out.data() + at, count, stride, src, elen);
-          if (rc == 0 && filter == "EXPONENTIAL") meshopt_decodeFilterExp(out.data() + at, count, stride);
-          else if (rc == 0 && filter != "NONE") return Status(ErrorCode::Corrupt, "meshopt filter not supported: " + filter);
-        } else if (mode == "TRIANGLES") {
-          if (stride != 2 && stride != 4) return Status(ErrorCode::Corrupt, "meshopt index stride");
-          rc = meshopt_decodeIndexBuffer(out.data() + at, count, stride, src, elen);
-        } else {
-          return Status(ErrorCode::Corrupt, "meshopt mode not supported: " + mode);
-        }
-        if (rc != 0) return Status(ErrorCode::Corrupt, "meshopt decode failed");
-        v["buffer"] = 0;
-        v["byteOffset"] = at;
-        v.erase("extensions");
-      } else {
-        if (buffer != 0 || off > glb->bin.size() || len > glb->bin.size() - off)
-          return Status(ErrorCode::Corrupt, "glb view outside the BIN chunk");
-        const size_t at = append(len);
-        std::memcpy(out.data() + at, glb->bin.data() + off, len);
-        v["byteOffset"] = at;
-      }
-    }
-  } catch (const nlohmann::json::exception& e) {
-    return Status(ErrorCode::Corrupt, std::string("glb JSON: ") + e.what());
-  }
-  j["buffers"] = nlohmann::json::array({{{"byteLength", out.size()}}});
-  for (const char* key : {"extensionsUsed", "extensionsRequired"}) {
-    if (!j.contains(key) || !j[key].is_array()) continue;
-    nlohmann::json keep = nlohmann::json::array();
-    for (const auto& x : j[key])
-      if (x != kMeshopt) keep.push_back(x);
-    j[key] = keep;
-  }
-  glb->json = j.dump();
-  glb->bin = std::move(out);
-  return Status();
-}
-
-// Reads accessor `index` as `comps` doubles per element (float or normalized short).
-Status readAccessor(const tinygltf::Model& m, int index, int comps, std::vector<float>* out, size_t* count) {
-  if (index < 0 || index >= static_cast<int>(m.accessors.size())) return Status(ErrorCode::Corrupt, "glb: bad accessor");
-  const tinygltf::Accessor& a = m.accessors[index];
-  const int ncomp = a.type == TINYGLTF_TYPE_SCALAR ? 1 : a.type == TINYGLTF_TYPE_VEC3 ? 3 : 0;
-  if (ncomp != comps || a.sparse.isSparse) return Status(ErrorCode::Corrupt, "glb: unexpected accessor type");
-  if (a.bufferView < 0 || a.bufferView >= static_cast<int>(m.bufferViews.size()))
-    return Status(ErrorCode::Corrupt, "glb: bad bufferView");
-  const tinygltf::BufferView& v = m.bufferViews[a.bufferView];
-  if (v.buffer < 0 || v.buffer >= static_cast<int>(m.buffers.size())) return Status(ErrorCode::Corrupt, "glb: bad buffer");
-  const std::vector<unsigned char>& data = m.buffers[v.buffer].data;
-  const size_t csize = a.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ? 4
-                       : a.componentType == TINYGLTF_COMPONENT_TYPE_SHORT ? 2 : 0;
-  if (csize == 0 || (csize == 2 && !a.normalized)) return Status(ErrorCode::Corrupt, "glb: unexpected component type");
-  const size_t stride = v.byteStride ? v.byteStride : csize * comps;
-  const size_t start = v.byteOffset + a.byteOffset;
-  if (a.count > 0 && (start > data.size() || v.byteLength > data.size() - v.byteOffset ||
-                      a.byteOffset + (a.count - 1) * stride + csize * comps > v.byteLength))
-    return Status(ErrorCode::Corrupt, "glb: accessor outside its buffer");
-  out->resize(a.count * comps);
-  for (size_t i = 0; i < a.count; ++i) {
-    const unsigned char* p = data.data() + start + i * stride;
-    for (int c = 0; c < comps; ++c) {
-      if (csize == 4) {
-        float x;
-        std::memcpy(&x, p + 4 * c, 4);
-        (*out)[i * comps + c] = x;
-      } else {
-        int16_t x;
-        std::memcpy(&x, p + 2 * c, 2);
-        (*out)[i * comps + c] = std::max(x / 32767.0f, -1.0f);
-      }
-    }
-  }
-  *count = a.count;
-  return Status();
-}
-
-}  // namespace
-
-Status readGltfMorph(const uint8_t* data, size_t size, Animation* anim, std::vector<double>* times) {
-  try {
-    Glb glb;
-    PDEANIM_RETURN_IF_ERROR(parseGlb(data, size, &glb));
-    std::vector<uint8_t> plain;
-    if (glb.json.find(kMeshopt) != std::string::npos) {
-      PDEANIM_RETURN_IF_ERROR(decodeMeshopt(&glb));
-      plain = packGlb(glb.json, glb.bin);
-      data = plain.data();
-      size = plain.size();
-    }
-    tinygltf::TinyGLTF loader;
-    tinygltf::Model m;
-    std::string err, warn;
-    if (size > std::numeric_limits<unsigned int>::max()) return Status(ErrorCode::LimitExceeded, "glb too large");
-    if (!loader.LoadBinaryFromMemory(&m, &err, &warn, data, static_cast<unsigned int>(size)))
-      return Status(ErrorCode::Corrupt, "tinygltf: " + err);
-    if (m.meshes.size() != 1 || m.meshes[0].primitives.size() != 1 || m.nodes.empty())
-      return Status(ErrorCode::Corrupt, "glb: expected one mesh with one primitive");
-    const tinygltf::Primitive& prim = m.meshes[0].primitives[0];
-    const tinygltf::Node& node = m.nodes[0];
-    const auto pos = prim.attributes.find("POSITION");
-    if (pos == prim.attributes.end()) return Status(ErrorCode::Corrupt, "glb: no POSITION");
-    std::vector<float> base, target;
-    size_t V = 0, n = 0;
-    PDEANIM_RETURN_IF_ERROR(readAccessor(m, pos->second, 3, &base, &V));
-    const size_t F = prim.targets.size() + 1;
-    if (V == 0 || V > (size_t(1) << 26) || F > (size_t(1) << 20) || V * F > (size_t(1) << 30))
-      return Status(ErrorCode::LimitExceeded, "glb: too many vertices or frames");
-    double scale[3] = {1, 1, 1}, offset[3] = {0, 0, 0};
-    if (node.scale.size() == 3)
-      for (int a = 0; a < 3; ++a) scale[a] = node.scale[a];
-    if (node.translation.size() == 3)
-      for (int a = 0; a < 3; ++a) offset[a] = node.translation[a];
-    Animation out;
-    out.vertex_count = static_cast<uint32_t>(V);
-    out.frame_count = static_cast<uint32_t>(F);
-    out.positions.resize(V * F * 3);
-    for (size_t f = 0; f < F; ++f) {
-      if (f > 0) {
-        const auto it = prim.targets[f - 1].find("POSITION");
-        if (it == prim.targets[f - 1].end()) return Status(ErrorCode::Corrupt, "glb: target without POSITION");
-        PDEANIM_RETURN_IF_ERROR(readAccessor(m, it->second, 3, &target, &n));
-        if (n != V) return Status(ErrorCode::Corrupt, "glb: target size differs from the base");
-      }
-      float* o = out.frame(static_cast<uint32_t>(f));
-      for (size_t i = 0; i < 3 * V; ++i) {
-        const float local = f == 0 ? base[i] : base[i] + target[i];
-        o[i] = static_cast<float>(offset[i % 3] + scale[i % 3] * local);
-      }
-    }
-    // Indices.
-    if (prim.indices < 0 || prim.indices >= static_cast<int>(m.accessors.size()))
-      return Status(ErrorCode::Corrupt, "glb: no indices");
-    {
-      const tinygltf::Accessor& a = m.accessors[prim.indices];
-      if (a.bufferView < 0 || a.bufferView >= static_cast<int>(m.bufferViews.size()) || a.count % 3 != 0)
-        return Status(ErrorCode::Corrupt, "glb: bad index accessor");
-      const tinygltf::BufferView& v = m.bufferViews[a.bufferView];
-      const size_t cs = a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT     ? 4
-                        : a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ? 2 : 0;
-      if (cs == 0 || v.buffer < 0 || v.buffer >= static_cast<int>(m.buffers.size()))
-        return Status(ErrorCode::Corrupt, "glb: bad index type");
-      const auto& d = m.buffers[v.buffer].data;
-      const size_t start = v.byteOffset + a.byteOffset;
-      if (start > d.size() || a.count * cs > d.size() - start) return Status(ErrorCode::Corrupt, "glb: indices outside the buffer");
-      out.triangles.resize(a.count);
-      for (size_t i = 0; i < a.count; ++i) {
-        uint32_t x = 0;
-        if (cs == 4) std::memcpy(&x, d.data() + start + 4 * i, 4);
-        else { uint16_t y; std::memcpy(&y, d.data() + start + 2 * i, 2); x = y; }
-        if (x >= V) return Status(ErrorCode::Corrupt, "glb: index out of range");
-        out.triangles[i] = x;
-      }
-    }
-    // Times: the weights animation's input.
-    std::vector<double> t;
-    if (!m.animations.empty() && !m.animations[0].samplers.empty()) {
-      std::vector<float> tf;
-      PDEANIM_RETURN_IF_ERROR(readAccessor(m, m.animations[0].samplers[0].input, 1, &tf, &n));
-      t.assign(tf.begin(), tf.end());
-    }
-    if (t.size() != F) {
-      t.clear();
-      for (size_t f = 0; f < F; ++f) t.push_back(f / 60.0);
-    }
-    out.fps = F > 1 && t[1] > t[0] ? 1.0 / (t[1] - t[0]) : 60.0;
-    *anim = std::move(out);
-    if (times) *times = std::move(t);
-    return Status();
-  } catch (const std::bad_alloc&) {
-    return Status(ErrorCode::LimitExceeded, "glb: out of memory");
-  }
-}
-
-Status readGltfMorphFile(const std::string& path, Animation* anim, std::vector<double>* times) {
-  std::vector<uint8_t> bytes;
-  PDEANIM_RETURN_IF_ERROR(readFile(path, &bytes));
-  return readGltfMorph(bytes.data(), bytes.size(), anim, times);
 }
 
 Status writeGltfColoredMeshFile(const std::string& path, const float* positions, const float* colors,

@@ -47,6 +47,12 @@ struct GltfMorphOptions {
   double step = 0.0;
   bool meshopt = false;    // EXT_meshopt_compression
   int exp_bits = 15;       // meshopt + Float32: mantissa bits of the EXPONENTIAL filter (1..24)
+  // NORMAL on the base mesh and a NORMAL displacement per target (area-weighted vertex
+  // normals of each frame, float32; with meshopt through the vertex codec, filter NONE).
+  bool normals = false;
+  // LINEAR instead of STEP weights: between two frame times a viewer blends the two
+  // frames linearly (at the frame times the frames are exact either way).
+  bool linear = false;
 };
 
 struct GltfMorphInfo {
@@ -66,9 +72,51 @@ Status writeGltfMorph(const Animation& anim, const std::vector<double>& times, c
 Status writeGltfMorphFile(const std::string& path, const Animation& anim, const std::vector<double>& times,
                           const GltfMorphOptions& options, GltfMorphInfo* info = nullptr);
 
-// Reads a .glb written by writeGltfMorph back into frames (frame f = base + target f,
-// through the node's translation/scale), the triangles and the keyframe times.
-// anim->fps is set from the first two times (60 if there is one frame).
+// The same file as .gltf text: the .glb's JSON with buffer 0 embedded as a base64 data URI.
+Status gltfTextFromGlb(const std::vector<uint8_t>& glb, std::string* gltf);
+
+// Any glTF 2.0 file (.glb or .gltf) with one morph-target animation -> frames.
+//   * The mesh: the one instanced by a node whose primitives have morph targets (or the
+//     one named GltfReadOptions::mesh_name, by mesh or node name). Several such meshes
+//     without a name is an error that lists them. Every primitive must be TRIANGLES;
+//     all primitives are merged (indices offset), in order.
+//   * Frame positions = world matrix of that node (its parents' matrices/TRS included)
+//     x (POSITION + sum_i w_i x target_i.POSITION), the weights w sampled from the
+//     node's `weights` channel (the first animation that has one) with its STEP, LINEAR
+//     or CUBICSPLINE interpolation.
+//   * Sample times: with options.fps > 0, t0 + k / fps up to the last key time; else
+//     the sampler's key times if they are uniform (within 0.1 % of the interval), else
+//     uniformly at 1 / (smallest key interval), rounded to a whole fps (info->resampled).
+//   * Accessors: FLOAT, or (KHR_mesh_quantization) normalized or plain BYTE/SHORT and
+//     unsigned; sparse accessors; EXT_meshopt_compression views (ATTRIBUTES, TRIANGLES,
+//     INDICES; filters NONE, OCTAHEDRAL, QUATERNION, EXPONENTIAL; the fallback buffer
+//     may have no data). .gltf buffers: data: URIs or files next to the .gltf.
+//   * Not supported, each an error that names it: skins, animated node transforms
+//     (translation/rotation/scale channels on the node or a parent), a mesh without
+//     morph targets or without a weights animation, non-triangle primitives,
+//     KHR_draco_mesh_compression.
+// Every count and offset is checked against the buffers before it is used: damaged
+// files give Corrupt/Truncated/BadMagic, unsupported content BadInput, never a crash.
+struct GltfReadOptions {
+  std::string mesh_name;  // empty: the only mesh with morph targets
+  double fps = 0.0;       // > 0: resample at this rate
+  std::string base_dir;   // .gltf from memory: where relative buffer URIs are resolved
+  bool key_times = false; // sample at the key times even if they are not uniform
+};
+struct GltfReadInfo {
+  std::string mesh_name;     // the mesh read
+  uint32_t primitives = 0, targets = 0, keys = 0;
+  std::string interpolation;  // of the weights sampler
+  bool resampled = false;     // the key times were not uniform (or options.fps was given)
+  double fps = 0.0;           // anim->fps
+};
+Status readGltfAnimation(const uint8_t* data, size_t size, const GltfReadOptions& options, Animation* anim,
+                         std::vector<double>* times = nullptr, GltfReadInfo* info = nullptr);
+Status readGltfAnimationFile(const std::string& path, const GltfReadOptions& options, Animation* anim,
+                             std::vector<double>* times = nullptr, GltfReadInfo* info = nullptr);
+
+// A .glb written by writeGltfMorph (or any file readGltfAnimation reads) back into
+// frames at its key times; anim->fps from the first two times (60 for one frame).
 Status readGltfMorph(const uint8_t* data, size_t size, Animation* anim, std::vector<double>* times = nullptr);
 Status readGltfMorphFile(const std::string& path, Animation* anim, std::vector<double>* times = nullptr);
 

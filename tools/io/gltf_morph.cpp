@@ -382,11 +382,20 @@ Status writeGltfMorph(const Animation& anim, const std::vector<double>& times_in
     if (options.normals) {
       // Area-weighted vertex normals of every frame: the base's as NORMAL, the others
       // as displacements from it in the targets (what a renderer adds up).
+      // With meshopt the displacements go through the EXPONENTIAL filter (12 mantissa
+      // bits: about 2e-4 of a unit normal); the base stays exact (unit length).
       std::vector<float> n0, nf, buf(n);
+      std::vector<uint32_t> filtered(n);
       for (uint32_t f = 0; f < F; ++f) {
         vertexNormals(anim, f, f == 0 ? &n0 : &nf);
         for (size_t i = 0; i < n; ++i) buf[i] = f == 0 ? n0[i] : nf[i] - n0[i];
-        const int view = b.addView(buf.data(), V, 12, TINYGLTF_TARGET_ARRAY_BUFFER);
+        int view;
+        if (options.meshopt && f > 0) {
+          meshopt_encodeFilterExp(filtered.data(), V, 12, 12, buf.data());
+          view = b.addView(buf.data(), V, 12, TINYGLTF_TARGET_ARRAY_BUFFER, "ATTRIBUTES", "EXPONENTIAL", filtered.data());
+        } else {
+          view = b.addView(buf.data(), V, 12, TINYGLTF_TARGET_ARRAY_BUFFER);
+        }
         const int acc = b.addAccessor(view, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, V, false);
         if (f == 0)
           prim.attributes["NORMAL"] = acc;

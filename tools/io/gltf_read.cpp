@@ -699,7 +699,9 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
   } else {
     if (fps <= 0) fps = std::clamp(std::round(1.0 / min_dt), 1.0, 10000.0);
     const double dur = keys.back() - keys.front();
-    const double n = std::floor(dur * fps + 1e-6) + 1;
+    // + 1e-3 frame: float32 key times (t = 0.65 is stored as 0.6499999762) must not
+    // lose the last frame.
+    const double n = std::floor(dur * fps + 1e-3) + 1;
     if (n > kMaxFrames) fail(ErrorCode::LimitExceeded, "resampling " + std::to_string(dur) + " s at " + std::to_string(fps) + " fps gives too many frames");
     for (size_t k = 0; k < static_cast<size_t>(n); ++k) t.push_back(keys.front() + k / fps);
     if (info) info->resampled = true;

@@ -5,7 +5,11 @@
 //   targets (a bump, a tilt and a sparse one that moves 5 vertices of each primitive),
 //   CUBICSPLINE weights with 13 keys at 24 fps, and a node transform (translation,
 //   rotation, scale) under a translated parent.
-// usage: gltf_author.cjs OUT.glb   (package from $PDEANIM_NODE_TOOLS/node_modules)
+// With --skin instead: a skinned bar (2 x 11 vertices, y from 0 to 1) on two joints
+//   (the upper one at y = 0.5, child of the lower), the upper joint turning 90 degrees
+//   about z (LINEAR rotation, 9 keys at 30 fps) while the skeleton root moves in x;
+//   JOINTS_0 as UNSIGNED_BYTE, WEIGHTS_0 as FLOAT, inverse bind matrices.
+// usage: gltf_author.cjs OUT.glb [--skin]   (package from $PDEANIM_NODE_TOOLS/node_modules)
 'use strict';
 const path = require('path');
 const fs = require('fs');
@@ -25,6 +29,56 @@ if (!out) {
 const { Document, NodeIO } = core;
 const doc = new Document();
 const buffer = doc.createBuffer();
+if (process.argv[3] === '--skin') {
+  const pos = [], joints = [], weights = [], idx = [];
+  for (let r = 0; r < 11; ++r)
+    for (let c = 0; c < 2; ++c) {
+      const y = r / 10;
+      pos.push(0.1 * c, y, 0);
+      const w1 = Math.min(1, Math.max(0, (y - 0.3) / 0.4));  // 0 below 0.3, 1 above 0.7
+      joints.push(0, w1 > 0 ? 1 : 0, 0, 0);
+      weights.push(1 - w1, w1, 0, 0);
+    }
+  for (let r = 0; r < 10; ++r) {
+    const a = 2 * r;
+    idx.push(a, a + 1, a + 2, a + 1, a + 3, a + 2);
+  }
+  const acc = (type, array) => doc.createAccessor().setType(type).setArray(array).setBuffer(buffer);
+  const prim = doc.createPrimitive()
+    .setAttribute('POSITION', acc('VEC3', new Float32Array(pos)))
+    .setAttribute('JOINTS_0', acc('VEC4', new Uint8Array(joints)))
+    .setAttribute('WEIGHTS_0', acc('VEC4', new Float32Array(weights)))
+    .setIndices(acc('SCALAR', new Uint16Array(idx)));
+  const mesh = doc.createMesh('bar').addPrimitive(prim);
+  const lower = doc.createNode('lower');
+  const upper = doc.createNode('upper').setTranslation([0, 0.5, 0]);
+  lower.addChild(upper);
+  const skeleton = doc.createNode('skeleton').setTranslation([0, 0, 0]).addChild(lower);
+  const ibm = new Float32Array([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1,
+                                1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, -0.5, 0, 1]);
+  const skin = doc.createSkin('skin').addJoint(lower).addJoint(upper).setSkeleton(lower)
+    .setInverseBindMatrices(acc('MAT4', ibm));
+  const bar = doc.createNode('bar_node').setMesh(mesh).setSkin(skin);
+  doc.createScene('scene').addChild(skeleton).addChild(bar);
+  const K = 9, times = [], rot = [], tr = [];
+  for (let k = 0; k < K; ++k) {
+    times.push(k / 30);
+    const a = (Math.PI / 2) * k / (K - 1);
+    rot.push(0, 0, Math.sin(a / 2), Math.cos(a / 2));
+    tr.push(0.25 * k / (K - 1), 0, 0);
+  }
+  const input = acc('SCALAR', new Float32Array(times));
+  const rs = doc.createAnimationSampler().setInterpolation('LINEAR').setInput(input).setOutput(acc('VEC4', new Float32Array(rot)));
+  const ts = doc.createAnimationSampler().setInterpolation('LINEAR').setInput(input).setOutput(acc('VEC3', new Float32Array(tr)));
+  doc.createAnimation('bend').addSampler(rs).addSampler(ts)
+    .addChannel(doc.createAnimationChannel().setTargetNode(upper).setTargetPath('rotation').setSampler(rs))
+    .addChannel(doc.createAnimationChannel().setTargetNode(skeleton).setTargetPath('translation').setSampler(ts));
+  new NodeIO().writeBinary(doc).then((glb) => fs.writeFileSync(out, glb)).catch((e) => {
+    console.error('gltf_author: ' + e);
+    process.exit(1);
+  });
+  return;
+}
 const N = 12;
 const mesh = doc.createMesh('sheet');
 for (const [r0, r1] of [[0, 6], [5, 12]]) {  // rows r0..r1-1; the two halves share row 5's positions

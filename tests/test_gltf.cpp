@@ -478,8 +478,17 @@ TEST_F(Gltf, MalformedAndUnsupportedFilesFailInOneLine) {
                j["skins"] = json::array({json{{"joints", json::array({0})}}});
              }),
              "skin");
-  expectFail(edited([&](json& j) { j["animations"][0]["channels"][0]["target"]["path"] = "rotation"; }), "animated rotation");
-  expectFail(edited([&](json& j) { j["meshes"][0]["primitives"][0].erase("targets"); }), "no mesh instanced by a node has morph targets");
+  // A rotation channel whose output is the weights' SCALAR accessor.
+  expectFail(edited([&](json& j) { j["animations"][0]["channels"][0]["target"]["path"] = "rotation"; }), "expected VEC4");
+  expectFail(edited([&](json& j) { j["animations"][0]["channels"][0]["target"]["path"] = "pointer"; }),
+             "channel path 'pointer' is not supported");
+  expectFail(edited([&](json& j) { j["meshes"][0]["primitives"][0].erase("targets"); }),
+             "animates the weights of a mesh without morph targets");
+  expectFail(edited([&](json& j) {
+               j["meshes"][0]["primitives"][0].erase("targets");
+               j.erase("animations");
+             }),
+             "no mesh instanced by a node has morph targets, a skin or an animation");
   expectFail(edited([&](json& j) { j.erase("animations"); }), "no animation drives its weights");
   // Two animated meshes: an error listing them; --mesh-name picks one.
   const std::string two = edited([&](json& j) {
@@ -509,7 +518,9 @@ TEST_F(Gltf, MalformedAndUnsupportedFilesFailInOneLine) {
 
 TEST_F(Gltf, DecodedGlbAndGltfPassTheKhronosValidator) {
   const std::string missing = nodeMissing("gltf-validator");
-  if (!missing.empty()) GTEST_SKIP() << "glTF-Validator not run: " << missing;
+  if (!missing.empty()) {
+    GTEST_SKIP() << "glTF-Validator not run: " << missing;
+  }
   ASSERT_EQ(run("encode " + src() + " -o " + dir_ + "/a.pdeanim --quiet").code, 0);
   for (const std::string& args : {std::string("p.glb"), std::string("p.gltf"), std::string("c.glb --gltf-compress"),
                                   std::string("c.gltf --gltf-compress")}) {
@@ -527,7 +538,9 @@ TEST_F(Gltf, DecodedGlbAndGltfPassTheKhronosValidator) {
 // --- files written by other tools -----------------------------------------------------------
 
 TEST_F(Gltf, GltfpackCompressedFilesEncodeWithinTheBound) {
-  if (!haveProgram("gltfpack")) GTEST_SKIP() << "gltfpack is not installed (Debian package gltfpack; scripts/deps.sh)";
+  if (!haveProgram("gltfpack")) {
+    GTEST_SKIP() << "gltfpack is not installed (Debian package gltfpack; scripts/deps.sh)";
+  }
   ASSERT_EQ(run("encode " + src() + " -o " + dir_ + "/a.pdeanim --quiet").code, 0);
   ASSERT_EQ(run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/in.glb").code, 0);
   for (const std::string& flags : {std::string("-cc"), std::string("-c"), std::string("")}) {
@@ -538,7 +551,9 @@ TEST_F(Gltf, GltfpackCompressedFilesEncodeWithinTheBound) {
     io::GltfReadInfo info;
     const json rep = encodeGltfAndCheckBound(this, packed, &err, &info);
     ASSERT_FALSE(rep.is_null());
-    if (flags == "-cc") EXPECT_NE(slurp(packed).find("EXT_meshopt_compression"), std::string::npos);
+    if (flags == "-cc") {
+      EXPECT_NE(slurp(packed).find("EXT_meshopt_compression"), std::string::npos);
+    }
     EXPECT_NE(slurp(packed).find("KHR_mesh_quantization"), std::string::npos);
     std::printf("gltfpack %s: %u vertices, %u frames (%u keys, %s), max error %.4g <= bound %.4g; %zu bytes .glb -> "
                 "%zu bytes .pdeanim\n",
@@ -550,7 +565,9 @@ TEST_F(Gltf, GltfpackCompressedFilesEncodeWithinTheBound) {
 
 TEST_F(Gltf, GltfTransformAuthoredFileEncodesWithinTheBound) {
   const std::string missing = nodeMissing("@gltf-transform/core");
-  if (!missing.empty()) GTEST_SKIP() << "@gltf-transform/core file not made: " << missing;
+  if (!missing.empty()) {
+    GTEST_SKIP() << "@gltf-transform/core file not made: " << missing;
+  }
   const std::string file = dir_ + "/authored.glb";
   ASSERT_EQ(std::system((nodeCmd("gltf_author.cjs") + " " + file).c_str()), 0);
   double err = 0;
@@ -571,6 +588,40 @@ TEST_F(Gltf, GltfTransformAuthoredFileEncodesWithinTheBound) {
   EXPECT_NEAR(a.fps, 24.0, 1e-3);
   std::printf("@gltf-transform/core: %u vertices, %u frames, max error %.4g <= bound %.4g; %zu bytes .glb -> %zu bytes "
               ".pdeanim\n",
+              rep["vertices"].get<uint32_t>(), rep["frames"].get<uint32_t>(), err, rep["bound_abs"].get<double>(),
+              slurp(file).size(), rep["bytes"].get<size_t>());
+}
+
+TEST_F(Gltf, SkinnedAndNodeAnimatedFileFromGltfTransformIsSampledWithLinearBlendSkinning) {
+  const std::string missing = nodeMissing("@gltf-transform/core");
+  if (!missing.empty()) {
+    GTEST_SKIP() << "@gltf-transform/core file not made: " << missing;
+  }
+  const std::string file = dir_ + "/skinned.glb";
+  ASSERT_EQ(std::system((nodeCmd("gltf_author.cjs") + " " + file + " --skin").c_str()), 0);
+  Animation a;
+  io::GltfReadInfo info;
+  ASSERT_TRUE(io::readGltfAnimationFile(file, io::GltfReadOptions(), &a, nullptr, &info).ok());
+  EXPECT_TRUE(info.skinned);
+  EXPECT_EQ(info.moving_nodes, 2u);
+  ASSERT_EQ(a.frame_count, 9u);
+  ASSERT_EQ(a.vertex_count, 22u);
+  EXPECT_NEAR(a.fps, 30.0, 1e-3);
+  // Frame 0 is the bind pose: vertex 20 at (0, 1, 0).
+  EXPECT_NEAR(a.frame(0)[60], 0.0, 1e-5);
+  EXPECT_NEAR(a.frame(0)[61], 1.0, 1e-5);
+  // Last frame: the upper joint turned 90 degrees about z around (0, 0.5, 0), the
+  // skeleton moved 0.25 in x: (0, 1, 0) -> (-0.5, 0.5, 0) -> (-0.25, 0.5, 0). Vertex 0
+  // (weight 1 on the lower joint) only moves with the skeleton.
+  EXPECT_NEAR(a.frame(8)[60], -0.25, 1e-5);
+  EXPECT_NEAR(a.frame(8)[61], 0.5, 1e-5);
+  EXPECT_NEAR(a.frame(8)[0], 0.25, 1e-5);
+  EXPECT_NEAR(a.frame(8)[1], 0.0, 1e-5);
+  double err = 0;
+  const json rep = encodeGltfAndCheckBound(this, file, &err);
+  ASSERT_FALSE(rep.is_null());
+  std::printf("@gltf-transform/core skinned: %u vertices, %u frames, max error %.4g <= bound %.4g; %zu bytes .glb -> "
+              "%zu bytes .pdeanim\n",
               rep["vertices"].get<uint32_t>(), rep["frames"].get<uint32_t>(), err, rep["bound_abs"].get<double>(),
               slurp(file).size(), rep["bytes"].get<size_t>());
 }

@@ -75,26 +75,30 @@ Status writeGltfMorphFile(const std::string& path, const Animation& anim, const 
 // The same file as .gltf text: the .glb's JSON with buffer 0 embedded as a base64 data URI.
 Status gltfTextFromGlb(const std::vector<uint8_t>& glb, std::string* gltf);
 
-// Any glTF 2.0 file (.glb or .gltf) with one morph-target animation -> frames.
-//   * The mesh: the one instanced by a node whose primitives have morph targets (or the
-//     one named GltfReadOptions::mesh_name, by mesh or node name). Several such meshes
-//     without a name is an error that lists them. Every primitive must be TRIANGLES;
-//     all primitives are merged (indices offset), in order.
-//   * Frame positions = world matrix of that node (its parents' matrices/TRS included)
-//     x (POSITION + sum_i w_i x target_i.POSITION), the weights w sampled from the
-//     node's `weights` channel (the first animation that has one) with its STEP, LINEAR
-//     or CUBICSPLINE interpolation.
-//   * Sample times: with options.fps > 0, t0 + k / fps up to the last key time; else
-//     the sampler's key times if they are uniform (within 0.1 % of the interval), else
-//     uniformly at 1 / (smallest key interval), rounded to a whole fps (info->resampled).
+// Any glTF 2.0 file (.glb or .gltf) with one animated mesh -> frames.
+//   * The mesh: the one instanced by a node that has morph targets, a skin or an
+//     animated transform (or the one named GltfReadOptions::mesh_name, by mesh or node
+//     name). Several such meshes without a name is an error that lists them. Every
+//     primitive must be TRIANGLES; all primitives are merged (indices offset), in order.
+//   * The animation: the first one with a channel on that node's weights, on its node
+//     chain's translation/rotation/scale or (skinned) on a joint's chain; its other
+//     clips are ignored. STEP, LINEAR (rotation: slerp) and CUBICSPLINE.
+//   * Frame positions: local = POSITION + sum_i w_i x target_i.POSITION (w sampled from
+//     the weights channel, else 0); unskinned: the node's world matrix x local;
+//     skinned: linear blend skinning, sum_k weight_k x world(joint_k) x inverseBind_k x
+//     local over JOINTS_n/WEIGHTS_n (the node's own transform ignored, as glTF says;
+//     weights normalized to sum 1).
+//   * Sample times: the union of the key times of the channels read. With options.fps
+//     > 0, t0 + k / fps up to the last key time; else the key times if they are uniform
+//     (within 0.1 % of the interval), else uniformly at 1 / (smallest key interval),
+//     rounded to a whole fps (info->resampled).
 //   * Accessors: FLOAT, or (KHR_mesh_quantization) normalized or plain BYTE/SHORT and
 //     unsigned; sparse accessors; EXT_meshopt_compression views (ATTRIBUTES, TRIANGLES,
 //     INDICES; filters NONE, OCTAHEDRAL, QUATERNION, EXPONENTIAL; the fallback buffer
 //     may have no data). .gltf buffers: data: URIs or files next to the .gltf.
-//   * Not supported, each an error that names it: skins, animated node transforms
-//     (translation/rotation/scale channels on the node or a parent), a mesh without
-//     morph targets or without a weights animation, non-triangle primitives,
-//     KHR_draco_mesh_compression.
+//   * Not supported, each an error that names it: a mesh with nothing animated,
+//     non-triangle primitives, KHR_draco_mesh_compression, channel paths other than
+//     weights/translation/rotation/scale.
 // Every count and offset is checked against the buffers before it is used: damaged
 // files give Corrupt/Truncated/BadMagic, unsupported content BadInput, never a crash.
 struct GltfReadOptions {
@@ -108,6 +112,8 @@ struct GltfReadInfo {
   uint32_t primitives = 0, targets = 0, keys = 0;
   std::string interpolation;  // of the weights sampler
   bool resampled = false;     // the key times were not uniform (or options.fps was given)
+  bool skinned = false;       // positions by linear blend skinning
+  uint32_t moving_nodes = 0;  // nodes with animated translation/rotation/scale that were sampled
   double fps = 0.0;           // anim->fps
 };
 Status readGltfAnimation(const uint8_t* data, size_t size, const GltfReadOptions& options, Animation* anim,

@@ -269,6 +269,7 @@ int componentCount(const std::string& type) {
   if (type == "VEC2") return 2;
   if (type == "VEC3") return 3;
   if (type == "VEC4") return 4;
+  if (type == "MAT4") return 16;
   return 0;
 }
 size_t componentSize(size_t type) {
@@ -322,7 +323,7 @@ Values readAccessor(Doc& doc, size_t index, const std::string& type_wanted, bool
   out.count = uintAt(a, "count", what, 0, true);
   const std::string type = stringAt(a, "type");
   out.comps = componentCount(type);
-  if (out.comps == 0) corrupt(what + ": type '" + type + "' is not SCALAR/VEC2/VEC3/VEC4");
+  if (out.comps == 0) corrupt(what + ": type '" + type + "' is not SCALAR/VEC2/VEC3/VEC4/MAT4");
   if (type != type_wanted) corrupt(what + " is " + type + ", expected " + type_wanted);
   const size_t ctype = uintAt(a, "componentType", what, 0, true);
   if (componentSize(ctype) == 0) corrupt(what + ": componentType " + std::to_string(ctype) + " is not a glTF component type");
@@ -386,27 +387,35 @@ std::vector<double> numbers(const json& node, const char* key, size_t n, const s
   }
   return out;
 }
-Mat4 localMatrix(const json& node, const std::string& what) {
-  const std::vector<double> m = numbers(node, "matrix", 16, what);
-  if (!m.empty()) {
-    Mat4 r;
-    std::copy(m.begin(), m.end(), r.begin());
-    return r;
-  }
-  std::vector<double> t = numbers(node, "translation", 3, what), q = numbers(node, "rotation", 4, what),
-                      s = numbers(node, "scale", 3, what);
-  if (t.empty()) t = {0, 0, 0};
-  if (q.empty()) q = {0, 0, 0, 1};
-  if (s.empty()) s = {1, 1, 1};
-  const double x = q[0], y = q[1], z = q[2], w = q[3];
+struct Trs {
+  std::vector<double> t{0, 0, 0}, r{0, 0, 0, 1}, s{1, 1, 1};
+};
+Mat4 trsMatrix(const Trs& trs) {
+  const double x = trs.r[0], y = trs.r[1], z = trs.r[2], w = trs.r[3];
   const double R[9] = {1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w),   // column 0
                        2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w),   // column 1
                        2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)};  // column 2
   Mat4 r = identity();
   for (int c = 0; c < 3; ++c)
-    for (int rr = 0; rr < 3; ++rr) r[c * 4 + rr] = R[c * 3 + rr] * s[c];
-  for (int rr = 0; rr < 3; ++rr) r[12 + rr] = t[rr];
+    for (int rr = 0; rr < 3; ++rr) r[c * 4 + rr] = R[c * 3 + rr] * trs.s[c];
+  for (int rr = 0; rr < 3; ++rr) r[12 + rr] = trs.t[rr];
   return r;
+}
+// A node's static transform: its matrix (*has_matrix), or its TRS.
+Mat4 localMatrix(const json& node, const std::string& what, Trs* trs, bool* has_matrix) {
+  const std::vector<double> m = numbers(node, "matrix", 16, what);
+  *has_matrix = !m.empty();
+  if (*has_matrix) {
+    Mat4 r;
+    std::copy(m.begin(), m.end(), r.begin());
+    return r;
+  }
+  const std::vector<double> t = numbers(node, "translation", 3, what), q = numbers(node, "rotation", 4, what),
+                            s = numbers(node, "scale", 3, what);
+  if (!t.empty()) trs->t = t;
+  if (!q.empty()) trs->r = q;
+  if (!s.empty()) trs->s = s;
+  return trsMatrix(*trs);
 }
 
 std::string nodeName(const json& nodes, size_t i) {
@@ -414,43 +423,84 @@ std::string nodeName(const json& nodes, size_t i) {
   return "node " + std::to_string(i) + (n.empty() ? "" : " '" + n + "'");
 }
 
-// --- sampling the weights ---------------------------------------------------------------
+// --- animation samplers -----------------------------------------------------------------
 
 struct Sampler {
   std::vector<double> keys;    // seconds, increasing
-  std::vector<double> values;  // keys x (1 or 3) x targets
+  std::vector<double> values;  // keys x (1 or 3) x width
   std::string interpolation;
-  size_t targets = 0;
+  size_t width = 0;            // values per key: targets (weights), 3 or 4 (rotation)
+  bool rotation = false;       // LINEAR = slerp, results normalized
 
-  // The weights at time t into w[targets].
+  // The value at time t into w[width].
   void sample(double t, double* w) const {
-    const size_t n = keys.size(), T = targets;
+    const size_t n = keys.size(), T = width;
     const bool cubic = interpolation == "CUBICSPLINE";
     auto value = [&](size_t k, size_t i) { return cubic ? values[(3 * k + 1) * T + i] : values[k * T + i]; };
-    if (n == 1 || t <= keys.front()) {
-      for (size_t i = 0; i < T; ++i) w[i] = value(0, i);
-      return;
-    }
-    if (t >= keys.back()) {
-      for (size_t i = 0; i < T; ++i) w[i] = value(n - 1, i);
-      return;
-    }
-    const size_t k = static_cast<size_t>(std::upper_bound(keys.begin(), keys.end(), t) - keys.begin()) - 1;
-    const double dt = keys[k + 1] - keys[k], u = (t - keys[k]) / dt;
-    for (size_t i = 0; i < T; ++i) {
+    if (n == 1 || t <= keys.front() || t >= keys.back()) {
+      const size_t k = n == 1 || t <= keys.front() ? 0 : n - 1;
+      for (size_t i = 0; i < T; ++i) w[i] = value(k, i);
+    } else {
+      const size_t k = static_cast<size_t>(std::upper_bound(keys.begin(), keys.end(), t) - keys.begin()) - 1;
+      const double dt = keys[k + 1] - keys[k], u = (t - keys[k]) / dt;
       if (interpolation == "STEP") {
-        w[i] = value(k, i);
+        for (size_t i = 0; i < T; ++i) w[i] = value(k, i);
+      } else if (!cubic && rotation) {
+        // slerp on the shorter arc
+        double d = 0;
+        for (size_t i = 0; i < 4; ++i) d += value(k, i) * value(k + 1, i);
+        const double sign = d < 0 ? -1.0 : 1.0;
+        d = std::min(1.0, std::fabs(d));
+        const double a = std::acos(d);
+        double s0 = 1 - u, s1 = u;
+        if (a > 1e-6) {
+          s0 = std::sin((1 - u) * a) / std::sin(a);
+          s1 = std::sin(u * a) / std::sin(a);
+        }
+        for (size_t i = 0; i < 4; ++i) w[i] = s0 * value(k, i) + sign * s1 * value(k + 1, i);
       } else if (!cubic) {
-        w[i] = (1 - u) * value(k, i) + u * value(k + 1, i);
+        for (size_t i = 0; i < T; ++i) w[i] = (1 - u) * value(k, i) + u * value(k + 1, i);
       } else {
-        const double p0 = value(k, i), p1 = value(k + 1, i);
-        const double m0 = dt * values[(3 * k + 2) * T + i], m1 = dt * values[(3 * (k + 1)) * T + i];
         const double u2 = u * u, u3 = u2 * u;
-        w[i] = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * p1 + (u3 - u2) * m1;
+        for (size_t i = 0; i < T; ++i) {
+          const double p0 = value(k, i), p1 = value(k + 1, i);
+          const double m0 = dt * values[(3 * k + 2) * T + i], m1 = dt * values[(3 * (k + 1)) * T + i];
+          w[i] = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * p1 + (u3 - u2) * m1;
+        }
       }
+    }
+    if (rotation) {
+      const double len = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + w[3] * w[3]);
+      if (len > 0)
+        for (size_t i = 0; i < 4; ++i) w[i] /= len;
     }
   }
 };
+
+Sampler readSampler(Doc& doc, const json& animation, size_t index, size_t width, bool rotation, const std::string& type,
+                    const std::string& aw) {
+  const json& samplers = arrayAt(animation, "samplers");
+  if (index >= samplers.size() || !samplers[index].is_object())
+    corrupt(aw + ": sampler " + std::to_string(index) + " does not exist");
+  const json& s = samplers[index];
+  Sampler sampler;
+  sampler.width = width;
+  sampler.rotation = rotation;
+  sampler.interpolation = stringAt(s, "interpolation", "LINEAR");
+  if (sampler.interpolation != "STEP" && sampler.interpolation != "LINEAR" && sampler.interpolation != "CUBICSPLINE")
+    corrupt(aw + ": interpolation '" + sampler.interpolation + "' is not STEP, LINEAR or CUBICSPLINE");
+  const Values in = readAccessor(doc, uintAt(s, "input", aw + " sampler", 0, true), "SCALAR", false);
+  const Values out = readAccessor(doc, uintAt(s, "output", aw + " sampler", 0, true), type, true);
+  sampler.keys = in.v;
+  for (size_t k = 1; k < sampler.keys.size(); ++k)
+    if (!(sampler.keys[k] > sampler.keys[k - 1])) corrupt(aw + ": the key times are not increasing");
+  const size_t per_key = (sampler.interpolation == "CUBICSPLINE" ? 3 : 1) * width;
+  if (out.v.size() != in.count * per_key)
+    corrupt(aw + ": the sampler output has " + std::to_string(out.v.size()) + " values, expected " +
+            std::to_string(in.count) + " keys x " + std::to_string(per_key));
+  sampler.values = out.v;
+  return sampler;
+}
 
 void parseContainer(const uint8_t* data, size_t size, Doc* doc) {
   std::string text;
@@ -493,10 +543,16 @@ void parseContainer(const uint8_t* data, size_t size, Doc* doc) {
   }
 }
 
+// One node's animated TRS channels (of the animation read).
+struct NodeChannels {
+  int t = -1, r = -1, s = -1;  // index into the samplers read
+};
+
 void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, std::vector<double>* times,
                    GltfReadInfo* info) {
   const json& nodes = arrayAt(doc.j, "nodes");
   const json& meshes = arrayAt(doc.j, "meshes");
+  const json& animations = arrayAt(doc.j, "animations");
   auto meshName = [&](size_t m) {
     const std::string n = stringAt(item(doc.j, "meshes", m, "mesh"), "name");
     return n.empty() ? "mesh " + std::to_string(m) : n;
@@ -506,14 +562,63 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     if (!prims.is_array() || prims.empty() || !prims[0].is_object()) corrupt("mesh " + std::to_string(m) + " has no primitives");
     return prims[0].contains("targets") && prims[0]["targets"].is_array() ? prims[0]["targets"].size() : size_t(0);
   };
-  // Which node's weights does an animation drive?
-  std::vector<std::pair<size_t, size_t>> weight_channels;  // (animation, channel)
   auto channelNode = [&](const json& ch) -> long {
-    if (!ch.is_object() || !ch.contains("target") || !ch["target"].contains("node")) return -1;
-    return static_cast<long>(uintOf(ch["target"]["node"], "channel target.node"));
+    if (!ch.is_object() || !ch.contains("target") || !ch["target"].is_object() || !ch["target"].contains("node")) return -1;
+    const size_t n = uintOf(ch["target"]["node"], "channel target.node");
+    if (n >= nodes.size()) corrupt("an animation channel targets node " + std::to_string(n) + ", which does not exist");
+    return static_cast<long>(n);
+  };
+  auto channelPath = [&](const json& ch) {
+    return ch.is_object() && ch.contains("target") ? stringAt(ch["target"], "path") : std::string();
+  };
+  // Parents, and the chain from a node to its root.
+  std::vector<long> parent(nodes.size(), -1);
+  for (size_t i = 0; i < nodes.size(); ++i)
+    for (const json& c : arrayAt(nodes[i], "children")) {
+      const size_t ci = uintOf(c, nodeName(nodes, i) + ".children");
+      if (ci >= nodes.size()) corrupt(nodeName(nodes, i) + ": child " + std::to_string(ci) + " does not exist");
+      if (parent[ci] >= 0 || ci == i) corrupt("node " + std::to_string(ci) + " has two parents (or is its own)");
+      parent[ci] = static_cast<long>(i);
+    }
+  auto chainOf = [&](size_t n) {
+    std::vector<size_t> chain;
+    for (long k = static_cast<long>(n); k >= 0; k = parent[k]) {
+      if (chain.size() > nodes.size()) corrupt("the node hierarchy has a cycle");
+      chain.push_back(static_cast<size_t>(k));
+    }
+    return chain;
+  };
+  // The nodes whose transforms matter for node n (its chain; with a skin, every joint's chain).
+  auto relevantNodes = [&](size_t n) {
+    std::vector<size_t> out = chainOf(n);
+    if (nodes[n].contains("skin")) {
+      const json& skin = item(doc.j, "skins", uintOf(nodes[n]["skin"], nodeName(nodes, n) + ".skin"), "skin");
+      for (const json& jn : arrayAt(skin, "joints")) {
+        const size_t j = uintOf(jn, "skin joint");
+        if (j >= nodes.size()) corrupt("skin joint " + std::to_string(j) + " does not exist");
+        for (size_t k : chainOf(j)) out.push_back(k);
+      }
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+  };
+  // The first animation with a channel on node n's weights or on a relevant transform.
+  auto animationOf = [&](size_t n) -> long {
+    const std::vector<size_t> rel = relevantNodes(n);
+    for (size_t a = 0; a < animations.size(); ++a)
+      for (const json& ch : arrayAt(animations[a], "channels")) {
+        const long cn = channelNode(ch);
+        if (cn < 0) continue;
+        const std::string path = channelPath(ch);
+        if ((path == "weights" && cn == static_cast<long>(n)) ||
+            (path != "weights" && std::binary_search(rel.begin(), rel.end(), static_cast<size_t>(cn))))
+          return static_cast<long>(a);
+      }
+    return -1;
   };
 
-  // Candidate nodes.
+  // Candidate nodes: they instance a mesh with morph targets, or are skinned, or move.
   std::vector<size_t> candidates;
   for (size_t i = 0; i < nodes.size(); ++i) {
     if (!nodes[i].is_object() || !nodes[i].contains("mesh")) continue;
@@ -521,7 +626,7 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     if (m >= meshes.size()) corrupt(nodeName(nodes, i) + ": mesh " + std::to_string(m) + " does not exist");
     if (!options.mesh_name.empty()) {
       if (meshName(m) == options.mesh_name || stringAt(nodes[i], "name") == options.mesh_name) candidates.push_back(i);
-    } else if (targetCount(m) > 0) {
+    } else if (targetCount(m) > 0 || nodes[i].contains("skin") || animationOf(i) >= 0) {
       candidates.push_back(i);
     }
   }
@@ -532,13 +637,9 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
       unsupported("no mesh or node named '" + options.mesh_name + "' instances a mesh (meshes: " +
                   (names.empty() ? "none" : names) + ")");
     if (meshes.empty()) unsupported("the file has no meshes");
-    for (size_t i = 0; i < nodes.size(); ++i)
-      if (nodes[i].is_object() && nodes[i].contains("skin"))
-        unsupported(nodeName(nodes, i) + " is skinned: skins are not supported, only morph-target animation");
-    unsupported("no mesh instanced by a node has morph targets (meshes: " + names +
+    unsupported("no mesh instanced by a node has morph targets, a skin or an animation (meshes: " + names +
                 "): nothing to animate; a static mesh can be encoded with --mesh and a one-frame --cache");
   }
-  // Distinct meshes among the candidates.
   std::vector<size_t> distinct;
   for (size_t i : candidates) {
     const size_t m = uintOf(nodes[i]["mesh"], "node.mesh");
@@ -549,62 +650,63 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     for (size_t m : distinct) names += (names.empty() ? "'" : ", '") + meshName(m) + "'";
     unsupported("several animated meshes (" + names + "): choose one with --mesh-name");
   }
-  // The node: the first candidate whose weights are animated, else the first.
-  const json& animations = arrayAt(doc.j, "animations");
+  // The node: the first candidate with an animation, else the first.
   size_t node = candidates.front();
-  long anim_index = -1, channel_index = -1;
-  for (size_t c : candidates) {
-    for (size_t a = 0; a < animations.size() && anim_index < 0; ++a) {
-      const json& chs = arrayAt(animations[a], "channels");
-      for (size_t k = 0; k < chs.size(); ++k)
-        if (channelNode(chs[k]) == static_cast<long>(c) && stringAt(chs[k]["target"], "path") == "weights") {
-          anim_index = static_cast<long>(a);
-          channel_index = static_cast<long>(k);
-          break;
-        }
-    }
-    if (anim_index >= 0) {
+  long anim_index = -1;
+  for (size_t c : candidates)
+    if ((anim_index = animationOf(c)) >= 0) {
       node = c;
       break;
     }
-  }
-  const std::string nname = nodeName(nodes, node);
   const size_t mesh = uintOf(nodes[node]["mesh"], "node.mesh");
-  if (nodes[node].contains("skin"))
-    unsupported(nname + " is skinned: skins are not supported, only morph-target animation");
-  // The world matrix, and no animated transform on the way to the root.
-  std::vector<long> parent(nodes.size(), -1);
-  for (size_t i = 0; i < nodes.size(); ++i)
-    for (const json& c : arrayAt(nodes[i], "children")) {
-      const size_t ci = uintOf(c, nodeName(nodes, i) + ".children");
-      if (ci >= nodes.size()) corrupt(nodeName(nodes, i) + ": child " + std::to_string(ci) + " does not exist");
-      if (parent[ci] >= 0) corrupt("node " + std::to_string(ci) + " has two parents");
-      parent[ci] = static_cast<long>(i);
+  const size_t T = targetCount(mesh);
+  if (anim_index < 0) unsupported("mesh '" + meshName(mesh) + "' is not animated: no animation drives its weights, its node or its skin");
+  const bool skinned = nodes[node].contains("skin");
+
+  // The channels of that animation that matter.
+  const json& an = animations[anim_index];
+  const std::string aw = "animation " + std::to_string(anim_index);
+  std::vector<Sampler> samplers;
+  int weights = -1;
+  std::map<size_t, NodeChannels> moving;
+  const std::vector<size_t> rel = relevantNodes(node);
+  for (const json& ch : arrayAt(an, "channels")) {
+    const long cn = channelNode(ch);
+    if (cn < 0) continue;
+    const std::string path = channelPath(ch);
+    const size_t si = uintAt(ch, "sampler", aw + " channel", 0, true);
+    if (path == "weights") {
+      if (cn != static_cast<long>(node) || weights >= 0) continue;
+      if (T == 0) corrupt(aw + " animates the weights of a mesh without morph targets");
+      samplers.push_back(readSampler(doc, an, si, T, false, "SCALAR", aw));
+      weights = static_cast<int>(samplers.size() - 1);
+      continue;
     }
-  Mat4 world = identity();
-  std::vector<size_t> chain;
-  for (long n = static_cast<long>(node); n >= 0; n = parent[n]) {
-    if (chain.size() > nodes.size()) corrupt("the node hierarchy has a cycle");
-    chain.push_back(static_cast<size_t>(n));
-    world = mul(localMatrix(nodes[n], nodeName(nodes, n)), world);
+    if (!std::binary_search(rel.begin(), rel.end(), static_cast<size_t>(cn))) continue;
+    if (path != "translation" && path != "rotation" && path != "scale")
+      unsupported(aw + ": channel path '" + path + "' is not supported");
+    if (nodes[cn].contains("matrix")) corrupt(nodeName(nodes, cn) + " has a matrix and an animated " + path);
+    samplers.push_back(readSampler(doc, an, si, path == "rotation" ? 4 : 3, path == "rotation",
+                                   path == "rotation" ? "VEC4" : "VEC3", aw));
+    NodeChannels& nc = moving[static_cast<size_t>(cn)];
+    (path == "translation" ? nc.t : path == "rotation" ? nc.r : nc.s) = static_cast<int>(samplers.size() - 1);
   }
-  for (size_t a = 0; a < animations.size(); ++a)
-    for (const json& ch : arrayAt(animations[a], "channels")) {
-      const long n = channelNode(ch);
-      const std::string path = ch.is_object() && ch.contains("target") ? stringAt(ch["target"], "path") : "";
-      if (n >= 0 && path != "weights" && std::find(chain.begin(), chain.end(), static_cast<size_t>(n)) != chain.end())
-        unsupported(nodeName(nodes, n) + " has an animated " + path +
-                    ": animated node transforms are not supported, only morph-target weights");
-    }
+  if (samplers.empty()) unsupported("mesh '" + meshName(mesh) + "': " + aw + " has no channel that moves it");
+
+  // Static transforms.
+  std::vector<Mat4> local(nodes.size());
+  std::vector<Trs> trs(nodes.size());
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    bool has_matrix = false;
+    local[i] = localMatrix(nodes[i], nodeName(nodes, i), &trs[i], &has_matrix);
+  }
 
   // Primitives: merged.
   const json& prims = member(item(doc.j, "meshes", mesh, "mesh"), "primitives", "mesh");
-  const size_t T = targetCount(mesh);
-  if (T == 0) unsupported("mesh '" + meshName(mesh) + "' has no morph targets: nothing to animate");
-  if (anim_index < 0) unsupported("mesh '" + meshName(mesh) + "' has morph targets but no animation drives its weights");
   std::vector<double> base;                      // merged, 3 per vertex (local)
   std::vector<std::vector<double>> targets(T);   // merged displacements
   std::vector<uint32_t> triangles;
+  std::vector<std::vector<double>> joints, jweights;  // skinned: per set of 4 influences
   for (size_t p = 0; p < prims.size(); ++p) {
     const std::string pw = "mesh '" + meshName(mesh) + "' primitive " + std::to_string(p);
     const json& prim = prims[p];
@@ -634,6 +736,27 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
         targets[t].resize(targets[t].size() + 3 * V, 0.0);
       }
     }
+    if (skinned) {
+      for (size_t set = 0;; ++set) {
+        const std::string jn = "JOINTS_" + std::to_string(set), wn = "WEIGHTS_" + std::to_string(set);
+        if (!attrs.contains(jn) || !attrs.contains(wn)) {
+          if (set == 0) corrupt(pw + " is skinned but has no JOINTS_0/WEIGHTS_0");
+          if (p > 0 && set != joints.size()) corrupt(pw + " has another number of JOINTS_n sets than primitive 0");
+          break;
+        }
+        const Values jv = readAccessor(doc, uintOf(attrs[jn], pw + " " + jn), "VEC4", true);
+        const Values wv = readAccessor(doc, uintOf(attrs[wn], pw + " " + wn), "VEC4", true);
+        if (jv.count != V || wv.count != V) corrupt(pw + ": " + jn + "/" + wn + " count differs from POSITION");
+        if (p == 0) {
+          joints.emplace_back();
+          jweights.emplace_back();
+        } else if (set >= joints.size()) {
+          corrupt(pw + " has another number of JOINTS_n sets than primitive 0");
+        }
+        joints[set].insert(joints[set].end(), jv.v.begin(), jv.v.end());
+        jweights[set].insert(jweights[set].end(), wv.v.begin(), wv.v.end());
+      }
+    }
     if (prim.contains("indices")) {
       const size_t ia = uintOf(prim["indices"], pw + ".indices");
       const json& acc = item(doc.j, "accessors", ia, "accessor");
@@ -655,32 +778,35 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
   }
   const size_t V = base.size() / 3;
 
-  // The weights sampler.
-  const json& an = animations[anim_index];
-  const std::string aw = "animation " + std::to_string(anim_index);
-  const json& ch = arrayAt(an, "channels")[channel_index];
-  const size_t si = uintAt(ch, "sampler", aw + " channel", 0, true);
-  const json& samplers = arrayAt(an, "samplers");
-  if (si >= samplers.size() || !samplers[si].is_object()) corrupt(aw + ": sampler " + std::to_string(si) + " does not exist");
-  const json& s = samplers[si];
-  Sampler sampler;
-  sampler.targets = T;
-  sampler.interpolation = stringAt(s, "interpolation", "LINEAR");
-  if (sampler.interpolation != "STEP" && sampler.interpolation != "LINEAR" && sampler.interpolation != "CUBICSPLINE")
-    corrupt(aw + ": interpolation '" + sampler.interpolation + "' is not STEP, LINEAR or CUBICSPLINE");
-  const Values in = readAccessor(doc, uintAt(s, "input", aw + " sampler", 0, true), "SCALAR", false);
-  const Values out = readAccessor(doc, uintAt(s, "output", aw + " sampler", 0, true), "SCALAR", true);
-  sampler.keys = in.v;
-  for (size_t k = 1; k < sampler.keys.size(); ++k)
-    if (!(sampler.keys[k] > sampler.keys[k - 1])) corrupt(aw + ": the key times are not increasing");
-  const size_t per_key = (sampler.interpolation == "CUBICSPLINE" ? 3 : 1) * T;
-  if (out.count != in.count * per_key)
-    corrupt(aw + ": the weights output has " + std::to_string(out.count) + " values, expected " +
-            std::to_string(in.count) + " keys x " + std::to_string(per_key));
-  sampler.values = out.v;
+  // The skin: joints and inverse bind matrices (identity if absent).
+  std::vector<size_t> joint_nodes;
+  std::vector<Mat4> inverse_bind;
+  if (skinned) {
+    const size_t si = uintOf(nodes[node]["skin"], "skin");
+    const json& skin = item(doc.j, "skins", si, "skin");
+    for (const json& jn : arrayAt(skin, "joints")) joint_nodes.push_back(uintOf(jn, "skin joint"));
+    if (joint_nodes.empty()) corrupt("skin " + std::to_string(si) + " has no joints");
+    inverse_bind.assign(joint_nodes.size(), identity());
+    if (skin.contains("inverseBindMatrices")) {
+      const Values ibm = readAccessor(doc, uintOf(skin["inverseBindMatrices"], "skin.inverseBindMatrices"), "MAT4", false);
+      if (ibm.count != joint_nodes.size()) corrupt("skin " + std::to_string(si) + ": inverseBindMatrices count differs from the joints");
+      for (size_t k = 0; k < ibm.count; ++k) std::copy(ibm.v.begin() + 16 * k, ibm.v.begin() + 16 * (k + 1), inverse_bind[k].begin());
+    }
+    for (const auto& set : joints)
+      for (double j : set)
+        if (j >= joint_nodes.size()) corrupt("a JOINTS_n value (" + std::to_string(static_cast<uint64_t>(j)) + ") is not a joint of the skin");
+  }
 
-  // Sample times.
-  const std::vector<double>& keys = sampler.keys;
+  // Key times: the union over the channels read.
+  std::vector<double> keys;
+  for (const Sampler& s : samplers) keys.insert(keys.end(), s.keys.begin(), s.keys.end());
+  std::sort(keys.begin(), keys.end());
+  {
+    std::vector<double> u;
+    for (double k : keys)
+      if (u.empty() || k - u.back() > 1e-6 * std::max(1.0, std::fabs(k))) u.push_back(k);
+    keys = std::move(u);
+  }
   const size_t K = keys.size();
   double fps = options.fps;
   bool uniform = true;
@@ -716,20 +842,67 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
   res.fps = fps;
   res.triangles = std::move(triangles);
   res.positions.resize(V * F * 3);
-  std::vector<double> w(T), local(3 * V);
+  std::vector<double> w(std::max<size_t>(T, 4)), pos(3 * V);
+  std::vector<Mat4> world(nodes.size());
+  std::vector<char> done(nodes.size());
+  std::vector<Mat4> joint_matrix(joint_nodes.size());
   for (size_t f = 0; f < F; ++f) {
-    sampler.sample(t[f], w.data());
-    local = base;
-    for (size_t k = 0; k < T; ++k)
-      if (w[k] != 0.0)
-        for (size_t i = 0; i < 3 * V; ++i) local[i] += w[k] * targets[k][i];
+    // Node matrices at t[f].
+    std::vector<Mat4> loc = local;
+    for (const auto& [n, nc] : moving) {
+      Trs x = trs[n];
+      if (nc.t >= 0) samplers[nc.t].sample(t[f], x.t.data());
+      if (nc.r >= 0) samplers[nc.r].sample(t[f], x.r.data());
+      if (nc.s >= 0) samplers[nc.s].sample(t[f], x.s.data());
+      loc[n] = trsMatrix(x);
+    }
+    std::fill(done.begin(), done.end(), 0);
+    auto worldOf = [&](size_t n) {
+      const std::vector<size_t> chain = chainOf(n);  // n ... root
+      Mat4 m = identity();
+      for (size_t k = chain.size(); k-- > 0;) {
+        const size_t c = chain[k];
+        m = done[c] ? world[c] : mul(m, loc[c]);
+        world[c] = m;
+        done[c] = 1;
+      }
+      return m;
+    };
+    // Morphed local positions.
+    pos = base;
+    if (weights >= 0) {
+      samplers[weights].sample(t[f], w.data());
+      for (size_t k = 0; k < T; ++k)
+        if (w[k] != 0.0)
+          for (size_t i = 0; i < 3 * V; ++i) pos[i] += w[k] * targets[k][i];
+    }
     float* o = res.frame(static_cast<uint32_t>(f));
+    auto store = [&](size_t v, const Mat4& m, double weight, double* acc) {
+      const double x = pos[3 * v], y = pos[3 * v + 1], z = pos[3 * v + 2];
+      for (int r = 0; r < 3; ++r) acc[r] += weight * (m[r] * x + m[4 + r] * y + m[8 + r] * z + m[12 + r]);
+    };
+    const Mat4 node_world = worldOf(node);
+    for (size_t k = 0; k < joint_nodes.size(); ++k) joint_matrix[k] = mul(worldOf(joint_nodes[k]), inverse_bind[k]);
     for (size_t v = 0; v < V; ++v) {
-      const double x = local[3 * v], y = local[3 * v + 1], z = local[3 * v + 2];
+      double acc[3] = {0, 0, 0};
+      if (!skinned) {
+        store(v, node_world, 1.0, acc);
+      } else {
+        // Linear blend skinning; the skinned mesh's own node transform is ignored (glTF 2.0).
+        double total = 0;
+        for (size_t set = 0; set < joints.size(); ++set)
+          for (int c = 0; c < 4; ++c) {
+            const double wt = jweights[set][4 * v + c];
+            if (wt == 0.0) continue;
+            store(v, joint_matrix[static_cast<size_t>(joints[set][4 * v + c])], wt, acc);
+            total += wt;
+          }
+        if (!(total > 0)) corrupt("vertex " + std::to_string(v) + " has no skin weights");
+        for (double& a : acc) a /= total;  // weights that do not sum to 1 are normalized
+      }
       for (int r = 0; r < 3; ++r) {
-        const double p = world[r] * x + world[4 + r] * y + world[8 + r] * z + world[12 + r];
-        if (!std::isfinite(p) || std::fabs(p) > 3e38) corrupt("a position is not finite");
-        o[3 * v + r] = static_cast<float>(p);
+        if (!std::isfinite(acc[r]) || std::fabs(acc[r]) > 3e38) corrupt("a position is not finite");
+        o[3 * v + r] = static_cast<float>(acc[r]);
       }
     }
   }
@@ -738,7 +911,9 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     info->primitives = static_cast<uint32_t>(prims.size());
     info->targets = static_cast<uint32_t>(T);
     info->keys = static_cast<uint32_t>(K);
-    info->interpolation = sampler.interpolation;
+    info->interpolation = weights >= 0 ? samplers[weights].interpolation : samplers.front().interpolation;
+    info->skinned = skinned;
+    info->moving_nodes = static_cast<uint32_t>(moving.size());
     info->fps = fps;
   }
   *anim = std::move(res);

@@ -1,8 +1,9 @@
 #!/usr/bin/env node
-// Validates one .glb/.gltf with the Khronos glTF-Validator (npm gltf-validator) and
-// prints one JSON line: {"errors":N,"warnings":N,"infos":N,"hints":N,"messages":[...]}
-// (messages: the errors and warnings, at most 20). Exit 0 when the report was made
-// (whatever it says), 1 if the validator could not run.
+// Validates .glb/.gltf files with the Khronos glTF-Validator (npm gltf-validator) and
+// prints one JSON line per file, in order:
+//   {"file":F,"errors":N,"warnings":N,"infos":N,"hints":N,"messages":[...]}
+// (messages: the errors and warnings, at most 20). Exit 0 when every report was made
+// (whatever they say), 1 if the validator could not run.
 // The package is looked up in $PDEANIM_NODE_TOOLS/node_modules (default:
 // build/node_tools/node_modules next to this script's repository; scripts/deps.sh
 // installs it there).
@@ -17,14 +18,14 @@ try {
   console.error('gltf_validate: npm package gltf-validator not found under ' + dir + ' (run scripts/deps.sh)');
   process.exit(1);
 }
-const file = process.argv[2];
-if (!file) {
-  console.error('usage: gltf_validate.cjs FILE.glb|FILE.gltf');
+const files = process.argv.slice(2);
+if (files.length === 0) {
+  console.error('usage: gltf_validate.cjs FILE.glb|FILE.gltf...');
   process.exit(2);
 }
-const bytes = new Uint8Array(fs.readFileSync(file));
-validator
-  .validateBytes(bytes, {
+async function validate(file) {
+  const bytes = new Uint8Array(fs.readFileSync(file));
+  const report = await validator.validateBytes(bytes, {
     uri: path.basename(file),
     maxIssues: 1000,
     externalResourceFunction: (uri) =>
@@ -32,15 +33,16 @@ validator
         fs.readFile(path.resolve(path.dirname(file), decodeURIComponent(uri)), (err, data) =>
           err ? reject(err.toString()) : resolve(new Uint8Array(data)));
       }),
-  })
-  .then((report) => {
-    const i = report.issues;
-    const messages = i.messages.filter((m) => m.severity <= 1).slice(0, 20)
-      .map((m) => ({ code: m.code, severity: m.severity, pointer: m.pointer, message: m.message }));
-    console.log(JSON.stringify({ errors: i.numErrors, warnings: i.numWarnings, infos: i.numInfos, hints: i.numHints,
-                                 messages }));
-  })
-  .catch((e) => {
-    console.error('gltf_validate: ' + e);
-    process.exit(1);
   });
+  const i = report.issues;
+  const messages = i.messages.filter((m) => m.severity <= 1).slice(0, 20)
+    .map((m) => ({ code: m.code, severity: m.severity, pointer: m.pointer, message: m.message }));
+  console.log(JSON.stringify({ file, errors: i.numErrors, warnings: i.numWarnings, infos: i.numInfos,
+                               hints: i.numHints, messages }));
+}
+(async () => {
+  for (const f of files) await validate(f);
+})().catch((e) => {
+  console.error('gltf_validate: ' + e);
+  process.exit(1);
+});

@@ -407,6 +407,39 @@ TEST(GltfReader, SparseQuantizedAndNodeTransforms) {
   EXPECT_NEAR(a.frame(1)[0], 10.0, 1e-5);
 }
 
+TEST(GltfReader, AnimatedNodeTransformIsSampledAtTheUnionOfTheKeys) {
+  // Weights keyed at 0 and 1; the node's translation at 0, 0.5 and 1 (x: 0, 4, 8).
+  Handmade h({0, 1}, {0, 1}, "LINEAR");
+  const size_t tk = h.add(std::vector<float>{0, 0.5f, 1});
+  const size_t tv = h.add(std::vector<float>{0, 0, 0, 4, 0, 0, 8, 0, 0});
+  h.j["accessors"].push_back({{"bufferView", tk}, {"componentType", 5126}, {"count", 3}, {"type", "SCALAR"}});
+  h.j["accessors"].push_back({{"bufferView", tv}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"}});
+  h.j["animations"][0]["samplers"].push_back({{"input", 5}, {"output", 6}, {"interpolation", "LINEAR"}});
+  h.j["animations"][0]["channels"].push_back({{"sampler", 1}, {"target", {{"node", 0}, {"path", "translation"}}}});
+  Animation a;
+  io::GltfReadInfo info;
+  ASSERT_TRUE(h.read(&a, &info).ok());
+  EXPECT_EQ(info.moving_nodes, 1u);
+  ASSERT_EQ(a.frame_count, 3u);
+  EXPECT_NEAR(a.frame(1)[0], 4.0, 1e-6);   // vertex 0 x at t = 0.5
+  EXPECT_NEAR(a.frame(1)[2], 0.5, 1e-6);   // its z: weight 0.5
+  EXPECT_NEAR(a.frame(2)[3], 9.0, 1e-6);   // vertex 1 (x = 1) at t = 1
+}
+
+TEST_F(Gltf, NonUniformKeysAreResampledWithAWarning) {
+  Handmade odd({0, 0.25, 1.0}, {0, 1, 0}, "LINEAR");
+  spit(dir_ + "/odd.gltf", odd.text());
+  CmdResult r = run("encode --gltf " + dir_ + "/odd.gltf -o " + dir_ + "/odd.pdeanim --quiet --json -");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("not uniform: resampled at 4 fps"), std::string::npos) << r.err;
+  EXPECT_EQ(json::parse(r.out)["frames"].get<uint32_t>(), 5u);
+  // --fps: no warning.
+  r = run("encode --gltf " + dir_ + "/odd.gltf --fps 8 -o " + dir_ + "/odd8.pdeanim --quiet --json -");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  EXPECT_EQ(json::parse(r.out)["frames"].get<uint32_t>(), 9u);
+}
+
 TEST(GltfReader, SeveralPrimitivesAreMergedWithOffsetIndices) {
   Handmade h({0, 1}, {0, 1}, "LINEAR");
   json prim = h.j["meshes"][0]["primitives"][0];
@@ -522,17 +555,24 @@ TEST_F(Gltf, DecodedGlbAndGltfPassTheKhronosValidator) {
     GTEST_SKIP() << "glTF-Validator not run: " << missing;
   }
   ASSERT_EQ(run("encode " + src() + " -o " + dir_ + "/a.pdeanim --quiet").code, 0);
-  for (const std::string& args : {std::string("p.glb"), std::string("p.gltf"), std::string("c.glb --gltf-compress"),
-                                  std::string("c.gltf --gltf-compress")}) {
+  const std::vector<std::string> outputs = {"p.glb", "p.gltf", "c.glb --gltf-compress", "c.gltf --gltf-compress"};
+  std::string files;
+  for (const std::string& args : outputs) {
     ASSERT_EQ(run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/" + args).code, 0);
-    const std::string file = dir_ + "/" + args.substr(0, args.find(' '));
-    const std::string report = dir_ + "/validator.json";
-    ASSERT_EQ(std::system((nodeCmd("gltf_validate.cjs") + " " + file + " > " + report).c_str()), 0);
-    const json j = json::parse(slurp(report));
-    EXPECT_EQ(j["errors"].get<int>(), 0) << args << ": " << j.dump();
-    std::printf("glTF-Validator %s: %d errors, %d warnings, %d infos, %d hints\n", args.c_str(), j["errors"].get<int>(),
-                j["warnings"].get<int>(), j["infos"].get<int>(), j["hints"].get<int>());
+    files += " " + dir_ + "/" + args.substr(0, args.find(' '));
   }
+  const std::string report = dir_ + "/validator.json";
+  ASSERT_EQ(std::system((nodeCmd("gltf_validate.cjs") + files + " > " + report).c_str()), 0);
+  std::ifstream lines(report);
+  std::string line;
+  size_t n = 0;
+  for (; std::getline(lines, line) && n < outputs.size(); ++n) {
+    const json j = json::parse(line);
+    EXPECT_EQ(j["errors"].get<int>(), 0) << outputs[n] << ": " << j.dump();
+    std::printf("glTF-Validator %s: %d errors, %d warnings, %d infos, %d hints\n", outputs[n].c_str(),
+                j["errors"].get<int>(), j["warnings"].get<int>(), j["infos"].get<int>(), j["hints"].get<int>());
+  }
+  EXPECT_EQ(n, outputs.size());
 }
 
 // --- files written by other tools -----------------------------------------------------------

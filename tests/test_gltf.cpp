@@ -440,6 +440,21 @@ TEST_F(Gltf, NonUniformKeysAreResampledWithAWarning) {
   EXPECT_EQ(json::parse(r.out)["frames"].get<uint32_t>(), 9u);
 }
 
+TEST(GltfReader, CountsAreCheckedBeforeAllocating) {
+  Animation a;
+  // An accessor of 10^8 zeros (no bufferView) in a file of a few hundred bytes.
+  Handmade h({0, 1}, {0, 1}, "LINEAR");
+  h.j["accessors"][0] = {{"componentType", 5126}, {"count", 100000000}, {"type", "VEC3"}};
+  EXPECT_EQ(h.read(&a).code(), ErrorCode::LimitExceeded);
+  // A meshopt view that claims a terabyte when decoded.
+  Handmade m({0, 1}, {0, 1}, "LINEAR");
+  m.j["bufferViews"][0]["byteLength"] = uint64_t(1) << 40;
+  m.j["bufferViews"][0]["extensions"]["EXT_meshopt_compression"] = {
+      {"buffer", 0}, {"byteOffset", 0}, {"byteLength", 8}, {"byteStride", 12}, {"count", 3}, {"mode", "ATTRIBUTES"}};
+  const Status st = m.read(&a);
+  EXPECT_EQ(st.code(), ErrorCode::LimitExceeded) << st.toString();
+}
+
 TEST(GltfReader, SeveralPrimitivesAreMergedWithOffsetIndices) {
   Handmade h({0, 1}, {0, 1}, "LINEAR");
   json prim = h.j["meshes"][0]["primitives"][0];

@@ -38,6 +38,8 @@ constexpr size_t kMaxVertices = size_t(1) << 26;     // merged mesh
 constexpr size_t kMaxFrames = size_t(1) << 20;
 constexpr size_t kMaxFloats = size_t(1) << 28;       // vertices x frames x 3 (1 GiB of float32)
 constexpr size_t kMaxBuffer = size_t(1) << 32;       // one buffer
+constexpr size_t kMaxDecoded = size_t(1) << 30;      // all meshopt views together, bytes
+constexpr size_t kMaxDoubles = size_t(1) << 27;      // base + morph targets, read as doubles (1 GiB)
 
 struct GltfError {
   Status status;
@@ -150,6 +152,7 @@ struct Doc {
   std::string base_dir;
   std::map<size_t, std::vector<uint8_t>> files;     // buffers loaded from URIs
   std::map<size_t, std::vector<uint8_t>> decoded;   // meshopt views, decoded
+  size_t decoded_bytes = 0;                         // their total (a small file may not claim gigabytes)
 
   // The bytes of buffer i; fallback_ok: a meshopt fallback buffer (no data) gives
   // an empty result instead of an error.
@@ -227,6 +230,9 @@ struct Doc {
       corrupt(w + ": count x byteStride does not fit the view's byteLength");
     const auto [data, bsize] = buffer(uintAt(e, "buffer", w, 0, true));
     if (offset > bsize || size > bsize - offset) fail(ErrorCode::Truncated, w + ": the compressed data runs past its buffer");
+    if (length > kMaxDecoded - decoded_bytes)
+      fail(ErrorCode::LimitExceeded, w + ": the decoded views would exceed 1 GiB");
+    decoded_bytes += length;
     std::vector<uint8_t> out(length, 0);
     const uint8_t* src = data + offset;
     int rc = -1;
@@ -330,11 +336,21 @@ Values readAccessor(Doc& doc, size_t index, const std::string& type_wanted, bool
   if (ctype != 5126 && !integers) corrupt(what + ": componentType " + std::to_string(ctype) + " where FLOAT (5126) is expected");
   const bool normalized = a.contains("normalized") && a["normalized"].is_boolean() && a["normalized"].get<bool>();
   if (out.count == 0) corrupt(what + " has count 0");
-  if (out.count > kMaxElements) fail(ErrorCode::LimitExceeded, what + ": count " + std::to_string(out.count) + " is too large");
-  out.v.assign(out.count * out.comps, 0.0);
-  if (a.contains("bufferView"))
-    readElements(doc.view(uintOf(a["bufferView"], what + ".bufferView")), uintAt(a, "byteOffset", what, 0), out.count,
-                 out.comps, ctype, normalized, what, out.v.data());
+  if (out.count > kMaxElements || out.count * out.comps > kMaxElements)
+    fail(ErrorCode::LimitExceeded, what + ": count " + std::to_string(out.count) + " is too large");
+  if (a.contains("bufferView")) {
+    // The view's bytes bound the count before anything is allocated.
+    const View v = doc.view(uintOf(a["bufferView"], what + ".bufferView"));
+    const size_t offset = uintAt(a, "byteOffset", what, 0);
+    const size_t elem = out.comps * componentSize(ctype), stride = v.stride ? v.stride : elem;
+    if (offset > v.size || out.count - 1 > (v.size - offset) / stride)
+      corrupt(what + ": " + std::to_string(out.count) + " elements from byteOffset " + std::to_string(offset) +
+              " run past the end of the bufferView (" + std::to_string(v.size) + " bytes)");
+    out.v.assign(out.count * out.comps, 0.0);
+    readElements(v, offset, out.count, out.comps, ctype, normalized, what, out.v.data());
+  } else {
+    out.v.assign(out.count * out.comps, 0.0);
+  }
   if (a.contains("sparse")) {
     const json& s = a["sparse"];
     const std::string sw = what + ".sparse";
@@ -735,6 +751,9 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
       } else {
         targets[t].resize(targets[t].size() + 3 * V, 0.0);
       }
+      if ((t + 2) * (first + V) * 3 > kMaxDoubles)
+        fail(ErrorCode::LimitExceeded, pw + ": " + std::to_string(T) + " morph targets x " + std::to_string(first + V) +
+                                           " vertices is too large");
     }
     if (skinned) {
       for (size_t set = 0;; ++set) {

@@ -558,7 +558,11 @@ TEST_F(Gltf, MalformedAndUnsupportedFilesFailInOneLine) {
   EXPECT_NE(r.err.find("no mesh or node named 'third'"), std::string::npos) << r.err;
   // Not glTF at all.
   expectFail(dir_ + "/mesh.obj", "neither a .glb");
-  // decode: --gltf-compress only for glTF outputs.
+  // decode: glTF times must increase from 0; --gltf-compress only for glTF outputs.
+  EXPECT_EQ(run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/t.glb --times 0.1,0.05").code, 2);
+  EXPECT_EQ(run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/t.glb --times -0.1,0.05").code, 2);
+  EXPECT_FALSE(exists(dir_ + "/t.glb"));
+  EXPECT_EQ(run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/t.glb --times 0,0.05,0.2").code, 0);
   EXPECT_EQ(run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/x.pc2 --gltf-compress").code, 2);
 }
 

@@ -109,6 +109,11 @@ int writeWholeAnimation(const DecodeArgs& args, const Encoded& enc, Evaluator& e
     return fail("decode", Status(ErrorCode::LimitExceeded,
                                  "a glTF output holds at most " + std::to_string(kMaxGltfFrames) + " frames (one morph target each), "
                                  "this one would have " + std::to_string(times.size()) + ": use a lower --fps or --times"));
+  if (glb || gltf)
+    for (size_t i = 0; i < times.size(); ++i)
+      if (times[i] < 0 || (i > 0 && !(times[i] > times[i - 1])))
+        return usage("decode", "a glTF animation needs increasing times from 0 (--times " + humanNumber(times[i]) +
+                                   " is " + (times[i] < 0 ? "negative" : "not after the time before it") + ")");
   Animation anim;
   anim.vertex_count = ev.vertexCount();
   anim.frame_count = static_cast<uint32_t>(times.size());

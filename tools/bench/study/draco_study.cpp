@@ -315,12 +315,19 @@ Quant quantFor(const Options& o, const Scene& s, uint32_t f, int bits, bool* ok)
   if (o.quant == "auto") return autoQuant(p, s.V);
   float mn[3], mx[3];
   if (o.quant == "anim" || o.quant == "grid") {
-    bboxOf(s.frame(0), s.V, mn, mx);
-    for (uint32_t g = 1; g < s.F; ++g) {
-      float a[3], b[3];
-      bboxOf(s.frame(g), s.V, a, b);
-      for (int k = 0; k < 3; ++k) mn[k] = std::min(mn[k], a[k]), mx[k] = std::max(mx[k], b[k]);
+    static const Scene* cached = nullptr;  // the bbox of all frames, once per scene
+    static float cmn[3], cmx[3];
+    if (cached != &s) {
+      bboxOf(s.frame(0), s.V, cmn, cmx);
+      for (uint32_t g = 1; g < s.F; ++g) {
+        float a[3], b[3];
+        bboxOf(s.frame(g), s.V, a, b);
+        for (int k = 0; k < 3; ++k) cmn[k] = std::min(cmn[k], a[k]), cmx[k] = std::max(cmx[k], b[k]);
+      }
+      cached = &s;
     }
+    std::memcpy(mn, cmn, sizeof mn);
+    std::memcpy(mx, cmx, sizeof mx);
   } else {
     bboxOf(p, s.V, mn, mx);
   }

@@ -20,6 +20,7 @@
 //                                  frames; grid: explicit, origin and step on the source grid (--grid) over
 //                                  all frames; gridframe: the same per frame
 //   --grid Q                       source grid (0.015625)
+//   --min-bits N                   never fewer than N bits (a floor some exporters apply)
 //   --cli                          measure the draco_encoder tool on per-frame OBJ files (-qp bits -cl 10-speed)
 //   --scenes                       print per-scene rows (mean bits, bytes, bpvf)
 // bpvf is always 8 bytes / (V F) over the source vertex count V.
@@ -102,6 +103,7 @@ struct Options {
   std::string crit = "euclid", ref = "frame0", scope = "frame", pick = "formula", method = "eb", pred = "default",
               mesh = "plain", quant = "auto";
   int speed = 5;
+  int min_bits = 1;  // --min-bits: never quantize coarser than this
   double grid = 0.015625;
   bool cli = false, scenes = false;
 };
@@ -394,7 +396,7 @@ SceneOut runScene(const Options& o, const Scene& s, double rel) {
       b = std::max(1, b - 2);
     }
     while (b < 30 && errOf(f, b) > boundOf(f)) ++b;
-    bits[f] = b;
+    bits[f] = std::max(b, o.min_bits);
   }
   if (o.scope == "scene") {
     const int m = *std::max_element(bits.begin(), bits.end());
@@ -459,6 +461,7 @@ int main(int argc, char** argv) {
     else if (a == "--pred") o.pred = val();
     else if (a == "--mesh") o.mesh = val();
     else if (a == "--quant") o.quant = val();
+    else if (a == "--min-bits") o.min_bits = std::stoi(val());
     else if (a == "--grid") o.grid = std::stod(val());
     else if (a == "--cli") o.cli = true;
     else if (a == "--scenes") o.scenes = true;

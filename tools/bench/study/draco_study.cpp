@@ -7,7 +7,8 @@
 //
 // Options (defaults = today's bench measurement):
 //   --bounds 1e-2,1e-3,1e-4
-//   --crit euclid|linf|mean        per-frame error criterion (max Euclidean / max per-coordinate / mean Euclidean)
+//   --crit euclid|linf|mean|worst|halfstep  per-frame error criterion (max Euclidean / max per-coordinate /
+//                                  mean Euclidean / its worst case sqrt(3)/2 step / half a step)
 //   --ref frame0|all|own           bound x diagonal of: frame 0's bbox | the bbox of all frames | each frame's bbox
 //   --scope frame|scene            bits per frame | one bits for the whole scene (the largest per-frame bits)
 //   --pick formula|decoded         bits from the quantizer formula | from decoding Draco's output
@@ -140,6 +141,8 @@ Quant autoQuant(const float* p, uint32_t n) {
 // Error of quantizing with (q, bits), as Draco's Quantizer/Dequantizer compute it.
 double quantError(const float* p, uint32_t n, const Quant& q, int bits, const std::string& crit) {
   const float max_q = float((1u << bits) - 1u);
+  if (crit == "worst") return std::sqrt(3.0) / 2 * q.range / max_q;  // the bound, not the error
+  if (crit == "halfstep") return 0.5 * q.range / max_q;
   const float inv_delta = max_q / q.range, delta = q.range / max_q;
   double worst = 0, sum = 0;
   for (uint32_t v = 0; v < n; ++v) {

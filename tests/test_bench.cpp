@@ -190,17 +190,53 @@ TEST(RawZstd, IsLossless) {
   (void)bench::rawZstdDecode(bytes.data(), bytes.size(), &b);  // no crash
 }
 
+TEST(Draco, WeldMergesVerticesEqualOnEveryFrameOnly) {
+  Animation a = smallBar(sim::Motion::Twist, 3);
+  const uint32_t V = a.vertex_count;
+  // Duplicate vertices 0 and 1 as a texture seam would (same position every frame), and a
+  // copy of vertex 2 that differs on the last frame only: that one must stay separate.
+  Animation s;
+  s.vertex_count = V + 3;
+  s.frame_count = a.frame_count;
+  s.fps = a.fps;
+  s.triangles = a.triangles;
+  s.triangles.insert(s.triangles.end(), {V, V + 1, V + 2});
+  for (uint32_t f = 0; f < a.frame_count; ++f) {
+    const float* p = a.frame(f);
+    s.positions.insert(s.positions.end(), p, p + 3 * V);
+    s.positions.insert(s.positions.end(), p, p + 6);
+    s.positions.insert(s.positions.end(), p + 6, p + 9);
+  }
+  s.frame(2)[3 * (V + 2)] += 1e-3f;
+  Animation w;
+  std::vector<uint32_t> map;
+  bench::weldIdenticalVertices(s, &w, &map);
+  ASSERT_EQ(w.vertex_count, V + 1);
+  EXPECT_EQ(map[V], map[0]);
+  EXPECT_EQ(map[V + 1], map[1]);
+  EXPECT_NE(map[V + 2], map[2]);
+  for (uint32_t f = 0; f < s.frame_count; ++f)
+    for (uint32_t v = 0; v < s.vertex_count; ++v)
+      for (int k = 0; k < 3; ++k) ASSERT_EQ(w.frame(f)[3 * map[v] + k], s.frame(f)[3 * v + k]);
+  ASSERT_EQ(w.triangles.size(), s.triangles.size());
+  for (size_t t = 0; t < s.triangles.size(); ++t) EXPECT_EQ(w.triangles[t], map[s.triangles[t]]);
+  // Without duplicates nothing changes.
+  bench::weldIdenticalVertices(a, &w, &map);
+  EXPECT_EQ(w.vertex_count, V);
+  EXPECT_EQ(w.positions, a.positions);
+}
+
 TEST(Draco, PointOrderMapsDecodedPointsToSourceVertices) {
   const Animation a = smallBar(sim::Motion::Twist, 3);
   std::vector<uint32_t> order;
-  ASSERT_TRUE(bench::dracoPointOrder(a, 5, &order).ok());
+  ASSERT_TRUE(bench::dracoPointOrder(a, bench::kDracoSpeed, &order).ok());
   ASSERT_EQ(order.size(), a.vertex_count);
   std::vector<uint32_t> sorted = order;
   std::sort(sorted.begin(), sorted.end());
   for (uint32_t i = 0; i < a.vertex_count; ++i) ASSERT_EQ(sorted[i], i);
   bench::DracoFrames d;
   const double bound = 1e-3 * frameBounds(a, 0).diagonal();
-  ASSERT_TRUE(bench::dracoEncodeFrames(a, bound, 5, &d).ok());
+  ASSERT_TRUE(bench::dracoEncodeFrames(a, bound, bench::kDracoSpeed, &d).ok());
   std::vector<float> p;
   uint32_t n = 0;
   ASSERT_TRUE(bench::dracoDecodeFrame(d.frames[2], &p, &n).ok());

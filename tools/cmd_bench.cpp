@@ -68,7 +68,7 @@ struct BenchArgs {
   std::string data, mesh, cache, from_csv, bounds = "1e-2,1e-3,1e-4", methods, json_path, csv_path, md_path, svg_path, keep_dir;
   double fps = 60.0;
   uint32_t threads = 1, frames = 0;
-  int draco_speed = 5;
+  int draco_speed = bench::kDracoSpeed;
   bool paper = false, quiet = false;
 };
 
@@ -280,7 +280,7 @@ int runBenchDecode(const DecodeBenchArgs& args) {
   }
   const double bound = enc.header.error_bound > 0 ? enc.header.error_bound : std::max(1e-6f, enc.header.max_error);
   bench::DracoFrames draco;
-  st = bench::dracoEncodeFrames(frames, bound, 5, &draco);
+  st = bench::dracoEncodeFrames(frames, bound, bench::kDracoSpeed, &draco);
   if (!st.ok()) {
     std::fprintf(stderr, "pdeanim bench-decode: %s\n", st.toString().c_str());
     return 1;
@@ -388,7 +388,7 @@ void addBenchCommands(CLI::App& app, int* exit_code) {
   sub->add_option("--frames", b->frames, "Use only the first N frames of each scene (0 = all)")
       ->check(wholeIn(0, 1000000, "frames, 0 = all"));
   sub->add_option("--fps", b->fps, "Frame rate of the caches")->capture_default_str()->check(fpsCheck());
-  sub->add_option("--draco-speed", b->draco_speed, "Draco encoder/decoder speed 0..10 (5 = Draco's default)")
+  sub->add_option("--draco-speed", b->draco_speed, "Draco encoder/decoder speed 0..10 (3 = draco_encoder's default level 7; 5 = the library's)")
       ->check(wholeIn(0, 10, "Draco speed"))
       ->capture_default_str();
   sub->add_option("--md", b->md_path, "Write the Markdown tables (one per bound, geometric means) ('-' = stdout)");

@@ -242,7 +242,7 @@ std::vector<TableRow> printComparisonTable(const Animation& anim, const EncodeRe
   }
   // Draco's per-frame error for the plot.
   bench::DracoFrames draco;
-  if (bench::dracoEncodeFrames(anim, r.stats.bound_abs, 5, &draco).ok()) {
+  if (bench::dracoEncodeFrames(anim, r.stats.bound_abs, bench::kDracoSpeed, &draco).ok()) {
     draco_frame_error->clear();
     for (uint32_t f = 0; f < anim.frame_count; ++f)
       draco_frame_error->push_back(

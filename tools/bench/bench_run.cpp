@@ -189,8 +189,14 @@ Status benchScene(const std::string& scene, const Animation& anim, const BenchOp
     PDEANIM_RETURN_IF_ERROR(pcaAnalyze(anim, &pca));
     pca_s = since(t0);
   }
-  std::vector<uint32_t> draco_order;
-  if (c.want(Method::Draco)) PDEANIM_RETURN_IF_ERROR(dracoPointOrder(anim, opt.draco_speed, &draco_order));
+  // Draco sees the positions-only mesh with texture-seam duplicates merged (as
+  // draco_encoder does); its decoded points are expanded back to the source vertices.
+  std::vector<uint32_t> draco_order, draco_weld;
+  Animation draco_anim;
+  if (c.want(Method::Draco)) {
+    weldIdenticalVertices(anim, &draco_anim, &draco_weld);
+    PDEANIM_RETURN_IF_ERROR(dracoPointOrder(draco_anim, opt.draco_speed, &draco_order));
+  }
 
   for (double rel : opt.bounds) {
     const double abs = rel * diag;
@@ -212,22 +218,24 @@ Status benchScene(const std::string& scene, const Animation& anim, const BenchOp
     }
     if (c.want(Method::Draco)) {
       DracoFrames d;
-      PDEANIM_RETURN_IF_ERROR(dracoEncodeFrames(anim, abs, opt.draco_speed, &d));
+      PDEANIM_RETURN_IF_ERROR(dracoEncodeFrames(draco_anim, abs, opt.draco_speed, &d));
       std::vector<uint8_t> all;  // the size is the sum of the frames; kept for keep_dir
       for (const auto& b : d.frames) all.insert(all.end(), b.begin(), b.end());
       const size_t n = static_cast<size_t>(anim.vertex_count) * 3;
       PDEANIM_RETURN_IF_ERROR(c.add(Method::Draco, set, rel, all, d.encode_seconds,
                                     [&](std::vector<float>* out) {
                                       out->assign(n * anim.frame_count, 0.0f);
-                                      std::vector<float> p;
+                                      std::vector<float> p, w(static_cast<size_t>(draco_anim.vertex_count) * 3);
                                       uint32_t points = 0;
                                       for (uint32_t f = 0; f < anim.frame_count; ++f) {
                                         PDEANIM_RETURN_IF_ERROR(dracoDecodeFrame(d.frames[f], &p, &points));
                                         if (points != draco_order.size())
                                           return Status(ErrorCode::Internal, "draco: point count differs from the probe");
-                                        float* o = out->data() + f * n;
                                         for (uint32_t i = 0; i < points; ++i)
-                                          for (int a = 0; a < 3; ++a) o[3 * draco_order[i] + a] = p[3 * i + a];
+                                          for (int a = 0; a < 3; ++a) w[3 * draco_order[i] + a] = p[3 * i + a];
+                                        float* o = out->data() + f * n;
+                                        for (uint32_t v = 0; v < anim.vertex_count; ++v)
+                                          for (int a = 0; a < 3; ++a) o[3 * v + a] = w[3 * draco_weld[v] + a];
                                       }
                                       return Status();
                                     },

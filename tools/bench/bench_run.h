@@ -56,7 +56,7 @@ struct BenchOptions {
   std::vector<double> bounds = {1e-2, 1e-3, 1e-4};
   std::vector<Method> methods = allMethods();
   uint32_t threads = 1;        // pdeanim encoder threads
-  int draco_speed = 5;         // Draco's default
+  int draco_speed = kDracoSpeed;  // draco_encoder's default (compression level 7)
   std::string keep_dir;        // if set: every file written there as <scene>.<method>.<setting>.<ext>
   bool verbose = false;        // a line per method on stderr
 };

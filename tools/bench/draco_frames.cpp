@@ -2,8 +2,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <string>
+#include <unordered_map>
 
 #include <draco/compression/decode.h>
 #include <draco/compression/encode.h>
@@ -86,6 +88,46 @@ Status dracoEncodeFrames(const Animation& anim, double bound_abs, int speed, Dra
   }
   out->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return Status();
+}
+
+void weldIdenticalVertices(const Animation& anim, Animation* welded, std::vector<uint32_t>* source_to_welded) {
+  const uint32_t V = anim.vertex_count;
+  auto same = [&](uint32_t a, uint32_t b) {
+    for (uint32_t f = 0; f < anim.frame_count; ++f)
+      if (std::memcmp(anim.frame(f) + 3 * a, anim.frame(f) + 3 * b, 3 * sizeof(float)) != 0) return false;
+    return true;
+  };
+  std::vector<uint64_t> hash(V, 1469598103934665603ull);  // FNV-1a over each trajectory's bytes
+  for (uint32_t f = 0; f < anim.frame_count; ++f) {
+    const uint8_t* p = reinterpret_cast<const uint8_t*>(anim.frame(f));
+    for (uint32_t v = 0; v < V; ++v)
+      for (int k = 0; k < 12; ++k) hash[v] = (hash[v] ^ p[12 * static_cast<size_t>(v) + k]) * 1099511628211ull;
+  }
+  std::unordered_map<uint64_t, std::vector<uint32_t>> reps;  // hash -> welded vertices' first source vertex
+  std::vector<uint32_t> first;                               // welded vertex -> its first source vertex
+  source_to_welded->assign(V, 0);
+  for (uint32_t v = 0; v < V; ++v) {
+    std::vector<uint32_t>& bucket = reps[hash[v]];
+    uint32_t w = UINT32_MAX;
+    for (uint32_t cand : bucket)
+      if (same(first[cand], v)) w = cand;
+    if (w == UINT32_MAX) {
+      w = static_cast<uint32_t>(first.size());
+      first.push_back(v);
+      bucket.push_back(w);
+    }
+    (*source_to_welded)[v] = w;
+  }
+  *welded = Animation();
+  welded->vertex_count = static_cast<uint32_t>(first.size());
+  welded->frame_count = anim.frame_count;
+  welded->fps = anim.fps;
+  welded->triangles.reserve(anim.triangles.size());
+  for (uint32_t t : anim.triangles) welded->triangles.push_back((*source_to_welded)[t]);
+  welded->positions.resize(static_cast<size_t>(welded->vertex_count) * 3 * anim.frame_count);
+  for (uint32_t f = 0; f < anim.frame_count; ++f)
+    for (uint32_t w = 0; w < welded->vertex_count; ++w)
+      std::memcpy(welded->frame(f) + 3 * w, anim.frame(f) + 3 * first[w], 3 * sizeof(float));
 }
 
 Status dracoDecodeFrame(const std::vector<uint8_t>& buffer, std::vector<float>* positions, uint32_t* vertices) {

@@ -11,6 +11,10 @@
 
 namespace pdeanim::bench {
 
+// The speed every Draco figure uses unless told otherwise: draco_encoder's default
+// (compression level 7 = speed 3), what a user of the tool gets.
+constexpr int kDracoSpeed = 3;
+
 struct DracoFrames {
   std::vector<std::vector<uint8_t>> frames;  // one Draco buffer per source frame
   std::vector<int> bits;                     // position quantization bits per frame
@@ -26,8 +30,16 @@ struct DracoFrames {
 double dracoQuantizationError(const float* positions, uint32_t vertex_count, int bits);
 
 // Encodes every frame with the coarsest bits in [1, 30] whose error is <= bound_abs
-// (speed 0 .. 10: Draco's encoder/decoder speed setting; 5 = its default).
+// (speed 0 .. 10: Draco's encoder/decoder speed setting; 5 = the library's default,
+// 3 = draco_encoder's default compression level 7).
 Status dracoEncodeFrames(const Animation& anim, double bound_abs, int speed, DracoFrames* out);
+
+// The mesh a positions-only Draco user encodes: vertices whose positions are equal (bit
+// for bit) on every frame merged into one, as draco_encoder's OBJ loader merges equal
+// positions (texture-seam duplicates: 25-45 % of the articulated meshes' vertices; none
+// in the PBD scenes). *welded gets the merged animation (triangles remapped, vertex
+// order of first occurrence), (*source_to_welded)[v] the merged vertex of source vertex v.
+void weldIdenticalVertices(const Animation& anim, Animation* welded, std::vector<uint32_t>* source_to_welded);
 
 // Decodes one Draco buffer into positions (in Draco's vertex order). Returns the vertex
 // count through *vertices. For timing decode in bench-decode.

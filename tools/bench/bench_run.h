@@ -22,6 +22,7 @@
 
 #include "codec/pdeanim_codec.h"
 #include "format/status.h"
+#include "tools/bench/draco_frames.h"
 
 namespace pdeanim::bench {
 

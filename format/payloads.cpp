@@ -1,6 +1,8 @@
 #include "format/payloads.h"
 
 #include "format/bytes.h"
+#include "format/chunks.h"
+#include "format/q_coding.h"
 #include "format/validate.h"
 
 namespace pdeanim {
@@ -295,7 +297,29 @@ uint32_t predictQ(int32_t q, int s_prev, int s) {
   return static_cast<uint32_t>(q >> r);  // arithmetic shift of a negative value (C++20-defined, gcc/clang always)
 }
 
-void encodeSegment(const Segment& s, std::vector<uint8_t>* out) {
+// "Q_Context" inputs of each term with coefficients, in term order (q_coding.h).
+std::vector<QTermInfo> qTermInfo(const Segment& s, const std::vector<int64_t>& pred) {
+  std::vector<QTermInfo> info;
+  info.reserve(s.terms.size());
+  for (size_t slot = 0; slot + 1 < s.term_offsets.size(); ++slot) {
+    int64_t last = -1;  // the previous coded term of this curve and axis
+    for (uint32_t i = s.term_offsets[slot]; i < s.term_offsets[slot + 1] && i < s.terms.size(); ++i) {
+      const Term& t = s.terms[i];
+      if (!timeKindHasCoefficients(t.time)) continue;
+      QTermInfo q;
+      q.neighbour = last;
+      q.step = t.step_exp;
+      q.group = pred[i] >= 0 ? 0 : (t.time >= TimeKind::HermiteStart ? 1 : 2);
+      last = static_cast<int64_t>(info.size());
+      info.push_back(q);
+    }
+  }
+  return info;
+}
+
+void encodeSegment(const Segment& s, std::vector<uint8_t>* out) { encodeSegment(s, QCoding::Planes, out); }
+
+void encodeSegment(const Segment& s, QCoding coding, std::vector<uint8_t>* out, int variant) {
   putF64(out, s.t0);
   putF64(out, s.t1);
   putLE32(out, s.frame_begin);
@@ -312,9 +336,10 @@ void encodeSegment(const Segment& s, std::vector<uint8_t>* out) {
   // q[0], then every term's q[1], ...), as Q_Bytes byte planes (all low bytes first).
   // Measured on encoder output (spec 'SEGM'): 12-20% smaller after zstd than 8 varints
   // per term, as each plane holds bytes of one kind and similar coefficients are adjacent.
+  // Or (2.1) "Q_Bytes" 5 and "Q_Stream": the same residuals range coded (q_coding.h).
   const std::vector<int64_t> pred = hermitePredictors(s);
-  std::vector<uint32_t> z;
-  z.reserve(8 * s.terms.size());
+  std::vector<int32_t> res;
+  res.reserve(8 * s.terms.size());
   for (int j = 0; j < 8; ++j)
     for (size_t i = 0; i < s.terms.size(); ++i) {
       const Term& t = s.terms[i];
@@ -324,15 +349,20 @@ void encodeSegment(const Segment& s, std::vector<uint8_t>* out) {
         const Term& p = s.terms[static_cast<size_t>(pred[i])];
         v -= predictQ(p.q[j], p.step_exp, t.step_exp);
       }
-      z.push_back(zigzagEncode(static_cast<int32_t>(v)));
+      res.push_back(static_cast<int32_t>(v));
     }
+  if (coding == QCoding::Coded) {
+    putU8(out, kQBytesCoded);
+    encodeQStream(res, qTermInfo(s, pred), out, variant);
+    return;
+  }
   uint32_t all = 0;
-  for (uint32_t v : z) all |= v;
+  for (int32_t v : res) all |= zigzagEncode(v);
   uint8_t planes = 0;  // the fewest bytes that hold every value
   for (uint32_t v = all; v != 0; v >>= 8) ++planes;
   putU8(out, planes);
   for (uint8_t p = 0; p < planes; ++p)
-    for (uint32_t v : z) putU8(out, static_cast<uint8_t>(v >> (8 * p)));
+    for (int32_t v : res) putU8(out, static_cast<uint8_t>(zigzagEncode(v) >> (8 * p)));
 }
 
 Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* s) {
@@ -388,24 +418,40 @@ Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const 
   uint8_t planes = 0;
   r.u8(&planes);  // "Q_Bytes"
   if (!r.ok()) return r.status();
-  if (planes > 4) return Status(ErrorCode::Corrupt, "Q_Bytes " + std::to_string(planes) + " is not 0..4");
-  const uint64_t values = 8 * with_q;
-  const uint8_t* plane = nullptr;
-  if (!r.bytes(static_cast<size_t>(planes * values), &plane)) return r.status();  // "Q_Planes"
-  uint32_t top = 0;  // OR of the highest plane: must be non-zero (Q_Bytes minimal)
-  size_t k = 0;
-  for (int j = 0; j < 8; ++j)
+  if (planes > 4 && planes != kQBytesCoded)
+    return Status(ErrorCode::Corrupt, "Q_Bytes " + std::to_string(planes) + " is not 0..4 or 5");
+  const std::vector<int64_t> pred = hermitePredictors(*s);
+  if (planes == kQBytesCoded) {  // "Q_Stream": the rest of the payload
+    std::vector<int32_t> res;
+    const uint8_t* stream = nullptr;
+    const size_t stream_size = r.remaining();
+    r.bytes(stream_size, &stream);
+    PDEANIM_RETURN_IF_ERROR(withContext(decodeQStream(stream, stream_size, qTermInfo(*s, pred), &res), "Q_Stream"));
+    const size_t n = static_cast<size_t>(with_q);
+    size_t k = 0;
     for (Term& t : s->terms) {
       if (!timeKindHasCoefficients(t.time)) continue;
-      uint32_t z = 0;
-      for (uint8_t p = 0; p < planes; ++p) z |= static_cast<uint32_t>(plane[p * values + k]) << (8 * p);
-      if (planes > 0) top |= plane[(planes - 1) * values + k];
-      t.q[j] = zigzagDecode(z);
+      for (int j = 0; j < 8; ++j) t.q[j] = res[j * n + k];
       ++k;
     }
-  if (planes > 0 && top == 0) return Status(ErrorCode::Corrupt, "Q_Bytes " + std::to_string(planes) + " is not minimal");
+  } else {
+    const uint64_t values = 8 * with_q;
+    const uint8_t* plane = nullptr;
+    if (!r.bytes(static_cast<size_t>(planes * values), &plane)) return r.status();  // "Q_Planes"
+    uint32_t top = 0;  // OR of the highest plane: must be non-zero (Q_Bytes minimal)
+    size_t k = 0;
+    for (int j = 0; j < 8; ++j)
+      for (Term& t : s->terms) {
+        if (!timeKindHasCoefficients(t.time)) continue;
+        uint32_t z = 0;
+        for (uint8_t p = 0; p < planes; ++p) z |= static_cast<uint32_t>(plane[p * values + k]) << (8 * p);
+        if (planes > 0) top |= plane[(planes - 1) * values + k];
+        t.q[j] = zigzagDecode(z);
+        ++k;
+      }
+    if (planes > 0 && top == 0) return Status(ErrorCode::Corrupt, "Q_Bytes " + std::to_string(planes) + " is not minimal");
+  }
   // Undo "Q_Prediction": predictors come earlier in term order, so they are final.
-  const std::vector<int64_t> pred = hermitePredictors(*s);
   for (size_t i = 0; i < s->terms.size(); ++i) {
     if (pred[i] < 0) continue;
     const Term& p = s->terms[static_cast<size_t>(pred[i])];

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "format/pdeanim_format.h"
+#include "format/q_coding.h"
 
 namespace pdeanim {
 
@@ -46,7 +47,12 @@ Status decodeParts(const uint8_t* p, size_t size, const Header& header, Motion* 
 void encodeMotion(const Motion& motion, std::vector<uint8_t>* out);
 Status decodeMotion(const uint8_t* p, size_t size, const Header& header, Motion* motion);
 
+// 'SEGM' with its q values as byte planes (the 2.0 layout), or (2.1) range coded
+// ("Q_Bytes" kQBytesCoded, q_coding.h). The writer stores whichever chunk is smaller.
+enum class QCoding : uint8_t { Planes, Coded };
+constexpr uint8_t kQBytesCoded = 5;
 void encodeSegment(const Segment& segment, std::vector<uint8_t>* out);
+void encodeSegment(const Segment& segment, QCoding coding, std::vector<uint8_t>* out, int variant = kQVariantFormat);
 // Grid segments ('SEGG').
 void encodeGridSegment(const Segment& segment, std::vector<uint8_t>* out);
 // Every residual of the segment's predictor fits an int32 (checked before writing).

@@ -99,8 +99,13 @@ struct Limits {
 // Returns Corrupt (ReservedBitSet, LimitExceeded) naming the first violation.
 Status validateEncoded(const Encoded& encoded, const Limits& limits = Limits());
 
+// How 'SEGM' chunks store their q values (2.1): Auto writes each chunk both ways and
+// keeps the smaller; the others force one way (tests, measurements).
+enum class SegmQCoding : uint8_t { Auto, Planes, Coded };
+
 struct WriteOptions {
   int zstd_level = 19;  // 1..22; 0 stores every chunk uncompressed
+  SegmQCoding segm_q_coding = SegmQCoding::Auto;
 };
 
 // Serializes a valid Encoded to a complete .pdeanim file (replacing *out). Refuses

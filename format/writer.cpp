@@ -89,8 +89,21 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
       encodeGridSegment(s, &payload);
       PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSegg, payload, options, cctx.get(), &total_raw));
     } else {
-      encodeSegment(s, &payload);
-      PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSegm, payload, options, cctx.get(), &total_raw));
+      // Byte planes (+ zstd) or the range-coded stream (2.1), whichever chunk is smaller
+      // (ties: byte planes), so a file is never bigger than with byte planes alone.
+      encodeSegment(s, QCoding::Planes, &payload);
+      std::vector<uint8_t> planes_chunk, coded, coded_chunk;
+      uint64_t planes_raw = total_raw, coded_raw = total_raw;
+      PDEANIM_RETURN_IF_ERROR(emit(&planes_chunk, kChunkSegm, payload, options, cctx.get(), &planes_raw));
+      bool use_coded = options.segm_q_coding == SegmQCoding::Coded;
+      if (options.segm_q_coding != SegmQCoding::Planes) {
+        encodeSegment(s, QCoding::Coded, &coded);
+        PDEANIM_RETURN_IF_ERROR(emit(&coded_chunk, kChunkSegm, coded, options, cctx.get(), &coded_raw));
+        use_coded = use_coded || coded_chunk.size() < planes_chunk.size();
+      }
+      const std::vector<uint8_t>& chunk = use_coded ? coded_chunk : planes_chunk;
+      total_raw = use_coded ? coded_raw : planes_raw;
+      file.insert(file.end(), chunk.begin(), chunk.end());
     }
     entry.size = static_cast<uint32_t>(file.size() - entry.offset);
     seek.push_back(entry);

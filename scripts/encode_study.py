@@ -7,7 +7,8 @@ family: the design-study runs of the Codec 2.0 notes.
     e.g. python3 scripts/encode_study.py 1e-3 p32 --parts 32
 
 Environment: BIN (default build/bin/pdeanim), DATA (default ../shared/data),
-FAMS (default "pbd articulated")."""
+FAMS (default "pbd articulated"), KEEP (a directory: keep each scene's file there as
+FAMILY_SCENE.pdeanim, e.g. to re-measure the chunk coding of the same encodings)."""
 import json, math, os, subprocess, sys
 
 bound, tag, extra = sys.argv[1], sys.argv[2], sys.argv[3:]
@@ -19,8 +20,8 @@ for fam in os.environ.get('FAMS', 'pbd articulated').split():
         d = f'{data}/{fam}/{s}'
         if not os.path.isdir(d):
             continue
-        cmd = [binary, 'encode', '--mesh', f'{d}/mesh.obj', '--cache', f'{d}/anim.pc2', '-o',
-               f'/tmp/encode_study_{tag}.pdeanim', '--max-error', bound, '--quiet', '--json', '-'] + extra
+        out = f"{os.environ['KEEP']}/{fam}_{s}.pdeanim" if os.environ.get('KEEP') else f'/tmp/encode_study_{tag}.pdeanim'
+        cmd = [binary, 'encode', '--mesh', f'{d}/mesh.obj', '--cache', f'{d}/anim.pc2', '-o', out, '--max-error', bound, '--quiet', '--json', '-'] + extra
         p = subprocess.run(cmd, capture_output=True, text=True)
         if p.returncode != 0:
             print(fam, s, 'FAIL', p.stderr.strip()[:200])

@@ -213,10 +213,12 @@ inline Encoded largerEncoded() {
   return e;
 }
 
-inline std::vector<uint8_t> writeBytes(const Encoded& e, int zstd_level) {
+inline std::vector<uint8_t> writeBytes(const Encoded& e, int zstd_level,
+                                       SegmQCoding coding = SegmQCoding::Auto) {
   std::vector<uint8_t> out;
   WriteOptions o;
   o.zstd_level = zstd_level;
+  o.segm_q_coding = coding;
   Status s = writeEncoded(e, o, &out);
   if (!s.ok()) out.clear();
   return out;

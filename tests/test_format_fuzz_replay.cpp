@@ -74,6 +74,9 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
   put("valid-motion-raw", writeBytes(motionEncoded(), 0));
   put("valid-motion-zstd", writeBytes(motionEncoded(), 19));
   put("valid-grid-raw", writeBytes(gridEncoded(), 0));
+  // 2.1: every 'SEGM' range coded ("Q_Stream"), raw so mutations reach the range decoder.
+  put("valid-tiny-coded-raw", writeBytes(tinyEncoded(), 0, SegmQCoding::Coded));
+  put("valid-motion-coded-raw", writeBytes(motionEncoded(), 0, SegmQCoding::Coded));
   // Broken ones.
   put("broken-truncated", std::vector<uint8_t>(tiny19.begin(), tiny19.begin() + tiny19.size() / 2));
   std::vector<uint8_t> b = tiny19;
@@ -89,7 +92,7 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
   chunks.insert(chunks.begin() + 2, RawChunk{chunkTypeFromChars('X', 'T', 'R', 'A'), {}});
   put("broken-critical", joinFile(chunks));
   b = tiny0;
-  b[10] = 1;
+  b[10] = kFormatVersionMinor + 1;
   put("broken-version", b);
   chunks = splitFile(tiny0);
   std::swap(chunks[6], chunks[7]);

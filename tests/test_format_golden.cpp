@@ -1,6 +1,7 @@
 // Golden bytes: the bitstream pinned as a byte array (meshoptimizer's kVertexDataV1
-// style) and as files per version in tests/data/v1.0/ and tests/data/v2.0/. A 2.0
-// decoder reads the 1.0 files unchanged (spec "Versions").
+// style) and as files per version in tests/data/v1.0/, v2.0/ and v2.1/. A 2.1 decoder
+// reads the 1.0 and 2.0 files unchanged (spec "Versions"); the writer's bytes are
+// pinned against the 2.1 files.
 //
 // If one of these fails, the bytes the writer produces changed: that is a format change
 // and needs a new version (spec "Versions"), not an updated array. The files were
@@ -11,6 +12,7 @@
 #include <fstream>
 #include <string>
 
+#include "format/payloads.h"
 #include "format/pdeanim_format.h"
 #include "tests/test_format_fixtures.h"
 
@@ -89,6 +91,7 @@ std::string dataPath(const std::string& name, const char* version = "v1.0") {
   return std::string(PDEANIM_TEST_DATA_DIR) + "/" + version + "/" + name;
 }
 std::string dataPath2(const std::string& name) { return dataPath(name, "v2.0"); }
+std::string dataPath21(const std::string& name) { return dataPath(name, "v2.1"); }
 
 std::vector<uint8_t> readOrEmpty(const std::string& path) {
   std::vector<uint8_t> bytes;
@@ -103,14 +106,66 @@ TEST(FormatGolden, MinimalV1BytesStillDecode) {
 }
 
 TEST(FormatGolden, MinimalBytesArePinned) {
-  // A 2.0 file without motion frames is the 1.0 file with Version_Major 2 (the file
-  // header is outside every checksum).
+  // With byte planes, a 2.1 file without motion frames is the 1.0 file with version 2.1
+  // (the file header is outside every checksum). The 2.0 file is the same with 2.0.
   std::vector<uint8_t> expected(kMinimalV1, kMinimalV1 + sizeof(kMinimalV1));
   expected[8] = 0x02;
-  const std::vector<uint8_t> bytes = writeBytes(minimalEncoded(), 0);
+  expected[10] = 0x01;
+  const std::vector<uint8_t> bytes = writeBytes(minimalEncoded(), 0, SegmQCoding::Planes);
   ASSERT_EQ(bytes.size(), expected.size());
   for (size_t i = 0; i < bytes.size(); ++i) ASSERT_EQ(bytes[i], expected[i]) << "byte " << i;
-  EXPECT_EQ(readOrEmpty(dataPath2("minimal.pdeanim")), bytes);
+  expected[10] = 0x00;
+  EXPECT_EQ(readOrEmpty(dataPath2("minimal.pdeanim")), expected);
+  // The writer's own choice: 'SEGM' range coded (smaller than one byte plane here).
+  const std::vector<uint8_t> chosen = writeBytes(minimalEncoded(), 0);
+  EXPECT_LT(chosen.size(), bytes.size());
+  EXPECT_EQ(readOrEmpty(dataPath21("minimal.pdeanim")), chosen);
+  Encoded back;
+  ASSERT_TRUE(readEncoded(chosen.data(), chosen.size(), &back).ok());
+  EXPECT_TRUE(encodedEqual(back, minimalEncoded()));
+}
+
+TEST(FormatGolden, OlderVersionFilesStillDecode) {
+  // Every 2.0 golden file reads back to its fixture with the 2.1 decoder.
+  const struct {
+    const char* name;
+    Encoded expected;
+  } files[] = {{"minimal.pdeanim", minimalEncoded()},         {"tiny-raw.pdeanim", tinyEncoded()},
+               {"tiny.pdeanim", tinyEncoded()},               {"grid-raw.pdeanim", fixtures::gridEncoded()},
+               {"motion-raw.pdeanim", fixtures::motionEncoded()}, {"motion.pdeanim", fixtures::motionEncoded()}};
+  for (const auto& f : files) {
+    const std::vector<uint8_t> golden = readOrEmpty(dataPath2(f.name));
+    ASSERT_FALSE(golden.empty()) << f.name;
+    ASSERT_EQ(golden[10], 0) << f.name << " is a 2.0 file";
+    Encoded back;
+    const Status s = readEncoded(golden.data(), golden.size(), &back);
+    ASSERT_TRUE(s.ok()) << f.name << ": " << s.toString();
+    EXPECT_TRUE(encodedEqual(back, f.expected)) << f.name;
+  }
+}
+
+TEST(FormatGolden, CodedSegmentFileIsPinned) {
+  // tinyEncoded() with every 'SEGM' range coded, chunks raw: pins the 2.1 coder's bytes.
+  const std::vector<uint8_t> golden = readOrEmpty(dataPath21("tiny-coded-raw.pdeanim"));
+  ASSERT_FALSE(golden.empty()) << dataPath21("tiny-coded-raw.pdeanim");
+  EXPECT_EQ(writeBytes(tinyEncoded(), 0, SegmQCoding::Coded), golden);
+  std::vector<ChunkInfo> chunks;
+  ASSERT_TRUE(listChunks(golden.data(), golden.size(), &chunks).ok());
+  const Encoded tiny = tinyEncoded();
+  size_t segment = 0;
+  for (const ChunkInfo& c : chunks) {
+    if (c.type != kChunkSegm) continue;
+    ASSERT_LT(segment, tiny.segments.size());
+    std::vector<uint8_t> coded;  // the 'SEGM' payload with "Q_Bytes" 5 and a "Q_Stream"
+    encodeSegment(tiny.segments[segment++], QCoding::Coded, &coded);
+    ASSERT_EQ(c.flags, 0u);
+    const uint8_t* payload = golden.data() + c.offset + kChunkHeaderSize;
+    EXPECT_EQ(std::vector<uint8_t>(payload, payload + c.raw_size), coded);
+  }
+  EXPECT_GT(segment, 0u);
+  Encoded back;
+  ASSERT_TRUE(readEncoded(golden.data(), golden.size(), &back).ok());
+  EXPECT_TRUE(encodedEqual(back, tinyEncoded()));
 }
 
 TEST(FormatGolden, TinyRawFileIsPinned) {
@@ -121,14 +176,14 @@ TEST(FormatGolden, TinyRawFileIsPinned) {
   Encoded back;
   ASSERT_TRUE(readEncoded(golden1.data(), golden1.size(), &back).ok());
   EXPECT_TRUE(encodedEqual(back, tinyEncoded()));
-  const std::vector<uint8_t> golden2 = readOrEmpty(dataPath2("tiny-raw.pdeanim"));
-  ASSERT_FALSE(golden2.empty()) << dataPath2("tiny-raw.pdeanim");
+  const std::vector<uint8_t> golden2 = readOrEmpty(dataPath21("tiny-raw.pdeanim"));
+  ASSERT_FALSE(golden2.empty()) << dataPath21("tiny-raw.pdeanim");
   EXPECT_EQ(writeBytes(tinyEncoded(), 0), golden2);
 }
 
 TEST(FormatGolden, GridRawFileIsPinned) {
-  const std::vector<uint8_t> golden = readOrEmpty(dataPath2("grid-raw.pdeanim"));
-  ASSERT_FALSE(golden.empty()) << dataPath2("grid-raw.pdeanim");
+  const std::vector<uint8_t> golden = readOrEmpty(dataPath21("grid-raw.pdeanim"));
+  ASSERT_FALSE(golden.empty()) << dataPath21("grid-raw.pdeanim");
   EXPECT_EQ(writeBytes(fixtures::gridEncoded(), 0), golden);
   Encoded back;
   ASSERT_TRUE(readEncoded(golden.data(), golden.size(), &back).ok());
@@ -137,8 +192,8 @@ TEST(FormatGolden, GridRawFileIsPinned) {
 
 TEST(FormatGolden, MotionRawFileIsPinned) {
   // Motion frames: 'PART' and 'MOTN' after 'DETL', the header's motion flag.
-  const std::vector<uint8_t> golden = readOrEmpty(dataPath2("motion-raw.pdeanim"));
-  ASSERT_FALSE(golden.empty()) << dataPath2("motion-raw.pdeanim");
+  const std::vector<uint8_t> golden = readOrEmpty(dataPath21("motion-raw.pdeanim"));
+  ASSERT_FALSE(golden.empty()) << dataPath21("motion-raw.pdeanim");
   EXPECT_EQ(writeBytes(fixtures::motionEncoded(), 0), golden);
   Encoded back;
   ASSERT_TRUE(readEncoded(golden.data(), golden.size(), &back).ok());
@@ -158,7 +213,9 @@ TEST(FormatGolden, CompressedFilesReadBack) {
     Encoded expected;
   } files[] = {{dataPath("tiny.pdeanim"), tinyEncoded()},
                {dataPath2("tiny.pdeanim"), tinyEncoded()},
-               {dataPath2("motion.pdeanim"), fixtures::motionEncoded()}};
+               {dataPath2("motion.pdeanim"), fixtures::motionEncoded()},
+               {dataPath21("tiny.pdeanim"), tinyEncoded()},
+               {dataPath21("motion.pdeanim"), fixtures::motionEncoded()}};
   for (const auto& f : files) {
     const std::vector<uint8_t> golden = readOrEmpty(f.path);
     ASSERT_FALSE(golden.empty()) << f.path;
@@ -179,13 +236,15 @@ void writeOut(const std::string& path, const std::vector<uint8_t>& bytes) {
 }
 
 TEST(FormatGolden, DISABLED_RegenerateGoldenFiles) {
-  // Writes the current version's files only; tests/data/v1.0/ stays as 1.0 wrote it.
-  writeOut(dataPath2("tiny.pdeanim"), writeBytes(tinyEncoded(), 19));
-  writeOut(dataPath2("tiny-raw.pdeanim"), writeBytes(tinyEncoded(), 0));
-  writeOut(dataPath2("minimal.pdeanim"), writeBytes(minimalEncoded(), 0));
-  writeOut(dataPath2("motion-raw.pdeanim"), writeBytes(fixtures::motionEncoded(), 0));
-  writeOut(dataPath2("motion.pdeanim"), writeBytes(fixtures::motionEncoded(), 19));
-  writeOut(dataPath2("grid-raw.pdeanim"), writeBytes(fixtures::gridEncoded(), 0));
+  // Writes the current version's files only; tests/data/v1.0/ and v2.0/ stay as those
+  // versions wrote them.
+  writeOut(dataPath21("tiny.pdeanim"), writeBytes(tinyEncoded(), 19));
+  writeOut(dataPath21("tiny-raw.pdeanim"), writeBytes(tinyEncoded(), 0));
+  writeOut(dataPath21("tiny-coded-raw.pdeanim"), writeBytes(tinyEncoded(), 0, SegmQCoding::Coded));
+  writeOut(dataPath21("minimal.pdeanim"), writeBytes(minimalEncoded(), 0));
+  writeOut(dataPath21("motion-raw.pdeanim"), writeBytes(fixtures::motionEncoded(), 0));
+  writeOut(dataPath21("motion.pdeanim"), writeBytes(fixtures::motionEncoded(), 19));
+  writeOut(dataPath21("grid-raw.pdeanim"), writeBytes(fixtures::gridEncoded(), 0));
   const std::vector<uint8_t> m = writeBytes(minimalEncoded(), 0);
   for (size_t i = 0; i < m.size(); ++i) std::printf("0x%02x,%s", m[i], i % 16 == 15 ? "\n" : " ");
   std::printf("\n");

@@ -1,0 +1,38 @@
+// pdeanim format (internal) — "Q_Coded" (2.1): the quantized coefficient residuals of
+// one 'SEGM' chunk, range coded with adaptive contexts (spec/pdeanim-format.md, 'SEGM').
+//
+// The residuals are the same numbers the byte planes hold (after "Q_Prediction", in
+// coefficient-major order: every coded term's q[0], then every term's q[1], ...), as
+// signed int32. Each value is coded with the binarization of range_coder.h in one of
+// kQContexts contexts chosen from what a decoder already holds (qContext()).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "format/status.h"
+
+namespace pdeanim {
+
+// What the context of a coded term's values depends on.
+struct QTermInfo {
+  int64_t neighbour = -1;  // the coded term before it in the same curve and axis, or -1
+  int8_t step = 0;         // "Term_Step"
+  uint8_t group = 0;       // 0: predicted Hermite term, 1: other Hermite term, 2: other time kinds
+};
+
+// Context variants measured by scripts/q_study (format: kQVariantFormat only).
+constexpr int kQVariantFormat = 7;
+constexpr int kQVariantCount = 9;
+int qContextCount(int variant);
+
+// Appends the coded stream of `residuals` (8 * info.size() values, coefficient-major).
+void encodeQStream(const std::vector<int32_t>& residuals, const std::vector<QTermInfo>& info,
+                   std::vector<uint8_t>* out, int variant = kQVariantFormat);
+// Decodes exactly `size` bytes into 8 * info.size() residuals; Corrupt on a stream that
+// is not exactly the coding of that many values.
+Status decodeQStream(const uint8_t* p, size_t size, const std::vector<QTermInfo>& info,
+                     std::vector<int32_t>* residuals);
+
+}  // namespace pdeanim

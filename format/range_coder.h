@@ -1,0 +1,124 @@
+// pdeanim format (internal) — an adaptive binary range coder and the binarization of
+// signed integers it codes (spec/pdeanim-format.md, "Range coder" and "Q_Coded").
+//
+// Hand-written: no Debian-packaged library offers context-modelled binary coding as an
+// API (liblzma's and libavcodec's range coders are internal). The coder is LZMA's
+// (32-bit range, carry propagation through a cached byte, 12-bit probabilities adapted
+// by a shift; the shift grows from 1 to 5 over a context's first bits), with two changes that save bytes and make the end checkable: the
+// always-zero first byte of LZMA is not written, and a decoder must consume exactly
+// the stream's bytes.
+//
+// Decoder safety: every read is bounds-checked (a read past the end returns 0 and marks
+// the stream overrun), the work per bit is constant, and finish() reports Corrupt on an
+// overrun, on bytes left over and on an end state no encoder produces. A decoder never
+// fails in the middle; callers bound the number of symbols they decode.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "format/status.h"
+
+namespace pdeanim {
+
+constexpr int kProbBits = 12;                          // P(bit = 0) = p / 4096
+constexpr uint16_t kProbInit = 1u << (kProbBits - 1);  // 1/2
+constexpr int kProbShiftLimit = 5;                     // measured: 4 and 6 lose on PBD
+
+// One adaptive probability: P(bit = 0) = p / 4096, and how many bits it has seen
+// (capped). The adaptation rate starts fast and slows down: after a bit, p moves by
+// (target - p) >> shift, shift = min(1 + n, kProbShiftLimit), target 4096 or 0.
+struct Prob {
+  uint16_t p = kProbInit;
+  uint8_t n = 0;
+  void update(int bit) {
+    const int shift = 1 + n < kProbShiftLimit ? 1 + n : kProbShiftLimit;
+    if (n < 255) ++n;
+    if (bit == 0)
+      p = static_cast<uint16_t>(p + (((1u << kProbBits) - p) >> shift));
+    else
+      p = static_cast<uint16_t>(p - (p >> shift));
+  }
+};
+
+class RangeEncoder {
+ public:
+  // Codes `bit` (0 or 1) with the adaptive probability *prob and updates it.
+  void bit(Prob* prob, int bit);
+  // Codes the low `count` (0..32) bits of `value`, highest first, at probability 1/2.
+  void direct(uint32_t value, int count);
+  // Flushes and appends the stream to *out; the encoder is then spent.
+  void finish(std::vector<uint8_t>* out);
+
+ private:
+  void shiftLow();
+  uint64_t low_ = 0;
+  uint32_t range_ = 0xFFFFFFFFu;
+  uint8_t cache_ = 0;
+  uint64_t pending_ = 1;  // bytes held back for a carry: the cached byte + pending 0xFF bytes
+  bool first_ = true;     // the first byte (always 0) is not written
+  std::vector<uint8_t> bytes_;
+};
+
+class RangeDecoder {
+ public:
+  // A non-owning view of `size` bytes; reads the first 4 (as 0s past the end).
+  RangeDecoder(const uint8_t* data, size_t size);
+  int bit(Prob* prob);
+  uint32_t direct(int count);
+  bool overrun() const { return pos_ > size_; }
+  // Ok when the stream was consumed exactly and the final state is one an encoder ends in.
+  Status finish() const;
+  int32_t decodeIntImpl(struct IntContext* ctx);  // decodeInt()
+
+ private:
+  uint8_t next() {
+    const uint8_t b = pos_ < size_ ? data_[pos_] : 0;
+    if (pos_ <= size_) ++pos_;  // saturates at size_ + 1: "overrun"
+    return b;
+  }
+  void normalize() {
+    while (range_ < (1u << 24)) {
+      range_ <<= 8;
+      code_ = (code_ << 8) | next();
+    }
+  }
+  const uint8_t* data_;
+  size_t size_;
+  size_t pos_ = 0;
+  uint32_t range_ = 0xFFFFFFFFu;
+  uint32_t code_ = 0;
+  bool invalid_ = false;  // a value no encoder writes (+2^31)
+};
+
+// --- Signed integers ("Value binarization") ---------------------------------------
+
+// The adaptive probabilities of one context of the signed-integer binarization.
+struct IntContext {
+  Prob zero;         // v != 0
+  Prob sign;         // v < 0
+  Prob exp[31];      // unary exponent bins 0..30
+  Prob mant[32][3];  // the two bits below the leading one, per exponent
+};
+
+// Codes any int32 v: "Nonzero" bit; if nonzero, "Exponent" e = floor(log2 |v|) (|v| as
+// uint32, so INT32_MIN has e = 31) as e one-bits and a zero-bit unless e = 31, bin i in
+// exp[i]; "Sign"; then the e bits of |v| below its leading one, highest first: the
+// first two in mant[e] (a binary tree: mant[e][0], then mant[e][1 + first]), the rest
+// direct.
+void encodeInt(RangeEncoder* rc, IntContext* ctx, int32_t v);
+int32_t decodeInt(RangeDecoder* rc, IntContext* ctx);
+
+// The magnitude class of a value, 0..32: 0 for 0, else 1 + floor(log2 |v|).
+inline int magnitudeClass(int32_t v) {
+  uint32_t m = v < 0 ? 0u - static_cast<uint32_t>(v) : static_cast<uint32_t>(v);
+  int c = 0;
+  while (m != 0) {
+    ++c;
+    m >>= 1;
+  }
+  return c;
+}
+
+}  // namespace pdeanim

@@ -133,10 +133,12 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       if (index >= h.segment_count)
         return corruptAt(where, "more 'SEGM' chunks than segment_count " + std::to_string(h.segment_count));
       Segment s;
+      bool coded = false;
       if (type == kChunkSegg)
         PDEANIM_RETURN_IF_ERROR(withContext(decodeGridSegment(payload, size, h, &s), where));
       else
-        PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, size, h.curve_count, limits_, &s), where));
+        PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, size, h.curve_count, limits_, q_stream_allowed_, &s, &coded), where));
+      any_q_stream_ = any_q_stream_ || coded;
       const Segment* previous = index == 0 ? nullptr : &encoded_.segments[index - 1];
       PDEANIM_RETURN_IF_ERROR(withContext(validateSegment(encoded_, s, index, previous, limits_), where));
       PDEANIM_RETURN_IF_ERROR(withContext(validateSegmentTime(h, previous, s, index), where));
@@ -158,6 +160,8 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
                                       std::to_string(h.segment_count) + " segments");
         return outOfOrder(where);
       }
+      if (q_stream_allowed_ && !any_q_stream_)  // spec "Versions": the lowest minor version
+        return corruptAt(where, "a version 2.1 file without a range-coded 'SEGM' (\"Q_Bytes\" 5) must be version 2.0");
       std::vector<SeekEntry> seek;
       PDEANIM_RETURN_IF_ERROR(withContext(decodeSeek(payload, size, h, &seek), where));
       for (size_t i = 0; i < seek.size(); ++i) {

@@ -36,6 +36,12 @@ std::string chunkContext(uint32_t type, uint64_t offset, long ordinal = -1);
 // Status with "<prefix>: " in front of its message (ok stays ok).
 Status withContext(const Status& s, const std::string& prefix);
 
+// Whether a file of this version (its header's "Version_Major", "Version_Minor") may
+// hold range-coded 'SEGM' q values ("Q_Bytes" 5): 2.1 and later minor versions.
+inline bool versionHasQStream(const uint8_t* file_header) {
+  return file_header[8] == 2 && (file_header[10] | (file_header[11] << 8)) >= 1;
+}
+
 // Checks the 16-byte file header given the first `available` bytes of the file (which
 // may be fewer than 16: then Truncated, unless the bytes already differ from the magic,
 // which is BadMagic).

@@ -365,7 +365,9 @@ void encodeSegment(const Segment& s, QCoding coding, std::vector<uint8_t>* out, 
     for (int32_t v : res) putU8(out, static_cast<uint8_t>(zigzagEncode(v) >> (8 * p)));
 }
 
-Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* s) {
+Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, bool q_stream_allowed,
+                     Segment* s, bool* used_q_stream) {
+  if (used_q_stream) *used_q_stream = false;
   ByteReader r(p, size);
   r.f64(&s->t0);           // "T0"
   r.f64(&s->t1);           // "T1"
@@ -418,10 +420,12 @@ Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const 
   uint8_t planes = 0;
   r.u8(&planes);  // "Q_Bytes"
   if (!r.ok()) return r.status();
-  if (planes > 4 && planes != kQBytesCoded)
-    return Status(ErrorCode::Corrupt, "Q_Bytes " + std::to_string(planes) + " is not 0..4 or 5");
+  if (planes > 4 && (planes != kQBytesCoded || !q_stream_allowed))
+    return Status(ErrorCode::Corrupt, "Q_Bytes " + std::to_string(planes) +
+                                          (q_stream_allowed ? " is not 0..4 or 5" : " is not 0..4 (5 is defined from version 2.1)"));
   const std::vector<int64_t> pred = hermitePredictors(*s);
   if (planes == kQBytesCoded) {  // "Q_Stream": the rest of the payload
+    if (used_q_stream) *used_q_stream = true;
     std::vector<int32_t> res;
     const uint8_t* stream = nullptr;
     const size_t stream_size = r.remaining();

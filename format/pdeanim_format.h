@@ -207,6 +207,7 @@ class FileIndex {
   const uint8_t* data_ = nullptr;
   size_t size_ = 0;
   Limits limits_;
+  bool q_stream_allowed_ = false;  // a 2.1 file: "Q_Bytes" 5 is defined
   Encoded static_;
   std::vector<SeekEntry> seek_;
   bool open_ = false;
@@ -232,6 +233,8 @@ class StreamReader {
   // Takes the oldest completed chunk. False if none is pending.
   bool nextChunk(StreamChunk* out);
   // The footer has arrived and checked out; no further bytes are allowed.
+  // After the file header: a 2.1 file, whose 'SEGM' chunks may hold "Q_Bytes" 5.
+  bool qStreamAllowed() const { return q_stream_allowed_; }
   bool done() const { return stage_ == Stage::Done; }
   // Call at the end of input: Ok if done(), the sticky error, or Truncated.
   Status finish() const;
@@ -243,6 +246,7 @@ class StreamReader {
   Status completeChunk();
 
   Limits limits_;
+  bool q_stream_allowed_ = false;
   Stage stage_ = Stage::FileHeader;
   Status error_;
   std::vector<uint8_t> pending_;  // bytes of the structure being assembled

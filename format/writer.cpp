@@ -8,6 +8,7 @@
 #include <cstring>
 #include <memory>
 
+#include "format/bytes.h"
 #include "format/chunks.h"
 #include "format/payloads.h"
 #include "format/pdeanim_format.h"
@@ -79,6 +80,7 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   }
   std::vector<SeekEntry> seek;
   seek.reserve(e.segments.size());
+  bool any_q_stream = false;
   for (const Segment& s : e.segments) {
     SeekEntry entry;
     entry.t0 = s.t0;
@@ -102,6 +104,7 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
         use_coded = use_coded || coded_chunk.size() < planes_chunk.size();
       }
       const std::vector<uint8_t>& chunk = use_coded ? coded_chunk : planes_chunk;
+      any_q_stream = any_q_stream || use_coded;
       total_raw = use_coded ? coded_raw : planes_raw;
       file.insert(file.end(), chunk.begin(), chunk.end());
     }
@@ -113,6 +116,9 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   encodeSeek(seek, &payload);
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSeek, payload, options, cctx.get(), &total_raw));
   appendFooter(&file, seek_offset, static_cast<uint32_t>(file.size() - seek_offset));
+  // A file has the lowest minor version that defines what it holds (spec "Versions"):
+  // 2.0 unless a 'SEGM' is range coded. ("Version_Minor" is outside every checksum.)
+  if (!any_q_stream) storeLE16(file.data() + 10, 0);
   *out = std::move(file);
   return Status();
 }

@@ -197,9 +197,10 @@ TEST(DecodeMotion, BadMotionChunksAreCorrupt) {
     fixChecksum(&bytes, head);
     EXPECT_EQ(readStatus(bytes).code(), ErrorCode::Corrupt);
     bytes = writeBytes(motionEncoded(), 0);
-    bytes[chunkOffset(bytes, kChunkHead) + kChunkHeaderSize] = 0;
-    fixChecksum(&bytes, chunkOffset(bytes, kChunkHead));
-    EXPECT_EQ(readStatus(bytes).code(), ErrorCode::Corrupt);
+    const size_t motion_head = chunkOffset(bytes, kChunkHead);  // before the damage: chunkOffset lists chunks
+    bytes[motion_head + kChunkHeaderSize] = 0;
+    fixChecksum(&bytes, motion_head);
+    EXPECT_EQ(readStatus(bytes).code(), ErrorCode::Corrupt) << readStatus(bytes).toString();
   }
 }
 

@@ -72,8 +72,11 @@ TEST(FormatCorruption, EveryFlippedByteIsDetected) {
         damaged[i] ^= mask;
         const Status s = readStatus(damaged);
         ASSERT_FALSE(s.ok()) << "level " << level << " byte " << i << " ^ " << int(mask);
+        // Version 2.1 -> 2.0 (byte 10 ^ 1) is a valid framing: only decoding finds the
+        // range-coded 'SEGM' chunks a 2.0 file cannot hold.
         std::vector<ChunkInfo> chunks;
-        ASSERT_FALSE(listChunks(damaged.data(), damaged.size(), &chunks).ok()) << "byte " << i;
+        if (!(i == 10 && mask == 0x01))
+          ASSERT_FALSE(listChunks(damaged.data(), damaged.size(), &chunks).ok()) << "byte " << i;
         StreamDecoder d;
         d.feed(damaged.data(), damaged.size());
         ASSERT_EQ(d.finish().code(), s.code()) << "byte " << i;
@@ -112,23 +115,35 @@ TEST(FormatCorruption, BadMagic) {
 
 TEST(FormatCorruption, UnsupportedVersions) {
   std::vector<uint8_t> bytes = writeBytes(tinyEncoded(), 0);
-  ASSERT_EQ(bytes[8], 2);  // writers write 2.0
+  ASSERT_EQ(bytes[8], 2);  // writers write 2.1
+  ASSERT_EQ(bytes[10], 1);
   bytes[8] = 3;  // major 3
   expectRejected(bytes, ErrorCode::UnsupportedVersion, "major 3");
   bytes = writeBytes(tinyEncoded(), 0);
   bytes[8] = 0;  // major 0
   expectRejected(bytes, ErrorCode::UnsupportedVersion, "major 0");
   bytes = writeBytes(tinyEncoded(), 0);
-  bytes[10] = 1;  // minor 1 (newer than this decoder)
-  expectRejected(bytes, ErrorCode::UnsupportedVersion, "minor 1");
+  bytes[10] = 2;  // minor 2 (newer than this decoder)
+  expectRejected(bytes, ErrorCode::UnsupportedVersion, "minor 2");
   EXPECT_EQ(readStatus(bytes).message(),
-            "file header at offset 0: format version 2.1, this decoder reads 1.0 and 2.0 to 2.0");
-  // 1.0 is read (a 1.0 file is a 2.0 file without motion frames); 1.1 never existed.
-  bytes = writeBytes(tinyEncoded(), 0);
+            "file header at offset 0: format version 2.2, this decoder reads 1.0 and 2.0 to 2.1");
+  // 1.0 and 2.0 are read (a 1.0 file is a 2.0 file without motion frames, a 2.0 file a
+  // 2.1 file with byte planes only); 1.1 never existed.
+  bytes = writeBytes(tinyEncoded(), 0, SegmQCoding::Planes);
+  bytes[10] = 0;
+  EXPECT_TRUE(readStatus(bytes).ok());
   bytes[8] = 1;
   EXPECT_TRUE(readStatus(bytes).ok());
   bytes[10] = 1;
   expectRejected(bytes, ErrorCode::UnsupportedVersion, "1.1");
+  // Range-coded 'SEGM' q values ("Q_Bytes" 5) are defined from 2.1 only.
+  bytes = writeBytes(tinyEncoded(), 0, SegmQCoding::Coded);
+  EXPECT_TRUE(readStatus(bytes).ok());
+  bytes[10] = 0;
+  expectRejected(bytes, ErrorCode::Corrupt, "Q_Bytes 5 in a 2.0 file");
+  EXPECT_NE(readStatus(bytes).message().find("defined from version 2.1"), std::string::npos) << readStatus(bytes).toString();
+  bytes[8] = 1;
+  expectRejected(bytes, ErrorCode::Corrupt, "Q_Bytes 5 in a 1.0 file");
 }
 
 TEST(FormatCorruption, ReservedBitsAreRejected) {
@@ -321,7 +336,7 @@ TEST(FormatCorruption, CountsAskingForTerabytesAreRefusedWithoutAllocating) {
 }
 
 TEST(FormatCorruption, StructurallyInvalidPayloads) {
-  const std::vector<RawChunk> base = splitFile(writeBytes(tinyEncoded(), 0));
+  const std::vector<RawChunk> base = splitFile(writeBytes(tinyEncoded(), 0, SegmQCoding::Planes));
   auto withPayload = [&](size_t index, std::vector<uint8_t> payload) {
     std::vector<RawChunk> chunks = base;
     chunks[index].payload = std::move(payload);
@@ -374,11 +389,15 @@ TEST(FormatCorruption, StructurallyInvalidPayloads) {
     std::vector<uint8_t> p = base[7].payload;  // segment 1: 11 terms with q, Q_Bytes 4
     const size_t q_bytes = p.size() - 1 - 4 * 88;
     ASSERT_EQ(p[q_bytes], 4);
-    p[q_bytes] = 5;
+    p[q_bytes] = 6;
     const Status s = readStatus(withPayload(7, p));
     EXPECT_EQ(s.code(), ErrorCode::Corrupt);
-    EXPECT_NE(s.message().find("Q_Bytes 5"), std::string::npos) << s.toString();
-    const std::vector<RawChunk> minimal = splitFile(writeBytes(fixtures::minimalEncoded(), 0));
+    EXPECT_NE(s.message().find("Q_Bytes 6"), std::string::npos) << s.toString();
+    p[q_bytes] = 5;  // a range-coded stream, in a file that is 2.0 (joinFile: none decodes)
+    const Status c = readStatus(withPayload(7, p));
+    EXPECT_EQ(c.code(), ErrorCode::Corrupt);
+    EXPECT_NE(c.message().find("defined from version 2.1"), std::string::npos) << c.toString();
+    const std::vector<RawChunk> minimal = splitFile(writeBytes(fixtures::minimalEncoded(), 0, SegmQCoding::Planes));
     std::vector<RawChunk> chunks = minimal;
     std::vector<uint8_t>& m = chunks[5].payload;
     ASSERT_EQ(chunks[5].type, kChunkSegm);

@@ -275,6 +275,19 @@ inline std::vector<uint8_t> joinFile(const std::vector<RawChunk>& chunks, bool f
   }
   appendFooter(&file, seek_offset, seek_size);
   ZSTD_freeCCtx(cctx);
+  // The lowest minor version for the content, as the writer does: 2.1 only if a 'SEGM'
+  // holds a range-coded "Q_Stream".
+  uint32_t curve_count = 0;
+  bool any_q_stream = false;
+  for (const RawChunk& c : chunks) {
+    if (c.type == kChunkHead && c.payload.size() >= 16) curve_count = loadLE32(c.payload.data() + 12);
+    if (c.type != kChunkSegm) continue;
+    Segment s;
+    bool coded = false;
+    if (decodeSegment(c.payload.data(), c.payload.size(), curve_count, Limits(), true, &s, &coded).ok())
+      any_q_stream = any_q_stream || coded;
+  }
+  if (!any_q_stream) storeLE16(file.data() + 10, 0);
   return file;
 }
 

@@ -106,15 +106,14 @@ TEST(FormatGolden, MinimalV1BytesStillDecode) {
 }
 
 TEST(FormatGolden, MinimalBytesArePinned) {
-  // With byte planes, a 2.1 file without motion frames is the 1.0 file with version 2.1
-  // (the file header is outside every checksum). The 2.0 file is the same with 2.0.
+  // With byte planes only, the writer writes version 2.0 (the lowest that defines what
+  // the file holds): the 1.0 file with Version_Major 2 (the file header is outside every
+  // checksum), equal to the 2.0 golden file.
   std::vector<uint8_t> expected(kMinimalV1, kMinimalV1 + sizeof(kMinimalV1));
   expected[8] = 0x02;
-  expected[10] = 0x01;
   const std::vector<uint8_t> bytes = writeBytes(minimalEncoded(), 0, SegmQCoding::Planes);
   ASSERT_EQ(bytes.size(), expected.size());
   for (size_t i = 0; i < bytes.size(); ++i) ASSERT_EQ(bytes[i], expected[i]) << "byte " << i;
-  expected[10] = 0x00;
   EXPECT_EQ(readOrEmpty(dataPath2("minimal.pdeanim")), expected);
   // The writer's own choice: 'SEGM' range coded (smaller than one byte plane here).
   const std::vector<uint8_t> chosen = writeBytes(minimalEncoded(), 0);

@@ -162,16 +162,16 @@ TEST(FormatRangeCoder, CodedSegmentsRoundTripAndCorruptionsAreSafe) {
     std::vector<uint8_t> payload;
     encodeSegment(s, QCoding::Coded, &payload);
     Segment back;
-    ASSERT_TRUE(decodeSegment(payload.data(), payload.size(), tiny.header.curve_count, limits, &back).ok());
+    ASSERT_TRUE(decodeSegment(payload.data(), payload.size(), tiny.header.curve_count, limits, true, &back).ok());
     for (size_t i = 0; i < s.terms.size(); ++i) EXPECT_EQ(back.terms[i].q, s.terms[i].q) << "term " << i;
     // Every truncation is refused; every single-byte change decodes safely (the chunk
     // checksum catches those the payload cannot).
     for (size_t keep = 0; keep < payload.size(); ++keep)
-      EXPECT_FALSE(decodeSegment(payload.data(), keep, tiny.header.curve_count, limits, &back).ok()) << keep;
+      EXPECT_FALSE(decodeSegment(payload.data(), keep, tiny.header.curve_count, limits, true, &back).ok()) << keep;
     for (size_t i = 0; i < payload.size(); ++i) {
       std::vector<uint8_t> bad = payload;
       bad[i] ^= 0x5A;
-      decodeSegment(bad.data(), bad.size(), tiny.header.curve_count, limits, &back);
+      decodeSegment(bad.data(), bad.size(), tiny.header.curve_count, limits, true, &back);
     }
   }
 }

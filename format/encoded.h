@@ -14,7 +14,8 @@
 
 namespace pdeanim {
 
-// Format version (spec/pdeanim-format.md, "Versions"). Writers write 2.1. A reader
+// Format version (spec/pdeanim-format.md, "Versions"). Writers write 2.1 when a 'SEGM'
+// is range coded, else 2.0 (the lowest minor version that defines the content). A reader
 // accepts 2.x files whose minor version is <= its own, and 1.0 files (a 1.0 file is a
 // 2.0 file without motion frames: the same chunks, 'PART' and 'MOTN' absent; a 2.0 file
 // is a 2.1 file whose 'SEGM' chunks all store byte planes).

@@ -111,7 +111,9 @@ struct WriteOptions {
 // Serializes a valid Encoded to a complete .pdeanim file (replacing *out). Refuses
 // invalid input (InvalidArgument with validateEncoded's message; LimitExceeded if it
 // exceeds the default Limits a reader applies). Each chunk is zstd-compressed only if
-// that makes it smaller. Deterministic for a given zstd version and level.
+// that makes it smaller; each 'SEGM' stores its q values as byte planes or range coded,
+// whichever chunk is smaller (options.segm_q_coding), and the file is version 2.1 only
+// if one is range coded. Deterministic for a given zstd version and level.
 // Fields an Encoded ignores are not stored and read back as 0: Term::m unless the time
 // kind is Exp, Trig or HermiteEnd; SpaceBasis::k of Poly bases; Curve::offset_exp of a
 // curve without offsets. (HermiteCont terms have q = 0, step_exp = 0 by definition.)

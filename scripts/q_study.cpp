@@ -83,33 +83,19 @@ int main(int argc, char** argv) {
       planes += pc;
       raw_planes += p.size();
       {
+        // The term fields before "Q_Bytes" (the same in both codings): the planes payload
+        // ends with Q_Bytes = P and P * 8 * with_q plane bytes.
         std::vector<uint8_t> c;
         encodeSegment(s, QCoding::Coded, &c, kQVariantFormat);
-        const size_t q_begin = p.size() - (p.size() - 0);  // (unused)
-        (void)q_begin;
-        // the header: everything before "Q_Bytes" (same in both codings)
-        size_t planes_q = 0;
-        {
-          size_t with_q = 0;
-          for (const Term& t : s.terms) with_q += t.time != TimeKind::HermiteCont, mfields += (t.time == TimeKind::Exp || t.time == TimeKind::Trig || t.time == TimeKind::HermiteEnd);
-          planes_q = 1 + (p.size() > 0 ? 0 : 0);
-          (void)with_q;
-        }
-        (void)planes_q;
-        // header = coded payload minus the stream; the stream is what decodeQStream reads
-        std::vector<uint8_t> head;
-        // find the header length from the planes payload: the planes part is 1 + planes * 8 * with_q
         size_t with_q = 0;
-        for (const Term& t : s.terms) with_q += t.time != TimeKind::HermiteCont;
-        const size_t hl = p.size() - 1 - static_cast<size_t>(p.size() > 0 ? 0 : 0);
-        (void)hl;
-        uint32_t all = 0;
-        (void)all;
-        // Q_Bytes is the byte at: payload size - planes * 8 * with_q - 1; try planes 0..4
+        for (const Term& t : s.terms) {
+          with_q += t.time != TimeKind::HermiteCont;
+          mfields += t.time == TimeKind::Exp || t.time == TimeKind::Trig || t.time == TimeKind::HermiteEnd;
+        }
         size_t hlen = 0;
         for (size_t pl = 0; pl <= 4; ++pl)
           if (p.size() >= 1 + pl * 8 * with_q && p[p.size() - 1 - pl * 8 * with_q] == pl) hlen = p.size() - 1 - pl * 8 * with_q;
-        head.assign(p.begin(), p.begin() + hlen);
+        const std::vector<uint8_t> head(p.begin(), p.begin() + static_cast<std::ptrdiff_t>(hlen));
         head_raw += head.size();
         head_zstd += chunkBytes(cctx, head);
         stream4 += c.size() - hlen - 1;
@@ -133,7 +119,7 @@ int main(int argc, char** argv) {
     const size_t other = bytes.size() - segm;
     std::printf("FILE %s bytes %zu segm %zu segg %zu motn %zu segments %zu vf %.0f planes_recomputed %zu bpvf %.4f\n",
                 argv[a], bytes.size(), segm, segg, motn, segments, vf, planes, 8.0 * bytes.size() / vf);
-    std::printf("HEAD %s head_raw %zu head_chunk %zu stream_v4 %zu m_fields %zu\n", argv[a], head_raw, head_zstd, stream4, mfields);
+    std::printf("HEAD %s head_raw %zu head_chunk %zu stream %zu m_fields %zu\n", argv[a], head_raw, head_zstd, stream4, mfields);
     for (int v = 0; v < kQVariantCount; ++v)
       std::printf("VAR %d %s segm_best %zu segm_coded_raw %zu segm_coded_zstd %zu file %zu bpvf %.4f\n", v, argv[a],
                   best[v], coded_only[v], coded_zstd[v], other + best[v], 8.0 * (other + best[v]) / vf);

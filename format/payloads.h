@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "format/pdeanim_format.h"
+#include "format/q_coding.h"
 
 namespace pdeanim {
 
@@ -46,13 +47,21 @@ Status decodeParts(const uint8_t* p, size_t size, const Header& header, Motion* 
 void encodeMotion(const Motion& motion, std::vector<uint8_t>* out);
 Status decodeMotion(const uint8_t* p, size_t size, const Header& header, Motion* motion);
 
+// 'SEGM' with its q values as byte planes (the 2.0 layout), or (2.1) range coded
+// ("Q_Bytes" kQBytesCoded, q_coding.h). The writer stores whichever chunk is smaller.
+enum class QCoding : uint8_t { Planes, Coded };
+constexpr uint8_t kQBytesCoded = 5;
 void encodeSegment(const Segment& segment, std::vector<uint8_t>* out);
+void encodeSegment(const Segment& segment, QCoding coding, std::vector<uint8_t>* out, int variant = kQVariantFormat);
 // Grid segments ('SEGG').
 void encodeGridSegment(const Segment& segment, std::vector<uint8_t>* out);
 // Every residual of the segment's predictor fits an int32 (checked before writing).
 bool gridResidualsFit(const Segment& segment, uint32_t vertex_count);
 Status decodeGridSegment(const uint8_t* p, size_t size, const Header& header, Segment* out);
-Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* out);
+// q_stream_allowed: the file is 2.1 or later ("Q_Bytes" 5 is Corrupt before).
+// *used_q_stream (if given): whether the chunk held a "Q_Stream".
+Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, bool q_stream_allowed,
+                     Segment* out, bool* used_q_stream = nullptr);
 
 void encodeSeek(const std::vector<SeekEntry>& entries, std::vector<uint8_t>* out);
 Status decodeSeek(const uint8_t* p, size_t size, const Header& header, std::vector<SeekEntry>* out);

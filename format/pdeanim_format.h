@@ -99,14 +99,21 @@ struct Limits {
 // Returns Corrupt (ReservedBitSet, LimitExceeded) naming the first violation.
 Status validateEncoded(const Encoded& encoded, const Limits& limits = Limits());
 
+// How 'SEGM' chunks store their q values (2.1): Auto writes each chunk both ways and
+// keeps the smaller; the others force one way (tests, measurements).
+enum class SegmQCoding : uint8_t { Auto, Planes, Coded };
+
 struct WriteOptions {
   int zstd_level = 19;  // 1..22; 0 stores every chunk uncompressed
+  SegmQCoding segm_q_coding = SegmQCoding::Auto;
 };
 
 // Serializes a valid Encoded to a complete .pdeanim file (replacing *out). Refuses
 // invalid input (InvalidArgument with validateEncoded's message; LimitExceeded if it
 // exceeds the default Limits a reader applies). Each chunk is zstd-compressed only if
-// that makes it smaller. Deterministic for a given zstd version and level.
+// that makes it smaller; each 'SEGM' stores its q values as byte planes or range coded,
+// whichever chunk is smaller (options.segm_q_coding), and the file is version 2.1 only
+// if one is range coded. Deterministic for a given zstd version and level.
 // Fields an Encoded ignores are not stored and read back as 0: Term::m unless the time
 // kind is Exp, Trig or HermiteEnd; SpaceBasis::k of Poly bases; Curve::offset_exp of a
 // curve without offsets. (HermiteCont terms have q = 0, step_exp = 0 by definition.)
@@ -202,6 +209,7 @@ class FileIndex {
   const uint8_t* data_ = nullptr;
   size_t size_ = 0;
   Limits limits_;
+  bool q_stream_allowed_ = false;  // a 2.1 file: "Q_Bytes" 5 is defined
   Encoded static_;
   std::vector<SeekEntry> seek_;
   bool open_ = false;
@@ -227,6 +235,8 @@ class StreamReader {
   // Takes the oldest completed chunk. False if none is pending.
   bool nextChunk(StreamChunk* out);
   // The footer has arrived and checked out; no further bytes are allowed.
+  // After the file header: a 2.1 file, whose 'SEGM' chunks may hold "Q_Bytes" 5.
+  bool qStreamAllowed() const { return q_stream_allowed_; }
   bool done() const { return stage_ == Stage::Done; }
   // Call at the end of input: Ok if done(), the sticky error, or Truncated.
   Status finish() const;
@@ -238,6 +248,7 @@ class StreamReader {
   Status completeChunk();
 
   Limits limits_;
+  bool q_stream_allowed_ = false;
   Stage stage_ = Stage::FileHeader;
   Status error_;
   std::vector<uint8_t> pending_;  // bytes of the structure being assembled

@@ -88,7 +88,10 @@ Status encodeVerified(const Animation& anim, const EncodeOptions& options, const
     PDEANIM_RETURN_IF_ERROR(encodeOnce(anim, options, metadata_json, result));
     return options.grid_fallback ? applyGridFallback(anim, result) : Status();
   }
-  // Automatic motion frames: encode with each candidate part count, keep the smallest.
+  // Automatic motion frames: encode with each candidate part count, each with its grid
+  // fallback, and keep the smallest file. (The fallback on the winner alone picked worse
+  // files once SEGM got smaller: at 1e-4 bunny_drop's curves with 64 parts beat its curves
+  // without parts, but not its grid segments without parts.)
   const auto start = std::chrono::steady_clock::now();
   const std::vector<int> candidates = partCandidates(anim);
   EncodeResult best;
@@ -102,20 +105,18 @@ Status encodeVerified(const Animation& anim, const EncodeOptions& options, const
     EncodeResult r;
     last = encodeOnce(anim, o, metadata_json, &r);
     if (!last.ok()) continue;
+    if (options.grid_fallback) PDEANIM_RETURN_IF_ERROR(applyGridFallback(anim, &r));
     if (!have || r.bytes.size() < best.bytes.size()) best = std::move(r), have = true;
   }
   if (!have) return last;
   *result = std::move(best);
-  if (options.grid_fallback) PDEANIM_RETURN_IF_ERROR(applyGridFallback(anim, result));
   result->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return Status();
 }
 
 namespace {
-// One encode (which measured its result with the runtime Evaluator on every source
-// frame and, in auto mode, guaranteed the bound), serialized; the bytes must read back
-// to exactly what was encoded, so the file evaluates to exactly what encode() measured.
-// The bytes of `encoded` (with metadata_json), which must read back to exactly it.
+// The bytes of `encoded` (with metadata_json), which must read back to exactly it, so
+// the file evaluates to exactly what the encoder measured.
 Status serializeChecked(Encoded* encoded, const std::string& metadata_json, EncodeResult* result) {
   encoded->metadata_json = metadata_json;
   PDEANIM_RETURN_IF_ERROR(writeEncoded(*encoded, WriteOptions(), &result->bytes));
@@ -128,6 +129,8 @@ Status serializeChecked(Encoded* encoded, const std::string& metadata_json, Enco
   return Status();
 }
 
+// One encode (which measured its result with the runtime Evaluator on every source
+// frame and guaranteed the bound), serialized and read back.
 Status encodeOnce(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
                   EncodeResult* result) {
   *result = EncodeResult();

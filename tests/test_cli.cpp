@@ -87,7 +87,7 @@ TEST_F(Cli, CorruptedAndTruncatedFilesFailInOneLine) {
     std::ofstream(dir_ + "/flip.pdeanim", std::ios::binary) << flipped;
   }
   for (const char* name : {"trunc", "flip"}) {
-    for (const std::string cmd : {"decode " + dir_ + "/" + name + ".pdeanim -o " + dir_ + "/x.pc2",
+    for (const std::string& cmd : {"decode " + dir_ + "/" + name + ".pdeanim -o " + dir_ + "/x.pc2",
                                   "info " + dir_ + "/" + name + ".pdeanim",
                                   "eval " + dir_ + "/" + name + ".pdeanim --t 1.2 -o " + dir_ + "/x.obj"}) {
       const CmdResult r = run(cmd);

@@ -75,8 +75,9 @@ TEST(FormatCorruption, EveryFlippedByteIsDetected) {
         // Version 2.1 -> 2.0 (byte 10 ^ 1) is a valid framing: only decoding finds the
         // range-coded 'SEGM' chunks a 2.0 file cannot hold.
         std::vector<ChunkInfo> chunks;
-        if (!(i == 10 && mask == 0x01))
+        if (!(i == 10 && mask == 0x01)) {
           ASSERT_FALSE(listChunks(damaged.data(), damaged.size(), &chunks).ok()) << "byte " << i;
+        }
         StreamDecoder d;
         d.feed(damaged.data(), damaged.size());
         ASSERT_EQ(d.finish().code(), s.code()) << "byte " << i;

@@ -61,8 +61,8 @@ Status encodePositions(const Animation& anim, const float* p, int bits, int spee
   draco::Encoder encoder;
   encoder.SetSpeedOptions(speed, speed);
   encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, bits);
-  encoder.SetEncodingMethod(anim.triangles.empty() ? draco::POINT_CLOUD_SEQUENTIAL_ENCODING
-                                                   : draco::MESH_EDGEBREAKER_ENCODING);
+  encoder.SetEncodingMethod(anim.triangles.empty() ? static_cast<int>(draco::POINT_CLOUD_SEQUENTIAL_ENCODING)
+                                                   : static_cast<int>(draco::MESH_EDGEBREAKER_ENCODING));
   draco::EncoderBuffer buffer;
   const draco::Status s = anim.triangles.empty() ? encoder.EncodePointCloudToBuffer(mesh, &buffer)
                                                  : encoder.EncodeMeshToBuffer(mesh, &buffer);

@@ -45,6 +45,27 @@ std::string objCacheMismatch(const std::string& mesh_path, const std::string& ca
 
 }  // namespace
 
+Status animationFromMeshAndCache(const std::string& mesh_path, const std::string& cache_path, ObjMesh mesh,
+                                 uint32_t points, uint32_t frames, std::vector<float> positions, double fps,
+                                 Animation* anim, std::string* warning) {
+  if (warning) warning->clear();
+  const size_t mesh_vertices = mesh.positions.size() / 3;
+  if (points != mesh_vertices)
+    return Status(ErrorCode::BadInput, cache_path + ": point cache has " + std::to_string(points) + " points but " +
+                                           mesh_path + " has " + std::to_string(mesh_vertices) + " vertices");
+  if (warning) *warning = objCacheMismatch(mesh_path, cache_path, mesh.positions, positions, mesh_vertices);
+  Animation result;
+  result.vertex_count = points;
+  result.frame_count = frames;
+  result.fps = fps;
+  result.triangles = std::move(mesh.triangles);
+  result.positions = std::move(positions);
+  Status status = validateAnimation(result);
+  if (!status.ok()) return Status(status.code(), mesh_path + " + " + cache_path + ": " + status.message());
+  *anim = std::move(result);
+  return Status();
+}
+
 Status loadAnimation(const std::string& mesh_path, const std::string& cache_path, double fps,
                      Animation* anim, std::string* warning) {
   if (warning) warning->clear();
@@ -53,23 +74,9 @@ Status loadAnimation(const std::string& mesh_path, const std::string& cache_path
     PDEANIM_RETURN_IF_ERROR(readObj(mesh_path, &mesh));
     PointCache cache;
     PDEANIM_RETURN_IF_ERROR(readPc2(cache_path, &cache));
-    const size_t mesh_vertices = mesh.positions.size() / 3;
-    if (cache.point_count != mesh_vertices)
-      return Status(ErrorCode::BadInput, cache_path + ": point cache has " + std::to_string(cache.point_count) +
-                                             " points but " + mesh_path + " has " +
-                                             std::to_string(mesh_vertices) + " vertices");
-    if (warning) *warning = objCacheMismatch(mesh_path, cache_path, mesh.positions, cache.positions, mesh_vertices);
-    Animation result;
-    result.vertex_count = cache.point_count;
-    result.frame_count = cache.sample_count;
-    result.fps = fps;
-    result.triangles = std::move(mesh.triangles);
     // PC2 is sample-major, which is exactly Animation's frame-major layout.
-    result.positions = std::move(cache.positions);
-    Status status = validateAnimation(result);
-    if (!status.ok()) return Status(status.code(), mesh_path + " + " + cache_path + ": " + status.message());
-    *anim = std::move(result);
-    return Status();
+    return animationFromMeshAndCache(mesh_path, cache_path, std::move(mesh), cache.point_count, cache.sample_count,
+                                     std::move(cache.positions), fps, anim, warning);
   } catch (const std::bad_alloc&) {
     return Status(ErrorCode::LimitExceeded, mesh_path + " + " + cache_path + ": out of memory");
   }

@@ -71,6 +71,13 @@ constexpr double kObjCacheTolerance = 1e-5;
 Status loadAnimation(const std::string& mesh_path, const std::string& cache_path, double fps,
                      Animation* anim, std::string* warning = nullptr);
 
+// The Animation of a mesh read from mesh_path and a point cache read from cache_path
+// (points per frame, frames, frame-major positions): the checks and the warning of
+// loadAnimation, shared by every mesh + cache reader. Messages name both files.
+Status animationFromMeshAndCache(const std::string& mesh_path, const std::string& cache_path, ObjMesh mesh,
+                                 uint32_t points, uint32_t frames, std::vector<float> positions, double fps,
+                                 Animation* anim, std::string* warning);
+
 // MDD point cache (Blender, LightWave), big-endian: int32 frames, int32 points,
 // float32 times[frames] (seconds), then frames x points x {float32 x, y, z}. Positions
 // are read and written as stored (no axis swap). Counts are checked against the file

@@ -106,38 +106,14 @@ Status loadMddAnimation(const std::string& mesh_path, const std::string& mdd_pat
     PDEANIM_RETURN_IF_ERROR(readObj(mesh_path, &mesh));
     MddCache cache;
     PDEANIM_RETURN_IF_ERROR(readMdd(mdd_path, &cache));
-    if (cache.point_count != mesh.positions.size() / 3)
-      return Status(ErrorCode::BadInput, mdd_path + ": point cache has " + std::to_string(cache.point_count) +
-                                             " points but " + mesh_path + " has " +
-                                             std::to_string(mesh.positions.size() / 3) + " vertices");
-    if (fps <= 0) {
+    if (fps <= 0 && cache.point_count == mesh.positions.size() / 3) {
       fps = uniformRate(cache.times);
       if (!(fps > 0) || !std::isfinite(fps) || fps > 10000)
         return Status(ErrorCode::BadInput, mdd_path + ": the MDD frame times are not uniform (or not increasing); "
                                                       "give the frame rate with --fps");
     }
-    Animation result;
-    result.vertex_count = cache.point_count;
-    result.frame_count = cache.frame_count;
-    result.fps = fps;
-    result.triangles = std::move(mesh.triangles);
-    result.positions = std::move(cache.positions);
-    const Status st = validateAnimation(result);
-    if (!st.ok()) return Status(st.code(), mesh_path + " + " + mdd_path + ": " + st.message());
-    if (warning) {
-      double worst = 0.0;
-      for (size_t i = 0; i < mesh.positions.size(); ++i)
-        worst = std::max(worst, std::fabs(static_cast<double>(mesh.positions[i]) - result.positions[i]));
-      const double diag = frameBounds(result, 0).diagonal();
-      if (worst > kObjCacheTolerance * diag) {
-        char text[200];
-        std::snprintf(text, sizeof text, "%s positions differ from frame 0 of %s by up to %.3g per axis; the cache's "
-                      "positions are encoded, the OBJ gives only the triangles", mesh_path.c_str(), mdd_path.c_str(), worst);
-        *warning = text;
-      }
-    }
-    *anim = std::move(result);
-    return Status();
+    return animationFromMeshAndCache(mesh_path, mdd_path, std::move(mesh), cache.point_count, cache.frame_count,
+                                     std::move(cache.positions), fps, anim, warning);
   } catch (const std::bad_alloc&) {
     return Status(ErrorCode::LimitExceeded, mdd_path + ": out of memory");
   }

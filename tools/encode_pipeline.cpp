@@ -10,7 +10,7 @@ namespace pdeanim {
 
 namespace {
 Status encodeOnce(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
-                  EncodeResult* result);
+                  EncodeResult* result, Encoded* encoded);
 
 size_t sizeAt(const Encoded& e, int level) {
   WriteOptions w;
@@ -28,10 +28,8 @@ bool hasContinuation(const Segment& s) {
 // The plain fallback (spec "Grid segments"): from the last segment back, a segment
 // becomes a grid segment where that makes the file smaller (compared at zstd level 3)
 // and no later segment continues its chains; motion frames go if no segment uses them.
-// The result is verified like any encode.
-Status applyGridFallback(const Animation& anim, EncodeResult* result) {
-  Encoded e;
-  PDEANIM_RETURN_IF_ERROR(readEncoded(result->bytes.data(), result->bytes.size(), &e));
+// The result is verified like any encode. `e` is what result->bytes hold.
+Status applyGridFallback(const Animation& anim, const Encoded& e, EncodeResult* result) {
   const double bound = result->stats.bound_abs;
   if (!(bound > 0)) return Status();
   const double step = gridStepForBound(bound, detectSourceGrid(anim));
@@ -85,8 +83,9 @@ Status applyGridFallback(const Animation& anim, EncodeResult* result) {
 Status encodeVerified(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
                       EncodeResult* result) {
   if (options.parts >= 0) {
-    PDEANIM_RETURN_IF_ERROR(encodeOnce(anim, options, metadata_json, result));
-    return options.grid_fallback ? applyGridFallback(anim, result) : Status();
+    Encoded encoded;
+    PDEANIM_RETURN_IF_ERROR(encodeOnce(anim, options, metadata_json, result, &encoded));
+    return options.grid_fallback ? applyGridFallback(anim, encoded, result) : Status();
   }
   // Automatic motion frames: encode with each candidate part count, each with its grid
   // fallback, and keep the smallest file. (The fallback on the winner alone picked worse
@@ -103,9 +102,10 @@ Status encodeVerified(const Animation& anim, const EncodeOptions& options, const
     if (options.progress)
       o.progress = [&, i](double x) { options.progress((i + x) / static_cast<double>(candidates.size())); };
     EncodeResult r;
-    last = encodeOnce(anim, o, metadata_json, &r);
+    Encoded encoded;
+    last = encodeOnce(anim, o, metadata_json, &r, &encoded);
     if (!last.ok()) continue;
-    if (options.grid_fallback) PDEANIM_RETURN_IF_ERROR(applyGridFallback(anim, &r));
+    if (options.grid_fallback) PDEANIM_RETURN_IF_ERROR(applyGridFallback(anim, encoded, &r));
     if (!have || r.bytes.size() < best.bytes.size()) best = std::move(r), have = true;
   }
   if (!have) return last;
@@ -130,14 +130,13 @@ Status serializeChecked(Encoded* encoded, const std::string& metadata_json, Enco
 }
 
 // One encode (which measured its result with the runtime Evaluator on every source
-// frame and guaranteed the bound), serialized and read back.
+// frame and guaranteed the bound), serialized and read back; *encoded is what the bytes hold.
 Status encodeOnce(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
-                  EncodeResult* result) {
+                  EncodeResult* result, Encoded* encoded) {
   *result = EncodeResult();
   const auto start = std::chrono::steady_clock::now();
-  Encoded encoded;
-  PDEANIM_RETURN_IF_ERROR(encode(anim, options, &encoded, &result->stats));
-  PDEANIM_RETURN_IF_ERROR(serializeChecked(&encoded, metadata_json, result));
+  PDEANIM_RETURN_IF_ERROR(encode(anim, options, encoded, &result->stats));
+  PDEANIM_RETURN_IF_ERROR(serializeChecked(encoded, metadata_json, result));
   result->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return Status();
 }

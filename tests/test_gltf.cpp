@@ -220,6 +220,43 @@ TEST_F(Gltf, ObjSequenceRoundTripAndConnectivityErrors) {
   EXPECT_EQ(r.lines(), 1u) << r.err;
 }
 
+TEST_F(Gltf, AnOutputIsNeverAFileTheSourceRead) {
+  // Files found while reading (an OBJ sequence's frames, a .gltf's buffer) are inputs
+  // too: naming one as the output is refused, and the file stays as it was.
+  ASSERT_EQ(run("encode " + src() + " -o " + dir_ + "/a.pdeanim --quiet").code, 0);
+  ASSERT_EQ(run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/f_%04d.obj").code, 0);
+  const std::string frame = slurp(dir_ + "/f_0001.obj");
+  CmdResult r = run("encode --obj-sequence '" + dir_ + "/f_%04d.obj' -o " + dir_ + "/f_0001.obj --quiet");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("refusing to overwrite an input"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(dir_ + "/f_0001.obj"), frame);
+  r = run("encode --obj-sequence '" + dir_ + "/f_%04d.obj' -o " + dir_ + "/x.pdeanim --quiet --json " + dir_ +
+          "/f_0002.obj");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_FALSE(exists(dir_ + "/x.pdeanim"));
+  // A .gltf whose buffer is a file beside it.
+  ASSERT_EQ(run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/a.gltf").code, 0);
+  json g = json::parse(slurp(dir_ + "/a.gltf"));
+  // The same bytes as the .gltf's data URI: the BIN chunk of the .glb of the same frames.
+  ASSERT_EQ(run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/a.glb").code, 0);
+  const std::string glb = slurp(dir_ + "/a.glb");
+  ASSERT_GT(glb.size(), 28u);
+  uint32_t json_len = 0, bin_len = 0;
+  std::memcpy(&json_len, glb.data() + 12, 4);
+  ASSERT_LE(28u + json_len, glb.size());
+  std::memcpy(&bin_len, glb.data() + 20 + json_len, 4);
+  ASSERT_LE(28u + json_len + bin_len, glb.size());
+  const std::string bin = glb.substr(28 + json_len, bin_len);
+  spit(dir_ + "/buf.bin", bin);
+  g["buffers"][0]["uri"] = "buf.bin";
+  spit(dir_ + "/ext.gltf", g.dump());
+  ASSERT_EQ(run("encode --gltf " + dir_ + "/ext.gltf -o " + dir_ + "/ok.pdeanim --quiet").code, 0);
+  r = run("encode --gltf " + dir_ + "/ext.gltf -o " + dir_ + "/buf.bin --quiet");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("refusing to overwrite an input"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(dir_ + "/buf.bin"), bin);
+}
+
 TEST_F(Gltf, MddRoundTripAndBadFiles) {
   ASSERT_EQ(run("encode " + src() + " -o " + dir_ + "/a.pdeanim --quiet").code, 0);
   ASSERT_EQ(run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/a.pc2").code, 0);

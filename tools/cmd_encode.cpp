@@ -85,13 +85,16 @@ std::string metadataJson(const EncodeArgs& args, const EncodeOptions& o) {
 }
 
 // Reads the source named by the options (exactly one of them; checked by the caller).
-Status loadSource(EncodeArgs* args, Animation* anim, std::string* warning) {
+// *read gets the input files found while reading (an OBJ sequence's frames, a .gltf's
+// buffers), which the outputs must not be either.
+Status loadSource(EncodeArgs* args, Animation* anim, std::string* warning, std::vector<std::string>* read) {
   if (!args->gltf.empty()) {
     io::GltfReadOptions o;
     o.mesh_name = args->mesh_name;
     o.fps = args->fps_given ? args->fps : 0.0;
     io::GltfReadInfo info;
     PDEANIM_RETURN_IF_ERROR(io::readGltfAnimationFile(args->gltf, o, anim, nullptr, &info));
+    *read = info.files;
     if (info.resampled && !args->fps_given) {
       char text[256];
       std::snprintf(text, sizeof text, "the %u key times of '%s' are not uniform: resampled at %g fps (1 / the smallest "
@@ -101,7 +104,7 @@ Status loadSource(EncodeArgs* args, Animation* anim, std::string* warning) {
     args->fps = anim->fps;
     return Status();
   }
-  if (!args->obj_sequence.empty()) return io::loadObjSequence(args->obj_sequence, args->fps, anim);
+  if (!args->obj_sequence.empty()) return io::loadObjSequence(args->obj_sequence, args->fps, anim, read);
   if (!args->mdd.empty()) {
     PDEANIM_RETURN_IF_ERROR(io::loadMddAnimation(args->mesh, args->mdd, args->fps_given ? args->fps : 0.0, anim, warning));
     args->fps = anim->fps;
@@ -137,7 +140,10 @@ int runEncode(EncodeArgs args) {
   }
   Animation anim;
   std::string warning;
-  st = loadSource(&args, &anim, &warning);
+  std::vector<std::string> read;
+  st = loadSource(&args, &anim, &warning, &read);
+  if (st.ok() && !read.empty())
+    st = io::checkOutputs(read, {args.output, args.json_path == "-" ? std::string() : args.json_path});
   if (!st.ok()) {
     std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
     return 1;

@@ -115,6 +115,7 @@ struct GltfReadInfo {
   bool skinned = false;       // positions by linear blend skinning
   uint32_t moving_nodes = 0;  // nodes with animated translation/rotation/scale that were sampled
   double fps = 0.0;           // anim->fps
+  std::vector<std::string> files;  // the external buffer files read (a .gltf's .bin), as opened
 };
 Status readGltfAnimation(const uint8_t* data, size_t size, const GltfReadOptions& options, Animation* anim,
                          std::vector<double>* times = nullptr, GltfReadInfo* info = nullptr);

@@ -151,6 +151,7 @@ struct Doc {
   bool glb = false;
   std::string base_dir;
   std::map<size_t, std::vector<uint8_t>> files;     // buffers loaded from URIs
+  std::vector<std::string> file_paths;              // the files those came from
   std::map<size_t, std::vector<uint8_t>> decoded;   // meshopt views, decoded
   size_t decoded_bytes = 0;                         // their total (a small file may not claim gigabytes)
 
@@ -186,6 +187,7 @@ struct Doc {
         const std::string path = (base_dir.empty() ? std::string() : base_dir + "/") + percentDecode(uri);
         const Status st = readFile(path, &bytes);
         if (!st.ok()) fail(ErrorCode::Io, what + ": cannot read '" + uri + "' (" + st.message() + ")");
+        file_paths.push_back(path);
       }
       it = files.emplace(i, std::move(bytes)).first;
     }
@@ -934,6 +936,7 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     info->skinned = skinned;
     info->moving_nodes = static_cast<uint32_t>(moving.size());
     info->fps = fps;
+    info->files = doc.file_paths;
   }
   *anim = std::move(res);
   if (times) *times = std::move(t);

@@ -91,9 +91,15 @@ struct PieceFit {
   int32_t q[3][32] = {};      // per axis: [start 8*nb (if free)] then end 8*nb
 };
 
+// u only places a point on its curve's space functions: the fit uses the quantized u,
+// so a coarse u costs no error, only a slightly less cubic-like spacing. A step of
+// half the bound over the animation's extent (format 2.1 used 1/100 of the bound,
+// 6 bits more) made PARM 58 % (1e-2) and 36 % (1e-3) smaller on armadillo_pinned, and
+// the files 1-5 % smaller at 1e-2 (0.1-1 % at 1e-3) on 5 of 6 PBD and all 3
+// articulated scenes measured; the sixth, cloth_sphere 1e-2, grew 0.25 %.
 uint32_t chooseUBits(double bound, double extent) {
   if (!(bound > 0) || !(extent > 0)) return 16;
-  const double bits = std::ceil(std::log2(extent / (0.01 * bound)));
+  const double bits = std::ceil(std::log2(extent / (0.5 * bound)));
   return static_cast<uint32_t>(std::min(20.0, std::max(6.0, bits)));
 }
 

@@ -41,7 +41,8 @@ if(PDEANIM_RUNTIME_ONLY)
   set_target_properties(pdeanim_runtime_smoke PROPERTIES LINKER_LANGUAGE CXX)
   target_link_libraries(pdeanim_runtime_smoke PRIVATE pdeanim_c m)
   set(GOLDEN ${PROJECT_SOURCE_DIR}/tests/data)
-  add_test(NAME runtime_only_golden COMMAND pdeanim_runtime_smoke ${GOLDEN}/v2.1/tiny-coded-raw.pdeanim
+  add_test(NAME runtime_only_golden COMMAND pdeanim_runtime_smoke ${GOLDEN}/v2.2/chains-raw.pdeanim
+    ${GOLDEN}/v2.1/tiny-coded-raw.pdeanim
     ${GOLDEN}/v2.1/tiny.pdeanim ${GOLDEN}/v2.1/motion.pdeanim ${GOLDEN}/v2.1/grid-raw.pdeanim
     ${GOLDEN}/v2.0/motion.pdeanim ${GOLDEN}/v2.0/tiny.pdeanim ${GOLDEN}/v1.0/tiny.pdeanim)
   set_tests_properties(runtime_only_golden PROPERTIES LABELS runtime)

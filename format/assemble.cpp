@@ -58,6 +58,11 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
     case kChunkHead:
       if (stage_ != Stage::ExpectHead) return outOfOrder(where);
       PDEANIM_RETURN_IF_ERROR(withContext(decodeHead(payload, size, &h), where));
+      // A coding flag, not content: consumed here (a 2.1 reader sees a reserved bit).
+      if (neighbour_chains_allowed_ && (h.flags & kHeaderFlagNeighbourChains) != 0) {
+        neighbour_chains_ = true;
+        h.flags &= ~kHeaderFlagNeighbourChains;
+      }
       PDEANIM_RETURN_IF_ERROR(withContext(validateHeader(h, limits_), where));
       stage_ = Stage::ExpectTopo;
       return Status();
@@ -71,7 +76,9 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
 
     case kChunkCrvs:
       if (stage_ != Stage::ExpectCrvs) return outOfOrder(where);
-      PDEANIM_RETURN_IF_ERROR(withContext(decodeCurves(payload, size, h, limits_, &encoded_.curves), where));
+      PDEANIM_RETURN_IF_ERROR(withContext(
+          decodeCurves(payload, size, h, limits_, neighbour_chains_ ? &encoded_.triangles : nullptr, &encoded_.curves),
+          where));
       PDEANIM_RETURN_IF_ERROR(withContext(validateChains(h, encoded_.curves, limits_), where));
       stage_ = Stage::ExpectParm;
       return Status();
@@ -160,7 +167,11 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
                                       std::to_string(h.segment_count) + " segments");
         return outOfOrder(where);
       }
-      if (q_stream_allowed_ && !any_q_stream_)  // spec "Versions": the lowest minor version
+      // spec "Versions": a file has the lowest minor version that defines what it holds.
+      if (neighbour_chains_allowed_ && !neighbour_chains_)
+        return corruptAt(where, "a version 2.2 file whose 'CRVS' does not code neighbour ranks must be version " +
+                                    std::string(any_q_stream_ ? "2.1" : "2.0"));
+      if (q_stream_allowed_ && !neighbour_chains_allowed_ && !any_q_stream_)
         return corruptAt(where, "a version 2.1 file without a range-coded 'SEGM' (\"Q_Bytes\" 5) must be version 2.0");
       std::vector<SeekEntry> seek;
       PDEANIM_RETURN_IF_ERROR(withContext(decodeSeek(payload, size, h, &seek), where));

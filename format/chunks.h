@@ -41,6 +41,11 @@ Status withContext(const Status& s, const std::string& prefix);
 inline bool versionHasQStream(const uint8_t* file_header) {
   return file_header[8] == 2 && (file_header[10] | (file_header[11] << 8)) >= 1;
 }
+// Whether a file of this version may code its chains as neighbour ranks (header flag
+// kHeaderFlagNeighbourChains): 2.2 and later minor versions.
+inline bool versionHasNeighbourChains(const uint8_t* file_header) {
+  return file_header[8] == 2 && (file_header[10] | (file_header[11] << 8)) >= 2;
+}
 
 // Checks the 16-byte file header given the first `available` bytes of the file (which
 // may be fewer than 16: then Truncated, unless the bytes already differ from the magic,

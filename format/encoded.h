@@ -14,13 +14,14 @@
 
 namespace pdeanim {
 
-// Format version (spec/pdeanim-format.md, "Versions"). Writers write 2.1 when a 'SEGM'
-// is range coded, else 2.0 (the lowest minor version that defines the content). A reader
+// Format version (spec/pdeanim-format.md, "Versions"). Writers write 2.2 when 'CRVS'
+// codes chain steps as neighbour ranks, else 2.1 when a 'SEGM' is range coded, else 2.0
+// (the lowest minor version that defines the content). A reader
 // accepts 2.x files whose minor version is <= its own, and 1.0 files (a 1.0 file is a
 // 2.0 file without motion frames: the same chunks, 'PART' and 'MOTN' absent; a 2.0 file
 // is a 2.1 file whose 'SEGM' chunks all store byte planes).
 constexpr uint16_t kFormatVersionMajor = 2;
-constexpr uint16_t kFormatVersionMinor = 1;
+constexpr uint16_t kFormatVersionMinor = 2;
 constexpr uint16_t kFormatVersionOldestMajor = 1;  // 1.0 files still decode
 
 // Time functions T_0(tau), T_1(tau) of one term; tau in [0,1] is the segment-local time.
@@ -140,6 +141,11 @@ struct Segment {
 
 // Header_Flags bit 0 (2.0): the file has motion frames ('PART' + 'MOTN' follow 'DETL').
 constexpr uint32_t kHeaderFlagMotion = 1u;
+// Header_Flags bit 1 (2.2): 'CRVS' codes its chain steps as ranks among mesh neighbours
+// (spec 'CRVS', "Neighbour chains"). A coding choice of the writer, not content: the
+// reader consumes it and clears it, so a decoded Header never has it and an Encoded
+// given to the writer must not either.
+constexpr uint32_t kHeaderFlagNeighbourChains = 2u;
 
 struct Header {
   uint32_t flags = 0;               // kHeaderFlagMotion or 0; other bits reserved (0)

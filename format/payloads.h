@@ -29,9 +29,23 @@ void encodeTopo(const std::vector<uint32_t>& triangles, std::vector<uint8_t>* ou
 Status decodeTopo(const uint8_t* p, size_t size, const Header& header, std::vector<uint32_t>* out);
 
 // Chains and space bases ('CRVS'); fills vertices and bases of header.curve_count curves.
+// With `triangles` (2.2, header flag kHeaderFlagNeighbourChains) the chain steps are
+// ranks among each vertex's unvisited mesh neighbours; without, vertex deltas.
+// `triangles` must be valid (every index < vertex_count: validateTriangles).
 void encodeCurves(const std::vector<Curve>& curves, std::vector<uint8_t>* out);
+void encodeCurves(const std::vector<Curve>& curves, const std::vector<uint32_t>* triangles, uint32_t vertex_count,
+                  std::vector<uint8_t>* out);
 Status decodeCurves(const uint8_t* p, size_t size, const Header& header, const Limits& limits,
                     std::vector<Curve>* out);
+Status decodeCurves(const uint8_t* p, size_t size, const Header& header, const Limits& limits,
+                    const std::vector<uint32_t>* triangles, std::vector<Curve>* out);
+
+// The distinct mesh neighbours of every vertex (the vertices sharing a triangle with it,
+// itself excluded), ascending: neighbours of v are list[begin[v] .. begin[v+1]).
+struct MeshNeighbours {
+  std::vector<uint32_t> begin, list;
+};
+MeshNeighbours meshNeighbours(const std::vector<uint32_t>& triangles, uint32_t vertex_count);
 
 // Param kinds and quantized u ('PARM'); curves already hold their vertices.
 void encodeParams(const std::vector<Curve>& curves, std::vector<uint8_t>* out);

@@ -102,10 +102,15 @@ Status validateEncoded(const Encoded& encoded, const Limits& limits = Limits());
 // How 'SEGM' chunks store their q values (2.1): Auto writes each chunk both ways and
 // keeps the smaller; the others force one way (tests, measurements).
 enum class SegmQCoding : uint8_t { Auto, Planes, Coded };
+// How 'CRVS' stores its chain steps (2.2): vertex deltas or neighbour ranks.
+enum class ChainCoding : uint8_t { Auto, Deltas, Neighbours };
 
 struct WriteOptions {
   int zstd_level = 19;  // 1..22; 0 stores every chunk uncompressed
   SegmQCoding segm_q_coding = SegmQCoding::Auto;
+  // 'CRVS' chain steps: Auto keeps the smaller chunk of vertex deltas and (2.2)
+  // neighbour ranks; the others force one (tests).
+  ChainCoding chain_coding = ChainCoding::Auto;
 };
 
 // Serializes a valid Encoded to a complete .pdeanim file (replacing *out). Refuses
@@ -113,7 +118,9 @@ struct WriteOptions {
 // exceeds the default Limits a reader applies). Each chunk is zstd-compressed only if
 // that makes it smaller; each 'SEGM' stores its q values as byte planes or range coded,
 // whichever chunk is smaller (options.segm_q_coding), and the file is version 2.1 only
-// if one is range coded. Deterministic for a given zstd version and level.
+// if one is range coded; 'CRVS' stores its chain steps as vertex deltas or (2.2) as
+// neighbour ranks, whichever chunk is smaller (options.chain_coding), and the file is
+// 2.2 if it uses neighbour ranks. Deterministic for a given zstd version and level.
 // Fields an Encoded ignores are not stored and read back as 0: Term::m unless the time
 // kind is Exp, Trig or HermiteEnd; SpaceBasis::k of Poly bases; Curve::offset_exp of a
 // curve without offsets. (HermiteCont terms have q = 0, step_exp = 0 by definition.)
@@ -237,6 +244,8 @@ class StreamReader {
   // The footer has arrived and checked out; no further bytes are allowed.
   // After the file header: a 2.1 file, whose 'SEGM' chunks may hold "Q_Bytes" 5.
   bool qStreamAllowed() const { return q_stream_allowed_; }
+  // After the file header: a 2.2 file, whose header may announce neighbour-rank chains.
+  bool neighbourChainsAllowed() const { return neighbour_chains_allowed_; }
   bool done() const { return stage_ == Stage::Done; }
   // Call at the end of input: Ok if done(), the sticky error, or Truncated.
   Status finish() const;
@@ -249,6 +258,7 @@ class StreamReader {
 
   Limits limits_;
   bool q_stream_allowed_ = false;
+  bool neighbour_chains_allowed_ = false;
   Stage stage_ = Stage::FileHeader;
   Status error_;
   std::vector<uint8_t> pending_;  // bytes of the structure being assembled

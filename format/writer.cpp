@@ -50,16 +50,39 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   std::vector<uint8_t> file, payload;
   uint64_t total_raw = 0;
   appendFileHeader(&file);
+  // 'CRVS' first, as the header announces its coding: vertex deltas or (2.2) neighbour
+  // ranks, whichever chunk is smaller (ties: deltas).
+  std::vector<uint8_t> crvs_chunk;
+  uint64_t crvs_raw = 0;
+  bool neighbour_chains = options.chain_coding == ChainCoding::Neighbours;
+  {
+    std::vector<uint8_t> deltas, ranks, deltas_chunk, ranks_chunk;
+    uint64_t deltas_raw = 0, ranks_raw = 0;
+    if (options.chain_coding != ChainCoding::Neighbours) {
+      encodeCurves(e.curves, &deltas);
+      PDEANIM_RETURN_IF_ERROR(emit(&deltas_chunk, kChunkCrvs, deltas, options, cctx.get(), &deltas_raw));
+    }
+    if (options.chain_coding != ChainCoding::Deltas) {
+      encodeCurves(e.curves, &e.triangles, e.header.vertex_count, &ranks);
+      PDEANIM_RETURN_IF_ERROR(emit(&ranks_chunk, kChunkCrvs, ranks, options, cctx.get(), &ranks_raw));
+      neighbour_chains = neighbour_chains || ranks_chunk.size() < deltas_chunk.size();
+    }
+    crvs_chunk = neighbour_chains ? std::move(ranks_chunk) : std::move(deltas_chunk);
+    crvs_raw = neighbour_chains ? ranks_raw : deltas_raw;
+  }
   // Static part first (spec "File structure"), so a stream can start playing after it
   // and the first segment.
-  encodeHead(e.header, &payload);
+  Header head = e.header;
+  if (neighbour_chains) head.flags |= kHeaderFlagNeighbourChains;
+  encodeHead(head, &payload);
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkHead, payload, options, cctx.get(), &total_raw));
   payload.clear();
   encodeTopo(e.triangles, &payload);
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkTopo, payload, options, cctx.get(), &total_raw));
-  payload.clear();
-  encodeCurves(e.curves, &payload);
-  PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkCrvs, payload, options, cctx.get(), &total_raw));
+  total_raw += crvs_raw;
+  if (total_raw > Limits().max_total_decoded_bytes)
+    return Status(ErrorCode::LimitExceeded, "writeEncoded: the chunks exceed the default reader limits");
+  file.insert(file.end(), crvs_chunk.begin(), crvs_chunk.end());
   payload.clear();
   encodeParams(e.curves, &payload);
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkParm, payload, options, cctx.get(), &total_raw));
@@ -117,8 +140,9 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSeek, payload, options, cctx.get(), &total_raw));
   appendFooter(&file, seek_offset, static_cast<uint32_t>(file.size() - seek_offset));
   // A file has the lowest minor version that defines what it holds (spec "Versions"):
-  // 2.0 unless a 'SEGM' is range coded. ("Version_Minor" is outside every checksum.)
-  if (!any_q_stream) storeLE16(file.data() + 10, 0);
+  // 2.2 with neighbour-rank chains, else 2.1 if a 'SEGM' is range coded, else 2.0.
+  // ("Version_Minor" is outside every checksum.)
+  storeLE16(file.data() + 10, neighbour_chains ? 2 : any_q_stream ? 1 : 0);
   *out = std::move(file);
   return Status();
 }

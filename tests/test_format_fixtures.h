@@ -214,11 +214,13 @@ inline Encoded largerEncoded() {
 }
 
 inline std::vector<uint8_t> writeBytes(const Encoded& e, int zstd_level,
-                                       SegmQCoding coding = SegmQCoding::Auto) {
+                                       SegmQCoding coding = SegmQCoding::Auto,
+                                       ChainCoding chains = ChainCoding::Auto) {
   std::vector<uint8_t> out;
   WriteOptions o;
   o.zstd_level = zstd_level;
   o.segm_q_coding = coding;
+  o.chain_coding = chains;
   Status s = writeEncoded(e, o, &out);
   if (!s.ok()) out.clear();
   return out;
@@ -275,19 +277,23 @@ inline std::vector<uint8_t> joinFile(const std::vector<RawChunk>& chunks, bool f
   }
   appendFooter(&file, seek_offset, seek_size);
   ZSTD_freeCCtx(cctx);
-  // The lowest minor version for the content, as the writer does: 2.1 only if a 'SEGM'
-  // holds a range-coded "Q_Stream".
+  // The lowest minor version for the content, as the writer does: 2.2 if the header
+  // announces neighbour-rank chains, else 2.1 only if a 'SEGM' holds a range-coded
+  // "Q_Stream".
   uint32_t curve_count = 0;
-  bool any_q_stream = false;
+  bool any_q_stream = false, neighbour_chains = false;
   for (const RawChunk& c : chunks) {
-    if (c.type == kChunkHead && c.payload.size() >= 16) curve_count = loadLE32(c.payload.data() + 12);
+    if (c.type == kChunkHead && c.payload.size() >= 16) {
+      curve_count = loadLE32(c.payload.data() + 12);
+      neighbour_chains = (loadLE32(c.payload.data()) & kHeaderFlagNeighbourChains) != 0;
+    }
     if (c.type != kChunkSegm) continue;
     Segment s;
     bool coded = false;
     if (decodeSegment(c.payload.data(), c.payload.size(), curve_count, Limits(), true, &s, &coded).ok())
       any_q_stream = any_q_stream || coded;
   }
-  if (!any_q_stream) storeLE16(file.data() + 10, 0);
+  storeLE16(file.data() + 10, neighbour_chains ? 2 : any_q_stream ? 1 : 0);
   return file;
 }
 

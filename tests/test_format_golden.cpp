@@ -92,6 +92,7 @@ std::string dataPath(const std::string& name, const char* version = "v1.0") {
 }
 std::string dataPath2(const std::string& name) { return dataPath(name, "v2.0"); }
 std::string dataPath21(const std::string& name) { return dataPath(name, "v2.1"); }
+std::string dataPath22(const std::string& name) { return dataPath(name, "v2.2"); }
 
 std::vector<uint8_t> readOrEmpty(const std::string& path) {
   std::vector<uint8_t> bytes;
@@ -204,6 +205,19 @@ TEST(FormatGolden, MotionRawFileIsPinned) {
   EXPECT_EQ(chunks[6].type, kChunkMotn);
 }
 
+TEST(FormatGolden, NeighbourChainsFileIsPinned) {
+  // 2.2: 'CRVS' chain steps as neighbour ranks (header flag bit 1), chunks raw.
+  const std::vector<uint8_t> golden = readOrEmpty(dataPath22("chains-raw.pdeanim"));
+  ASSERT_FALSE(golden.empty()) << dataPath22("chains-raw.pdeanim");
+  EXPECT_EQ(writeBytes(tinyEncoded(), 0, SegmQCoding::Auto, ChainCoding::Neighbours), golden);
+  ASSERT_GE(golden.size(), 40u);
+  EXPECT_EQ(golden[10], 2);  // version 2.2
+  EXPECT_EQ(loadLE32(golden.data() + 16 + kChunkHeaderSize) & kHeaderFlagNeighbourChains, kHeaderFlagNeighbourChains);
+  Encoded back;
+  ASSERT_TRUE(readEncoded(golden.data(), golden.size(), &back).ok());
+  EXPECT_TRUE(encodedEqual(back, tinyEncoded()));
+}
+
 TEST(FormatGolden, CompressedFilesReadBack) {
   // Written at level 19: their zstd bytes may differ with another zstd version, so only
   // the decoded content is compared, which must never change.
@@ -244,6 +258,7 @@ TEST(FormatGolden, DISABLED_RegenerateGoldenFiles) {
   writeOut(dataPath21("motion-raw.pdeanim"), writeBytes(fixtures::motionEncoded(), 0));
   writeOut(dataPath21("motion.pdeanim"), writeBytes(fixtures::motionEncoded(), 19));
   writeOut(dataPath21("grid-raw.pdeanim"), writeBytes(fixtures::gridEncoded(), 0));
+  writeOut(dataPath22("chains-raw.pdeanim"), writeBytes(tinyEncoded(), 0, SegmQCoding::Auto, ChainCoding::Neighbours));
   const std::vector<uint8_t> m = writeBytes(minimalEncoded(), 0);
   for (size_t i = 0; i < m.size(); ++i) std::printf("0x%02x,%s", m[i], i % 16 == 15 ? "\n" : " ");
   std::printf("\n");

@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
     const double s = evaluateAll(argv[i]);
     if (i <= 2) first_pair[i - 1] = s;
   }
-  /* The first two files are the raw and zstd copies of one animation. */
+  /* The first two files hold one animation, coded differently. */
   if (argc >= 3) CHECK(first_pair[0] == first_pair[1]);
   printf("%d passed, %d failed\n", passed, failed);
   return failed == 0 ? 0 : 1;

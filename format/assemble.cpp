@@ -59,9 +59,11 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       if (stage_ != Stage::ExpectHead) return outOfOrder(where);
       PDEANIM_RETURN_IF_ERROR(withContext(decodeHead(payload, size, &h), where));
       // A coding flag, not content: consumed here (a 2.1 reader sees a reserved bit).
-      if (neighbour_chains_allowed_ && (h.flags & kHeaderFlagNeighbourChains) != 0) {
-        neighbour_chains_ = true;
-        h.flags &= ~kHeaderFlagNeighbourChains;
+      if (coding_flags_allowed_) {
+        coding_flags_ = h.flags & kHeaderCodingFlags;
+        h.flags &= ~kHeaderCodingFlags;
+        if (coding_flags_ & kHeaderFlagChainOrderParts && (h.flags & kHeaderFlagMotion) == 0)
+          return corruptAt(where, "header flag bit 2 (chain-order parts) without motion frames (bit 0)");
       }
       PDEANIM_RETURN_IF_ERROR(withContext(validateHeader(h, limits_), where));
       stage_ = Stage::ExpectTopo;
@@ -77,7 +79,9 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
     case kChunkCrvs:
       if (stage_ != Stage::ExpectCrvs) return outOfOrder(where);
       PDEANIM_RETURN_IF_ERROR(withContext(
-          decodeCurves(payload, size, h, limits_, neighbour_chains_ ? &encoded_.triangles : nullptr, &encoded_.curves),
+          decodeCurves(payload, size, h, limits_,
+                       (coding_flags_ & kHeaderFlagNeighbourChains) != 0 ? &encoded_.triangles : nullptr,
+                       &encoded_.curves),
           where));
       PDEANIM_RETURN_IF_ERROR(withContext(validateChains(h, encoded_.curves, limits_), where));
       stage_ = Stage::ExpectParm;
@@ -101,7 +105,10 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       if ((h.flags & kHeaderFlagMotion) == 0)
         return corruptAt(where, "'PART' in a file whose header does not announce motion frames");
       if (stage_ != Stage::AfterStatic || meta_seen_ || part_seen_) return outOfOrder(where);
-      PDEANIM_RETURN_IF_ERROR(withContext(decodeParts(payload, size, h, &encoded_.motion), where));
+      PDEANIM_RETURN_IF_ERROR(withContext(
+          decodeParts(payload, size, h, (coding_flags_ & kHeaderFlagChainOrderParts) != 0 ? &encoded_.curves : nullptr,
+                      &encoded_.motion),
+          where));
       part_seen_ = true;
       return Status();
 
@@ -168,10 +175,10 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
         return outOfOrder(where);
       }
       // spec "Versions": a file has the lowest minor version that defines what it holds.
-      if (neighbour_chains_allowed_ && !neighbour_chains_)
-        return corruptAt(where, "a version 2.2 file whose 'CRVS' does not code neighbour ranks must be version " +
+      if (coding_flags_allowed_ && coding_flags_ == 0)
+        return corruptAt(where, "a version 2.2 file without header coding flags (bits 1, 2) must be version " +
                                     std::string(any_q_stream_ ? "2.1" : "2.0"));
-      if (q_stream_allowed_ && !neighbour_chains_allowed_ && !any_q_stream_)
+      if (q_stream_allowed_ && !coding_flags_allowed_ && !any_q_stream_)
         return corruptAt(where, "a version 2.1 file without a range-coded 'SEGM' (\"Q_Bytes\" 5) must be version 2.0");
       std::vector<SeekEntry> seek;
       PDEANIM_RETURN_IF_ERROR(withContext(decodeSeek(payload, size, h, &seek), where));

@@ -27,8 +27,8 @@ class Assembler {
   bool seekSeen() const { return stage_ == Stage::Done; }
   // Set from the (parsed) file header: "Q_Bytes" 5 is Corrupt in a file before 2.1.
   void setQStreamAllowed(bool allowed) { q_stream_allowed_ = allowed; }
-  // Set from the file header: header flag kHeaderFlagNeighbourChains needs 2.2.
-  void setNeighbourChainsAllowed(bool allowed) { neighbour_chains_allowed_ = allowed; }
+  // Set from the file header: the header's coding flags (kHeaderCodingFlags) need 2.2.
+  void setCodingFlagsAllowed(bool allowed) { coding_flags_allowed_ = allowed; }
   size_t segmentsReady() const { return encoded_.segments.size(); }
   const Encoded& encoded() const { return encoded_; }
   Encoded& mutableEncoded() { return encoded_; }
@@ -42,8 +42,8 @@ class Assembler {
   bool meta_seen_ = false;
   bool q_stream_allowed_ = false;
   bool any_q_stream_ = false;  // a 2.1 file must hold one (it would be 2.0 otherwise)
-  bool neighbour_chains_allowed_ = false;  // a 2.2 file
-  bool neighbour_chains_ = false;          // its 'CRVS' codes steps as neighbour ranks
+  bool coding_flags_allowed_ = false;  // a 2.2 file
+  uint32_t coding_flags_ = 0;              // its header's coding flags (consumed)
   bool part_seen_ = false, motn_seen_ = false;  // 2.0 motion frames
   Encoded encoded_;
   std::vector<SeekEntry> actual_;  // where each 'SEGM' chunk really was

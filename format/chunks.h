@@ -41,9 +41,9 @@ Status withContext(const Status& s, const std::string& prefix);
 inline bool versionHasQStream(const uint8_t* file_header) {
   return file_header[8] == 2 && (file_header[10] | (file_header[11] << 8)) >= 1;
 }
-// Whether a file of this version may code its chains as neighbour ranks (header flag
-// kHeaderFlagNeighbourChains): 2.2 and later minor versions.
-inline bool versionHasNeighbourChains(const uint8_t* file_header) {
+// Whether a file of this version may set the header's coding flags (kHeaderCodingFlags:
+// neighbour-rank chains, chain-order parts): 2.2 and later minor versions.
+inline bool versionHasCodingFlags(const uint8_t* file_header) {
   return file_header[8] == 2 && (file_header[10] | (file_header[11] << 8)) >= 2;
 }
 

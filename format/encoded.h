@@ -146,6 +146,11 @@ constexpr uint32_t kHeaderFlagMotion = 1u;
 // reader consumes it and clears it, so a decoded Header never has it and an Encoded
 // given to the writer must not either.
 constexpr uint32_t kHeaderFlagNeighbourChains = 2u;
+// Header_Flags bit 2 (2.2): 'PART' stores "Vertex_Parts" in chain order, as run flags
+// (spec 'PART'). A coding flag like bit 1: consumed by the reader.
+constexpr uint32_t kHeaderFlagChainOrderParts = 4u;
+// The coding flags (2.2): the writer sets them, the reader consumes them.
+constexpr uint32_t kHeaderCodingFlags = kHeaderFlagNeighbourChains | kHeaderFlagChainOrderParts;
 
 struct Header {
   uint32_t flags = 0;               // kHeaderFlagMotion or 0; other bits reserved (0)

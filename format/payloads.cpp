@@ -647,14 +647,31 @@ Status decodeDetail(const uint8_t* p, size_t size, std::vector<Curve>* curves) {
 
 // --- 'PART' and 'MOTN' (2.0) ------------------------------------------------------
 
-void encodeParts(const Motion& m, std::vector<uint8_t>* out) {
+void encodeParts(const Motion& m, std::vector<uint8_t>* out) { encodeParts(m, nullptr, out); }
+
+void encodeParts(const Motion& m, const std::vector<Curve>* curves, std::vector<uint8_t>* out) {
   putLE32(out, m.part_count);                      // "Part_Count"
   for (const auto& c : m.pivot)                    // "Pivots"
     for (float v : c) putF32(out, v);
-  for (uint32_t p : m.vertex_part) putVarint(out, p);  // "Vertex_Parts"
+  if (curves == nullptr) {
+    for (uint32_t p : m.vertex_part) putVarint(out, p);  // "Vertex_Parts"
+    return;
+  }
+  // "Vertex_Parts" in chain order (2.2): 0 = the previous point's part, else part + 1.
+  uint32_t prev = 0;
+  for (const Curve& c : *curves)
+    for (uint32_t v : c.vertices) {
+      const uint32_t part = m.vertex_part[v];
+      putVarint(out, part == prev ? 0 : part + 1);
+      prev = part;
+    }
 }
 
 Status decodeParts(const uint8_t* p, size_t size, const Header& h, Motion* m) {
+  return decodeParts(p, size, h, nullptr, m);
+}
+
+Status decodeParts(const uint8_t* p, size_t size, const Header& h, const std::vector<Curve>* curves, Motion* m) {
   ByteReader r(p, size);
   *m = Motion();
   r.le32(&m->part_count);
@@ -667,7 +684,24 @@ Status decodeParts(const uint8_t* p, size_t size, const Header& h, Motion* m) {
   for (auto& c : m->pivot)
     for (float& v : c) r.f32(&v);
   m->vertex_part.resize(h.vertex_count);
-  for (uint32_t& v : m->vertex_part) r.varint(&v);
+  if (curves == nullptr) {
+    for (uint32_t& v : m->vertex_part) r.varint(&v);
+    return finishReader(r);
+  }
+  // Chain order (2.2); the chains are a validated permutation of the vertices.
+  uint32_t prev = 0;
+  for (const Curve& c : *curves)
+    for (uint32_t v : c.vertices) {
+      uint32_t z = 0;
+      if (!r.varint(&z)) return r.status();
+      if (z != 0) {
+        if (z - 1 == prev)
+          return Status(ErrorCode::Corrupt, "vertex " + std::to_string(v) + ": part " + std::to_string(z - 1) +
+                                                " stored explicitly, but it is the previous point's (stored as 0)");
+        prev = z - 1;  // < part_count is validateMotion's check, like the vertex-order layout's
+      }
+      m->vertex_part[v] = prev;
+    }
   return finishReader(r);
 }
 

@@ -56,8 +56,13 @@ void encodeDetail(const std::vector<Curve>& curves, std::vector<uint8_t>* out);
 Status decodeDetail(const uint8_t* p, size_t size, std::vector<Curve>* curves);
 
 // Motion frames ('PART': part count, pivots, vertex parts; 'MOTN': knot values).
+// With `curves` (2.2, header flag kHeaderFlagChainOrderParts) "Vertex_Parts" follows
+// the chains' point order as run flags; without, vertex order. `curves` must be a
+// validated permutation of the vertices (validateChains).
 void encodeParts(const Motion& motion, std::vector<uint8_t>* out);
+void encodeParts(const Motion& motion, const std::vector<Curve>* curves, std::vector<uint8_t>* out);
 Status decodeParts(const uint8_t* p, size_t size, const Header& header, Motion* out);
+Status decodeParts(const uint8_t* p, size_t size, const Header& header, const std::vector<Curve>* curves, Motion* out);
 void encodeMotion(const Motion& motion, std::vector<uint8_t>* out);
 Status decodeMotion(const uint8_t* p, size_t size, const Header& header, Motion* motion);
 

@@ -104,6 +104,8 @@ Status validateEncoded(const Encoded& encoded, const Limits& limits = Limits());
 enum class SegmQCoding : uint8_t { Auto, Planes, Coded };
 // How 'CRVS' stores its chain steps (2.2): vertex deltas or neighbour ranks.
 enum class ChainCoding : uint8_t { Auto, Deltas, Neighbours };
+// How 'PART' orders "Vertex_Parts" (2.2): by vertex or along the chains.
+enum class PartOrder : uint8_t { Auto, Vertices, Chains };
 
 struct WriteOptions {
   int zstd_level = 19;  // 1..22; 0 stores every chunk uncompressed
@@ -111,6 +113,7 @@ struct WriteOptions {
   // 'CRVS' chain steps: Auto keeps the smaller chunk of vertex deltas and (2.2)
   // neighbour ranks; the others force one (tests).
   ChainCoding chain_coding = ChainCoding::Auto;
+  PartOrder part_order = PartOrder::Auto;  // Auto: the smaller 'PART' chunk (ties: vertex order)
 };
 
 // Serializes a valid Encoded to a complete .pdeanim file (replacing *out). Refuses
@@ -244,8 +247,8 @@ class StreamReader {
   // The footer has arrived and checked out; no further bytes are allowed.
   // After the file header: a 2.1 file, whose 'SEGM' chunks may hold "Q_Bytes" 5.
   bool qStreamAllowed() const { return q_stream_allowed_; }
-  // After the file header: a 2.2 file, whose header may announce neighbour-rank chains.
-  bool neighbourChainsAllowed() const { return neighbour_chains_allowed_; }
+  // After the file header: a 2.2 file, whose header may set coding flags (kHeaderCodingFlags).
+  bool codingFlagsAllowed() const { return coding_flags_allowed_; }
   bool done() const { return stage_ == Stage::Done; }
   // Call at the end of input: Ok if done(), the sticky error, or Truncated.
   Status finish() const;
@@ -258,7 +261,7 @@ class StreamReader {
 
   Limits limits_;
   bool q_stream_allowed_ = false;
-  bool neighbour_chains_allowed_ = false;
+  bool coding_flags_allowed_ = false;
   Stage stage_ = Stage::FileHeader;
   Status error_;
   std::vector<uint8_t> pending_;  // bytes of the structure being assembled

@@ -70,10 +70,29 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
     crvs_chunk = neighbour_chains ? std::move(ranks_chunk) : std::move(deltas_chunk);
     crvs_raw = neighbour_chains ? ranks_raw : deltas_raw;
   }
+  // 'PART' likewise: "Vertex_Parts" in vertex order or (2.2) chain order.
+  std::vector<uint8_t> part_chunk;
+  uint64_t part_raw = 0;
+  bool chain_order_parts = false;
+  if (!e.motion.empty()) {
+    std::vector<uint8_t> by_vertex, by_chain, by_vertex_chunk, by_chain_chunk;
+    uint64_t by_vertex_raw = 0, by_chain_raw = 0;
+    encodeParts(e.motion, &by_vertex);
+    PDEANIM_RETURN_IF_ERROR(emit(&by_vertex_chunk, kChunkPart, by_vertex, options, cctx.get(), &by_vertex_raw));
+    if (options.part_order != PartOrder::Vertices) {
+      encodeParts(e.motion, &e.curves, &by_chain);
+      PDEANIM_RETURN_IF_ERROR(emit(&by_chain_chunk, kChunkPart, by_chain, options, cctx.get(), &by_chain_raw));
+      chain_order_parts =
+          options.part_order == PartOrder::Chains || by_chain_chunk.size() < by_vertex_chunk.size();
+    }
+    part_chunk = chain_order_parts ? std::move(by_chain_chunk) : std::move(by_vertex_chunk);
+    part_raw = chain_order_parts ? by_chain_raw : by_vertex_raw;
+  }
   // Static part first (spec "File structure"), so a stream can start playing after it
   // and the first segment.
   Header head = e.header;
   if (neighbour_chains) head.flags |= kHeaderFlagNeighbourChains;
+  if (chain_order_parts) head.flags |= kHeaderFlagChainOrderParts;
   encodeHead(head, &payload);
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkHead, payload, options, cctx.get(), &total_raw));
   payload.clear();
@@ -90,9 +109,8 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   encodeDetail(e.curves, &payload);
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkDetl, payload, options, cctx.get(), &total_raw));
   if (!e.motion.empty()) {  // 2.0 motion frames: 'PART' then 'MOTN'
-    payload.clear();
-    encodeParts(e.motion, &payload);
-    PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkPart, payload, options, cctx.get(), &total_raw));
+    total_raw += part_raw;
+    file.insert(file.end(), part_chunk.begin(), part_chunk.end());
     payload.clear();
     encodeMotion(e.motion, &payload);
     PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkMotn, payload, options, cctx.get(), &total_raw));
@@ -140,9 +158,9 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSeek, payload, options, cctx.get(), &total_raw));
   appendFooter(&file, seek_offset, static_cast<uint32_t>(file.size() - seek_offset));
   // A file has the lowest minor version that defines what it holds (spec "Versions"):
-  // 2.2 with neighbour-rank chains, else 2.1 if a 'SEGM' is range coded, else 2.0.
-  // ("Version_Minor" is outside every checksum.)
-  storeLE16(file.data() + 10, neighbour_chains ? 2 : any_q_stream ? 1 : 0);
+  // 2.2 with a coding flag (neighbour-rank chains, chain-order parts), else 2.1 if a
+  // 'SEGM' is range coded, else 2.0. ("Version_Minor" is outside every checksum.)
+  storeLE16(file.data() + 10, (head.flags & kHeaderCodingFlags) != 0 ? 2 : any_q_stream ? 1 : 0);
   *out = std::move(file);
   return Status();
 }

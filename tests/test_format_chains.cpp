@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "format/bytes.h"
+#include "format/chunks.h"
 #include "format/payloads.h"
 #include "format/pdeanim_format.h"
 #include "tests/test_format_fixtures.h"
@@ -229,6 +230,68 @@ TEST(FormatChains, FileLevelVersionsAndFlag) {
   flagged.header.flags |= kHeaderFlagNeighbourChains;
   std::vector<uint8_t> out;
   EXPECT_EQ(writeEncoded(flagged, WriteOptions(), &out).code(), ErrorCode::InvalidArgument);
+}
+
+TEST(FormatChains, ChainOrderPartsRoundTripAndRejectHostileRuns) {
+  // Parts along the grid's serpentine chains: runs of equal parts.
+  const uint32_t w = 12, h = 9;
+  const std::vector<Curve> curves = gridCurves(w, h, 5, false);
+  Motion m;
+  m.part_count = 4;
+  m.pivot.assign(4, {{0.0f, 0.0f, 0.0f}});
+  m.vertex_part.resize(w * h);
+  for (uint32_t v = 0; v < w * h; ++v) m.vertex_part[v] = (v % w) / 3 % 2 + 2 * ((v / w) / 5);
+  Header hd;
+  hd.vertex_count = w * h;
+  std::vector<uint8_t> by_chain, by_vertex;
+  encodeParts(m, &curves, &by_chain);
+  encodeParts(m, &by_vertex);
+  Motion back;
+  ASSERT_TRUE(decodeParts(by_chain.data(), by_chain.size(), hd, &curves, &back).ok());
+  EXPECT_EQ(back.vertex_part, m.vertex_part);
+  EXPECT_EQ(back.part_count, m.part_count);
+  // Runs: far more zeros than in vertex order, where every vertex stores its part.
+  const size_t zeros = static_cast<size_t>(std::count(by_chain.begin() + 4 + 12 * 4, by_chain.end(), 0));
+  EXPECT_GT(zeros, w * h / 2);
+  // A part stored explicitly although it equals the previous point's is Corrupt; so is
+  // a truncated run.
+  std::vector<uint8_t> bad = by_chain;
+  bad[4 + 12 * 4] = static_cast<uint8_t>(1);  // first point: explicit part 0 == the initial previous part
+  EXPECT_EQ(decodeParts(bad.data(), bad.size(), hd, &curves, &back).code(),
+            m.vertex_part[curves[0].vertices[0]] == 0 ? ErrorCode::Corrupt : ErrorCode::Ok);
+  bad.assign(by_chain.begin(), by_chain.end() - 1);
+  EXPECT_FALSE(decodeParts(bad.data(), bad.size(), hd, &curves, &back).ok());
+}
+
+TEST(FormatChains, ChainOrderPartsInFiles) {
+  const Encoded motion = fixtures::motionEncoded();
+  WriteOptions o;
+  o.zstd_level = 0;
+  o.part_order = PartOrder::Chains;
+  std::vector<uint8_t> bytes;
+  ASSERT_TRUE(writeEncoded(motion, o, &bytes).ok());
+  EXPECT_EQ(bytes[10], 2);
+  Encoded back;
+  ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &back).ok());
+  EXPECT_TRUE(encodedEqual(back, motion));
+  EXPECT_EQ(back.header.flags, kHeaderFlagMotion);
+  // Labelled 2.1, bit 2 is a reserved bit.
+  std::vector<uint8_t> old = bytes;
+  old[10] = 1;
+  EXPECT_EQ(readEncoded(old.data(), old.size(), &back).code(), ErrorCode::ReservedBitSet);
+  // Bit 2 without motion frames (bit 0) is Corrupt: set it in a motionless 2.2 file.
+  std::vector<uint8_t> still = writeBytes(tinyEncoded(), 0, SegmQCoding::Auto, ChainCoding::Neighbours);
+  const size_t flags_at = 16 + kChunkHeaderSize;
+  storeLE32(still.data() + flags_at, loadLE32(still.data() + flags_at) | kHeaderFlagChainOrderParts);
+  fixtures::fixChecksum(&still, 16);
+  EXPECT_EQ(readEncoded(still.data(), still.size(), &back).code(), ErrorCode::Corrupt);
+  // Auto never writes a bigger file than either order.
+  o.part_order = PartOrder::Auto;
+  std::vector<uint8_t> autos, vertices;
+  ASSERT_TRUE(writeEncoded(motion, o, &autos).ok());
+  o.part_order = PartOrder::Vertices;
+  ASSERT_TRUE(writeEncoded(motion, o, &vertices).ok());
+  EXPECT_LE(autos.size(), std::min(bytes.size(), vertices.size()));
 }
 
 }  // namespace

@@ -79,6 +79,14 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
   put("valid-motion-coded-raw", writeBytes(motionEncoded(), 0, SegmQCoding::Coded));
   // 2.2: 'CRVS' chain steps as neighbour ranks, raw so mutations reach the rank decoder.
   put("valid-tiny-chains-raw", writeBytes(tinyEncoded(), 0, SegmQCoding::Auto, ChainCoding::Neighbours));
+  {
+    WriteOptions o;
+    o.zstd_level = 0;
+    o.part_order = PartOrder::Chains;  // 'PART' in chain order (2.2)
+    std::vector<uint8_t> parts;
+    ASSERT_TRUE(writeEncoded(motionEncoded(), o, &parts).ok());
+    put("valid-motion-parts-raw", parts);
+  }
   // Broken ones.
   put("broken-truncated", std::vector<uint8_t>(tiny19.begin(), tiny19.begin() + tiny19.size() / 2));
   std::vector<uint8_t> b = tiny19;

@@ -218,6 +218,28 @@ TEST(FormatGolden, NeighbourChainsFileIsPinned) {
   EXPECT_TRUE(encodedEqual(back, tinyEncoded()));
 }
 
+std::vector<uint8_t> chainOrderPartsBytes() {
+  WriteOptions o;
+  o.zstd_level = 0;
+  o.part_order = PartOrder::Chains;
+  std::vector<uint8_t> bytes;
+  if (!writeEncoded(fixtures::motionEncoded(), o, &bytes).ok()) bytes.clear();
+  return bytes;
+}
+
+TEST(FormatGolden, ChainOrderPartsFileIsPinned) {
+  // 2.2: 'PART' with "Vertex_Parts" in chain order (header flag bit 2), chunks raw.
+  const std::vector<uint8_t> golden = readOrEmpty(dataPath22("parts-raw.pdeanim"));
+  ASSERT_FALSE(golden.empty()) << dataPath22("parts-raw.pdeanim");
+  EXPECT_EQ(chainOrderPartsBytes(), golden);
+  ASSERT_GE(golden.size(), 40u);
+  EXPECT_EQ(golden[10], 2);
+  EXPECT_EQ(loadLE32(golden.data() + 16 + kChunkHeaderSize) & kHeaderFlagChainOrderParts, kHeaderFlagChainOrderParts);
+  Encoded back;
+  ASSERT_TRUE(readEncoded(golden.data(), golden.size(), &back).ok());
+  EXPECT_TRUE(encodedEqual(back, fixtures::motionEncoded()));
+}
+
 TEST(FormatGolden, CompressedFilesReadBack) {
   // Written at level 19: their zstd bytes may differ with another zstd version, so only
   // the decoded content is compared, which must never change.
@@ -259,6 +281,7 @@ TEST(FormatGolden, DISABLED_RegenerateGoldenFiles) {
   writeOut(dataPath21("motion.pdeanim"), writeBytes(fixtures::motionEncoded(), 19));
   writeOut(dataPath21("grid-raw.pdeanim"), writeBytes(fixtures::gridEncoded(), 0));
   writeOut(dataPath22("chains-raw.pdeanim"), writeBytes(tinyEncoded(), 0, SegmQCoding::Auto, ChainCoding::Neighbours));
+  writeOut(dataPath22("parts-raw.pdeanim"), chainOrderPartsBytes());
   const std::vector<uint8_t> m = writeBytes(minimalEncoded(), 0);
   for (size_t i = 0; i < m.size(); ++i) std::printf("0x%02x,%s", m[i], i % 16 == 15 ? "\n" : " ");
   std::printf("\n");

@@ -3,6 +3,7 @@
 #include "format/bytes.h"
 #include "format/chunks.h"
 #include "format/payloads.h"
+#include "format/term_coding.h"
 #include "format/validate.h"
 
 namespace pdeanim::detail {
@@ -16,6 +17,7 @@ bool isKnown(uint32_t type) {
   switch (type) {
     case kChunkHead: case kChunkTopo: case kChunkCrvs: case kChunkParm: case kChunkDetl:
     case kChunkMeta: case kChunkSegm: case kChunkSeek: case kChunkCorr: case kChunkPart: case kChunkMotn: case kChunkSegg:
+    case kChunkSegr:
       return true;
   }
   return false;
@@ -101,7 +103,12 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
     case kChunkMotn:
       if (stage_ != Stage::AfterStatic || !part_seen_ || motn_seen_)
         return corruptAt(where, "'MOTN' must follow 'PART' (once), before 'meta' and the first 'SEGM'");
-      PDEANIM_RETURN_IF_ERROR(withContext(decodeMotion(payload, size, h, &encoded_.motion), where));
+    {
+      bool coded = false;  // (2.2) a "Motion_Stream"
+      PDEANIM_RETURN_IF_ERROR(
+          withContext(decodeMotion(payload, size, h, &encoded_.motion, version_minor_ >= 2, &coded, limits_), where));
+      any_v22_ = any_v22_ || coded;
+    }
       PDEANIM_RETURN_IF_ERROR(withContext(validateMotion(h, encoded_.motion), where));
       motn_seen_ = true;
       return Status();
@@ -125,7 +132,8 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
     }
 
     case kChunkSegm:
-    case kChunkSegg: {
+    case kChunkSegg:
+    case kChunkSegr: {
       if (stage_ != Stage::AfterStatic && stage_ != Stage::Segments) return outOfOrder(where);
       if (!staticReady())
         return corruptAt(where, "the header announces motion frames, but 'PART' and 'MOTN' did not follow 'DETL'");
@@ -134,9 +142,13 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
         return corruptAt(where, "more 'SEGM' chunks than segment_count " + std::to_string(h.segment_count));
       Segment s;
       bool coded = false;
-      if (type == kChunkSegg)
+      if (type == kChunkSegg) {
         PDEANIM_RETURN_IF_ERROR(withContext(decodeGridSegment(payload, size, h, &s), where));
-      else
+      } else if (type == kChunkSegr) {
+        PDEANIM_RETURN_IF_ERROR(
+            withContext(decodeSegrChecked(payload, size, h.curve_count, limits_, version_minor_, &s), where));
+        any_v22_ = true;
+      } else
         PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, size, h.curve_count, limits_, q_stream_allowed_, &s, &coded), where));
       any_q_stream_ = any_q_stream_ || coded;
       const Segment* previous = index == 0 ? nullptr : &encoded_.segments[index - 1];
@@ -160,8 +172,11 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
                                       std::to_string(h.segment_count) + " segments");
         return outOfOrder(where);
       }
-      if (q_stream_allowed_ && !any_q_stream_)  // spec "Versions": the lowest minor version
+      // spec "Versions": a file carries the lowest minor version that defines what it holds.
+      if (version_minor_ == 1 && !any_q_stream_)
         return corruptAt(where, "a version 2.1 file without a range-coded 'SEGM' (\"Q_Bytes\" 5) must be version 2.0");
+      if (version_minor_ >= 2 && !any_v22_)
+        return corruptAt(where, "a version 2.2 file without a range-coded 'MOTN' or 'SEGM' term fields must be version 2.1 or 2.0");
       std::vector<SeekEntry> seek;
       PDEANIM_RETURN_IF_ERROR(withContext(decodeSeek(payload, size, h, &seek), where));
       for (size_t i = 0; i < seek.size(); ++i) {

@@ -27,6 +27,12 @@ class Assembler {
   bool seekSeen() const { return stage_ == Stage::Done; }
   // Set from the (parsed) file header: "Q_Bytes" 5 is Corrupt in a file before 2.1.
   void setQStreamAllowed(bool allowed) { q_stream_allowed_ = allowed; }
+  // Set from the (parsed) file header: its "Version_Minor" (0 for 1.0). Also sets what
+  // setQStreamAllowed does; from 2.2 on, "Motion_Coding" 3 is defined.
+  void setVersionMinor(uint16_t minor) {
+    version_minor_ = minor;
+    q_stream_allowed_ = minor >= 1;
+  }
   size_t segmentsReady() const { return encoded_.segments.size(); }
   const Encoded& encoded() const { return encoded_; }
   Encoded& mutableEncoded() { return encoded_; }
@@ -40,6 +46,8 @@ class Assembler {
   bool meta_seen_ = false;
   bool q_stream_allowed_ = false;
   bool any_q_stream_ = false;  // a 2.1 file must hold one (it would be 2.0 otherwise)
+  uint16_t version_minor_ = 0;
+  bool any_v22_ = false;  // a 2.2 file must hold something 2.2 defines (a "Motion_Stream", ...)
   bool part_seen_ = false, motn_seen_ = false;  // 2.0 motion frames
   Encoded encoded_;
   std::vector<SeekEntry> actual_;  // where each 'SEGM' chunk really was

@@ -41,6 +41,10 @@ Status withContext(const Status& s, const std::string& prefix);
 inline bool versionHasQStream(const uint8_t* file_header) {
   return file_header[8] == 2 && (file_header[10] | (file_header[11] << 8)) >= 1;
 }
+// The header's "Version_Minor" for a 2.x file, 0 for 1.0 (a parsed file header).
+inline uint16_t versionMinorOf(const uint8_t* file_header) {
+  return file_header[8] == 2 ? static_cast<uint16_t>(file_header[10] | (file_header[11] << 8)) : 0;
+}
 
 // Checks the 16-byte file header given the first `available` bytes of the file (which
 // may be fewer than 16: then Truncated, unless the bytes already differ from the magic,

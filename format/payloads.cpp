@@ -2,6 +2,7 @@
 
 #include "format/bytes.h"
 #include "format/chunks.h"
+#include "format/motion_coding.h"
 #include "format/q_coding.h"
 #include "format/validate.h"
 
@@ -317,6 +318,73 @@ std::vector<QTermInfo> qTermInfo(const Segment& s, const std::vector<int64_t>& p
   return info;
 }
 
+std::vector<int32_t> qResiduals(const Segment& s, const std::vector<int64_t>& pred) {
+  std::vector<int32_t> res;
+  res.reserve(8 * s.terms.size());
+  for (int j = 0; j < 8; ++j)
+    for (size_t i = 0; i < s.terms.size(); ++i) {
+      const Term& t = s.terms[i];
+      if (!timeKindHasCoefficients(t.time)) continue;
+      uint32_t v = static_cast<uint32_t>(t.q[j]);
+      if (pred[i] >= 0) {
+        const Term& p = s.terms[static_cast<size_t>(pred[i])];
+        v -= predictQ(p.q[j], p.step_exp, t.step_exp);
+      }
+      res.push_back(static_cast<int32_t>(v));
+    }
+  return res;
+}
+
+void setQFromResiduals(const std::vector<int32_t>& res, const std::vector<int64_t>& pred, Segment* s) {
+  size_t n = 0;
+  for (const Term& t : s->terms) n += timeKindHasCoefficients(t.time);
+  size_t k = 0;
+  for (Term& t : s->terms) {
+    if (!timeKindHasCoefficients(t.time)) continue;
+    for (int j = 0; j < 8; ++j) t.q[j] = res[j * n + k];
+    ++k;
+  }
+  // Undo "Q_Prediction": predictors come earlier in term order, so they are final.
+  for (size_t i = 0; i < s->terms.size(); ++i) {
+    if (pred[i] < 0) continue;
+    const Term& p = s->terms[static_cast<size_t>(pred[i])];
+    for (int j = 0; j < 8; ++j)
+      s->terms[i].q[j] = static_cast<int32_t>(static_cast<uint32_t>(s->terms[i].q[j]) +
+                                              predictQ(p.q[j], p.step_exp, s->terms[i].step_exp));
+  }
+}
+
+Status decodeSegmentCounts(ByteReader* r, const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits,
+                           Segment* s, uint64_t* total_terms) {
+  r->f64(&s->t0);           // "T0"
+  r->f64(&s->t1);           // "T1"
+  r->le32(&s->frame_begin); // "Frame_Begin"
+  r->le32(&s->frame_end);   // "Frame_End"
+  const uint64_t slots = 3ull * curve_count;
+  if (!r->need(slots, "term counts")) return r->status();
+  // First pass over the counts: limits and total, before anything is sized.
+  const size_t counts_begin = r->position();
+  uint64_t total = 0;
+  for (uint64_t i = 0; i < slots; ++i) {
+    uint32_t n = 0;
+    if (!r->varint(&n)) return r->status();
+    if (n > limits.max_terms_per_curve_axis)
+      return Status(ErrorCode::LimitExceeded, "curve " + std::to_string(i / 3) + " axis " + std::to_string(i % 3) +
+                                                  ": term count " + std::to_string(n) + " exceeds the limit of " +
+                                                  std::to_string(limits.max_terms_per_curve_axis));
+    total += n;
+  }
+  s->term_offsets.assign(slots + 1, 0);  // slots <= the bytes checked above
+  ByteReader counts(p + counts_begin, size - counts_begin);
+  for (uint64_t i = 0; i < slots; ++i) {
+    uint32_t n = 0;
+    counts.varint(&n);
+    s->term_offsets[i + 1] = s->term_offsets[i] + n;  // total < 2^32: slots * max_terms_per_curve_axis
+  }
+  *total_terms = total;
+  return Status();
+}
+
 void encodeSegment(const Segment& s, std::vector<uint8_t>* out) { encodeSegment(s, QCoding::Planes, out); }
 
 void encodeSegment(const Segment& s, QCoding coding, std::vector<uint8_t>* out, int variant) {
@@ -338,19 +406,7 @@ void encodeSegment(const Segment& s, QCoding coding, std::vector<uint8_t>* out, 
   // per term, as each plane holds bytes of one kind and similar coefficients are adjacent.
   // Or (2.1) "Q_Bytes" 5 and "Q_Stream": the same residuals range coded (q_coding.h).
   const std::vector<int64_t> pred = hermitePredictors(s);
-  std::vector<int32_t> res;
-  res.reserve(8 * s.terms.size());
-  for (int j = 0; j < 8; ++j)
-    for (size_t i = 0; i < s.terms.size(); ++i) {
-      const Term& t = s.terms[i];
-      if (!timeKindHasCoefficients(t.time)) continue;
-      uint32_t v = static_cast<uint32_t>(t.q[j]);
-      if (pred[i] >= 0) {
-        const Term& p = s.terms[static_cast<size_t>(pred[i])];
-        v -= predictQ(p.q[j], p.step_exp, t.step_exp);
-      }
-      res.push_back(static_cast<int32_t>(v));
-    }
+  const std::vector<int32_t> res = qResiduals(s, pred);
   if (coding == QCoding::Coded) {
     putU8(out, kQBytesCoded);
     encodeQStream(res, qTermInfo(s, pred), out, variant);
@@ -369,32 +425,9 @@ Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const 
                      Segment* s, bool* used_q_stream) {
   if (used_q_stream) *used_q_stream = false;
   ByteReader r(p, size);
-  r.f64(&s->t0);           // "T0"
-  r.f64(&s->t1);           // "T1"
-  r.le32(&s->frame_begin); // "Frame_Begin"
-  r.le32(&s->frame_end);   // "Frame_End"
-  const uint64_t slots = 3ull * curve_count;
-  if (!r.need(slots, "term counts")) return r.status();
-  // First pass over the counts: limits and total, before anything is sized.
-  const size_t counts_begin = r.position();
   uint64_t total = 0;
-  for (uint64_t i = 0; i < slots; ++i) {
-    uint32_t n = 0;
-    if (!r.varint(&n)) return r.status();
-    if (n > limits.max_terms_per_curve_axis)
-      return Status(ErrorCode::LimitExceeded, "curve " + std::to_string(i / 3) + " axis " + std::to_string(i % 3) +
-                                                  ": term count " + std::to_string(n) + " exceeds the limit of " +
-                                                  std::to_string(limits.max_terms_per_curve_axis));
-    total += n;
-  }
+  PDEANIM_RETURN_IF_ERROR(decodeSegmentCounts(&r, p, size, curve_count, limits, s, &total));
   if (!r.need(total * kMinTermBytes, "terms")) return r.status();
-  s->term_offsets.assign(slots + 1, 0);
-  ByteReader counts(p + counts_begin, size - counts_begin);
-  for (uint64_t i = 0; i < slots; ++i) {
-    uint32_t n = 0;
-    counts.varint(&n);
-    s->term_offsets[i + 1] = s->term_offsets[i] + n;  // total < 2^32: bounded by the payload size
-  }
   s->terms.assign(total, Term());
   for (Term& t : s->terms) r.u8(&t.basis);  // "Term_Basis"
   uint64_t with_m = 0, with_q = 0;
@@ -431,13 +464,8 @@ Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const 
     const size_t stream_size = r.remaining();
     r.bytes(stream_size, &stream);
     PDEANIM_RETURN_IF_ERROR(withContext(decodeQStream(stream, stream_size, qTermInfo(*s, pred), &res), "Q_Stream"));
-    const size_t n = static_cast<size_t>(with_q);
-    size_t k = 0;
-    for (Term& t : s->terms) {
-      if (!timeKindHasCoefficients(t.time)) continue;
-      for (int j = 0; j < 8; ++j) t.q[j] = res[j * n + k];
-      ++k;
-    }
+    setQFromResiduals(res, pred, s);
+    return finishReader(r);
   } else {
     const uint64_t values = 8 * with_q;
     const uint8_t* plane = nullptr;
@@ -552,11 +580,18 @@ inline auto channel(M& m, uint32_t p, int c) -> decltype(m.rot.data()) {
 }
 }  // namespace
 
-void encodeMotion(const Motion& m, std::vector<uint8_t>* out) {
+void encodeMotion(const Motion& m, std::vector<uint8_t>* out) { encodeMotion(m, MotionCoding::Varints, out); }
+
+void encodeMotion(const Motion& m, MotionCoding coding, std::vector<uint8_t>* out, int variant) {
   putLE32(out, m.knot_count);                          // "Knot_Count"
   putLE32(out, m.knot_step);                           // "Knot_Step"
   putU8(out, static_cast<uint8_t>(m.trans_exp));       // "Trans_Exp"
   for (int8_t e : m.rot_exp) putU8(out, static_cast<uint8_t>(e));  // "Rot_Exps"
+  if (coding == MotionCoding::Stream) {  // (2.2) "Motion_Coding" 3, then "Motion_Stream"
+    putU8(out, kMotionCodingStream);
+    encodeMotionStream(m, out, variant < 0 ? kMotionVariantFormat : variant);
+    return;
+  }
   for (uint32_t p = 0; p < m.part_count; ++p) {
     for (int c = 0; c < 6; ++c) {
       const int32_t* q = channel(m, p, c);
@@ -576,7 +611,9 @@ void encodeMotion(const Motion& m, std::vector<uint8_t>* out) {
   }
 }
 
-Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m) {
+Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m, bool motion_stream_allowed,
+                    bool* used_motion_stream, const Limits& limits) {
+  if (used_motion_stream) *used_motion_stream = false;
   ByteReader r(p, size);
   r.le32(&m->knot_count);
   r.le32(&m->knot_step);
@@ -588,7 +625,8 @@ Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m) {
                                           std::to_string(h.frame_count) + " frames at a knot every " +
                                           std::to_string(m->knot_step) + " frames");
   const uint64_t values = 3ull * m->part_count * m->knot_count;
-  if (!r.need(1 + m->part_count + 6ull * m->part_count + 2 * values, "motion knots")) return r.status();
+  // "Trans_Exp", "Rot_Exps" and one byte of "Predictor" or "Motion_Coding".
+  if (!r.need(2 + m->part_count, "motion exponents")) return r.status();
   uint8_t e = 0;
   r.u8(&e);
   m->trans_exp = static_cast<int8_t>(e);
@@ -597,6 +635,24 @@ Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m) {
     r.u8(&e);
     x = static_cast<int8_t>(e);
   }
+  if (p[r.position()] == kMotionCodingStream && motion_stream_allowed) {  // (2.2) "Motion_Stream"
+    r.u8(&e);
+    const size_t stream_size = r.remaining();
+    // Bounded before allocating: the values' bytes as a raw chunk would be, and the
+    // values a stream of this size can code (kMaxCodedValuesPerByte).
+    if (8 * values > limits.max_chunk_size)
+      return Status(ErrorCode::LimitExceeded, std::to_string(values) + " knot values per channel kind exceed the chunk size limit");
+    if (2 * values > kMaxCodedValuesPerByte * stream_size)
+      return Status(ErrorCode::Corrupt, "Motion_Stream of " + std::to_string(stream_size) + " bytes cannot hold " +
+                                            std::to_string(2 * values) + " knot values");
+    if (used_motion_stream) *used_motion_stream = true;
+    m->rot.assign(values, 0);
+    m->trans.assign(values, 0);
+    const uint8_t* stream = nullptr;
+    r.bytes(stream_size, &stream);
+    return withContext(decodeMotionStream(stream, stream_size, m), "Motion_Stream");
+  }
+  if (!r.need(6ull * m->part_count + 2 * values, "motion knots")) return r.status();
   m->rot.assign(values, 0);
   m->trans.assign(values, 0);
   for (uint32_t part = 0; part < m->part_count && r.ok(); ++part) {
@@ -606,7 +662,9 @@ Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m) {
       r.u8(&order);
       if (order > 2)
         return Status(ErrorCode::Corrupt, "part " + std::to_string(part) + ": predictor " + std::to_string(order) +
-                                              " is not 0, 1 or 2");
+                                              (part == 0 && c == 0 && order == kMotionCodingStream
+                                                   ? " (\"Motion_Coding\" 3) is defined from version 2.2"
+                                                   : " is not 0, 1 or 2"));
       for (uint32_t k = 0; k < m->knot_count; ++k) {
         int32_t d = 0;
         if (!r.zigzag(&d)) break;

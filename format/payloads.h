@@ -44,8 +44,16 @@ Status decodeDetail(const uint8_t* p, size_t size, std::vector<Curve>* curves);
 // Motion frames ('PART': part count, pivots, vertex parts; 'MOTN': knot values).
 void encodeParts(const Motion& motion, std::vector<uint8_t>* out);
 Status decodeParts(const uint8_t* p, size_t size, const Header& header, Motion* out);
+// 'MOTN' with varint residuals (the 2.0 layout) or (2.2) range coded ("Motion_Coding" 3,
+// motion_coding.h). The writer stores whichever chunk is smaller.
+enum class MotionCoding : uint8_t { Varints, Stream };
 void encodeMotion(const Motion& motion, std::vector<uint8_t>* out);
-Status decodeMotion(const uint8_t* p, size_t size, const Header& header, Motion* motion);
+void encodeMotion(const Motion& motion, MotionCoding coding, std::vector<uint8_t>* out, int variant = -1);
+// motion_stream_allowed: the file is 2.2 or later ("Motion_Coding" 3 is Corrupt before).
+// *used_motion_stream (if given): whether the chunk held a "Motion_Stream".
+Status decodeMotion(const uint8_t* p, size_t size, const Header& header, Motion* motion,
+                    bool motion_stream_allowed = false, bool* used_motion_stream = nullptr,
+                    const Limits& limits = Limits());
 
 // 'SEGM' with its q values as byte planes (the 2.0 layout), or (2.1) range coded
 // ("Q_Bytes" kQBytesCoded, q_coding.h). The writer stores whichever chunk is smaller.
@@ -62,6 +70,18 @@ Status decodeGridSegment(const uint8_t* p, size_t size, const Header& header, Se
 // *used_q_stream (if given): whether the chunk held a "Q_Stream".
 Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, bool q_stream_allowed,
                      Segment* out, bool* used_q_stream = nullptr);
+
+// Shared by the 'SEGM' and (2.2) 'SEGR' codings: "Q_Prediction" (per term the index of
+// the term it is predicted from, or -1), the stored residuals (coefficient-major), the
+// "Q_Context" inputs, and the inverse; the fixed part and "Term_Counts" of a payload
+// (term_offsets filled, terms not allocated; *total_terms their sum).
+class ByteReader;
+std::vector<int64_t> hermitePredictors(const Segment& s);
+std::vector<int32_t> qResiduals(const Segment& s, const std::vector<int64_t>& pred);
+std::vector<QTermInfo> qTermInfo(const Segment& s, const std::vector<int64_t>& pred);
+void setQFromResiduals(const std::vector<int32_t>& res, const std::vector<int64_t>& pred, Segment* s);
+Status decodeSegmentCounts(ByteReader* r, const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits,
+                           Segment* s, uint64_t* total_terms);
 
 void encodeSeek(const std::vector<SeekEntry>& entries, std::vector<uint8_t>* out);
 Status decodeSeek(const uint8_t* p, size_t size, const Header& header, std::vector<SeekEntry>* out);

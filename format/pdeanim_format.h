@@ -43,7 +43,8 @@ constexpr uint32_t kChunkMotn = chunkTypeFromChars('M', 'O', 'T', 'N');  // 2.0:
 constexpr uint32_t kChunkMeta = chunkTypeFromChars('m', 'e', 't', 'a');  // UTF-8 JSON (skippable)
 constexpr uint32_t kChunkSegm = chunkTypeFromChars('S', 'E', 'G', 'M');  // one time segment
 constexpr uint32_t kChunkSegg = chunkTypeFromChars('S', 'E', 'G', 'G');  // 2.0: one grid segment
-inline bool chunkIsSegment(uint32_t type) { return type == kChunkSegm || type == kChunkSegg; }
+constexpr uint32_t kChunkSegr = chunkTypeFromChars('S', 'E', 'G', 'R');  // 2.2: one segment, range coded
+inline bool chunkIsSegment(uint32_t type) { return type == kChunkSegm || type == kChunkSegg || type == kChunkSegr; }
 constexpr uint32_t kChunkCorr = chunkTypeFromChars('C', 'O', 'R', 'R');  // reserved for v1.x corrections
 constexpr uint32_t kChunkSeek = chunkTypeFromChars('S', 'E', 'E', 'K');  // seek table
 
@@ -103,17 +104,31 @@ Status validateEncoded(const Encoded& encoded, const Limits& limits = Limits());
 // keeps the smaller; the others force one way (tests, measurements).
 enum class SegmQCoding : uint8_t { Auto, Planes, Coded };
 
+// How the 'MOTN' chunk stores its knots (2.2): Auto writes it both ways and keeps the
+// smaller; Varints is the 2.0 layout, Stream the range-coded "Motion_Stream".
+enum class MotnCoding : uint8_t { Auto, Varints, Stream };
+
+// Whether a segment may be stored as 'SEGR' (2.2: term fields and q values range coded):
+// Auto keeps it where that chunk is smaller than the 'SEGM' chosen by segm_q_coding;
+// Never, Always (where a decoder accepts it, kMaxCodedTermsPerByte) force one way.
+enum class SegrCoding : uint8_t { Auto, Never, Always };
+
 struct WriteOptions {
   int zstd_level = 19;  // 1..22; 0 stores every chunk uncompressed
   SegmQCoding segm_q_coding = SegmQCoding::Auto;
+  MotnCoding motn_coding = MotnCoding::Auto;
+  SegrCoding segr_coding = SegrCoding::Auto;
 };
 
 // Serializes a valid Encoded to a complete .pdeanim file (replacing *out). Refuses
 // invalid input (InvalidArgument with validateEncoded's message; LimitExceeded if it
 // exceeds the default Limits a reader applies). Each chunk is zstd-compressed only if
 // that makes it smaller; each 'SEGM' stores its q values as byte planes or range coded,
-// whichever chunk is smaller (options.segm_q_coding), and the file is version 2.1 only
-// if one is range coded. Deterministic for a given zstd version and level.
+// whichever chunk is smaller (options.segm_q_coding); 'MOTN' stores its knots as varints
+// or range coded (options.motn_coding) and each segment may be a 'SEGR' instead
+// (options.segr_coding), each where smaller. The file is version 2.2 if it holds a
+// range-coded 'MOTN' or a 'SEGR', else 2.1 if a 'SEGM' is range coded, else 2.0.
+// Deterministic for a given zstd version and level.
 // Fields an Encoded ignores are not stored and read back as 0: Term::m unless the time
 // kind is Exp, Trig or HermiteEnd; SpaceBasis::k of Poly bases; Curve::offset_exp of a
 // curve without offsets. (HermiteCont terms have q = 0, step_exp = 0 by definition.)
@@ -210,6 +225,7 @@ class FileIndex {
   size_t size_ = 0;
   Limits limits_;
   bool q_stream_allowed_ = false;  // a 2.1 file: "Q_Bytes" 5 is defined
+  uint16_t version_minor_ = 0;     // 2.2: 'SEGR' is defined
   Encoded static_;
   std::vector<SeekEntry> seek_;
   bool open_ = false;
@@ -237,6 +253,8 @@ class StreamReader {
   // The footer has arrived and checked out; no further bytes are allowed.
   // After the file header: a 2.1 file, whose 'SEGM' chunks may hold "Q_Bytes" 5.
   bool qStreamAllowed() const { return q_stream_allowed_; }
+  // After the file header: its "Version_Minor" (0 for a 1.0 file).
+  uint16_t versionMinor() const { return version_minor_; }
   bool done() const { return stage_ == Stage::Done; }
   // Call at the end of input: Ok if done(), the sticky error, or Truncated.
   Status finish() const;
@@ -249,6 +267,7 @@ class StreamReader {
 
   Limits limits_;
   bool q_stream_allowed_ = false;
+  uint16_t version_minor_ = 0;
   Stage stage_ = Stage::FileHeader;
   Status error_;
   std::vector<uint8_t> pending_;  // bytes of the structure being assembled

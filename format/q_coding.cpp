@@ -79,27 +79,36 @@ int qContextCount(int variant) {
   }
 }
 
-void encodeQStream(const std::vector<int32_t>& residuals, const std::vector<QTermInfo>& info,
-                   std::vector<uint8_t>* out, int variant) {
+void encodeQValues(RangeEncoder* rc, const std::vector<int32_t>& residuals, const std::vector<QTermInfo>& info,
+                   int variant) {
   const size_t n = info.size();
   std::vector<IntContext> ctx(static_cast<size_t>(qContextCount(variant)));
-  RangeEncoder rc;
   for (int j = 0; j < 8; ++j)
     for (size_t k = 0; k < n; ++k)
-      encodeInt(&rc, &ctx[static_cast<size_t>(qContext(variant, residuals, info, n, j, k))], residuals[j * n + k]);
+      encodeInt(rc, &ctx[static_cast<size_t>(qContext(variant, residuals, info, n, j, k))], residuals[j * n + k]);
+}
+
+void decodeQValues(RangeDecoder* rc, const std::vector<QTermInfo>& info, std::vector<int32_t>* residuals) {
+  const size_t n = info.size();
+  residuals->assign(8 * n, 0);
+  std::vector<IntContext> ctx(static_cast<size_t>(qContextCount(kQVariantFormat)));
+  for (int j = 0; j < 8 && !rc->overrun(); ++j)
+    for (size_t k = 0; k < n && !rc->overrun(); ++k)  // an overrun stops early: the work stays bounded by size
+      (*residuals)[j * n + k] =
+          decodeInt(rc, &ctx[static_cast<size_t>(qContext(kQVariantFormat, *residuals, info, n, j, k))]);
+}
+
+void encodeQStream(const std::vector<int32_t>& residuals, const std::vector<QTermInfo>& info,
+                   std::vector<uint8_t>* out, int variant) {
+  RangeEncoder rc;
+  encodeQValues(&rc, residuals, info, variant);
   rc.finish(out);
 }
 
 Status decodeQStream(const uint8_t* p, size_t size, const std::vector<QTermInfo>& info,
                      std::vector<int32_t>* residuals) {
-  const size_t n = info.size();
-  residuals->assign(8 * n, 0);
-  std::vector<IntContext> ctx(static_cast<size_t>(qContextCount(kQVariantFormat)));
   RangeDecoder rc(p, size);
-  for (int j = 0; j < 8 && !rc.overrun(); ++j)
-    for (size_t k = 0; k < n && !rc.overrun(); ++k)  // an overrun stops early: the work stays bounded by size
-      (*residuals)[j * n + k] =
-          decodeInt(&rc, &ctx[static_cast<size_t>(qContext(kQVariantFormat, *residuals, info, n, j, k))]);
+  decodeQValues(&rc, info, residuals);
   return rc.finish();
 }
 

@@ -30,6 +30,13 @@ int qContextCount(int variant);
 // Appends the coded stream of `residuals` (8 * info.size() values, coefficient-major).
 void encodeQStream(const std::vector<int32_t>& residuals, const std::vector<QTermInfo>& info,
                    std::vector<uint8_t>* out, int variant = kQVariantFormat);
+// The same values coded with / decoded from a coder the caller owns (2.2 'SEGR': the
+// term fields come first in the same stream). decodeQValues stops early on an overrun.
+class RangeEncoder;
+class RangeDecoder;
+void encodeQValues(RangeEncoder* rc, const std::vector<int32_t>& residuals, const std::vector<QTermInfo>& info,
+                   int variant = kQVariantFormat);
+void decodeQValues(RangeDecoder* rc, const std::vector<QTermInfo>& info, std::vector<int32_t>* residuals);
 // Decodes exactly `size` bytes into 8 * info.size() residuals; Corrupt on a stream that
 // is not exactly the coding of that many values.
 Status decodeQStream(const uint8_t* p, size_t size, const std::vector<QTermInfo>& info,

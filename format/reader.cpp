@@ -12,6 +12,7 @@
 #include "format/bytes.h"
 #include "format/chunks.h"
 #include "format/payloads.h"
+#include "format/term_coding.h"
 #include "format/pdeanim_format.h"
 #include "format/validate.h"
 
@@ -145,7 +146,7 @@ Status readEncoded(const uint8_t* data, size_t size, Encoded* out, const Limits&
   detail::Assembler assembler(limits);
   std::vector<uint8_t> storage;
   PDEANIM_RETURN_IF_ERROR(walkFile(data, size, limits, [&](const ChunkInfo& info, const ChunkHeader& h, const uint8_t* chunk) {
-    assembler.setQStreamAllowed(versionHasQStream(data));  // walkFile parsed the file header
+    assembler.setVersionMinor(versionMinorOf(data));  // walkFile parsed the file header
     const uint8_t* payload = nullptr;
     PDEANIM_RETURN_IF_ERROR(chunkPayload(chunk, h, info.offset, &storage, &payload));
     return assembler.onChunk(info, payload);
@@ -178,7 +179,7 @@ Status measureFile(const uint8_t* data, size_t size, FileBytes* out, const Limit
       case kChunkParm: out->parameters += n; break;
       case kChunkDetl: out->detail += n; break;
       case kChunkPart: case kChunkMotn: out->motion += n; break;
-      case kChunkSegm: case kChunkSegg: out->coefficients += n; break;
+      case kChunkSegm: case kChunkSegg: case kChunkSegr: out->coefficients += n; break;
       case kChunkMeta: out->metadata += n; break;
       case kChunkSeek: out->seek += n; break;
       default: out->other += n; break;
@@ -261,7 +262,9 @@ Status FileIndex::open(const uint8_t* data, size_t size, const Limits& limits) {
 
   // Static chunks: from the file header up to the first 'SEGM' (whose header is only peeked).
   q_stream_allowed_ = versionHasQStream(data);
+  version_minor_ = versionMinorOf(data);
   detail::Assembler assembler(limits);
+  assembler.setVersionMinor(versionMinorOf(data));
   std::vector<uint8_t> storage;
   uint64_t offset = kFileHeaderSize, total_raw = 0;
   while (true) {
@@ -331,6 +334,9 @@ Status FileIndex::loadSegment(size_t index, Segment* out) const {
   Segment s;
   if (h.type == kChunkSegg)
     PDEANIM_RETURN_IF_ERROR(withContext(decodeGridSegment(payload, h.raw_size, static_.header, &s), where));
+  else if (h.type == kChunkSegr)
+    PDEANIM_RETURN_IF_ERROR(withContext(decodeSegrChecked(payload, h.raw_size, static_.header.curve_count, limits_,
+                                                          version_minor_, &s), where));
   else
     PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, h.raw_size, static_.header.curve_count, limits_, q_stream_allowed_, &s), where));
   // The previous segment is not read (random access touches one chunk), so the

@@ -12,6 +12,7 @@
 #include "format/chunks.h"
 #include "format/payloads.h"
 #include "format/pdeanim_format.h"
+#include "format/term_coding.h"
 
 namespace pdeanim {
 namespace {
@@ -49,6 +50,7 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
 
   std::vector<uint8_t> file, payload;
   uint64_t total_raw = 0;
+  bool any_v22 = false;  // something only 2.2 defines: a "Motion_Stream", ...
   appendFileHeader(&file);
   // Static part first (spec "File structure"), so a stream can start playing after it
   // and the first segment.
@@ -70,9 +72,25 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
     payload.clear();
     encodeParts(e.motion, &payload);
     PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkPart, payload, options, cctx.get(), &total_raw));
+    // Varint residuals (+ zstd) or the range-coded stream (2.2), whichever chunk is
+    // smaller (ties: varints).
     payload.clear();
-    encodeMotion(e.motion, &payload);
-    PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkMotn, payload, options, cctx.get(), &total_raw));
+    std::vector<uint8_t> varint_chunk, coded, coded_chunk;
+    uint64_t varint_raw = total_raw, coded_raw = total_raw;
+    if (options.motn_coding != MotnCoding::Stream) {
+      encodeMotion(e.motion, MotionCoding::Varints, &payload);
+      PDEANIM_RETURN_IF_ERROR(emit(&varint_chunk, kChunkMotn, payload, options, cctx.get(), &varint_raw));
+    }
+    if (options.motn_coding != MotnCoding::Varints) {
+      encodeMotion(e.motion, MotionCoding::Stream, &coded);
+      PDEANIM_RETURN_IF_ERROR(emit(&coded_chunk, kChunkMotn, coded, options, cctx.get(), &coded_raw));
+    }
+    const bool use_coded = options.motn_coding == MotnCoding::Stream ||
+                           (options.motn_coding == MotnCoding::Auto && coded_chunk.size() < varint_chunk.size());
+    any_v22 = any_v22 || use_coded;
+    total_raw = use_coded ? coded_raw : varint_raw;
+    const std::vector<uint8_t>& chunk = use_coded ? coded_chunk : varint_chunk;
+    file.insert(file.end(), chunk.begin(), chunk.end());
   }
   if (!e.metadata_json.empty()) {
     payload.assign(e.metadata_json.begin(), e.metadata_json.end());
@@ -103,9 +121,22 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
         PDEANIM_RETURN_IF_ERROR(emit(&coded_chunk, kChunkSegm, coded, options, cctx.get(), &coded_raw));
         use_coded = use_coded || coded_chunk.size() < planes_chunk.size();
       }
-      const std::vector<uint8_t>& chunk = use_coded ? coded_chunk : planes_chunk;
-      any_q_stream = any_q_stream || use_coded;
-      total_raw = use_coded ? coded_raw : planes_raw;
+      // (2.2) 'SEGR', where it is smaller still (ties: 'SEGM') and a decoder accepts it.
+      std::vector<uint8_t> segr, segr_chunk;
+      uint64_t segr_raw = total_raw;
+      bool use_segr = false;
+      if (options.segr_coding != SegrCoding::Never) {
+        encodeSegmentStream(s, &segr);
+        if (segmentStreamFits(s, segr)) {
+          PDEANIM_RETURN_IF_ERROR(emit(&segr_chunk, kChunkSegr, segr, options, cctx.get(), &segr_raw));
+          const size_t segm_size = use_coded ? coded_chunk.size() : planes_chunk.size();
+          use_segr = options.segr_coding == SegrCoding::Always || segr_chunk.size() < segm_size;
+        }
+      }
+      const std::vector<uint8_t>& chunk = use_segr ? segr_chunk : (use_coded ? coded_chunk : planes_chunk);
+      any_q_stream = any_q_stream || (use_coded && !use_segr);
+      any_v22 = any_v22 || use_segr;
+      total_raw = use_segr ? segr_raw : (use_coded ? coded_raw : planes_raw);
       file.insert(file.end(), chunk.begin(), chunk.end());
     }
     entry.size = static_cast<uint32_t>(file.size() - entry.offset);
@@ -117,8 +148,9 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSeek, payload, options, cctx.get(), &total_raw));
   appendFooter(&file, seek_offset, static_cast<uint32_t>(file.size() - seek_offset));
   // A file has the lowest minor version that defines what it holds (spec "Versions"):
-  // 2.0 unless a 'SEGM' is range coded. ("Version_Minor" is outside every checksum.)
-  if (!any_q_stream) storeLE16(file.data() + 10, 0);
+  // 2.2 with a range-coded 'MOTN', else 2.1 if a 'SEGM' is range coded, else 2.0.
+  // ("Version_Minor" is outside every checksum.)
+  storeLE16(file.data() + 10, any_v22 ? 2 : (any_q_stream ? 1 : 0));
   *out = std::move(file);
   return Status();
 }

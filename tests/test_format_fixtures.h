@@ -213,12 +213,65 @@ inline Encoded largerEncoded() {
   return e;
 }
 
+// The writer's bytes; with v21 (the default for the tests written before 2.2) the 2.2
+// codings are off, so the writer writes what a 2.1 writer wrote.
+// tinyEncoded() with motion frames (2.2 golden file streams-raw): 3 parts, a knot every
+// 2nd frame (20 knots); channels that are constant, linear, a long run of zeros, and
+// extremes (+-2^24), so that every "Motion_Predictor" has a use.
+inline Encoded streamsEncoded() {
+  Encoded e = tinyEncoded();
+  e.header.flags = kHeaderFlagMotion;
+  Motion& m = e.motion;
+  m.part_count = 3;
+  m.knot_step = 2;
+  m.knot_count = motionKnotCount(e.header.frame_count, m.knot_step);
+  m.vertex_part = {0, 0, 1, 1, 2, 0, 1};
+  m.pivot = {{{0.0f, 0.0f, 0.0f}}, {{1.0f, 1.0f, 0.0f}}, {{-0.5f, 2.0f, 0.25f}}};
+  m.rot_exp = {-12, -10, -16};
+  m.trans_exp = -9;
+  m.rot.assign(3 * m.part_count * m.knot_count, 0);
+  m.trans.assign(3 * m.part_count * m.knot_count, 0);
+  for (uint32_t p = 0; p < m.part_count; ++p)
+    for (uint32_t k = 0; k < m.knot_count; ++k) {
+      const int32_t ki = static_cast<int32_t>(k);
+      int32_t* r = &m.rot[m.at(p, k)];
+      int32_t* t = &m.trans[m.at(p, k)];
+      if (p == 0) {
+        r[0] = 0;                    // a run of zeros
+        r[1] = 7;                    // constant
+        r[2] = 40 * ki - 3;          // linear
+        t[0] = ki * ki;              // quadratic
+        t[1] = -5 * ki;
+        t[2] = (ki % 3) - 1;
+      } else if (p == 1) {
+        r[0] = (k % 2) ? (1 << 24) : -(1 << 24);  // extremes
+        r[1] = ki < 10 ? 0 : 1000 - ki;
+        r[2] = 3 * ki;
+        t[0] = ki * ki + 1;
+        t[1] = -5 * ki + 2;
+        t[2] = 0;
+      } else {
+        r[0] = 11 * ki;
+        r[1] = -(1 << 24) + ki;
+        r[2] = (1 << 24) - 2 * ki;
+        t[0] = ki * (ki + 1) / 2;
+        t[1] = 0;
+        t[2] = 100000 - 37 * ki;
+      }
+    }
+  return e;
+}
+
 inline std::vector<uint8_t> writeBytes(const Encoded& e, int zstd_level,
-                                       SegmQCoding coding = SegmQCoding::Auto) {
+                                       SegmQCoding coding = SegmQCoding::Auto, bool v21 = true) {
   std::vector<uint8_t> out;
   WriteOptions o;
   o.zstd_level = zstd_level;
   o.segm_q_coding = coding;
+  if (v21) {
+    o.motn_coding = MotnCoding::Varints;
+    o.segr_coding = SegrCoding::Never;
+  }
   Status s = writeEncoded(e, o, &out);
   if (!s.ok()) out.clear();
   return out;
@@ -260,7 +313,7 @@ inline std::vector<uint8_t> joinFile(const std::vector<RawChunk>& chunks, bool f
       encodeSeek(seek, &payload);
     }
     appendChunk(&file, c.type, payload, zstd_level, cctx);
-    if (c.type == kChunkSegm && c.payload.size() >= 16) {
+    if ((c.type == kChunkSegm || c.type == kChunkSegr) && c.payload.size() >= 16) {
       SeekEntry e;
       e.t0 = bitsDouble(loadLE64(c.payload.data()));
       e.t1 = bitsDouble(loadLE64(c.payload.data() + 8));
@@ -275,19 +328,24 @@ inline std::vector<uint8_t> joinFile(const std::vector<RawChunk>& chunks, bool f
   }
   appendFooter(&file, seek_offset, seek_size);
   ZSTD_freeCCtx(cctx);
-  // The lowest minor version for the content, as the writer does: 2.1 only if a 'SEGM'
-  // holds a range-coded "Q_Stream".
-  uint32_t curve_count = 0;
-  bool any_q_stream = false;
+  // The lowest minor version for the content, as the writer does: 2.2 if there is a
+  // 'SEGR' or a range-coded 'MOTN' ("Motion_Coding" 3 after "Rot_Exps"), else 2.1 only if
+  // a 'SEGM' holds a range-coded "Q_Stream".
+  uint32_t curve_count = 0, part_count = 0;
+  bool any_q_stream = false, any_v22 = false;
   for (const RawChunk& c : chunks) {
     if (c.type == kChunkHead && c.payload.size() >= 16) curve_count = loadLE32(c.payload.data() + 12);
+    if (c.type == kChunkPart && c.payload.size() >= 4) part_count = loadLE32(c.payload.data());
+    if (c.type == kChunkSegr) any_v22 = true;
+    if (c.type == kChunkMotn && c.payload.size() > 9 + size_t(part_count) && c.payload[9 + part_count] == 3)
+      any_v22 = true;
     if (c.type != kChunkSegm) continue;
     Segment s;
     bool coded = false;
     if (decodeSegment(c.payload.data(), c.payload.size(), curve_count, Limits(), true, &s, &coded).ok())
       any_q_stream = any_q_stream || coded;
   }
-  if (!any_q_stream) storeLE16(file.data() + 10, 0);
+  storeLE16(file.data() + 10, any_v22 ? 2 : (any_q_stream ? 1 : 0));
   return file;
 }
 

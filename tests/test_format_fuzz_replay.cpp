@@ -77,6 +77,17 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
   // 2.1: every 'SEGM' range coded ("Q_Stream"), raw so mutations reach the range decoder.
   put("valid-tiny-coded-raw", writeBytes(tinyEncoded(), 0, SegmQCoding::Coded));
   put("valid-motion-coded-raw", writeBytes(motionEncoded(), 0, SegmQCoding::Coded));
+  // 2.2: a range-coded 'MOTN' and every segment as 'SEGR' (tests/test_format_streams.cpp
+  // writes the same file).
+  {
+    WriteOptions o;
+    o.zstd_level = 0;
+    o.motn_coding = MotnCoding::Stream;
+    o.segr_coding = SegrCoding::Always;
+    std::vector<uint8_t> f;
+    ASSERT_TRUE(writeEncoded(streamsEncoded(), o, &f).ok());
+    put("valid-streams-raw", f);
+  }
   // Broken ones.
   put("broken-truncated", std::vector<uint8_t>(tiny19.begin(), tiny19.begin() + tiny19.size() / 2));
   std::vector<uint8_t> b = tiny19;

@@ -1,0 +1,135 @@
+#include "format/motion_coding.h"
+
+#include <string>
+
+#include "format/range_coder.h"
+
+namespace pdeanim {
+namespace {
+
+// "Motion_Prediction" π_k of knot k of one channel (stride 3 in the knot array), in 64 bits.
+inline int64_t predictStreamKnot(const int32_t* q, uint32_t k, int order) {
+  if (order == 0 || k == 0) return 0;
+  const int64_t a = q[3 * (k - 1)];
+  if (order == 1 || k == 1) return a;
+  const int64_t b = q[3 * (k - 2)];
+  if (order == 2) return 2 * a - b;
+  return a + ((a - b) >> 1);  // 3: damped second order (arithmetic shift: floor)
+}
+
+constexpr int kClassNone = 9;  // magnitude classes are capped at 8; 9: nothing known
+inline int capClass(int32_t v) {
+  const int c = magnitudeClass(v);
+  return c > 8 ? 8 : c;
+}
+
+// Residual contexts: 2 kinds x 4 predictors x 10 x 10.
+constexpr int kMotionContexts = 2 * kMotionStreamPredictors * 10 * 10;
+
+// "Motion_Context" of residual k of channel c: from the residuals coded before it.
+// a: this channel's residual k-1; b: residual k of the previous channel of the same kind
+// (r_y after r_x, ...) of this part; n: residual k of the same channel of the previous part.
+inline int motionContext(int variant, int c, int order, int a, int b, int n) {
+  const int base = (c < 3 ? 0 : 1) * kMotionStreamPredictors + order;
+  switch (variant) {
+    case 0: return base;
+    case 1: return base * 10 + a;
+    case 2: return (base * 10 + a) * 10 + b;
+    case 3: return (base * 10 + a) * 10 + n;
+    case 5: return ((c < 3 ? 0 : 1) * 10 + a) * 10 + b;
+    default: {  // 4 (the format): b and n together, their rounded mean when both are known
+      int d = kClassNone;
+      if (b != kClassNone && n != kClassNone)
+        d = (b + n + 1) / 2;
+      else if (b != kClassNone)
+        d = b;
+      else if (n != kClassNone)
+        d = n;
+      return (base * 10 + a) * 10 + d;
+    }
+  }
+}
+
+// The writer's predictor choice: the smallest sum of (1 + 2 * magnitude class) over the
+// nonzero residuals (an estimate of the coded bits; the coder's cost is not known in
+// advance because its probabilities adapt).
+int choosePredictor(const int32_t* q, uint32_t knots) {
+  int best = 0;
+  uint64_t best_cost = UINT64_MAX;
+  for (int order = 0; order < kMotionStreamPredictors; ++order) {
+    uint64_t cost = 0;
+    for (uint32_t k = 0; k < knots; ++k) {
+      const int32_t d = static_cast<int32_t>(q[3 * k] - predictStreamKnot(q, k, order));
+      if (d != 0) cost += 1 + 2 * static_cast<uint64_t>(magnitudeClass(d));
+    }
+    if (cost < best_cost) best_cost = cost, best = order;
+  }
+  return best;
+}
+
+template <class M>
+inline auto channelOf(M& m, uint32_t p, int c) -> decltype(m.rot.data()) {
+  return (c < 3 ? m.rot.data() : m.trans.data()) + m.at(p, 0) + (c % 3);
+}
+
+}  // namespace
+
+void encodeMotionStream(const Motion& m, std::vector<uint8_t>* out, int variant) {
+  const uint32_t K = m.knot_count;
+  std::vector<IntContext> ctx(kMotionContexts);
+  IntContext pred_ctx[2];
+  // Residuals of the current and the previous part, [channel][knot].
+  std::vector<int32_t> cur(6 * static_cast<size_t>(K)), prev(6 * static_cast<size_t>(K));
+  RangeEncoder rc;
+  for (uint32_t p = 0; p < m.part_count; ++p) {
+    for (int c = 0; c < 6; ++c) {
+      const int32_t* q = channelOf(m, p, c);
+      const int order = choosePredictor(q, K);
+      encodeInt(&rc, &pred_ctx[c < 3 ? 0 : 1], order);  // "Motion_Predictor"
+      for (uint32_t k = 0; k < K; ++k) {
+        const int32_t d = static_cast<int32_t>(q[3 * k] - predictStreamKnot(q, k, order));
+        const int a = k > 0 ? capClass(cur[c * K + k - 1]) : kClassNone;
+        const int b = c % 3 != 0 ? capClass(cur[(c - 1) * K + k]) : kClassNone;
+        const int n = p > 0 ? capClass(prev[c * K + k]) : kClassNone;
+        encodeInt(&rc, &ctx[static_cast<size_t>(motionContext(variant, c, order, a, b, n))], d);
+        cur[c * K + k] = d;
+      }
+    }
+    cur.swap(prev);
+  }
+  rc.finish(out);
+}
+
+Status decodeMotionStream(const uint8_t* data, size_t size, Motion* m) {
+  const uint32_t K = m->knot_count;
+  std::vector<IntContext> ctx(kMotionContexts);
+  IntContext pred_ctx[2];
+  std::vector<int32_t> cur(6 * static_cast<size_t>(K)), prev(6 * static_cast<size_t>(K));
+  RangeDecoder rc(data, size);
+  for (uint32_t p = 0; p < m->part_count && !rc.overrun(); ++p) {
+    for (int c = 0; c < 6 && !rc.overrun(); ++c) {
+      int32_t* q = channelOf(*m, p, c);
+      const int32_t order = decodeInt(&rc, &pred_ctx[c < 3 ? 0 : 1]);
+      if (order < 0 || order >= kMotionStreamPredictors)
+        return Status(ErrorCode::Corrupt, "part " + std::to_string(p) + " channel " + std::to_string(c) +
+                                              ": predictor " + std::to_string(order) + " is not 0..3");
+      for (uint32_t k = 0; k < K && !rc.overrun(); ++k) {  // an overrun stops early: work bounded by size
+        const int a = k > 0 ? capClass(cur[c * K + k - 1]) : kClassNone;
+        const int b = c % 3 != 0 ? capClass(cur[(c - 1) * K + k]) : kClassNone;
+        const int n = p > 0 ? capClass(prev[c * K + k]) : kClassNone;
+        const int32_t d =
+            decodeInt(&rc, &ctx[static_cast<size_t>(motionContext(kMotionVariantFormat, c, order, a, b, n))]);
+        const int64_t v = predictStreamKnot(q, k, order) + d;
+        if (v > kMotionMaxQ || v < -kMotionMaxQ)
+          return Status(ErrorCode::Corrupt, "part " + std::to_string(p) + " knot " + std::to_string(k) +
+                                                ": quantized value " + std::to_string(v) + " exceeds 2^24");
+        q[3 * k] = static_cast<int32_t>(v);
+        cur[c * K + k] = d;
+      }
+    }
+    cur.swap(prev);
+  }
+  return rc.finish();
+}
+
+}  // namespace pdeanim

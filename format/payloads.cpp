@@ -635,7 +635,9 @@ Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m, b
     r.u8(&e);
     x = static_cast<int8_t>(e);
   }
-  if (p[r.position()] == kMotionCodingStream && motion_stream_allowed) {  // (2.2) "Motion_Stream"
+  if (p[r.position()] == kMotionCodingStream && !motion_stream_allowed)
+    return Status(ErrorCode::Corrupt, "part 0: predictor 3 (\"Motion_Coding\" 3) is defined from version 2.2");
+  if (p[r.position()] == kMotionCodingStream) {  // (2.2) "Motion_Stream"
     r.u8(&e);
     const size_t stream_size = r.remaining();
     // Bounded before allocating: the values' bytes as a raw chunk would be, and the
@@ -662,9 +664,7 @@ Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m, b
       r.u8(&order);
       if (order > 2)
         return Status(ErrorCode::Corrupt, "part " + std::to_string(part) + ": predictor " + std::to_string(order) +
-                                              (part == 0 && c == 0 && order == kMotionCodingStream
-                                                   ? " (\"Motion_Coding\" 3) is defined from version 2.2"
-                                                   : " is not 0, 1 or 2"));
+                                              " is not 0, 1 or 2");
       for (uint32_t k = 0; k < m->knot_count; ++k) {
         int32_t d = 0;
         if (!r.zigzag(&d)) break;

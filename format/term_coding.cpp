@@ -104,8 +104,10 @@ inline int32_t basisPrediction(const Term* ref, const Term* prev) {
 struct FieldCoder {
   RangeEncoder* enc = nullptr;
   RangeDecoder* dec = nullptr;
-  uint32_t code(IntContext* ctx, uint32_t value, uint32_t pred) {
+  int only = -1;  // measurements (segmentStreamFieldBytes): the encoder codes only this field
+  uint32_t code(IntContext* ctx, uint32_t value, uint32_t pred, int field) {
     if (enc) {
+      if (only >= 0 && field != only) return value;
       encodeInt(enc, ctx, static_cast<int32_t>(value - pred));
       return value;
     }
@@ -133,14 +135,14 @@ Status codeFields(FieldCoder* fc, Segment* s) {
       const int pk = st.prev ? kindClass(st.prev->time) : 16;
       // "Term_Basis"
       const uint32_t basis = fc->code(&cx->basis[ref ? 1 : 0][ref ? 0 : pk], t.basis,
-                                      static_cast<uint32_t>(basisPrediction(ref, st.prev)));
+                                      static_cast<uint32_t>(basisPrediction(ref, st.prev)), 0);
       if (basis > 255)
         return Status(ErrorCode::Corrupt, "term " + std::to_string(i) + ": basis index " +
                                               std::to_string(static_cast<int32_t>(basis)) + " is not 0..255");
       t.basis = static_cast<uint8_t>(basis);
       // "Term_Time"
       const uint32_t kind = fc->code(&cx->time[ref ? 1 : 0][ref ? 0 : pk], static_cast<uint32_t>(t.time),
-                                     ref ? static_cast<uint32_t>(ref->time) : 0u);
+                                     ref ? static_cast<uint32_t>(ref->time) : 0u, 1);
       if (kind >= kTimeKindCount)
         return Status(ErrorCode::Corrupt, "term " + std::to_string(i) + ": time kind " +
                                               std::to_string(static_cast<int32_t>(kind)) + " is not 0.." +
@@ -151,12 +153,12 @@ Status codeFields(FieldCoder* fc, Segment* s) {
       if (timeKindHasM(t.time)) {
         uint32_t bits;
         if (ref && timeKindHasM(ref->time)) {
-          bits = fc->code(&cx->m_ref, floatBits(t.m), floatBits(ref->m));
+          bits = fc->code(&cx->m_ref, floatBits(t.m), floatBits(ref->m), 2);
         } else if (st.prev_m && st.prev_m->time == t.time && st.prev_m->basis != t.basis) {
-          bits = fc->code(&cx->m_piece, floatBits(t.m), floatBits(st.prev_m->m));
+          bits = fc->code(&cx->m_piece, floatBits(t.m), floatBits(st.prev_m->m), 3);
         } else if (t.time == TimeKind::Exp || t.time == TimeKind::Trig) {
           const int w = t.time == TimeKind::Exp ? 0 : 1;
-          bits = fc->code(&cx->m_value, floatBits(t.m), last_value_m[w]);
+          bits = fc->code(&cx->m_value, floatBits(t.m), last_value_m[w], 4);
         } else {
           // "Knot_Delta" d (frames since the chain's previous knot, in a context of the
           // class of the slot's previous d), then "Knot_Residual" (the knot's bits minus
@@ -164,9 +166,9 @@ Status codeFields(FieldCoder* fc, Segment* s) {
           const int64_t prev_g = st.last_g[t.basis];
           const int64_t g_enc = fc->enc ? gridOffset(t.m, n, prev_g) : 0;
           const int32_t delta = static_cast<int32_t>(
-              fc->code(&cx->knot_delta[capClass(st.last_delta)], static_cast<uint32_t>(g_enc - prev_g), 0u));
+              fc->code(&cx->knot_delta[capClass(st.last_delta)], static_cast<uint32_t>(g_enc - prev_g), 0u, 5));
           st.last_delta = delta;
-          bits = fc->code(&cx->knot_residual, floatBits(t.m), gridKnotBits(prev_g + delta, n));
+          bits = fc->code(&cx->knot_residual, floatBits(t.m), gridKnotBits(prev_g + delta, n), 6);
         }
         t.m = bitsFloat(bits);
         if (t.time == TimeKind::Exp) last_value_m[0] = bits;
@@ -180,8 +182,8 @@ Status codeFields(FieldCoder* fc, Segment* s) {
         const bool has_ref = ref && timeKindHasCoefficients(ref->time);
         const int which = has_ref ? 0 : (st.prev_coded ? 1 : 2);
         const int32_t pred = has_ref ? ref->step_exp : (st.prev_coded ? st.prev_coded->step_exp : last_step);
-        const int32_t step = static_cast<int32_t>(fc->code(&cx->step[which], static_cast<uint32_t>(
-                                                               static_cast<int32_t>(t.step_exp)), static_cast<uint32_t>(pred)));
+        const uint32_t step_bits = static_cast<uint32_t>(static_cast<int32_t>(t.step_exp));
+        const int32_t step = static_cast<int32_t>(fc->code(&cx->step[which], step_bits, static_cast<uint32_t>(pred), 7));
         if (step < -128 || step > 127)
           return Status(ErrorCode::Corrupt, "term " + std::to_string(i) + ": step exponent " + std::to_string(step) +
                                                 " is not -128..127");
@@ -217,6 +219,30 @@ void encodeSegmentStream(const Segment& s, std::vector<uint8_t>* out) {
   const std::vector<int64_t> pred = hermitePredictors(s);
   encodeQValues(&rc, qResiduals(s, pred), qTermInfo(s, pred));
   rc.finish(out);
+}
+
+size_t segmentStreamFieldBytes(const Segment& s, int only) {
+  RangeEncoder rc;
+  FieldCoder fc;
+  fc.enc = &rc;
+  fc.only = only;
+  Segment copy = s;
+  if (only == 8) {
+    IntContext count_ctx[2];
+    for (size_t i = 0; i + 1 < s.term_offsets.size(); ++i) {
+      const uint32_t n = s.term_offsets[i + 1] - s.term_offsets[i];
+      const uint32_t pred = i >= 3 || i % 3 != 0 ? countPrediction(s.term_offsets, i) : 0;
+      encodeInt(&rc, &count_ctx[i % 3 == 0 ? 0 : 1], static_cast<int32_t>(n - pred));
+    }
+  } else if (only == 9) {
+    const std::vector<int64_t> pred = hermitePredictors(s);
+    encodeQValues(&rc, qResiduals(s, pred), qTermInfo(s, pred));
+  } else {
+    codeFields(&fc, &copy);
+  }
+  std::vector<uint8_t> out;
+  rc.finish(&out);
+  return out.size();
 }
 
 bool segmentStreamFits(const Segment& s, const std::vector<uint8_t>& payload) {

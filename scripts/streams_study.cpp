@@ -9,6 +9,7 @@
 //   build/streams_study FILE.pdeanim...
 #include <zstd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -69,6 +70,52 @@ static size_t fileBytes(const Encoded& e, bool v22) {
   return out.size();
 }
 
+#include <cmath>
+#include <map>
+// Zero-order entropy (bytes) of a list of values.
+static double entropyBytes(const std::vector<int64_t>& v) {
+  std::map<int64_t, size_t> h;
+  for (int64_t x : v) ++h[x];
+  double bits = 0;
+  for (auto& [k, c] : h) bits -= c * std::log2(double(c) / v.size());
+  return bits / 8;
+}
+// Knot study: per curve x slot, the grid offsets of its basis-0 HermiteEnd knots; the
+// entropy of the delta and of alternatives predicted from the previous curve.
+static void knotStudy(const char* name, const Encoded& e) {
+  std::vector<int64_t> d_plain, d_prevcurve, d_prevd, g_prevcurve;
+  size_t knots = 0;
+  for (const Segment& s : e.segments) {
+    if (s.grid) continue;
+    const uint32_t n = s.frame_end - s.frame_begin;
+    std::vector<int64_t> prev_curve;
+    for (size_t c = 0; 3 * c + 1 < s.term_offsets.size(); ++c) {
+      std::vector<int64_t> g;
+      for (uint32_t i = s.term_offsets[3 * c]; i < s.term_offsets[3 * c + 1]; ++i)
+        if (s.terms[i].time == TimeKind::HermiteEnd && s.terms[i].basis == 0) g.push_back(std::llround(double(s.terms[i].m) * n));
+      int64_t last = 0, lastd = 0;
+      for (size_t j = 0; j < g.size(); ++j) {
+        ++knots;
+        const int64_t d = g[j] - last;
+        d_plain.push_back(d);
+        d_prevd.push_back(d - lastd);
+        const int64_t pc = j < prev_curve.size() ? prev_curve[j] - (j ? prev_curve[j - 1] : 0) : lastd;
+        d_prevcurve.push_back(d - pc);
+        // Is g[j] one of the previous curve's knots?
+        bool found = false;
+        for (int64_t x : prev_curve) found |= x == g[j];
+        g_prevcurve.push_back(found ? 0 : 1);
+        last = g[j];
+        lastd = d;
+      }
+      if (!g.empty()) prev_curve = g;
+    }
+  }
+  std::printf("KNOTS %s knots %zu H(d) %.0f H(d-prevd) %.0f H(d-prevcurve_d) %.0f in_prev_curve %.3f\n", name, knots,
+              entropyBytes(d_plain), entropyBytes(d_prevd), entropyBytes(d_prevcurve),
+              1.0 - double(std::count(g_prevcurve.begin(), g_prevcurve.end(), 1)) / std::max<size_t>(1, knots));
+}
+
 int main(int argc, char** argv) {
   ZSTD_CCtx* cctx = ZSTD_createCCtx();
   for (int a = 1; a < argc; ++a) {
@@ -81,6 +128,10 @@ int main(int argc, char** argv) {
       return 1;
     }
     const double vf = double(e.header.vertex_count) * e.header.frame_count;
+    if (std::getenv("KNOTS")) {
+      knotStudy(argv[a], e);
+      continue;
+    }
     if (const char* dir = std::getenv("REWRITE21")) {  // the same data as a 2.1 writer writes it
       WriteOptions o;
       o.motn_coding = MotnCoding::Varints;
@@ -104,7 +155,7 @@ int main(int argc, char** argv) {
       std::printf("\n");
     }
     // Term fields: the writer's q coding per chunk, each field left out in turn.
-    size_t full = 0, without[6] = {}, terms = 0, segments = 0, segr = 0, segr_raw = 0, segr_fields = 0;
+    size_t full = 0, without[6] = {}, terms = 0, segments = 0, segr = 0, segr_raw = 0, segr_fields = 0, per_field[10] = {};
     for (const Segment& s : e.segments) {
       if (s.grid) continue;
       ++segments;
@@ -123,10 +174,14 @@ int main(int argc, char** argv) {
       r.clear();
       encodeSegmentStream(z, &r);
       segr_fields += r.size();
+      for (int f = 0; f < 10; ++f) per_field[f] += segmentStreamFieldBytes(s, f);
     }
     std::printf("FIELDS %s segments %zu terms %zu segm %zu segr %zu segr_unzstd %zu segr_fields_raw %zu counts %zd basis %zd time %zd m %zd step %zd\n", argv[a],
                 segments, terms, full, segr, segr_raw, segr_fields, ssize_t(full - without[1]), ssize_t(full - without[2]),
                 ssize_t(full - without[3]), ssize_t(full - without[4]), ssize_t(full - without[5]));
+    std::printf("SEGR_FIELDS %s basis %zu time %zu m_ref %zu m_piece %zu m_value %zu knot_delta %zu knot_res %zu step %zu counts %zu q %zu\n",
+                argv[a], per_field[0], per_field[1], per_field[2], per_field[3], per_field[4], per_field[5], per_field[6],
+                per_field[7], per_field[8], per_field[9]);
     const size_t f21 = fileBytes(e, false), f22 = fileBytes(e, true);
     std::printf("FILE %s bytes %zu v21 %zu v22 %zu bpvf21 %.4f bpvf22 %.4f saving %.2f%%\n", argv[a], bytes.size(), f21,
                 f22, 8.0 * f21 / vf, 8.0 * f22 / vf, 100.0 * (1.0 - double(f22) / double(f21)));

@@ -382,6 +382,34 @@ TEST(FormatStreams, VersionRules) {
   }
 }
 
+TEST(FormatStreams, OlderFixturesWithThe22Writer) {
+  // What the writer now produces for the fixtures of the 2.1 golden files: never bigger
+  // than the 2.1 bytes (pinned in test_format_golden.cpp with the 2.2 codings off), 2.2
+  // only if a 2.2 coding is used, and decoded to the same content.
+  const struct {
+    const char* name;
+    Encoded e;
+  } cases[] = {{"minimal", fixtures::minimalEncoded()}, {"tiny", fixtures::tinyEncoded()},
+               {"motion", fixtures::motionEncoded()}, {"grid", fixtures::gridEncoded()},
+               {"larger", fixtures::largerEncoded()}};
+  for (const auto& c : cases) {
+    for (int level : {0, 19}) {
+      const std::vector<uint8_t> v21 = writeBytes(c.e, level), v22 = write22(c.e, level);
+      ASSERT_FALSE(v22.empty()) << c.name;
+      EXPECT_LE(v22.size(), v21.size()) << c.name << " " << level;
+      std::vector<ChunkInfo> chunks;
+      ASSERT_TRUE(listChunks(v22.data(), v22.size(), &chunks).ok());
+      bool uses22 = false;
+      for (const ChunkInfo& ch : chunks) uses22 |= ch.type == kChunkSegr;
+      if (v22[10] != 2) EXPECT_EQ(v22, v21) << c.name << " " << level;
+      if (uses22) EXPECT_EQ(v22[10], 2) << c.name;
+      Encoded back;
+      ASSERT_TRUE(readEncoded(v22.data(), v22.size(), &back).ok()) << c.name;
+      EXPECT_TRUE(encodedEqual(back, c.e)) << c.name;
+    }
+  }
+}
+
 std::string dataPath22(const std::string& name) { return std::string(PDEANIM_TEST_DATA_DIR) + "/v2.2/" + name; }
 
 TEST(FormatStreams, GoldenFileIsPinned) {

@@ -41,10 +41,9 @@ Status withContext(const Status& s, const std::string& prefix);
 inline bool versionHasQStream(const uint8_t* file_header) {
   return file_header[8] == 2 && (file_header[10] | (file_header[11] << 8)) >= 1;
 }
-// Whether a file of this version may set the header's coding flags (kHeaderCodingFlags:
-// neighbour-rank chains, chain-order parts): 2.2 and later minor versions.
-inline bool versionHasCodingFlags(const uint8_t* file_header) {
-  return file_header[8] == 2 && (file_header[10] | (file_header[11] << 8)) >= 2;
+// The header's "Version_Minor" for a 2.x file, 0 for 1.0 (a parsed file header).
+inline uint16_t versionMinorOf(const uint8_t* file_header) {
+  return file_header[8] == 2 ? static_cast<uint16_t>(file_header[10] | (file_header[11] << 8)) : 0;
 }
 
 // Checks the 16-byte file header given the first `available` bytes of the file (which

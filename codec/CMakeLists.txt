@@ -12,7 +12,7 @@ if(PDEANIM_RUNTIME_ONLY)
   return()
 endif()
 
-add_library(pdeanim_codec STATIC animation.cpp curves.cpp encode.cpp encode_util.cpp grid.cpp lsq.cpp params.cpp
+add_library(pdeanim_codec STATIC animation.cpp curves.cpp cuts.cpp encode.cpp encode_util.cpp grid.cpp lsq.cpp params.cpp
   parts.cpp)
 target_include_directories(pdeanim_codec PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pdeanim_codec PUBLIC pdeanim_runtime pdeanim_format Threads::Threads PRIVATE Eigen3::Eigen)

@@ -12,7 +12,8 @@ void timeFunctions(TimeKind kind, double m, double tau, double out[2]) {
     case TimeKind::Trig: out[0] = std::cos(m * tau); out[1] = std::sin(m * tau); return;
     case TimeKind::Poly23: out[0] = tau * tau; out[1] = tau * tau * tau; return;
     case TimeKind::HermiteStart:
-    case TimeKind::HermiteCont: {
+    case TimeKind::HermiteCont:
+    case TimeKind::HermiteJump: {
       const double s = 1.0 - tau;
       out[0] = (1.0 + 2.0 * tau) * s * s; out[1] = tau * s * s;
       return;

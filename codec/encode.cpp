@@ -8,7 +8,9 @@
 // (A, B) of a piece are the previous piece's (C, D) (across segments: HermiteCont), so
 // each knot stores 8 coefficients per axis and the motion is C1. Each curve places its
 // own knots (the longest piece that meets the bound); segments of max_segment_frames
-// cut the chains for streaming and seeking. Only the very first piece stores its start.
+// cut the chains for streaming and seeking. Only the very first piece stores its start,
+// and (format 2.2) the first piece after a clip cut (codec/cuts.h), where a curve whose
+// chain is shorter that way gets a knot with a jump (HermiteJump).
 #include "codec/encode.h"
 #include "codec/parts.h"
 
@@ -23,6 +25,7 @@
 #include <Eigen/Dense>
 
 #include "codec/basis.h"
+#include "codec/cuts.h"
 #include "codec/encode_util.h"
 #include "codec/lsq.h"
 #include "codec/params.h"
@@ -166,18 +169,26 @@ double spatialError(const Animation& anim, const CurveWork& cw) {
   return std::sqrt(worst);
 }
 
-// Finite-difference velocity of vertex v, axis a at frame f, per frame.
-double velocity(const Animation& anim, uint32_t f, uint32_t v, uint32_t a) {
+// Finite-difference velocity of vertex v, axis a at frame f, per frame; one-sided next to
+// a clip cut (cut[f] != 0: a jump between f and f + 1), so it never differences across one.
+double velocity(const Animation& anim, uint32_t f, uint32_t v, uint32_t a, const uint8_t* cut) {
   if (anim.frame_count < 2) return 0.0;
-  const uint32_t lo = f > 0 ? f - 1 : 0, hi = f + 1 < anim.frame_count ? f + 1 : f;
+  uint32_t lo = f > 0 ? f - 1 : 0, hi = f + 1 < anim.frame_count ? f + 1 : f;
+  if (cut && f > 0 && cut[f - 1]) lo = f;
+  if (cut && cut[f]) hi = f;
+  if (hi == lo) return 0.0;
   return (anim.frame(hi)[3 * v + a] - static_cast<double>(anim.frame(lo)[3 * v + a])) / (hi - lo);
 }
 
-// Where one piece sits: frames [p0, p1] of the segment [f0, f1], knots [lo, hi] in tau.
+// Where one piece sits: frames [p0, p1] of the segment [f0, f1], knots [lo, hi] in tau,
+// len_frames source frames long between its knots (a knot at a clip cut lies half-way
+// between the frames either side of it); cut: per frame, a cut after it (or null).
 struct PieceSpan {
   uint32_t f0, f1, p0, p1;
   double lo, hi;
   double fps;
+  double len_frames = 0.0;
+  const uint8_t* cut = nullptr;
   double tau(uint32_t f) const {  // exactly as the Evaluator computes it
     const double t0 = f0 / fps, t1 = f1 / fps, t = f / fps;
     return t1 > t0 ? (t - t0) / (t1 - t0) : 0.0;
@@ -194,7 +205,7 @@ PieceFit fitPiece(const Animation& anim, const CurveWork& cw, const PieceSpan& s
   const int n = static_cast<int>(cw.chain.size());
   const int nb = cw.nb, stride = 4 * nb;
   const int frames = static_cast<int>(span.p1 - span.p0) + 1;
-  const double len = static_cast<double>(span.p1 - span.p0);  // frames: slope scale per frame
+  const double len = span.len_frames;  // frames: slope scale per frame
   const int half = 8 * nb;                                    // unknowns of one end
   const int cols = free_start ? 2 * half : half;
 
@@ -246,7 +257,7 @@ PieceFit fitPiece(const Animation& anim, const CurveWork& cw, const PieceSpan& s
     auto slopeRows = [&](int t, uint32_t frame) {
       H(t, t) += w2;
       for (int i = 0; i < n; ++i) {
-        const double v = velocity(anim, frame, cw.chain[i], a) * len;
+        const double v = velocity(anim, frame, cw.chain[i], a, span.cut) * len;
         for (int m = 0; m < stride; ++m) P(t, m) += w2 * s[stride * i + m] * v;
       }
     };
@@ -349,25 +360,47 @@ Term makeTerm(TimeKind kind, int step_exp, const int32_t* q, float m = 0.0f) {
 
 // Encodes one curve's whole Hermite chain over the segments (sequential in time,
 // independent of every other curve). Returns the largest fitted error, or a negative
-// value if some piece could not meet the target.
+// value if some piece could not meet the target. cut (per frame, or empty): a clip cut
+// after the frame. A piece never spans a cut: the piece before it ends at a knot half-way
+// between the two frames, and the chain restarts there with a free start (a HermiteJump
+// term; HermiteStart if the chain has not started) fitted to the frames after the cut.
 double encodeCurveChain(const Animation& anim, const std::vector<std::pair<uint32_t, uint32_t>>& segments,
-                        double target, CurveWork* cw) {
+                        const std::vector<uint8_t>& cut, double target, CurveWork* cw) {
   double worst = 0.0;
   uint32_t last_len = 8;  // where the piece-length search starts: the previous piece's length
+  const uint8_t* cut_at = cut.empty() ? nullptr : cut.data();
   cw->terms.assign(segments.size(), {});
   for (size_t g = 0; g < segments.size(); ++g) {
     const uint32_t f0 = segments[g].first, f1 = segments[g].second;
     const double d = f1 / anim.fps - f0 / anim.fps;  // as the Evaluator: t1 - t0
-    uint32_t pos = f0;
+    uint32_t pos = f0;      // the frame at the piece's lower knot (after a jump: the frame before the cut)
+    bool jump = false;      // the piece starts after a cut (at pos + 1/2)
     double lo = 0.0;
     bool chain_open = false;
     do {
-      PieceSpan span{f0, f1, pos, f1, lo, 1.0, anim.fps};
-      const bool free_start = !cw->started;
+      const uint32_t first = jump ? pos + 1 : pos;  // the piece's first frame
+      uint32_t limit = f1;                          // its last possible frame: the segment's end or a cut
+      if (cut_at)
+        for (uint32_t f = first; f < f1; ++f)
+          if (cut_at[f]) {
+            limit = f;
+            break;
+          }
+      PieceSpan span{f0, f1, first, f1, lo, 1.0, anim.fps};
+      span.cut = cut_at;
+      const bool free_start = !cw->started || jump;
       double start[3][16] = {};
       auto setup = [&](uint32_t end_frame) {
         span.p1 = end_frame;
-        span.hi = end_frame == f1 ? 1.0 : static_cast<double>(static_cast<float>(span.tau(end_frame)));
+        const bool at_cut = end_frame == limit && limit < f1;
+        const double end_knot_frame = at_cut ? end_frame + 0.5 : end_frame;
+        span.len_frames = end_knot_frame - (jump ? pos + 0.5 : pos);
+        if (end_frame == f1) {
+          span.hi = 1.0;
+        } else {
+          const double t = end_knot_frame / anim.fps, t0 = f0 / anim.fps, t1 = f1 / anim.fps;
+          span.hi = static_cast<double>(static_cast<float>(at_cut ? (t - t0) / (t1 - t0) : span.tau(end_frame)));
+        }
         if (free_start) return;
         const double ratio = cw->end_seconds > 0 ? (span.hi - span.lo) * d / cw->end_seconds : 0.0;
         for (int a = 0; a < 3; ++a)
@@ -378,40 +411,37 @@ double encodeCurveChain(const Animation& anim, const std::vector<std::pair<uint3
             }
       };
       // Longest piece that meets the target: grow from the previous piece's length
-      // (doubling) until a length fails or the segment ends, then bisect.
+      // (doubling) until a length fails or the limit is reached, then bisect. Lengths
+      // count frames after `first`; a piece ends at least one frame after its lower knot
+      // unless it is the only frame before a cut, the segment's end or the animation's.
       PieceFit best;
-      uint32_t best_len = 0;
-      const uint32_t max_len = f1 - pos;
-      if (max_len == 0) {  // a one-frame animation: one zero-length piece
-        setup(f1);
-        best = fitPiece(anim, *cw, span, free_start, start, target);
-      } else {
-        uint32_t good = 0, bad = max_len + 1;
-        uint32_t trial_len = std::min(max_len, std::max<uint32_t>(1, last_len));
-        while (bad - good > 1) {
-          setup(pos + trial_len);
-          PieceFit fit = fitPiece(anim, *cw, span, free_start, start, target);
-          if (fit.ok) {
-            good = trial_len;
-            best = fit;
-          } else {
-            bad = trial_len;
-          }
-          if (bad - good <= 1) break;
-          // Still growing (no failure yet): double; else bisect.
-          trial_len = bad == max_len + 1 ? std::min(max_len, 2 * good) : good + (bad - good) / 2;
-          if (trial_len <= good) trial_len = good + 1;
+      const int64_t min_len = (jump || limit == first) ? 0 : 1, max_len = static_cast<int64_t>(limit - first);
+      int64_t good = min_len - 1, bad = max_len + 1;
+      int64_t trial_len = std::min<int64_t>(max_len, std::max<int64_t>(std::max<int64_t>(1, min_len), last_len));
+      if (max_len == min_len) trial_len = min_len;
+      while (bad - good > 1) {
+        setup(first + static_cast<uint32_t>(trial_len));
+        PieceFit fit = fitPiece(anim, *cw, span, free_start, start, target);
+        if (fit.ok) {
+          good = trial_len;
+          best = fit;
+        } else {
+          bad = trial_len;
         }
-        if (good == 0) {  // not even one frame: keep the best effort, report failure
-          setup(pos + 1);
-          best = fitPiece(anim, *cw, span, free_start, start, target);
-          good = 1;
-          if (!best.ok) worst = -1.0;
-        }
-        best_len = good;
-        last_len = good;
-        setup(pos + best_len);
+        if (bad - good <= 1) break;
+        // Still growing (no failure yet): double; else bisect.
+        trial_len = bad == max_len + 1 ? std::min(max_len, std::max<int64_t>(1, 2 * good)) : good + (bad - good) / 2;
+        if (trial_len <= good) trial_len = good + 1;
       }
+      if (good < min_len) {  // not even the shortest piece: keep the best effort, report failure
+        setup(first + static_cast<uint32_t>(min_len));
+        best = fitPiece(anim, *cw, span, free_start, start, target);
+        good = min_len;
+        if (!best.ok) worst = -1.0;
+      }
+      const uint32_t end = first + static_cast<uint32_t>(good);
+      if (good > 0) last_len = static_cast<uint32_t>(good);
+      setup(end);
       if (worst >= 0) worst = std::max(worst, best.max_error);
       // Emit the terms: per axis, one chain per basis.
       const float knot = static_cast<float>(span.hi);
@@ -424,6 +454,9 @@ double encodeCurveChain(const Animation& anim, const std::vector<std::pair<uint3
               out.push_back(makeTerm(TimeKind::HermiteStart, best.step_exp, best.q[a] + 8 * beta));
             else
               out.push_back(makeTerm(TimeKind::HermiteCont, 0, nullptr));
+            out.back().basis = static_cast<uint8_t>(beta);
+          } else if (free_start) {  // after a cut (chain_open: the chain has an end before it)
+            out.push_back(makeTerm(TimeKind::HermiteJump, best.step_exp, best.q[a] + 8 * beta));
             out.back().basis = static_cast<uint8_t>(beta);
           }
           out.push_back(makeTerm(TimeKind::HermiteEnd, best.step_exp, best.q[a] + (free_start ? half : 0) + 8 * beta, knot));
@@ -439,10 +472,59 @@ double encodeCurveChain(const Animation& anim, const std::vector<std::pair<uint3
       cw->end_seconds = (span.hi - span.lo) * d;
       cw->started = true;
       lo = span.hi;
-      pos += best_len;
+      jump = end == limit && limit < f1;
+      pos = end;
     } while (pos < f1);
   }
   return worst;
+}
+
+// An estimate of the bits a curve's chains take: per stored coefficient, after
+// "Q_Prediction" (spec 8.7: from the previous Hermite term of the chain, moved to this
+// term's step), about 2 log2|v| + 2 bits as the range coder's binarization spends them
+// (1 for 0), and 8 bits per knot (Term_M). Only used to compare two chains of one curve.
+double chainBits(const CurveWork& cw) {
+  double bits = 0.0;
+  for (const auto& seg : cw.terms)
+    for (const std::vector<Term>& axis : seg) {
+      const Term* prev[8] = {};
+      for (const Term& t : axis) {
+        if (t.time == TimeKind::HermiteCont) {
+          prev[t.basis] = nullptr;
+          continue;
+        }
+        if (t.time == TimeKind::HermiteEnd) bits += 8.0;
+        const Term* p = prev[t.basis];
+        for (int j = 0; j < 8; ++j) {
+          double v = t.q[j];
+          if (p) v -= std::ldexp(static_cast<double>(p->q[j]), p->step_exp - t.step_exp);
+          const double a = std::fabs(std::nearbyint(v));
+          bits += a < 1.0 ? 1.0 : 2.0 + 2.0 * std::floor(std::log2(a));
+        }
+        prev[t.basis] = &t;
+      }
+    }
+  return bits;
+}
+
+// encodeCurveChain with the clip cuts and without, keeping the chain of fewer estimated
+// bits (ties and failures: without). A jump costs a term (a HermiteJump, whose value
+// is predicted across the jump) at every cut, whether or not this curve's input jumps
+// there much; a C1 chain follows a small jump with no or one extra piece. (Measured,
+// assassin_lower 1e-2, 19 parts: every curve at every cut, 4425 terms for 4071 without
+// cuts, +3.4 % bpvf; keeping the chain of fewer terms still lost on the procedural
+// scenes of tests/test_cuts.cpp, whose jump terms hold large values.)
+double encodeCurveChainChoosingCuts(const Animation& anim, const std::vector<std::pair<uint32_t, uint32_t>>& segments,
+                                    const std::vector<uint8_t>& cut, double target, CurveWork* cw) {
+  if (cut.empty()) return encodeCurveChain(anim, segments, cut, target, cw);
+  CurveWork with_cuts = *cw;
+  const double e_plain = encodeCurveChain(anim, segments, {}, target, cw);
+  const double e_cuts = encodeCurveChain(anim, segments, cut, target, &with_cuts);
+  if (e_cuts >= 0 && (e_plain < 0 || chainBits(with_cuts) < chainBits(*cw))) {
+    *cw = std::move(with_cuts);
+    return e_cuts;
+  }
+  return e_plain;
 }
 
 double allFramesDiagonal(const Animation& anim) {
@@ -458,8 +540,9 @@ double allFramesDiagonal(const Animation& anim) {
 }
 
 // ---------------------------------------------------------------------------------
+// cut: per frame of anim, a clip cut after it (or empty: none).
 Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bound_abs, const Bounds& bounds,
-                  Encoded* out, EncodeStats* stats) {
+                  const std::vector<uint8_t>& cut, Encoded* out, EncodeStats* stats) {
   const double target = bound_abs * kTargetFraction;
   std::vector<Chain> chains;
   PDEANIM_RETURN_IF_ERROR(prepareCurves(anim, options.curves, options.curve_length, 24, &chains));
@@ -550,7 +633,7 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
   for (uint32_t f = 0; f < last_frame; f += seg_len) spans.push_back({f, std::min(last_frame, f + seg_len)});
   std::vector<double> curve_error(work.size(), 0.0);
   parallelFor(static_cast<uint32_t>(work.size()), threads,
-              [&](uint32_t c) { curve_error[c] = encodeCurveChain(anim, spans, target, &work[c]); });
+              [&](uint32_t c) { curve_error[c] = encodeCurveChainChoosingCuts(anim, spans, cut, target, &work[c]); });
   // Every valid mesh encodes (issue 9): a curve whose time fit cannot meet the target
   // -- typically 2..4 points whose u values nearly coincide (a degenerate or sliver
   // triangle, an edge spanning the mesh), so the cubic in u is ill-conditioned -- is
@@ -561,7 +644,7 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
     for (Chain& half : splitChain(failed.chain, 2)) describeOrSplit(half, pieces);
     std::vector<double> errors(pieces->size());
     parallelFor(static_cast<uint32_t>(pieces->size()), threads,
-                [&](uint32_t k) { errors[k] = encodeCurveChain(anim, spans, target, &(*pieces)[k]); });
+                [&](uint32_t k) { errors[k] = encodeCurveChainChoosingCuts(anim, spans, cut, target, &(*pieces)[k]); });
     return errors;
   });
   std::sort(work.begin(), work.end(), [](const CurveWork& a, const CurveWork& b) { return a.chain[0] < b.chain[0]; });
@@ -611,6 +694,14 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
   out->header.t_start = 0.0;
   out->header.t_end = last_frame / anim.fps;
   stats->split_curves = static_cast<uint32_t>(work.size() - chains.size());  // including refit splits
+  stats->cut_curves = 0;
+  for (const CurveWork& cw : work) {
+    bool jumps = false;
+    for (const auto& seg : cw.terms)
+      for (const std::vector<Term>& axis : seg)
+        for (const Term& t : axis) jumps = jumps || t.time == TimeKind::HermiteJump;
+    stats->cut_curves += jumps;
+  }
   stats->fit_max_error = fit_error;
   return finishHeader(anim, bounds, bound_abs, fit_error, out);
 }
@@ -634,10 +725,29 @@ Status encodeVerifiedAuto(const Animation& anim, const EncodeOptions& options, d
     PDEANIM_RETURN_IF_ERROR(fitMotion(anim, part, mo, &motion, &local_storage));
     curves_input = &local_storage;
   }
+  // Clip cuts. The curves' chains get a jump where their input jumps: the source's cuts
+  // (stats->source_cuts) less those the motion frames follow (rigid jumps with knots on
+  // both sides of the cut leave a residual without a jump), so they are detected on the
+  // curves' input, with the source's reference length. (Measured on the procedural
+  // rigid-jump bar of tests/test_cuts.cpp with motion frames: detected on the source,
+  // the file was 3-27 % larger than without cuts.)
+  std::vector<uint8_t> cut;
+  stats->cuts.clear();
+  stats->source_cuts = 0;
+  if (options.clip_cuts) {
+    std::vector<CutInfo> found = detectCuts(anim, stats->reference_length);
+    stats->source_cuts = static_cast<uint32_t>(found.size());
+    if (curves_input != &anim) found = detectCuts(*curves_input, stats->reference_length);
+    if (!found.empty()) cut.assign(anim.frame_count, 0);
+    for (const CutInfo& c : found) {
+      cut[c.frame] = 1;
+      stats->cuts.push_back(c.frame);
+    }
+  }
   double inner = bound;
   for (uint32_t attempt = 1; attempt <= 4; ++attempt) {
     stats->attempts = attempt;
-    PDEANIM_RETURN_IF_ERROR(encodeAuto(*curves_input, options, inner, bounds, out, stats));
+    PDEANIM_RETURN_IF_ERROR(encodeAuto(*curves_input, options, inner, bounds, cut, out, stats));
     out->motion = motion;
     if (!motion.empty()) out->header.flags |= kHeaderFlagMotion;
     Evaluator ev;

@@ -32,6 +32,9 @@ struct EncodeOptions {
   // Through tools' encodeVerified: replace segments by quantized positions
   // ('SEGG') where that is smaller (never worse than the plain fallback).
   bool grid_fallback = true;
+  // Detect clip cuts (codec/cuts.h) and give the Hermite chains a knot with a jump at
+  // each (format 2.2 HermiteJump); off: every chain is C1 across the whole animation.
+  bool clip_cuts = true;
   uint32_t max_segment_frames = 120;  // time segment length in source frames (streaming/seek unit)
   // Called with the fraction done (0..1), from the calling thread. May be empty.
   std::function<void(double)> progress;
@@ -65,6 +68,9 @@ struct EncodeStats {
   double fit_max_error = 0.0;    // the encoder's own double-precision estimate
   uint32_t parts = 0;            // motion-frame parts (0: none)
   uint32_t grid_segments = 0;    // segments stored as quantized positions (the fallback)
+  uint32_t source_cuts = 0;      // clip cuts detected in the source (codec/cuts.h)
+  std::vector<uint32_t> cuts;    // those the curves' input has (jumps between frames f and f + 1)
+  uint32_t cut_curves = 0;       // curves whose chains jump at them (the others are C1 throughout)
   ErrorStats errors;             // of the result, measured with the runtime Evaluator on every source frame
   uint32_t attempts = 0;         // encodes needed to meet the bound in float (paper mode: 1)
 };

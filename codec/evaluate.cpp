@@ -208,6 +208,8 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
       // Hermite terms form one chain per basis, in order: a start, then its ends.
       const Term* starts[kMaxBasesPerAxis] = {};
       std::vector<const Term*> ends[kMaxBasesPerAxis];  // knot = Term::m
+      std::vector<const Term*> jumps[kMaxBasesPerAxis];  // per end: the HermiteJump before it, or null
+      const Term* pending_jump[kMaxBasesPerAxis] = {};
       for (uint32_t i = begin; i < end; ++i) {
         const Term& t = segment.terms[i];
         if (t.basis >= nb) return corrupt("term basis index out of range");
@@ -224,8 +226,15 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
             const float knot = ends[t.basis].empty() ? 0.0f : ends[t.basis].back()->m;
             if (!(t.m > knot) || t.m > 1.0f) return corrupt("Hermite knots not increasing in (0, 1]");
             ends[t.basis].push_back(&t);
+            jumps[t.basis].push_back(pending_jump[t.basis]);
+            pending_jump[t.basis] = nullptr;
             break;
           }
+          case TimeKind::HermiteJump:
+            if (ends[t.basis].empty() || pending_jump[t.basis])
+              return corrupt("HermiteJump term not between two HermiteEnd terms of its chain");
+            pending_jump[t.basis] = &t;
+            break;
           default: {
             Resolved r;
             r.basis = t.basis;
@@ -242,6 +251,7 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
         if (!starts[basis]) continue;
         const std::vector<const Term*>& chain_ends = ends[basis];
         if (chain_ends.empty() || chain_ends.back()->m != 1.0f) return corrupt("Hermite chain does not end at knot 1");
+        if (pending_jump[basis]) return corrupt("HermiteJump term not between two HermiteEnd terms of its chain");
         ChainData cd;
         cd.basis = static_cast<uint16_t>(basis);
         // The chain's first start: stored, or continued from the previous segment.
@@ -263,13 +273,20 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
           }
         }
         cd.piece_begin = static_cast<uint32_t>(out->knots.size());
-        for (const Term* t : chain_ends) {
+        for (size_t e = 0; e < chain_ends.size(); ++e) {
+          const Term* t = chain_ends[e];
+          if (const Term* jump = jumps[basis][e]) {  // this piece starts from the jump's coefficients
+            out->jump_slot.resize(out->knots.size() + 1, 0);
+            out->jump_slot.back() = static_cast<uint32_t>(out->jump_start.size() / 8 + 1);
+            for (int j = 0; j < 8; ++j) out->jump_start.push_back(jump->coef(j));
+          }
           out->knots.push_back(t->m);
           out->q.insert(out->q.end(), t->q.begin(), t->q.end());
           out->step_exp.push_back(t->step_exp);
         }
         cd.piece_end = static_cast<uint32_t>(out->knots.size());
         out->chains.push_back(cd);
+        if (!out->jump_slot.empty()) out->jump_slot.resize(out->knots.size(), 0);
       }
       ad.chain_end = static_cast<uint32_t>(out->chains.size());
       if (!factorsBounded(*out, ad))
@@ -297,6 +314,8 @@ bool Evaluator::factorsBounded(const SegmentData& seg, const AxisData& ad) {
       for (int j = 0; j < 8; ++j) piece += std::fabs(seg.endCoef(k, j));
       if (k == c.piece_begin) {
         for (int j = 0; j < 8; ++j) piece += std::fabs(c.start[j]);
+      } else if (const double* js = seg.jumpStart(k)) {
+        for (int j = 0; j < 8; ++j) piece += std::fabs(js[j]);
       } else {
         const double hi = seg.knots[k], lo = seg.knotLo(c, k);
         const double ratio = (hi - lo) / (lo - seg.knotLo(c, k - 1));  // as evaluateCurves
@@ -410,10 +429,13 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
         const double r = 1.0 - s;
         const double hs[2] = {(1.0 + 2.0 * s) * r * r, s * r * r};
         const double he[2] = {s * s * (3.0 - 2.0 * s), s * s * (s - 1.0)};
-        // The piece's start: the chain's start, or piece k-1's end with its slope rescaled.
+        // The piece's start: the chain's start, a jump's stored start, or piece k-1's end with
+        // its slope rescaled.
         double start[8];
         if (k == chain_data.piece_begin) {
           for (int j = 0; j < 8; ++j) start[j] = chain_data.start[j];
+        } else if (const double* js = seg.jumpStart(k)) {  // 2.2: a jump at knot k-1
+          for (int j = 0; j < 8; ++j) start[j] = js[j];
         } else {
           const double ratio = (hi - lo) / (lo - seg.knotLo(chain_data, k - 1));
           for (int b = 0; b < 4; ++b) {
@@ -545,7 +567,8 @@ size_t Evaluator::memoryBytes() const {
            motion_.pivot.size() * sizeof(motion_.pivot[0]);
   for (const SegmentData& s : segments_)
     bytes += s.grid_q.size() * sizeof(int32_t) + s.axes.size() * sizeof(AxisData) + s.chains.size() * sizeof(ChainData) + s.knots.size() * sizeof(float) +
-             s.q.size() * sizeof(int32_t) + s.step_exp.size() * sizeof(int8_t) + s.extras.size() * sizeof(Resolved);
+             s.q.size() * sizeof(int32_t) + s.step_exp.size() * sizeof(int8_t) + s.extras.size() * sizeof(Resolved) +
+             s.jump_slot.size() * sizeof(uint32_t) + s.jump_start.size() * sizeof(double);
   return bytes;
 }
 

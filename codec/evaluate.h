@@ -117,6 +117,14 @@ class Evaluator {
     std::vector<int32_t> q;       // per piece the end term's 8 quantized coefficients
     std::vector<int8_t> step_exp; // per piece the end term's step exponent
     std::vector<Resolved> extras;
+    // 2.2 jumps (HermiteJump): per piece 0, or 1 + the index of the stored start it takes
+    // instead of the previous piece's end (8 doubles each in jump_start). Empty when the
+    // segment has no jump.
+    std::vector<uint32_t> jump_slot;
+    std::vector<double> jump_start;
+    const double* jumpStart(uint32_t k) const {
+      return jump_slot.empty() || jump_slot[k] == 0 ? nullptr : jump_start.data() + 8 * static_cast<size_t>(jump_slot[k] - 1);
+    }
     double endCoef(uint32_t k, int j) const {  // == Term::coef(j) of the end term, exactly
       const double scale = pow2(step_exp[k]);
       return q[8 * static_cast<size_t>(k) + j] * (j >= 4 ? scale * (1 << kHermiteSlopeStepShift) : scale);

@@ -137,8 +137,9 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       if (type == kChunkSegg)
         PDEANIM_RETURN_IF_ERROR(withContext(decodeGridSegment(payload, size, h, &s), where));
       else
-        PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, size, h.curve_count, limits_, q_stream_allowed_, &s, &coded), where));
+        PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, size, h.curve_count, limits_, version_minor_, &s, &coded), where));
       any_q_stream_ = any_q_stream_ || coded;
+      for (const Term& t : s.terms) any_jump_ = any_jump_ || t.time == TimeKind::HermiteJump;
       const Segment* previous = index == 0 ? nullptr : &encoded_.segments[index - 1];
       PDEANIM_RETURN_IF_ERROR(withContext(validateSegment(encoded_, s, index, previous, limits_), where));
       PDEANIM_RETURN_IF_ERROR(withContext(validateSegmentTime(h, previous, s, index), where));
@@ -160,8 +161,11 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
                                       std::to_string(h.segment_count) + " segments");
         return outOfOrder(where);
       }
-      if (q_stream_allowed_ && !any_q_stream_)  // spec "Versions": the lowest minor version
+      // spec "Versions": a file has the lowest minor version that defines what it holds.
+      if (version_minor_ == 1 && !any_q_stream_)
         return corruptAt(where, "a version 2.1 file without a range-coded 'SEGM' (\"Q_Bytes\" 5) must be version 2.0");
+      if (version_minor_ == 2 && !any_jump_)
+        return corruptAt(where, "a version 2.2 file without a HermiteJump term must be version 2.1 or 2.0");
       std::vector<SeekEntry> seek;
       PDEANIM_RETURN_IF_ERROR(withContext(decodeSeek(payload, size, h, &seek), where));
       for (size_t i = 0; i < seek.size(); ++i) {

@@ -25,8 +25,9 @@ class Assembler {
     return stage_ >= Stage::AfterStatic && motn_seen_ == ((encoded_.header.flags & kHeaderFlagMotion) != 0);
   }
   bool seekSeen() const { return stage_ == Stage::Done; }
-  // Set from the (parsed) file header: "Q_Bytes" 5 is Corrupt in a file before 2.1.
-  void setQStreamAllowed(bool allowed) { q_stream_allowed_ = allowed; }
+  // Set from the (parsed) file header (versionMinor()): "Q_Bytes" 5 is Corrupt in a file
+  // before 2.1, time kind HermiteJump before 2.2.
+  void setVersionMinor(uint16_t minor) { version_minor_ = minor; }
   size_t segmentsReady() const { return encoded_.segments.size(); }
   const Encoded& encoded() const { return encoded_; }
   Encoded& mutableEncoded() { return encoded_; }
@@ -38,8 +39,9 @@ class Assembler {
   Limits limits_;
   Stage stage_ = Stage::ExpectHead;
   bool meta_seen_ = false;
-  bool q_stream_allowed_ = false;
+  uint16_t version_minor_ = 0;
   bool any_q_stream_ = false;  // a 2.1 file must hold one (it would be 2.0 otherwise)
+  bool any_jump_ = false;      // a 2.2 file must hold a HermiteJump (it would be 2.1 or 2.0)
   bool part_seen_ = false, motn_seen_ = false;  // 2.0 motion frames
   Encoded encoded_;
   std::vector<SeekEntry> actual_;  // where each 'SEGM' chunk really was

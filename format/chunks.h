@@ -36,10 +36,10 @@ std::string chunkContext(uint32_t type, uint64_t offset, long ordinal = -1);
 // Status with "<prefix>: " in front of its message (ok stays ok).
 Status withContext(const Status& s, const std::string& prefix);
 
-// Whether a file of this version (its header's "Version_Major", "Version_Minor") may
-// hold range-coded 'SEGM' q values ("Q_Bytes" 5): 2.1 and later minor versions.
-inline bool versionHasQStream(const uint8_t* file_header) {
-  return file_header[8] == 2 && (file_header[10] | (file_header[11] << 8)) >= 1;
+// The minor version of format 2 a parsed file header declares, 0 for a 1.0 file (which
+// holds only what 2.0 defines). 2.1: "Q_Bytes" 5; 2.2: time kind HermiteJump.
+inline uint16_t versionMinor(const uint8_t* file_header) {
+  return file_header[8] == 2 ? static_cast<uint16_t>(file_header[10] | (file_header[11] << 8)) : 0;
 }
 
 // Checks the 16-byte file header given the first `available` bytes of the file (which

@@ -14,13 +14,14 @@
 
 namespace pdeanim {
 
-// Format version (spec/pdeanim-format.md, "Versions"). Writers write 2.1 when a 'SEGM'
-// is range coded, else 2.0 (the lowest minor version that defines the content). A reader
+// Format version (spec/pdeanim-format.md, "Versions"). Writers write 2.2 when a 'SEGM'
+// holds a HermiteJump term, else 2.1 when a 'SEGM' is range coded, else 2.0 (the lowest
+// minor version that defines the content). A reader
 // accepts 2.x files whose minor version is <= its own, and 1.0 files (a 1.0 file is a
 // 2.0 file without motion frames: the same chunks, 'PART' and 'MOTN' absent; a 2.0 file
 // is a 2.1 file whose 'SEGM' chunks all store byte planes).
 constexpr uint16_t kFormatVersionMajor = 2;
-constexpr uint16_t kFormatVersionMinor = 1;
+constexpr uint16_t kFormatVersionMinor = 2;
 constexpr uint16_t kFormatVersionOldestMajor = 1;  // 1.0 files still decode
 
 // Time functions T_0(tau), T_1(tau) of one term; tau in [0,1] is the segment-local time.
@@ -47,8 +48,16 @@ enum class TimeKind : uint8_t {
   // value, and its slope scaled by (k_1 d) / ((1 - k'_{K'-1}) d'), d and d' the two
   // segments' durations t1 - t0. Never in segment 0.
   HermiteCont = 6,
+  // 2.2: a knot with a jump (a clip cut). Stands between two HermiteEnd terms of one
+  // chain and holds the (value, s-slope) coefficients the next piece starts from
+  // instead of the previous piece's end, so the chain is discontinuous at that knot
+  // (the previous HermiteEnd's M) and C1 elsewhere. No M; never first or last in a chain,
+  // never next to another HermiteJump.
+  HermiteJump = 7,
 };
-constexpr uint8_t kTimeKindCount = 7;
+constexpr uint8_t kTimeKindCount = 8;
+// The first minor version of format 2 that defines a time kind (HermiteJump: 2.2).
+inline uint16_t timeKindMinVersionMinor(TimeKind k) { return k == TimeKind::HermiteJump ? 2 : 0; }
 
 // Space functions S_0..S_3(u) of one space basis; u in [0,1].
 // Normalized so that |S_b| <= 1 on [0,1].

@@ -365,8 +365,9 @@ void encodeSegment(const Segment& s, QCoding coding, std::vector<uint8_t>* out, 
     for (int32_t v : res) putU8(out, static_cast<uint8_t>(zigzagEncode(v) >> (8 * p)));
 }
 
-Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, bool q_stream_allowed,
+Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, uint16_t version_minor,
                      Segment* s, bool* used_q_stream) {
+  const bool q_stream_allowed = version_minor >= 1;
   if (used_q_stream) *used_q_stream = false;
   ByteReader r(p, size);
   r.f64(&s->t0);           // "T0"
@@ -405,6 +406,11 @@ Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const 
       return Status(ErrorCode::Corrupt, "term " + std::to_string(i) + ": time kind " + std::to_string(kind) +
                                             " is not 0.." + std::to_string(kTimeKindCount - 1));
     s->terms[i].time = static_cast<TimeKind>(kind);
+    if (version_minor < timeKindMinVersionMinor(s->terms[i].time))
+      return Status(ErrorCode::Corrupt, "term " + std::to_string(i) + ": time kind " + std::to_string(kind) +
+                                            " is defined from version 2." +
+                                            std::to_string(timeKindMinVersionMinor(s->terms[i].time)) + ", the file is 2." +
+                                            std::to_string(version_minor));
     with_m += timeKindHasM(s->terms[i].time);
     with_q += timeKindHasCoefficients(s->terms[i].time);
   }

@@ -58,9 +58,10 @@ void encodeGridSegment(const Segment& segment, std::vector<uint8_t>* out);
 // Every residual of the segment's predictor fits an int32 (checked before writing).
 bool gridResidualsFit(const Segment& segment, uint32_t vertex_count);
 Status decodeGridSegment(const uint8_t* p, size_t size, const Header& header, Segment* out);
-// q_stream_allowed: the file is 2.1 or later ("Q_Bytes" 5 is Corrupt before).
+// version_minor: the file's minor version (versionMinor(); 0 for 1.0): "Q_Bytes" 5 is
+// Corrupt before 2.1, time kind HermiteJump before 2.2.
 // *used_q_stream (if given): whether the chunk held a "Q_Stream".
-Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, bool q_stream_allowed,
+Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, uint16_t version_minor,
                      Segment* out, bool* used_q_stream = nullptr);
 
 void encodeSeek(const std::vector<SeekEntry>& entries, std::vector<uint8_t>* out);

@@ -91,7 +91,8 @@ struct Limits {
 // bases per curve and axis; term_offsets with 3*curve_count+1 entries, [0] = 0,
 // non-decreasing, last = terms.size(); basis indices in range; Hermite chains well
 // formed (per curve, axis and basis: one HermiteStart or HermiteCont first, then >= 1
-// HermiteEnd with knots 0 < k_1 < ... < k_K = 1; HermiteCont has q = 0, step_exp = 0
+// HermiteEnd with knots 0 < k_1 < ... < k_K = 1, a HermiteJump only between two
+// HermiteEnd terms of the chain; HermiteCont has q = 0, step_exp = 0
 // and follows a segment holding a chain on the same curve, axis and basis); segments
 // contiguous (t1 of one == t0 of the next), each with t0 < t1 (t0 == t1 only for a
 // single segment), covering [t_start, t_end]; frame ranges inside [0, frame_count);
@@ -112,8 +113,8 @@ struct WriteOptions {
 // invalid input (InvalidArgument with validateEncoded's message; LimitExceeded if it
 // exceeds the default Limits a reader applies). Each chunk is zstd-compressed only if
 // that makes it smaller; each 'SEGM' stores its q values as byte planes or range coded,
-// whichever chunk is smaller (options.segm_q_coding), and the file is version 2.1 only
-// if one is range coded. Deterministic for a given zstd version and level.
+// whichever chunk is smaller (options.segm_q_coding), and the file is version 2.2 if a
+// 'SEGM' holds a HermiteJump term, else 2.1 if one is range coded, else 2.0. Deterministic for a given zstd version and level.
 // Fields an Encoded ignores are not stored and read back as 0: Term::m unless the time
 // kind is Exp, Trig or HermiteEnd; SpaceBasis::k of Poly bases; Curve::offset_exp of a
 // curve without offsets. (HermiteCont terms have q = 0, step_exp = 0 by definition.)
@@ -209,7 +210,7 @@ class FileIndex {
   const uint8_t* data_ = nullptr;
   size_t size_ = 0;
   Limits limits_;
-  bool q_stream_allowed_ = false;  // a 2.1 file: "Q_Bytes" 5 is defined
+  uint16_t version_minor_ = 0;  // the file's (versionMinor()): 2.1 "Q_Bytes" 5, 2.2 HermiteJump
   Encoded static_;
   std::vector<SeekEntry> seek_;
   bool open_ = false;
@@ -235,8 +236,9 @@ class StreamReader {
   // Takes the oldest completed chunk. False if none is pending.
   bool nextChunk(StreamChunk* out);
   // The footer has arrived and checked out; no further bytes are allowed.
-  // After the file header: a 2.1 file, whose 'SEGM' chunks may hold "Q_Bytes" 5.
-  bool qStreamAllowed() const { return q_stream_allowed_; }
+  // After the file header: its minor version (0 for 1.0; 2.1 'SEGM' chunks may hold
+  // "Q_Bytes" 5, 2.2 ones HermiteJump terms).
+  uint16_t versionMinor() const { return version_minor_; }
   bool done() const { return stage_ == Stage::Done; }
   // Call at the end of input: Ok if done(), the sticky error, or Truncated.
   Status finish() const;
@@ -248,7 +250,7 @@ class StreamReader {
   Status completeChunk();
 
   Limits limits_;
-  bool q_stream_allowed_ = false;
+  uint16_t version_minor_ = 0;
   Stage stage_ = Stage::FileHeader;
   Status error_;
   std::vector<uint8_t> pending_;  // bytes of the structure being assembled

@@ -145,7 +145,7 @@ Status readEncoded(const uint8_t* data, size_t size, Encoded* out, const Limits&
   detail::Assembler assembler(limits);
   std::vector<uint8_t> storage;
   PDEANIM_RETURN_IF_ERROR(walkFile(data, size, limits, [&](const ChunkInfo& info, const ChunkHeader& h, const uint8_t* chunk) {
-    assembler.setQStreamAllowed(versionHasQStream(data));  // walkFile parsed the file header
+    assembler.setVersionMinor(versionMinor(data));  // walkFile parsed the file header
     const uint8_t* payload = nullptr;
     PDEANIM_RETURN_IF_ERROR(chunkPayload(chunk, h, info.offset, &storage, &payload));
     return assembler.onChunk(info, payload);
@@ -260,7 +260,7 @@ Status FileIndex::open(const uint8_t* data, size_t size, const Limits& limits) {
     return Status(ErrorCode::Corrupt, seek_where + ": must be stored uncompressed");
 
   // Static chunks: from the file header up to the first 'SEGM' (whose header is only peeked).
-  q_stream_allowed_ = versionHasQStream(data);
+  version_minor_ = versionMinor(data);
   detail::Assembler assembler(limits);
   std::vector<uint8_t> storage;
   uint64_t offset = kFileHeaderSize, total_raw = 0;
@@ -332,7 +332,7 @@ Status FileIndex::loadSegment(size_t index, Segment* out) const {
   if (h.type == kChunkSegg)
     PDEANIM_RETURN_IF_ERROR(withContext(decodeGridSegment(payload, h.raw_size, static_.header, &s), where));
   else
-    PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, h.raw_size, static_.header.curve_count, limits_, q_stream_allowed_, &s), where));
+    PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, h.raw_size, static_.header.curve_count, limits_, version_minor_, &s), where));
   // The previous segment is not read (random access touches one chunk), so the
   // HermiteCont checks that need it are left to readEncoded / StreamDecoder.
   PDEANIM_RETURN_IF_ERROR(withContext(validateSegment(static_, s, index, nullptr, limits_), where));

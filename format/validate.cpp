@@ -258,7 +258,8 @@ Status validateSegment(const Encoded& st, const Segment& s, size_t index, const 
     if (s.term_offsets[slot + 1] < s.term_offsets[slot])
       return corrupt("term_offsets decreases at " + curveAxis(slot / 3, slot % 3));
   const bool previous_ok = previous != nullptr && previous->term_offsets.size() == slots + 1;
-  // Per basis of the current slot: 0 no chain, 1 started, 2 has ends; and its last knot.
+  // Per basis of the current slot: 0 no chain, 1 started, 2 has ends, 3 just after a
+  // HermiteJump (an end must follow); and its last knot.
   std::vector<uint8_t> chain;
   std::vector<float> knot;
   for (size_t slot = 0; slot < slots; ++slot) {
@@ -307,6 +308,11 @@ Status validateSegment(const Encoded& st, const Segment& s, size_t index, const 
             return corrupt(where + ": Hermite knot M is not in (previous knot, 1]");
           chain[b] = 2;
           knot[b] = term.m;
+          break;
+        case TimeKind::HermiteJump:  // 2.2: between two HermiteEnd terms of its chain
+          if (chain[b] != 2)
+            return corrupt(where + ": HermiteJump not after a HermiteEnd of its chain on basis " + std::to_string(b));
+          chain[b] = 3;
           break;
         case TimeKind::Poly01:
         case TimeKind::Poly23:

@@ -13,7 +13,8 @@ namespace pdeanim {
 inline bool timeKindHasM(TimeKind k) { return k == TimeKind::Exp || k == TimeKind::Trig || k == TimeKind::HermiteEnd; }
 inline bool timeKindHasCoefficients(TimeKind k) { return k != TimeKind::HermiteCont; }
 inline bool timeKindIsHermite(TimeKind k) {
-  return k == TimeKind::HermiteStart || k == TimeKind::HermiteEnd || k == TimeKind::HermiteCont;
+  return k == TimeKind::HermiteStart || k == TimeKind::HermiteEnd || k == TimeKind::HermiteCont ||
+         k == TimeKind::HermiteJump;
 }
 
 // Header fields alone: reserved flags, ranges, counts within limits. Run before any

@@ -117,8 +117,12 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSeek, payload, options, cctx.get(), &total_raw));
   appendFooter(&file, seek_offset, static_cast<uint32_t>(file.size() - seek_offset));
   // A file has the lowest minor version that defines what it holds (spec "Versions"):
-  // 2.0 unless a 'SEGM' is range coded. ("Version_Minor" is outside every checksum.)
-  if (!any_q_stream) storeLE16(file.data() + 10, 0);
+  // 2.2 if a 'SEGM' holds a HermiteJump, else 2.1 if one is range coded, else 2.0.
+  // ("Version_Minor" is outside every checksum.)
+  bool any_jump = false;
+  for (const Segment& s : e.segments)
+    for (const Term& t : s.terms) any_jump = any_jump || t.time == TimeKind::HermiteJump;
+  storeLE16(file.data() + 10, any_jump ? 2 : any_q_stream ? 1 : 0);
   *out = std::move(file);
   return Status();
 }

@@ -21,6 +21,7 @@ double refTime(TimeKind kind, double m, double tau, int a) {
     case TimeKind::Poly23: return a == 0 ? tau * tau : tau * tau * tau;
     case TimeKind::HermiteStart:
     case TimeKind::HermiteCont:
+    case TimeKind::HermiteJump:
       return a == 0 ? 2 * tau * tau * tau - 3 * tau * tau + 1 : tau * tau * tau - 2 * tau * tau + tau;
     case TimeKind::HermiteEnd: return a == 0 ? -2 * tau * tau * tau + 3 * tau * tau : tau * tau * tau - tau * tau;
   }
@@ -47,18 +48,26 @@ double refSpace(SpaceKind kind, double k, double u, int b) {
 // One Hermite chain (one curve, axis, basis, segment) written out piece by piece.
 struct RefPiece {
   double lo, hi, start[8], end[8];
+  bool jump = false;  // start is a HermiteJump's (format 2.2)
 };
 
 std::vector<RefPiece> refChain(const Encoded& e, size_t s, size_t c, int a, uint8_t basis) {
   const Segment& seg = e.segments[s];
   std::vector<RefPiece> pieces;
   const Term* start = nullptr;
+  const Term* jump = nullptr;
   for (uint32_t i = seg.term_offsets[3 * c + a]; i < seg.term_offsets[3 * c + a + 1]; ++i) {
     const Term& t = seg.terms[i];
     if (t.basis != basis) continue;
     if (t.time == TimeKind::HermiteStart || t.time == TimeKind::HermiteCont) start = &t;
+    if (t.time == TimeKind::HermiteJump) jump = &t;
     if (t.time != TimeKind::HermiteEnd) continue;
     RefPiece p;
+    if (jump) {
+      p.jump = true;
+      for (int j = 0; j < 8; ++j) p.start[j] = jump->q[j] * std::pow(2.0, jump->step_exp + (j >= 4 ? 2 : 0));
+      jump = nullptr;
+    }
     p.lo = pieces.empty() ? 0.0 : pieces.back().hi;
     p.hi = t.m;
     for (int j = 0; j < 8; ++j) p.end[j] = t.q[j] * std::pow(2.0, t.step_exp + (j >= 4 ? 2 : 0));  // slopes: 4x step
@@ -74,6 +83,7 @@ std::vector<RefPiece> refChain(const Encoded& e, size_t s, size_t c, int a, uint
     for (int j = 0; j < 8; ++j) pieces[0].start[j] = prev.back().end[j] * (j >= 4 ? ratio : 1.0);
   }
   for (size_t k = 1; k < pieces.size(); ++k) {
+    if (pieces[k].jump) continue;
     const double ratio = (pieces[k].hi - pieces[k].lo) / (pieces[k - 1].hi - pieces[k - 1].lo);
     for (int j = 0; j < 8; ++j) pieces[k].start[j] = pieces[k - 1].end[j] * (j >= 4 ? ratio : 1.0);
   }

@@ -194,6 +194,20 @@ inline Encoded tinyEncoded() {
   return e;
 }
 
+// Format 2.2: tinyEncoded() whose Hermite chain on c2 y has a knot with a jump (a clip
+// cut) in segment 0 (at knot 0.5) and in segment 2 (at knot 0.25, where the chain, after
+// its jump, ends the segment and is continued no further).
+inline Encoded cutsEncoded() {
+  Encoded e = tinyEncoded();
+  auto insertAfter = [](Segment* s, uint32_t slot, uint32_t k, const Term& t) {
+    s->terms.insert(s->terms.begin() + s->term_offsets[slot] + k + 1, t);
+    for (size_t i = slot + 1; i < s->term_offsets.size(); ++i) ++s->term_offsets[i];
+  };
+  insertAfter(&e.segments[0], 7, 1, makeTerm(0, TimeKind::HermiteJump, 0.0f, -10, {-7, 2, 0, 0, 3, 0, 0, 0}));
+  insertAfter(&e.segments[2], 7, 1, makeTerm(0, TimeKind::HermiteJump, 0.0f, -12, {40, 0, 0, 0, -8, 0, 0, 0}));
+  return e;
+}
+
 // tinyEncoded with 40 more polynomial terms in every curve and axis that has a basis:
 // payloads large and repetitive enough for zstd to pay off.
 inline Encoded largerEncoded() {
@@ -275,19 +289,21 @@ inline std::vector<uint8_t> joinFile(const std::vector<RawChunk>& chunks, bool f
   }
   appendFooter(&file, seek_offset, seek_size);
   ZSTD_freeCCtx(cctx);
-  // The lowest minor version for the content, as the writer does: 2.1 only if a 'SEGM'
-  // holds a range-coded "Q_Stream".
+  // The lowest minor version for the content, as the writer does: 2.2 if a 'SEGM' holds
+  // a HermiteJump, else 2.1 if one holds a range-coded "Q_Stream", else 2.0.
   uint32_t curve_count = 0;
-  bool any_q_stream = false;
+  bool any_q_stream = false, any_jump = false;
   for (const RawChunk& c : chunks) {
     if (c.type == kChunkHead && c.payload.size() >= 16) curve_count = loadLE32(c.payload.data() + 12);
     if (c.type != kChunkSegm) continue;
     Segment s;
     bool coded = false;
-    if (decodeSegment(c.payload.data(), c.payload.size(), curve_count, Limits(), true, &s, &coded).ok())
+    if (decodeSegment(c.payload.data(), c.payload.size(), curve_count, Limits(), kFormatVersionMinor, &s, &coded).ok()) {
       any_q_stream = any_q_stream || coded;
+      for (const Term& t : s.terms) any_jump = any_jump || t.time == TimeKind::HermiteJump;
+    }
   }
-  if (!any_q_stream) storeLE16(file.data() + 10, 0);
+  storeLE16(file.data() + 10, any_jump ? 2 : any_q_stream ? 1 : 0);
   return file;
 }
 

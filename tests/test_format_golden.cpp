@@ -1,7 +1,7 @@
 // Golden bytes: the bitstream pinned as a byte array (meshoptimizer's kVertexDataV1
-// style) and as files per version in tests/data/v1.0/, v2.0/ and v2.1/. A 2.1 decoder
-// reads the 1.0 and 2.0 files unchanged (spec "Versions"); the writer's bytes are
-// pinned against the 2.1 files.
+// style) and as files per version in tests/data/v1.0/, v2.0/, v2.1/ and v2.2/. A 2.2 decoder
+// reads the 1.0, 2.0 and 2.1 files unchanged (spec "Versions"); the writer's bytes are
+// pinned against the 2.1 files (content without 2.2 features) and the 2.2 ones.
 //
 // If one of these fails, the bytes the writer produces changed: that is a format change
 // and needs a new version (spec "Versions"), not an updated array. The files were
@@ -92,6 +92,7 @@ std::string dataPath(const std::string& name, const char* version = "v1.0") {
 }
 std::string dataPath2(const std::string& name) { return dataPath(name, "v2.0"); }
 std::string dataPath21(const std::string& name) { return dataPath(name, "v2.1"); }
+std::string dataPath22(const std::string& name) { return dataPath(name, "v2.2"); }
 
 std::vector<uint8_t> readOrEmpty(const std::string& path) {
   std::vector<uint8_t> bytes;
@@ -204,6 +205,38 @@ TEST(FormatGolden, MotionRawFileIsPinned) {
   EXPECT_EQ(chunks[6].type, kChunkMotn);
 }
 
+TEST(FormatGolden, CutsRawFileIsPinned) {
+  // 2.2: a Hermite chain with knots with a jump (HermiteJump terms), chunks raw.
+  const std::vector<uint8_t> golden = readOrEmpty(dataPath22("cuts-raw.pdeanim"));
+  ASSERT_FALSE(golden.empty()) << dataPath22("cuts-raw.pdeanim");
+  ASSERT_EQ(golden[10], 2) << "a file with HermiteJump terms is version 2.2";
+  EXPECT_EQ(writeBytes(fixtures::cutsEncoded(), 0), golden);
+  Encoded back;
+  ASSERT_TRUE(readEncoded(golden.data(), golden.size(), &back).ok());
+  EXPECT_TRUE(encodedEqual(back, fixtures::cutsEncoded()));
+}
+
+TEST(FormatGolden, V21FilesStillDecodeAndKeepTheirVersion) {
+  // The 2.2 writer labels files without HermiteJump terms as before (2.1 or 2.0), so it
+  // still produces the 2.1 golden files byte for byte (checked above), and every 2.1
+  // golden file reads back with the 2.2 decoder.
+  const struct {
+    const char* name;
+    Encoded expected;
+  } files[] = {{"minimal.pdeanim", minimalEncoded()}, {"tiny-raw.pdeanim", tinyEncoded()},
+               {"tiny-coded-raw.pdeanim", tinyEncoded()}, {"grid-raw.pdeanim", fixtures::gridEncoded()},
+               {"motion-raw.pdeanim", fixtures::motionEncoded()}};
+  for (const auto& f : files) {
+    const std::vector<uint8_t> golden = readOrEmpty(dataPath21(f.name));
+    ASSERT_FALSE(golden.empty()) << f.name;
+    EXPECT_LE(golden[10], 1) << f.name;
+    Encoded back;
+    const Status s = readEncoded(golden.data(), golden.size(), &back);
+    ASSERT_TRUE(s.ok()) << f.name << ": " << s.toString();
+    EXPECT_TRUE(encodedEqual(back, f.expected)) << f.name;
+  }
+}
+
 TEST(FormatGolden, CompressedFilesReadBack) {
   // Written at level 19: their zstd bytes may differ with another zstd version, so only
   // the decoded content is compared, which must never change.
@@ -235,15 +268,9 @@ void writeOut(const std::string& path, const std::vector<uint8_t>& bytes) {
 }
 
 TEST(FormatGolden, DISABLED_RegenerateGoldenFiles) {
-  // Writes the current version's files only; tests/data/v1.0/ and v2.0/ stay as those
-  // versions wrote them.
-  writeOut(dataPath21("tiny.pdeanim"), writeBytes(tinyEncoded(), 19));
-  writeOut(dataPath21("tiny-raw.pdeanim"), writeBytes(tinyEncoded(), 0));
-  writeOut(dataPath21("tiny-coded-raw.pdeanim"), writeBytes(tinyEncoded(), 0, SegmQCoding::Coded));
-  writeOut(dataPath21("minimal.pdeanim"), writeBytes(minimalEncoded(), 0));
-  writeOut(dataPath21("motion-raw.pdeanim"), writeBytes(fixtures::motionEncoded(), 0));
-  writeOut(dataPath21("motion.pdeanim"), writeBytes(fixtures::motionEncoded(), 19));
-  writeOut(dataPath21("grid-raw.pdeanim"), writeBytes(fixtures::gridEncoded(), 0));
+  // Writes the current version's (2.2) files only; tests/data/v1.0/, v2.0/ and v2.1/ stay
+  // as those versions wrote them (the 2.1 files' bytes are still pinned above).
+  writeOut(dataPath22("cuts-raw.pdeanim"), writeBytes(fixtures::cutsEncoded(), 0));
   const std::vector<uint8_t> m = writeBytes(minimalEncoded(), 0);
   for (size_t i = 0; i < m.size(); ++i) std::printf("0x%02x,%s", m[i], i % 16 == 15 ? "\n" : " ");
   std::printf("\n");

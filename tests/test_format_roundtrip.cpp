@@ -203,7 +203,7 @@ TEST(FormatValidate, EveryInvariantIsChecked) {
       {"too many bases", [](Encoded* e) { e->curves[0].bases[2].assign(9, SpaceBasis{}); }, ErrorCode::LimitExceeded},
       {"axis without bases", [](Encoded* e) { e->curves[2].bases[1].clear(); }, ErrorCode::Corrupt},
       {"term basis index", [](Encoded* e) { e->segments[1].terms[0].basis = 2; }, ErrorCode::Corrupt},
-      {"time kind", [](Encoded* e) { e->segments[0].terms[1].time = static_cast<TimeKind>(7); }, ErrorCode::Corrupt},
+      {"time kind", [](Encoded* e) { e->segments[0].terms[1].time = static_cast<TimeKind>(8); }, ErrorCode::Corrupt},
       {"offsets size", [](Encoded* e) { e->curves[1].offsets.pop_back(); }, ErrorCode::Corrupt},
       {"HermiteCont in segment 0", [](Encoded* e) { hermite(e, 0, 0)->time = TimeKind::HermiteCont; }, ErrorCode::Corrupt},
       {"HermiteCont with q", [](Encoded* e) { hermite(e, 1, 0)->q[3] = 1; }, ErrorCode::Corrupt},

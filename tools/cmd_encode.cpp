@@ -28,7 +28,7 @@ struct EncodeArgs {
   int parts = -1;
   double motion_step = 0.5, knot_tolerance = 1.0;
   uint32_t knot_step = 0;
-  bool quiet = false, pde_basis = false, no_grid = false;
+  bool quiet = false, pde_basis = false, no_grid = false, no_clip_cuts = false;
 };
 
 class ProgressBar {
@@ -159,6 +159,7 @@ int runEncode(EncodeArgs args) {
   o.parts = args.parts;
   o.motion_step = args.motion_step;
   o.grid_fallback = !args.no_grid;
+  o.clip_cuts = !args.no_clip_cuts;
   o.motion_knot_step = args.knot_step;
   o.motion_knot_tolerance = args.knot_tolerance;
   PaperOptions po;  // --mode paper
@@ -231,6 +232,10 @@ int runEncode(EncodeArgs args) {
   j["segments"] = r.stats.segments;
   j["parts"] = r.stats.parts;
   j["grid_segments"] = r.stats.grid_segments;
+  j["source_cuts"] = r.stats.source_cuts;
+  j["clip_cuts"] = r.stats.cuts.size();
+  j["clip_cut_frames"] = r.stats.cuts;
+  j["cut_curves"] = r.stats.cut_curves;
   j["terms"] = r.stats.terms;
   j["attempts"] = r.stats.attempts;
   j["encode_seconds"] = r.encode_seconds;
@@ -331,6 +336,8 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
       ->capture_default_str()->check(numberIn(0.01, 100.0, "fraction of the bound"));
   sub->add_flag("--no-grid", args->no_grid,
                 "Auto mode: never store a segment as quantized positions (the fallback used where it is smaller)");
+  sub->add_flag("--no-clip-cuts", args->no_clip_cuts,
+                "Auto mode: do not detect clip cuts (pose jumps between frames), so no knot has a jump");
   sub->add_flag("--pde-basis", args->pde_basis,
                 "Auto mode: before splitting a curve, try the PDE space basis ExpTrig(K) as a second basis");
   sub->callback([args, exit_code, fps] {

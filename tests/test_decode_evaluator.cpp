@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "codec/evaluate.h"
+#include "tests/test_format_fixtures.h"
 
 namespace pdeanim {
 namespace {
@@ -216,6 +217,23 @@ double maxDiff(const std::vector<float>& got, const std::vector<double>& want) {
   double d = 0;
   for (size_t i = 0; i < got.size(); ++i) d = std::max(d, std::fabs(got[i] - want[i]));
   return d;
+}
+
+TEST(Evaluator, MatchesReferenceWithJumps) {
+  // Format 2.2 knots with a jump (fixtures::cutsEncoded): the written-out reference
+  // starts the piece after a HermiteJump from the jump's coefficients.
+  const Encoded e = fixtures::cutsEncoded();
+  Evaluator ev;
+  ASSERT_TRUE(ev.init(e).ok());
+  std::vector<float> pos(3 * e.header.vertex_count);
+  for (int k = 0; k <= 200; ++k) {
+    const double t = e.header.t_end * k / 200.0;
+    ASSERT_TRUE(ev.evaluate(t, pos.data()).ok());
+    const std::vector<double> ref = reference(e, t);
+    double scale = 1.0;
+    for (double x : ref) scale = std::max(scale, std::fabs(x));
+    EXPECT_LT(maxDiff(pos, ref), 1e-5 * scale) << "t " << t;
+  }
 }
 
 TEST(Evaluator, MatchesReferenceForEveryKind) {

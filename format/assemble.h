@@ -25,14 +25,9 @@ class Assembler {
     return stage_ >= Stage::AfterStatic && motn_seen_ == ((encoded_.header.flags & kHeaderFlagMotion) != 0);
   }
   bool seekSeen() const { return stage_ == Stage::Done; }
-  // Set from the (parsed) file header: "Q_Bytes" 5 is Corrupt in a file before 2.1.
-  void setQStreamAllowed(bool allowed) { q_stream_allowed_ = allowed; }
-  // Set from the (parsed) file header: its "Version_Minor" (0 for 1.0). Also sets what
-  // setQStreamAllowed does; from 2.2 on, "Motion_Coding" 3 is defined.
-  void setVersionMinor(uint16_t minor) {
-    version_minor_ = minor;
-    q_stream_allowed_ = minor >= 1;
-  }
+  // Set from the (parsed) file header (versionMinor()): "Q_Bytes" 5 is Corrupt in a file
+  // before 2.1; coding flags, "Motion_Coding" 3, 'SEGR' and HermiteJump before 2.2.
+  void setVersionMinor(uint16_t minor) { version_minor_ = minor; }
   size_t segmentsReady() const { return encoded_.segments.size(); }
   const Encoded& encoded() const { return encoded_; }
   Encoded& mutableEncoded() { return encoded_; }
@@ -44,11 +39,11 @@ class Assembler {
   Limits limits_;
   Stage stage_ = Stage::ExpectHead;
   bool meta_seen_ = false;
-  bool q_stream_allowed_ = false;
-  bool any_q_stream_ = false;  // a 2.1 file must hold one (it would be 2.0 otherwise)
   uint16_t version_minor_ = 0;
+  bool any_q_stream_ = false;  // a 2.1 file must hold one (it would be 2.0 otherwise)
   bool any_v22_ = false;  // a 2.2 file must hold something 2.2 defines (a "Motion_Stream", ...)
   uint32_t coding_flags_ = 0;  // (2.2) the header's coding flags (consumed)
+  bool any_jump_ = false;      // a 2.2 file must hold a HermiteJump (it would be 2.1 or 2.0)
   bool part_seen_ = false, motn_seen_ = false;  // 2.0 motion frames
   Encoded encoded_;
   std::vector<SeekEntry> actual_;  // where each 'SEGM' chunk really was

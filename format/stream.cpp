@@ -68,8 +68,7 @@ Status StreamReader::feed(const uint8_t* data, size_t size) {
     if (pending_.size() < need_) break;  // size is 0 here
     switch (stage_) {
       case Stage::FileHeader:
-        q_stream_allowed_ = versionHasQStream(pending_.data());
-        version_minor_ = versionMinorOf(pending_.data());
+        version_minor_ = pdeanim::versionMinor(pending_.data());
         stage_ = Stage::ChunkHeader;
         need_ = kChunkHeaderSize;
         structure_offset_ = kFileHeaderSize;

@@ -190,9 +190,11 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   appendFooter(&file, seek_offset, static_cast<uint32_t>(file.size() - seek_offset));
   // A file has the lowest minor version that defines what it holds (spec "Versions"):
   // 2.2 with a header coding flag (neighbour-rank chains, chain-order parts), a
-  // range-coded 'MOTN' or a 'SEGR', else 2.1 if a 'SEGM' is range coded, else 2.0.
-  // ("Version_Minor" is outside every checksum.)
+  // range-coded 'MOTN', a 'SEGR' or a HermiteJump term, else 2.1 if a 'SEGM' is range
+  // coded, else 2.0. ("Version_Minor" is outside every checksum.)
   any_v22 = any_v22 || (head.flags & kHeaderCodingFlags) != 0;
+  for (const Segment& s : e.segments)
+    for (const Term& t : s.terms) any_v22 = any_v22 || t.time == TimeKind::HermiteJump;
   storeLE16(file.data() + 10, any_v22 ? 2 : (any_q_stream ? 1 : 0));
   *out = std::move(file);
   return Status();

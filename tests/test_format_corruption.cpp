@@ -116,7 +116,7 @@ TEST(FormatCorruption, BadMagic) {
 
 TEST(FormatCorruption, UnsupportedVersions) {
   std::vector<uint8_t> bytes = writeBytes(tinyEncoded(), 0);
-  ASSERT_EQ(bytes[8], 2);  // writers write 2.1 here (no neighbour-rank chains)
+  ASSERT_EQ(bytes[8], 2);  // writers write 2.1 here (no 2.2 feature)
   ASSERT_EQ(bytes[10], 1);
   bytes[8] = 3;  // major 3
   expectRejected(bytes, ErrorCode::UnsupportedVersion, "major 3");

@@ -98,6 +98,9 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
     ASSERT_TRUE(writeEncoded(streamsEncoded(), o, &f).ok());
     put("valid-streams-raw", f);
   }
+  // 2.2: knots with a jump (HermiteJump), raw, with byte planes and range coded.
+  put("valid-cuts-raw", writeBytes(cutsEncoded(), 0, SegmQCoding::Planes));
+  put("valid-cuts-coded-raw", writeBytes(cutsEncoded(), 0, SegmQCoding::Coded));
   // Broken ones.
   put("broken-truncated", std::vector<uint8_t>(tiny19.begin(), tiny19.begin() + tiny19.size() / 2));
   std::vector<uint8_t> b = tiny19;

@@ -31,6 +31,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 find_package(Threads REQUIRED)
+# format/ ('TOPO' "Topology_Method" 1, format 2.2): also in the runtime-only build.
+find_package(meshoptimizer REQUIRED)
 
 add_subdirectory(format)
 add_subdirectory(codec)

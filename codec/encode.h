@@ -32,6 +32,9 @@ struct EncodeOptions {
   // Through tools' encodeVerified: replace segments by quantized positions
   // ('SEGG') where that is smaller (never worse than the plain fallback).
   bool grid_fallback = true;
+  // Through tools' encodeVerified: keep the source order of the triangles (and of their
+  // corners) instead of reordering them for a smaller 'TOPO' (tools/encode_pipeline.h).
+  bool keep_triangle_order = false;
   uint32_t max_segment_frames = 120;  // time segment length in source frames (streaming/seek unit)
   // Called with the fraction done (0..1), from the calling thread. May be empty.
   std::function<void(double)> progress;

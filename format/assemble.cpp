@@ -1,5 +1,7 @@
 #include "format/assemble.h"
 
+#include <algorithm>
+
 #include "format/bytes.h"
 #include "format/chunks.h"
 #include "format/payloads.h"
@@ -62,12 +64,16 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       stage_ = Stage::ExpectTopo;
       return Status();
 
-    case kChunkTopo:
+    case kChunkTopo: {
       if (stage_ != Stage::ExpectTopo) return outOfOrder(where);
-      PDEANIM_RETURN_IF_ERROR(withContext(decodeTopo(payload, size, h, &encoded_.triangles), where));
+      uint8_t method = 0;
+      PDEANIM_RETURN_IF_ERROR(
+          withContext(decodeTopo(payload, size, h, file_minor_ >= 2, &encoded_.triangles, &method), where));
+      if (method == kTopoMethodMeshopt) content_minor_ = std::max<uint16_t>(content_minor_, 2);
       PDEANIM_RETURN_IF_ERROR(withContext(validateTriangles(h, encoded_.triangles), where));
       stage_ = Stage::ExpectCrvs;
       return Status();
+    }
 
     case kChunkCrvs:
       if (stage_ != Stage::ExpectCrvs) return outOfOrder(where);
@@ -160,8 +166,14 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
                                       std::to_string(h.segment_count) + " segments");
         return outOfOrder(where);
       }
-      if (q_stream_allowed_ && !any_q_stream_)  // spec "Versions": the lowest minor version
+      // spec "Versions": a file has the lowest minor version that defines what it holds.
+      if (any_q_stream_) content_minor_ = std::max<uint16_t>(content_minor_, 1);
+      if (file_minor_ == 1 && content_minor_ < 1)
         return corruptAt(where, "a version 2.1 file without a range-coded 'SEGM' (\"Q_Bytes\" 5) must be version 2.0");
+      if (file_minor_ > content_minor_)
+        return corruptAt(where, "a version 2." + std::to_string(file_minor_) + " file without a feature of 2." +
+                                    std::to_string(file_minor_) + " (a \"Topology_Method\" 1 'TOPO') must be version 2." +
+                                    std::to_string(content_minor_));
       std::vector<SeekEntry> seek;
       PDEANIM_RETURN_IF_ERROR(withContext(decodeSeek(payload, size, h, &seek), where));
       for (size_t i = 0; i < seek.size(); ++i) {

@@ -27,6 +27,12 @@ class Assembler {
   bool seekSeen() const { return stage_ == Stage::Done; }
   // Set from the (parsed) file header: "Q_Bytes" 5 is Corrupt in a file before 2.1.
   void setQStreamAllowed(bool allowed) { q_stream_allowed_ = allowed; }
+  // From the (parsed) file header: its minor version (0 for 1.0). Sets what
+  // setQStreamAllowed sets, and "Topology_Method" 1 is Corrupt before 2.2.
+  void setFileMinor(uint16_t minor) {
+    file_minor_ = minor;
+    q_stream_allowed_ = minor >= 1;
+  }
   size_t segmentsReady() const { return encoded_.segments.size(); }
   const Encoded& encoded() const { return encoded_; }
   Encoded& mutableEncoded() { return encoded_; }
@@ -40,6 +46,10 @@ class Assembler {
   bool meta_seen_ = false;
   bool q_stream_allowed_ = false;
   bool any_q_stream_ = false;  // a 2.1 file must hold one (it would be 2.0 otherwise)
+  uint16_t file_minor_ = 0;
+  // The lowest minor version that defines what the chunks so far hold (spec "Versions"):
+  // 2 after a "Topology_Method" 1 'TOPO'. A feature of a later minor version raises it.
+  uint16_t content_minor_ = 0;
   bool part_seen_ = false, motn_seen_ = false;  // 2.0 motion frames
   Encoded encoded_;
   std::vector<SeekEntry> actual_;  // where each 'SEGM' chunk really was

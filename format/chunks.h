@@ -38,6 +38,10 @@ Status withContext(const Status& s, const std::string& prefix);
 
 // Whether a file of this version (its header's "Version_Major", "Version_Minor") may
 // hold range-coded 'SEGM' q values ("Q_Bytes" 5): 2.1 and later minor versions.
+// The minor version of a parsed 2.x file header (0 for a 1.0 file).
+inline uint16_t fileMinorVersion(const uint8_t* file_header) {
+  return file_header[8] == 2 ? static_cast<uint16_t>(file_header[10] | (file_header[11] << 8)) : 0;
+}
 inline bool versionHasQStream(const uint8_t* file_header) {
   return file_header[8] == 2 && (file_header[10] | (file_header[11] << 8)) >= 1;
 }

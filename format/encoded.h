@@ -14,13 +14,15 @@
 
 namespace pdeanim {
 
-// Format version (spec/pdeanim-format.md, "Versions"). Writers write 2.1 when a 'SEGM'
-// is range coded, else 2.0 (the lowest minor version that defines the content). A reader
-// accepts 2.x files whose minor version is <= its own, and 1.0 files (a 1.0 file is a
-// 2.0 file without motion frames: the same chunks, 'PART' and 'MOTN' absent; a 2.0 file
-// is a 2.1 file whose 'SEGM' chunks all store byte planes).
+// Format version (spec/pdeanim-format.md, "Versions"). Writers write 2.2 when 'TOPO'
+// uses "Topology_Method" 1 (meshoptimizer), else 2.1 when a 'SEGM' is range coded, else
+// 2.0 (the lowest minor version that defines the content). A reader accepts 2.x files
+// whose minor version is <= its own, and 1.0 files (a 1.0 file is a 2.0 file without
+// motion frames: the same chunks, 'PART' and 'MOTN' absent; a 2.0 file is a 2.1 file
+// whose 'SEGM' chunks all store byte planes; a 2.1 file is a 2.2 file whose 'TOPO' uses
+// method 0).
 constexpr uint16_t kFormatVersionMajor = 2;
-constexpr uint16_t kFormatVersionMinor = 1;
+constexpr uint16_t kFormatVersionMinor = 2;
 constexpr uint16_t kFormatVersionOldestMajor = 1;  // 1.0 files still decode
 
 // Time functions T_0(tau), T_1(tau) of one term; tau in [0,1] is the segment-local time.

@@ -17,6 +17,11 @@ namespace pdeanim {
 
 constexpr size_t kHeadPayloadSize = 84;
 constexpr uint8_t kTopoMethodDelta = 0;  // "Topology_Method" 0: delta + zigzag varints
+constexpr uint8_t kTopoMethodMeshopt = 1;  // "Topology_Method" 1 (2.2): meshoptimizer's index codec
+// "Meshopt_Header": the first byte of meshoptimizer's index-buffer stream, 0xe0 | version;
+// 2.2 defines version 1 only (EXT_meshopt_compression "triangles" mode).
+constexpr uint8_t kTopoMeshoptHeader = 0xe1;
+constexpr size_t kTopoMeshoptTail = 16;  // the stream ends with its 16-byte codeaux table
 constexpr size_t kSeekEntrySize = 28;
 constexpr size_t kSegmentFixedSize = 24;  // t0, t1, frame_begin, frame_end
 constexpr size_t kMinTermBytes = 2;       // basis and time kind (a HermiteCont term has nothing else)
@@ -25,8 +30,15 @@ constexpr size_t kMinTermBytes = 2;       // basis and time kind (a HermiteCont 
 void encodeHead(const Header& header, std::vector<uint8_t>* out);
 Status decodeHead(const uint8_t* p, size_t size, Header* out);
 
+// "Topology_Method" 0.
 void encodeTopo(const std::vector<uint32_t>& triangles, std::vector<uint8_t>* out);
-Status decodeTopo(const uint8_t* p, size_t size, const Header& header, std::vector<uint32_t>* out);
+// "Topology_Method" 1. meshoptimizer's encoder may rotate a triangle's corners (it keeps
+// the orientation), so the stream need not decode to `triangles`: false (and *out
+// unchanged) unless it decodes to exactly them.
+bool encodeTopoMeshopt(const std::vector<uint32_t>& triangles, std::vector<uint8_t>* out);
+// meshopt_allowed: the file is 2.2 or later ("Topology_Method" 1 is Corrupt before).
+Status decodeTopo(const uint8_t* p, size_t size, const Header& header, bool meshopt_allowed,
+                  std::vector<uint32_t>* out, uint8_t* method_out = nullptr);
 
 // Chains and space bases ('CRVS'); fills vertices and bases of header.curve_count curves.
 void encodeCurves(const std::vector<Curve>& curves, std::vector<uint8_t>* out);

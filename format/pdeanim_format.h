@@ -103,21 +103,40 @@ Status validateEncoded(const Encoded& encoded, const Limits& limits = Limits());
 // keeps the smaller; the others force one way (tests, measurements).
 enum class SegmQCoding : uint8_t { Auto, Planes, Coded };
 
+// How 'TOPO' stores the triangles (2.2): Auto writes "Topology_Method" 0 and, when
+// meshoptimizer's codec reproduces the triangles exactly, 1, and keeps the smaller chunk;
+// Delta forces method 0; Meshopt forces 1 where it reproduces them (tests, measurements).
+enum class TopoCoding : uint8_t { Auto, Delta, Meshopt };
+
 struct WriteOptions {
   int zstd_level = 19;  // 1..22; 0 stores every chunk uncompressed
   SegmQCoding segm_q_coding = SegmQCoding::Auto;
+  TopoCoding topo_coding = TopoCoding::Auto;
 };
 
 // Serializes a valid Encoded to a complete .pdeanim file (replacing *out). Refuses
 // invalid input (InvalidArgument with validateEncoded's message; LimitExceeded if it
 // exceeds the default Limits a reader applies). Each chunk is zstd-compressed only if
 // that makes it smaller; each 'SEGM' stores its q values as byte planes or range coded,
-// whichever chunk is smaller (options.segm_q_coding), and the file is version 2.1 only
-// if one is range coded. Deterministic for a given zstd version and level.
+// whichever chunk is smaller (options.segm_q_coding); 'TOPO' likewise keeps the smaller
+// of its two methods (options.topo_coding). The file is version 2.2 if 'TOPO' uses
+// method 1, else 2.1 if a 'SEGM' is range coded, else 2.0. Deterministic for a given
+// zstd, meshoptimizer version and level.
 // Fields an Encoded ignores are not stored and read back as 0: Term::m unless the time
 // kind is Exp, Trig or HermiteEnd; SpaceBasis::k of Poly bases; Curve::offset_exp of a
 // curve without offsets. (HermiteCont terms have q = 0, step_exp = 0 by definition.)
 Status writeEncoded(const Encoded& encoded, const WriteOptions& options, std::vector<uint8_t>* out);
+
+// The bytes of the 'TOPO' chunk writeEncoded would write for these triangles (its
+// header and checksum included), so that an encoder can compare triangle orders.
+Status topologyChunkBytes(const std::vector<uint32_t>& triangles, const WriteOptions& options, uint64_t* bytes);
+
+// The same triangles, each rotated (orientation kept) the way meshoptimizer's index codec
+// ('TOPO' "Topology_Method" 1, spec §8.2) gives it back, so that writeEncoded can store
+// them with method 1: the codec starts a triangle at the corner its FIFOs predict. A few
+// passes reach a fixed point; if not, the result is still a rotation of the input (the
+// writer checks exactness and falls back to method 0). Indices are not checked.
+std::vector<uint32_t> rotateTrianglesForTopo(std::vector<uint32_t> triangles);
 
 // Writes data to path atomically: a temporary file in the same directory, fsync,
 // rename over path, fsync of the directory. On any failure the temporary file is
@@ -237,6 +256,9 @@ class StreamReader {
   // The footer has arrived and checked out; no further bytes are allowed.
   // After the file header: a 2.1 file, whose 'SEGM' chunks may hold "Q_Bytes" 5.
   bool qStreamAllowed() const { return q_stream_allowed_; }
+  // After the file header: its minor version (0 for a 1.0 file); 2.2 defines
+  // "Topology_Method" 1.
+  uint16_t fileMinor() const { return file_minor_; }
   bool done() const { return stage_ == Stage::Done; }
   // Call at the end of input: Ok if done(), the sticky error, or Truncated.
   Status finish() const;
@@ -249,6 +271,7 @@ class StreamReader {
 
   Limits limits_;
   bool q_stream_allowed_ = false;
+  uint16_t file_minor_ = 0;
   Stage stage_ = Stage::FileHeader;
   Status error_;
   std::vector<uint8_t> pending_;  // bytes of the structure being assembled

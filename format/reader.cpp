@@ -145,7 +145,7 @@ Status readEncoded(const uint8_t* data, size_t size, Encoded* out, const Limits&
   detail::Assembler assembler(limits);
   std::vector<uint8_t> storage;
   PDEANIM_RETURN_IF_ERROR(walkFile(data, size, limits, [&](const ChunkInfo& info, const ChunkHeader& h, const uint8_t* chunk) {
-    assembler.setQStreamAllowed(versionHasQStream(data));  // walkFile parsed the file header
+    assembler.setFileMinor(fileMinorVersion(data));  // walkFile parsed the file header
     const uint8_t* payload = nullptr;
     PDEANIM_RETURN_IF_ERROR(chunkPayload(chunk, h, info.offset, &storage, &payload));
     return assembler.onChunk(info, payload);
@@ -262,6 +262,7 @@ Status FileIndex::open(const uint8_t* data, size_t size, const Limits& limits) {
   // Static chunks: from the file header up to the first 'SEGM' (whose header is only peeked).
   q_stream_allowed_ = versionHasQStream(data);
   detail::Assembler assembler(limits);
+  assembler.setFileMinor(fileMinorVersion(data));
   std::vector<uint8_t> storage;
   uint64_t offset = kFileHeaderSize, total_raw = 0;
   while (true) {

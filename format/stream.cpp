@@ -69,6 +69,7 @@ Status StreamReader::feed(const uint8_t* data, size_t size) {
     switch (stage_) {
       case Stage::FileHeader:
         q_stream_allowed_ = versionHasQStream(pending_.data());
+        file_minor_ = fileMinorVersion(pending_.data());
         stage_ = Stage::ChunkHeader;
         need_ = kChunkHeaderSize;
         structure_offset_ = kFileHeaderSize;
@@ -153,7 +154,7 @@ Status StreamDecoder::feed(const uint8_t* data, size_t size) {
   const Status framing = reader_.feed(data, size);
   // Chunks completed before a framing error come first, as in readEncoded's file order.
   StreamChunk chunk;
-  assembler_->setQStreamAllowed(reader_.qStreamAllowed());
+  assembler_->setFileMinor(reader_.fileMinor());
   while (reader_.nextChunk(&chunk)) {
     const Status s = assembler_->onChunk(chunk.info, chunk.payload.data());
     if (!s.ok()) return error_ = s;

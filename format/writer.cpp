@@ -34,6 +34,26 @@ Status emit(std::vector<uint8_t>* file, uint32_t type, const std::vector<uint8_t
   return appendChunk(file, type, payload, may_compress ? o.zstd_level : 0, cctx);
 }
 
+// The 'TOPO' chunk: "Topology_Method" 0 or (2.2) 1, whichever chunk is smaller (ties:
+// method 0; options.topo_coding may force one). Method 1 only if meshoptimizer's codec
+// gives back exactly these triangles (it may rotate corners).
+Status topoChunk(const std::vector<uint32_t>& triangles, const WriteOptions& options, ZSTD_CCtx* cctx,
+                 uint64_t* total_raw, std::vector<uint8_t>* chunk, bool* meshopt_used) {
+  std::vector<uint8_t> delta, delta_chunk, meshopt, meshopt_chunk;
+  encodeTopo(triangles, &delta);
+  uint64_t delta_raw = *total_raw, meshopt_raw = *total_raw;
+  PDEANIM_RETURN_IF_ERROR(emit(&delta_chunk, kChunkTopo, delta, options, cctx, &delta_raw));
+  bool use_meshopt = false;
+  if (options.topo_coding != TopoCoding::Delta && encodeTopoMeshopt(triangles, &meshopt)) {
+    PDEANIM_RETURN_IF_ERROR(emit(&meshopt_chunk, kChunkTopo, meshopt, options, cctx, &meshopt_raw));
+    use_meshopt = options.topo_coding == TopoCoding::Meshopt || meshopt_chunk.size() < delta_chunk.size();
+  }
+  *total_raw = use_meshopt ? meshopt_raw : delta_raw;
+  *chunk = use_meshopt ? std::move(meshopt_chunk) : std::move(delta_chunk);
+  *meshopt_used = use_meshopt;
+  return Status();
+}
+
 }  // namespace
 
 Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<uint8_t>* out) {
@@ -54,9 +74,12 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   // and the first segment.
   encodeHead(e.header, &payload);
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkHead, payload, options, cctx.get(), &total_raw));
-  payload.clear();
-  encodeTopo(e.triangles, &payload);
-  PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkTopo, payload, options, cctx.get(), &total_raw));
+  bool topo_meshopt = false;
+  {
+    std::vector<uint8_t> chunk;
+    PDEANIM_RETURN_IF_ERROR(topoChunk(e.triangles, options, cctx.get(), &total_raw, &chunk, &topo_meshopt));
+    file.insert(file.end(), chunk.begin(), chunk.end());
+  }
   payload.clear();
   encodeCurves(e.curves, &payload);
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkCrvs, payload, options, cctx.get(), &total_raw));
@@ -117,9 +140,24 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSeek, payload, options, cctx.get(), &total_raw));
   appendFooter(&file, seek_offset, static_cast<uint32_t>(file.size() - seek_offset));
   // A file has the lowest minor version that defines what it holds (spec "Versions"):
-  // 2.0 unless a 'SEGM' is range coded. ("Version_Minor" is outside every checksum.)
-  if (!any_q_stream) storeLE16(file.data() + 10, 0);
+  // 2.2 if 'TOPO' uses method 1, else 2.1 if a 'SEGM' is range coded, else 2.0.
+  // ("Version_Minor" is outside every checksum.)
+  storeLE16(file.data() + 10, topo_meshopt ? 2 : (any_q_stream ? 1 : 0));
   *out = std::move(file);
+  return Status();
+}
+
+Status topologyChunkBytes(const std::vector<uint32_t>& triangles, const WriteOptions& options, uint64_t* bytes) {
+  if (options.zstd_level < 0 || options.zstd_level > ZSTD_maxCLevel())
+    return Status(ErrorCode::InvalidArgument, "topologyChunkBytes: zstd_level " + std::to_string(options.zstd_level) +
+                                                  " is not in 0.." + std::to_string(ZSTD_maxCLevel()));
+  std::unique_ptr<ZSTD_CCtx, CctxDeleter> cctx(ZSTD_createCCtx());
+  if (!cctx) return Status(ErrorCode::Internal, "topologyChunkBytes: cannot create a zstd context");
+  uint64_t total_raw = 0;
+  std::vector<uint8_t> chunk;
+  bool meshopt = false;
+  PDEANIM_RETURN_IF_ERROR(topoChunk(triangles, options, cctx.get(), &total_raw, &chunk, &meshopt));
+  *bytes = chunk.size();
   return Status();
 }
 

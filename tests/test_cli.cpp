@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -75,6 +76,56 @@ TEST_F(Cli, EncodeInfoDecodeEval) {
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json bd = nlohmann::json::parse(r.out);
   for (const char* key : {"vertices_per_s", "ratio_to_memcpy", "ratio_to_draco"}) EXPECT_GT(bd[key].get<double>(), 0.0) << key;
+}
+
+// Each triangle rotated to start at its smallest index (orientation kept), sorted.
+std::vector<std::array<uint32_t, 3>> triangleSet(const std::vector<uint32_t>& t) {
+  std::vector<std::array<uint32_t, 3>> out;
+  for (size_t i = 0; i + 2 < t.size(); i += 3) {
+    const uint32_t* c = &t[i];
+    const int r = c[1] < c[0] && c[1] <= c[2] ? 1 : (c[2] < c[0] && c[2] < c[1] ? 2 : 0);
+    out.push_back({c[r], c[(r + 1) % 3], c[(r + 2) % 3]});
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST_F(Cli, TriangleOrderIsReorderedUnlessKept) {
+  // Default: the same triangles (orientation kept) in another order, with a smaller file
+  // (the smallest 'TOPO' of a few orders; nothing else depends on the order).
+  // --keep-triangle-order: exactly the source triangles, in the source order.
+  // The simulated tube lists its triangles in rows, already the smallest order; a mesh
+  // with its triangles shuffled (a fixed permutation) is not.
+  io::ObjMesh source, kept, reordered;
+  ASSERT_TRUE(io::readObj(dir_ + "/mesh.obj", &source).ok());
+  ASSERT_GT(source.triangles.size(), 300u);
+  const size_t T = source.triangles.size() / 3;
+  std::vector<uint32_t> shuffled;
+  for (size_t i = 0; i < T; ++i) {
+    const size_t k = (i * 7919) % T;  // T is not a multiple of 7919
+    shuffled.insert(shuffled.end(), source.triangles.begin() + 3 * k, source.triangles.begin() + 3 * k + 3);
+  }
+  source.triangles = shuffled;
+  ASSERT_TRUE(io::writeObj(dir_ + "/shuffled.obj", source.positions.data(),
+                           static_cast<uint32_t>(source.positions.size() / 3), source.triangles).ok());
+  const std::string shuffled_src = "--mesh " + dir_ + "/shuffled.obj --cache " + dir_ + "/anim.pc2";
+  CmdResult r = run("encode " + shuffled_src + " -o " + dir_ + "/k.pdeanim --keep-triangle-order --quiet");
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run("encode " + shuffled_src + " -o " + dir_ + "/r.pdeanim --quiet");
+  ASSERT_EQ(r.code, 0) << r.err;
+  ASSERT_EQ(run("eval " + dir_ + "/k.pdeanim --t 0 -o " + dir_ + "/k.obj").code, 0);
+  ASSERT_EQ(run("eval " + dir_ + "/r.pdeanim --t 0 -o " + dir_ + "/r.obj").code, 0);
+  ASSERT_TRUE(io::readObj(dir_ + "/k.obj", &kept).ok());
+  ASSERT_TRUE(io::readObj(dir_ + "/r.obj", &reordered).ok());
+  EXPECT_EQ(kept.triangles, source.triangles);
+  EXPECT_NE(reordered.triangles, source.triangles);
+  EXPECT_EQ(triangleSet(reordered.triangles), triangleSet(source.triangles));
+  EXPECT_EQ(kept.positions, reordered.positions);  // same fit: the order changes nothing else
+  const std::string k = slurp(dir_ + "/k.pdeanim"), d = slurp(dir_ + "/r.pdeanim");
+  EXPECT_LT(d.size(), k.size());
+  // The bound holds for both (decode checks nothing of the order; diff measures it).
+  r = run("diff " + dir_ + "/r.pdeanim " + shuffled_src + " --json");
+  EXPECT_EQ(r.code, 0) << r.err;
 }
 
 TEST_F(Cli, CorruptedAndTruncatedFilesFailInOneLine) {

@@ -124,10 +124,15 @@ TEST(FormatCorruption, UnsupportedVersions) {
   bytes[8] = 0;  // major 0
   expectRejected(bytes, ErrorCode::UnsupportedVersion, "major 0");
   bytes = writeBytes(tinyEncoded(), 0);
-  bytes[10] = 2;  // minor 2 (newer than this decoder)
-  expectRejected(bytes, ErrorCode::UnsupportedVersion, "minor 2");
+  bytes[10] = 3;  // minor 3 (newer than this decoder)
+  expectRejected(bytes, ErrorCode::UnsupportedVersion, "minor 3");
   EXPECT_EQ(readStatus(bytes).message(),
-            "file header at offset 0: format version 2.2, this decoder reads 1.0 and 2.0 to 2.1");
+            "file header at offset 0: format version 2.3, this decoder reads 1.0 and 2.0 to 2.2");
+  // A 2.2 file must hold a 2.2 feature ('TOPO' "Topology_Method" 1): the lowest minor
+  // version that defines the content (spec "Versions").
+  bytes = writeBytes(tinyEncoded(), 0);
+  bytes[10] = 2;
+  expectRejected(bytes, ErrorCode::Corrupt, "2.2 without a 2.2 feature");
   // 1.0 and 2.0 are read (a 1.0 file is a 2.0 file without motion frames, a 2.0 file a
   // 2.1 file with byte planes only); 1.1 never existed.
   bytes = writeBytes(tinyEncoded(), 0, SegmQCoding::Planes);
@@ -352,11 +357,14 @@ TEST(FormatCorruption, StructurallyInvalidPayloads) {
     EXPECT_EQ(s.code(), ErrorCode::Corrupt);
     EXPECT_NE(s.message().find("chunk 'TOPO' at offset "), std::string::npos) << s.toString();
   }
-  // 'TOPO' unknown method.
+  // 'TOPO' unknown method (2.2 defines 0 and 1; method 1 with a method-0 body is a
+  // too-short meshoptimizer stream).
   {
     std::vector<uint8_t> p = base[1].payload;
+    p[0] = 2;
+    expectRejected(withPayload(1, p), ErrorCode::UnsupportedVersion, "topology method 2");
     p[0] = 1;
-    expectRejected(withPayload(1, p), ErrorCode::UnsupportedVersion, "topology method 1");
+    expectRejected(withPayload(1, p), ErrorCode::Truncated, "topology method 1, method-0 body");
   }
   // Payloads with a byte too many or too few.
   for (size_t index : {0, 1, 2, 3, 4, 6, 9}) {

@@ -3,7 +3,9 @@
 // arrays in test_format_golden.cpp only together with a format version change.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
+#include <iterator>
 #include <limits>
 #include <vector>
 
@@ -213,12 +215,79 @@ inline Encoded largerEncoded() {
   return e;
 }
 
+// A valid Encoded around any triangles of `vertex_count` vertices: chord curves of up to
+// 16 consecutive vertices without terms, one segment. For the 'TOPO' tests (2.2).
+inline Encoded meshEncoded(uint32_t vertex_count, const std::vector<uint32_t>& triangles) {
+  Encoded e;
+  Header& h = e.header;
+  h.vertex_count = vertex_count;
+  h.triangle_count = static_cast<uint32_t>(triangles.size() / 3);
+  h.segment_count = 1;
+  h.frame_count = 2;
+  h.fps = 1.0;
+  h.t_start = 0.0;
+  h.t_end = 1.0;
+  h.bbox_min = {0.0f, 0.0f, 0.0f};
+  h.bbox_max = {1.0f, 1.0f, 0.0f};
+  h.u_bits = 8;
+  e.triangles = triangles;
+  for (uint32_t first = 0; first < vertex_count; first += 16) {
+    Curve c;
+    const uint32_t n = std::min<uint32_t>(16, vertex_count - first);
+    for (uint32_t i = 0; i < n; ++i) {
+      c.vertices.push_back(first + i);
+      c.uq.push_back(n == 1 ? 0 : i * 255 / (n - 1));
+    }
+    for (auto& axis : c.bases) axis = {SpaceBasis{SpaceKind::Poly, 0.0f}};
+    e.curves.push_back(c);
+  }
+  h.curve_count = static_cast<uint32_t>(e.curves.size());
+  Segment s;
+  s.t0 = 0.0;
+  s.t1 = 1.0;
+  s.frame_begin = 0;
+  s.frame_end = 1;
+  s.term_offsets.assign(3 * e.curves.size() + 1, 0);
+  e.segments = {s};
+  return e;
+}
+
+// A 6 x 6 vertex grid (vertex y * 6 + x), 50 triangles in rows, each rotated the way
+// meshoptimizer's index codec gives it back (rotateTrianglesForTopo, meshoptimizer 0.18),
+// so that the writer stores them with "Topology_Method" 1: tests/data/v2.2/topo-raw.
+inline Encoded topoEncoded() {
+  static const uint32_t kTriangles[] = {
+      0, 1, 7, 0, 7, 6, 2, 8, 1, 1, 8, 7, 3, 9, 2, 2, 9, 8,
+      4, 10, 3, 3, 10, 9, 5, 11, 4, 4, 11, 10, 6, 7, 13, 6, 13, 12,
+      7, 8, 14, 7, 14, 13, 8, 9, 15, 8, 15, 14, 9, 10, 16, 9, 16, 15,
+      10, 11, 17, 10, 17, 16, 12, 13, 19, 12, 19, 18, 13, 14, 20, 13, 20, 19,
+      14, 15, 21, 14, 21, 20, 15, 16, 22, 15, 22, 21, 16, 17, 23, 16, 23, 22,
+      18, 19, 25, 18, 25, 24, 19, 20, 26, 19, 26, 25, 20, 21, 27, 20, 27, 26,
+      21, 22, 28, 21, 28, 27, 22, 23, 29, 22, 29, 28, 24, 25, 31, 24, 31, 30,
+      25, 26, 32, 25, 32, 31, 26, 27, 33, 26, 33, 32, 27, 28, 34, 27, 34, 33,
+      28, 29, 35, 28, 35, 34,
+  };
+  return meshEncoded(36, std::vector<uint32_t>(std::begin(kTriangles), std::end(kTriangles)));
+}
+
+// The 6 x 6 grid's triangles in rows, as a mesh would list them (two per quad).
+inline std::vector<uint32_t> gridTriangles(uint32_t n) {
+  std::vector<uint32_t> t;
+  for (uint32_t y = 0; y + 1 < n; ++y)
+    for (uint32_t x = 0; x + 1 < n; ++x) {
+      const uint32_t a = y * n + x, b = a + 1, c = a + n, d = c + 1;
+      t.insert(t.end(), {a, b, d, a, d, c});
+    }
+  return t;
+}
+
 inline std::vector<uint8_t> writeBytes(const Encoded& e, int zstd_level,
                                        SegmQCoding coding = SegmQCoding::Auto) {
   std::vector<uint8_t> out;
   WriteOptions o;
   o.zstd_level = zstd_level;
   o.segm_q_coding = coding;
+  o.topo_coding = TopoCoding::Auto;
   Status s = writeEncoded(e, o, &out);
   if (!s.ok()) out.clear();
   return out;
@@ -275,19 +344,20 @@ inline std::vector<uint8_t> joinFile(const std::vector<RawChunk>& chunks, bool f
   }
   appendFooter(&file, seek_offset, seek_size);
   ZSTD_freeCCtx(cctx);
-  // The lowest minor version for the content, as the writer does: 2.1 only if a 'SEGM'
-  // holds a range-coded "Q_Stream".
+  // The lowest minor version for the content, as the writer does: 2.2 if 'TOPO' uses
+  // "Topology_Method" 1, else 2.1 only if a 'SEGM' holds a range-coded "Q_Stream".
   uint32_t curve_count = 0;
-  bool any_q_stream = false;
+  bool any_q_stream = false, topo_meshopt = false;
   for (const RawChunk& c : chunks) {
     if (c.type == kChunkHead && c.payload.size() >= 16) curve_count = loadLE32(c.payload.data() + 12);
+    if (c.type == kChunkTopo && !c.payload.empty() && c.payload[0] == kTopoMethodMeshopt) topo_meshopt = true;
     if (c.type != kChunkSegm) continue;
     Segment s;
     bool coded = false;
     if (decodeSegment(c.payload.data(), c.payload.size(), curve_count, Limits(), true, &s, &coded).ok())
       any_q_stream = any_q_stream || coded;
   }
-  if (!any_q_stream) storeLE16(file.data() + 10, 0);
+  storeLE16(file.data() + 10, topo_meshopt ? 2 : (any_q_stream ? 1 : 0));
   return file;
 }
 

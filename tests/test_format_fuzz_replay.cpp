@@ -77,6 +77,8 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
   // 2.1: every 'SEGM' range coded ("Q_Stream"), raw so mutations reach the range decoder.
   put("valid-tiny-coded-raw", writeBytes(tinyEncoded(), 0, SegmQCoding::Coded));
   put("valid-motion-coded-raw", writeBytes(motionEncoded(), 0, SegmQCoding::Coded));
+  // 2.2: 'TOPO' "Topology_Method" 1 (meshoptimizer's index codec), raw.
+  put("valid-topo-meshopt-raw", writeBytes(topoEncoded(), 0));
   // Broken ones.
   put("broken-truncated", std::vector<uint8_t>(tiny19.begin(), tiny19.begin() + tiny19.size() / 2));
   std::vector<uint8_t> b = tiny19;

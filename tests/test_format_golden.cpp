@@ -1,7 +1,8 @@
 // Golden bytes: the bitstream pinned as a byte array (meshoptimizer's kVertexDataV1
-// style) and as files per version in tests/data/v1.0/, v2.0/ and v2.1/. A 2.1 decoder
-// reads the 1.0 and 2.0 files unchanged (spec "Versions"); the writer's bytes are
-// pinned against the 2.1 files.
+// style) and as files per version in tests/data/v1.0/, v2.0/, v2.1/ and v2.2/. A 2.2
+// decoder reads the 1.0, 2.0 and 2.1 files unchanged (spec "Versions"); the writer's
+// bytes are pinned against the 2.1 files (their fixtures hold nothing of 2.2) and the
+// 2.2 file.
 //
 // If one of these fails, the bytes the writer produces changed: that is a format change
 // and needs a new version (spec "Versions"), not an updated array. The files were
@@ -92,6 +93,7 @@ std::string dataPath(const std::string& name, const char* version = "v1.0") {
 }
 std::string dataPath2(const std::string& name) { return dataPath(name, "v2.0"); }
 std::string dataPath21(const std::string& name) { return dataPath(name, "v2.1"); }
+std::string dataPath22(const std::string& name) { return dataPath(name, "v2.2"); }
 
 std::vector<uint8_t> readOrEmpty(const std::string& path) {
   std::vector<uint8_t> bytes;
@@ -230,20 +232,60 @@ TEST(FormatGolden, CompressedFilesReadBack) {
   }
 }
 
+TEST(FormatGolden, TopoMeshoptFileIsPinned) {
+  // 2.2: 'TOPO' "Topology_Method" 1 (meshoptimizer's index codec), chunks raw. The
+  // writer's bytes depend on meshoptimizer's encoder (0.18 wrote this file); the decoded
+  // content must never change.
+  const std::vector<uint8_t> golden = readOrEmpty(dataPath22("topo-raw.pdeanim"));
+  ASSERT_FALSE(golden.empty()) << dataPath22("topo-raw.pdeanim");
+  EXPECT_EQ(golden[8], 2);
+  EXPECT_EQ(golden[10], 2);
+  Encoded back;
+  const Status s = readEncoded(golden.data(), golden.size(), &back);
+  ASSERT_TRUE(s.ok()) << s.toString();
+  EXPECT_TRUE(encodedEqual(back, fixtures::topoEncoded()));
+  std::vector<ChunkInfo> chunks;
+  ASSERT_TRUE(listChunks(golden.data(), golden.size(), &chunks).ok());
+  ASSERT_GE(chunks.size(), 2u);
+  ASSERT_EQ(chunks[1].type, kChunkTopo);
+  EXPECT_EQ(golden[chunks[1].offset + kChunkHeaderSize], kTopoMethodMeshopt);
+  EXPECT_EQ(golden[chunks[1].offset + kChunkHeaderSize + 1], kTopoMeshoptHeader);
+  EXPECT_EQ(writeBytes(fixtures::topoEncoded(), 0), golden);
+}
+
+TEST(FormatGolden, Version21FilesStillDecode) {
+  // Every 2.1 golden file reads back to its fixture with the 2.2 decoder, and the 2.2
+  // writer still writes the same bytes for them (none of them gains from method 1).
+  const struct {
+    const char* name;
+    Encoded expected;
+    int level;
+  } files[] = {{"minimal.pdeanim", minimalEncoded(), 0},          {"tiny-raw.pdeanim", tinyEncoded(), 0},
+               {"grid-raw.pdeanim", fixtures::gridEncoded(), 0},   {"motion-raw.pdeanim", fixtures::motionEncoded(), 0},
+               {"tiny.pdeanim", tinyEncoded(), -1},                {"motion.pdeanim", fixtures::motionEncoded(), -1},
+               {"tiny-coded-raw.pdeanim", tinyEncoded(), -1}};
+  for (const auto& f : files) {
+    const std::vector<uint8_t> golden = readOrEmpty(dataPath21(f.name));
+    ASSERT_FALSE(golden.empty()) << f.name;
+    Encoded back;
+    const Status s = readEncoded(golden.data(), golden.size(), &back);
+    ASSERT_TRUE(s.ok()) << f.name << ": " << s.toString();
+    EXPECT_TRUE(encodedEqual(back, f.expected)) << f.name;
+    if (f.level >= 0) {
+      EXPECT_EQ(writeBytes(f.expected, f.level), golden) << f.name;
+    }
+  }
+}
+
 void writeOut(const std::string& path, const std::vector<uint8_t>& bytes) {
   ASSERT_TRUE(writeFileAtomic(path, bytes.data(), bytes.size()).ok()) << path;
 }
 
 TEST(FormatGolden, DISABLED_RegenerateGoldenFiles) {
-  // Writes the current version's files only; tests/data/v1.0/ and v2.0/ stay as those
-  // versions wrote them.
-  writeOut(dataPath21("tiny.pdeanim"), writeBytes(tinyEncoded(), 19));
-  writeOut(dataPath21("tiny-raw.pdeanim"), writeBytes(tinyEncoded(), 0));
-  writeOut(dataPath21("tiny-coded-raw.pdeanim"), writeBytes(tinyEncoded(), 0, SegmQCoding::Coded));
-  writeOut(dataPath21("minimal.pdeanim"), writeBytes(minimalEncoded(), 0));
-  writeOut(dataPath21("motion-raw.pdeanim"), writeBytes(fixtures::motionEncoded(), 0));
-  writeOut(dataPath21("motion.pdeanim"), writeBytes(fixtures::motionEncoded(), 19));
-  writeOut(dataPath21("grid-raw.pdeanim"), writeBytes(fixtures::gridEncoded(), 0));
+  // Writes the current version's files only; tests/data/v1.0/, v2.0/ and v2.1/ stay as
+  // those versions wrote them (the 2.1 ones are still what the writer writes for their
+  // fixtures: Version21FilesStillDecode).
+  writeOut(dataPath22("topo-raw.pdeanim"), writeBytes(fixtures::topoEncoded(), 0));
   const std::vector<uint8_t> m = writeBytes(minimalEncoded(), 0);
   for (size_t i = 0; i < m.size(); ++i) std::printf("0x%02x,%s", m[i], i % 16 == 15 ? "\n" : " ");
   std::printf("\n");

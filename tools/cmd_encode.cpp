@@ -28,7 +28,7 @@ struct EncodeArgs {
   int parts = -1;
   double motion_step = 0.5, knot_tolerance = 1.0;
   uint32_t knot_step = 0;
-  bool quiet = false, pde_basis = false, no_grid = false;
+  bool quiet = false, pde_basis = false, no_grid = false, keep_triangle_order = false;
 };
 
 class ProgressBar {
@@ -159,6 +159,7 @@ int runEncode(EncodeArgs args) {
   o.parts = args.parts;
   o.motion_step = args.motion_step;
   o.grid_fallback = !args.no_grid;
+  o.keep_triangle_order = args.keep_triangle_order;
   o.motion_knot_step = args.knot_step;
   o.motion_knot_tolerance = args.knot_tolerance;
   PaperOptions po;  // --mode paper
@@ -331,6 +332,10 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
       ->capture_default_str()->check(numberIn(0.01, 100.0, "fraction of the bound"));
   sub->add_flag("--no-grid", args->no_grid,
                 "Auto mode: never store a segment as quantized positions (the fallback used where it is smaller)");
+  sub->add_flag("--keep-triangle-order", args->keep_triangle_order,
+                "Auto mode: store the triangles in the source order with their corners as given (by default they "
+                "are reordered and rotated, orientation and vertex ids kept, for a smaller 'TOPO'; a decoded OBJ "
+                "then lists the same triangles in another order)");
   sub->add_flag("--pde-basis", args->pde_basis,
                 "Auto mode: before splitting a curve, try the PDE space basis ExpTrig(K) as a second basis");
   sub->callback([args, exit_code, fps] {

@@ -108,6 +108,9 @@ struct ModelBuilder {
     } else {
       std::vector<uint8_t> enc;
       if (std::strcmp(mode, "TRIANGLES") == 0) {
+        // EXT_meshopt_compression requires header 0xe1 (index codec version 1; 0.18 writes
+        // 0 unless told). The setting is process-wide; 'TOPO' method 1 sets the same.
+        meshopt_encodeIndexVersion(1);
         enc.resize(meshopt_encodeIndexBufferBound(count, count));
         if (stride == 4)
           enc.resize(meshopt_encodeIndexBuffer(enc.data(), enc.size(), static_cast<const uint32_t*>(raw), count));

@@ -45,7 +45,8 @@ if(PDEANIM_RUNTIME_ONLY)
   set(GOLDEN ${PROJECT_SOURCE_DIR}/tests/data)
   add_test(NAME runtime_only_golden COMMAND pdeanim_runtime_smoke ${GOLDEN}/v2.1/tiny-coded-raw.pdeanim
     ${GOLDEN}/v2.1/tiny.pdeanim ${GOLDEN}/v2.1/motion.pdeanim ${GOLDEN}/v2.1/grid-raw.pdeanim
-    ${GOLDEN}/v2.0/motion.pdeanim ${GOLDEN}/v2.0/tiny.pdeanim ${GOLDEN}/v1.0/tiny.pdeanim)
+    ${GOLDEN}/v2.0/motion.pdeanim ${GOLDEN}/v2.0/tiny.pdeanim ${GOLDEN}/v1.0/tiny.pdeanim
+    ${GOLDEN}/v2.2/topo-raw.pdeanim)
   set_tests_properties(runtime_only_golden PROPERTIES LABELS runtime)
   return()
 endif()

@@ -147,7 +147,7 @@ Status decodeTopo(const uint8_t* p, size_t size, const Header& h, bool meshopt_a
     // "Meshopt_Stream": the rest of the payload. Its smallest valid size is the header
     // byte, one code byte per triangle and the codeaux table; checked before allocating.
     const size_t stream_size = size - 1;
-    if (stream_size < 1 + h.triangle_count + kTopoMeshoptTail)
+    if (stream_size < uint64_t{1} + h.triangle_count + kTopoMeshoptTail)
       return Status(ErrorCode::Truncated, "meshoptimizer index stream of " + std::to_string(stream_size) +
                                               " bytes, " + std::to_string(h.triangle_count) + " triangles need at least " +
                                               std::to_string(1 + uint64_t{h.triangle_count} + kTopoMeshoptTail));
@@ -160,7 +160,8 @@ Status decodeTopo(const uint8_t* p, size_t size, const Header& h, bool meshopt_a
     // following the extension's text need not accept such a table).
     const uint8_t* codeaux = stream + stream_size - kTopoMeshoptTail;
     for (size_t i = 0; i < kTopoMeshoptTail; ++i) {
-      const bool bad = i >= kTopoMeshoptTail - 2 ? codeaux[i] != 0 : ((codeaux[i] & 0x0f) == 0x0f || (codeaux[i] >> 4) == 0x0f);
+      const bool bad = i >= kTopoMeshoptTail - 2 ? codeaux[i] != 0
+                                                 : ((codeaux[i] & 0x0f) == 0x0f || (codeaux[i] >> 4) == 0x0f);
       if (bad)
         return Status(ErrorCode::Corrupt, "meshoptimizer index stream: codeaux table byte " + std::to_string(i) + " (" +
                                               std::to_string(codeaux[i]) + ") is not allowed");

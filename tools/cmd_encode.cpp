@@ -334,8 +334,8 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
                 "Auto mode: never store a segment as quantized positions (the fallback used where it is smaller)");
   sub->add_flag("--keep-triangle-order", args->keep_triangle_order,
                 "Auto mode: store the triangles in the source order with their corners as given (by default they "
-                "are reordered and rotated, orientation and vertex ids kept, for a smaller 'TOPO'; a decoded OBJ "
-                "then lists the same triangles in another order)");
+                "may be reordered and rotated, orientation and vertex ids kept, for a smaller 'TOPO'; a decoded "
+                "OBJ or glTF then lists the same triangles in another order)");
   sub->add_flag("--pde-basis", args->pde_basis,
                 "Auto mode: before splitting a curve, try the PDE space basis ExpTrig(K) as a second basis");
   sub->callback([args, exit_code, fps] {

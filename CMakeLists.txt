@@ -31,6 +31,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 find_package(Threads REQUIRED)
+# format/ ('TOPO' "Topology_Method" 1, format 2.2): also in the runtime-only build.
+find_package(meshoptimizer REQUIRED)
 
 add_subdirectory(format)
 add_subdirectory(codec)
@@ -44,7 +46,8 @@ if(PDEANIM_RUNTIME_ONLY)
   add_test(NAME runtime_only_golden COMMAND pdeanim_runtime_smoke ${GOLDEN}/v2.2/chains-raw.pdeanim
     ${GOLDEN}/v2.1/tiny-coded-raw.pdeanim
     ${GOLDEN}/v2.1/tiny.pdeanim ${GOLDEN}/v2.1/motion.pdeanim ${GOLDEN}/v2.1/grid-raw.pdeanim
-    ${GOLDEN}/v2.0/motion.pdeanim ${GOLDEN}/v2.0/tiny.pdeanim ${GOLDEN}/v1.0/tiny.pdeanim)
+    ${GOLDEN}/v2.0/motion.pdeanim ${GOLDEN}/v2.0/tiny.pdeanim ${GOLDEN}/v1.0/tiny.pdeanim
+    ${GOLDEN}/v2.2/topo-raw.pdeanim)
   set_tests_properties(runtime_only_golden PROPERTIES LABELS runtime)
   return()
 endif()

@@ -35,6 +35,9 @@ struct EncodeOptions {
   // Detect clip cuts (codec/cuts.h) and give the Hermite chains a knot with a jump at
   // each (format 2.2 HermiteJump); off: every chain is C1 across the whole animation.
   bool clip_cuts = true;
+  // Through tools' encodeVerified: keep the source order of the triangles (and of their
+  // corners) instead of reordering them for a smaller 'TOPO' (tools/encode_pipeline.h).
+  bool keep_triangle_order = false;
   uint32_t max_segment_frames = 120;  // time segment length in source frames (streaming/seek unit)
   // Called with the fraction done (0..1), from the calling thread. May be empty.
   std::function<void(double)> progress;

@@ -1,5 +1,7 @@
 #include "format/assemble.h"
 
+#include <algorithm>
+
 #include "format/bytes.h"
 #include "format/chunks.h"
 #include "format/payloads.h"
@@ -72,12 +74,16 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       stage_ = Stage::ExpectTopo;
       return Status();
 
-    case kChunkTopo:
+    case kChunkTopo: {
       if (stage_ != Stage::ExpectTopo) return outOfOrder(where);
-      PDEANIM_RETURN_IF_ERROR(withContext(decodeTopo(payload, size, h, &encoded_.triangles), where));
+      uint8_t method = 0;
+      PDEANIM_RETURN_IF_ERROR(
+          withContext(decodeTopo(payload, size, h, version_minor_ >= 2, &encoded_.triangles, &method), where));
+      if (method == kTopoMethodMeshopt) any_v22_ = true;
       PDEANIM_RETURN_IF_ERROR(withContext(validateTriangles(h, encoded_.triangles), where));
       stage_ = Stage::ExpectCrvs;
       return Status();
+    }
 
     case kChunkCrvs:
       if (stage_ != Stage::ExpectCrvs) return outOfOrder(where);

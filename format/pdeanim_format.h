@@ -118,6 +118,11 @@ enum class MotnCoding : uint8_t { Auto, Varints, Stream };
 // Never, Always (where a decoder accepts it, kMaxCodedTermsPerByte) force one way.
 enum class SegrCoding : uint8_t { Auto, Never, Always };
 
+// How 'TOPO' stores the triangles (2.2): Auto writes "Topology_Method" 0 and, when
+// meshoptimizer's codec reproduces the triangles exactly, 1, and keeps the smaller chunk;
+// Delta forces method 0; Meshopt forces 1 where it reproduces them (tests, measurements).
+enum class TopoCoding : uint8_t { Auto, Delta, Meshopt };
+
 struct WriteOptions {
   int zstd_level = 19;  // 1..22; 0 stores every chunk uncompressed
   SegmQCoding segm_q_coding = SegmQCoding::Auto;
@@ -127,21 +132,35 @@ struct WriteOptions {
   PartOrder part_order = PartOrder::Auto;  // Auto: the smaller 'PART' chunk (ties: vertex order)
   MotnCoding motn_coding = MotnCoding::Auto;
   SegrCoding segr_coding = SegrCoding::Auto;
+  TopoCoding topo_coding = TopoCoding::Auto;
 };
 
 // Serializes a valid Encoded to a complete .pdeanim file (replacing *out). Refuses
 // invalid input (InvalidArgument with validateEncoded's message; LimitExceeded if it
 // exceeds the default Limits a reader applies). Each chunk is zstd-compressed only if
 // that makes it smaller; each 'SEGM' stores its q values as byte planes or range coded,
-// whichever chunk is smaller (options.segm_q_coding); 'MOTN' stores its knots as varints
-// or range coded (options.motn_coding) and each segment may be a 'SEGR' instead
-// (options.segr_coding), each where smaller. The file is version 2.2 if the header sets a
-// coding flag, it holds a range-coded 'MOTN', a 'SEGR' or a HermiteJump term, else 2.1
-// if a 'SEGM' is range coded, else 2.0. Deterministic for a given zstd version and level.
+// whichever chunk is smaller (options.segm_q_coding); 'TOPO' keeps the smaller of its two
+// methods (options.topo_coding); 'MOTN' stores its knots as varints or range coded
+// (options.motn_coding) and each segment may be a 'SEGR' instead (options.segr_coding),
+// each where smaller. The file is version 2.2 if the header sets a coding flag, 'TOPO'
+// uses method 1, or it holds a range-coded 'MOTN', a 'SEGR' or a HermiteJump term, else
+// 2.1 if a 'SEGM' is range coded, else 2.0. Deterministic for a given zstd version,
+// meshoptimizer version and level.
 // Fields an Encoded ignores are not stored and read back as 0: Term::m unless the time
 // kind is Exp, Trig or HermiteEnd; SpaceBasis::k of Poly bases; Curve::offset_exp of a
 // curve without offsets. (HermiteCont terms have q = 0, step_exp = 0 by definition.)
 Status writeEncoded(const Encoded& encoded, const WriteOptions& options, std::vector<uint8_t>* out);
+
+// The bytes of the 'TOPO' chunk writeEncoded would write for these triangles (its
+// header and checksum included), so that an encoder can compare triangle orders.
+Status topologyChunkBytes(const std::vector<uint32_t>& triangles, const WriteOptions& options, uint64_t* bytes);
+
+// The same triangles, each rotated (orientation kept) the way meshoptimizer's index codec
+// ('TOPO' "Topology_Method" 1, spec §8.2) gives it back, so that writeEncoded can store
+// them with method 1: the codec starts a triangle at the corner its FIFOs predict. A few
+// passes reach a fixed point; if not, the result is still a rotation of the input (the
+// writer checks exactness and falls back to method 0). Indices are not checked.
+std::vector<uint32_t> rotateTrianglesForTopo(std::vector<uint32_t> triangles);
 
 // Writes data to path atomically: a temporary file in the same directory, fsync,
 // rename over path, fsync of the directory. On any failure the temporary file is

@@ -101,6 +101,8 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
   // 2.2: knots with a jump (HermiteJump), raw, with byte planes and range coded.
   put("valid-cuts-raw", writeBytes(cutsEncoded(), 0, SegmQCoding::Planes));
   put("valid-cuts-coded-raw", writeBytes(cutsEncoded(), 0, SegmQCoding::Coded));
+  // 2.2: 'TOPO' "Topology_Method" 1 (meshoptimizer's index codec), raw.
+  put("valid-topo-meshopt-raw", writeBytes(topoEncoded(), 0));
   // Broken ones.
   put("broken-truncated", std::vector<uint8_t>(tiny19.begin(), tiny19.begin() + tiny19.size() / 2));
   std::vector<uint8_t> b = tiny19;

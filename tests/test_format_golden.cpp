@@ -298,6 +298,51 @@ TEST(FormatGolden, CompressedFilesReadBack) {
   }
 }
 
+TEST(FormatGolden, TopoMeshoptFileIsPinned) {
+  // 2.2: 'TOPO' "Topology_Method" 1 (meshoptimizer's index codec), chunks raw. The
+  // writer's bytes depend on meshoptimizer's encoder (0.18 wrote this file); the decoded
+  // content must never change.
+  const std::vector<uint8_t> golden = readOrEmpty(dataPath22("topo-raw.pdeanim"));
+  ASSERT_FALSE(golden.empty()) << dataPath22("topo-raw.pdeanim");
+  EXPECT_EQ(golden[8], 2);
+  EXPECT_EQ(golden[10], 2);
+  Encoded back;
+  const Status s = readEncoded(golden.data(), golden.size(), &back);
+  ASSERT_TRUE(s.ok()) << s.toString();
+  EXPECT_TRUE(encodedEqual(back, fixtures::topoEncoded()));
+  std::vector<ChunkInfo> chunks;
+  ASSERT_TRUE(listChunks(golden.data(), golden.size(), &chunks).ok());
+  ASSERT_GE(chunks.size(), 2u);
+  ASSERT_EQ(chunks[1].type, kChunkTopo);
+  EXPECT_EQ(golden[chunks[1].offset + kChunkHeaderSize], kTopoMethodMeshopt);
+  EXPECT_EQ(golden[chunks[1].offset + kChunkHeaderSize + 1], kTopoMeshoptHeader);
+  EXPECT_EQ(writeBytes(fixtures::topoEncoded(), 0), golden);
+}
+
+TEST(FormatGolden, Version21FilesStillDecode) {
+  // Every 2.1 golden file reads back to its fixture with the 2.2 decoder, and the 2.2
+  // writer still writes the same bytes for them (none of them gains from method 1).
+  const struct {
+    const char* name;
+    Encoded expected;
+    int level;
+  } files[] = {{"minimal.pdeanim", minimalEncoded(), 0},          {"tiny-raw.pdeanim", tinyEncoded(), 0},
+               {"grid-raw.pdeanim", fixtures::gridEncoded(), 0},   {"motion-raw.pdeanim", fixtures::motionEncoded(), 0},
+               {"tiny.pdeanim", tinyEncoded(), -1},                {"motion.pdeanim", fixtures::motionEncoded(), -1},
+               {"tiny-coded-raw.pdeanim", tinyEncoded(), -1}};
+  for (const auto& f : files) {
+    const std::vector<uint8_t> golden = readOrEmpty(dataPath21(f.name));
+    ASSERT_FALSE(golden.empty()) << f.name;
+    Encoded back;
+    const Status s = readEncoded(golden.data(), golden.size(), &back);
+    ASSERT_TRUE(s.ok()) << f.name << ": " << s.toString();
+    EXPECT_TRUE(encodedEqual(back, f.expected)) << f.name;
+    if (f.level >= 0) {
+      EXPECT_EQ(writeBytes(f.expected, f.level), golden) << f.name;
+    }
+  }
+}
+
 void writeOut(const std::string& path, const std::vector<uint8_t>& bytes) {
   ASSERT_TRUE(writeFileAtomic(path, bytes.data(), bytes.size()).ok()) << path;
 }
@@ -308,6 +353,10 @@ TEST(FormatGolden, DISABLED_RegenerateGoldenFiles) {
   writeOut(dataPath22("cuts-raw.pdeanim"), writeBytes(fixtures::cutsEncoded(), 0));
   writeOut(dataPath22("chains-raw.pdeanim"), writeBytes(tinyEncoded(), 0, SegmQCoding::Auto, ChainCoding::Neighbours));
   writeOut(dataPath22("parts-raw.pdeanim"), chainOrderPartsBytes());
+  // Writes the current version's files only; tests/data/v1.0/, v2.0/ and v2.1/ stay as
+  // those versions wrote them (the 2.1 ones are still what the writer writes for their
+  // fixtures: Version21FilesStillDecode).
+  writeOut(dataPath22("topo-raw.pdeanim"), writeBytes(fixtures::topoEncoded(), 0));
   const std::vector<uint8_t> m = writeBytes(minimalEncoded(), 0);
   for (size_t i = 0; i < m.size(); ++i) std::printf("0x%02x,%s", m[i], i % 16 == 15 ? "\n" : " ");
   std::printf("\n");

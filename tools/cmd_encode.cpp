@@ -28,7 +28,7 @@ struct EncodeArgs {
   int parts = -1;
   double motion_step = 0.5, knot_tolerance = 1.0;
   uint32_t knot_step = 0;
-  bool quiet = false, pde_basis = false, no_grid = false, no_clip_cuts = false;
+  bool quiet = false, pde_basis = false, no_grid = false, no_clip_cuts = false, keep_triangle_order = false;
 };
 
 class ProgressBar {
@@ -160,6 +160,7 @@ int runEncode(EncodeArgs args) {
   o.motion_step = args.motion_step;
   o.grid_fallback = !args.no_grid;
   o.clip_cuts = !args.no_clip_cuts;
+  o.keep_triangle_order = args.keep_triangle_order;
   o.motion_knot_step = args.knot_step;
   o.motion_knot_tolerance = args.knot_tolerance;
   PaperOptions po;  // --mode paper
@@ -338,6 +339,10 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
                 "Auto mode: never store a segment as quantized positions (the fallback used where it is smaller)");
   sub->add_flag("--no-clip-cuts", args->no_clip_cuts,
                 "Auto mode: do not detect clip cuts (pose jumps between frames), so no knot has a jump");
+  sub->add_flag("--keep-triangle-order", args->keep_triangle_order,
+                "Auto mode: store the triangles in the source order with their corners as given (by default they "
+                "may be reordered and rotated, orientation and vertex ids kept, for a smaller 'TOPO'; a decoded "
+                "OBJ or glTF then lists the same triangles in another order)");
   sub->add_flag("--pde-basis", args->pde_basis,
                 "Auto mode: before splitting a curve, try the PDE space basis ExpTrig(K) as a second basis");
   sub->callback([args, exit_code, fps] {

@@ -2,3 +2,7 @@
 #   cmake --build build --target pdeanim_skinning_study
 add_executable(pdeanim_skinning_study EXCLUDE_FROM_ALL skinning_study.cpp)
 target_link_libraries(pdeanim_skinning_study PRIVATE pdeanim_tools pdeanim_codec Eigen3::Eigen)
+# Time-model study (issue #8 item 4): value-only and part-shared knots vs value + slope.
+#   cmake --build build --target pdeanim_time_study
+add_executable(pdeanim_time_study EXCLUDE_FROM_ALL time_study.cpp)
+target_link_libraries(pdeanim_time_study PRIVATE pdeanim_tools pdeanim_codec Eigen3::Eigen)

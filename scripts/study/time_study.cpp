@@ -3,7 +3,7 @@
 // A measurement program, not part of the codec. See scripts/study/README.md ("Time-model
 // study") for the method, the estimator and the results.
 //
-//   pdeanim_time_study [--bounds 1e-3,1e-4] [--variants H,CR,Hg,CRg] SCENE_DIR...
+//   pdeanim_time_study [--bounds 1e-3,1e-4] [--variants H,CR,Hg,CRg] [--threads 2] SCENE_DIR...
 //
 // Per scene and bound: encode() (the real encoder, motion frames with the default part
 // count) gives the curves (chains, u, offsets, space functions) and the residual in the
@@ -21,6 +21,8 @@
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
 #include <algorithm>
+#include <atomic>
+#include <thread>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -43,6 +45,8 @@
 namespace {
 
 using namespace pdeanim;
+
+int g_threads = 2;  // --threads: groups of one segment fit in parallel (results do not depend on it)
 
 double seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -437,7 +441,17 @@ VariantResult runVariant(const std::vector<CurveData>& curves, const std::vector
   std::vector<StartState> states(curves.size());
   for (const auto& sp : spans) {
     std::vector<CurveSegResult> res(curves.size());
-    for (const auto& g : groups) placeKnots(curves, g, model, target, sp.first, sp.second, &states, &res, &vr.failures);
+    std::vector<uint32_t> fails(groups.size(), 0);
+    std::atomic<size_t> next{0};
+    auto worker = [&]() {
+      for (size_t g; (g = next++) < groups.size();)
+        placeKnots(curves, groups[g], model, target, sp.first, sp.second, &states, &res, &fails[g]);
+    };
+    std::vector<std::thread> pool;
+    for (int i = 1; i < g_threads; ++i) pool.emplace_back(worker);
+    worker();
+    for (std::thread& t : pool) t.join();
+    for (uint32_t f : fails) vr.failures += f;
     for (const CurveSegResult& r : res) vr.max_error = std::max(vr.max_error, r.fit.max_error);
     vr.seg.push_back(std::move(res));
   }
@@ -445,11 +459,12 @@ VariantResult runVariant(const std::vector<CurveData>& curves, const std::vector
 }
 
 // ---------------------------------------------------------------------------------
-enum class Pred { Delta, Extrap, Spatial, SpatioTemporal };
+enum class Pred { Delta, Extrap, HalfExtrap, Spatial, SpatioTemporal };
 const char* predName(Pred p) {
   switch (p) {
     case Pred::Delta: return "delta";
     case Pred::Extrap: return "extrap";
+    case Pred::HalfExtrap: return "halfextrap";
     case Pred::Spatial: return "spatial";
     case Pred::SpatioTemporal: return "spatiotemporal";
   }
@@ -513,18 +528,21 @@ Estimate estimateVariant(const std::vector<CurveData>& curves, const VariantResu
               const int s = model == Model::Hermite ? 2 * ii + (j / 4) : ii;
               const int s1 = model == Model::Hermite ? 2 * (ii - 1) + (j / 4) : ii - 1;
               if (ii == 0) return 0;
-              if (pred == Pred::Extrap) {
+              if (pred == Pred::Extrap || pred == Pred::HalfExtrap) {
+                // linear extrapolation of the last two knots (CR) or along the last
+                // stored slope (H); HalfExtrap: half of that step
+                const double g = pred == Pred::HalfExtrap ? 0.5 : 1.0;
                 const int kk = ii + k0;  // knot index of slot ii
                 if (model == Model::CatmullRom && ii >= 2) {
                   const double h1 = rr.knots[kk] - rr.knots[kk - 1], h0 = rr.knots[kk - 1] - rr.knots[kk - 2];
                   const double a1 = rr.fit.q[a][m][s1], a0 = rr.fit.q[a][m][s1 - 1];
-                  return static_cast<int64_t>(std::nearbyint(a1 + (a1 - a0) * h1 / h0));
+                  return static_cast<int64_t>(std::nearbyint(a1 + g * (a1 - a0) * h1 / h0));
                 }
                 if (model == Model::Hermite && j < 4) {
                   const double h1 = rr.knots[kk] - rr.knots[kk - 1];
                   const double hs = kk - 1 == 0 ? h1 : rr.knots[kk - 1] - rr.knots[kk - 2];
                   const double slope = rr.fit.q[a][m][s1 + 1];  // its slope slot
-                  return static_cast<int64_t>(std::nearbyint(rr.fit.q[a][m][s1] + 4.0 * slope * h1 / hs));
+                  return static_cast<int64_t>(std::nearbyint(rr.fit.q[a][m][s1] + g * 4.0 * slope * h1 / hs));
                 }
               }
               (void)s;
@@ -655,17 +673,19 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if (a == "--bounds" && i + 1 < argc) {
       bounds = parseList(argv[++i]);
+    } else if (a == "--threads" && i + 1 < argc) {
+      g_threads = std::max(1, std::atoi(argv[++i]));
     } else if (a == "--variants" && i + 1 < argc) {
       variants = parseNames(argv[++i]);
     } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "usage: pdeanim_time_study [--bounds 1e-3,1e-4] [--variants H,CR,Hg,CRg] SCENE_DIR...\n");
+      std::fprintf(stderr, "usage: pdeanim_time_study [--bounds 1e-3,1e-4] [--variants H,CR,Hg,CRg] [--threads 2] SCENE_DIR...\n");
       return 2;
     } else {
       dirs.push_back(a);
     }
   }
   if (dirs.empty()) {
-    std::fprintf(stderr, "usage: pdeanim_time_study [--bounds 1e-3,1e-4] [--variants H,CR,Hg,CRg] SCENE_DIR...\n");
+    std::fprintf(stderr, "usage: pdeanim_time_study [--bounds 1e-3,1e-4] [--variants H,CR,Hg,CRg] [--threads 2] SCENE_DIR...\n");
     return 2;
   }
   std::printf(
@@ -787,7 +807,7 @@ int main(int argc, char** argv) {
         const auto t1 = std::chrono::steady_clock::now();
         const VariantResult vr = runVariant(curves, spans, model, shared, target);
         const double secs = seconds(t1);
-        std::vector<Pred> preds = {Pred::Delta, Pred::Extrap};
+        std::vector<Pred> preds = {Pred::Delta, Pred::Extrap, Pred::HalfExtrap};
         if (shared) preds.insert(preds.end(), {Pred::Spatial, Pred::SpatioTemporal});
         for (Pred p : preds) row(v.c_str(), predName(p), estimateVariant(curves, vr, model, p, target), vr.max_error,
                                  vr.failures, secs);

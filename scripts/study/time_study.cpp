@@ -27,6 +27,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <string>
@@ -478,6 +479,75 @@ struct Estimate {
   double total() const { return coef_bytes + knot_bytes + step_bytes; }
 };
 
+// An independent re-evaluation of what a decoder of each variant would compute: from
+// the stored integers, the knots and the chain carried across segments only, at every
+// source frame and point of every curve, against the curve's target. Returns the largest
+// Euclidean error (scene units); the fitter's own estimate must agree.
+double verifyVariant(const std::vector<CurveData>& curves, const VariantResult& vr, Model model) {
+  double worst = 0;
+  for (size_t c = 0; c < curves.size(); ++c) {
+    const CurveData& cd = curves[c];
+    double carry_v[3][4] = {}, carry_d[3][4] = {};  // per frame
+    bool carried = false;
+    for (size_t g = 0; g < vr.seg.size(); ++g) {
+      const CurveSegResult& r = vr.seg[g][c];
+      const std::vector<uint32_t>& kn = r.knots;
+      const int Kn = static_cast<int>(kn.size()) - 1;
+      if (!r.fit.ok) return std::numeric_limits<double>::infinity();
+      double V[3][4][256], D[3][4][256];
+      if (Kn + 1 > 256) return std::numeric_limits<double>::infinity();
+      for (int a = 0; a < 3; ++a)
+        for (int m = 0; m < 4; ++m) {
+          const std::vector<int32_t>& q = r.fit.q[a][m];
+          int slot = 0;
+          for (int k = 0; k <= Kn; ++k) {
+            if (k == 0 && carried) {
+              V[a][m][0] = carry_v[a][m];
+              D[a][m][0] = carry_d[a][m];
+              continue;
+            }
+            V[a][m][k] = std::ldexp(static_cast<double>(q[slot++]), r.fit.step);
+            if (model == Model::Hermite) {
+              const double unit = k == 0 ? kn[1] - kn[0] : kn[k] - kn[k - 1];
+              D[a][m][k] = std::ldexp(static_cast<double>(q[slot++]), r.fit.step + 2) / unit;
+            }
+          }
+          if (model == Model::CatmullRom)
+            for (int k = carried ? 1 : 0; k <= Kn; ++k) {
+              const int lo = std::max(0, k - 1), hi = std::min(Kn, k + 1);
+              D[a][m][k] = (V[a][m][hi] - V[a][m][lo]) / static_cast<double>(kn[hi] - kn[lo]);
+            }
+        }
+      int i = 0;
+      for (uint32_t f = kn.front(); f <= kn.back(); ++f) {
+        while (i + 1 < Kn && f >= kn[i + 1]) ++i;
+        const double h = kn[i + 1] - kn[i], s = (f - kn[i]) / h;
+        const double b[4] = {(1 + 2 * s) * (1 - s) * (1 - s), s * (1 - s) * (1 - s) * h, s * s * (3 - 2 * s),
+                             s * s * (s - 1) * h};
+        for (int p = 0; p < cd.n; ++p) {
+          double d2 = 0;
+          for (int a = 0; a < 3; ++a) {
+            double w = 0;
+            for (int m = 0; m < cd.na; ++m)
+              w += cd.S[a][4 * p + m] *
+                   (b[0] * V[a][m][i] + b[1] * D[a][m][i] + b[2] * V[a][m][i + 1] + b[3] * D[a][m][i + 1]);
+            const double e = w - cd.P[a][static_cast<size_t>(f) * cd.n + p];
+            d2 += e * e;
+          }
+          worst = std::max(worst, std::sqrt(d2));
+        }
+      }
+      for (int a = 0; a < 3; ++a)
+        for (int m = 0; m < 4; ++m) {
+          carry_v[a][m] = V[a][m][Kn];
+          carry_d[a][m] = D[a][m][Kn];
+        }
+      carried = true;
+    }
+  }
+  return worst;
+}
+
 Estimate estimateVariant(const std::vector<CurveData>& curves, const VariantResult& vr, Model model, Pred pred,
                          double target) {
   Estimate est;
@@ -807,9 +877,13 @@ int main(int argc, char** argv) {
         const auto t1 = std::chrono::steady_clock::now();
         const VariantResult vr = runVariant(curves, spans, model, shared, target);
         const double secs = seconds(t1);
+        const double checked = verifyVariant(curves, vr, model);
+        if (std::fabs(checked - vr.max_error) > 1e-9 * bound)
+          std::fprintf(stderr, "%s %g %s: verification %.6g differs from the fit's %.6g\n", name.c_str(), bound_rel,
+                       v.c_str(), checked, vr.max_error);
         std::vector<Pred> preds = {Pred::Delta, Pred::Extrap, Pred::HalfExtrap};
         if (shared) preds.insert(preds.end(), {Pred::Spatial, Pred::SpatioTemporal});
-        for (Pred p : preds) row(v.c_str(), predName(p), estimateVariant(curves, vr, model, p, target), vr.max_error,
+        for (Pred p : preds) row(v.c_str(), predName(p), estimateVariant(curves, vr, model, p, target), checked,
                                  vr.failures, secs);
       }
     }

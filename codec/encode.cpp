@@ -445,6 +445,315 @@ double encodeCurveChain(const Animation& anim, const std::vector<std::pair<uint3
   return worst;
 }
 
+// ---------------------------------------------------------------------------------
+// Value-only (Catmull-Rom) chains (format 2.2, spec 12.6; EncodeOptions::value_knots).
+// Ported from scripts/study/time_study.cpp ("CR"): per curve and segment, global least
+// squares of the knot values on a knot set in frames (bisect the failing intervals, then
+// remove knots greedily while the fit holds), one quantization step per curve and segment.
+
+// One curve's per-frame space coefficients: coef[a][f * m + j], m = 4 nb, the least-squares
+// fit of (position - offset) in the curve's space functions. The time fit of each
+// coefficient trajectory is then the least-squares fit in positions (the same time design
+// for every coefficient, so the space Gram matrix cancels).
+void frameCoefficients(const Animation& anim, const CurveWork& cw, std::vector<double> coef[3]) {
+  const int n = static_cast<int>(cw.chain.size());
+  const int m = 4 * cw.nb;
+  const int frames = static_cast<int>(anim.frame_count);
+  for (int a = 0; a < 3; ++a) {
+    std::vector<double> A(static_cast<size_t>(n) * m), y(static_cast<size_t>(n) * frames);
+    for (int i = 0; i < n; ++i)
+      for (int k = 0; k < m; ++k) A[static_cast<size_t>(k) * n + i] = cw.s[a][m * i + k];
+    for (int f = 0; f < frames; ++f) {
+      const float* p = anim.frame(static_cast<uint32_t>(f));
+      for (int i = 0; i < n; ++i) y[static_cast<size_t>(f) * n + i] = p[3 * cw.chain[i] + a] - cw.off[a][i];
+    }
+    coef[a].assign(static_cast<size_t>(m) * frames, 0.0);
+    solveLeastSquares(A.data(), n, m, y.data(), frames, coef[a].data());
+  }
+}
+
+struct ValueFit {
+  bool ok = false;
+  double max_error = 0.0;
+  int step_exp = 0;
+  std::vector<double> raw_interval;        // unquantized fit: largest error per interval
+  std::vector<int32_t> q[3];               // per axis: [stored knot][4 nb] (ValueStart's values first if free)
+  double end_v[3][16] = {}, end_e[3][16] = {};  // dequantized V_K, E_K (s-slope of the last piece)
+};
+
+struct ValueFitter {
+  const Animation* anim;
+  const CurveWork* cw;
+  const std::vector<double>* coef;  // [3], frameCoefficients
+  double target;
+  uint32_t f0, f1;
+  std::vector<uint32_t> knots;  // frames, front() == f0, back() == f1
+  bool free_start;              // ValueStart (else ValueCont with start value and s-slope below)
+  double start_v[3][16] = {}, start_e[3][16] = {};
+
+  int K() const { return static_cast<int>(knots.size()) - 1; }
+  double tau(uint32_t f) const {  // exactly as the Evaluator
+    const double t0 = f0 / anim->fps, t1 = f1 / anim->fps, t = f / anim->fps;
+    return t1 > t0 ? (t - t0) / (t1 - t0) : 0.0;
+  }
+  // Knot i in tau as the file stores it (a float; the last is 1).
+  double kt(int i) const {
+    if (i == 0) return 0.0;
+    if (i == K()) return 1.0;
+    return static_cast<double>(static_cast<float>(tau(knots[i])));
+  }
+  int freeCount() const { return K() + (free_start ? 1 : 0); }
+
+  // Trajectory at every frame of the segment from the values x (free ones) and the fixed
+  // start (sv, se: ValueCont only), as the decoder resolves it.
+  void trajectory(const double* x, double sv, double se, const std::vector<double>& k, double* out) const {
+    const int Kn = K();
+    std::vector<double> V(Kn + 1), E(Kn + 1);  // E[i]: s-slope at knot i for the piece ending there
+    const int k0 = free_start ? 0 : 1;
+    if (!free_start) V[0] = sv;
+    for (int i = k0; i <= Kn; ++i) V[i] = x[i - k0];
+    double e0 = free_start ? (V[1] - V[0]) / (k[1] - k[0]) * (k[1] - k[0]) : se;
+    for (int i = 1; i <= Kn; ++i) {
+      const int lo = i - 1, hi = i < Kn ? i + 1 : Kn;
+      E[i] = (V[hi] - V[lo]) / (k[hi] - k[lo]) * (k[i] - k[i - 1]);
+    }
+    int p = 1;
+    for (uint32_t f = f0; f <= f1; ++f) {
+      const double t = tau(f);
+      while (p < Kn && t >= k[p]) ++p;
+      const double lo = k[p - 1], hi = k[p];
+      const double s = (t - lo) / (hi - lo);
+      const double r = 1.0 - s;
+      const double h00 = (1.0 + 2.0 * s) * r * r, h10 = s * r * r, h01 = s * s * (3.0 - 2.0 * s), h11 = s * s * (s - 1.0);
+      const double es = p == 1 ? e0 : E[p - 1] * ((hi - lo) / (lo - k[p - 2]));
+      out[f - f0] = V[p - 1] * h00 + es * h10 + V[p] * h01 + E[p] * h11;
+    }
+  }
+
+  // Largest Euclidean error of trajectories traj[a][j * m + jj] over the segment's frames;
+  // per interval into `per` (a knot frame counts for both of its intervals).
+  double errors(const std::vector<double> traj[3], std::vector<double>* per, double stop) const {
+    const int n = static_cast<int>(cw->chain.size());
+    const int m = 4 * cw->nb;
+    if (per) per->assign(K(), 0.0);
+    double worst = 0.0;
+    int p = 0;
+    for (uint32_t f = f0; f <= f1; ++f) {
+      while (p + 1 < K() && f >= knots[p + 1]) ++p;
+      const float* pos = anim->frame(f);
+      const size_t j = f - f0;
+      double fw = 0.0;
+      for (int i = 0; i < n; ++i) {
+        double d2 = 0.0;
+        for (int a = 0; a < 3; ++a) {
+          const double* si = cw->s[a].data() + m * i;
+          double w = cw->off[a][i];
+          for (int jj = 0; jj < m; ++jj) w += traj[a][j * m + jj] * si[jj];
+          const double d = w - pos[3 * cw->chain[i] + a];
+          d2 += d * d;
+        }
+        fw = std::max(fw, d2);
+      }
+      fw = std::sqrt(fw);
+      if (per) {
+        (*per)[p] = std::max((*per)[p], fw);
+        if (p > 0 && f == knots[p]) (*per)[p - 1] = std::max((*per)[p - 1], fw);
+      }
+      worst = std::max(worst, fw);
+      if (!per && worst > stop) return worst;
+    }
+    return worst;
+  }
+
+  ValueFit fit() const {
+    ValueFit out;
+    const int Kn = K(), nf = freeCount(), m = 4 * cw->nb;
+    const int frames = static_cast<int>(f1 - f0) + 1;
+    std::vector<double> k(Kn + 1);
+    for (int i = 0; i <= Kn; ++i) k[i] = kt(i);
+    // Design: columns of the free values, then the fixed start value and s-slope.
+    Eigen::MatrixXd B = Eigen::MatrixXd::Zero(frames, nf + 2);
+    {
+      std::vector<double> x(nf, 0.0), col(frames);
+      for (int c = 0; c < nf + 2; ++c) {
+        if (c >= nf && free_start) continue;
+        if (c < nf) x[c] = 1.0;
+        trajectory(x.data(), c == nf ? 1.0 : 0.0, c == nf + 1 ? 1.0 : 0.0, k, col.data());
+        for (int j = 0; j < frames; ++j) B(j, c) = col[j];
+        if (c < nf) x[c] = 0.0;
+      }
+    }
+    const Eigen::MatrixXd Bf = B.leftCols(nf);
+    Eigen::MatrixXd N = Bf.transpose() * Bf;
+    const double ridge = 1e-12 * std::max(1e-300, N.diagonal().maxCoeff());
+    N.diagonal().array() += ridge;
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(N);
+    std::vector<double> sol[3], traj[3];
+    for (int a = 0; a < 3; ++a) {
+      sol[a].assign(static_cast<size_t>(nf) * m, 0.0);
+      traj[a].assign(static_cast<size_t>(frames) * m, 0.0);
+      Eigen::MatrixXd Y(frames, m);
+      for (int j = 0; j < frames; ++j)
+        for (int jj = 0; jj < m; ++jj) Y(j, jj) = coef[a][static_cast<size_t>(f0 + j) * m + jj];
+      if (!free_start)
+        for (int jj = 0; jj < m; ++jj) Y.col(jj) -= B.col(nf) * start_v[a][jj] + B.col(nf + 1) * start_e[a][jj];
+      const Eigen::MatrixXd X = ldlt.solve(Bf.transpose() * Y);
+      for (int c = 0; c < nf; ++c)
+        for (int jj = 0; jj < m; ++jj) sol[a][static_cast<size_t>(c) * m + jj] = std::isfinite(X(c, jj)) ? X(c, jj) : 0.0;
+    }
+    std::vector<double> x(nf), col(frames);
+    auto build = [&](const std::vector<double> values[3], std::vector<double> tr[3]) {
+      for (int a = 0; a < 3; ++a) {
+        tr[a].assign(static_cast<size_t>(frames) * m, 0.0);
+        for (int jj = 0; jj < m; ++jj) {
+          for (int c = 0; c < nf; ++c) x[c] = values[a][static_cast<size_t>(c) * m + jj];
+          trajectory(x.data(), start_v[a][jj], start_e[a][jj], k, col.data());
+          for (int j = 0; j < frames; ++j) tr[a][static_cast<size_t>(j) * m + jj] = col[j];
+        }
+      }
+    };
+    build(sol, traj);
+    const double raw = errors(traj, &out.raw_interval, 0.0);
+    out.max_error = raw;
+    if (raw > target) return out;
+    const int e_hi = static_cast<int>(std::floor(std::log2(target))) - 1;
+    std::vector<double> deq[3];
+    for (int e = e_hi; e > e_hi - kQuantTries; --e) {
+      bool fits = true;
+      for (int a = 0; a < 3 && fits; ++a) {
+        out.q[a].assign(sol[a].size(), 0);
+        deq[a].assign(sol[a].size(), 0.0);
+        for (size_t c = 0; c < sol[a].size() && fits; ++c) {
+          fits = quantize(sol[a][c], e, &out.q[a][c]);
+          deq[a][c] = std::ldexp(static_cast<double>(out.q[a][c]), e);
+        }
+      }
+      if (!fits) break;
+      build(deq, traj);
+      const double err = errors(traj, nullptr, target);
+      if (err <= target) {
+        out.ok = true;
+        out.max_error = err;
+        out.step_exp = e;
+        // The chain's end as the Evaluator resolves it: V_K and E_K.
+        for (int a = 0; a < 3; ++a)
+          for (int jj = 0; jj < m; ++jj) {
+            std::vector<double> V(Kn + 1);
+            V[0] = free_start ? deq[a][jj] : start_v[a][jj];
+            for (int i = free_start ? 0 : 1; i <= Kn; ++i) V[i] = deq[a][static_cast<size_t>(i - (free_start ? 0 : 1)) * m + jj];
+            out.end_v[a][jj] = V[Kn];
+            out.end_e[a][jj] = (V[Kn] - V[Kn - 1]) / (k[Kn] - k[Kn - 1]) * (k[Kn] - k[Kn - 1]);
+          }
+        return out;
+      }
+    }
+    return out;
+  }
+};
+
+// Encodes one curve's Value chains over the segments. Returns the largest fitted error,
+// or a negative value if some segment could not meet the target.
+double encodeCurveValueChain(const Animation& anim, const std::vector<std::pair<uint32_t, uint32_t>>& segments,
+                             double target, CurveWork* cw) {
+  std::vector<double> coef[3];
+  frameCoefficients(anim, *cw, coef);
+  const int m = 4 * cw->nb;
+  double worst = 0.0;
+  cw->terms.assign(segments.size(), {});
+  bool can_continue = false;  // the previous segment's chain may be continued (ValueCont)
+  double end_v[3][16] = {}, end_e[3][16] = {}, end_seconds = 0.0;
+  for (size_t g = 0; g < segments.size(); ++g) {
+    const uint32_t f0 = segments[g].first, f1 = segments[g].second;
+    const double d = f1 / anim.fps - f0 / anim.fps;  // as the Evaluator: t1 - t0
+    ValueFitter base{&anim, cw, coef, target, f0, f1, {f0, f1}, !can_continue};
+    auto fitWith = [&](const std::vector<uint32_t>& kn) {
+      ValueFitter F = base;
+      F.knots = kn;
+      if (!F.free_start) {
+        const double k1 = F.kt(1);
+        const double ratio = end_seconds > 0 ? k1 * d / end_seconds : 0.0;
+        for (int a = 0; a < 3; ++a)
+          for (int jj = 0; jj < m; ++jj) {
+            F.start_v[a][jj] = end_v[a][jj];
+            F.start_e[a][jj] = end_e[a][jj] * ratio;
+          }
+      }
+      return F.fit();
+    };
+    std::vector<uint32_t> knots = {f0, f1};
+    ValueFit best = fitWith(knots);
+    for (int round = 0; round < 64 && !best.ok; ++round) {  // bisect the failing intervals
+      std::vector<uint32_t> next = {knots[0]};
+      bool changed = false;
+      const double worst_interval = best.raw_interval.empty() ? 0.0
+                                        : *std::max_element(best.raw_interval.begin(), best.raw_interval.end());
+      for (size_t i = 0; i + 1 < knots.size(); ++i) {
+        const double e = i < best.raw_interval.size() ? best.raw_interval[i] : 0.0;
+        const bool split = e > 0.9 * target || e == worst_interval;
+        if (split && knots[i + 1] - knots[i] >= 2) {
+          next.push_back((knots[i] + knots[i + 1]) / 2);
+          changed = true;
+        }
+        next.push_back(knots[i + 1]);
+      }
+      if (!changed) break;
+      knots = std::move(next);
+      best = fitWith(knots);
+    }
+    if (best.ok)  // remove knots greedily while the fit holds
+      for (size_t i = 1; i + 1 < knots.size();) {
+        std::vector<uint32_t> fewer = knots;
+        fewer.erase(fewer.begin() + static_cast<long>(i));
+        ValueFit trial = fitWith(fewer);
+        if (trial.ok) {
+          knots = std::move(fewer);
+          best = std::move(trial);
+        } else {
+          ++i;
+        }
+      }
+    if (!best.ok) worst = -1.0;
+    if (worst >= 0) worst = std::max(worst, best.max_error);
+    // Emit: per axis, one chain per basis.
+    ValueFitter F = base;
+    F.knots = knots;
+    const int Kn = F.K();
+    for (int a = 0; a < 3; ++a)  // a failed fit may hold no values: zeros (the curve is refit)
+      if (best.q[a].size() != static_cast<size_t>(F.freeCount()) * m) best.q[a].assign(static_cast<size_t>(F.freeCount()) * m, 0);
+    for (int a = 0; a < 3; ++a) {
+      std::vector<Term>& out = cw->terms[g][a];
+      for (int beta = 0; beta < cw->nb; ++beta) {
+        int32_t q[8] = {};
+        size_t c = 0;
+        auto values = [&](size_t row) {
+          for (int b = 0; b < 4; ++b) q[b] = best.q[a][row * m + 4 * beta + b];
+        };
+        if (F.free_start) {
+          values(c++);
+          out.push_back(makeTerm(TimeKind::ValueStart, best.step_exp, q));
+        } else {
+          out.push_back(makeTerm(TimeKind::ValueCont, 0, nullptr));
+        }
+        out.back().basis = static_cast<uint8_t>(beta);
+        for (int i = 1; i <= Kn; ++i) {
+          values(c++);
+          out.push_back(makeTerm(TimeKind::ValueKnot, best.step_exp, q, static_cast<float>(F.kt(i))));
+          out.back().basis = static_cast<uint8_t>(beta);
+        }
+      }
+    }
+    for (int a = 0; a < 3; ++a)
+      for (int jj = 0; jj < m; ++jj) {
+        end_v[a][jj] = best.end_v[a][jj];
+        end_e[a][jj] = best.end_e[a][jj];
+      }
+    end_seconds = (F.kt(Kn) - F.kt(Kn - 1)) * d;
+    // ValueCont needs the last piece's two values stored in this segment (spec 12.6).
+    can_continue = best.ok && (Kn >= 2 || F.free_start);
+  }
+  return worst;
+}
+
 double allFramesDiagonal(const Animation& anim) {
   Bounds b = frameBounds(anim, 0);
   for (uint32_t f = 1; f < anim.frame_count; ++f) {
@@ -549,8 +858,11 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
   if (last_frame == 0) spans.push_back({0, 0});
   for (uint32_t f = 0; f < last_frame; f += seg_len) spans.push_back({f, std::min(last_frame, f + seg_len)});
   std::vector<double> curve_error(work.size(), 0.0);
+  auto encodeChain = [&](CurveWork* cw) {
+    return options.value_knots ? encodeCurveValueChain(anim, spans, target, cw) : encodeCurveChain(anim, spans, target, cw);
+  };
   parallelFor(static_cast<uint32_t>(work.size()), threads,
-              [&](uint32_t c) { curve_error[c] = encodeCurveChain(anim, spans, target, &work[c]); });
+              [&](uint32_t c) { curve_error[c] = encodeChain(&work[c]); });
   // Every valid mesh encodes (issue 9): a curve whose time fit cannot meet the target
   // -- typically 2..4 points whose u values nearly coincide (a degenerate or sliver
   // triangle, an edge spanning the mesh), so the cubic in u is ill-conditioned -- is
@@ -561,7 +873,7 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
     for (Chain& half : splitChain(failed.chain, 2)) describeOrSplit(half, pieces);
     std::vector<double> errors(pieces->size());
     parallelFor(static_cast<uint32_t>(pieces->size()), threads,
-                [&](uint32_t k) { errors[k] = encodeCurveChain(anim, spans, target, &(*pieces)[k]); });
+                [&](uint32_t k) { errors[k] = encodeChain(&(*pieces)[k]); });
     return errors;
   });
   std::sort(work.begin(), work.end(), [](const CurveWork& a, const CurveWork& b) { return a.chain[0] < b.chain[0]; });

@@ -32,7 +32,10 @@ struct EncodeOptions {
   // Through tools' encodeVerified: replace segments by quantized positions
   // ('SEGG') where that is smaller (never worse than the plain fallback).
   bool grid_fallback = true;
-  uint32_t max_segment_frames = 120;  // time segment length in source frames (streaming/seek unit)
+  uint32_t max_segment_frames = 120;
+  // Auto mode time model: value-only (Catmull-Rom) knots (format 2.2 kinds 8-10, 4
+  // values a knot) instead of value + slope Hermite knots (8 a knot).
+  bool value_knots = true;  // time segment length in source frames (streaming/seek unit)
   // Called with the fraction done (0..1), from the calling thread. May be empty.
   std::function<void(double)> progress;
 };

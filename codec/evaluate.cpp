@@ -184,7 +184,7 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
   }
   if (previous && previous->grid)
     for (const Term& t : segment.terms)
-      if (t.time == TimeKind::HermiteCont) return corrupt("HermiteCont term after a grid segment");
+      if (t.time == TimeKind::HermiteCont || t.time == TimeKind::ValueCont) return corrupt("Cont term after a grid segment");
   if (segment.term_offsets.size() != 3 * static_cast<size_t>(curve_count_) + 1 || segment.term_offsets[0] != 0 ||
       segment.term_offsets.back() != segment.terms.size())
     return corrupt("segment term offsets do not match the curves");
@@ -211,16 +211,21 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
       for (uint32_t i = begin; i < end; ++i) {
         const Term& t = segment.terms[i];
         if (t.basis >= nb) return corrupt("term basis index out of range");
-        if (static_cast<uint8_t>(t.time) >= kTimeKindCount || !std::isfinite(t.m) || t.m < 0)
+        if (!timeKindDefined(static_cast<uint8_t>(t.time)) || !std::isfinite(t.m) || t.m < 0)
           return corrupt("bad term time kind or M");
         switch (t.time) {
           case TimeKind::HermiteStart:
           case TimeKind::HermiteCont:
-            if (starts[t.basis]) return corrupt("two Hermite chain starts for one curve, axis and basis");
+          case TimeKind::ValueStart:
+          case TimeKind::ValueCont:
+            if (starts[t.basis]) return corrupt("two chain starts for one curve, axis and basis");
             starts[t.basis] = &t;
             break;
-          case TimeKind::HermiteEnd: {
-            if (!starts[t.basis]) return corrupt("HermiteEnd term before its chain start");
+          case TimeKind::HermiteEnd:
+          case TimeKind::ValueKnot: {
+            if (!starts[t.basis]) return corrupt("chain knot term before its chain start");
+            if (timeKindIsValue(starts[t.basis]->time) != timeKindIsValue(t.time))
+              return corrupt("a chain mixes Hermite and Value terms");
             const float knot = ends[t.basis].empty() ? 0.0f : ends[t.basis].back()->m;
             if (!(t.m > knot) || t.m > 1.0f) return corrupt("Hermite knots not increasing in (0, 1]");
             ends[t.basis].push_back(&t);
@@ -245,15 +250,21 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
         ChainData cd;
         cd.basis = static_cast<uint16_t>(basis);
         // The chain's first start: stored, or continued from the previous segment.
-        if (starts[basis]->time == TimeKind::HermiteStart) {
+        const TimeKind start_kind = starts[basis]->time;
+        cd.value = timeKindIsValue(start_kind);
+        if (start_kind == TimeKind::HermiteStart) {
           for (int j = 0; j < 8; ++j) cd.start[j] = starts[basis]->coef(j);
+        } else if (start_kind == TimeKind::ValueStart) {
+          // cd.start is set by resolveValueChain
         } else {
           if (!previous) return Status(ErrorCode::NotAvailable, "HermiteCont term needs the previous segment");
           const AxisData& pa = previous->axes[ca];
           const ChainData* pc = nullptr;
           for (uint32_t k = pa.chain_begin; k < pa.chain_end; ++k)
             if (previous->chains[k].basis == basis) pc = &previous->chains[k];
-          if (!pc) return corrupt("HermiteCont term without a Hermite chain in the previous segment");
+          if (!pc || pc->value != cd.value) return corrupt("a Cont term without a chain of its kind in the previous segment");
+          if (cd.value && !pc->last_stored)
+            return corrupt("ValueCont after a chain whose last piece is not stored in its segment");
           const uint32_t last = pc->piece_end - 1;
           const double prev_len = (previous->knots[last] - previous->knotLo(*pc, last)) * d_prev;
           const double ratio = prev_len > 0 ? static_cast<double>(chain_ends[0]->m) * d / prev_len : 0.0;
@@ -263,10 +274,13 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
           }
         }
         cd.piece_begin = static_cast<uint32_t>(out->knots.size());
-        for (const Term* t : chain_ends) {
-          out->knots.push_back(t->m);
-          out->q.insert(out->q.end(), t->q.begin(), t->q.end());
-          out->step_exp.push_back(t->step_exp);
+        if (cd.value) {
+          resolveValueChain(starts[basis], chain_ends, &cd, out);
+        } else {
+          for (const Term* t : chain_ends) {
+            out->knots.push_back(t->m);
+            for (int j = 0; j < 8; ++j) out->coef.push_back(t->coef(j));
+          }
         }
         cd.piece_end = static_cast<uint32_t>(out->knots.size());
         out->chains.push_back(cd);
@@ -279,6 +293,37 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
   }
   out->loaded = true;
   return Status();
+}
+
+// Spec 12.6: knots k_0 = 0 < k_1 < ... < k_K = 1 (binary64 of the float M), values
+// V_0 (stored, or the continued start) .. V_K; the tau-slope D_i = (V_{i+1} - V_{i-1}) /
+// (k_{i+1} - k_{i-1}) inside, one-sided at the ends (D_0 only after ValueStart). Piece i
+// (on [k_{i-1}, k_i]) ends with value V_i and s-slope E_i = D_i * (k_i - k_{i-1}); the
+// chain starts with V_0 and s-slope D_0 * (k_1 - k_0). From there the pieces are the
+// Hermite chain's (the start of piece i > 1 is E_{i-1} rescaled, as evaluateCurves).
+void Evaluator::resolveValueChain(const Term* start, const std::vector<const Term*>& knots, ChainData* cd,
+                                  SegmentData* out) {
+  const size_t K = knots.size();  // >= 1, checked by the caller
+  std::vector<double> k(K + 1), v(4 * (K + 1));
+  k[0] = 0.0;
+  for (int b = 0; b < 4; ++b) v[b] = start->time == TimeKind::ValueStart ? start->coef(b) : cd->start[b];
+  for (size_t i = 1; i <= K; ++i) {
+    k[i] = static_cast<double>(knots[i - 1]->m);
+    for (int b = 0; b < 4; ++b) v[4 * i + b] = knots[i - 1]->coef(b);
+  }
+  if (start->time == TimeKind::ValueStart)
+    for (int b = 0; b < 4; ++b) {
+      cd->start[b] = v[b];
+      cd->start[4 + b] = (v[4 + b] - v[b]) / (k[1] - k[0]) * (k[1] - k[0]);
+    }
+  for (size_t i = 1; i <= K; ++i) {
+    out->knots.push_back(knots[i - 1]->m);
+    const size_t lo = i - 1, hi = i < K ? i + 1 : K;
+    for (int b = 0; b < 4; ++b) out->coef.push_back(v[4 * i + b]);
+    for (int b = 0; b < 4; ++b)
+      out->coef.push_back((v[4 * hi + b] - v[4 * lo + b]) / (k[hi] - k[lo]) * (k[i] - k[i - 1]));
+  }
+  cd->last_stored = K >= 2 || start->time == TimeKind::ValueStart;
 }
 
 // An upper bound on |kappa_b| over every b and every tau in [0, 1] (|T| <= 1, |h| <= 1),
@@ -328,7 +373,19 @@ Status Evaluator::setSegment(uint32_t index, const Segment& segment, const Segme
     Segment stripped = *previous;
     for (Term& t : stripped.terms)
       if (t.time == TimeKind::HermiteCont) t.time = TimeKind::HermiteStart;  // q = 0: start unused
+      else if (t.time == TimeKind::ValueCont) t.time = TimeKind::ValueStart;  // only read if its chain has 2+ knots
     PDEANIM_RETURN_IF_ERROR(resolveSegment(stripped, nullptr, &prev));
+    // A stripped ValueCont chain with one knot has an unknown last piece (its start value
+    // is in segment index-2): a ValueCont after it stays Corrupt, as with init().
+    if (!prev.grid && previous->term_offsets.size() == prev.axes.size() + 1)
+      for (size_t ca = 0; ca < prev.axes.size(); ++ca)
+        for (uint32_t ch = prev.axes[ca].chain_begin; ch < prev.axes[ca].chain_end; ++ch) {
+          ChainData& cd = prev.chains[ch];
+          if (!cd.value || cd.piece_end - cd.piece_begin != 1) continue;
+          for (uint32_t i = previous->term_offsets[ca]; i < previous->term_offsets[ca + 1]; ++i)
+            if (previous->terms[i].time == TimeKind::ValueCont && previous->terms[i].basis == cd.basis)
+              cd.last_stored = false;
+        }
   }
   return resolveSegment(segment, previous ? &prev : nullptr, &segments_[index]);
 }
@@ -382,9 +439,8 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
       const AxisData& ad = seg.axes[3 * c2 + a];
       for (uint32_t ch = ad.chain_begin; ch < ad.chain_end; ++ch) {
         const uint32_t k = findPiece(seg.chains[ch]);
-        __builtin_prefetch(seg.q.data() + 8 * static_cast<size_t>(k) - (k > 0 ? 8 : 0));  // pieces k-1, k: 64 bytes
-        __builtin_prefetch(seg.q.data() + 8 * static_cast<size_t>(k) + 7);
-        __builtin_prefetch(seg.step_exp.data() + k);
+        __builtin_prefetch(seg.coef.data() + 8 * static_cast<size_t>(k) - (k > 0 ? 8 : 0));  // pieces k-1, k
+        __builtin_prefetch(seg.coef.data() + 8 * static_cast<size_t>(k) + 7);
       }
     }
   };
@@ -545,7 +601,7 @@ size_t Evaluator::memoryBytes() const {
            motion_.pivot.size() * sizeof(motion_.pivot[0]);
   for (const SegmentData& s : segments_)
     bytes += s.grid_q.size() * sizeof(int32_t) + s.axes.size() * sizeof(AxisData) + s.chains.size() * sizeof(ChainData) + s.knots.size() * sizeof(float) +
-             s.q.size() * sizeof(int32_t) + s.step_exp.size() * sizeof(int8_t) + s.extras.size() * sizeof(Resolved);
+             s.coef.size() * sizeof(double) + s.extras.size() * sizeof(Resolved);
   return bytes;
 }
 

@@ -100,27 +100,26 @@ class Evaluator {
     uint16_t basis = 0;
     uint32_t piece_begin = 0, piece_end = 0;  // into SegmentData::knots / q / scale
     double start[8] = {};      // the first piece's start (stored, or continued)
+    bool value = false;        // (2.2) a Value (Catmull-Rom) chain, resolved to Hermite pieces
+    bool last_stored = false;  // Value chain: its last piece's two values are stored terms
   };
   struct AxisData {
     uint32_t chain_begin = 0, chain_end = 0;  // into SegmentData::chains
     uint32_t extra_begin = 0, extra_end = 0;  // into SegmentData::extras
   };
-  // Per piece only the quantized end coefficients, its knot (the term's float M) and its
-  // step exponent are kept (the start of piece k > 0 is piece k-1's end, its slope
-  // rescaled): 37 bytes a piece.
+  // Per piece only the end coefficients (value and s-slope per basis function, as
+  // doubles: exact for Hermite terms, resolved for Value chains) and its knot (the term's
+  // float M) are kept (the start of piece k > 0 is piece k-1's end, its slope rescaled):
+  // 68 bytes a piece.
   struct SegmentData {
     bool loaded = false;
     double t0 = 0, t1 = 0;
     std::vector<AxisData> axes;   // 3*curve_count
     std::vector<ChainData> chains;
     std::vector<float> knots;     // per piece its upper knot (Term::m), contiguous per chain
-    std::vector<int32_t> q;       // per piece the end term's 8 quantized coefficients
-    std::vector<int8_t> step_exp; // per piece the end term's step exponent
+    std::vector<double> coef;     // per piece its 8 end coefficients (Hermite: Term::coef(j), exactly)
     std::vector<Resolved> extras;
-    double endCoef(uint32_t k, int j) const {  // == Term::coef(j) of the end term, exactly
-      const double scale = pow2(step_exp[k]);
-      return q[8 * static_cast<size_t>(k) + j] * (j >= 4 ? scale * (1 << kHermiteSlopeStepShift) : scale);
-    }
+    double endCoef(uint32_t k, int j) const { return coef[8 * static_cast<size_t>(k) + j]; }
     double knotLo(const ChainData& c, uint32_t k) const { return k == c.piece_begin ? 0.0 : knots[k - 1]; }
     // Grid segments (spec "Grid segments"): quantized world positions per source frame.
     bool grid = false;
@@ -145,6 +144,10 @@ class Evaluator {
   // True if every factor kappa of the axis stays within the bound that keeps every
   // position finite, for any tau (checked once per segment, in resolveSegment).
   static bool factorsBounded(const SegmentData& seg, const AxisData& ad);
+  // (2.2) Appends the pieces of a Value chain (spec 12.6) to `out` and sets cd.start when
+  // the chain starts with ValueStart (else cd.start is the continued start already).
+  static void resolveValueChain(const Term* start, const std::vector<const Term*>& knots, ChainData* cd,
+                                SegmentData* out);
   int segmentForPolicyTime(double t) const;  // t already through policyTime()
   void evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
                       float* positions) const;

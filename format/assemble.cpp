@@ -139,6 +139,8 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       else
         PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, size, h.curve_count, limits_, q_stream_allowed_, &s, &coded), where));
       any_q_stream_ = any_q_stream_ || coded;
+      if (!value_allowed_ && segmentHasValueKinds(s))
+        return corruptAt(where, "time kinds 8-10 (value-only knots) are defined from version 2.2");
       const Segment* previous = index == 0 ? nullptr : &encoded_.segments[index - 1];
       PDEANIM_RETURN_IF_ERROR(withContext(validateSegment(encoded_, s, index, previous, limits_), where));
       PDEANIM_RETURN_IF_ERROR(withContext(validateSegmentTime(h, previous, s, index), where));
@@ -160,7 +162,7 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
                                       std::to_string(h.segment_count) + " segments");
         return outOfOrder(where);
       }
-      if (q_stream_allowed_ && !any_q_stream_)  // spec "Versions": the lowest minor version
+      if (q_stream_allowed_ && !value_allowed_ && !any_q_stream_)  // spec "Versions": the lowest minor version (2.1 exactly)
         return corruptAt(where, "a version 2.1 file without a range-coded 'SEGM' (\"Q_Bytes\" 5) must be version 2.0");
       std::vector<SeekEntry> seek;
       PDEANIM_RETURN_IF_ERROR(withContext(decodeSeek(payload, size, h, &seek), where));

@@ -27,6 +27,7 @@ class Assembler {
   bool seekSeen() const { return stage_ == Stage::Done; }
   // Set from the (parsed) file header: "Q_Bytes" 5 is Corrupt in a file before 2.1.
   void setQStreamAllowed(bool allowed) { q_stream_allowed_ = allowed; }
+  void setValueKnotsAllowed(bool allowed) { value_allowed_ = allowed; }
   size_t segmentsReady() const { return encoded_.segments.size(); }
   const Encoded& encoded() const { return encoded_; }
   Encoded& mutableEncoded() { return encoded_; }
@@ -39,6 +40,7 @@ class Assembler {
   Stage stage_ = Stage::ExpectHead;
   bool meta_seen_ = false;
   bool q_stream_allowed_ = false;
+  bool value_allowed_ = false;  // a 2.2 file: time kinds 8-10 are defined
   bool any_q_stream_ = false;  // a 2.1 file must hold one (it would be 2.0 otherwise)
   bool part_seen_ = false, motn_seen_ = false;  // 2.0 motion frames
   Encoded encoded_;

@@ -41,6 +41,10 @@ Status withContext(const Status& s, const std::string& prefix);
 inline bool versionHasQStream(const uint8_t* file_header) {
   return file_header[8] == 2 && (file_header[10] | (file_header[11] << 8)) >= 1;
 }
+// True if the file header says 2.2 or later: time kinds 8-10 (value-only knots) are defined.
+inline bool versionHasValueKnots(const uint8_t* file_header) {
+  return file_header[8] == 2 && (file_header[10] | (file_header[11] << 8)) >= 2;
+}
 
 // Checks the 16-byte file header given the first `available` bytes of the file (which
 // may be fewer than 16: then Truncated, unless the bytes already differ from the magic,

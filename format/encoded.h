@@ -14,13 +14,13 @@
 
 namespace pdeanim {
 
-// Format version (spec/pdeanim-format.md, "Versions"). Writers write 2.1 when a 'SEGM'
-// is range coded, else 2.0 (the lowest minor version that defines the content). A reader
+// Format version (spec/pdeanim-format.md, "Versions"). Writers write 2.2 when a segment
+// holds value-only knots (time kinds 8-10), else 2.1 when a 'SEGM' is range coded, else 2.0 (the lowest minor version that defines the content). A reader
 // accepts 2.x files whose minor version is <= its own, and 1.0 files (a 1.0 file is a
 // 2.0 file without motion frames: the same chunks, 'PART' and 'MOTN' absent; a 2.0 file
 // is a 2.1 file whose 'SEGM' chunks all store byte planes).
 constexpr uint16_t kFormatVersionMajor = 2;
-constexpr uint16_t kFormatVersionMinor = 1;
+constexpr uint16_t kFormatVersionMinor = 2;
 constexpr uint16_t kFormatVersionOldestMajor = 1;  // 1.0 files still decode
 
 // Time functions T_0(tau), T_1(tau) of one term; tau in [0,1] is the segment-local time.
@@ -47,8 +47,21 @@ enum class TimeKind : uint8_t {
   // value, and its slope scaled by (k_1 d) / ((1 - k'_{K'-1}) d'), d and d' the two
   // segments' durations t1 - t0. Never in segment 0.
   HermiteCont = 6,
+  // 7 is reserved (another 2.2 kind); a file holding it is Corrupt here.
+  // Value-only (Catmull-Rom) chains, format 2.2 (spec 12.6): like a Hermite chain, but a
+  // knot stores only the 4 values (q[0..3], q[4..7] = 0); the tau-slope at a knot is
+  // (V_{i+1} - V_{i-1}) / (k_{i+1} - k_{i-1}), one-sided at the chain's ends.
+  ValueStart = 8,   // values at tau = 0
+  ValueKnot = 9,    // values at knot M (rules as HermiteEnd)
+  ValueCont = 10,   // continues the previous segment's Value chain (no q, step_exp 0)
 };
-constexpr uint8_t kTimeKindCount = 7;
+constexpr uint8_t kTimeKindCount = 11;  // kinds are 0..10, 7 excluded
+inline bool timeKindDefined(uint8_t k) { return k < kTimeKindCount && k != 7; }
+inline bool timeKindIsValue(TimeKind k) { return k >= TimeKind::ValueStart; }
+// Coefficients a term of kind k stores: 4 for ValueStart/ValueKnot, 0 for the Cont kinds, else 8.
+inline int timeKindCoefficientCount(TimeKind k) {
+  return (k == TimeKind::HermiteCont || k == TimeKind::ValueCont) ? 0 : (k >= TimeKind::ValueStart ? 4 : 8);
+}
 
 // Space functions S_0..S_3(u) of one space basis; u in [0,1].
 // Normalized so that |S_b| <= 1 on [0,1].
@@ -98,7 +111,7 @@ struct Term {
   // The slopes (j >= 4) of Hermite terms use a 4x coarser step: their functions h10,
   // h11 stay within 4/27, so the same position error allows a larger step.
   int stepExp(int j) const {
-    return (j >= 4 && time >= TimeKind::HermiteStart) ? step_exp + kHermiteSlopeStepShift : step_exp;
+    return (j >= 4 && time >= TimeKind::HermiteStart && time <= TimeKind::HermiteCont) ? step_exp + kHermiteSlopeStepShift : step_exp;
   }
   double coef(int j) const { return std::ldexp(static_cast<double>(q[j]), stepExp(j)); }
 };

@@ -276,12 +276,13 @@ std::vector<int64_t> hermitePredictors(const Segment& s) {
     for (uint32_t i = s.term_offsets[slot]; i < s.term_offsets[slot + 1] && i < s.terms.size(); ++i) {
       const Term& t = s.terms[i];
       if (t.time < TimeKind::HermiteStart) continue;
-      if (t.time == TimeKind::HermiteCont) {
+      if (!timeKindHasCoefficients(t.time)) {  // HermiteCont, ValueCont
         last[t.basis] = -1;
         continue;
       }
+      // (2.2) A Value term is predicted from the previous Value term of its chain only.
       const int64_t p = last[t.basis];
-      if (p >= 0) pred[i] = p;
+      if (p >= 0 && timeKindIsValue(s.terms[static_cast<size_t>(p)].time) == timeKindIsValue(t.time)) pred[i] = p;
       last[t.basis] = static_cast<int64_t>(i);
     }
   }
@@ -310,6 +311,7 @@ std::vector<QTermInfo> qTermInfo(const Segment& s, const std::vector<int64_t>& p
       q.neighbour = last;
       q.step = t.step_exp;
       q.group = pred[i] >= 0 ? 0 : (t.time >= TimeKind::HermiteStart ? 1 : 2);
+      q.count = static_cast<uint8_t>(timeKindCoefficientCount(t.time));
       last = static_cast<int64_t>(info.size());
       info.push_back(q);
     }
@@ -340,10 +342,17 @@ void encodeSegment(const Segment& s, QCoding coding, std::vector<uint8_t>* out, 
   const std::vector<int64_t> pred = hermitePredictors(s);
   std::vector<int32_t> res;
   res.reserve(8 * s.terms.size());
+  // Coefficient-major over the terms that store coefficient j (2.2: ValueStart and
+  // ValueKnot store j = 0..3 only). The range coder takes all 8 slots of every term.
+  const bool coded = coding == QCoding::Coded;
   for (int j = 0; j < 8; ++j)
     for (size_t i = 0; i < s.terms.size(); ++i) {
       const Term& t = s.terms[i];
       if (!timeKindHasCoefficients(t.time)) continue;
+      if (j >= timeKindCoefficientCount(t.time)) {
+        if (coded) res.push_back(0);
+        continue;
+      }
       uint32_t v = static_cast<uint32_t>(t.q[j]);
       if (pred[i] >= 0) {
         const Term& p = s.terms[static_cast<size_t>(pred[i])];
@@ -397,16 +406,17 @@ Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const 
   }
   s->terms.assign(total, Term());
   for (Term& t : s->terms) r.u8(&t.basis);  // "Term_Basis"
-  uint64_t with_m = 0, with_q = 0;
+  uint64_t with_m = 0, with_q = 0, q_values = 0;
   for (size_t i = 0; i < s->terms.size(); ++i) {  // "Term_Time"
     uint8_t kind = 0;
     r.u8(&kind);
-    if (kind >= kTimeKindCount)
+    if (!timeKindDefined(kind))
       return Status(ErrorCode::Corrupt, "term " + std::to_string(i) + ": time kind " + std::to_string(kind) +
-                                            " is not 0.." + std::to_string(kTimeKindCount - 1));
+                                            " is not 0..6 or 8..10");
     s->terms[i].time = static_cast<TimeKind>(kind);
     with_m += timeKindHasM(s->terms[i].time);
     with_q += timeKindHasCoefficients(s->terms[i].time);
+    q_values += static_cast<uint64_t>(timeKindCoefficientCount(s->terms[i].time));
   }
   if (!r.need(4 * with_m + with_q + 1, "term M, step and q values")) return r.status();
   for (Term& t : s->terms)  // "Term_M"
@@ -435,18 +445,18 @@ Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const 
     size_t k = 0;
     for (Term& t : s->terms) {
       if (!timeKindHasCoefficients(t.time)) continue;
-      for (int j = 0; j < 8; ++j) t.q[j] = res[j * n + k];
+      for (int j = 0; j < 8; ++j) t.q[j] = res[j * n + k];  // 0 for j >= the term's count
       ++k;
     }
   } else {
-    const uint64_t values = 8 * with_q;
+    const uint64_t values = q_values;
     const uint8_t* plane = nullptr;
     if (!r.bytes(static_cast<size_t>(planes * values), &plane)) return r.status();  // "Q_Planes"
     uint32_t top = 0;  // OR of the highest plane: must be non-zero (Q_Bytes minimal)
     size_t k = 0;
     for (int j = 0; j < 8; ++j)
       for (Term& t : s->terms) {
-        if (!timeKindHasCoefficients(t.time)) continue;
+        if (j >= timeKindCoefficientCount(t.time)) continue;
         uint32_t z = 0;
         for (uint8_t p = 0; p < planes; ++p) z |= static_cast<uint32_t>(plane[p * values + k]) << (8 * p);
         if (planes > 0) top |= plane[(planes - 1) * values + k];
@@ -459,7 +469,7 @@ Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const 
   for (size_t i = 0; i < s->terms.size(); ++i) {
     if (pred[i] < 0) continue;
     const Term& p = s->terms[static_cast<size_t>(pred[i])];
-    for (int j = 0; j < 8; ++j)
+    for (int j = 0; j < timeKindCoefficientCount(s->terms[i].time); ++j)
       s->terms[i].q[j] = static_cast<int32_t>(static_cast<uint32_t>(s->terms[i].q[j]) +
                                               predictQ(p.q[j], p.step_exp, s->terms[i].step_exp));
   }

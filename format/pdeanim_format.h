@@ -210,6 +210,7 @@ class FileIndex {
   size_t size_ = 0;
   Limits limits_;
   bool q_stream_allowed_ = false;  // a 2.1 file: "Q_Bytes" 5 is defined
+  bool value_allowed_ = false;     // a 2.2 file: time kinds 8-10 are defined
   Encoded static_;
   std::vector<SeekEntry> seek_;
   bool open_ = false;
@@ -237,6 +238,8 @@ class StreamReader {
   // The footer has arrived and checked out; no further bytes are allowed.
   // After the file header: a 2.1 file, whose 'SEGM' chunks may hold "Q_Bytes" 5.
   bool qStreamAllowed() const { return q_stream_allowed_; }
+  // After the file header: a 2.2 file, whose segments may hold time kinds 8-10.
+  bool valueKnotsAllowed() const { return value_allowed_; }
   bool done() const { return stage_ == Stage::Done; }
   // Call at the end of input: Ok if done(), the sticky error, or Truncated.
   Status finish() const;
@@ -249,6 +252,7 @@ class StreamReader {
 
   Limits limits_;
   bool q_stream_allowed_ = false;
+  bool value_allowed_ = false;
   Stage stage_ = Stage::FileHeader;
   Status error_;
   std::vector<uint8_t> pending_;  // bytes of the structure being assembled

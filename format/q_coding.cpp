@@ -86,7 +86,8 @@ void encodeQStream(const std::vector<int32_t>& residuals, const std::vector<QTer
   RangeEncoder rc;
   for (int j = 0; j < 8; ++j)
     for (size_t k = 0; k < n; ++k)
-      encodeInt(&rc, &ctx[static_cast<size_t>(qContext(variant, residuals, info, n, j, k))], residuals[j * n + k]);
+      if (j < info[k].count)
+        encodeInt(&rc, &ctx[static_cast<size_t>(qContext(variant, residuals, info, n, j, k))], residuals[j * n + k]);
   rc.finish(out);
 }
 
@@ -98,7 +99,8 @@ Status decodeQStream(const uint8_t* p, size_t size, const std::vector<QTermInfo>
   RangeDecoder rc(p, size);
   for (int j = 0; j < 8 && !rc.overrun(); ++j)
     for (size_t k = 0; k < n && !rc.overrun(); ++k)  // an overrun stops early: the work stays bounded by size
-      (*residuals)[j * n + k] =
+      if (j < info[k].count)
+        (*residuals)[j * n + k] =
           decodeInt(&rc, &ctx[static_cast<size_t>(qContext(kQVariantFormat, *residuals, info, n, j, k))]);
   return rc.finish();
 }

@@ -20,6 +20,7 @@ struct QTermInfo {
   int64_t neighbour = -1;  // the coded term before it in the same curve and axis, or -1
   int8_t step = 0;         // "Term_Step"
   uint8_t group = 0;       // 0: predicted Hermite term, 1: other Hermite term, 2: other time kinds
+  uint8_t count = 8;       // values the term stores (j < count): 4 for ValueStart/ValueKnot (2.2)
 };
 
 // Context variants measured by scripts/q_study (format: kQVariantFormat only).
@@ -27,10 +28,12 @@ constexpr int kQVariantFormat = 7;
 constexpr int kQVariantCount = 9;
 int qContextCount(int variant);
 
-// Appends the coded stream of `residuals` (8 * info.size() values, coefficient-major).
+// Appends the coded stream of `residuals` (8 * info.size() values, coefficient-major:
+// residuals[j * n + k]; value j of term k is coded only if j < info[k].count, the others
+// must be 0 and count as 0 where a context reads them).
 void encodeQStream(const std::vector<int32_t>& residuals, const std::vector<QTermInfo>& info,
                    std::vector<uint8_t>* out, int variant = kQVariantFormat);
-// Decodes exactly `size` bytes into 8 * info.size() residuals; Corrupt on a stream that
+// Decodes exactly `size` bytes into 8 * info.size() residuals (the uncoded ones 0); Corrupt on a stream that
 // is not exactly the coding of that many values.
 Status decodeQStream(const uint8_t* p, size_t size, const std::vector<QTermInfo>& info,
                      std::vector<int32_t>* residuals);

@@ -146,6 +146,7 @@ Status readEncoded(const uint8_t* data, size_t size, Encoded* out, const Limits&
   std::vector<uint8_t> storage;
   PDEANIM_RETURN_IF_ERROR(walkFile(data, size, limits, [&](const ChunkInfo& info, const ChunkHeader& h, const uint8_t* chunk) {
     assembler.setQStreamAllowed(versionHasQStream(data));  // walkFile parsed the file header
+    assembler.setValueKnotsAllowed(versionHasValueKnots(data));
     const uint8_t* payload = nullptr;
     PDEANIM_RETURN_IF_ERROR(chunkPayload(chunk, h, info.offset, &storage, &payload));
     return assembler.onChunk(info, payload);
@@ -261,6 +262,7 @@ Status FileIndex::open(const uint8_t* data, size_t size, const Limits& limits) {
 
   // Static chunks: from the file header up to the first 'SEGM' (whose header is only peeked).
   q_stream_allowed_ = versionHasQStream(data);
+  value_allowed_ = versionHasValueKnots(data);
   detail::Assembler assembler(limits);
   std::vector<uint8_t> storage;
   uint64_t offset = kFileHeaderSize, total_raw = 0;
@@ -333,6 +335,8 @@ Status FileIndex::loadSegment(size_t index, Segment* out) const {
     PDEANIM_RETURN_IF_ERROR(withContext(decodeGridSegment(payload, h.raw_size, static_.header, &s), where));
   else
     PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, h.raw_size, static_.header.curve_count, limits_, q_stream_allowed_, &s), where));
+  if (!value_allowed_ && segmentHasValueKinds(s))
+    return Status(ErrorCode::Corrupt, where + ": time kinds 8-10 (value-only knots) are defined from version 2.2");
   // The previous segment is not read (random access touches one chunk), so the
   // HermiteCont checks that need it are left to readEncoded / StreamDecoder.
   PDEANIM_RETURN_IF_ERROR(withContext(validateSegment(static_, s, index, nullptr, limits_), where));

@@ -69,6 +69,7 @@ Status StreamReader::feed(const uint8_t* data, size_t size) {
     switch (stage_) {
       case Stage::FileHeader:
         q_stream_allowed_ = versionHasQStream(pending_.data());
+        value_allowed_ = versionHasValueKnots(pending_.data());
         stage_ = Stage::ChunkHeader;
         need_ = kChunkHeaderSize;
         structure_offset_ = kFileHeaderSize;
@@ -154,6 +155,7 @@ Status StreamDecoder::feed(const uint8_t* data, size_t size) {
   // Chunks completed before a framing error come first, as in readEncoded's file order.
   StreamChunk chunk;
   assembler_->setQStreamAllowed(reader_.qStreamAllowed());
+  assembler_->setValueKnotsAllowed(reader_.valueKnotsAllowed());
   while (reader_.nextChunk(&chunk)) {
     const Status s = assembler_->onChunk(chunk.info, chunk.payload.data());
     if (!s.ok()) return error_ = s;

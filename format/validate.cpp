@@ -219,6 +219,20 @@ bool hasChain(const Segment& p, size_t slot, uint8_t b) {
   return false;
 }
 
+// (2.2) True if slot of segment p holds a Value chain on basis b whose last piece's two
+// values are stored in p: at least two ValueKnot terms, or a ValueStart and one
+// ValueKnot (so a ValueCont after it needs p alone, spec 12.6).
+bool hasValueChain(const Segment& p, size_t slot, uint8_t b) {
+  int knots = 0;
+  bool stored_start = false;
+  for (uint32_t t = p.term_offsets[slot]; t < p.term_offsets[slot + 1]; ++t) {
+    if (p.terms[t].basis != b) continue;
+    knots += p.terms[t].time == TimeKind::ValueKnot;
+    stored_start = stored_start || p.terms[t].time == TimeKind::ValueStart;
+  }
+  return knots >= 2 || (knots == 1 && stored_start);
+}
+
 }  // namespace
 
 Status validateSegment(const Encoded& st, const Segment& s, size_t index, const Segment* previous,
@@ -258,7 +272,8 @@ Status validateSegment(const Encoded& st, const Segment& s, size_t index, const 
     if (s.term_offsets[slot + 1] < s.term_offsets[slot])
       return corrupt("term_offsets decreases at " + curveAxis(slot / 3, slot % 3));
   const bool previous_ok = previous != nullptr && previous->term_offsets.size() == slots + 1;
-  // Per basis of the current slot: 0 no chain, 1 started, 2 has ends; and its last knot.
+  // Per basis of the current slot: 0 no chain, 1 Hermite started, 2 has ends, 3 Value
+  // started, 4 has knots; and its last knot.
   std::vector<uint8_t> chain;
   std::vector<float> knot;
   for (size_t slot = 0; slot < slots; ++slot) {
@@ -275,8 +290,9 @@ Status validateSegment(const Encoded& st, const Segment& s, size_t index, const 
       if (term.basis >= basis_count)
         return corrupt(where + ": term basis index " + std::to_string(term.basis) + " >= " + std::to_string(basis_count));
       const uint8_t kind = static_cast<uint8_t>(term.time);
-      if (kind >= kTimeKindCount)
-        return corrupt(where + ": time kind " + std::to_string(kind) + " is not 0.." + std::to_string(kTimeKindCount - 1));
+      if (!timeKindDefined(kind)) return corrupt(where + ": time kind " + std::to_string(kind) + " is not 0..6 or 8..10");
+      for (int j = timeKindCoefficientCount(term.time); j < 8; ++j)
+        if (term.q[j] != 0) return corrupt(where + ": a coefficient the time kind does not store is not 0");
       for (int j = 0; j < 8; ++j)
         if (!valueInBounds(term.q[j], term.stepExp(j)))
           return corrupt(where + ": coefficient " + std::to_string(j) + " exceeds 2^" + std::to_string(kMaxValueExp) +
@@ -301,8 +317,32 @@ Status validateSegment(const Encoded& st, const Segment& s, size_t index, const 
           if (chain[b] != 0) return corrupt(where + ": second Hermite chain start on basis " + std::to_string(b));
           chain[b] = 1;
           break;
+        case TimeKind::ValueCont:
+          if (index == 0) return corrupt(where + ": ValueCont in the first segment");
+          if (term.step_exp != 0) return corrupt(where + ": ValueCont with non-zero step_exp");
+          if (previous != nullptr && previous->grid)
+            return corrupt(where + ": ValueCont after a grid segment (it has no chain to continue)");
+          if (previous_ok && !hasValueChain(*previous, slot, b))
+            return corrupt(where + ": ValueCont without a Value chain on basis " + std::to_string(b) +
+                           " whose last piece is stored in the previous segment");
+          [[fallthrough]];
+        case TimeKind::ValueStart:
+          if (chain[b] != 0) return corrupt(where + ": second chain start on basis " + std::to_string(b));
+          chain[b] = 3;
+          break;
+        case TimeKind::ValueKnot:
+          if (chain[b] == 0) return corrupt(where + ": ValueKnot before a chain start on basis " + std::to_string(b));
+          if (chain[b] == 1 || chain[b] == 2)
+            return corrupt(where + ": ValueKnot in a Hermite chain on basis " + std::to_string(b) + " (mixing is not allowed)");
+          if (!(std::isfinite(term.m) && term.m > knot[b] && term.m <= 1.0f))
+            return corrupt(where + ": Value knot M is not in (previous knot, 1]");
+          chain[b] = 4;
+          knot[b] = term.m;
+          break;
         case TimeKind::HermiteEnd:
           if (chain[b] == 0) return corrupt(where + ": HermiteEnd before a chain start on basis " + std::to_string(b));
+          if (chain[b] >= 3)
+            return corrupt(where + ": HermiteEnd in a Value chain on basis " + std::to_string(b) + " (mixing is not allowed)");
           if (!(std::isfinite(term.m) && term.m > knot[b] && term.m <= 1.0f))
             return corrupt(where + ": Hermite knot M is not in (previous knot, 1]");
           chain[b] = 2;
@@ -314,8 +354,8 @@ Status validateSegment(const Encoded& st, const Segment& s, size_t index, const 
       }
     }
     for (size_t b = 0; b < basis_count; ++b)
-      if (chain[b] != 0 && (chain[b] != 2 || knot[b] != 1.0f))
-        return corrupt(curveAxis(c, a) + ": Hermite chain on basis " + std::to_string(b) + " does not end at knot 1");
+      if (chain[b] != 0 && ((chain[b] != 2 && chain[b] != 4) || knot[b] != 1.0f))
+        return corrupt(curveAxis(c, a) + ": chain on basis " + std::to_string(b) + " does not end at knot 1");
   }
   return Status();
 }

@@ -10,8 +10,16 @@ namespace pdeanim {
 
 // Which per-term fields a time kind stores (spec 'SEGM'): M for Exp, Trig (the
 // frequency) and HermiteEnd (the knot); step_exp and q for all but HermiteCont.
-inline bool timeKindHasM(TimeKind k) { return k == TimeKind::Exp || k == TimeKind::Trig || k == TimeKind::HermiteEnd; }
-inline bool timeKindHasCoefficients(TimeKind k) { return k != TimeKind::HermiteCont; }
+inline bool timeKindHasM(TimeKind k) {
+  return k == TimeKind::Exp || k == TimeKind::Trig || k == TimeKind::HermiteEnd || k == TimeKind::ValueKnot;
+}
+inline bool timeKindHasCoefficients(TimeKind k) { return timeKindCoefficientCount(k) > 0; }
+// True if segment s holds a term of kind 8-10 (defined from version 2.2).
+inline bool segmentHasValueKinds(const Segment& s) {
+  for (const Term& t : s.terms)
+    if (timeKindIsValue(t.time)) return true;
+  return false;
+}
 inline bool timeKindIsHermite(TimeKind k) {
   return k == TimeKind::HermiteStart || k == TimeKind::HermiteEnd || k == TimeKind::HermiteCont;
 }

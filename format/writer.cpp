@@ -12,6 +12,7 @@
 #include "format/chunks.h"
 #include "format/payloads.h"
 #include "format/pdeanim_format.h"
+#include "format/validate.h"
 
 namespace pdeanim {
 namespace {
@@ -81,6 +82,7 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   std::vector<SeekEntry> seek;
   seek.reserve(e.segments.size());
   bool any_q_stream = false;
+  bool any_value = false;  // time kinds 8-10: version 2.2
   for (const Segment& s : e.segments) {
     SeekEntry entry;
     entry.t0 = s.t0;
@@ -105,6 +107,7 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
       }
       const std::vector<uint8_t>& chunk = use_coded ? coded_chunk : planes_chunk;
       any_q_stream = any_q_stream || use_coded;
+      any_value = any_value || segmentHasValueKinds(s);
       total_raw = use_coded ? coded_raw : planes_raw;
       file.insert(file.end(), chunk.begin(), chunk.end());
     }
@@ -117,8 +120,9 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSeek, payload, options, cctx.get(), &total_raw));
   appendFooter(&file, seek_offset, static_cast<uint32_t>(file.size() - seek_offset));
   // A file has the lowest minor version that defines what it holds (spec "Versions"):
-  // 2.0 unless a 'SEGM' is range coded. ("Version_Minor" is outside every checksum.)
-  if (!any_q_stream) storeLE16(file.data() + 10, 0);
+  // 2.2 if a segment holds value-only knots, else 2.1 if a 'SEGM' is range coded, else
+  // 2.0. ("Version_Minor" is outside every checksum.)
+  storeLE16(file.data() + 10, any_value ? 2 : (any_q_stream ? 1 : 0));
   *out = std::move(file);
   return Status();
 }

@@ -124,10 +124,10 @@ TEST(FormatCorruption, UnsupportedVersions) {
   bytes[8] = 0;  // major 0
   expectRejected(bytes, ErrorCode::UnsupportedVersion, "major 0");
   bytes = writeBytes(tinyEncoded(), 0);
-  bytes[10] = 2;  // minor 2 (newer than this decoder)
-  expectRejected(bytes, ErrorCode::UnsupportedVersion, "minor 2");
+  bytes[10] = 3;  // minor 3 (newer than this decoder)
+  expectRejected(bytes, ErrorCode::UnsupportedVersion, "minor 3");
   EXPECT_EQ(readStatus(bytes).message(),
-            "file header at offset 0: format version 2.2, this decoder reads 1.0 and 2.0 to 2.1");
+            "file header at offset 0: format version 2.3, this decoder reads 1.0 and 2.0 to 2.2");
   // 1.0 and 2.0 are read (a 1.0 file is a 2.0 file without motion frames, a 2.0 file a
   // 2.1 file with byte planes only); 1.1 never existed.
   bytes = writeBytes(tinyEncoded(), 0, SegmQCoding::Planes);

@@ -194,6 +194,38 @@ inline Encoded tinyEncoded() {
   return e;
 }
 
+// (2.2) tinyEncoded with its Hermite chain moved to c2 z (after that slot's terms) and a
+// value-only (Catmull-Rom) chain on c2 y: ValueStart + 2 knots, then ValueCont + 2
+// knots, then ValueCont + 1 knot; so the q streams mix terms of 8 and of 4 values.
+inline Encoded valueEncoded() {
+  Encoded e = tinyEncoded();
+  for (size_t i = 0; i < e.segments.size(); ++i) {
+    Segment& s = e.segments[i];
+    std::vector<std::vector<Term>> slots;
+    for (size_t slot = 0; slot + 1 < s.term_offsets.size(); ++slot)
+      slots.emplace_back(s.terms.begin() + s.term_offsets[slot], s.terms.begin() + s.term_offsets[slot + 1]);
+    slots[8].insert(slots[8].end(), slots[7].begin(), slots[7].end());
+    if (i == 0)
+      slots[7] = {makeTerm(0, TimeKind::ValueStart, 0.0f, -10, {3, -1, 7, 0, 0, 0, 0, 0}),
+                  makeTerm(0, TimeKind::ValueKnot, 0.375f, -10, {40, 2, -7, 1, 0, 0, 0, 0}),
+                  makeTerm(0, TimeKind::ValueKnot, 1.0f, -10, {-5, 3, 0, 0, 0, 0, 0, 0})};
+    else if (i == 1)
+      slots[7] = {makeTerm(0, TimeKind::ValueCont, 0.0f, 0, {}),
+                  makeTerm(0, TimeKind::ValueKnot, 0.5f, -11, {90, 0, 1, -1, 0, 0, 0, 0}),
+                  makeTerm(0, TimeKind::ValueKnot, 1.0f, -11, {-30, 5, 0, 2, 0, 0, 0, 0})};
+    else
+      slots[7] = {makeTerm(0, TimeKind::ValueCont, 0.0f, 0, {}),
+                  makeTerm(0, TimeKind::ValueKnot, 1.0f, -9, {12, -4, 0, 0, 0, 0, 0, 0})};
+    s.terms.clear();
+    s.term_offsets.assign(1, 0);
+    for (const auto& slot : slots) {
+      s.terms.insert(s.terms.end(), slot.begin(), slot.end());
+      s.term_offsets.push_back(static_cast<uint32_t>(s.terms.size()));
+    }
+  }
+  return e;
+}
+
 // tinyEncoded with 40 more polynomial terms in every curve and axis that has a basis:
 // payloads large and repetitive enough for zstd to pay off.
 inline Encoded largerEncoded() {

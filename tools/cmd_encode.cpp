@@ -28,7 +28,7 @@ struct EncodeArgs {
   int parts = -1;
   double motion_step = 0.5, knot_tolerance = 1.0;
   uint32_t knot_step = 0;
-  bool quiet = false, pde_basis = false, no_grid = false;
+  bool quiet = false, pde_basis = false, no_grid = false, no_value_knots = false;
 };
 
 class ProgressBar {
@@ -156,6 +156,7 @@ int runEncode(EncodeArgs args) {
   o.curve_length = args.curve_length;
   o.max_segment_frames = std::max<uint32_t>(1, args.max_segment);
   o.pde_space_basis = args.pde_basis;
+  o.value_knots = !args.no_value_knots;
   o.parts = args.parts;
   o.motion_step = args.motion_step;
   o.grid_fallback = !args.no_grid;
@@ -331,6 +332,8 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
       ->capture_default_str()->check(numberIn(0.01, 100.0, "fraction of the bound"));
   sub->add_flag("--no-grid", args->no_grid,
                 "Auto mode: never store a segment as quantized positions (the fallback used where it is smaller)");
+  sub->add_flag("--no-value-knots", args->no_value_knots,
+                "Auto mode: value + slope Hermite knots (format 2.1) instead of value-only knots (2.2)");
   sub->add_flag("--pde-basis", args->pde_basis,
                 "Auto mode: before splitting a curve, try the PDE space basis ExpTrig(K) as a second basis");
   sub->callback([args, exit_code, fps] {

@@ -21,7 +21,7 @@ size_t sizeAt(const Encoded& e, int level) {
 
 bool hasContinuation(const Segment& s) {
   for (const Term& t : s.terms)
-    if (t.time == TimeKind::HermiteCont) return true;
+    if (t.time == TimeKind::HermiteCont || t.time == TimeKind::ValueCont) return true;
   return false;
 }
 

@@ -96,7 +96,7 @@ inline const char* fuzzEvaluateIndexed(const FileIndex& index, const std::vector
     Segment seg, prev;
     if (!index.loadSegment(i, &seg).ok()) continue;
     bool needs_prev = false;
-    for (const Term& term : seg.terms) needs_prev |= term.time == TimeKind::HermiteCont;
+    for (const Term& term : seg.terms) needs_prev |= term.time == TimeKind::HermiteCont || term.time == TimeKind::ValueCont;
     if (needs_prev && (i == 0 || !index.loadSegment(i - 1, &prev).ok())) continue;
     if (!ev.setSegment(static_cast<uint32_t>(i), seg, needs_prev ? &prev : nullptr).ok()) continue;
     const Status st = ev.evaluate(t, pos.data());

@@ -67,7 +67,7 @@ Status ensureSegmentLocked(pdeanim_decoder* d, uint32_t i) {
   pdeanim::Segment seg, prev;
   PDEANIM_RETURN_IF_ERROR(d->index.loadSegment(i, &seg));
   bool needs_prev = false;
-  for (const pdeanim::Term& t : seg.terms) needs_prev |= t.time == pdeanim::TimeKind::HermiteCont;
+  for (const pdeanim::Term& t : seg.terms) needs_prev |= t.time == pdeanim::TimeKind::HermiteCont || t.time == pdeanim::TimeKind::ValueCont;
   if (needs_prev) PDEANIM_RETURN_IF_ERROR(d->index.loadSegment(i - 1, &prev));
   PDEANIM_RETURN_IF_ERROR(d->evaluator.setSegment(i, seg, needs_prev ? &prev : nullptr));
   d->cached.push_back(i);

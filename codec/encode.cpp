@@ -887,7 +887,8 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
                                              std::to_string(work[c].chain[0]) + ", " +
                                              std::to_string(work[c].chain.size()) + " points) cannot meet the bound");
 
-  // 3. The Encoded.
+  // 3. The Encoded. (A retry of encodeVerifiedAuto reuses *out: start the segments afresh.)
+  out->segments.clear();
   for (size_t g = 0; g < spans.size(); ++g) {
     Segment seg;
     seg.frame_begin = spans[g].first;

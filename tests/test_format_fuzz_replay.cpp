@@ -77,6 +77,9 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
   // 2.1: every 'SEGM' range coded ("Q_Stream"), raw so mutations reach the range decoder.
   put("valid-tiny-coded-raw", writeBytes(tinyEncoded(), 0, SegmQCoding::Coded));
   put("valid-motion-coded-raw", writeBytes(motionEncoded(), 0, SegmQCoding::Coded));
+  // 2.2: value-only chains (time kinds 8-10) in byte planes and range coded.
+  put("valid-value-raw", writeBytes(valueEncoded(), 0, SegmQCoding::Planes));
+  put("valid-value-coded-raw", writeBytes(valueEncoded(), 0, SegmQCoding::Coded));
   // Broken ones.
   put("broken-truncated", std::vector<uint8_t>(tiny19.begin(), tiny19.begin() + tiny19.size() / 2));
   std::vector<uint8_t> b = tiny19;

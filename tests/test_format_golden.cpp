@@ -92,6 +92,7 @@ std::string dataPath(const std::string& name, const char* version = "v1.0") {
 }
 std::string dataPath2(const std::string& name) { return dataPath(name, "v2.0"); }
 std::string dataPath21(const std::string& name) { return dataPath(name, "v2.1"); }
+std::string dataPath22(const std::string& name) { return dataPath(name, "v2.2"); }
 
 std::vector<uint8_t> readOrEmpty(const std::string& path) {
   std::vector<uint8_t> bytes;
@@ -230,6 +231,17 @@ TEST(FormatGolden, CompressedFilesReadBack) {
   }
 }
 
+TEST(FormatGolden, ValueRawFileIsPinned) {
+  // (2.2) Value-only chains (time kinds 8-10) next to a Hermite chain, chunks raw.
+  const std::vector<uint8_t> golden = readOrEmpty(dataPath22("value-raw.pdeanim"));
+  ASSERT_FALSE(golden.empty()) << dataPath22("value-raw.pdeanim");
+  EXPECT_EQ(golden[10], 2u);
+  EXPECT_EQ(writeBytes(fixtures::valueEncoded(), 0), golden);
+  Encoded back;
+  ASSERT_TRUE(readEncoded(golden.data(), golden.size(), &back).ok());
+  EXPECT_TRUE(encodedEqual(back, fixtures::valueEncoded()));
+}
+
 void writeOut(const std::string& path, const std::vector<uint8_t>& bytes) {
   ASSERT_TRUE(writeFileAtomic(path, bytes.data(), bytes.size()).ok()) << path;
 }
@@ -244,6 +256,7 @@ TEST(FormatGolden, DISABLED_RegenerateGoldenFiles) {
   writeOut(dataPath21("motion-raw.pdeanim"), writeBytes(fixtures::motionEncoded(), 0));
   writeOut(dataPath21("motion.pdeanim"), writeBytes(fixtures::motionEncoded(), 19));
   writeOut(dataPath21("grid-raw.pdeanim"), writeBytes(fixtures::gridEncoded(), 0));
+  writeOut(dataPath22("value-raw.pdeanim"), writeBytes(fixtures::valueEncoded(), 0));
   const std::vector<uint8_t> m = writeBytes(minimalEncoded(), 0);
   for (size_t i = 0; i < m.size(); ++i) std::printf("0x%02x,%s", m[i], i % 16 == 15 ? "\n" : " ");
   std::printf("\n");

@@ -490,6 +490,12 @@ struct ValueFitter {
   std::vector<uint32_t> knots;  // frames, front() == f0, back() == f1
   bool free_start;              // ValueStart (else ValueCont with start value and s-slope below)
   double start_v[3][16] = {}, start_e[3][16] = {};
+  // Search shortcuts: the coarsest step to try (a knot removal starts one step coarser
+  // than the fit it modifies; kNoStep: from the bound), and whether the unquantized
+  // fit's per-interval errors are needed (the bisection) or only pass/fail.
+  static constexpr int kNoStep = 1000;
+  int coarsest_step = kNoStep;
+  bool intervals = true;
 
   int K() const { return static_cast<int>(knots.size()) - 1; }
   double tau(uint32_t f) const {  // exactly as the Evaluator
@@ -613,10 +619,10 @@ struct ValueFitter {
       }
     };
     build(sol, traj);
-    const double raw = errors(traj, &out.raw_interval, 0.0);
+    const double raw = errors(traj, intervals ? &out.raw_interval : nullptr, target);
     out.max_error = raw;
     if (raw > target) return out;
-    const int e_hi = static_cast<int>(std::floor(std::log2(target))) - 1;
+    const int e_hi = std::min(static_cast<int>(std::floor(std::log2(target))) - 1, coarsest_step);
     std::vector<double> deq[3];
     for (int e = e_hi; e > e_hi - kQuantTries; --e) {
       bool fits = true;
@@ -651,6 +657,10 @@ struct ValueFitter {
   }
 };
 
+// Knot removal trials: pass/fail only, and quantization from one step coarser than the
+// current fit (measured: see the value-knots notes in scripts/study/README.md).
+constexpr bool kCheapSearch = true;
+
 // Encodes one curve's Value chains over the segments. Returns the largest fitted error,
 // or a negative value if some segment could not meet the target.
 double encodeCurveValueChain(const Animation& anim, const std::vector<std::pair<uint32_t, uint32_t>>& segments,
@@ -666,9 +676,11 @@ double encodeCurveValueChain(const Animation& anim, const std::vector<std::pair<
     const uint32_t f0 = segments[g].first, f1 = segments[g].second;
     const double d = f1 / anim.fps - f0 / anim.fps;  // as the Evaluator: t1 - t0
     ValueFitter base{&anim, cw, coef, target, f0, f1, {f0, f1}, !can_continue};
-    auto fitWith = [&](const std::vector<uint32_t>& kn) {
+    auto fitWith = [&](const std::vector<uint32_t>& kn, int coarsest, bool intervals) {
       ValueFitter F = base;
       F.knots = kn;
+      F.coarsest_step = coarsest;
+      F.intervals = intervals;
       if (!F.free_start) {
         const double k1 = F.kt(1);
         const double ratio = end_seconds > 0 ? k1 * d / end_seconds : 0.0;
@@ -681,7 +693,7 @@ double encodeCurveValueChain(const Animation& anim, const std::vector<std::pair<
       return F.fit();
     };
     std::vector<uint32_t> knots = {f0, f1};
-    ValueFit best = fitWith(knots);
+    ValueFit best = fitWith(knots, ValueFitter::kNoStep, true);
     for (int round = 0; round < 64 && !best.ok; ++round) {  // bisect the failing intervals
       std::vector<uint32_t> next = {knots[0]};
       bool changed = false;
@@ -698,13 +710,13 @@ double encodeCurveValueChain(const Animation& anim, const std::vector<std::pair<
       }
       if (!changed) break;
       knots = std::move(next);
-      best = fitWith(knots);
+      best = fitWith(knots, ValueFitter::kNoStep, true);
     }
     if (best.ok)  // remove knots greedily while the fit holds
       for (size_t i = 1; i + 1 < knots.size();) {
         std::vector<uint32_t> fewer = knots;
         fewer.erase(fewer.begin() + static_cast<long>(i));
-        ValueFit trial = fitWith(fewer);
+        ValueFit trial = fitWith(fewer, kCheapSearch ? best.step_exp + 1 : ValueFitter::kNoStep, !kCheapSearch);
         if (trial.ok) {
           knots = std::move(fewer);
           best = std::move(trial);
@@ -950,7 +962,12 @@ Status encodeVerifiedAuto(const Animation& anim, const EncodeOptions& options, d
   double inner = bound;
   for (uint32_t attempt = 1; attempt <= 4; ++attempt) {
     stats->attempts = attempt;
-    PDEANIM_RETURN_IF_ERROR(encodeAuto(*curves_input, options, inner, bounds, out, stats));
+    // Value-only knots: after two misses fall back to Hermite knots, whose fit has a ridge
+    // (near-coincident u of sliver curves give large space coefficients that cancel in
+    // float32; tightening the target does not cure that).
+    EncodeOptions o = options;
+    if (attempt > 2) o.value_knots = false;
+    PDEANIM_RETURN_IF_ERROR(encodeAuto(*curves_input, o, inner, bounds, out, stats));
     out->motion = motion;
     if (!motion.empty()) out->header.flags |= kHeaderFlagMotion;
     Evaluator ev;

@@ -589,8 +589,16 @@ struct ValueFitter {
         if (c < nf) x[c] = 0.0;
       }
     }
-    const Eigen::MatrixXd Bf = B.leftCols(nf);
-    Eigen::MatrixXd N = Bf.transpose() * Bf;
+    // B is banded (a frame touches its piece's knot values and their neighbours): the
+    // normal equations from each row's nonzeros, not a dense product.
+    std::vector<std::vector<std::pair<int, double>>> nz(frames);
+    for (int j = 0; j < frames; ++j)
+      for (int c = 0; c < nf; ++c)
+        if (B(j, c) != 0.0) nz[j].push_back({c, B(j, c)});
+    Eigen::MatrixXd N = Eigen::MatrixXd::Zero(nf, nf);
+    for (int j = 0; j < frames; ++j)
+      for (const auto& x : nz[j])
+        for (const auto& y : nz[j]) N(x.first, y.first) += x.second * y.second;
     const double ridge = 1e-12 * std::max(1e-300, N.diagonal().maxCoeff());
     N.diagonal().array() += ridge;
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(N);
@@ -603,7 +611,10 @@ struct ValueFitter {
         for (int jj = 0; jj < m; ++jj) Y(j, jj) = coef[a][static_cast<size_t>(f0 + j) * m + jj];
       if (!free_start)
         for (int jj = 0; jj < m; ++jj) Y.col(jj) -= B.col(nf) * start_v[a][jj] + B.col(nf + 1) * start_e[a][jj];
-      const Eigen::MatrixXd X = ldlt.solve(Bf.transpose() * Y);
+      Eigen::MatrixXd R = Eigen::MatrixXd::Zero(nf, m);
+      for (int j = 0; j < frames; ++j)
+        for (const auto& x : nz[j]) R.row(x.first) += x.second * Y.row(j);
+      const Eigen::MatrixXd X = ldlt.solve(R);
       for (int c = 0; c < nf; ++c)
         for (int jj = 0; jj < m; ++jj) sol[a][static_cast<size_t>(c) * m + jj] = std::isfinite(X(c, jj)) ? X(c, jj) : 0.0;
     }
@@ -657,9 +668,10 @@ struct ValueFitter {
   }
 };
 
-// Knot removal trials: pass/fail only, and quantization from one step coarser than the
-// current fit (measured: see the value-knots notes in scripts/study/README.md).
-constexpr bool kCheapSearch = true;
+// Knot removal trials as pass/fail only, quantized from one step coarser than the current
+// fit. Off: measured (scripts/study/README.md, "Value knots built") it made files up to
+// 1.4 % bigger and saved no time; the banded normal equations in fit() halved the time.
+constexpr bool kCheapSearch = false;
 
 // Encodes one curve's Value chains over the segments. Returns the largest fitted error,
 // or a negative value if some segment could not meet the target.

@@ -34,11 +34,15 @@ struct EncodeOptions {
   bool grid_fallback = true;
   // Detect clip cuts (codec/cuts.h) and give the Hermite chains a knot with a jump at
   // each (format 2.2 HermiteJump); off: every chain is C1 across the whole animation.
+  // (Cuts apply to Hermite chains; with value_knots the value chains do not use them.)
   bool clip_cuts = true;
   // Through tools' encodeVerified: keep the source order of the triangles (and of their
   // corners) instead of reordering them for a smaller 'TOPO' (tools/encode_pipeline.h).
   bool keep_triangle_order = false;
   uint32_t max_segment_frames = 120;  // time segment length in source frames (streaming/seek unit)
+  // Auto mode time model: value-only (Catmull-Rom) knots (format 2.2 kinds 8-10, 4
+  // values a knot) instead of value + slope Hermite knots (8 a knot).
+  bool value_knots = true;
   // Called with the fraction done (0..1), from the calling thread. May be empty.
   std::function<void(double)> progress;
 };

@@ -172,7 +172,8 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       } else
         PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, size, h.curve_count, limits_, version_minor_, &s, &coded), where));
       any_q_stream_ = any_q_stream_ || coded;
-      for (const Term& t : s.terms) any_jump_ = any_jump_ || t.time == TimeKind::HermiteJump;
+      // A 2.2 time kind (HermiteJump, the value kinds) makes this a 2.2 file's content.
+      for (const Term& t : s.terms) any_jump_ = any_jump_ || timeKindMinVersionMinor(t.time) >= 2;
       const Segment* previous = index == 0 ? nullptr : &encoded_.segments[index - 1];
       PDEANIM_RETURN_IF_ERROR(withContext(validateSegment(encoded_, s, index, previous, limits_), where));
       PDEANIM_RETURN_IF_ERROR(withContext(validateSegmentTime(h, previous, s, index), where));

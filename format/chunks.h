@@ -38,7 +38,7 @@ Status withContext(const Status& s, const std::string& prefix);
 
 // The minor version of format 2 a parsed file header declares, 0 for a 1.0 file (which
 // holds only what 2.0 defines). 2.1: "Q_Bytes" 5; 2.2: header coding flags,
-// "Motion_Coding" 3, 'SEGR', time kind HermiteJump.
+// "Motion_Coding" 3, 'SEGR', time kinds HermiteJump and 8-10 (value-only knots).
 inline uint16_t versionMinor(const uint8_t* file_header) {
   return file_header[8] == 2 ? static_cast<uint16_t>(file_header[10] | (file_header[11] << 8)) : 0;
 }

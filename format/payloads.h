@@ -109,7 +109,7 @@ Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const 
 // (term_offsets filled, terms not allocated; *total_terms their sum).
 class ByteReader;
 std::vector<int64_t> hermitePredictors(const Segment& s);
-std::vector<int32_t> qResiduals(const Segment& s, const std::vector<int64_t>& pred);
+std::vector<int32_t> qResiduals(const Segment& s, const std::vector<int64_t>& pred, bool all_slots = true);
 std::vector<QTermInfo> qTermInfo(const Segment& s, const std::vector<int64_t>& pred);
 void setQFromResiduals(const std::vector<int32_t>& res, const std::vector<int64_t>& pred, Segment* s);
 Status decodeSegmentCounts(ByteReader* r, const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits,

@@ -85,7 +85,8 @@ void encodeQValues(RangeEncoder* rc, const std::vector<int32_t>& residuals, cons
   std::vector<IntContext> ctx(static_cast<size_t>(qContextCount(variant)));
   for (int j = 0; j < 8; ++j)
     for (size_t k = 0; k < n; ++k)
-      encodeInt(rc, &ctx[static_cast<size_t>(qContext(variant, residuals, info, n, j, k))], residuals[j * n + k]);
+      if (j < info[k].count)  // 2.2: ValueStart/ValueKnot code j = 0..3 only
+        encodeInt(rc, &ctx[static_cast<size_t>(qContext(variant, residuals, info, n, j, k))], residuals[j * n + k]);
 }
 
 void decodeQValues(RangeDecoder* rc, const std::vector<QTermInfo>& info, std::vector<int32_t>* residuals) {
@@ -94,8 +95,9 @@ void decodeQValues(RangeDecoder* rc, const std::vector<QTermInfo>& info, std::ve
   std::vector<IntContext> ctx(static_cast<size_t>(qContextCount(kQVariantFormat)));
   for (int j = 0; j < 8 && !rc->overrun(); ++j)
     for (size_t k = 0; k < n && !rc->overrun(); ++k)  // an overrun stops early: the work stays bounded by size
-      (*residuals)[j * n + k] =
-          decodeInt(rc, &ctx[static_cast<size_t>(qContext(kQVariantFormat, *residuals, info, n, j, k))]);
+      if (j < info[k].count)
+        (*residuals)[j * n + k] =
+            decodeInt(rc, &ctx[static_cast<size_t>(qContext(kQVariantFormat, *residuals, info, n, j, k))]);
 }
 
 void encodeQStream(const std::vector<int32_t>& residuals, const std::vector<QTermInfo>& info,

@@ -13,6 +13,7 @@
 #include "format/payloads.h"
 #include "format/pdeanim_format.h"
 #include "format/term_coding.h"
+#include "format/validate.h"
 
 namespace pdeanim {
 namespace {
@@ -163,6 +164,7 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   std::vector<SeekEntry> seek;
   seek.reserve(e.segments.size());
   bool any_q_stream = false;
+  bool any_value = false;  // time kinds 8-10: version 2.2
   for (const Segment& s : e.segments) {
     SeekEntry entry;
     entry.t0 = s.t0;
@@ -213,11 +215,12 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   appendFooter(&file, seek_offset, static_cast<uint32_t>(file.size() - seek_offset));
   // A file has the lowest minor version that defines what it holds (spec "Versions"):
   // 2.2 with a header coding flag (neighbour-rank chains, chain-order parts), a method-1
-  // 'TOPO', a range-coded 'MOTN', a 'SEGR' or a HermiteJump term, else 2.1 if a 'SEGM' is
-  // range coded, else 2.0. ("Version_Minor" is outside every checksum.)
+  // 'TOPO', a range-coded 'MOTN', a 'SEGR' or a 2.2 time kind (HermiteJump, value-only
+  // knots), else 2.1 if a 'SEGM' is range coded, else 2.0. ("Version_Minor" is outside
+  // every checksum.)
   any_v22 = any_v22 || topo_meshopt || (head.flags & kHeaderCodingFlags) != 0;
   for (const Segment& s : e.segments)
-    for (const Term& t : s.terms) any_v22 = any_v22 || t.time == TimeKind::HermiteJump;
+    for (const Term& t : s.terms) any_v22 = any_v22 || timeKindMinVersionMinor(t.time) >= 2;
   storeLE16(file.data() + 10, any_v22 ? 2 : (any_q_stream ? 1 : 0));
   *out = std::move(file);
   return Status();

@@ -121,11 +121,13 @@ TEST(ClipCuts, EncodeWithCutsMeetsTheBoundAtEveryFrame) {
       const int parts = c.parts;
       const double rel = c.rel;
       EncodeOptions o;
+      o.value_knots = false;  // clip cuts give Hermite chains their jumps
       o.max_error = rel;
       o.parts = parts;
       o.max_segment_frames = 16;
       EncodeResult r;
-      ASSERT_TRUE(encodeVerified(anim, o, "{}", &r).ok());
+      const Status st = encodeVerified(anim, o, "{}", &r);
+      ASSERT_TRUE(st.ok()) << st.toString();
       EXPECT_EQ(r.stats.source_cuts, 5u);
       EXPECT_EQ(r.stats.cuts, (std::vector<uint32_t>{9, 31, 32, 46, 47}));
       Encoded e;
@@ -159,6 +161,7 @@ TEST(ClipCuts, RigidJumpsFollowedByMotionFramesNeedNoJumpKnot) {
   // curves' input has no jump, so no knot gets one and the file is the one without cuts.
   const Animation anim = withJumps(bar(sim::Motion::Bend, 70, 15.0), {10, 32, 33, 47, 48});
   EncodeOptions o;
+  o.value_knots = false;  // clip cuts give Hermite chains their jumps
   o.max_error = 1e-3;
   o.max_segment_frames = 16;
   EncodeResult r, plain;
@@ -176,6 +179,7 @@ TEST(ClipCuts, NoCutsNoChange) {
   // Smooth motion: no cut is found, so the encode is the same with and without the option.
   const Animation anim = bar(sim::Motion::Twist, 40, 30.0);
   EncodeOptions o;
+  o.value_knots = false;  // clip cuts give Hermite chains their jumps
   o.max_error = 1e-3;
   o.parts = 0;
   Encoded a, b;

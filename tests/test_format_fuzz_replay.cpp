@@ -103,6 +103,9 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
   put("valid-cuts-coded-raw", writeBytes(cutsEncoded(), 0, SegmQCoding::Coded));
   // 2.2: 'TOPO' "Topology_Method" 1 (meshoptimizer's index codec), raw.
   put("valid-topo-meshopt-raw", writeBytes(topoEncoded(), 0));
+  // 2.2: value-only chains (time kinds 8-10) in byte planes and range coded.
+  put("valid-value-raw", writeBytes(valueEncoded(), 0, SegmQCoding::Planes));
+  put("valid-value-coded-raw", writeBytes(valueEncoded(), 0, SegmQCoding::Coded));
   // Broken ones.
   put("broken-truncated", std::vector<uint8_t>(tiny19.begin(), tiny19.begin() + tiny19.size() / 2));
   std::vector<uint8_t> b = tiny19;

@@ -343,6 +343,17 @@ TEST(FormatGolden, Version21FilesStillDecode) {
   }
 }
 
+TEST(FormatGolden, ValueRawFileIsPinned) {
+  // (2.2) Value-only chains (time kinds 8-10) next to a Hermite chain, chunks raw.
+  const std::vector<uint8_t> golden = readOrEmpty(dataPath22("value-raw.pdeanim"));
+  ASSERT_FALSE(golden.empty()) << dataPath22("value-raw.pdeanim");
+  EXPECT_EQ(golden[10], 2u);
+  EXPECT_EQ(writeBytes(fixtures::valueEncoded(), 0), golden);
+  Encoded back;
+  ASSERT_TRUE(readEncoded(golden.data(), golden.size(), &back).ok());
+  EXPECT_TRUE(encodedEqual(back, fixtures::valueEncoded()));
+}
+
 void writeOut(const std::string& path, const std::vector<uint8_t>& bytes) {
   ASSERT_TRUE(writeFileAtomic(path, bytes.data(), bytes.size()).ok()) << path;
 }
@@ -357,6 +368,7 @@ TEST(FormatGolden, DISABLED_RegenerateGoldenFiles) {
   // those versions wrote them (the 2.1 ones are still what the writer writes for their
   // fixtures: Version21FilesStillDecode).
   writeOut(dataPath22("topo-raw.pdeanim"), writeBytes(fixtures::topoEncoded(), 0));
+  writeOut(dataPath22("value-raw.pdeanim"), writeBytes(fixtures::valueEncoded(), 0));
   const std::vector<uint8_t> m = writeBytes(minimalEncoded(), 0);
   for (size_t i = 0; i < m.size(); ++i) std::printf("0x%02x,%s", m[i], i % 16 == 15 ? "\n" : " ");
   std::printf("\n");

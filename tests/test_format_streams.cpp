@@ -13,6 +13,7 @@
 #include "format/range_coder.h"
 #include "format/pdeanim_format.h"
 #include "format/term_coding.h"
+#include "format/validate.h"
 #include "tests/test_format_fixtures.h"
 
 namespace pdeanim {
@@ -222,7 +223,7 @@ Segment randomSegment(std::mt19937& rng, uint32_t curves, bool encoder_like) {
       Term t;
       t.basis = static_cast<uint8_t>(encoder_like ? rng() % 2 : rng() % 256);
       t.time = static_cast<TimeKind>(rng() % kTimeKindCount);
-      if (t.time == TimeKind::Exp || t.time == TimeKind::Trig || t.time == TimeKind::HermiteEnd) {
+      if (timeKindHasM(t.time)) {
         if (encoder_like && s.frame_end > s.frame_begin) {
           const uint32_t d = s.frame_end - s.frame_begin;
           t.m = static_cast<float>(static_cast<double>(rng() % (d + 1)) / d);
@@ -231,11 +232,11 @@ Segment randomSegment(std::mt19937& rng, uint32_t curves, bool encoder_like) {
           std::memcpy(&t.m, &bits, 4);
         }
       }
-      if (t.time != TimeKind::HermiteCont) {
+      if (timeKindHasCoefficients(t.time)) {
         t.step_exp = static_cast<int8_t>(static_cast<int>(rng() % 256) - 128);
-        for (int32_t& q : t.q) {
+        for (int j = 0; j < timeKindCoefficientCount(t.time); ++j) {  // the others are 0 by definition
           const uint32_t kind = rng() % 5;
-          q = kind == 0 ? 0 : kind == 1 ? INT32_MIN : kind == 2 ? INT32_MAX : static_cast<int32_t>(rng()) >> (rng() % 31);
+          t.q[j] = kind == 0 ? 0 : kind == 1 ? INT32_MIN : kind == 2 ? INT32_MAX : static_cast<int32_t>(rng()) >> (rng() % 31);
         }
       }
       s.terms.push_back(t);

@@ -28,7 +28,8 @@ struct EncodeArgs {
   int parts = -1;
   double motion_step = 0.5, knot_tolerance = 1.0;
   uint32_t knot_step = 0;
-  bool quiet = false, pde_basis = false, no_grid = false, no_clip_cuts = false, keep_triangle_order = false;
+  bool quiet = false, pde_basis = false, no_grid = false, no_clip_cuts = false, keep_triangle_order = false,
+       no_value_knots = false;
 };
 
 class ProgressBar {
@@ -156,6 +157,7 @@ int runEncode(EncodeArgs args) {
   o.curve_length = args.curve_length;
   o.max_segment_frames = std::max<uint32_t>(1, args.max_segment);
   o.pde_space_basis = args.pde_basis;
+  o.value_knots = !args.no_value_knots;
   o.parts = args.parts;
   o.motion_step = args.motion_step;
   o.grid_fallback = !args.no_grid;
@@ -343,6 +345,8 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
                 "Auto mode: store the triangles in the source order with their corners as given (by default they "
                 "may be reordered and rotated, orientation and vertex ids kept, for a smaller 'TOPO'; a decoded "
                 "OBJ or glTF then lists the same triangles in another order)");
+  sub->add_flag("--no-value-knots", args->no_value_knots,
+                "Auto mode: value + slope Hermite knots (format 2.1) instead of value-only knots (2.2)");
   sub->add_flag("--pde-basis", args->pde_basis,
                 "Auto mode: before splitting a curve, try the PDE space basis ExpTrig(K) as a second basis");
   sub->callback([args, exit_code, fps] {

@@ -5,3 +5,7 @@ target_link_libraries(pdeanim_skinning_study PRIVATE pdeanim_tools pdeanim_codec
 # 'TOPO' methods x triangle orders (format 2.2): README.md "TOPO study".
 add_executable(pdeanim_topo_study EXCLUDE_FROM_ALL topo_study.cpp)
 target_link_libraries(pdeanim_topo_study PRIVATE pdeanim_tools pdeanim_format PkgConfig::ZSTD)
+# Time-model study (issue #8 item 4): value-only and part-shared knots vs value + slope.
+#   cmake --build build --target pdeanim_time_study
+add_executable(pdeanim_time_study EXCLUDE_FROM_ALL time_study.cpp)
+target_link_libraries(pdeanim_time_study PRIVATE pdeanim_tools pdeanim_codec Eigen3::Eigen)

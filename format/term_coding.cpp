@@ -16,17 +16,6 @@
 namespace pdeanim {
 namespace {
 
-inline uint32_t floatBits(float f) {
-  uint32_t u;
-  std::memcpy(&u, &f, 4);
-  return u;
-}
-inline float bitsFloat(uint32_t u) {
-  float f;
-  std::memcpy(&f, &u, 4);
-  return f;
-}
-
 // "Knot_Grid": the knot of frame offset g in a segment of n = Frame_End - Frame_Begin
 // frame intervals, binary32(g / n) with g and n as binary64; 0 if n = 0.
 inline uint32_t gridKnotBits(int64_t g, uint32_t n) {

@@ -26,7 +26,7 @@ file(GLOB PDEANIM_FUZZ_FORMAT_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/fo
 add_library(pdeanim_format_fuzz STATIC ${PDEANIM_FUZZ_FORMAT_SOURCES})
 target_include_directories(pdeanim_format_fuzz PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(pdeanim_format_fuzz PRIVATE ${PDEANIM_FUZZ_FLAGS})
-target_link_libraries(pdeanim_format_fuzz PRIVATE PkgConfig::ZSTD PkgConfig::XXHASH)
+target_link_libraries(pdeanim_format_fuzz PRIVATE PkgConfig::ZSTD PkgConfig::XXHASH meshoptimizer::meshoptimizer)
 # Checksums are not compared in this build (format/chunks.cpp), so mutations get past
 # them into the payload decoders. The replay test repairs checksums instead.
 target_compile_definitions(pdeanim_format_fuzz PRIVATE FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)

@@ -173,7 +173,7 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
         PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, size, h.curve_count, limits_, version_minor_, &s, &coded), where));
       any_q_stream_ = any_q_stream_ || coded;
       // A 2.2 time kind (HermiteJump, the value kinds) makes this a 2.2 file's content.
-      for (const Term& t : s.terms) any_jump_ = any_jump_ || timeKindMinVersionMinor(t.time) >= 2;
+      for (const Term& t : s.terms) any_v22_ = any_v22_ || timeKindMinVersionMinor(t.time) >= 2;
       const Segment* previous = index == 0 ? nullptr : &encoded_.segments[index - 1];
       PDEANIM_RETURN_IF_ERROR(withContext(validateSegment(encoded_, s, index, previous, limits_), where));
       PDEANIM_RETURN_IF_ERROR(withContext(validateSegmentTime(h, previous, s, index), where));
@@ -198,7 +198,7 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       // spec "Versions": a file carries the lowest minor version that defines what it holds.
       if (version_minor_ == 1 && !any_q_stream_)
         return corruptAt(where, "a version 2.1 file without a range-coded 'SEGM' (\"Q_Bytes\" 5) must be version 2.0");
-      if (version_minor_ >= 2 && !any_v22_ && !any_jump_)
+      if (version_minor_ >= 2 && !any_v22_)
         return corruptAt(where, "a version 2.2 file without header coding flags, a range-coded 'MOTN', a 'SEGR' or a "
                                 "HermiteJump term must be version 2.1 or 2.0");
       std::vector<SeekEntry> seek;

@@ -43,7 +43,6 @@ class Assembler {
   bool any_q_stream_ = false;  // a 2.1 file must hold one (it would be 2.0 otherwise)
   bool any_v22_ = false;  // a 2.2 file must hold something 2.2 defines (a "Motion_Stream", ...)
   uint32_t coding_flags_ = 0;  // (2.2) the header's coding flags (consumed)
-  bool any_jump_ = false;      // a 2.2 time kind (HermiteJump, value knots) was seen
   bool part_seen_ = false, motn_seen_ = false;  // 2.0 motion frames
   Encoded encoded_;
   std::vector<SeekEntry> actual_;  // where each 'SEGM' chunk really was

@@ -164,7 +164,6 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   std::vector<SeekEntry> seek;
   seek.reserve(e.segments.size());
   bool any_q_stream = false;
-  bool any_value = false;  // time kinds 8-10: version 2.2
   for (const Segment& s : e.segments) {
     SeekEntry entry;
     entry.t0 = s.t0;

@@ -12,18 +12,15 @@
 #include "format/pdeanim_format.h"
 #include "tools/encode_pipeline.h"
 #include "tools/sim/procedural.h"
+#include "tests/encode_fixtures.h"
 
 namespace pdeanim {
 namespace {
 
+using testing_fixtures::frameError;
+
 Animation bar(sim::Motion motion, uint32_t frames, double fps) {
-  sim::BarOptions o;
-  o.motion = motion;
-  o.rings = 21;
-  o.sides = 8;
-  o.frames = frames;
-  o.fps = fps;
-  return sim::makeBar(o);
+  return testing_fixtures::smallBar(motion, frames, 0.0, fps);
 }
 
 double diagonal(const Animation& anim) { return frameBounds(anim, 0).diagonal(); }
@@ -94,18 +91,6 @@ size_t countJumps(const Encoded& e) {
   for (const Segment& s : e.segments)
     for (const Term& t : s.terms) n += t.time == TimeKind::HermiteJump;
   return n;
-}
-
-double frameError(const Evaluator& ev, const Animation& anim, uint32_t f) {
-  std::vector<float> pos(3 * static_cast<size_t>(anim.vertex_count));
-  EXPECT_TRUE(ev.evaluate(f / anim.fps, pos.data()).ok());
-  double worst = 0;
-  for (uint32_t v = 0; v < anim.vertex_count; ++v) {
-    double d2 = 0;
-    for (int a = 0; a < 3; ++a) d2 += std::pow(double(pos[3 * v + a]) - anim.frame(f)[3 * v + a], 2);
-    worst = std::max(worst, std::sqrt(d2));
-  }
-  return worst;
 }
 
 TEST(ClipCuts, EncodeWithCutsMeetsTheBoundAtEveryFrame) {

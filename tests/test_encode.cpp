@@ -12,40 +12,13 @@
 #include "format/pdeanim_format.h"
 #include "tools/encode_pipeline.h"
 #include "tools/sim/procedural.h"
+#include "tests/encode_fixtures.h"
 
 namespace pdeanim {
 namespace {
 
-// Largest Euclidean error of a decoded file against the source, every source frame,
-// computed here from scratch (not with measureError).
-double decodedMaxError(const std::vector<uint8_t>& bytes, const Animation& anim) {
-  Encoded enc;
-  EXPECT_TRUE(readEncoded(bytes.data(), bytes.size(), &enc).ok());
-  Evaluator ev;
-  EXPECT_TRUE(ev.init(enc).ok());
-  std::vector<float> pos(3 * static_cast<size_t>(anim.vertex_count));
-  double worst = 0;
-  for (uint32_t f = 0; f < anim.frame_count; ++f) {
-    EXPECT_TRUE(ev.evaluate(f / anim.fps, pos.data()).ok());
-    const float* src = anim.frame(f);
-    for (uint32_t v = 0; v < anim.vertex_count; ++v) {
-      double d2 = 0;
-      for (int a = 0; a < 3; ++a) d2 += std::pow(double(pos[3 * v + a]) - src[3 * v + a], 2);
-      worst = std::max(worst, std::sqrt(d2));
-    }
-  }
-  return worst;
-}
-
-Animation smallBar(sim::Motion motion, uint32_t frames = 40, double noise = 0.0) {
-  sim::BarOptions o;
-  o.motion = motion;
-  o.rings = 21;
-  o.sides = 8;
-  o.frames = frames;
-  o.noise = noise;
-  return sim::makeBar(o);
-}
+using testing_fixtures::decodedMaxError;
+using testing_fixtures::smallBar;
 
 // A tiny position-based-dynamics cloth: a 12x12 grid pinned at two corners, falling
 // under gravity, distance constraints projected Gauss-Seidel style (Mueller et al.).

@@ -12,6 +12,7 @@
 #include "format/pdeanim_format.h"
 #include "tools/encode_pipeline.h"
 #include "tools/sim/procedural.h"
+#include "tests/encode_fixtures.h"
 
 namespace pdeanim {
 namespace {
@@ -31,31 +32,9 @@ Kinds countKinds(const Encoded& e) {
   return k;
 }
 
-double maxError(const Encoded& enc, const Animation& anim) {
-  Evaluator ev;
-  EXPECT_TRUE(ev.init(enc).ok());
-  std::vector<float> pos(3 * static_cast<size_t>(anim.vertex_count));
-  double worst = 0;
-  for (uint32_t f = 0; f < anim.frame_count; ++f) {
-    EXPECT_TRUE(ev.evaluate(f / anim.fps, pos.data()).ok());
-    const float* src = anim.frame(f);
-    for (uint32_t v = 0; v < anim.vertex_count; ++v) {
-      double d2 = 0;
-      for (int a = 0; a < 3; ++a) d2 += std::pow(double(pos[3 * v + a]) - src[3 * v + a], 2);
-      worst = std::max(worst, std::sqrt(d2));
-    }
-  }
-  return worst;
-}
+using testing_fixtures::maxError;
 
-Animation bar(sim::Motion motion, uint32_t frames) {
-  sim::BarOptions o;
-  o.motion = motion;
-  o.rings = 21;
-  o.sides = 8;
-  o.frames = frames;
-  return sim::makeBar(o);
-}
+Animation bar(sim::Motion motion, uint32_t frames) { return testing_fixtures::smallBar(motion, frames); }
 
 TEST(EncodeValue, BoundHoldsOnEveryFrameAcrossSegments) {
   for (sim::Motion motion : {sim::Motion::Bend, sim::Motion::Wave, sim::Motion::Twist}) {

@@ -1,0 +1,63 @@
+// Shared fixtures of the encoder tests (test_encode, test_encode_value, test_cuts): a
+// small procedural bar and the largest error of a decoded file against its source,
+// computed from scratch with the runtime Evaluator (not with the encoder's own check).
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "codec/evaluate.h"
+#include "format/pdeanim_format.h"
+#include "tools/sim/procedural.h"
+
+namespace pdeanim {
+namespace testing_fixtures {
+
+// A 21 x 8 tube (178 vertices with caps) in the given motion.
+inline Animation smallBar(sim::Motion motion, uint32_t frames = 40, double noise = 0.0, double fps = 60.0) {
+  sim::BarOptions o;
+  o.motion = motion;
+  o.rings = 21;
+  o.sides = 8;
+  o.frames = frames;
+  o.noise = noise;
+  o.fps = fps;
+  return sim::makeBar(o);
+}
+
+// Largest Euclidean vertex error of source frame f (evaluated at t = f / fps).
+inline double frameError(const Evaluator& ev, const Animation& anim, uint32_t f) {
+  std::vector<float> pos(3 * static_cast<size_t>(anim.vertex_count));
+  EXPECT_TRUE(ev.evaluate(f / anim.fps, pos.data()).ok());
+  const float* src = anim.frame(f);
+  double worst = 0;
+  for (uint32_t v = 0; v < anim.vertex_count; ++v) {
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a) d2 += std::pow(double(pos[3 * v + a]) - src[3 * v + a], 2);
+    worst = std::max(worst, std::sqrt(d2));
+  }
+  return worst;
+}
+
+// The largest over every source frame.
+inline double maxError(const Encoded& enc, const Animation& anim) {
+  Evaluator ev;
+  EXPECT_TRUE(ev.init(enc).ok());
+  double worst = 0;
+  for (uint32_t f = 0; f < anim.frame_count; ++f) worst = std::max(worst, frameError(ev, anim, f));
+  return worst;
+}
+
+// The same for a file's bytes (read with the format's reader first).
+inline double decodedMaxError(const std::vector<uint8_t>& bytes, const Animation& anim) {
+  Encoded enc;
+  EXPECT_TRUE(readEncoded(bytes.data(), bytes.size(), &enc).ok());
+  return maxError(enc, anim);
+}
+
+}  // namespace testing_fixtures
+}  // namespace pdeanim

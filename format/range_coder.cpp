@@ -65,37 +65,6 @@ RangeDecoder::RangeDecoder(const uint8_t* data, size_t size) : data_(data), size
   for (int i = 0; i < 4; ++i) code_ = (code_ << 8) | next();
 }
 
-int RangeDecoder::bit(Prob* prob) {
-  const uint32_t bound = (range_ >> kProbBits) * prob->p;
-  int bit;
-  if (code_ < bound) {
-    range_ = bound;
-    bit = 0;
-  } else {
-    code_ -= bound;
-    range_ -= bound;
-    bit = 1;
-  }
-  prob->update(bit);
-  normalize();
-  return bit;
-}
-
-uint32_t RangeDecoder::direct(int count) {
-  uint32_t v = 0;
-  for (int i = 0; i < count; ++i) {
-    range_ >>= 1;
-    uint32_t b = 0;
-    if (code_ >= range_) {
-      code_ -= range_;
-      b = 1;
-    }
-    v = (v << 1) | b;
-    normalize();
-  }
-  return v;
-}
-
 Status RangeDecoder::finish() const {
   if (invalid_) return Status(ErrorCode::Corrupt, "range-coded stream: +2^31 is not a coded value (INT32_MIN has sign 1)");
   if (pos_ > size_) return Status(ErrorCode::Corrupt, "range-coded stream: reads past its " + std::to_string(size_) + " bytes");
@@ -124,25 +93,5 @@ void encodeInt(RangeEncoder* rc, IntContext* ctx, int32_t v) {
     }
   }
 }
-
-int32_t RangeDecoder::decodeIntImpl(IntContext* ctx) {
-  if (!bit(&ctx->zero)) return 0;
-  int e = 0;
-  while (e < 31 && bit(&ctx->exp[e])) ++e;  // at most 31 bins
-  const int negative = bit(&ctx->sign);
-  uint32_t m = 1;
-  if (e >= 1) {
-    const int b1 = bit(&ctx->mant[e][0]);
-    m = (m << 1) | static_cast<uint32_t>(b1);
-    if (e >= 2) {
-      m = (m << 1) | static_cast<uint32_t>(bit(&ctx->mant[e][1 + b1]));
-      if (e > 2) m = (m << (e - 2)) | direct(e - 2);
-    }
-  }
-  if (e == 31 && !negative) invalid_ = true;
-  return static_cast<int32_t>(negative ? 0u - m : m);
-}
-
-int32_t decodeInt(RangeDecoder* rc, IntContext* ctx) { return rc->decodeIntImpl(ctx); }
 
 }  // namespace pdeanim

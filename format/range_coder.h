@@ -65,12 +65,41 @@ class RangeDecoder {
  public:
   // A non-owning view of `size` bytes; reads the first 4 (as 0s past the end).
   RangeDecoder(const uint8_t* data, size_t size);
-  int bit(Prob* prob);
-  uint32_t direct(int count);
+  // Inline (called once per coded bit): `pdeanim info` of a 530 KB file (armadillo_collide
+  // at 1e-3, all of it parsed) went from 166 to 149 ms.
+  int bit(Prob* prob) {
+    const uint32_t bound = (range_ >> kProbBits) * prob->p;
+    int b;
+    if (code_ < bound) {
+      range_ = bound;
+      b = 0;
+    } else {
+      code_ -= bound;
+      range_ -= bound;
+      b = 1;
+    }
+    prob->update(b);
+    normalize();
+    return b;
+  }
+  uint32_t direct(int count) {
+    uint32_t v = 0;
+    for (int i = 0; i < count; ++i) {
+      range_ >>= 1;
+      uint32_t b = 0;
+      if (code_ >= range_) {
+        code_ -= range_;
+        b = 1;
+      }
+      v = (v << 1) | b;
+      normalize();
+    }
+    return v;
+  }
   bool overrun() const { return pos_ > size_; }
   // Ok when the stream was consumed exactly and the final state is one an encoder ends in.
   Status finish() const;
-  int32_t decodeIntImpl(struct IntContext* ctx);  // decodeInt()
+  inline int32_t decodeIntImpl(struct IntContext* ctx);  // decodeInt()
 
  private:
   uint8_t next() {
@@ -108,7 +137,7 @@ struct IntContext {
 // first two in mant[e] (a binary tree: mant[e][0], then mant[e][1 + first]), the rest
 // direct.
 void encodeInt(RangeEncoder* rc, IntContext* ctx, int32_t v);
-int32_t decodeInt(RangeDecoder* rc, IntContext* ctx);
+inline int32_t decodeInt(RangeDecoder* rc, IntContext* ctx);
 
 // The magnitude class of a value, 0..32: 0 for 0, else 1 + floor(log2 |v|).
 inline int magnitudeClass(int32_t v) {
@@ -120,5 +149,25 @@ inline int magnitudeClass(int32_t v) {
   }
   return c;
 }
+
+inline int32_t RangeDecoder::decodeIntImpl(IntContext* ctx) {
+  if (!bit(&ctx->zero)) return 0;
+  int e = 0;
+  while (e < 31 && bit(&ctx->exp[e])) ++e;  // at most 31 bins
+  const int negative = bit(&ctx->sign);
+  uint32_t m = 1;
+  if (e >= 1) {
+    const int b1 = bit(&ctx->mant[e][0]);
+    m = (m << 1) | static_cast<uint32_t>(b1);
+    if (e >= 2) {
+      m = (m << 1) | static_cast<uint32_t>(bit(&ctx->mant[e][1 + b1]));
+      if (e > 2) m = (m << (e - 2)) | direct(e - 2);
+    }
+  }
+  if (e == 31 && !negative) invalid_ = true;
+  return static_cast<int32_t>(negative ? 0u - m : m);
+}
+
+inline int32_t decodeInt(RangeDecoder* rc, IntContext* ctx) { return rc->decodeIntImpl(ctx); }
 
 }  // namespace pdeanim

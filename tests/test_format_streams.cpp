@@ -280,7 +280,9 @@ TEST(FormatStreams, SegmentStreamTruncationAndGarbageAreCleanErrors) {
     for (size_t i = 24 + 9; i < g.size(); ++i)
       if (rng() % 3 == 0) g[i] = static_cast<uint8_t>(rng());
     decodeSegr(g, 3, &st);
-    if (!st.ok()) EXPECT_EQ(st.code(), ErrorCode::Corrupt) << st.toString();
+    if (!st.ok()) {
+      EXPECT_EQ(st.code(), ErrorCode::Corrupt) << st.toString();
+    }
   }
   // The whole file: a flipped stream byte is caught (checksum fixed up) as a clean error.
   const std::vector<uint8_t> file = write22(e, 0, MotnCoding::Auto, SegrCoding::Always);
@@ -292,7 +294,9 @@ TEST(FormatStreams, SegmentStreamTruncationAndGarbageAreCleanErrors) {
     fixtures::fixChecksum(&f, off);
     Encoded back;
     const Status s = readEncoded(f.data(), f.size(), &back);
-    if (s.ok()) EXPECT_TRUE(validateEncoded(back).ok());
+    if (s.ok()) {
+      EXPECT_TRUE(validateEncoded(back).ok());
+    }
   }
 }
 
@@ -402,8 +406,12 @@ TEST(FormatStreams, OlderFixturesWithThe22Writer) {
       ASSERT_TRUE(listChunks(v22.data(), v22.size(), &chunks).ok());
       bool uses22 = false;
       for (const ChunkInfo& ch : chunks) uses22 |= ch.type == kChunkSegr;
-      if (v22[10] != 2) EXPECT_EQ(v22, v21) << c.name << " " << level;
-      if (uses22) EXPECT_EQ(v22[10], 2) << c.name;
+      if (v22[10] != 2) {
+        EXPECT_EQ(v22, v21) << c.name << " " << level;
+      }
+      if (uses22) {
+        EXPECT_EQ(v22[10], 2) << c.name;
+      }
       Encoded back;
       ASSERT_TRUE(readEncoded(v22.data(), v22.size(), &back).ok()) << c.name;
       EXPECT_TRUE(encodedEqual(back, c.e)) << c.name;

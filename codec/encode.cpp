@@ -598,32 +598,6 @@ struct ValueFitter {
   }
   int freeCount() const { return K() + (free_start ? 1 : 0); }
 
-  // Trajectory at every frame of the segment from the values x (free ones) and the fixed
-  // start (sv, se: ValueCont only), as the decoder resolves it.
-  void trajectory(const double* x, double sv, double se, const std::vector<double>& k, double* out) const {
-    const int Kn = K();
-    std::vector<double> V(Kn + 1), E(Kn + 1);  // E[i]: s-slope at knot i for the piece ending there
-    const int k0 = free_start ? 0 : 1;
-    if (!free_start) V[0] = sv;
-    for (int i = k0; i <= Kn; ++i) V[i] = x[i - k0];
-    double e0 = free_start ? (V[1] - V[0]) / (k[1] - k[0]) * (k[1] - k[0]) : se;
-    for (int i = 1; i <= Kn; ++i) {
-      const int lo = i - 1, hi = i < Kn ? i + 1 : Kn;
-      E[i] = (V[hi] - V[lo]) / (k[hi] - k[lo]) * (k[i] - k[i - 1]);
-    }
-    int p = 1;
-    for (uint32_t f = f0; f <= f1; ++f) {
-      const double t = tau(f);
-      while (p < Kn && t >= k[p]) ++p;
-      const double lo = k[p - 1], hi = k[p];
-      const double s = (t - lo) / (hi - lo);
-      const double r = 1.0 - s;
-      const double h00 = (1.0 + 2.0 * s) * r * r, h10 = s * r * r, h01 = s * s * (3.0 - 2.0 * s), h11 = s * s * (s - 1.0);
-      const double es = p == 1 ? e0 : E[p - 1] * ((hi - lo) / (lo - k[p - 2]));
-      out[f - f0] = V[p - 1] * h00 + es * h10 + V[p] * h01 + E[p] * h11;
-    }
-  }
-
   // Largest Euclidean error of trajectories traj[a][j * m + jj] over the segment's frames;
   // per interval into `per` (a knot frame counts for both of its intervals).
   double errors(const std::vector<double> traj[3], std::vector<double>* per, double stop) const {
@@ -663,56 +637,50 @@ struct ValueFitter {
     ValueFit out;
     const int Kn = K(), nf = freeCount(), m = 4 * cw->nb;
     const int frames = static_cast<int>(f1 - f0) + 1;
-    std::vector<double> k(Kn + 1);
+    std::vector<double> k(Kn + 1), tau_f(frames);
     for (int i = 0; i <= Kn; ++i) k[i] = kt(i);
-    // Design: columns of the free values, then the fixed start value and s-slope.
-    Eigen::MatrixXd B = Eigen::MatrixXd::Zero(frames, nf + 2);
-    {
-      std::vector<double> x(nf, 0.0), col(frames);
-      for (int c = 0; c < nf + 2; ++c) {
-        if (c >= nf && free_start) continue;
-        if (c < nf) x[c] = 1.0;
-        trajectory(x.data(), c == nf ? 1.0 : 0.0, c == nf + 1 ? 1.0 : 0.0, k, col.data());
-        for (int j = 0; j < frames; ++j) B(j, c) = col[j];
-        if (c < nf) x[c] = 0.0;
-      }
-    }
-    // B is banded (a frame touches its piece's knot values and their neighbours): the
-    // normal equations from each row's nonzeros, not a dense product.
-    std::vector<std::vector<std::pair<int, double>>> nz(frames);
-    for (int j = 0; j < frames; ++j)
-      for (int c = 0; c < nf; ++c)
-        if (B(j, c) != 0.0) nz[j].push_back({c, B(j, c)});
+    for (int j = 0; j < frames; ++j) tau_f[j] = tau(f0 + static_cast<uint32_t>(j));
+    ValueTable table;
+    makeValueTable(k, free_start, tau_f, &table);
+    // Design: per frame the weights of its (at most 4) free values and of the fixed start
+    // value and s-slope (valueDesign; the same numbers as the trajectories of unit vectors).
+    // The design is banded: the normal equations from each row's nonzeros.
+    std::vector<ValueRow> rows;
+    valueDesign(table, &rows);
     Eigen::MatrixXd N = Eigen::MatrixXd::Zero(nf, nf);
-    for (int j = 0; j < frames; ++j)
-      for (const auto& x : nz[j])
-        for (const auto& y : nz[j]) N(x.first, y.first) += x.second * y.second;
+    for (int j = 0; j < frames; ++j) {
+      const ValueRow& row = rows[j];
+      for (int x = 0; x < row.count; ++x)
+        for (int y = 0; y < row.count; ++y) N(row.col[x], row.col[y]) += row.w[x] * row.w[y];
+    }
     const double ridge = 1e-12 * std::max(1e-300, N.diagonal().maxCoeff());
     N.diagonal().array() += ridge;
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(N);
     std::vector<double> sol[3], traj[3];
+    Eigen::MatrixXd R(nf, m);
     for (int a = 0; a < 3; ++a) {
       sol[a].assign(static_cast<size_t>(nf) * m, 0.0);
-      traj[a].assign(static_cast<size_t>(frames) * m, 0.0);
-      Eigen::MatrixXd Y(frames, m);
-      for (int j = 0; j < frames; ++j)
-        for (int jj = 0; jj < m; ++jj) Y(j, jj) = coef[a][static_cast<size_t>(f0 + j) * m + jj];
-      if (!free_start)
-        for (int jj = 0; jj < m; ++jj) Y.col(jj) -= B.col(nf) * start_v[a][jj] + B.col(nf + 1) * start_e[a][jj];
-      Eigen::MatrixXd R = Eigen::MatrixXd::Zero(nf, m);
-      for (int j = 0; j < frames; ++j)
-        for (const auto& x : nz[j]) R.row(x.first) += x.second * Y.row(j);
+      R.setZero();
+      for (int j = 0; j < frames; ++j) {
+        const ValueRow& row = rows[j];
+        const double* y = &coef[a][static_cast<size_t>(f0 + j) * m];
+        double yr[16];
+        for (int jj = 0; jj < m; ++jj)
+          yr[jj] = free_start ? y[jj] : y[jj] - (row.sv * start_v[a][jj] + row.se * start_e[a][jj]);
+        for (int x = 0; x < row.count; ++x)
+          for (int jj = 0; jj < m; ++jj) R(row.col[x], jj) += row.w[x] * yr[jj];
+      }
       const Eigen::MatrixXd X = ldlt.solve(R);
       for (int c = 0; c < nf; ++c)
         for (int jj = 0; jj < m; ++jj) sol[a][static_cast<size_t>(c) * m + jj] = std::isfinite(X(c, jj)) ? X(c, jj) : 0.0;
     }
-    std::vector<double> x(nf), col(frames);
+    std::vector<double> x(nf), col(frames), scratch;
     auto build = [&](const std::vector<double> values[3], std::vector<double> tr[3]) {
       for (int a = 0; a < 3; ++a) {
-        tr[a].assign(static_cast<size_t>(frames) * m, 0.0);
+        tr[a].resize(static_cast<size_t>(frames) * m);
         for (int jj = 0; jj < m; ++jj) {
           for (int c = 0; c < nf; ++c) x[c] = values[a][static_cast<size_t>(c) * m + jj];
-          trajectory(x.data(), start_v[a][jj], start_e[a][jj], k, col.data());
+          valueTrajectory(table, x.data(), start_v[a][jj], start_e[a][jj], col.data(), &scratch);
           for (int j = 0; j < frames; ++j) tr[a][static_cast<size_t>(j) * m + jj] = col[j];
         }
       }
@@ -725,12 +693,14 @@ struct ValueFitter {
     std::vector<double> deq[3];
     for (int e = e_hi; e > e_hi - kQuantTries; --e) {
       bool fits = true;
+      const bool exact = e > -1000 && e < 1000;  // q * 2^e is then std::ldexp(q, e)
+      const double step = exact ? pow2(e) : 0.0;
       for (int a = 0; a < 3 && fits; ++a) {
         out.q[a].assign(sol[a].size(), 0);
         deq[a].assign(sol[a].size(), 0.0);
         for (size_t c = 0; c < sol[a].size() && fits; ++c) {
           fits = quantize(sol[a][c], e, &out.q[a][c]);
-          deq[a][c] = std::ldexp(static_cast<double>(out.q[a][c]), e);
+          deq[a][c] = exact ? static_cast<double>(out.q[a][c]) * step : std::ldexp(static_cast<double>(out.q[a][c]), e);
         }
       }
       if (!fits) break;
@@ -816,7 +786,9 @@ double encodeCurveValueChain(const Animation& anim, const std::vector<std::pair<
       for (size_t i = 1; i + 1 < knots.size();) {
         std::vector<uint32_t> fewer = knots;
         fewer.erase(fewer.begin() + static_cast<long>(i));
-        ValueFit trial = fitWith(fewer, kCheapSearch ? best.step_exp + 1 : ValueFitter::kNoStep, !kCheapSearch);
+        // Pass/fail is all a removal needs of the unquantized fit (its per-interval errors
+        // only guide the bisection above), so it may stop at the first frame over the target.
+        ValueFit trial = fitWith(fewer, kCheapSearch ? best.step_exp + 1 : ValueFitter::kNoStep, false);
         if (trial.ok) {
           knots = std::move(fewer);
           best = std::move(trial);

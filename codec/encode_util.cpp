@@ -23,7 +23,7 @@ void countResult(const Encoded& out, EncodeStats* stats) {
 }
 
 bool quantize(double c, int e, int32_t* q) {
-  const double v = std::ldexp(c, -e);
+  const double v = (e > -1000 && e < 1000) ? c * pow2(-e) : std::ldexp(c, -e);  // the same value, faster
   if (!(std::fabs(v) < 2.0e9)) return false;
   *q = static_cast<int32_t>(std::llround(v));
   return true;
@@ -73,6 +73,114 @@ Status prepareCurves(const Animation& anim, const std::vector<Chain>& given, uin
   if (!coversExactlyOnce(anim.vertex_count, *chains))
     return Status(ErrorCode::Internal, "curve extraction did not cover every vertex exactly once");
   return Status();
+}
+
+void makeValueTable(const std::vector<double>& k, bool free_start, const std::vector<double>& tau, ValueTable* table) {
+  const int Kn = static_cast<int>(k.size()) - 1;
+  table->k = k;
+  table->free_start = free_start;
+  table->frames.resize(tau.size());
+  table->ratio.assign(static_cast<size_t>(Kn) + 1, 0.0);
+  for (int p = 2; p <= Kn; ++p) table->ratio[p] = (k[p] - k[p - 1]) / (k[p - 1] - k[p - 2]);
+  int p = 1;
+  for (size_t j = 0; j < tau.size(); ++j) {  // the expressions of valueTrajectoryReference
+    const double t = tau[j];
+    while (p < Kn && t >= k[p]) ++p;
+    const double lo = k[p - 1], hi = k[p];
+    const double s = (t - lo) / (hi - lo);
+    const double r = 1.0 - s;
+    ValueTable::Frame& f = table->frames[j];
+    f.p = p;
+    f.h00 = (1.0 + 2.0 * s) * r * r;
+    f.h10 = s * r * r;
+    f.h01 = s * s * (3.0 - 2.0 * s);
+    f.h11 = s * s * (s - 1.0);
+  }
+}
+
+void valueTrajectory(const ValueTable& table, const double* x, double sv, double se, double* out,
+                     std::vector<double>* scratch) {
+  const std::vector<double>& k = table.k;
+  const int Kn = table.K();
+  scratch->resize(2 * (static_cast<size_t>(Kn) + 1));
+  double* V = scratch->data();
+  double* E = V + Kn + 1;  // E[i]: s-slope at knot i for the piece ending there
+  const int k0 = table.free_start ? 0 : 1;
+  if (!table.free_start) V[0] = sv;
+  for (int i = k0; i <= Kn; ++i) V[i] = x[i - k0];
+  const double e0 = table.free_start ? (V[1] - V[0]) / (k[1] - k[0]) * (k[1] - k[0]) : se;
+  for (int i = 1; i <= Kn; ++i) {
+    const int lo = i - 1, hi = i < Kn ? i + 1 : Kn;
+    E[i] = (V[hi] - V[lo]) / (k[hi] - k[lo]) * (k[i] - k[i - 1]);
+  }
+  for (size_t j = 0; j < table.frames.size(); ++j) {
+    const ValueTable::Frame& f = table.frames[j];
+    const int p = f.p;
+    const double es = p == 1 ? e0 : E[p - 1] * table.ratio[p];
+    out[j] = V[p - 1] * f.h00 + es * f.h10 + V[p] * f.h01 + E[p] * f.h11;
+  }
+}
+
+void valueTrajectoryReference(const std::vector<double>& k, bool free_start, const std::vector<double>& tau,
+                              const double* x, double sv, double se, double* out) {
+  const int Kn = static_cast<int>(k.size()) - 1;
+  std::vector<double> V(Kn + 1), E(Kn + 1);  // E[i]: s-slope at knot i for the piece ending there
+  const int k0 = free_start ? 0 : 1;
+  if (!free_start) V[0] = sv;
+  for (int i = k0; i <= Kn; ++i) V[i] = x[i - k0];
+  double e0 = free_start ? (V[1] - V[0]) / (k[1] - k[0]) * (k[1] - k[0]) : se;
+  for (int i = 1; i <= Kn; ++i) {
+    const int lo = i - 1, hi = i < Kn ? i + 1 : Kn;
+    E[i] = (V[hi] - V[lo]) / (k[hi] - k[lo]) * (k[i] - k[i - 1]);
+  }
+  int p = 1;
+  for (size_t j = 0; j < tau.size(); ++j) {
+    const double t = tau[j];
+    while (p < Kn && t >= k[p]) ++p;
+    const double lo = k[p - 1], hi = k[p];
+    const double s = (t - lo) / (hi - lo);
+    const double r = 1.0 - s;
+    const double h00 = (1.0 + 2.0 * s) * r * r, h10 = s * r * r, h01 = s * s * (3.0 - 2.0 * s), h11 = s * s * (s - 1.0);
+    const double es = p == 1 ? e0 : E[p - 1] * ((hi - lo) / (lo - k[p - 2]));
+    out[j] = V[p - 1] * h00 + es * h10 + V[p] * h01 + E[p] * h11;
+  }
+}
+
+void valueDesign(const ValueTable& table, std::vector<ValueRow>* rows) {
+  const std::vector<double>& k = table.k;
+  const int Kn = table.K();
+  const int k0 = table.free_start ? 0 : 1;
+  rows->resize(table.frames.size());
+  // One frame's trajectory for V = the unit vector at knot u (u < 0: none) and start
+  // slope se, with valueTrajectory's expressions (zeros included: x + 0 is exact, and
+  // the signs of zeros do not matter, a zero weight is left out).
+  auto unit = [&](const ValueTable::Frame& f, int u, double se) {
+    auto V = [u](int i) { return i == u ? 1.0 : 0.0; };
+    auto E = [&](int i) {
+      const int lo = i - 1, hi = i < Kn ? i + 1 : Kn;
+      return (V(hi) - V(lo)) / (k[hi] - k[lo]) * (k[i] - k[i - 1]);
+    };
+    const int p = f.p;
+    const double e0 = table.free_start ? (V(1) - V(0)) / (k[1] - k[0]) * (k[1] - k[0]) : se;
+    const double es = p == 1 ? e0 : E(p - 1) * table.ratio[p];
+    return V(p - 1) * f.h00 + es * f.h10 + V(p) * f.h01 + E(p) * f.h11;
+  };
+  for (size_t j = 0; j < table.frames.size(); ++j) {
+    const ValueTable::Frame& f = table.frames[j];
+    ValueRow& row = (*rows)[j];
+    row = ValueRow();
+    for (int i = std::max(k0, f.p - 2); i <= std::min(Kn, f.p + 1); ++i) {
+      const double w = unit(f, i, 0.0);
+      if (w != 0.0) {
+        row.col[row.count] = i - k0;
+        row.w[row.count++] = w;
+      }
+    }
+    if (!table.free_start) {
+      row.sv = unit(f, 0, 0.0);
+      row.se = unit(f, -1, 1.0);
+    }
+  }
 }
 
 }  // namespace pdeanim

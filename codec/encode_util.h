@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cassert>
+#include <cstring>
 #include <cstdint>
 #include <thread>
 #include <vector>
@@ -39,6 +41,16 @@ void parallelFor(uint32_t count, uint32_t threads, F&& body) {
   for (std::thread& t : pool) t.join();
 }
 
+// 2^e as a double for -1022 <= e <= 1023 (built from its bits). x * pow2(e) equals
+// std::ldexp(x, e) bit for bit there: both are the correctly rounded x 2^e.
+inline double pow2(int e) {
+  assert(e >= -1022 && e <= 1023);
+  const uint64_t bits = static_cast<uint64_t>(e + 1023) << 52;
+  double v;
+  std::memcpy(&v, &bits, sizeof v);
+  return v;
+}
+
 // q = round(c / 2^e); false if |q| would reach 2e9 (the coefficient needs a coarser step).
 bool quantize(double c, int e, int32_t* q);
 
@@ -52,5 +64,48 @@ Status finishHeader(const Animation& anim, const Bounds& bounds, double bound_ab
 // extracted with target length curve_length (0: default_length).
 Status prepareCurves(const Animation& anim, const std::vector<Chain>& given, uint32_t curve_length,
                      uint32_t default_length, std::vector<Chain>* chains);
+
+// Value-only (Catmull-Rom) chains (format 2.2, spec 12.6): the trajectory of one space
+// coefficient over a segment's frames from its knot values, as the decoder resolves it.
+// k: the K + 1 knots in tau (k[0] = 0, k[K] = 1, as the file stores them); tau: each
+// frame's tau. free_start (ValueStart): x holds V_0..V_K; otherwise (ValueCont) x holds
+// V_1..V_K and the start is the fixed value sv and s-slope se.
+struct ValueTable {
+  struct Frame {
+    int p;                     // the frame's piece [k[p-1], k[p]], 1 <= p <= K
+    double h00, h10, h01, h11; // cubic Hermite weights at its local s
+  };
+  std::vector<double> k;       // knots in tau
+  bool free_start = true;
+  std::vector<Frame> frames;
+  std::vector<double> ratio;   // per piece p >= 2: (k[p] - k[p-1]) / (k[p-1] - k[p-2]) (the start slope's scale)
+  int K() const { return static_cast<int>(k.size()) - 1; }
+  int freeCount() const { return K() + (free_start ? 1 : 0); }
+};
+void makeValueTable(const std::vector<double>& k, bool free_start, const std::vector<double>& tau, ValueTable* table);
+
+// The trajectory at every frame of `table` into out (scratch: any vector, reused). Equal
+// bit for bit to valueTrajectoryReference.
+void valueTrajectory(const ValueTable& table, const double* x, double sv, double se, double* out,
+                     std::vector<double>* scratch);
+
+// The trajectory evaluated directly from its definition, frame by frame (the
+// reference the table and the design are checked against; slow: divisions per frame).
+void valueTrajectoryReference(const std::vector<double>& k, bool free_start, const std::vector<double>& tau,
+                              const double* x, double sv, double se, double* out);
+
+// One frame's row of the least-squares design: the trajectory is linear in x, sv and se,
+// and a frame of piece p depends on V_{p-2}..V_{p+1} only. col/w: the nonzero weights of
+// the free values (at most 4, ascending columns); sv/se: the fixed start's weights.
+// Each weight is the trajectory of a unit vector at that frame, computed with the same
+// double expressions, so a row equals the reference design (the trajectories of the
+// unit vectors) bit for bit.
+struct ValueRow {
+  int count = 0;
+  int col[4] = {};
+  double w[4] = {};
+  double sv = 0.0, se = 0.0;
+};
+void valueDesign(const ValueTable& table, std::vector<ValueRow>* rows);
 
 }  // namespace pdeanim

@@ -5,8 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <random>
 
 #include "codec/encode.h"
+#include "codec/encode_util.h"
 #include "codec/evaluate.h"
 #include "codec/pdeanim_codec.h"
 #include "format/pdeanim_format.h"
@@ -55,6 +58,124 @@ Animation bar(sim::Motion motion, uint32_t frames) {
   o.sides = 8;
   o.frames = frames;
   return sim::makeBar(o);
+}
+
+// The value fitter's fast pieces against their definitions, bit for bit (the encoder's
+// output must not change with them): knot sets of a segment of `frames` frames, the
+// knots in tau as the file stores them (floats), tau per frame as the Evaluator.
+struct KnotCase {
+  std::vector<double> k, tau;
+  bool free_start;
+};
+
+std::vector<KnotCase> knotCases() {
+  std::mt19937 rng(7);
+  std::vector<KnotCase> cases;
+  for (uint32_t frames : {2u, 3u, 5u, 17u, 121u})
+    for (int trial = 0; trial < 12; ++trial) {
+      const uint32_t f0 = 13, f1 = f0 + frames - 1;
+      const double fps = 30.0;
+      auto tau = [&](uint32_t f) { return (f / fps - f0 / fps) / (f1 / fps - f0 / fps); };
+      std::vector<uint32_t> knots = {f0};
+      for (uint32_t f = f0 + 1; f < f1; ++f)
+        if (rng() % 4 == 0 || trial == 0) knots.push_back(f);  // trial 0: a knot at every frame
+      knots.push_back(f1);
+      KnotCase c;
+      c.free_start = trial % 2 == 0;
+      for (size_t i = 0; i < knots.size(); ++i)
+        c.k.push_back(i == 0 ? 0.0 : i + 1 == knots.size() ? 1.0 : static_cast<double>(static_cast<float>(tau(knots[i]))));
+      for (uint32_t f = f0; f <= f1; ++f) c.tau.push_back(tau(f));
+      cases.push_back(c);
+    }
+  return cases;
+}
+
+bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+TEST(EncodeValue, FastTrajectoryEqualsReferenceBitForBit) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> value(-3.0, 3.0);
+  std::vector<double> scratch;
+  for (const KnotCase& c : knotCases()) {
+    ValueTable table;
+    makeValueTable(c.k, c.free_start, c.tau, &table);
+    ASSERT_EQ(table.frames.size(), c.tau.size());
+    std::vector<double> x(table.freeCount());
+    for (double& v : x) v = value(rng);
+    const double sv = value(rng), se = value(rng);
+    std::vector<double> fast(c.tau.size()), ref(c.tau.size());
+    valueTrajectory(table, x.data(), sv, se, fast.data(), &scratch);
+    valueTrajectoryReference(c.k, c.free_start, c.tau, x.data(), sv, se, ref.data());
+    for (size_t j = 0; j < ref.size(); ++j)
+      ASSERT_TRUE(sameBits(fast[j], ref[j])) << "frame " << j << " of " << ref.size() << ": " << fast[j] << " vs " << ref[j];
+  }
+}
+
+TEST(EncodeValue, FastDesignEqualsUnitTrajectoriesBitForBit) {
+  size_t checked = 0;
+  for (const KnotCase& c : knotCases()) {
+    ValueTable table;
+    makeValueTable(c.k, c.free_start, c.tau, &table);
+    std::vector<ValueRow> rows;
+    valueDesign(table, &rows);
+    const int nf = table.freeCount();
+    const size_t frames = c.tau.size();
+    ASSERT_EQ(rows.size(), frames);
+    // The reference design: column c is the trajectory of the unit vector e_c (the fixed
+    // start's value and slope last, ValueCont only).
+    std::vector<double> x(nf, 0.0), col(frames);
+    for (int cc = 0; cc < nf + 2; ++cc) {
+      if (cc >= nf && c.free_start) break;
+      if (cc < nf) x[cc] = 1.0;
+      valueTrajectoryReference(c.k, c.free_start, c.tau, x.data(), cc == nf ? 1.0 : 0.0, cc == nf + 1 ? 1.0 : 0.0,
+                               col.data());
+      if (cc < nf) x[cc] = 0.0;
+      for (size_t j = 0; j < frames; ++j) {
+        const ValueRow& row = rows[j];
+        double got = 0.0;
+        bool listed = false;
+        if (cc == nf) {
+          got = row.sv;
+          listed = true;
+        } else if (cc == nf + 1) {
+          got = row.se;
+          listed = true;
+        } else {
+          for (int i = 0; i < row.count; ++i)
+            if (row.col[i] == cc) {
+              got = row.w[i];
+              listed = true;
+            }
+        }
+        if (cc < nf) ASSERT_EQ(listed, col[j] != 0.0) << "column " << cc << " frame " << j;  // exactly the nonzeros
+        if (col[j] != 0.0 || got != 0.0) ASSERT_TRUE(sameBits(got, col[j])) << "column " << cc << " frame " << j;
+        ++checked;
+      }
+    }
+    for (const ValueRow& row : rows)
+      for (int i = 1; i < row.count; ++i) ASSERT_LT(row.col[i - 1], row.col[i]);
+  }
+  EXPECT_GT(checked, 1000u);
+}
+
+TEST(EncodeValue, Pow2StepEqualsLdexp) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> mantissa(-2.0e9, 2.0e9);
+  for (int e = -1022; e <= 1023; e += (e > -80 && e < 80) ? 1 : 37) {
+    for (int i = 0; i < 20; ++i) {
+      const double x = i == 0 ? 1.0 : std::nearbyint(mantissa(rng));
+      ASSERT_TRUE(sameBits(x * pow2(e), std::ldexp(x, e))) << x << " e " << e;
+    }
+  }
+  for (int e = -60; e < 10; ++e)
+    for (int i = 0; i < 50; ++i) {
+      const double c = std::ldexp(mantissa(rng), -40);
+      int32_t q = 0;
+      const bool ok = quantize(c, e, &q);
+      const double v = std::ldexp(c, -e);
+      ASSERT_EQ(ok, std::fabs(v) < 2.0e9);
+      if (ok) ASSERT_EQ(q, static_cast<int32_t>(std::llround(v)));
+    }
 }
 
 TEST(EncodeValue, BoundHoldsOnEveryFrameAcrossSegments) {

@@ -569,6 +569,9 @@ struct ValueFit {
   double end_v[3][16] = {}, end_e[3][16] = {};  // dequantized V_K, E_K (s-slope of the last piece)
 };
 
+// The value design's bandwidth: a frame of piece p weighs V_{p-2}..V_{p+1} (valueDesign).
+constexpr int kValueBand = 3;
+
 struct ValueFitter {
   const Animation* anim;
   const CurveWork* cw;
@@ -584,6 +587,9 @@ struct ValueFitter {
   static constexpr int kNoStep = 1000;
   int coarsest_step = kNoStep;
   bool intervals = true;
+  // Solve the normal equations with a banded Cholesky (EncodeOptions::value_fast_refit)
+  // instead of Eigen's dense pivoted LDLT: the same solution up to rounding, O(K) not O(K^3).
+  bool banded = false;
 
   int K() const { return static_cast<int>(knots.size()) - 1; }
   double tau(uint32_t f) const {  // exactly as the Evaluator
@@ -600,23 +606,37 @@ struct ValueFitter {
 
   // Largest Euclidean error of trajectories traj[a][j * m + jj] over the segment's frames;
   // per interval into `per` (a knot frame counts for both of its intervals).
-  double errors(const std::vector<double> traj[3], std::vector<double>* per, double stop) const {
+  // Largest Euclidean error over the segment's frames of the trajectories traj(j, t)
+  // writes for frame j (t[a * m + jj]: axis a, space coefficient jj); per interval into
+  // `per` (a knot frame counts for both of its intervals). Without `per` it may stop
+  // once the error is over `stop` (the result is then only known to be > stop), and it
+  // starts at frame *hot (the frame that failed last, updated): the maximum when it does
+  // not stop is the same in any order.
+  template <class Traj>
+  double errors(Traj&& traj, std::vector<double>* per, double stop, uint32_t* hot) const {
     const int n = static_cast<int>(cw->chain.size());
     const int m = 4 * cw->nb;
     if (per) per->assign(K(), 0.0);
     double worst = 0.0;
     int p = 0;
-    for (uint32_t f = f0; f <= f1; ++f) {
-      while (p + 1 < K() && f >= knots[p + 1]) ++p;
+    const uint32_t frames = f1 - f0 + 1;
+    const uint32_t first = per || !hot || *hot >= frames ? 0 : *hot;
+    double t[48];  // 3 m <= 24
+    assert(3 * m <= 48);
+    for (uint32_t step = 0; step < frames; ++step) {
+      const uint32_t j = first + step < frames ? first + step : first + step - frames;
+      const uint32_t f = f0 + j;
+      if (per)
+        while (p + 1 < K() && f >= knots[p + 1]) ++p;
+      traj(j, t);
       const float* pos = anim->frame(f);
-      const size_t j = f - f0;
       double fw = 0.0;
       for (int i = 0; i < n; ++i) {
         double d2 = 0.0;
         for (int a = 0; a < 3; ++a) {
           const double* si = cw->s[a].data() + m * i;
           double w = cw->off[a][i];
-          for (int jj = 0; jj < m; ++jj) w += traj[a][j * m + jj] * si[jj];
+          for (int jj = 0; jj < m; ++jj) w += t[a * m + jj] * si[jj];
           const double d = w - pos[3 * cw->chain[i] + a];
           d2 += d * d;
         }
@@ -628,7 +648,10 @@ struct ValueFitter {
         if (p > 0 && f == knots[p]) (*per)[p - 1] = std::max((*per)[p - 1], fw);
       }
       worst = std::max(worst, fw);
-      if (!per && worst > stop) return worst;
+      if (!per && worst > stop) {
+        if (hot) *hot = j;
+        return worst;
+      }
     }
     return worst;
   }
@@ -647,20 +670,9 @@ struct ValueFitter {
     // The design is banded: the normal equations from each row's nonzeros.
     std::vector<ValueRow> rows;
     valueDesign(table, &rows);
-    Eigen::MatrixXd N = Eigen::MatrixXd::Zero(nf, nf);
-    for (int j = 0; j < frames; ++j) {
-      const ValueRow& row = rows[j];
-      for (int x = 0; x < row.count; ++x)
-        for (int y = 0; y < row.count; ++y) N(row.col[x], row.col[y]) += row.w[x] * row.w[y];
-    }
-    const double ridge = 1e-12 * std::max(1e-300, N.diagonal().maxCoeff());
-    N.diagonal().array() += ridge;
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(N);
-    std::vector<double> sol[3], traj[3];
-    Eigen::MatrixXd R(nf, m);
-    for (int a = 0; a < 3; ++a) {
-      sol[a].assign(static_cast<size_t>(nf) * m, 0.0);
-      R.setZero();
+    // Right-hand sides per axis: the rows' weights times the frame coefficients less the
+    // fixed start's part.
+    auto rhs = [&](int a, auto&& add) {
       for (int j = 0; j < frames; ++j) {
         const ValueRow& row = rows[j];
         const double* y = &coef[a][static_cast<size_t>(f0 + j) * m];
@@ -668,25 +680,80 @@ struct ValueFitter {
         for (int jj = 0; jj < m; ++jj)
           yr[jj] = free_start ? y[jj] : y[jj] - (row.sv * start_v[a][jj] + row.se * start_e[a][jj]);
         for (int x = 0; x < row.count; ++x)
-          for (int jj = 0; jj < m; ++jj) R(row.col[x], jj) += row.w[x] * yr[jj];
-      }
-      const Eigen::MatrixXd X = ldlt.solve(R);
-      for (int c = 0; c < nf; ++c)
-        for (int jj = 0; jj < m; ++jj) sol[a][static_cast<size_t>(c) * m + jj] = std::isfinite(X(c, jj)) ? X(c, jj) : 0.0;
-    }
-    std::vector<double> x(nf), col(frames), scratch;
-    auto build = [&](const std::vector<double> values[3], std::vector<double> tr[3]) {
-      for (int a = 0; a < 3; ++a) {
-        tr[a].resize(static_cast<size_t>(frames) * m);
-        for (int jj = 0; jj < m; ++jj) {
-          for (int c = 0; c < nf; ++c) x[c] = values[a][static_cast<size_t>(c) * m + jj];
-          valueTrajectory(table, x.data(), start_v[a][jj], start_e[a][jj], col.data(), &scratch);
-          for (int j = 0; j < frames; ++j) tr[a][static_cast<size_t>(j) * m + jj] = col[j];
-        }
+          for (int jj = 0; jj < m; ++jj) add(row.col[x], jj, row.w[x] * yr[jj]);
       }
     };
-    build(sol, traj);
-    const double raw = errors(traj, intervals ? &out.raw_interval : nullptr, target);
+    std::vector<double> sol[3];
+    for (int a = 0; a < 3; ++a) sol[a].assign(static_cast<size_t>(nf) * m, 0.0);
+    bool solved = false;
+    if (banded) {
+      // The normal equations are banded (a row's columns are at most kValueBand apart):
+      // Cholesky on the band, all axes at once. Same ridge as below.
+      constexpr int bw = kValueBand, w = bw + 1;
+      std::vector<double> band(static_cast<size_t>(nf) * w, 0.0);
+      for (int j = 0; j < frames; ++j) {
+        const ValueRow& row = rows[j];
+        for (int x = 0; x < row.count; ++x)
+          for (int y = 0; y <= x; ++y) band[static_cast<size_t>(row.col[x]) * w + (row.col[x] - row.col[y])] += row.w[x] * row.w[y];
+      }
+      double diag = 1e-300;
+      for (int c = 0; c < nf; ++c) diag = std::max(diag, band[static_cast<size_t>(c) * w]);
+      for (int c = 0; c < nf; ++c) band[static_cast<size_t>(c) * w] += 1e-12 * diag;
+      if (choleskyBanded(nf, bw, band.data())) {
+        const int nr = 3 * m;
+        std::vector<double> X(static_cast<size_t>(nf) * nr, 0.0);
+        for (int a = 0; a < 3; ++a)
+          rhs(a, [&](int c, int jj, double v) { X[static_cast<size_t>(c) * nr + a * m + jj] += v; });
+        solveCholeskyBanded(nf, bw, band.data(), X.data(), nr);
+        for (int a = 0; a < 3; ++a)
+          for (int c = 0; c < nf; ++c)
+            for (int jj = 0; jj < m; ++jj) {
+              const double v = X[static_cast<size_t>(c) * nr + a * m + jj];
+              sol[a][static_cast<size_t>(c) * m + jj] = std::isfinite(v) ? v : 0.0;
+            }
+        solved = true;
+      }
+    }
+    if (!solved) {
+      Eigen::MatrixXd N = Eigen::MatrixXd::Zero(nf, nf);
+      for (int j = 0; j < frames; ++j) {
+        const ValueRow& row = rows[j];
+        for (int x = 0; x < row.count; ++x)
+          for (int y = 0; y < row.count; ++y) N(row.col[x], row.col[y]) += row.w[x] * row.w[y];
+      }
+      const double ridge = 1e-12 * std::max(1e-300, N.diagonal().maxCoeff());
+      N.diagonal().array() += ridge;
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(N);
+      Eigen::MatrixXd R(nf, m);
+      for (int a = 0; a < 3; ++a) {
+        R.setZero();
+        rhs(a, [&](int c, int jj, double v) { R(c, jj) += v; });
+        const Eigen::MatrixXd X = ldlt.solve(R);
+        for (int c = 0; c < nf; ++c)
+          for (int jj = 0; jj < m; ++jj) sol[a][static_cast<size_t>(c) * m + jj] = std::isfinite(X(c, jj)) ? X(c, jj) : 0.0;
+      }
+    }
+    // The trajectories frame by frame (a stopped error check evaluates only the frames it
+    // reached): per (axis, coefficient) the knot values, slopes and start slope.
+    const size_t kw = static_cast<size_t>(Kn) + 1;
+    std::vector<double> x(nf), VE(static_cast<size_t>(3 * m) * 2 * kw), e0(3 * m);
+    auto prepare = [&](const std::vector<double> values[3]) {
+      for (int a = 0; a < 3; ++a)
+        for (int jj = 0; jj < m; ++jj) {
+          for (int c = 0; c < nf; ++c) x[c] = values[a][static_cast<size_t>(c) * m + jj];
+          double* V = &VE[static_cast<size_t>(a * m + jj) * 2 * kw];
+          valueKnotSlopes(table, x.data(), start_v[a][jj], start_e[a][jj], V, V + kw, &e0[a * m + jj]);
+        }
+    };
+    auto traj = [&](uint32_t j, double* t) {
+      for (int q = 0; q < 3 * m; ++q) {
+        const double* V = &VE[static_cast<size_t>(q) * 2 * kw];
+        t[q] = valueAt(table, j, V, V + kw, e0[q]);
+      }
+    };
+    uint32_t hot = 0;
+    prepare(sol);
+    const double raw = errors(traj, intervals ? &out.raw_interval : nullptr, target, &hot);
     out.max_error = raw;
     if (raw > target) return out;
     const int e_hi = std::min(static_cast<int>(std::floor(std::log2(target))) - 1, coarsest_step);
@@ -704,8 +771,8 @@ struct ValueFitter {
         }
       }
       if (!fits) break;
-      build(deq, traj);
-      const double err = errors(traj, nullptr, target);
+      prepare(deq);
+      const double err = errors(traj, nullptr, target, &hot);
       if (err <= target) {
         out.ok = true;
         out.max_error = err;
@@ -734,7 +801,7 @@ constexpr bool kCheapSearch = false;
 // Encodes one curve's Value chains over the segments. Returns the largest fitted error,
 // or a negative value if some segment could not meet the target.
 double encodeCurveValueChain(const Animation& anim, const std::vector<std::pair<uint32_t, uint32_t>>& segments,
-                             double target, CurveWork* cw) {
+                             double target, bool fast_refit, CurveWork* cw) {
   std::vector<double> coef[3];
   frameCoefficients(anim, *cw, coef);
   const int m = 4 * cw->nb;
@@ -746,6 +813,7 @@ double encodeCurveValueChain(const Animation& anim, const std::vector<std::pair<
     const uint32_t f0 = segments[g].first, f1 = segments[g].second;
     const double d = f1 / anim.fps - f0 / anim.fps;  // as the Evaluator: t1 - t0
     ValueFitter base{&anim, cw, coef, target, f0, f1, {f0, f1}, !can_continue};
+    base.banded = fast_refit;
     auto fitWith = [&](const std::vector<uint32_t>& kn, int coarsest, bool intervals) {
       ValueFitter F = base;
       F.knots = kn;
@@ -945,7 +1013,7 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
   std::vector<double> curve_error(work.size(), 0.0);
   auto encodeChain = [&](CurveWork* cw) {
     // Value chains have no jump knots: clip cuts apply to Hermite chains only.
-    return options.value_knots ? encodeCurveValueChain(anim, spans, target, cw)
+    return options.value_knots ? encodeCurveValueChain(anim, spans, target, options.value_fast_refit, cw)
                                : encodeCurveChainChoosingCuts(anim, spans, cut, target, cw);
   };
   parallelFor(static_cast<uint32_t>(work.size()), threads,

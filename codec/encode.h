@@ -43,6 +43,9 @@ struct EncodeOptions {
   // Auto mode time model: value-only (Catmull-Rom) knots (format 2.2 kinds 8-10, 4
   // values a knot) instead of value + slope Hermite knots (8 a knot).
   bool value_knots = true;
+  // Value knots: solve each (re)fit's normal equations with a banded Cholesky instead
+  // of a dense pivoted LDLT (the same least squares up to rounding; much faster).
+  bool value_fast_refit = false;
   // Called with the fraction done (0..1), from the calling thread. May be empty.
   std::function<void(double)> progress;
 };

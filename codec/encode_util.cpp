@@ -98,27 +98,29 @@ void makeValueTable(const std::vector<double>& k, bool free_start, const std::ve
   }
 }
 
-void valueTrajectory(const ValueTable& table, const double* x, double sv, double se, double* out,
-                     std::vector<double>* scratch) {
+void valueKnotSlopes(const ValueTable& table, const double* x, double sv, double se, double* V, double* E, double* e0) {
   const std::vector<double>& k = table.k;
   const int Kn = table.K();
-  scratch->resize(2 * (static_cast<size_t>(Kn) + 1));
-  double* V = scratch->data();
-  double* E = V + Kn + 1;  // E[i]: s-slope at knot i for the piece ending there
   const int k0 = table.free_start ? 0 : 1;
   if (!table.free_start) V[0] = sv;
   for (int i = k0; i <= Kn; ++i) V[i] = x[i - k0];
-  const double e0 = table.free_start ? (V[1] - V[0]) / (k[1] - k[0]) * (k[1] - k[0]) : se;
-  for (int i = 1; i <= Kn; ++i) {
+  *e0 = table.free_start ? (V[1] - V[0]) / (k[1] - k[0]) * (k[1] - k[0]) : se;
+  E[0] = 0.0;
+  for (int i = 1; i <= Kn; ++i) {  // E[i]: s-slope at knot i for the piece ending there
     const int lo = i - 1, hi = i < Kn ? i + 1 : Kn;
     E[i] = (V[hi] - V[lo]) / (k[hi] - k[lo]) * (k[i] - k[i - 1]);
   }
-  for (size_t j = 0; j < table.frames.size(); ++j) {
-    const ValueTable::Frame& f = table.frames[j];
-    const int p = f.p;
-    const double es = p == 1 ? e0 : E[p - 1] * table.ratio[p];
-    out[j] = V[p - 1] * f.h00 + es * f.h10 + V[p] * f.h01 + E[p] * f.h11;
-  }
+}
+
+void valueTrajectory(const ValueTable& table, const double* x, double sv, double se, double* out,
+                     std::vector<double>* scratch) {
+  const int Kn = table.K();
+  scratch->resize(2 * (static_cast<size_t>(Kn) + 1));
+  double* V = scratch->data();
+  double* E = V + Kn + 1;
+  double e0 = 0.0;
+  valueKnotSlopes(table, x, sv, se, V, E, &e0);
+  for (size_t j = 0; j < table.frames.size(); ++j) out[j] = valueAt(table, j, V, E, e0);
 }
 
 void valueTrajectoryReference(const std::vector<double>& k, bool free_start, const std::vector<double>& tau,

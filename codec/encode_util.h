@@ -89,6 +89,17 @@ void makeValueTable(const std::vector<double>& k, bool free_start, const std::ve
 void valueTrajectory(const ValueTable& table, const double* x, double sv, double se, double* out,
                      std::vector<double>* scratch);
 
+// valueTrajectory in two steps, for evaluating frames one at a time: the knot values V
+// and the slopes E (K + 1 each, E[0] unused) and the first piece's start slope e0, then
+// the trajectory at frame j.
+void valueKnotSlopes(const ValueTable& table, const double* x, double sv, double se, double* V, double* E, double* e0);
+inline double valueAt(const ValueTable& table, size_t j, const double* V, const double* E, double e0) {
+  const ValueTable::Frame& f = table.frames[j];
+  const int p = f.p;
+  const double es = p == 1 ? e0 : E[p - 1] * table.ratio[p];
+  return V[p - 1] * f.h00 + es * f.h10 + V[p] * f.h01 + E[p] * f.h11;
+}
+
 // The trajectory evaluated directly from its definition, frame by frame (the
 // reference the table and the design are checked against; slow: divisions per frame).
 void valueTrajectoryReference(const std::vector<double>& k, bool free_start, const std::vector<double>& tau,

@@ -44,4 +44,47 @@ double solveLeastSquares(const double* A, int rows, int cols, const double* b, i
   return total;
 }
 
+bool choleskyBanded(int n, int bw, double* band) {
+  const int w = bw + 1;
+  for (int i = 0; i < n; ++i) {
+    const int j0 = std::max(0, i - bw);
+    for (int j = j0; j <= i; ++j) {
+      double s = band[static_cast<size_t>(i) * w + (i - j)];
+      for (int k = std::max(j0, j - bw); k < j; ++k)
+        s -= band[static_cast<size_t>(i) * w + (i - k)] * band[static_cast<size_t>(j) * w + (j - k)];
+      if (j == i) {
+        if (!(s > 0.0) || !std::isfinite(s)) return false;
+        band[static_cast<size_t>(i) * w] = std::sqrt(s);
+      } else {
+        band[static_cast<size_t>(i) * w + (i - j)] = s / band[static_cast<size_t>(j) * w];
+      }
+    }
+  }
+  return true;
+}
+
+void solveCholeskyBanded(int n, int bw, const double* band, double* b, int nrhs) {
+  const int w = bw + 1;
+  for (int i = 0; i < n; ++i) {  // L y = b
+    double* bi = b + static_cast<size_t>(i) * nrhs;
+    for (int k = std::max(0, i - bw); k < i; ++k) {
+      const double l = band[static_cast<size_t>(i) * w + (i - k)];
+      const double* bk = b + static_cast<size_t>(k) * nrhs;
+      for (int r = 0; r < nrhs; ++r) bi[r] -= l * bk[r];
+    }
+    const double d = band[static_cast<size_t>(i) * w];
+    for (int r = 0; r < nrhs; ++r) bi[r] /= d;
+  }
+  for (int i = n - 1; i >= 0; --i) {  // L^T x = y
+    double* bi = b + static_cast<size_t>(i) * nrhs;
+    for (int k = i + 1; k <= std::min(n - 1, i + bw); ++k) {
+      const double l = band[static_cast<size_t>(k) * w + (k - i)];
+      const double* bk = b + static_cast<size_t>(k) * nrhs;
+      for (int r = 0; r < nrhs; ++r) bi[r] -= l * bk[r];
+    }
+    const double d = band[static_cast<size_t>(i) * w];
+    for (int r = 0; r < nrhs; ++r) bi[r] /= d;
+  }
+}
+
 }  // namespace pdeanim

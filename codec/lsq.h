@@ -15,4 +15,14 @@ constexpr double kRankThreshold = 1e-10;
 // All-zero columns get coefficient 0. rows or cols == 0 is allowed (x = 0).
 double solveLeastSquares(const double* A, int rows, int cols, const double* b, int nrhs, double* x);
 
+// Banded symmetric positive definite systems, stored by rows: band[i * (bw + 1) + d] is
+// A(i, i - d), 0 <= d <= bw (entries with i - d < 0 are ignored). Cholesky A = L L^T in
+// place (L in the same layout), no pivoting; O(n bw^2). False if a pivot is not
+// positive and finite (A not numerically positive definite): band is then unusable.
+bool choleskyBanded(int n, int bw, double* band);
+
+// Solves L L^T x = b in place for nrhs right-hand sides (b row-major: b[i * nrhs + r])
+// with the factor of choleskyBanded. O(n bw nrhs).
+void solveCholeskyBanded(int n, int bw, const double* band, double* b, int nrhs);
+
 }  // namespace pdeanim

@@ -10,6 +10,7 @@
 
 #include "codec/encode.h"
 #include "codec/encode_util.h"
+#include "codec/lsq.h"
 #include "codec/evaluate.h"
 #include "codec/pdeanim_codec.h"
 #include "format/pdeanim_format.h"
@@ -176,6 +177,71 @@ TEST(EncodeValue, Pow2StepEqualsLdexp) {
       ASSERT_EQ(ok, std::fabs(v) < 2.0e9);
       if (ok) ASSERT_EQ(q, static_cast<int32_t>(std::llround(v)));
     }
+}
+
+// The banded Cholesky of EncodeOptions::value_fast_refit solves what a dense solver does.
+TEST(EncodeValue, BandedCholeskySolvesTheBandedSystem) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int n : {1, 2, 4, 9, 40})
+    for (int bw : {0, 1, 3}) {
+      // A = sum of outer products of banded rows (as the value design) + a ridge.
+      std::vector<double> A(static_cast<size_t>(n) * n, 0.0);
+      for (int r = 0; r < 3 * n; ++r) {
+        const int c0 = static_cast<int>(rng() % n);
+        std::vector<std::pair<int, double>> row;
+        for (int c = c0; c <= std::min(n - 1, c0 + bw); ++c) row.push_back({c, u(rng)});
+        for (auto& x : row)
+          for (auto& y : row) A[static_cast<size_t>(x.first) * n + y.first] += x.second * y.second;
+      }
+      for (int i = 0; i < n; ++i) A[static_cast<size_t>(i) * n + i] += 1e-3;
+      const int w = bw + 1, nrhs = 3;
+      std::vector<double> band(static_cast<size_t>(n) * w, 0.0), b(static_cast<size_t>(n) * nrhs), x;
+      for (int i = 0; i < n; ++i)
+        for (int d = 0; d <= bw && d <= i; ++d) band[static_cast<size_t>(i) * w + d] = A[static_cast<size_t>(i) * n + (i - d)];
+      for (double& v : b) v = u(rng);
+      x = b;
+      ASSERT_TRUE(choleskyBanded(n, bw, band.data()));
+      solveCholeskyBanded(n, bw, band.data(), x.data(), nrhs);
+      for (int i = 0; i < n; ++i)
+        for (int r = 0; r < nrhs; ++r) {
+          double ax = 0.0;
+          for (int j = 0; j < n; ++j) ax += A[static_cast<size_t>(i) * n + j] * x[static_cast<size_t>(j) * nrhs + r];
+          EXPECT_NEAR(ax, b[static_cast<size_t>(i) * nrhs + r], 1e-9) << "n " << n << " bw " << bw;
+        }
+    }
+  double not_pd[2] = {-1.0, 0.0};  // bw 0, n 2: diag(-1, 0)
+  EXPECT_FALSE(choleskyBanded(2, 0, not_pd));
+}
+
+// value_fast_refit: the chains still meet the bound (checked from the decoded file), and
+// the fit is the same least squares: the file stays within a few percent of the exact one.
+TEST(EncodeValue, FastRefitMeetsTheBound) {
+  for (sim::Motion motion : {sim::Motion::Bend, sim::Motion::Wave}) {
+    const Animation anim = bar(motion, 50);
+    for (double rel : {1e-2, 1e-3}) {
+      size_t bytes[2] = {};
+      for (bool fast : {false, true}) {
+        EncodeOptions o;
+        o.max_error = rel;
+        o.max_segment_frames = 16;
+        o.grid_fallback = false;
+        o.value_fast_refit = fast;
+        Encoded enc;
+        EncodeStats stats;
+        ASSERT_TRUE(encode(anim, o, &enc, &stats).ok());
+        EXPECT_EQ(stats.attempts, 1u);  // met by the value chains, no Hermite fallback
+        EXPECT_GT(countKinds(enc).value, 0u);
+        std::vector<uint8_t> out;
+        ASSERT_TRUE(writeEncoded(enc, WriteOptions(), &out).ok());
+        Encoded back;
+        ASSERT_TRUE(readEncoded(out.data(), out.size(), &back).ok());
+        EXPECT_LE(maxError(back, anim), rel * frameBounds(anim, 0).diagonal()) << "fast " << fast << " rel " << rel;
+        bytes[fast] = out.size();
+      }
+      EXPECT_LT(std::fabs(double(bytes[1]) - double(bytes[0])), 0.03 * bytes[0]) << bytes[0] << " " << bytes[1];
+    }
+  }
 }
 
 TEST(EncodeValue, BoundHoldsOnEveryFrameAcrossSegments) {

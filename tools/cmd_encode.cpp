@@ -25,6 +25,7 @@ struct EncodeArgs {
   double max_error = 1e-3, max_error_abs = 0.0, fps = 60.0;
   bool fps_given = false;
   uint32_t threads = 1, curve_length = 0, max_segment = 120;
+  std::string value_refit = "exact";
   int parts = -1;
   double motion_step = 0.5, knot_tolerance = 1.0;
   uint32_t knot_step = 0;
@@ -158,6 +159,7 @@ int runEncode(EncodeArgs args) {
   o.max_segment_frames = std::max<uint32_t>(1, args.max_segment);
   o.pde_space_basis = args.pde_basis;
   o.value_knots = !args.no_value_knots;
+  o.value_fast_refit = args.value_refit == "fast";
   o.parts = args.parts;
   o.motion_step = args.motion_step;
   o.grid_fallback = !args.no_grid;
@@ -345,6 +347,10 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
                 "Auto mode: store the triangles in the source order with their corners as given (by default they "
                 "may be reordered and rotated, orientation and vertex ids kept, for a smaller 'TOPO'; a decoded "
                 "OBJ or glTF then lists the same triangles in another order)");
+  sub->add_option("--value-refit", args->value_refit,
+                  "Auto mode, value knots: exact (every knot removal refits the segment with a dense solve) or "
+                  "fast (banded solve)")
+      ->capture_default_str()->check(CLI::IsMember({"exact", "fast"}));
   sub->add_flag("--no-value-knots", args->no_value_knots,
                 "Auto mode: value + slope Hermite knots (format 2.1) instead of value-only knots (2.2)");
   sub->add_flag("--pde-basis", args->pde_basis,

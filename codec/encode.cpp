@@ -604,8 +604,6 @@ struct ValueFitter {
   }
   int freeCount() const { return K() + (free_start ? 1 : 0); }
 
-  // Largest Euclidean error of trajectories traj[a][j * m + jj] over the segment's frames;
-  // per interval into `per` (a knot frame counts for both of its intervals).
   // Largest Euclidean error over the segment's frames of the trajectories traj(j, t)
   // writes for frame j (t[a * m + jj]: axis a, space coefficient jj); per interval into
   // `per` (a knot frame counts for both of its intervals). Without `per` it may stop

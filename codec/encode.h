@@ -44,8 +44,11 @@ struct EncodeOptions {
   // values a knot) instead of value + slope Hermite knots (8 a knot).
   bool value_knots = true;
   // Value knots: solve each (re)fit's normal equations with a banded Cholesky instead
-  // of a dense pivoted LDLT (the same least squares up to rounding; much faster).
-  bool value_fast_refit = false;
+  // of a dense pivoted LDLT (the same least squares up to rounding). Measured on the 19
+  // shared scenes at 1e-2 and 1e-3, 1 thread: the same bpvf geomeans and the same
+  // coefficient bytes on every scene; encode time summed 83.5 -> 65.3 s (PBD) and
+  // 48.9 -> 23.2 s (articulated) at 1e-3. Off: the dense solve of format 2.2's first encoder.
+  bool value_fast_refit = true;
   // Called with the fraction done (0..1), from the calling thread. May be empty.
   std::function<void(double)> progress;
 };

@@ -148,8 +148,12 @@ TEST(EncodeValue, FastDesignEqualsUnitTrajectoriesBitForBit) {
               listed = true;
             }
         }
-        if (cc < nf) ASSERT_EQ(listed, col[j] != 0.0) << "column " << cc << " frame " << j;  // exactly the nonzeros
-        if (col[j] != 0.0 || got != 0.0) ASSERT_TRUE(sameBits(got, col[j])) << "column " << cc << " frame " << j;
+        if (cc < nf) {  // exactly the nonzeros are listed
+          ASSERT_EQ(listed, col[j] != 0.0) << "column " << cc << " frame " << j;
+        }
+        if (col[j] != 0.0 || got != 0.0) {
+          ASSERT_TRUE(sameBits(got, col[j])) << "column " << cc << " frame " << j;
+        }
         ++checked;
       }
     }
@@ -175,7 +179,9 @@ TEST(EncodeValue, Pow2StepEqualsLdexp) {
       const bool ok = quantize(c, e, &q);
       const double v = std::ldexp(c, -e);
       ASSERT_EQ(ok, std::fabs(v) < 2.0e9);
-      if (ok) ASSERT_EQ(q, static_cast<int32_t>(std::llround(v)));
+      if (ok) {
+        ASSERT_EQ(q, static_cast<int32_t>(std::llround(v)));
+      }
     }
 }
 

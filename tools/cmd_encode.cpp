@@ -25,7 +25,7 @@ struct EncodeArgs {
   double max_error = 1e-3, max_error_abs = 0.0, fps = 60.0;
   bool fps_given = false;
   uint32_t threads = 1, curve_length = 0, max_segment = 120;
-  std::string value_refit = "exact";
+  std::string value_refit = "fast";
   int parts = -1;
   double motion_step = 0.5, knot_tolerance = 1.0;
   uint32_t knot_step = 0;
@@ -348,8 +348,8 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
                 "may be reordered and rotated, orientation and vertex ids kept, for a smaller 'TOPO'; a decoded "
                 "OBJ or glTF then lists the same triangles in another order)");
   sub->add_option("--value-refit", args->value_refit,
-                  "Auto mode, value knots: exact (every knot removal refits the segment with a dense solve) or "
-                  "fast (banded solve)")
+                  "Auto mode, value knots: fast (each refit's normal equations by a banded Cholesky) or exact "
+                  "(a dense pivoted LDLT, as the first 2.2 encoder; slower, the same least squares)")
       ->capture_default_str()->check(CLI::IsMember({"exact", "fast"}));
   sub->add_flag("--no-value-knots", args->no_value_knots,
                 "Auto mode: value + slope Hermite knots (format 2.1) instead of value-only knots (2.2)");

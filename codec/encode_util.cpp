@@ -156,14 +156,27 @@ void valueDesign(const ValueTable& table, std::vector<ValueRow>* rows) {
   // One frame's trajectory for V = the unit vector at knot u (u < 0: none) and start
   // slope se, with valueTrajectory's expressions (zeros included: x + 0 is exact, and
   // the signs of zeros do not matter, a zero weight is left out).
+  // The slopes depend on the unit's knot, not on the frame: per knot i, E_i for the unit
+  // at its upper neighbour, at its lower one and elsewhere (the same expressions once).
+  std::vector<double> slope(3 * (static_cast<size_t>(Kn) + 1), 0.0);
+  for (int i = 1; i <= Kn; ++i) {
+    const int lo = i - 1, hi = i < Kn ? i + 1 : Kn;
+    const double one = 1.0, zero = 0.0;
+    slope[3 * i] = (one - zero) / (k[hi] - k[lo]) * (k[i] - k[i - 1]);
+    slope[3 * i + 1] = (zero - one) / (k[hi] - k[lo]) * (k[i] - k[i - 1]);
+    slope[3 * i + 2] = (zero - zero) / (k[hi] - k[lo]) * (k[i] - k[i - 1]);
+  }
+  const double one = 1.0, zero = 0.0;
+  const double e0_of[3] = {(one - zero) / (k[1] - k[0]) * (k[1] - k[0]), (zero - one) / (k[1] - k[0]) * (k[1] - k[0]),
+                           (zero - zero) / (k[1] - k[0]) * (k[1] - k[0])};
   auto unit = [&](const ValueTable::Frame& f, int u, double se) {
     auto V = [u](int i) { return i == u ? 1.0 : 0.0; };
     auto E = [&](int i) {
       const int lo = i - 1, hi = i < Kn ? i + 1 : Kn;
-      return (V(hi) - V(lo)) / (k[hi] - k[lo]) * (k[i] - k[i - 1]);
+      return slope[3 * i + (u == hi ? 0 : u == lo ? 1 : 2)];
     };
     const int p = f.p;
-    const double e0 = table.free_start ? (V(1) - V(0)) / (k[1] - k[0]) * (k[1] - k[0]) : se;
+    const double e0 = table.free_start ? e0_of[u == 1 ? 0 : u == 0 ? 1 : 2] : se;
     const double es = p == 1 ? e0 : E(p - 1) * table.ratio[p];
     return V(p - 1) * f.h00 + es * f.h10 + V(p) * f.h01 + E(p) * f.h11;
   };

@@ -90,6 +90,20 @@ std::vector<std::array<uint32_t, 3>> triangleSet(const std::vector<uint32_t>& t)
   return out;
 }
 
+// --value-refit: both solves meet the bound (encode verifies it) and write files; a
+// value it does not know is bad usage (exit 2).
+TEST_F(Cli, ValueRefitChoosesTheSolve) {
+  for (const char* v : {"exact", "fast"}) {
+    const std::string out = dir_ + "/" + v + ".pdeanim";
+    const CmdResult r = run("encode " + src() + " -o " + out + " --max-error 1e-3 --quiet --value-refit " + v);
+    ASSERT_EQ(r.code, 0) << v << ": " << r.err;
+    EXPECT_TRUE(exists(out)) << v;
+  }
+  const CmdResult bad = run("encode " + src() + " -o " + dir_ + "/x.pdeanim --max-error 1e-3 --quiet --value-refit windowed");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_FALSE(exists(dir_ + "/x.pdeanim"));
+}
+
 TEST_F(Cli, TriangleOrderIsReorderedUnlessKept) {
   // Default: the same triangles (orientation kept) in another order, with a smaller file
   // (the smallest 'TOPO' of a few orders; nothing else depends on the order).

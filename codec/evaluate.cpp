@@ -364,33 +364,63 @@ int Evaluator::segmentForPolicyTime(double t) const {
   return -1;
 }
 
+namespace {
+
+// Per-thread scratch of evaluate() (it is const and may run on many threads at once):
+// allocated once per thread, not per call.
+struct EvalScratch {
+  std::vector<float> local;               // 3 * max curve points: w per axis, axis-major
+  std::vector<PartTransform> transforms;  // motion parts at the current t
+  std::vector<uint32_t> pieces;           // per chain the piece holding tau
+};
+EvalScratch& evalScratch() {
+  thread_local EvalScratch scratch;
+  return scratch;
+}
+
+}  // namespace
+
 void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
-                               float* positions) const {
-  std::vector<float> acc(max_curve_points_);
-  // The piece of each chain holding tau: the first whose upper knot is above tau (the
-  // last piece also holds tau = 1). Knots are contiguous per chain.
-  auto findPiece = [&seg, tau](const ChainData& chain_data) {
-    const float* first = seg.knots.data() + chain_data.piece_begin;
-    const float* last = seg.knots.data() + chain_data.piece_end - 1;
-    return chain_data.piece_begin + static_cast<uint32_t>(std::upper_bound(first, last, tau) - first);
-  };
-  // Pieces are read once per chain at scattered addresses: fetch a few curves ahead
-  // (measured: the piece loads were the largest cost of an evaluation).
-  constexpr uint32_t kLookahead = 8;
-  auto prefetchCurve = [&](uint32_t c2) {
-    for (uint32_t a = 0; a < 3; ++a) {
-      const AxisData& ad = seg.axes[3 * c2 + a];
-      for (uint32_t ch = ad.chain_begin; ch < ad.chain_end; ++ch) {
-        const uint32_t k = findPiece(seg.chains[ch]);
-        __builtin_prefetch(seg.q.data() + 8 * static_cast<size_t>(k) - (k > 0 ? 8 : 0));  // pieces k-1, k: 64 bytes
-        __builtin_prefetch(seg.q.data() + 8 * static_cast<size_t>(k) + 7);
-        __builtin_prefetch(seg.step_exp.data() + k);
-      }
+                               const PartTransform* transforms, float* positions) const {
+  std::vector<float>& local = evalScratch().local;
+  if (local.size() < 3 * static_cast<size_t>(max_curve_points_)) local.resize(3 * static_cast<size_t>(max_curve_points_));
+  const float* knots = seg.knots.data();
+  const int32_t* q = seg.q.data();
+  const int8_t* step_exp = seg.step_exp.data();
+  const uint32_t* vertex_part = transforms ? motion_.vertex_part.data() : nullptr;
+  // The piece of a chain holding tau: the first whose upper knot is above tau, or the
+  // last (which also holds tau = 1). Knots strictly increase (resolveSegment checks it),
+  // so that index is the number of knots below the last that are <= tau: found by a
+  // binary search whose steps depend only on the piece count (no branch on the data, so
+  // a random tau mispredicts none), the index std::upper_bound gives.
+  auto findPiece = [knots, tau](const ChainData& chain_data) {
+    const float* first = knots + chain_data.piece_begin;
+    uint32_t len = chain_data.piece_end - chain_data.piece_begin - 1;  // knots searched
+    if (len == 0) return chain_data.piece_begin;
+    const float* base = first;
+    while (len > 1) {
+      const uint32_t half = len / 2;
+      base = static_cast<double>(base[half]) <= tau ? base + half : base;
+      len -= half;
     }
+    return chain_data.piece_begin + static_cast<uint32_t>(base - first) + (static_cast<double>(*base) <= tau ? 1u : 0u);
   };
-  for (uint32_t c = curve_begin; c < std::min(curve_end, curve_begin + kLookahead); ++c) prefetchCurve(c);
+  // First every chain's piece (the knots are read in order, and the searches of
+  // different chains are independent, so they overlap), each piece's coefficients
+  // prefetched; then the curves. Measured: the piece loads at scattered addresses are
+  // the largest cost of an evaluation whose segment exceeds the caches, and a search
+  // done twice (to prefetch, then to use) cost more than it saved.
+  std::vector<uint32_t>& pieces = evalScratch().pieces;
+  const uint32_t chain_begin = curve_begin < curve_end ? seg.axes[3 * static_cast<size_t>(curve_begin)].chain_begin : 0;
+  const uint32_t chain_end = curve_begin < curve_end ? seg.axes[3 * static_cast<size_t>(curve_end) - 1].chain_end : 0;
+  if (pieces.size() < chain_end - chain_begin) pieces.resize(chain_end - chain_begin);
+  for (uint32_t ch = chain_begin; ch < chain_end; ++ch) {
+    const uint32_t k = findPiece(seg.chains[ch]);
+    pieces[ch - chain_begin] = k;
+    __builtin_prefetch(q + 8 * static_cast<size_t>(k) - (k > 0 ? 8 : 0));  // pieces k-1, k: 64 bytes
+    __builtin_prefetch(q + 8 * static_cast<size_t>(k) + 7);
+  }
   for (uint32_t c = curve_begin; c < curve_end; ++c) {
-    if (c + kLookahead < curve_end) prefetchCurve(c + kLookahead);
     const CurveData& cd = curves_[c];
     const uint32_t n = cd.count;
     const uint32_t* chain = chain_.data() + cd.first_point;
@@ -402,28 +432,32 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
       const AxisData& ad = seg.axes[ca];
       for (uint32_t ch = ad.chain_begin; ch < ad.chain_end; ++ch) {
         const ChainData& chain_data = seg.chains[ch];
-        const uint32_t k = findPiece(chain_data);
-        const double hi = seg.knots[k], lo = seg.knotLo(chain_data, k);
+        const uint32_t k = pieces[ch - chain_begin];
+        const double hi = knots[k], lo = seg.knotLo(chain_data, k);
         const double s = (tau - lo) / (hi - lo);
         // The four Hermite functions of spec §12.3 (inlined timeFunctions, same formulas
         // and operation order, so the results are bit-identical).
         const double r = 1.0 - s;
         const double hs[2] = {(1.0 + 2.0 * s) * r * r, s * r * r};
         const double he[2] = {s * s * (3.0 - 2.0 * s), s * s * (s - 1.0)};
+        // The coefficients q 2^e (slopes q 2^(e+2)): exact products, as endCoef.
+        const int32_t* qe = q + 8 * static_cast<size_t>(k);
+        const double se = pow2(step_exp[k]), se4 = se * (1 << kHermiteSlopeStepShift);
         // The piece's start: the chain's start, or piece k-1's end with its slope rescaled.
         double start[8];
         if (k == chain_data.piece_begin) {
           for (int j = 0; j < 8; ++j) start[j] = chain_data.start[j];
         } else {
           const double ratio = (hi - lo) / (lo - seg.knotLo(chain_data, k - 1));
+          const int32_t* qs = qe - 8;
+          const double ss = pow2(step_exp[k - 1]), ss4 = ss * (1 << kHermiteSlopeStepShift);
           for (int b = 0; b < 4; ++b) {
-            start[b] = seg.endCoef(k - 1, b);
-            start[4 + b] = seg.endCoef(k - 1, 4 + b) * ratio;
+            start[b] = qs[b] * ss;
+            start[4 + b] = (qs[4 + b] * ss4) * ratio;
           }
         }
         for (int b = 0; b < 4; ++b)
-          kd[chain_data.basis][b] += start[b] * hs[0] + start[4 + b] * hs[1] + seg.endCoef(k, b) * he[0] +
-                                     seg.endCoef(k, 4 + b) * he[1];
+          kd[chain_data.basis][b] += start[b] * hs[0] + start[4 + b] * hs[1] + qe[b] * se * he[0] + qe[4 + b] * se4 * he[1];
       }
       for (uint32_t i = ad.extra_begin; i < ad.extra_end; ++i) {
         const Resolved& r = seg.extras[i];
@@ -431,7 +465,7 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
         timeFunctions(r.time, r.m, tau, T);
         for (int b = 0; b < 4; ++b) kd[r.basis][b] += r.c[b] * T[0] + r.c[4 + b] * T[1];
       }
-      float* out = acc.data();
+      float* __restrict out = local.data() + static_cast<size_t>(a) * n;
       if (cd.offset_start != kNoOffsets) {
         const float* off = offsets_.data() + cd.offset_start + static_cast<size_t>(a) * n;
         for (uint32_t i = 0; i < n; ++i) out[i] = off[i];
@@ -439,18 +473,55 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
         for (uint32_t i = 0; i < n; ++i) out[i] = 0.0f;
       }
       for (uint32_t beta = 0; beta < nb; ++beta) {
-        const float* s = s_.data() + block_start_[cd.basis_offset[a] + beta];
+        const float* __restrict s = s_.data() + block_start_[cd.basis_offset[a] + beta];
         const float k0 = static_cast<float>(kd[beta][0]), k1 = static_cast<float>(kd[beta][1]);
         const float k2 = static_cast<float>(kd[beta][2]), k3 = static_cast<float>(kd[beta][3]);
-        const float* s0 = s;
-        const float* s1 = s + n;
-        const float* s2 = s + 2 * n;
-        const float* s3 = s + 3 * n;
+        const float* __restrict s0 = s;
+        const float* __restrict s1 = s + n;
+        const float* __restrict s2 = s + 2 * n;
+        const float* __restrict s3 = s + 3 * n;
         for (uint32_t i = 0; i < n; ++i) out[i] += k0 * s0[i] + k1 * s1[i] + k2 * s2[i] + k3 * s3[i];
       }
-      for (uint32_t i = 0; i < n; ++i) positions[3 * static_cast<size_t>(chain[i]) + a] = out[i];
+    }
+    // One write per vertex, with its part's transform when there are motion frames.
+    const float* lx = local.data();
+    const float* ly = lx + n;
+    const float* lz = ly + n;
+    if (vertex_part) {
+      for (uint32_t i = 0; i < n; ++i) {
+        const PartTransform& x = transforms[vertex_part[chain[i]]];
+        float* p = positions + 3 * static_cast<size_t>(chain[i]);
+        const float l0 = lx[i], l1 = ly[i], l2 = lz[i];
+        p[0] = x.m[0] * l0 + x.m[1] * l1 + x.m[2] * l2 + x.o[0];
+        p[1] = x.m[3] * l0 + x.m[4] * l1 + x.m[5] * l2 + x.o[1];
+        p[2] = x.m[6] * l0 + x.m[7] * l1 + x.m[8] * l2 + x.o[2];
+      }
+    } else {
+      for (uint32_t i = 0; i < n; ++i) {
+        float* p = positions + 3 * static_cast<size_t>(chain[i]);
+        p[0] = lx[i];
+        p[1] = ly[i];
+        p[2] = lz[i];
+      }
     }
   }
+}
+
+void Evaluator::evaluateAllCurves(const SegmentData& seg, double tau, const PartTransform* transforms,
+                                  float* positions) const {
+  // Threads are started per call (no pool): worth it only for large meshes.
+  const uint32_t threads = std::min<uint32_t>(options_.threads, std::max<uint32_t>(1, curve_count_ / 4096));
+  if (threads <= 1) {
+    evaluateCurves(seg, tau, 0, curve_count_, transforms, positions);
+    return;
+  }
+  std::vector<std::thread> pool;
+  for (uint32_t k = 0; k < threads; ++k) {
+    const uint32_t b = static_cast<uint32_t>(static_cast<uint64_t>(curve_count_) * k / threads);
+    const uint32_t e = static_cast<uint32_t>(static_cast<uint64_t>(curve_count_) * (k + 1) / threads);
+    pool.emplace_back([this, &seg, tau, b, e, transforms, positions] { evaluateCurves(seg, tau, b, e, transforms, positions); });
+  }
+  for (std::thread& t : pool) t.join();
 }
 
 Status Evaluator::evaluateSegment(uint32_t segment, double tau, float* positions) const {
@@ -462,19 +533,7 @@ Status Evaluator::evaluateSegment(uint32_t segment, double tau, float* positions
     evaluateGrid(seg, seg.t0 + tau * (seg.t1 - seg.t0), positions);
     return Status();
   }
-  // Threads are started per call (no pool): worth it only for large meshes.
-  const uint32_t threads = std::min<uint32_t>(options_.threads, std::max<uint32_t>(1, curve_count_ / 4096));
-  if (threads <= 1) {
-    evaluateCurves(seg, tau, 0, curve_count_, positions);
-    return Status();
-  }
-  std::vector<std::thread> pool;
-  for (uint32_t k = 0; k < threads; ++k) {
-    const uint32_t b = static_cast<uint32_t>(static_cast<uint64_t>(curve_count_) * k / threads);
-    const uint32_t e = static_cast<uint32_t>(static_cast<uint64_t>(curve_count_) * (k + 1) / threads);
-    pool.emplace_back([this, &seg, tau, b, e, positions] { evaluateCurves(seg, tau, b, e, positions); });
-  }
-  for (std::thread& t : pool) t.join();
+  evaluateAllCurves(seg, tau, nullptr, positions);
   return Status();
 }
 
@@ -482,13 +541,17 @@ Status Evaluator::evaluate(double t, float* positions, float* normals) const {
   if (std::isfinite(t)) t = policyTime(t);
   const int s = segmentForPolicyTime(t);
   if (s < 0) return Status(ErrorCode::NotAvailable, "no loaded segment holds t = " + std::to_string(t));
+  if (!positions) return Status(ErrorCode::InvalidArgument, "null output buffer");
   const SegmentData& seg = segments_[s];
   const double tau = seg.t1 > seg.t0 ? (t - seg.t0) / (seg.t1 - seg.t0) : 0.0;
-  PDEANIM_RETURN_IF_ERROR(evaluateSegment(static_cast<uint32_t>(s), tau, positions));
-  if (!motion_.empty() && !seg.grid) {
-    std::vector<PartTransform> transforms;
+  if (seg.grid) {
+    evaluateGrid(seg, seg.t0 + tau * (seg.t1 - seg.t0), positions);
+  } else if (!motion_.empty()) {
+    std::vector<PartTransform>& transforms = evalScratch().transforms;
     motionAt(motion_, t_start_, fps_, t, &transforms);
-    applyMotion(motion_, transforms, positions);
+    evaluateAllCurves(seg, tau, transforms.data(), positions);
+  } else {
+    evaluateAllCurves(seg, tau, nullptr, positions);
   }
   if (normals) computeNormals(positions, normals);
   return Status();

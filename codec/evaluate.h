@@ -146,8 +146,14 @@ class Evaluator {
   // position finite, for any tau (checked once per segment, in resolveSegment).
   static bool factorsBounded(const SegmentData& seg, const AxisData& ad);
   int segmentForPolicyTime(double t) const;  // t already through policyTime()
+  // Positions of curves [curve_begin, curve_end): the local positions, or with
+  // `transforms` (one per motion part) x = M l + o of each vertex's part, fused into the
+  // one write per vertex (the same binary32 operations as applyMotion).
   void evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
-                      float* positions) const;
+                      const PartTransform* transforms, float* positions) const;
+  // evaluateCurves over every curve, split over options_.threads.
+  void evaluateAllCurves(const SegmentData& seg, double tau, const PartTransform* transforms,
+                         float* positions) const;
   void computeNormals(const float* positions, float* normals) const;
   void evaluateGrid(const SegmentData& seg, double t, float* positions) const;
 

@@ -386,5 +386,85 @@ TEST(Evaluator, NormalsAreUnitAndOutward) {
   EXPECT_LT(n[0] + n[1] + n[2], 0.0f);
 }
 
+// The piece search (a fixed-step binary search) against the spec's rule "the first piece
+// whose upper knot exceeds tau, or the last", for chains short and long: mid-piece, the
+// value (A + E) / 2 names the piece (end values 100 p, slopes 0); at a knot, its value.
+TEST(Evaluator, LongHermiteChainsFindTheirPiece) {
+  for (uint32_t pieces : {1u, 2u, 3u, 7u, 8u, 9u, 16u, 17u, 33u, 100u}) {
+    Encoded e;
+    e.header.u_bits = 12;
+    e.header.vertex_count = 1;
+    e.header.curve_count = 1;
+    e.header.segment_count = 1;
+    e.header.fps = 30;
+    e.header.t_end = 1;
+    Curve c;
+    c.vertices = {0};
+    c.uq = {0};  // u = 0: S = (1, 0, 0, 0)
+    for (int a = 0; a < 3; ++a) c.bases[a] = {SpaceBasis{SpaceKind::Poly, 0}};
+    e.curves = {c};
+    Segment s;
+    s.t0 = 0;
+    s.t1 = 1;
+    s.term_offsets = {0};
+    std::vector<float> knots;
+    for (int a = 0; a < 3; ++a) {
+      Term start;
+      start.time = TimeKind::HermiteStart;
+      s.terms.push_back(start);  // value 0
+      for (uint32_t p = 1; p <= pieces; ++p) {
+        Term end;
+        end.time = TimeKind::HermiteEnd;
+        end.m = p == pieces ? 1.0f : static_cast<float>(p) / static_cast<float>(pieces);
+        end.q[0] = static_cast<int32_t>(100 * p + a);
+        s.terms.push_back(end);
+        if (a == 0) knots.push_back(end.m);
+      }
+      s.term_offsets.push_back(static_cast<uint32_t>(s.terms.size()));
+    }
+    e.segments = {s};
+    Evaluator ev;
+    ASSERT_TRUE(ev.init(e).ok());
+    float x[3];
+    for (uint32_t p = 1; p <= pieces; ++p) {
+      const double lo = p == 1 ? 0.0 : knots[p - 2], hi = knots[p - 1];
+      ASSERT_TRUE(ev.evaluate(0.5 * (lo + hi), x).ok());
+      for (int a = 0; a < 3; ++a)
+        EXPECT_EQ(x[a], p == 1 ? 0.5f * (100 + a) : static_cast<float>(100 * p - 50 + a)) << pieces << " " << p;
+      ASSERT_TRUE(ev.evaluate(hi, x).ok());
+      EXPECT_EQ(x[0], static_cast<float>(100 * p)) << pieces << " " << p;
+    }
+  }
+}
+
+// evaluate() keeps no state between calls (scratch is per thread, sized per call): any
+// order of times, and evaluators of different sizes used in turn on one thread, give the
+// results of a fresh evaluation, bit for bit.
+TEST(Evaluator, MonotoneAndRandomTimesGiveIdenticalResults) {
+  const Encoded big = makeRandom(21, 40, 5), small = makeRandom(22, 3, 2);
+  Evaluator ev, other;
+  ASSERT_TRUE(ev.init(big).ok());
+  ASSERT_TRUE(other.init(small).ok());
+  const size_t n = 3 * static_cast<size_t>(big.header.vertex_count);
+  std::vector<double> times;
+  for (int i = 0; i <= 200; ++i) times.push_back(big.header.t_end * i / 200.0);
+  std::vector<std::vector<float>> monotone;
+  for (double t : times) {
+    Evaluator fresh;
+    ASSERT_TRUE(fresh.init(big).ok());
+    monotone.emplace_back(n);
+    ASSERT_TRUE(fresh.evaluate(t, monotone.back().data()).ok());
+  }
+  std::mt19937 rng(3);
+  std::vector<float> x(n), y(3 * static_cast<size_t>(small.header.vertex_count));
+  for (int round = 0; round < 2; ++round)
+    for (size_t i = 0; i < times.size(); ++i) {
+      const size_t k = round == 0 ? i : rng() % times.size();
+      ASSERT_TRUE(ev.evaluate(times[k], x.data()).ok());
+      EXPECT_EQ(x, monotone[k]) << times[k];
+      ASSERT_TRUE(other.evaluate(times[k] * 0.3, y.data()).ok());
+    }
+}
+
 }  // namespace
 }  // namespace pdeanim

@@ -56,6 +56,24 @@ TEST(DecodeMotion, PartsTurnAndMoveAsSpecified) {
   }
 }
 
+// evaluate() applies each vertex's part transform as it writes the vertex; that is
+// exactly the local positions (evaluateSegment) followed by applyMotion, bit for bit.
+TEST(DecodeMotion, FusedTransformEqualsLocalThenApplyMotion) {
+  const Encoded e = motionEncoded();
+  Evaluator ev;
+  ASSERT_TRUE(ev.init(e).ok());
+  for (double t : {0.0, 0.1, 0.37, 0.5, 0.99, 1.0}) {
+    const std::vector<float> fused = poseAt(ev, t);
+    std::vector<float> two_pass(fused.size());
+    const double tau = (t - e.segments[0].t0) / (e.segments[0].t1 - e.segments[0].t0);
+    ASSERT_TRUE(ev.evaluateSegment(0, tau, two_pass.data()).ok());
+    std::vector<PartTransform> transforms;
+    motionAt(e.motion, e.header.t_start, e.header.fps, t, &transforms);
+    applyMotion(e.motion, transforms, two_pass.data());
+    EXPECT_EQ(fused, two_pass) << t;
+  }
+}
+
 TEST(DecodeMotion, KnotStepSpacesTheKnots) {
   // Knots every 2 frames: the knot coordinate is t * fps / 2, and frame 2's time lands
   // exactly on knot 1.

@@ -258,14 +258,22 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
           const double prev_len = (previous->knots[last] - previous->knotLo(*pc, last)) * d_prev;
           const double ratio = prev_len > 0 ? static_cast<double>(chain_ends[0]->m) * d / prev_len : 0.0;
           for (int b = 0; b < 4; ++b) {
-            cd.start[b] = previous->endCoef(last, b);
-            cd.start[4 + b] = previous->endCoef(last, 4 + b) * ratio;
+            cd.start[b] = previous->endCoef(*pc, last, b);
+            cd.start[4 + b] = previous->endCoef(*pc, last, 4 + b) * ratio;
           }
         }
         cd.piece_begin = static_cast<uint32_t>(out->knots.size());
+        // Quantized coefficients are mostly small: a chain whose values all fit in int16
+        // keeps them so (the values, and so every result, are the same).
+        for (const Term* t : chain_ends)
+          for (int32_t v : t->q) cd.wide |= v < INT16_MIN || v > INT16_MAX;
+        cd.q_begin = static_cast<uint32_t>((cd.wide ? out->q.size() : out->q16.size()) / 8);
         for (const Term* t : chain_ends) {
           out->knots.push_back(t->m);
-          out->q.insert(out->q.end(), t->q.begin(), t->q.end());
+          if (cd.wide)
+            out->q.insert(out->q.end(), t->q.begin(), t->q.end());
+          else
+            out->q16.insert(out->q16.end(), t->q.begin(), t->q.end());
           out->step_exp.push_back(t->step_exp);
         }
         cd.piece_end = static_cast<uint32_t>(out->knots.size());
@@ -294,13 +302,13 @@ bool Evaluator::factorsBounded(const SegmentData& seg, const AxisData& ad) {
     double worst = 0.0;
     for (uint32_t k = c.piece_begin; k < c.piece_end; ++k) {
       double piece = 0.0;
-      for (int j = 0; j < 8; ++j) piece += std::fabs(seg.endCoef(k, j));
+      for (int j = 0; j < 8; ++j) piece += std::fabs(seg.endCoef(c, k, j));
       if (k == c.piece_begin) {
         for (int j = 0; j < 8; ++j) piece += std::fabs(c.start[j]);
       } else {
         const double hi = seg.knots[k], lo = seg.knotLo(c, k);
         const double ratio = (hi - lo) / (lo - seg.knotLo(c, k - 1));  // as evaluateCurves
-        for (int b = 0; b < 4; ++b) piece += std::fabs(seg.endCoef(k - 1, b)) + std::fabs(seg.endCoef(k - 1, 4 + b) * ratio);
+        for (int b = 0; b < 4; ++b) piece += std::fabs(seg.endCoef(c, k - 1, b)) + std::fabs(seg.endCoef(c, k - 1, 4 + b) * ratio);
       }
       if (!(piece <= worst)) worst = piece;  // keeps NaN
     }
@@ -385,8 +393,12 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
   std::vector<float>& local = evalScratch().local;
   if (local.size() < 3 * static_cast<size_t>(max_curve_points_)) local.resize(3 * static_cast<size_t>(max_curve_points_));
   const float* knots = seg.knots.data();
-  const int32_t* q = seg.q.data();
   const int8_t* step_exp = seg.step_exp.data();
+  // A chain's end coefficients: 8 values per piece, from q (wide chains) or q16.
+  auto coefs = [&seg](const ChainData& chain_data, uint32_t k) -> const void* {
+    const size_t i = 8 * (static_cast<size_t>(chain_data.q_begin) + (k - chain_data.piece_begin));
+    return chain_data.wide ? static_cast<const void*>(seg.q.data() + i) : static_cast<const void*>(seg.q16.data() + i);
+  };
   const uint32_t* vertex_part = transforms ? motion_.vertex_part.data() : nullptr;
   // The piece of a chain holding tau: the first whose upper knot is above tau, or the
   // last (which also holds tau = 1). Knots strictly increase (resolveSegment checks it),
@@ -415,10 +427,12 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
   const uint32_t chain_end = curve_begin < curve_end ? seg.axes[3 * static_cast<size_t>(curve_end) - 1].chain_end : 0;
   if (pieces.size() < chain_end - chain_begin) pieces.resize(chain_end - chain_begin);
   for (uint32_t ch = chain_begin; ch < chain_end; ++ch) {
-    const uint32_t k = findPiece(seg.chains[ch]);
+    const ChainData& chain_data = seg.chains[ch];
+    const uint32_t k = findPiece(chain_data);
     pieces[ch - chain_begin] = k;
-    __builtin_prefetch(q + 8 * static_cast<size_t>(k) - (k > 0 ? 8 : 0));  // pieces k-1, k: 64 bytes
-    __builtin_prefetch(q + 8 * static_cast<size_t>(k) + 7);
+    const char* end = static_cast<const char*>(coefs(chain_data, k));
+    __builtin_prefetch(end + (chain_data.wide ? 31 : 15));  // pieces k-1 and k
+    if (k > chain_data.piece_begin) __builtin_prefetch(end - (chain_data.wide ? 32 : 16));
   }
   for (uint32_t c = curve_begin; c < curve_end; ++c) {
     const CurveData& cd = curves_[c];
@@ -441,23 +455,28 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
         const double hs[2] = {(1.0 + 2.0 * s) * r * r, s * r * r};
         const double he[2] = {s * s * (3.0 - 2.0 * s), s * s * (s - 1.0)};
         // The coefficients q 2^e (slopes q 2^(e+2)): exact products, as endCoef.
-        const int32_t* qe = q + 8 * static_cast<size_t>(k);
         const double se = pow2(step_exp[k]), se4 = se * (1 << kHermiteSlopeStepShift);
-        // The piece's start: the chain's start, or piece k-1's end with its slope rescaled.
-        double start[8];
-        if (k == chain_data.piece_begin) {
-          for (int j = 0; j < 8; ++j) start[j] = chain_data.start[j];
-        } else {
-          const double ratio = (hi - lo) / (lo - seg.knotLo(chain_data, k - 1));
-          const int32_t* qs = qe - 8;
-          const double ss = pow2(step_exp[k - 1]), ss4 = ss * (1 << kHermiteSlopeStepShift);
-          for (int b = 0; b < 4; ++b) {
-            start[b] = qs[b] * ss;
-            start[4 + b] = (qs[4 + b] * ss4) * ratio;
+        auto addPiece = [&](const auto* qe) {
+          // The piece's start: the chain's start, or piece k-1's end with its slope rescaled.
+          double start[8];
+          if (k == chain_data.piece_begin) {
+            for (int j = 0; j < 8; ++j) start[j] = chain_data.start[j];
+          } else {
+            const double ratio = (hi - lo) / (lo - seg.knotLo(chain_data, k - 1));
+            const auto* qs = qe - 8;
+            const double ss = pow2(step_exp[k - 1]), ss4 = ss * (1 << kHermiteSlopeStepShift);
+            for (int b = 0; b < 4; ++b) {
+              start[b] = qs[b] * ss;
+              start[4 + b] = (qs[4 + b] * ss4) * ratio;
+            }
           }
-        }
-        for (int b = 0; b < 4; ++b)
-          kd[chain_data.basis][b] += start[b] * hs[0] + start[4 + b] * hs[1] + qe[b] * se * he[0] + qe[4 + b] * se4 * he[1];
+          for (int b = 0; b < 4; ++b)
+            kd[chain_data.basis][b] += start[b] * hs[0] + start[4 + b] * hs[1] + qe[b] * se * he[0] + qe[4 + b] * se4 * he[1];
+        };
+        if (chain_data.wide)
+          addPiece(static_cast<const int32_t*>(coefs(chain_data, k)));
+        else
+          addPiece(static_cast<const int16_t*>(coefs(chain_data, k)));
       }
       for (uint32_t i = ad.extra_begin; i < ad.extra_end; ++i) {
         const Resolved& r = seg.extras[i];
@@ -608,7 +627,7 @@ size_t Evaluator::memoryBytes() const {
            motion_.pivot.size() * sizeof(motion_.pivot[0]);
   for (const SegmentData& s : segments_)
     bytes += s.grid_q.size() * sizeof(int32_t) + s.axes.size() * sizeof(AxisData) + s.chains.size() * sizeof(ChainData) + s.knots.size() * sizeof(float) +
-             s.q.size() * sizeof(int32_t) + s.step_exp.size() * sizeof(int8_t) + s.extras.size() * sizeof(Resolved);
+             s.q.size() * sizeof(int32_t) + s.q16.size() * sizeof(int16_t) + s.step_exp.size() * sizeof(int8_t) + s.extras.size() * sizeof(Resolved);
   return bytes;
 }
 

@@ -98,7 +98,9 @@ class Evaluator {
   };
   struct ChainData {           // one Hermite chain (one basis) of one curve and axis
     uint16_t basis = 0;
-    uint32_t piece_begin = 0, piece_end = 0;  // into SegmentData::knots / q / scale
+    uint32_t piece_begin = 0, piece_end = 0;  // into SegmentData::knots / step_exp
+    uint32_t q_begin = 0;      // first piece's coefficients: 8 values from 8 * q_begin
+    bool wide = false;         // in SegmentData::q (int32), else in q16 (every q fits int16)
     double start[8] = {};      // the first piece's start (stored, or continued)
   };
   struct AxisData {
@@ -107,19 +109,22 @@ class Evaluator {
   };
   // Per piece only the quantized end coefficients, its knot (the term's float M) and its
   // step exponent are kept (the start of piece k > 0 is piece k-1's end, its slope
-  // rescaled): 37 bytes a piece.
+  // rescaled): 37 bytes a piece, 21 in a chain whose coefficients all fit in int16.
   struct SegmentData {
     bool loaded = false;
     double t0 = 0, t1 = 0;
     std::vector<AxisData> axes;   // 3*curve_count
     std::vector<ChainData> chains;
     std::vector<float> knots;     // per piece its upper knot (Term::m), contiguous per chain
-    std::vector<int32_t> q;       // per piece the end term's 8 quantized coefficients
+    std::vector<int32_t> q;       // per piece of a wide chain the end term's 8 quantized coefficients
+    std::vector<int16_t> q16;     // the same for the other chains (most: q is mostly small)
     std::vector<int8_t> step_exp; // per piece the end term's step exponent
     std::vector<Resolved> extras;
-    double endCoef(uint32_t k, int j) const {  // == Term::coef(j) of the end term, exactly
+    // == Term::coef(j) of the end term of piece k of chain c, exactly.
+    double endCoef(const ChainData& c, uint32_t k, int j) const {
       const double scale = pow2(step_exp[k]);
-      return q[8 * static_cast<size_t>(k) + j] * (j >= 4 ? scale * (1 << kHermiteSlopeStepShift) : scale);
+      const size_t i = 8 * (static_cast<size_t>(c.q_begin) + (k - c.piece_begin)) + j;
+      return (c.wide ? q[i] : q16[i]) * (j >= 4 ? scale * (1 << kHermiteSlopeStepShift) : scale);
     }
     double knotLo(const ChainData& c, uint32_t k) const { return k == c.piece_begin ? 0.0 : knots[k - 1]; }
     // Grid segments (spec "Grid segments"): quantized world positions per source frame.

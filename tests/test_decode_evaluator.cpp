@@ -466,5 +466,32 @@ TEST(Evaluator, MonotoneAndRandomTimesGiveIdenticalResults) {
     }
 }
 
+// A chain whose coefficients do not all fit in int16 is kept in int32 (the others in
+// int16): the same coefficients written as q 2^16 with step exponents 16 lower are the
+// same values, so both files evaluate bit for bit alike, and the wide one holds more.
+TEST(Evaluator, WideAndNarrowChainsEvaluateAlike) {
+  const Encoded narrow = makeRandom(31, 9, 4);
+  Encoded wide = narrow;
+  for (Segment& seg : wide.segments)
+    for (uint32_t c = 0; c < wide.header.curve_count; c += 2)
+      for (uint32_t i = seg.term_offsets[3 * c]; i < seg.term_offsets[3 * c + 3]; ++i) {
+        Term& t = seg.terms[i];
+        if (t.time != TimeKind::HermiteStart && t.time != TimeKind::HermiteEnd) continue;
+        for (int32_t& q : t.q) q *= 65536;
+        t.step_exp = static_cast<int8_t>(t.step_exp - 16);
+      }
+  Evaluator a, b;
+  ASSERT_TRUE(a.init(narrow).ok());
+  ASSERT_TRUE(b.init(wide).ok());
+  EXPECT_GT(b.memoryBytes(), a.memoryBytes());
+  std::vector<float> x(3 * static_cast<size_t>(narrow.header.vertex_count)), y(x.size());
+  for (int i = 0; i <= 100; ++i) {
+    const double t = narrow.header.t_end * i / 100.0;
+    ASSERT_TRUE(a.evaluate(t, x.data()).ok());
+    ASSERT_TRUE(b.evaluate(t, y.data()).ok());
+    EXPECT_EQ(x, y) << t;
+  }
+}
+
 }  // namespace
 }  // namespace pdeanim

@@ -618,17 +618,26 @@ void Evaluator::computeNormals(const float* p, float* normals) const {
   }
 }
 
-size_t Evaluator::memoryBytes() const {
-  size_t bytes = s_.size() * sizeof(float) + chain_.size() * sizeof(uint32_t) +
-                 block_start_.size() * sizeof(uint32_t) + curves_.size() * sizeof(CurveData) +
-                 triangles_.size() * sizeof(uint32_t);
-  bytes += offsets_.size() * sizeof(float);
-  bytes += motion_.vertex_part.size() * sizeof(uint32_t) + (motion_.rot.size() + motion_.trans.size()) * sizeof(int32_t) +
-           motion_.pivot.size() * sizeof(motion_.pivot[0]);
-  for (const SegmentData& s : segments_)
-    bytes += s.grid_q.size() * sizeof(int32_t) + s.axes.size() * sizeof(AxisData) + s.chains.size() * sizeof(ChainData) + s.knots.size() * sizeof(float) +
-             s.q.size() * sizeof(int32_t) + s.q16.size() * sizeof(int16_t) + s.step_exp.size() * sizeof(int8_t) + s.extras.size() * sizeof(Resolved);
-  return bytes;
+Evaluator::MemoryBreakdown Evaluator::memoryBreakdown() const {
+  MemoryBreakdown m;
+  m.space_blocks = s_.size() * sizeof(float);
+  m.vertex_index = chain_.size() * sizeof(uint32_t);
+  m.curve_table = block_start_.size() * sizeof(uint32_t) + curves_.size() * sizeof(CurveData);
+  m.triangles = triangles_.size() * sizeof(uint32_t);
+  m.offsets = offsets_.size() * sizeof(float);
+  m.motion = motion_.vertex_part.size() * sizeof(uint32_t) + (motion_.rot.size() + motion_.trans.size()) * sizeof(int32_t) +
+             motion_.pivot.size() * sizeof(motion_.pivot[0]);
+  for (const SegmentData& s : segments_) {
+    m.grid += s.grid_q.size() * sizeof(int32_t);
+    m.axes += s.axes.size() * sizeof(AxisData);
+    m.chains += s.chains.size() * sizeof(ChainData);
+    m.pieces += s.knots.size() * sizeof(float) + s.q.size() * sizeof(int32_t) + s.q16.size() * sizeof(int16_t) +
+                s.step_exp.size() * sizeof(int8_t);
+    m.extras += s.extras.size() * sizeof(Resolved);
+  }
+  return m;
 }
+
+size_t Evaluator::memoryBytes() const { return memoryBreakdown().total(); }
 
 }  // namespace pdeanim

@@ -88,6 +88,19 @@ class Evaluator {
 
   // Bytes held: static per-point data + per-segment resolved terms.
   size_t memoryBytes() const;
+  // memoryBytes() by what holds them (the vectors' sizes, not their capacities).
+  struct MemoryBreakdown {
+    // Static (initStatic): S_b(u_n) blocks, vertex index per point, per-curve table and
+    // block starts, triangles (for normals), static offsets, motion frames.
+    size_t space_blocks = 0, vertex_index = 0, curve_table = 0, triangles = 0, offsets = 0, motion = 0;
+    // Resolved segments: per curve-axis ranges, Hermite chains (with their start),
+    // pieces (knot, step exponent, coefficients), other terms, grid frames.
+    size_t axes = 0, chains = 0, pieces = 0, extras = 0, grid = 0;
+    size_t total() const {
+      return space_blocks + vertex_index + curve_table + triangles + offsets + motion + axes + chains + pieces + extras + grid;
+    }
+  };
+  MemoryBreakdown memoryBreakdown() const;
 
  private:
   struct Resolved {            // one non-Hermite term with coefficients as doubles

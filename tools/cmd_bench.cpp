@@ -340,6 +340,15 @@ int runBenchDecode(const DecodeBenchArgs& args) {
     }
     pdeanim_close(h);
   }
+  // What the evaluator with every segment resolved holds, per vertex, by kind.
+  const Evaluator::MemoryBreakdown mb = single.memoryBreakdown();
+  const nlohmann::json breakdown = {
+      {"space_blocks", mb.space_blocks / double(V)}, {"vertex_index", mb.vertex_index / double(V)},
+      {"curve_table", mb.curve_table / double(V)},   {"triangles", mb.triangles / double(V)},
+      {"offsets", mb.offsets / double(V)},           {"motion", mb.motion / double(V)},
+      {"segment_axes", mb.axes / double(V)},         {"segment_chains", mb.chains / double(V)},
+      {"segment_pieces", mb.pieces / double(V)},     {"segment_extras", mb.extras / double(V)},
+      {"segment_grid", mb.grid / double(V)},         {"segments", enc.header.segment_count}};
   const double vps = eval1 * V, vps_n = evaln * V, mem = copy * V, dr = draco_rate * V, mr = meshopt_rate * V;
   if (args.json) {
     nlohmann::json j = {{"file", args.input}, {"vertices", V}, {"evaluations_per_s", eval1},
@@ -351,6 +360,7 @@ int runBenchDecode(const DecodeBenchArgs& args) {
                         {"memory_bytes_over_file_per_vertex",
                          (static_cast<double>(capi_bytes) - static_cast<double>(bytes.size())) / V},
                         {"evaluator_bytes", single.memoryBytes()},
+                        {"evaluator_bytes_per_vertex_by_kind", breakdown},
                         {"evaluator_bytes_per_vertex", static_cast<double>(single.memoryBytes()) / V}};
     std::printf("%s\n", j.dump(2).c_str());
   } else {

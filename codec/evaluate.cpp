@@ -243,10 +243,11 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
         const std::vector<const Term*>& chain_ends = ends[basis];
         if (chain_ends.empty() || chain_ends.back()->m != 1.0f) return corrupt("Hermite chain does not end at knot 1");
         ChainData cd;
-        cd.basis = static_cast<uint16_t>(basis);
+        cd.basis = static_cast<uint8_t>(basis);
         // The chain's first start: stored, or continued from the previous segment.
         if (starts[basis]->time == TimeKind::HermiteStart) {
-          for (int j = 0; j < 8; ++j) cd.start[j] = starts[basis]->coef(j);
+          for (int j = 0; j < 8; ++j) cd.start_q[j] = starts[basis]->q[j];
+          cd.start_exp = starts[basis]->step_exp;
         } else {
           if (!previous) return Status(ErrorCode::NotAvailable, "HermiteCont term needs the previous segment");
           const AxisData& pa = previous->axes[ca];
@@ -257,10 +258,10 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
           const uint32_t last = pc->piece_end - 1;
           const double prev_len = (previous->knots[last] - previous->knotLo(*pc, last)) * d_prev;
           const double ratio = prev_len > 0 ? static_cast<double>(chain_ends[0]->m) * d / prev_len : 0.0;
-          for (int b = 0; b < 4; ++b) {
-            cd.start[b] = previous->endCoef(*pc, last, b);
-            cd.start[4 + b] = previous->endCoef(*pc, last, 4 + b) * ratio;
-          }
+          const size_t qi = 8 * (static_cast<size_t>(pc->q_begin) + (last - pc->piece_begin));
+          for (int j = 0; j < 8; ++j) cd.start_q[j] = pc->wide ? previous->q[qi + j] : previous->q16[qi + j];
+          cd.start_exp = previous->step_exp[last];
+          cd.start_ratio = ratio;
         }
         cd.piece_begin = static_cast<uint32_t>(out->knots.size());
         // Quantized coefficients are mostly small: a chain whose values all fit in int16
@@ -304,7 +305,7 @@ bool Evaluator::factorsBounded(const SegmentData& seg, const AxisData& ad) {
       double piece = 0.0;
       for (int j = 0; j < 8; ++j) piece += std::fabs(seg.endCoef(c, k, j));
       if (k == c.piece_begin) {
-        for (int j = 0; j < 8; ++j) piece += std::fabs(c.start[j]);
+        for (int j = 0; j < 8; ++j) piece += std::fabs(c.start(j));
       } else {
         const double hi = seg.knots[k], lo = seg.knotLo(c, k);
         const double ratio = (hi - lo) / (lo - seg.knotLo(c, k - 1));  // as evaluateCurves
@@ -460,7 +461,7 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
           // The piece's start: the chain's start, or piece k-1's end with its slope rescaled.
           double start[8];
           if (k == chain_data.piece_begin) {
-            for (int j = 0; j < 8; ++j) start[j] = chain_data.start[j];
+            for (int j = 0; j < 8; ++j) start[j] = chain_data.start(j);
           } else {
             const double ratio = (hi - lo) / (lo - seg.knotLo(chain_data, k - 1));
             const auto* qs = qe - 8;

@@ -110,11 +110,19 @@ class Evaluator {
     double c[8];
   };
   struct ChainData {           // one Hermite chain (one basis) of one curve and axis
-    uint16_t basis = 0;
+    uint8_t basis = 0;
+    bool wide = false;         // coefficients in SegmentData::q (int32), else in q16 (all fit int16)
+    int8_t start_exp = 0;      // the first piece's start: see start()
     uint32_t piece_begin = 0, piece_end = 0;  // into SegmentData::knots / step_exp
     uint32_t q_begin = 0;      // first piece's coefficients: 8 values from 8 * q_begin
-    bool wide = false;         // in SegmentData::q (int32), else in q16 (every q fits int16)
-    double start[8] = {};      // the first piece's start (stored, or continued)
+    int32_t start_q[8] = {};   // the stored start term's q, or the previous segment's last end's
+    double start_ratio = 1.0;  // 1, or the continued slopes' rescaling (spec "Hermite chains")
+    // The first piece's start A_j (stored, or continued): q 2^e, slopes q 2^(e+2) times
+    // the ratio; exactly the values Term::coef and endCoef give (times 1 is exact).
+    double start(int j) const {
+      const double scale = pow2(start_exp);
+      return j < 4 ? start_q[j] * scale : (start_q[j] * (scale * (1 << kHermiteSlopeStepShift))) * start_ratio;
+    }
   };
   struct AxisData {
     uint32_t chain_begin = 0, chain_end = 0;  // into SegmentData::chains

@@ -2,13 +2,16 @@
 //
 // Built once from a decoded file's static part (curves, u, space bases): S_b(u_n) is
 // precomputed per curve, axis, basis and point. At each t the evaluator finds the
-// segment, computes per curve and axis the four factors k_b = sum_a c_ab T_a(tau)
-// (double), then per point w = sum_basis sum_b k_b S_b(u_n) (float multiply-adds over
-// contiguous arrays, which the compiler vectorises). The encoder verifies its bound
+// segment, finds every Hermite chain's piece (one pass, prefetching the pieces), computes
+// per curve and axis the four factors k_b = sum_a c_ab T_a(tau) (double), then per point
+// w = sum_basis sum_b k_b S_b(u_n) (float multiply-adds over contiguous arrays, which the
+// compiler vectorises) and writes each vertex once, through its motion part's transform. The encoder verifies its bound
 // with this same class: there is one evaluation path.
 //
 // Thread-safety: a const Evaluator may be used by any number of threads at once
-// (evaluate() only reads shared state; scratch memory is per call). addSegment() and
+// (evaluate() only reads shared state; its scratch memory is per thread, kept between
+// calls: 4 bytes per Hermite chain of a segment plus 12 per point of the longest curve,
+// sized by the largest evaluator the thread has used, not counted in memoryBytes()). addSegment() and
 // setSegment() must not run concurrently with anything else on the same object.
 #pragma once
 

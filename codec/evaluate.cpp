@@ -1,6 +1,7 @@
 #include "codec/evaluate.h"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -25,6 +26,91 @@ Status corrupt(const std::string& what) { return Status(ErrorCode::Corrupt, what
 // or values beyond the bounds handed to the Evaluator without the reader's checks).
 constexpr double kMaxFactor = 1.2676506002282294e30;  // 2^100
 constexpr double kMaxOffset = 1.8446744073709552e19;  // 2^64
+
+}  // namespace
+
+// What evaluate() needs of a knot group at one tau (spec 12.6, 12.6.1): the piece p
+// (1..K) holding tau, its Hermite functions and the knot differences of its slopes.
+struct Evaluator::GroupPiece {
+  uint32_t p = 1;
+  double h[4] = {};  // h00(s), h10(s), h01(s), h11(s)
+  double ratio = 1;  // p > 1: (k_p - k_{p-1}) / (k_{p-1} - k_{p-2})
+  double dE = 1, mE = 1;  // Value chains: E_{4+b} = (V_hi - V_{p-1}) / dE * mE
+  double dA = 1, mA = 1;  // p > 1: (V_p - V_{p-2}) / dA * mA (piece p-1's end slope); p = 1: k_1 - k_0
+  double dC = 1;          // ValueCont, p = 1: 1 - k'_{K'-1}
+};
+
+
+namespace {
+
+// The narrowest exact form of a chain's values (all finite): one exponent e with every
+// v = q 2^e for an integer q, q in int16 (width 0) or int32 (width 1); else width 2
+// (the doubles themselves, e = 0). Exact either way: q 2^e is v bit for bit.
+void choosePacking(const std::vector<double>& v, int* width, int* exp) {
+  int lo = INT_MAX, hi = INT_MIN;
+  for (double x : v) {
+    if (x == 0.0) continue;
+    int e = 0;
+    const double f = std::frexp(std::fabs(x), &e);  // |x| = f 2^e, 0.5 <= f < 1
+    const uint64_t m = static_cast<uint64_t>(std::ldexp(f, 53));  // exact: 53-bit mantissa
+    lo = std::min(lo, e - 53 + __builtin_ctzll(m));
+    hi = std::max(hi, e);  // |x| < 2^e
+  }
+  *width = 2;
+  *exp = 0;
+  if (lo == INT_MAX) {  // all zero
+    *width = 0;
+  } else if (lo >= -128 && lo <= 127) {  // kPow2Table's range
+    if (hi - lo <= 15) *width = 0, *exp = lo;  // |q| < 2^15
+    else if (hi - lo <= 31) *width = 1, *exp = lo;
+  }
+}
+
+// k_i of a group's knots (k_0 = 0): the binary64 of the f32 M.
+inline double knotAt(const float* knots, uint32_t i) { return i == 0 ? 0.0 : static_cast<double>(knots[i - 1]); }
+
+// The piece holding tau: the first whose upper knot is above tau, or the last (which
+// also holds tau = 1). Knots strictly increase (resolveSegment checks it), so that index
+// is the number of knots below the last that are <= tau: found by a binary search whose
+// steps depend only on the piece count (no branch on the data, so a random tau
+// mispredicts none), the index std::upper_bound gives.
+inline uint32_t findPiece(const float* knots, uint32_t pieces, double tau) {
+  uint32_t len = pieces - 1;  // knots searched
+  if (len == 0) return 1;
+  const float* base = knots;
+  while (len > 1) {
+    const uint32_t half = len / 2;
+    base = static_cast<double>(base[half]) <= tau ? base + half : base;
+    len -= half;
+  }
+  return 1 + static_cast<uint32_t>(base - knots) + (static_cast<double>(*base) <= tau ? 1u : 0u);
+}
+
+inline void groupPiece(const float* knots, uint32_t K, uint32_t p, double tau, float prev_lo, Evaluator::GroupPiece* g) {
+  g->p = p;
+  const double hi = knotAt(knots, p), lo = knotAt(knots, p - 1);
+  const double s = (tau - lo) / (hi - lo);
+  // The four Hermite functions of spec §12.3 (inlined timeFunctions, same formulas and
+  // operation order, so the results are bit-identical).
+  const double r = 1.0 - s;
+  g->h[0] = (1.0 + 2.0 * s) * r * r;
+  g->h[1] = s * r * r;
+  g->h[2] = s * s * (3.0 - 2.0 * s);
+  g->h[3] = s * s * (s - 1.0);
+  const uint32_t up = p < K ? p + 1 : K;
+  g->dE = knotAt(knots, up) - knotAt(knots, p - 1);
+  g->mE = knotAt(knots, p) - knotAt(knots, p - 1);
+  if (p > 1) {
+    const double lo_prev = knotAt(knots, p - 2);
+    g->ratio = (hi - lo) / (lo - lo_prev);
+    g->dA = knotAt(knots, p) - lo_prev;
+    g->mA = knotAt(knots, p - 1) - lo_prev;
+  } else {
+    g->ratio = 1.0;
+    g->dA = g->mA = knotAt(knots, 1) - knotAt(knots, 0);
+  }
+  g->dC = 1.0 - static_cast<double>(prev_lo);
+}
 
 }  // namespace
 
@@ -193,19 +279,24 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
   *out = SegmentData();
   out->t0 = segment.t0;
   out->t1 = segment.t1;
-  out->axes.resize(3 * static_cast<size_t>(curve_count_));
+  out->chain_off.assign(3 * static_cast<size_t>(curve_count_) + 1, 0);
+  out->group_off.assign(static_cast<size_t>(curve_count_) + 1, 0);
+  std::vector<uint32_t> extra_off(3 * static_cast<size_t>(curve_count_) + 1, 0);
   const double d = segment.t1 - segment.t0;
   const double d_prev = previous ? previous->t1 - previous->t0 : 0.0;
+  std::vector<double> rows;    // the chain being built: its values, exactly
+  std::vector<float> knots;    // and its knots
   for (uint32_t c = 0; c < curve_count_; ++c) {
+    const uint32_t curve_groups = static_cast<uint32_t>(out->groups.size());
+    out->group_off[c] = curve_groups;
     for (uint32_t a = 0; a < 3; ++a) {
       const uint32_t ca = 3 * c + a;
       const uint32_t begin = segment.term_offsets[ca], end = segment.term_offsets[ca + 1];
       if (end < begin || end - begin > kMaxTermsPerAxis) return corrupt("bad term count");
       const uint32_t nb = curves_[c].basis_offset[a + 1] - curves_[c].basis_offset[a];
-      AxisData& ad = out->axes[ca];
-      ad.chain_begin = static_cast<uint32_t>(out->chains.size());
-      ad.extra_begin = static_cast<uint32_t>(out->extras.size());
-      // Hermite terms form one chain per basis, in order: a start, then its ends.
+      out->chain_off[ca] = static_cast<uint32_t>(out->chains.size());
+      extra_off[ca] = static_cast<uint32_t>(out->extras.size());
+      // Chain terms form one chain per basis, in order: a start, then its knots.
       const Term* starts[kMaxBasesPerAxis] = {};
       std::vector<const Term*> ends[kMaxBasesPerAxis];  // knot = Term::m
       std::vector<const Term*> jumps[kMaxBasesPerAxis];  // per end: the HermiteJump before it, or null
@@ -251,120 +342,224 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
           }
         }
       }
-      ad.extra_end = static_cast<uint32_t>(out->extras.size());
       for (uint32_t basis = 0; basis < nb; ++basis) {
         if (!starts[basis]) continue;
         const std::vector<const Term*>& chain_ends = ends[basis];
         if (chain_ends.empty() || chain_ends.back()->m != 1.0f) return corrupt("Hermite chain does not end at knot 1");
         if (pending_jump[basis]) return corrupt("HermiteJump term not between two HermiteEnd terms of its chain");
+        const uint32_t K = static_cast<uint32_t>(chain_ends.size());
+        const uint32_t chain_index = static_cast<uint32_t>(out->chains.size());
         ChainData cd;
-        cd.basis = static_cast<uint16_t>(basis);
-        // The chain's first start: stored, or continued from the previous segment.
+        cd.basis = static_cast<uint8_t>(basis);
         const TimeKind start_kind = starts[basis]->time;
-        cd.value = timeKindIsValue(start_kind);
-        if (start_kind == TimeKind::HermiteStart) {
-          for (int j = 0; j < 8; ++j) cd.start[j] = starts[basis]->coef(j);
-        } else if (start_kind == TimeKind::ValueStart) {
-          // cd.start is set by resolveValueChain
-        } else {
+        const bool value = timeKindIsValue(start_kind);
+        const bool cont = start_kind == TimeKind::HermiteCont || start_kind == TimeKind::ValueCont;
+        cd.flags = static_cast<uint8_t>((value ? kValue : 0) | (cont ? kCont : 0));
+        const size_t n = value ? 4 : 8;  // values a row
+        rows.clear();
+        double ratio = 1.0;
+        float prev_lo = 0.0f;
+        if (cont) {
+          // The chain's start continues the previous segment's chain of this curve, axis and basis.
           if (!previous) return Status(ErrorCode::NotAvailable, "HermiteCont term needs the previous segment");
-          const AxisData& pa = previous->axes[ca];
           const ChainData* pc = nullptr;
-          for (uint32_t k = pa.chain_begin; k < pa.chain_end; ++k)
+          for (uint32_t k = previous->chain_off[ca]; k < previous->chain_off[ca + 1]; ++k)
             if (previous->chains[k].basis == basis) pc = &previous->chains[k];
-          if (!pc || pc->value != cd.value) return corrupt("a Cont term without a chain of its kind in the previous segment");
-          if (cd.value && !pc->last_stored)
+          if (!pc || ((pc->flags & kValue) != 0) != value)
+            return corrupt("a Cont term without a chain of its kind in the previous segment");
+          if (value && !(pc->flags & kLastStored))
             return corrupt("ValueCont after a chain whose last piece is not stored in its segment");
-          const uint32_t last = pc->piece_end - 1;
-          const double prev_len = (previous->knots[last] - previous->knotLo(*pc, last)) * d_prev;
-          const double ratio = prev_len > 0 ? static_cast<double>(chain_ends[0]->m) * d / prev_len : 0.0;
-          for (int b = 0; b < 4; ++b) {
-            cd.start[b] = previous->endCoef(last, b);
-            cd.start[4 + b] = previous->endCoef(last, 4 + b) * ratio;
-          }
-        }
-        cd.piece_begin = static_cast<uint32_t>(out->knots.size());
-        if (cd.value) {
-          resolveValueChain(starts[basis], chain_ends, &cd, out);
+          const KnotGroup& pg = previous->groups[pc->group];
+          const uint32_t last = pg.pieces;  // K'
+          const float* pk = previous->knots.data() + pg.knot_begin;
+          const double prev_len = (pk[last - 1] - knotAt(pk, last - 1)) * d_prev;
+          ratio = prev_len > 0 ? static_cast<double>(chain_ends[0]->m) * d / prev_len : 0.0;
+          prev_lo = last >= 2 ? pk[last - 2] : 0.0f;
+          if (value)  // V'_{K'-1}, then V_0 = V'_{K'}
+            for (int64_t i : {int64_t(last) - 1, int64_t(last)})
+              for (int b = 0; b < 4; ++b) rows.push_back(previous->value(*pc, i, b));
+          else  // the previous chain's last end (its slopes rescaled at evaluation)
+            for (int j = 0; j < 8; ++j) rows.push_back(previous->value(*pc, last, j));
         } else {
-          for (size_t e = 0; e < chain_ends.size(); ++e) {
-            const Term* t = chain_ends[e];
-            if (const Term* jump = jumps[basis][e]) {  // this piece starts from the jump's coefficients
-              out->jump_slot.resize(out->knots.size() + 1, 0);
-              out->jump_slot.back() = static_cast<uint32_t>(out->jump_start.size() / 8 + 1);
-              for (int j = 0; j < 8; ++j) out->jump_start.push_back(jump->coef(j));
-            }
-            out->knots.push_back(t->m);
-            for (int j = 0; j < 8; ++j) out->coef.push_back(t->coef(j));
+          for (size_t j = 0; j < n; ++j) rows.push_back(starts[basis]->coef(static_cast<int>(j)));
+        }
+        knots.clear();
+        for (uint32_t e = 0; e < K; ++e) {
+          const Term* t = chain_ends[e];
+          knots.push_back(t->m);
+          for (size_t j = 0; j < n; ++j) rows.push_back(t->coef(static_cast<int>(j)));
+          if (!value && jumps[basis][e]) {  // piece e+1 starts from the jump's coefficients
+            cd.flags |= kJumps;
+            out->jump_keys.push_back(static_cast<uint64_t>(chain_index) << 32 | (e + 1));
+            for (int j = 0; j < 8; ++j) out->jump_rows.push_back(jumps[basis][e]->coef(j));
           }
         }
-        cd.piece_end = static_cast<uint32_t>(out->knots.size());
+        if (value && (K >= 2 || start_kind == TimeKind::ValueStart)) cd.flags |= kLastStored;
+        // The chain's knot group: one of its curve's with the same knots (and start).
+        uint32_t g = static_cast<uint32_t>(out->groups.size());
+        for (uint32_t i = curve_groups; i < out->groups.size(); ++i) {
+          KnotGroup& kg = out->groups[i];
+          if (kg.pieces != K || !std::equal(knots.begin(), knots.end(), out->knots.begin() + kg.knot_begin)) continue;
+          if (cont && kg.has_cont &&
+              (std::memcmp(&kg.start_ratio, &ratio, sizeof ratio) != 0 || std::memcmp(&kg.prev_lo, &prev_lo, sizeof prev_lo) != 0))
+            continue;
+          g = i;
+          break;
+        }
+        if (g == out->groups.size()) {
+          KnotGroup kg;
+          kg.knot_begin = static_cast<uint32_t>(out->knots.size());
+          kg.pieces = K;
+          out->knots.insert(out->knots.end(), knots.begin(), knots.end());
+          out->groups.push_back(kg);
+        }
+        if (cont && !out->groups[g].has_cont) {
+          out->groups[g].start_ratio = ratio;
+          out->groups[g].prev_lo = prev_lo;
+          out->groups[g].has_cont = true;
+        }
+        cd.group = g;
+        // The rows, in the narrowest exact form.
+        int width = 0, exp = 0;
+        choosePacking(rows, &width, &exp);
+        cd.width = static_cast<Width>(width);
+        cd.exp = static_cast<int8_t>(exp);
+        const size_t skip = value && cont ? 4 : 0;  // row 0 follows V'_{K'-1}
+        if (cd.width == Width::I16) {
+          cd.row = static_cast<uint32_t>(out->q16.size() + skip);
+          for (double v : rows) out->q16.push_back(static_cast<int16_t>(std::ldexp(v, -exp)));
+        } else if (cd.width == Width::I32) {
+          cd.row = static_cast<uint32_t>(out->q32.size() + skip);
+          for (double v : rows) out->q32.push_back(static_cast<int32_t>(std::ldexp(v, -exp)));
+        } else {
+          cd.row = static_cast<uint32_t>(out->qd.size() + skip);
+          out->qd.insert(out->qd.end(), rows.begin(), rows.end());
+        }
         out->chains.push_back(cd);
-        if (!out->jump_slot.empty()) out->jump_slot.resize(out->knots.size(), 0);
       }
-      ad.chain_end = static_cast<uint32_t>(out->chains.size());
-      if (!factorsBounded(*out, ad))
+      if (!factorsBounded(*out, ca, extra_off[ca], static_cast<uint32_t>(out->extras.size())))
         return corrupt("curve " + std::to_string(c) + " axis " + std::to_string(a) +
                        ": the coefficients could give a position outside float32 range (not a valid file)");
     }
   }
+  out->chain_off.back() = static_cast<uint32_t>(out->chains.size());
+  out->group_off.back() = static_cast<uint32_t>(out->groups.size());
+  extra_off.back() = static_cast<uint32_t>(out->extras.size());
+  if (!out->extras.empty()) out->extra_off = std::move(extra_off);
+  if (out->q16.size() > UINT32_MAX / 2 || out->q32.size() > UINT32_MAX / 2 || out->qd.size() > UINT32_MAX / 2)
+    return Status(ErrorCode::LimitExceeded, "segment too large for the evaluator");
+  out->q16.shrink_to_fit();
+  out->q32.shrink_to_fit();
+  out->qd.shrink_to_fit();
+  out->knots.shrink_to_fit();
+  out->chains.shrink_to_fit();
+  out->groups.shrink_to_fit();
   out->loaded = true;
   return Status();
 }
 
-// Spec 12.6: knots k_0 = 0 < k_1 < ... < k_K = 1 (binary64 of the float M), values
-// V_0 (stored, or the continued start) .. V_K; the tau-slope D_i = (V_{i+1} - V_{i-1}) /
-// (k_{i+1} - k_{i-1}) inside, one-sided at the ends (D_0 only after ValueStart). Piece i
-// (on [k_{i-1}, k_i]) ends with value V_i and s-slope E_i = D_i * (k_i - k_{i-1}); the
-// chain starts with V_0 and s-slope D_0 * (k_1 - k_0). From there the pieces are the
-// Hermite chain's (the start of piece i > 1 is E_{i-1} rescaled, as evaluateCurves).
-void Evaluator::resolveValueChain(const Term* start, const std::vector<const Term*>& knots, ChainData* cd,
-                                  SegmentData* out) {
-  const size_t K = knots.size();  // >= 1, checked by the caller
-  std::vector<double> k(K + 1), v(4 * (K + 1));
-  k[0] = 0.0;
-  for (int b = 0; b < 4; ++b) v[b] = start->time == TimeKind::ValueStart ? start->coef(b) : cd->start[b];
-  for (size_t i = 1; i <= K; ++i) {
-    k[i] = static_cast<double>(knots[i - 1]->m);
-    for (int b = 0; b < 4; ++b) v[4 * i + b] = knots[i - 1]->coef(b);
+double Evaluator::SegmentData::value(const ChainData& c, int64_t i, int j) const {
+  const int64_t at = static_cast<int64_t>(c.row) + i * ((c.flags & kValue) ? 4 : 8) + j;
+  switch (c.width) {
+    case Width::I16: return q16[static_cast<size_t>(at)] * pow2(c.exp);
+    case Width::I32: return q32[static_cast<size_t>(at)] * pow2(c.exp);
+    case Width::F64: break;
   }
-  if (start->time == TimeKind::ValueStart)
+  return qd[static_cast<size_t>(at)];
+}
+
+const double* Evaluator::SegmentData::jumpStart(uint32_t chain, uint32_t p) const {
+  const uint64_t key = static_cast<uint64_t>(chain) << 32 | p;
+  const auto it = std::lower_bound(jump_keys.begin(), jump_keys.end(), key);
+  return it != jump_keys.end() && *it == key ? jump_rows.data() + 8 * static_cast<size_t>(it - jump_keys.begin()) : nullptr;
+}
+
+// Spec 12.6 and 12.6.1 (Value chains: knots k_0 = 0 < ... < k_K = 1, values V_0 .. V_K,
+// the tau-slope D_i = (V_{i+1} - V_{i-1}) / (k_{i+1} - k_{i-1}) inside, one-sided at the
+// ends; piece i ends with value V_i and s-slope D_i (k_i - k_{i-1}); the start of piece
+// i > 1 is piece i-1's end, its slope rescaled; piece 1 starts with V_0 and s-slope
+// D_0 (k_1 - k_0), or the continued previous end). Every expression is the one the
+// resolved Hermite pieces of format 2.2's first evaluator used, so the results are
+// bit-identical to resolving the chain first.
+template <typename Q>
+void Evaluator::chainPiece(const SegmentData& seg, uint32_t ch, const GroupPiece& gp, const Q* q, double A[8],
+                           double E[8]) {
+  const ChainData& c = seg.chains[ch];
+  const double scale = pow2(c.exp);  // 1 for doubles (exact either way)
+  const uint32_t p = gp.p;
+  if (c.flags & kValue) {
+    const uint32_t K = seg.groups[c.group].pieces;
+    const uint32_t up = p < K ? p + 1 : K;
+    const Q* v0 = q + 4 * static_cast<size_t>(p - 1);  // V_{p-1}
+    const Q* v1 = q + 4 * static_cast<size_t>(p);      // V_p
+    const Q* vu = q + 4 * static_cast<size_t>(up);     // V_{p+1}, or V_K
     for (int b = 0; b < 4; ++b) {
-      cd->start[b] = v[b];
-      cd->start[4 + b] = (v[4 + b] - v[b]) / (k[1] - k[0]) * (k[1] - k[0]);
+      E[b] = v1[b] * scale;
+      E[4 + b] = (vu[b] * scale - v0[b] * scale) / gp.dE * gp.mE;
+      A[b] = v0[b] * scale;
     }
-  for (size_t i = 1; i <= K; ++i) {
-    out->knots.push_back(knots[i - 1]->m);
-    const size_t lo = i - 1, hi = i < K ? i + 1 : K;
-    for (int b = 0; b < 4; ++b) out->coef.push_back(v[4 * i + b]);
-    for (int b = 0; b < 4; ++b)
-      out->coef.push_back((v[4 * hi + b] - v[4 * lo + b]) / (k[hi] - k[lo]) * (k[i] - k[i - 1]));
+    if (p > 1) {
+      const Q* vm = v0 - 4;  // V_{p-2}
+      for (int b = 0; b < 4; ++b) A[4 + b] = (v1[b] * scale - vm[b] * scale) / gp.dA * gp.mA * gp.ratio;
+    } else if (c.flags & kCont) {  // ValueCont: the previous chain's resolved last end slope, rescaled
+      const Q* vm = q - 4;  // V'_{K'-1}
+      const double ratio = seg.groups[c.group].start_ratio;
+      for (int b = 0; b < 4; ++b) A[4 + b] = (v0[b] * scale - vm[b] * scale) / gp.dC * gp.dC * ratio;
+    } else {  // ValueStart: D_0 one-sided
+      for (int b = 0; b < 4; ++b) A[4 + b] = (v1[b] * scale - v0[b] * scale) / gp.dA * gp.mA;
+    }
+    return;
   }
-  cd->last_stored = K >= 2 || start->time == TimeKind::ValueStart;
+  const Q* e = q + 8 * static_cast<size_t>(p);
+  for (int j = 0; j < 8; ++j) E[j] = e[j] * scale;
+  const double* js = (c.flags & kJumps) && p > 1 ? seg.jumpStart(ch, p) : nullptr;
+  if (js) {  // 2.2: a jump at knot k_{p-1}: the stored start, as it is
+    for (int j = 0; j < 8; ++j) A[j] = js[j];
+  } else {
+    const Q* s = e - 8;  // the start row (p = 1) or piece p-1's end
+    const double ratio = p > 1 ? gp.ratio : seg.groups[c.group].start_ratio;
+    const bool rescale = p > 1 || (c.flags & kCont);
+    for (int b = 0; b < 4; ++b) {
+      A[b] = s[b] * scale;
+      A[4 + b] = rescale ? s[4 + b] * scale * ratio : s[4 + b] * scale;
+    }
+  }
+}
+
+void Evaluator::chainPiece(const SegmentData& seg, uint32_t ch, const GroupPiece& gp, double A[8], double E[8]) {
+  const ChainData& c = seg.chains[ch];
+  switch (c.width) {
+    case Width::I16: return chainPiece(seg, ch, gp, seg.q16.data() + c.row, A, E);
+    case Width::I32: return chainPiece(seg, ch, gp, seg.q32.data() + c.row, A, E);
+    case Width::F64: break;
+  }
+  chainPiece(seg, ch, gp, seg.qd.data() + c.row, A, E);
 }
 
 // An upper bound on |kappa_b| over every b and every tau in [0, 1] (|T| <= 1, |h| <= 1),
 // checked once per segment so that evaluate() needs no per-call test: the sum of the
 // absolute coefficients of the extra terms plus, per chain, the largest such sum over
 // its pieces (start, possibly rescaled, and end). False if above kMaxFactor or NaN.
-bool Evaluator::factorsBounded(const SegmentData& seg, const AxisData& ad) {
+bool Evaluator::factorsBounded(const SegmentData& seg, uint32_t ca, uint32_t extra_begin, uint32_t extra_end) {
   double bound = 0.0;
-  for (uint32_t i = ad.extra_begin; i < ad.extra_end; ++i)
+  for (uint32_t i = extra_begin; i < extra_end; ++i)
     for (int j = 0; j < 8; ++j) bound += std::fabs(seg.extras[i].c[j]);
-  for (uint32_t ch = ad.chain_begin; ch < ad.chain_end; ++ch) {
+  for (uint32_t ch = seg.chain_off[ca]; ch < seg.chains.size(); ++ch) {
     const ChainData& c = seg.chains[ch];
+    const KnotGroup& g = seg.groups[c.group];
+    const float* knots = seg.knots.data() + g.knot_begin;
     double worst = 0.0;
-    for (uint32_t k = c.piece_begin; k < c.piece_end; ++k) {
+    for (uint32_t p = 1; p <= g.pieces; ++p) {
+      GroupPiece gp;
+      groupPiece(knots, g.pieces, p, knotAt(knots, p - 1), g.prev_lo, &gp);
+      double A[8], E[8];
+      chainPiece(seg, ch, gp, A, E);
       double piece = 0.0;
-      for (int j = 0; j < 8; ++j) piece += std::fabs(seg.endCoef(k, j));
-      if (k == c.piece_begin) {
-        for (int j = 0; j < 8; ++j) piece += std::fabs(c.start[j]);
-      } else if (const double* js = seg.jumpStart(k)) {
-        for (int j = 0; j < 8; ++j) piece += std::fabs(js[j]);
+      for (int j = 0; j < 8; ++j) piece += std::fabs(E[j]);
+      if (p > 1 && !((c.flags & kJumps) && seg.jumpStart(ch, p))) {
+        for (int b = 0; b < 4; ++b) piece += std::fabs(A[b]) + std::fabs(A[4 + b]);
       } else {
-        const double hi = seg.knots[k], lo = seg.knotLo(c, k);
-        const double ratio = (hi - lo) / (lo - seg.knotLo(c, k - 1));  // as evaluateCurves
-        for (int b = 0; b < 4; ++b) piece += std::fabs(seg.endCoef(k - 1, b)) + std::fabs(seg.endCoef(k - 1, 4 + b) * ratio);
+        for (int j = 0; j < 8; ++j) piece += std::fabs(A[j]);
       }
       if (!(piece <= worst)) worst = piece;  // keeps NaN
     }
@@ -387,8 +582,8 @@ Status Evaluator::setSegment(uint32_t index, const Segment& segment, const Segme
   SegmentData prev;
   if (previous) {
     if (index == 0) return Status(ErrorCode::InvalidArgument, "segment 0 has no previous segment");
-    // Only the previous segment's stored HermiteEnd terms are read (their values and
-    // the last knot interval), so resolve it without its own predecessor.
+    // Only the previous segment's last pieces are read (their stored values and the last
+    // knot interval), so resolve it without its own predecessor.
     Segment stripped = *previous;
     for (Term& t : stripped.terms)
       if (t.time == TimeKind::HermiteCont) t.time = TimeKind::HermiteStart;  // q = 0: start unused
@@ -396,14 +591,14 @@ Status Evaluator::setSegment(uint32_t index, const Segment& segment, const Segme
     PDEANIM_RETURN_IF_ERROR(resolveSegment(stripped, nullptr, &prev));
     // A stripped ValueCont chain with one knot has an unknown last piece (its start value
     // is in segment index-2): a ValueCont after it stays Corrupt, as with init().
-    if (!prev.grid && previous->term_offsets.size() == prev.axes.size() + 1)
-      for (size_t ca = 0; ca < prev.axes.size(); ++ca)
-        for (uint32_t ch = prev.axes[ca].chain_begin; ch < prev.axes[ca].chain_end; ++ch) {
+    if (!prev.grid && previous->term_offsets.size() == prev.chain_off.size())
+      for (size_t ca = 0; ca + 1 < prev.chain_off.size(); ++ca)
+        for (uint32_t ch = prev.chain_off[ca]; ch < prev.chain_off[ca + 1]; ++ch) {
           ChainData& cd = prev.chains[ch];
-          if (!cd.value || cd.piece_end - cd.piece_begin != 1) continue;
+          if (!(cd.flags & kValue) || prev.groups[cd.group].pieces != 1) continue;
           for (uint32_t i = previous->term_offsets[ca]; i < previous->term_offsets[ca + 1]; ++i)
             if (previous->terms[i].time == TimeKind::ValueCont && previous->terms[i].basis == cd.basis)
-              cd.last_stored = false;
+              cd.flags = static_cast<uint8_t>(cd.flags & ~kLastStored);
         }
   }
   return resolveSegment(segment, previous ? &prev : nullptr, &segments_[index]);
@@ -440,32 +635,53 @@ int Evaluator::segmentForPolicyTime(double t) const {
   return -1;
 }
 
+namespace {
+
+// Per-thread scratch of evaluate() (it is const and may run on many threads at once):
+// allocated once per thread, not per call.
+struct EvalScratch {
+  std::vector<float> local;                       // 3 * max curve points: w per axis, axis-major
+  std::vector<PartTransform> transforms;          // motion parts at the current t
+  std::vector<Evaluator::GroupPiece> pieces;      // per knot group its piece at tau
+};
+EvalScratch& evalScratch() {
+  thread_local EvalScratch scratch;
+  return scratch;
+}
+
+}  // namespace
+
 void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
-                               float* positions) const {
-  std::vector<float> acc(max_curve_points_);
-  // The piece of each chain holding tau: the first whose upper knot is above tau (the
-  // last piece also holds tau = 1). Knots are contiguous per chain.
-  auto findPiece = [&seg, tau](const ChainData& chain_data) {
-    const float* first = seg.knots.data() + chain_data.piece_begin;
-    const float* last = seg.knots.data() + chain_data.piece_end - 1;
-    return chain_data.piece_begin + static_cast<uint32_t>(std::upper_bound(first, last, tau) - first);
-  };
-  // Pieces are read once per chain at scattered addresses: fetch a few curves ahead
-  // (measured: the piece loads were the largest cost of an evaluation).
-  constexpr uint32_t kLookahead = 8;
-  auto prefetchCurve = [&](uint32_t c2) {
-    for (uint32_t a = 0; a < 3; ++a) {
-      const AxisData& ad = seg.axes[3 * c2 + a];
-      for (uint32_t ch = ad.chain_begin; ch < ad.chain_end; ++ch) {
-        const uint32_t k = findPiece(seg.chains[ch]);
-        __builtin_prefetch(seg.coef.data() + 8 * static_cast<size_t>(k) - (k > 0 ? 8 : 0));  // pieces k-1, k
-        __builtin_prefetch(seg.coef.data() + 8 * static_cast<size_t>(k) + 7);
-      }
-    }
-  };
-  for (uint32_t c = curve_begin; c < std::min(curve_end, curve_begin + kLookahead); ++c) prefetchCurve(c);
+                               const PartTransform* transforms, float* positions) const {
+  EvalScratch& scratch = evalScratch();
+  std::vector<float>& local = scratch.local;
+  if (local.size() < 3 * static_cast<size_t>(max_curve_points_)) local.resize(3 * static_cast<size_t>(max_curve_points_));
+  const uint32_t* vertex_part = transforms ? motion_.vertex_part.data() : nullptr;
+  // First every knot group's piece and Hermite functions (once for all the chains of a
+  // curve that share their knots), each chain's rows prefetched; then the curves.
+  // Measured (s15): the piece loads at scattered addresses are the largest cost of an
+  // evaluation whose segment exceeds the caches.
+  const uint32_t group_begin = seg.group_off[curve_begin], group_end = seg.group_off[curve_end];
+  std::vector<GroupPiece>& pieces = scratch.pieces;
+  if (pieces.size() < group_end - group_begin) pieces.resize(group_end - group_begin);
+  for (uint32_t g = group_begin; g < group_end; ++g) {
+    const KnotGroup& kg = seg.groups[g];
+    const float* knots = seg.knots.data() + kg.knot_begin;
+    groupPiece(knots, kg.pieces, findPiece(knots, kg.pieces, tau), tau, kg.prev_lo, &pieces[g - group_begin]);
+  }
+  const GroupPiece* gps = pieces.data() - group_begin;
+  for (uint32_t ch = seg.chain_off[3 * curve_begin]; ch < seg.chain_off[3 * curve_end]; ++ch) {
+    const ChainData& c = seg.chains[ch];
+    const uint32_t n = (c.flags & kValue) ? 4 : 8;
+    const size_t first = c.row + static_cast<size_t>(n) * (gps[c.group].p - 1) - ((c.flags & kValue) && gps[c.group].p > 1 ? 4 : 0);
+    const char* at = c.width == Width::I16 ? reinterpret_cast<const char*>(seg.q16.data() + first)
+                     : c.width == Width::I32 ? reinterpret_cast<const char*>(seg.q32.data() + first)
+                                             : reinterpret_cast<const char*>(seg.qd.data() + first);
+    __builtin_prefetch(at);
+    __builtin_prefetch(at + (c.width == Width::I16 ? 31 : 63));
+  }
+  const bool any_extras = !seg.extra_off.empty();
   for (uint32_t c = curve_begin; c < curve_end; ++c) {
-    if (c + kLookahead < curve_end) prefetchCurve(c + kLookahead);
     const CurveData& cd = curves_[c];
     const uint32_t n = cd.count;
     const uint32_t* chain = chain_.data() + cd.first_point;
@@ -474,42 +690,22 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
       const uint32_t nb = cd.basis_offset[a + 1] - cd.basis_offset[a];
       double kd[kMaxBasesPerAxis][4];
       for (uint32_t beta = 0; beta < nb; ++beta) kd[beta][0] = kd[beta][1] = kd[beta][2] = kd[beta][3] = 0.0;
-      const AxisData& ad = seg.axes[ca];
-      for (uint32_t ch = ad.chain_begin; ch < ad.chain_end; ++ch) {
+      for (uint32_t ch = seg.chain_off[ca]; ch < seg.chain_off[ca + 1]; ++ch) {
         const ChainData& chain_data = seg.chains[ch];
-        const uint32_t k = findPiece(chain_data);
-        const double hi = seg.knots[k], lo = seg.knotLo(chain_data, k);
-        const double s = (tau - lo) / (hi - lo);
-        // The four Hermite functions of spec §12.3 (inlined timeFunctions, same formulas
-        // and operation order, so the results are bit-identical).
-        const double r = 1.0 - s;
-        const double hs[2] = {(1.0 + 2.0 * s) * r * r, s * r * r};
-        const double he[2] = {s * s * (3.0 - 2.0 * s), s * s * (s - 1.0)};
-        // The piece's start: the chain's start, a jump's stored start, or piece k-1's end with
-        // its slope rescaled.
-        double start[8];
-        if (k == chain_data.piece_begin) {
-          for (int j = 0; j < 8; ++j) start[j] = chain_data.start[j];
-        } else if (const double* js = seg.jumpStart(k)) {  // 2.2: a jump at knot k-1
-          for (int j = 0; j < 8; ++j) start[j] = js[j];
-        } else {
-          const double ratio = (hi - lo) / (lo - seg.knotLo(chain_data, k - 1));
-          for (int b = 0; b < 4; ++b) {
-            start[b] = seg.endCoef(k - 1, b);
-            start[4 + b] = seg.endCoef(k - 1, 4 + b) * ratio;
-          }
-        }
+        const GroupPiece& gp = gps[chain_data.group];
+        double A[8], E[8];
+        chainPiece(seg, ch, gp, A, E);
         for (int b = 0; b < 4; ++b)
-          kd[chain_data.basis][b] += start[b] * hs[0] + start[4 + b] * hs[1] + seg.endCoef(k, b) * he[0] +
-                                     seg.endCoef(k, 4 + b) * he[1];
+          kd[chain_data.basis][b] += A[b] * gp.h[0] + A[4 + b] * gp.h[1] + E[b] * gp.h[2] + E[4 + b] * gp.h[3];
       }
-      for (uint32_t i = ad.extra_begin; i < ad.extra_end; ++i) {
-        const Resolved& r = seg.extras[i];
-        double T[2];
-        timeFunctions(r.time, r.m, tau, T);
-        for (int b = 0; b < 4; ++b) kd[r.basis][b] += r.c[b] * T[0] + r.c[4 + b] * T[1];
-      }
-      float* out = acc.data();
+      if (any_extras)
+        for (uint32_t i = seg.extra_off[ca]; i < seg.extra_off[ca + 1]; ++i) {
+          const Resolved& r = seg.extras[i];
+          double T[2];
+          timeFunctions(r.time, r.m, tau, T);
+          for (int b = 0; b < 4; ++b) kd[r.basis][b] += r.c[b] * T[0] + r.c[4 + b] * T[1];
+        }
+      float* __restrict out = local.data() + static_cast<size_t>(a) * n;
       if (cd.offset_start != kNoOffsets) {
         const float* off = offsets_.data() + cd.offset_start + static_cast<size_t>(a) * n;
         for (uint32_t i = 0; i < n; ++i) out[i] = off[i];
@@ -517,18 +713,55 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
         for (uint32_t i = 0; i < n; ++i) out[i] = 0.0f;
       }
       for (uint32_t beta = 0; beta < nb; ++beta) {
-        const float* s = s_.data() + block_start_[cd.basis_offset[a] + beta];
+        const float* __restrict s = s_.data() + block_start_[cd.basis_offset[a] + beta];
         const float k0 = static_cast<float>(kd[beta][0]), k1 = static_cast<float>(kd[beta][1]);
         const float k2 = static_cast<float>(kd[beta][2]), k3 = static_cast<float>(kd[beta][3]);
-        const float* s0 = s;
-        const float* s1 = s + n;
-        const float* s2 = s + 2 * n;
-        const float* s3 = s + 3 * n;
+        const float* __restrict s0 = s;
+        const float* __restrict s1 = s + n;
+        const float* __restrict s2 = s + 2 * n;
+        const float* __restrict s3 = s + 3 * n;
         for (uint32_t i = 0; i < n; ++i) out[i] += k0 * s0[i] + k1 * s1[i] + k2 * s2[i] + k3 * s3[i];
       }
-      for (uint32_t i = 0; i < n; ++i) positions[3 * static_cast<size_t>(chain[i]) + a] = out[i];
+    }
+    // One write per vertex, with its part's transform when there are motion frames.
+    const float* lx = local.data();
+    const float* ly = lx + n;
+    const float* lz = ly + n;
+    if (vertex_part) {
+      for (uint32_t i = 0; i < n; ++i) {
+        const PartTransform& x = transforms[vertex_part[chain[i]]];
+        float* p = positions + 3 * static_cast<size_t>(chain[i]);
+        const float l0 = lx[i], l1 = ly[i], l2 = lz[i];
+        p[0] = x.m[0] * l0 + x.m[1] * l1 + x.m[2] * l2 + x.o[0];
+        p[1] = x.m[3] * l0 + x.m[4] * l1 + x.m[5] * l2 + x.o[1];
+        p[2] = x.m[6] * l0 + x.m[7] * l1 + x.m[8] * l2 + x.o[2];
+      }
+    } else {
+      for (uint32_t i = 0; i < n; ++i) {
+        float* p = positions + 3 * static_cast<size_t>(chain[i]);
+        p[0] = lx[i];
+        p[1] = ly[i];
+        p[2] = lz[i];
+      }
     }
   }
+}
+
+void Evaluator::evaluateAllCurves(const SegmentData& seg, double tau, const PartTransform* transforms,
+                                  float* positions) const {
+  // Threads are started per call (no pool): worth it only for large meshes.
+  const uint32_t threads = std::min<uint32_t>(options_.threads, std::max<uint32_t>(1, curve_count_ / 4096));
+  if (threads <= 1) {
+    evaluateCurves(seg, tau, 0, curve_count_, transforms, positions);
+    return;
+  }
+  std::vector<std::thread> pool;
+  for (uint32_t k = 0; k < threads; ++k) {
+    const uint32_t b = static_cast<uint32_t>(static_cast<uint64_t>(curve_count_) * k / threads);
+    const uint32_t e = static_cast<uint32_t>(static_cast<uint64_t>(curve_count_) * (k + 1) / threads);
+    pool.emplace_back([this, &seg, tau, b, e, transforms, positions] { evaluateCurves(seg, tau, b, e, transforms, positions); });
+  }
+  for (std::thread& t : pool) t.join();
 }
 
 Status Evaluator::evaluateSegment(uint32_t segment, double tau, float* positions) const {
@@ -540,19 +773,7 @@ Status Evaluator::evaluateSegment(uint32_t segment, double tau, float* positions
     evaluateGrid(seg, seg.t0 + tau * (seg.t1 - seg.t0), positions);
     return Status();
   }
-  // Threads are started per call (no pool): worth it only for large meshes.
-  const uint32_t threads = std::min<uint32_t>(options_.threads, std::max<uint32_t>(1, curve_count_ / 4096));
-  if (threads <= 1) {
-    evaluateCurves(seg, tau, 0, curve_count_, positions);
-    return Status();
-  }
-  std::vector<std::thread> pool;
-  for (uint32_t k = 0; k < threads; ++k) {
-    const uint32_t b = static_cast<uint32_t>(static_cast<uint64_t>(curve_count_) * k / threads);
-    const uint32_t e = static_cast<uint32_t>(static_cast<uint64_t>(curve_count_) * (k + 1) / threads);
-    pool.emplace_back([this, &seg, tau, b, e, positions] { evaluateCurves(seg, tau, b, e, positions); });
-  }
-  for (std::thread& t : pool) t.join();
+  evaluateAllCurves(seg, tau, nullptr, positions);
   return Status();
 }
 
@@ -560,13 +781,17 @@ Status Evaluator::evaluate(double t, float* positions, float* normals) const {
   if (std::isfinite(t)) t = policyTime(t);
   const int s = segmentForPolicyTime(t);
   if (s < 0) return Status(ErrorCode::NotAvailable, "no loaded segment holds t = " + std::to_string(t));
+  if (!positions) return Status(ErrorCode::InvalidArgument, "null output buffer");
   const SegmentData& seg = segments_[s];
   const double tau = seg.t1 > seg.t0 ? (t - seg.t0) / (seg.t1 - seg.t0) : 0.0;
-  PDEANIM_RETURN_IF_ERROR(evaluateSegment(static_cast<uint32_t>(s), tau, positions));
-  if (!motion_.empty() && !seg.grid) {
-    std::vector<PartTransform> transforms;
+  if (seg.grid) {
+    evaluateGrid(seg, seg.t0 + tau * (seg.t1 - seg.t0), positions);
+  } else if (!motion_.empty()) {
+    std::vector<PartTransform>& transforms = evalScratch().transforms;
     motionAt(motion_, t_start_, fps_, t, &transforms);
-    applyMotion(motion_, transforms, positions);
+    evaluateAllCurves(seg, tau, transforms.data(), positions);
+  } else {
+    evaluateAllCurves(seg, tau, nullptr, positions);
   }
   if (normals) computeNormals(positions, normals);
   return Status();
@@ -614,18 +839,27 @@ void Evaluator::computeNormals(const float* p, float* normals) const {
   }
 }
 
-size_t Evaluator::memoryBytes() const {
-  size_t bytes = s_.size() * sizeof(float) + chain_.size() * sizeof(uint32_t) +
-                 block_start_.size() * sizeof(uint32_t) + curves_.size() * sizeof(CurveData) +
-                 triangles_.size() * sizeof(uint32_t);
-  bytes += offsets_.size() * sizeof(float);
-  bytes += motion_.vertex_part.size() * sizeof(uint32_t) + (motion_.rot.size() + motion_.trans.size()) * sizeof(int32_t) +
-           motion_.pivot.size() * sizeof(motion_.pivot[0]);
-  for (const SegmentData& s : segments_)
-    bytes += s.grid_q.size() * sizeof(int32_t) + s.axes.size() * sizeof(AxisData) + s.chains.size() * sizeof(ChainData) + s.knots.size() * sizeof(float) +
-             s.coef.size() * sizeof(double) + s.extras.size() * sizeof(Resolved) +
-             s.jump_slot.size() * sizeof(uint32_t) + s.jump_start.size() * sizeof(double);
-  return bytes;
+Evaluator::MemoryBreakdown Evaluator::memoryBreakdown() const {
+  MemoryBreakdown m;
+  m.space_blocks = s_.size() * sizeof(float);
+  m.vertex_index = chain_.size() * sizeof(uint32_t);
+  m.curve_table = block_start_.size() * sizeof(uint32_t) + curves_.size() * sizeof(CurveData);
+  m.triangles = triangles_.size() * sizeof(uint32_t);
+  m.offsets = offsets_.size() * sizeof(float);
+  m.motion = motion_.vertex_part.size() * sizeof(uint32_t) + (motion_.rot.size() + motion_.trans.size()) * sizeof(int32_t) +
+             motion_.pivot.size() * sizeof(motion_.pivot[0]) + motion_.rot_exp.size();
+  for (const SegmentData& s : segments_) {
+    m.grid += s.grid_q.size() * sizeof(int32_t);
+    m.axes += (s.chain_off.size() + s.extra_off.size() + s.group_off.size()) * sizeof(uint32_t);
+    m.chains += s.chains.size() * sizeof(ChainData);
+    m.knots += s.groups.size() * sizeof(KnotGroup) + s.knots.size() * sizeof(float);
+    m.pieces += s.q16.size() * sizeof(int16_t) + s.q32.size() * sizeof(int32_t) + s.qd.size() * sizeof(double) +
+                s.jump_keys.size() * sizeof(uint64_t) + s.jump_rows.size() * sizeof(double);
+    m.extras += s.extras.size() * sizeof(Resolved);
+  }
+  return m;
 }
+
+size_t Evaluator::memoryBytes() const { return memoryBreakdown().total(); }
 
 }  // namespace pdeanim

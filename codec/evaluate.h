@@ -8,7 +8,7 @@
 // with this same class: there is one evaluation path.
 //
 // Thread-safety: a const Evaluator may be used by any number of threads at once
-// (evaluate() only reads shared state; scratch memory is per call). addSegment() and
+// (evaluate() only reads shared state; its scratch memory is per thread). addSegment() and
 // setSegment() must not run concurrently with anything else on the same object.
 #pragma once
 
@@ -89,46 +89,88 @@ class Evaluator {
   // Bytes held: static per-point data + per-segment resolved terms.
   size_t memoryBytes() const;
 
+ struct GroupPiece;  // internal (evaluate.cpp): a knot group at one tau
+
+  // memoryBytes() by what holds them (the vectors' sizes, not their capacities).
+  struct MemoryBreakdown {
+    // Static (initStatic): S_b(u_n) blocks, vertex index per point, per-curve table and
+    // block starts, triangles (for normals), static offsets, motion frames.
+    size_t space_blocks = 0, vertex_index = 0, curve_table = 0, triangles = 0, offsets = 0, motion = 0;
+    // Resolved segments: per curve-axis ranges, chains, knot groups (knots shared by the
+    // chains of a curve), piece values (quantized), other terms, grid frames.
+    size_t axes = 0, chains = 0, knots = 0, pieces = 0, extras = 0, grid = 0;
+    size_t total() const {
+      return space_blocks + vertex_index + curve_table + triangles + offsets + motion + axes + chains + knots + pieces +
+             extras + grid;
+    }
+  };
+  MemoryBreakdown memoryBreakdown() const;
+
  private:
-  struct Resolved {            // one non-Hermite term with coefficients as doubles
+  struct Resolved {            // one non-chain term with coefficients as doubles
     uint16_t basis;
     TimeKind time;
     double m;
     double c[8];
   };
-  struct ChainData {           // one Hermite chain (one basis) of one curve and axis
-    uint16_t basis = 0;
-    uint32_t piece_begin = 0, piece_end = 0;  // into SegmentData::knots / q / scale
-    double start[8] = {};      // the first piece's start (stored, or continued)
-    bool value = false;        // (2.2) a Value (Catmull-Rom) chain, resolved to Hermite pieces
-    bool last_stored = false;  // Value chain: its last piece's two values are stored terms
+  // The pieces of the chains of one curve share their knots (the encoder fits them per
+  // curve): a group holds the knots once, and evaluate() finds the piece holding tau once
+  // per group. A chain joins a group of its curve with the same knots (and, for a
+  // continued chain, the same start ratio and previous knot).
+  struct KnotGroup {
+    uint32_t knot_begin = 0;   // into SegmentData::knots: the upper knots k_1 .. k_K (float M)
+    uint32_t pieces = 0;       // K
+    double start_ratio = 1.0;  // continued chains: the slope rescaling of spec 12.6 (HermiteCont)
+    float prev_lo = 0.0f;      // ValueCont chains: k'_{K'-1} of the previous segment's chain
+    bool has_cont = false;     // start_ratio / prev_lo are set (a continued chain is in the group)
   };
-  struct AxisData {
-    uint32_t chain_begin = 0, chain_end = 0;  // into SegmentData::chains
-    uint32_t extra_begin = 0, extra_end = 0;  // into SegmentData::extras
+  // Chain flags.
+  static constexpr uint8_t kValue = 1;       // (2.2) a Value (Catmull-Rom) chain: rows of 4 values
+  static constexpr uint8_t kCont = 2;        // continues the previous segment's chain
+  static constexpr uint8_t kJumps = 4;       // has HermiteJump starts (SegmentData::jump_keys)
+  static constexpr uint8_t kLastStored = 8;  // Value chain: its last piece's two values are stored terms
+  // Where a chain's rows live: int16, int32 (q * 2^exp) or double (the value itself).
+  enum class Width : uint8_t { I16 = 0, I32 = 1, F64 = 2 };
+  // One chain (one basis) of one curve and axis. Its rows, all exact: q * 2^exp is the
+  // double the spec defines (every value of the chain on one exponent, the narrowest
+  // integer type that holds them all, else doubles).
+  //   Hermite: row 0 the start (stored, or the previous chain's last end, whose slopes
+  //            are multiplied by the group's start_ratio), row p the end of piece p
+  //            (8 values: 4 values, 4 s-slopes).
+  //   Value:   row 0 = V_0 (stored, or continued), row i = V_i (4 values); a continued
+  //            chain has V'_{K'-1} of the previous segment in the row before row 0. The
+  //            slopes are computed at evaluation, in the same double expressions as
+  //            spec 12.6.1 (so exactly the resolved Hermite pieces' values).
+  struct ChainData {
+    uint8_t basis = 0;
+    uint8_t flags = 0;
+    Width width = Width::I16;
+    int8_t exp = 0;
+    uint32_t group = 0;        // into SegmentData::groups
+    uint32_t row = 0;          // index of row 0's first value in q16 / q32 / qd
   };
-  // Per piece only the end coefficients (value and s-slope per basis function, as
-  // doubles: exact for Hermite terms, resolved for Value chains) and its knot (the term's
-  // float M) are kept (the start of piece k > 0 is piece k-1's end, its slope rescaled):
-  // 68 bytes a piece.
+  // Per curve-axis its chains [chain_off[ca], chain_off[ca+1]) and extras (empty when
+  // there are none).
   struct SegmentData {
     bool loaded = false;
     double t0 = 0, t1 = 0;
-    std::vector<AxisData> axes;   // 3*curve_count
+    std::vector<uint32_t> chain_off;   // 3*curve_count + 1
+    std::vector<uint32_t> extra_off;   // 3*curve_count + 1, or empty (no extras)
+    std::vector<uint32_t> group_off;   // curve_count + 1: the groups of curve c
     std::vector<ChainData> chains;
-    std::vector<float> knots;     // per piece its upper knot (Term::m), contiguous per chain
-    std::vector<double> coef;     // per piece its 8 end coefficients (Hermite: Term::coef(j), exactly)
+    std::vector<KnotGroup> groups;
+    std::vector<float> knots;
+    std::vector<int16_t> q16;
+    std::vector<int32_t> q32;
+    std::vector<double> qd;
     std::vector<Resolved> extras;
-    // 2.2 jumps (HermiteJump): per piece 0, or 1 + the index of the stored start it takes
-    // instead of the previous piece's end (8 doubles each in jump_start). Empty when the
-    // segment has no jump.
-    std::vector<uint32_t> jump_slot;
-    std::vector<double> jump_start;
-    const double* jumpStart(uint32_t k) const {
-      return jump_slot.empty() || jump_slot[k] == 0 ? nullptr : jump_start.data() + 8 * static_cast<size_t>(jump_slot[k] - 1);
-    }
-    double endCoef(uint32_t k, int j) const { return coef[8 * static_cast<size_t>(k) + j]; }
-    double knotLo(const ChainData& c, uint32_t k) const { return k == c.piece_begin ? 0.0 : knots[k - 1]; }
+    // 2.2 jumps (HermiteJump): sorted keys (chain << 32 | piece p), and per key the 8
+    // coefficients of the start of piece p.
+    std::vector<uint64_t> jump_keys;
+    std::vector<double> jump_rows;
+    const double* jumpStart(uint32_t chain, uint32_t p) const;
+    // Value j of row i (may be -1 for a continued Value chain) of chain c, exactly.
+    double value(const ChainData& c, int64_t i, int j) const;
     // Grid segments (spec "Grid segments"): quantized world positions per source frame.
     bool grid = false;
     uint32_t frame_begin = 0, frames = 0;
@@ -149,16 +191,24 @@ class Evaluator {
                     const EvaluatorOptions& options);
   Status setMotion(const Motion& motion);
   Status resolveSegment(const Segment& segment, const SegmentData* previous, SegmentData* out) const;
-  // True if every factor kappa of the axis stays within the bound that keeps every
+  // The start A and end E of the piece gp.p of chain `ch` (spec 12.6, 12.6.1), from its
+  // rows Q (row 0 at `row0`), in the spec's double expressions.
+  template <typename Q>
+  static void chainPiece(const SegmentData& seg, uint32_t ch, const GroupPiece& gp, const Q* row0, double A[8],
+                         double E[8]);
+  static void chainPiece(const SegmentData& seg, uint32_t ch, const GroupPiece& gp, double A[8], double E[8]);
+  // True if every factor kappa of curve-axis ca stays within the bound that keeps every
   // position finite, for any tau (checked once per segment, in resolveSegment).
-  static bool factorsBounded(const SegmentData& seg, const AxisData& ad);
-  // (2.2) Appends the pieces of a Value chain (spec 12.6) to `out` and sets cd.start when
-  // the chain starts with ValueStart (else cd.start is the continued start already).
-  static void resolveValueChain(const Term* start, const std::vector<const Term*>& knots, ChainData* cd,
-                                SegmentData* out);
+  static bool factorsBounded(const SegmentData& seg, uint32_t ca, uint32_t extra_begin, uint32_t extra_end);
   int segmentForPolicyTime(double t) const;  // t already through policyTime()
+  // Positions of curves [curve_begin, curve_end): the local positions, or with
+  // `transforms` (one per motion part) x = M l + o of each vertex's part, fused into the
+  // one write per vertex (the same binary32 operations as applyMotion).
   void evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
-                      float* positions) const;
+                      const PartTransform* transforms, float* positions) const;
+  // evaluateCurves over every curve, split over options_.threads.
+  void evaluateAllCurves(const SegmentData& seg, double tau, const PartTransform* transforms,
+                         float* positions) const;
   void computeNormals(const float* positions, float* normals) const;
   void evaluateGrid(const SegmentData& seg, double t, float* positions) const;
 

@@ -18,7 +18,7 @@ using pdeanim::Status;
 // each segment when an evaluation needs it, keeping at most kCachedSegments resolved
 // (the least recently used is dropped). Memory is the file plus the static part's
 // per-vertex data plus a few segments, however long the animation.
-constexpr size_t kCachedSegments = 2;  // the segment being played and its neighbour
+constexpr size_t kCachedSegments = 1;  // the segment being played (a Cont start needs only a stripped copy of its predecessor)
 
 struct pdeanim_decoder {
   bool streaming = false;

@@ -132,7 +132,9 @@ Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& cur
     return corrupt("bad time range");
   for (uint32_t v : triangles)
     if (v >= vertex_count_) return corrupt("triangle index out of range");
-  triangles_ = triangles;
+  // Triangles are kept only for normals: as 16-bit indices when they fit.
+  if (vertex_count_ <= 65536u) tri16_.assign(triangles.begin(), triangles.end());
+  else tri32_ = triangles;
 
   const double u_scale = 1.0 / static_cast<double>((1u << header.u_bits) - 1u);
   std::vector<uint8_t> seen(vertex_count_, 0);
@@ -182,6 +184,7 @@ Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& cur
           if (beta < curve.bases[a2].size() && curve.bases[a2][beta].kind == basis.kind &&
               std::memcmp(&curve.bases[a2][beta].k, &basis.k, sizeof basis.k) == 0) {
             block_start_.push_back(block_start_[cd.basis_offset[a2] + beta]);
+            block_s0_.push_back(block_s0_[cd.basis_offset[a2] + beta]);
             shared = true;
           }
         if (shared) {
@@ -189,14 +192,16 @@ Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& cur
           continue;
         }
         block_start_.push_back(static_cast<uint32_t>(cursor));
+        const int first = basis.kind == SpaceKind::Poly ? 1 : 0;  // Poly: S_0 = 1 is not stored
+        block_s0_.push_back(static_cast<uint8_t>(first == 0));
         for (uint32_t i = 0; i < n; ++i) {
           const uint32_t uq = curve.uq[curve.uIndex(a, i)];
           if (uq > (1u << header.u_bits) - 1u) return corrupt("u value out of range");
           double s[4];
           spaceFunctions(basis.kind, basis.k, uq * u_scale, s);
-          for (int b = 0; b < 4; ++b) s_[cursor + b * n + i] = static_cast<float>(s[b]);
+          for (int b = first; b < 4; ++b) s_[cursor + (b - first) * n + i] = static_cast<float>(s[b]);
         }
-        cursor += 4 * static_cast<size_t>(n);
+        cursor += (4 - first) * static_cast<size_t>(n);
         ++block;
       }
     }
@@ -214,6 +219,7 @@ Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& cur
     }
   }
   block_start_.push_back(static_cast<uint32_t>(cursor));
+  block_s0_.push_back(0);
   s_.resize(cursor);
   s_.shrink_to_fit();
   if (chain_.size() != vertex_count_) return corrupt("curves do not cover every vertex");
@@ -232,6 +238,18 @@ Status Evaluator::setMotion(const Motion& motion) {
       if (p >= motion.part_count) return corrupt("a vertex's part is out of range");
   }
   motion_ = motion;
+  rot16_.clear();
+  trans16_.clear();
+  // The knots as int16 when every value fits (the same values, so the same transforms).
+  bool narrow = !motion.empty();
+  for (const std::vector<int32_t>* q : {&motion.rot, &motion.trans})
+    for (int32_t v : *q) narrow &= v >= INT16_MIN && v <= INT16_MAX;
+  if (narrow) {
+    rot16_.assign(motion.rot.begin(), motion.rot.end());
+    trans16_.assign(motion.trans.begin(), motion.trans.end());
+    std::vector<int32_t>().swap(motion_.rot);
+    std::vector<int32_t>().swap(motion_.trans);
+  }
   return Status();
 }
 
@@ -713,14 +731,22 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
         for (uint32_t i = 0; i < n; ++i) out[i] = 0.0f;
       }
       for (uint32_t beta = 0; beta < nb; ++beta) {
-        const float* __restrict s = s_.data() + block_start_[cd.basis_offset[a] + beta];
+        const uint32_t block = cd.basis_offset[a] + beta;
+        const float* __restrict s = s_.data() + block_start_[block];
         const float k0 = static_cast<float>(kd[beta][0]), k1 = static_cast<float>(kd[beta][1]);
         const float k2 = static_cast<float>(kd[beta][2]), k3 = static_cast<float>(kd[beta][3]);
-        const float* __restrict s0 = s;
-        const float* __restrict s1 = s + n;
-        const float* __restrict s2 = s + 2 * n;
-        const float* __restrict s3 = s + 3 * n;
-        for (uint32_t i = 0; i < n; ++i) out[i] += k0 * s0[i] + k1 * s1[i] + k2 * s2[i] + k3 * s3[i];
+        if (block_s0_[block]) {
+          const float* __restrict s0 = s;
+          const float* __restrict s1 = s + n;
+          const float* __restrict s2 = s + 2 * n;
+          const float* __restrict s3 = s + 3 * n;
+          for (uint32_t i = 0; i < n; ++i) out[i] += k0 * s0[i] + k1 * s1[i] + k2 * s2[i] + k3 * s3[i];
+        } else {  // Poly: S_0 = 1, and k0 * 1 = k0 exactly
+          const float* __restrict s1 = s;
+          const float* __restrict s2 = s + n;
+          const float* __restrict s3 = s + 2 * n;
+          for (uint32_t i = 0; i < n; ++i) out[i] += k0 + k1 * s1[i] + k2 * s2[i] + k3 * s3[i];
+        }
       }
     }
     // One write per vertex, with its part's transform when there are motion frames.
@@ -788,7 +814,10 @@ Status Evaluator::evaluate(double t, float* positions, float* normals) const {
     evaluateGrid(seg, seg.t0 + tau * (seg.t1 - seg.t0), positions);
   } else if (!motion_.empty()) {
     std::vector<PartTransform>& transforms = evalScratch().transforms;
-    motionAt(motion_, t_start_, fps_, t, &transforms);
+    if (!rot16_.empty())
+      motionAt(motion_, rot16_.data(), trans16_.data(), t_start_, fps_, t, &transforms);
+    else
+      motionAt(motion_, t_start_, fps_, t, &transforms);
     evaluateAllCurves(seg, tau, transforms.data(), positions);
   } else {
     evaluateAllCurves(seg, tau, nullptr, positions);
@@ -820,16 +849,31 @@ void Evaluator::evaluateGrid(const SegmentData& seg, double t, float* positions)
     positions[i] = static_cast<float>((1.0 - w) * (a[i] * seg.grid_step) + w * (b[i] * seg.grid_step));
 }
 
-void Evaluator::computeNormals(const float* p, float* normals) const {
-  std::fill(normals, normals + 3 * static_cast<size_t>(vertex_count_), 0.0f);
-  for (size_t i = 0; i + 2 < triangles_.size(); i += 3) {
-    const uint32_t a = triangles_[i], b = triangles_[i + 1], c = triangles_[i + 2];
+void Evaluator::copyTriangles(uint32_t* out) const {
+  std::copy(tri16_.begin(), tri16_.end(), out);
+  std::copy(tri32_.begin(), tri32_.end(), out);
+}
+
+namespace {
+
+template <typename I>
+void addTriangleNormals(const I* tri, size_t count, const float* p, float* normals) {
+  for (size_t i = 0; i + 2 < count; i += 3) {
+    const uint32_t a = tri[i], b = tri[i + 1], c = tri[i + 2];
     const float e1[3] = {p[3 * b] - p[3 * a], p[3 * b + 1] - p[3 * a + 1], p[3 * b + 2] - p[3 * a + 2]};
     const float e2[3] = {p[3 * c] - p[3 * a], p[3 * c + 1] - p[3 * a + 1], p[3 * c + 2] - p[3 * a + 2]};
     const float n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
     for (uint32_t v : {a, b, c})
       for (int k = 0; k < 3; ++k) normals[3 * v + k] += n[k];  // |n| = 2 area: area weighting
   }
+}
+
+}  // namespace
+
+void Evaluator::computeNormals(const float* p, float* normals) const {
+  std::fill(normals, normals + 3 * static_cast<size_t>(vertex_count_), 0.0f);
+  addTriangleNormals(tri16_.data(), tri16_.size(), p, normals);
+  addTriangleNormals(tri32_.data(), tri32_.size(), p, normals);
   for (uint32_t v = 0; v < vertex_count_; ++v) {
     float* n = normals + 3 * static_cast<size_t>(v);
     const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
@@ -843,10 +887,11 @@ Evaluator::MemoryBreakdown Evaluator::memoryBreakdown() const {
   MemoryBreakdown m;
   m.space_blocks = s_.size() * sizeof(float);
   m.vertex_index = chain_.size() * sizeof(uint32_t);
-  m.curve_table = block_start_.size() * sizeof(uint32_t) + curves_.size() * sizeof(CurveData);
-  m.triangles = triangles_.size() * sizeof(uint32_t);
+  m.curve_table = block_start_.size() * sizeof(uint32_t) + block_s0_.size() + curves_.size() * sizeof(CurveData);
+  m.triangles = tri16_.size() * sizeof(uint16_t) + tri32_.size() * sizeof(uint32_t);
   m.offsets = offsets_.size() * sizeof(float);
   m.motion = motion_.vertex_part.size() * sizeof(uint32_t) + (motion_.rot.size() + motion_.trans.size()) * sizeof(int32_t) +
+             (rot16_.size() + trans16_.size()) * sizeof(int16_t) +
              motion_.pivot.size() * sizeof(motion_.pivot[0]) + motion_.rot_exp.size();
   for (const SegmentData& s : segments_) {
     m.grid += s.grid_q.size() * sizeof(int32_t);

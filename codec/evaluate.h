@@ -86,6 +86,13 @@ class Evaluator {
   // motion frames: the local positions (the encoder's check of its curves).
   Status evaluateSegment(uint32_t segment, double tau, float* positions) const;
 
+  // The time policy can change at any time (not concurrently with evaluate()): it only
+  // maps t, nothing resolved depends on it.
+  void setTimePolicy(TimePolicy policy) { options_.policy = policy; }
+  // The triangles' vertex indices (3 per triangle, as in the file), as held for normals.
+  size_t triangleIndexCount() const { return tri16_.size() + tri32_.size(); }
+  void copyTriangles(uint32_t* out) const;
+
   // Bytes held: static per-point data + per-segment resolved terms.
   size_t memoryBytes() const;
 
@@ -218,12 +225,18 @@ class Evaluator {
   double fps_ = 0;                    // knot rate of the motion frames
   std::vector<uint32_t> chain_;       // vertex index per point, curves concatenated
   std::vector<CurveData> curves_;
-  std::vector<uint32_t> block_start_; // per basis block: offset into s_ (4*count floats)
-  std::vector<float> s_;              // S_b(u_n): per block, 4 arrays of `count` floats
+  // Per basis block: offset into s_ of its S_1..S_3 arrays (`count` floats each), and
+  // S_0 before them unless the block is Poly (S_0 = 1: k_0 * 1 is k_0 exactly, so the
+  // float sum is the same without it).
+  std::vector<uint32_t> block_start_;
+  std::vector<uint8_t> block_s0_;     // per block: 1 if S_0 is stored
+  std::vector<float> s_;              // S_b(u_n)
   std::vector<float> offsets_;        // dequantized static offsets of the curves that have them
-  std::vector<uint32_t> triangles_;
+  std::vector<uint16_t> tri16_;       // triangles when every index fits 16 bits, else tri32_
+  std::vector<uint32_t> tri32_;
   std::vector<SegmentData> segments_;
-  Motion motion_;                     // empty: positions are the curves'
+  Motion motion_;                     // empty: positions are the curves'; rot/trans empty when in rot16_/trans16_
+  std::vector<int16_t> rot16_, trans16_;  // the motion knots when every value fits int16 (the same values)
   uint32_t added_ = 0;                // segments appended by addSegment
   uint32_t max_curve_points_ = 0;
 };

@@ -43,13 +43,14 @@ double motionKnotCoordinate(const Motion& m, double t_start, double fps, double 
 namespace {
 
 // Channel value at knot k (axis a): rotation vector (rot) or translation (trans).
-inline double knotValue(const std::vector<int32_t>& q, const Motion& m, uint32_t p, uint32_t k, int a, double step) {
+template <typename Q>
+inline double knotValue(const Q* q, const Motion& m, uint32_t p, uint32_t k, int a, double step) {
   return q[m.at(p, k) + a] * step;
 }
 
 // Catmull-Rom value of one channel at knot interval k, local u in [0, 1).
-double interpolate(const std::vector<int32_t>& q, const Motion& m, uint32_t p, uint32_t k, double u, int a,
-                   double step) {
+template <typename Q>
+double interpolate(const Q* q, const Motion& m, uint32_t p, uint32_t k, double u, int a, double step) {
   const uint32_t n = m.knot_count;
   const double v0 = knotValue(q, m, p, k, a, step);
   if (n == 1 || u == 0.0) return v0;
@@ -62,9 +63,9 @@ double interpolate(const std::vector<int32_t>& q, const Motion& m, uint32_t p, u
   return h00 * v0 + h10 * m0 + h01 * v1 + h11 * m1;
 }
 
-}  // namespace
-
-void motionAt(const Motion& m, double t_start, double fps, double t, std::vector<PartTransform>* out) {
+template <typename Q>
+void motionAtImpl(const Motion& m, const Q* rot, const Q* trans, double t_start, double fps, double t,
+                  std::vector<PartTransform>* out) {
   out->resize(m.part_count);
   if (m.part_count == 0) return;
   const double s = motionKnotCoordinate(m, t_start, fps, t);
@@ -77,8 +78,8 @@ void motionAt(const Motion& m, double t_start, double fps, double t, std::vector
     const double rstep = std::ldexp(1.0, m.rot_exp[p]);
     double v[3], tr[3], r[9];
     for (int a = 0; a < 3; ++a) {
-      v[a] = interpolate(m.rot, m, p, k, u, a, rstep);
-      tr[a] = interpolate(m.trans, m, p, k, u, a, tstep);
+      v[a] = interpolate(rot, m, p, k, u, a, rstep);
+      tr[a] = interpolate(trans, m, p, k, u, a, tstep);
     }
     rotationFromVector(v, r);
     PartTransform& x = (*out)[p];
@@ -88,6 +89,17 @@ void motionAt(const Motion& m, double t_start, double fps, double t, std::vector
       x.o[i] = static_cast<float>(c[i] + tr[i] - (r[3 * i] * c[0] + r[3 * i + 1] * c[1] + r[3 * i + 2] * c[2]));
     }
   }
+}
+
+}  // namespace
+
+void motionAt(const Motion& m, double t_start, double fps, double t, std::vector<PartTransform>* out) {
+  motionAtImpl(m, m.rot.data(), m.trans.data(), t_start, fps, t, out);
+}
+
+void motionAt(const Motion& m, const int16_t* rot, const int16_t* trans, double t_start, double fps, double t,
+              std::vector<PartTransform>* out) {
+  motionAtImpl(m, rot, trans, t_start, fps, t, out);
 }
 
 void applyMotion(const Motion& m, const std::vector<PartTransform>& tr, float* positions) {

@@ -28,6 +28,10 @@ double motionKnotCoordinate(const Motion& motion, double t_start, double fps, do
 // The transforms of every part at time t (Catmull-Rom interpolation of the rotation
 // vectors and translations between knots). out gets part_count entries.
 void motionAt(const Motion& motion, double t_start, double fps, double t, std::vector<PartTransform>* out);
+// The same with the knot values given apart ([part][knot][axis] as Motion::rot, trans;
+// motion's own rot and trans are not read): the runtime keeps them as int16 when they fit.
+void motionAt(const Motion& motion, const int16_t* rot, const int16_t* trans, double t_start, double fps, double t,
+              std::vector<PartTransform>* out);
 
 // positions (vertex_count * 3 floats) hold the curves' local positions l; replaces them
 // by x = M l + o of each vertex's part.

@@ -247,6 +247,14 @@ class FileIndex {
   // (Whether a HermiteCont chain continues a chain of segment index-1 is not checked:
   // that needs the previous segment, which readEncoded and StreamDecoder check.)
   Status loadSegment(size_t index, Segment* out) const;
+  // Frees what loadSegment does not need of the static part (triangles, curves, motion
+  // frames), keeping the header, the number of space bases per curve and axis and the
+  // seek table: for a caller that has taken the static part over (the C API's lazy
+  // handle, whose Evaluator holds it). staticPart() then holds only the header (and
+  // metadata); loadSegment validates exactly as before.
+  void releaseStaticBulk();
+  // Bytes the index holds (its vectors' sizes; the file is the caller's).
+  size_t heldBytes() const;
 
  private:
   const uint8_t* data_ = nullptr;
@@ -254,6 +262,8 @@ class FileIndex {
   Limits limits_;
   uint16_t version_minor_ = 0;  // the file's (versionMinor()): 2.1 "Q_Bytes" 5, 2.2 HermiteJump
   Encoded static_;
+  std::vector<uint16_t> basis_counts_;  // after releaseStaticBulk: per curve and axis (<= 256)
+  bool released_ = false;
   std::vector<SeekEntry> seek_;
   bool open_ = false;
 };

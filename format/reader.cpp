@@ -234,6 +234,8 @@ size_t segmentForTime(const std::vector<Segment>& s, double t) {
 Status FileIndex::open(const uint8_t* data, size_t size, const Limits& limits) {
   open_ = false;
   static_ = Encoded();
+  basis_counts_.clear();
+  released_ = false;
   seek_.clear();
   data_ = data;
   size_ = size;
@@ -340,11 +342,40 @@ Status FileIndex::loadSegment(size_t index, Segment* out) const {
     PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, h.raw_size, static_.header.curve_count, limits_, version_minor_, &s), where));
   // The previous segment is not read (random access touches one chunk), so the
   // HermiteCont checks that need it are left to readEncoded / StreamDecoder.
-  PDEANIM_RETURN_IF_ERROR(withContext(validateSegment(static_, s, index, nullptr, limits_), where));
+  PDEANIM_RETURN_IF_ERROR(withContext(released_ ? validateSegment(static_.header, basis_counts_, s, index, nullptr, limits_)
+                                                : validateSegment(static_, s, index, nullptr, limits_),
+                                      where));
   if (doubleBits(s.t0) != doubleBits(e.t0) || doubleBits(s.t1) != doubleBits(e.t1))
     return Status(ErrorCode::Corrupt, where + ": t0, t1 differ from the seek table");
   *out = std::move(s);
   return Status();
+}
+
+void FileIndex::releaseStaticBulk() {
+  if (!open_ || released_) return;
+  basis_counts_.resize(3 * static_.curves.size());
+  for (size_t c = 0; c < static_.curves.size(); ++c)
+    for (int a = 0; a < 3; ++a) basis_counts_[3 * c + a] = static_cast<uint16_t>(static_.curves[c].bases[a].size());
+  released_ = true;
+  std::vector<uint32_t>().swap(static_.triangles);
+  std::vector<Curve>().swap(static_.curves);
+  Motion& m = static_.motion;
+  std::vector<uint32_t>().swap(m.vertex_part);
+  std::vector<int32_t>().swap(m.rot);
+  std::vector<int32_t>().swap(m.trans);
+}
+
+size_t FileIndex::heldBytes() const {
+  size_t bytes = seek_.size() * sizeof(SeekEntry) + static_.triangles.size() * sizeof(uint32_t) +
+                 static_.curves.size() * sizeof(Curve) + static_.metadata_json.size() + basis_counts_.size() * sizeof(uint16_t);
+  for (const Curve& c : static_.curves) {
+    bytes += (c.vertices.size() + c.uq.size()) * sizeof(uint32_t) + c.offsets.size() * sizeof(int32_t);
+    for (const auto& b : c.bases) bytes += b.size() * sizeof(SpaceBasis);
+  }
+  const Motion& m = static_.motion;
+  bytes += m.vertex_part.size() * sizeof(uint32_t) + (m.rot.size() + m.trans.size()) * sizeof(int32_t) +
+           m.pivot.size() * sizeof(m.pivot[0]) + m.rot_exp.size();
+  return bytes;
 }
 
 }  // namespace pdeanim

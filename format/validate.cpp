@@ -235,9 +235,12 @@ bool hasValueChain(const Segment& p, size_t slot, uint8_t b) {
 
 }  // namespace
 
-Status validateSegment(const Encoded& st, const Segment& s, size_t index, const Segment* previous,
-                       const Limits& limits) {
-  const Header& h = st.header;
+namespace {
+
+// basis_count(c, a): the number of space bases of curve c on axis a.
+template <typename BasisCount>
+Status validateSegmentShape(const Header& h, size_t curve_count, BasisCount basis_count_of, const Segment& s,
+                            size_t index, const Segment* previous, const Limits& limits) {
   if (!std::isfinite(s.t0) || !std::isfinite(s.t1) || s.t0 > s.t1)
     return corrupt("t0, t1 are not finite with t0 <= t1");
   // A zero-length segment would cover no time (spec "Which segment"), so it is allowed
@@ -259,7 +262,7 @@ Status validateSegment(const Encoded& st, const Segment& s, size_t index, const 
     if (!gridResidualsFit(s, h.vertex_count)) return corrupt("a grid residual does not fit 32 bits");
     return Status();
   }
-  const size_t slots = 3ull * st.curves.size();
+  const size_t slots = 3ull * curve_count;
   if (s.term_offsets.size() != slots + 1)
     return corrupt("term_offsets has " + std::to_string(s.term_offsets.size()) + " entries, expected 3 * curve_count + 1 = " +
                    std::to_string(slots + 1));
@@ -282,7 +285,7 @@ Status validateSegment(const Encoded& st, const Segment& s, size_t index, const 
     const uint32_t begin = s.term_offsets[slot], end = s.term_offsets[slot + 1];
     if (end - begin > limits.max_terms_per_curve_axis)
       return overLimit(curveAxis(c, a) + ": term count", end - begin, limits.max_terms_per_curve_axis);
-    const size_t basis_count = st.curves[c].bases[a].size();
+    const size_t basis_count = basis_count_of(c, a);
     chain.assign(basis_count, 0);
     knot.assign(basis_count, 0.0f);
     for (uint32_t t = begin; t < end; ++t) {
@@ -364,6 +367,22 @@ Status validateSegment(const Encoded& st, const Segment& s, size_t index, const 
         return corrupt(curveAxis(c, a) + ": chain on basis " + std::to_string(b) + " does not end at knot 1");
   }
   return Status();
+}
+
+}  // namespace
+
+Status validateSegment(const Encoded& st, const Segment& s, size_t index, const Segment* previous,
+                       const Limits& limits) {
+  return validateSegmentShape(
+      st.header, st.curves.size(), [&st](size_t c, size_t a) { return st.curves[c].bases[a].size(); }, s, index,
+      previous, limits);
+}
+
+Status validateSegment(const Header& header, const std::vector<uint16_t>& basis_counts, const Segment& s, size_t index,
+                       const Segment* previous, const Limits& limits) {
+  return validateSegmentShape(
+      header, basis_counts.size() / 3, [&basis_counts](size_t c, size_t a) { return size_t{basis_counts[3 * c + a]}; },
+      s, index, previous, limits);
 }
 
 Status validateSegmentTime(const Header& h, const Segment* previous, const Segment& s, size_t index) {

@@ -51,6 +51,10 @@ Status validateMetadata(const std::string& json, const Limits& limits);
 // skipped (a HermiteCont in segment 0 is always an error).
 Status validateSegment(const Encoded& static_part, const Segment& segment, size_t index, const Segment* previous,
                        const Limits& limits);
+// The same against only what it reads of the static part: the header and, per curve and
+// axis, the number of space bases (basis_counts[3 c + a]; 3 per curve).
+Status validateSegment(const Header& header, const std::vector<uint16_t>& basis_counts, const Segment& segment,
+                       size_t index, const Segment* previous, const Limits& limits);
 // Segment i's place in time: t0 == previous t1 (or t_start for i == 0); the last one
 // (i == segment_count - 1) must end at t_end.
 Status validateSegmentTime(const Header& header, const Segment* previous, const Segment& segment, size_t index);

@@ -65,6 +65,48 @@ TEST(CapiLazy, RandomOrderMatchesTheFullDecoderWithBoundedMemory) {
   pdeanim_close(d);
 }
 
+// The handle keeps one resolved segment: after random evaluations over every segment it
+// holds no more than after evaluating only in the segment that takes the most, and its
+// count includes what the index still holds (only the bases and the seek table once
+// the evaluator has the static part). The triangles come from the evaluator then.
+TEST(CapiLazy, HoldsOneSegmentAtATime) {
+  Animation anim;
+  const std::vector<uint8_t> bytes = manySegmentFile(&anim);
+  Encoded whole;
+  ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &whole).ok());
+  const size_t n = 3 * static_cast<size_t>(anim.vertex_count);
+  std::vector<float> a(n);
+  size_t single_most = 0;
+  for (const Segment& s : whole.segments) {
+    pdeanim_decoder* d = nullptr;
+    ASSERT_EQ(pdeanim_open_memory(bytes.data(), bytes.size(), &d), PDEANIM_OK);
+    ASSERT_EQ(pdeanim_evaluate(d, 0.5 * (s.t0 + s.t1), a.data(), nullptr), PDEANIM_OK);
+    single_most = std::max(single_most, pdeanim_memory_bytes(d));
+    pdeanim_close(d);
+  }
+  pdeanim_decoder* d = nullptr;
+  ASSERT_EQ(pdeanim_open_memory(bytes.data(), bytes.size(), &d), PDEANIM_OK);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(whole.header.t_start, whole.header.t_end);
+  for (int i = 0; i < 100; ++i) {
+    ASSERT_EQ(pdeanim_evaluate(d, u(rng), a.data(), nullptr), PDEANIM_OK);
+    EXPECT_LE(pdeanim_memory_bytes(d), single_most) << i;
+  }
+  std::vector<uint32_t> tri(3 * static_cast<size_t>(pdeanim_triangle_count(d)));
+  ASSERT_EQ(pdeanim_triangles(d, tri.data()), PDEANIM_OK);
+  EXPECT_EQ(tri, whole.triangles);
+  // A policy change keeps the resolved segment and gives the same poses.
+  const double t = 0.3 * whole.header.t_end;
+  std::vector<float> b(n);
+  ASSERT_EQ(pdeanim_evaluate(d, t, a.data(), nullptr), PDEANIM_OK);
+  ASSERT_EQ(pdeanim_set_time_policy(d, 1), PDEANIM_OK);
+  ASSERT_EQ(pdeanim_evaluate(d, t, b.data(), nullptr), PDEANIM_OK);
+  EXPECT_EQ(a, b);
+  ASSERT_EQ(pdeanim_evaluate(d, t + 3 * (whole.header.t_end - whole.header.t_start), b.data(), nullptr), PDEANIM_OK);
+  for (size_t i = 0; i < n; ++i) EXPECT_NEAR(a[i], b[i], 1e-3) << i;  // looped
+  pdeanim_close(d);
+}
+
 TEST(CapiLazy, ConcurrentEvaluationsAgree) {
   Animation anim;
   const std::vector<uint8_t> bytes = manySegmentFile(&anim);

@@ -5,6 +5,7 @@
 
 #include "format/bytes.h"
 #include "format/pdeanim_format.h"
+#include "format/validate.h"
 #include "tests/test_format_fixtures.h"
 
 namespace pdeanim {
@@ -97,6 +98,40 @@ TEST(FormatIndex, RejectsBrokenFooterAndSeekTable) {
   FileIndex closed;
   Segment seg;
   EXPECT_EQ(closed.loadSegment(0, &seg).code(), ErrorCode::InvalidArgument);
+}
+
+// releaseStaticBulk (the C API's lazy handle, once its Evaluator holds the static part):
+// the index keeps only the header, the basis counts and the seek table, holds fewer
+// bytes, and loads and validates every segment exactly as before.
+TEST(FormatIndex, ReleasedStaticPartLoadsTheSameSegments) {
+  const std::vector<uint8_t> bytes = writeBytes(tinyEncoded(), 0);
+  FileIndex full, released;
+  ASSERT_TRUE(full.open(bytes.data(), bytes.size()).ok());
+  ASSERT_TRUE(released.open(bytes.data(), bytes.size()).ok());
+  released.releaseStaticBulk();
+  EXPECT_LT(released.heldBytes(), full.heldBytes());
+  EXPECT_TRUE(released.staticPart().curves.empty());
+  EXPECT_EQ(released.staticPart().header.vertex_count, full.staticPart().header.vertex_count);
+  for (size_t i = 0; i < full.segmentCount(); ++i) {
+    Segment a, b;
+    ASSERT_TRUE(full.loadSegment(i, &a).ok());
+    ASSERT_TRUE(released.loadSegment(i, &b).ok());
+    Encoded ea = full.staticPart(), eb = full.staticPart();
+    ea.segments = {a};
+    eb.segments = {b};
+    EXPECT_TRUE(encodedEqual(ea, eb)) << i;
+  }
+  // The basis-count form of validateSegment refuses what the Encoded form refuses.
+  const Encoded e = tinyEncoded();
+  std::vector<uint16_t> counts;
+  for (const Curve& c : e.curves)
+    for (int a = 0; a < 3; ++a) counts.push_back(static_cast<uint16_t>(c.bases[a].size()));
+  Segment bad = e.segments[0];
+  ASSERT_FALSE(bad.terms.empty());
+  EXPECT_TRUE(validateSegment(e.header, counts, bad, 0, nullptr, Limits()).ok());
+  bad.terms[0].basis = static_cast<uint8_t>(e.curves[0].bases[0].size() + 3);
+  EXPECT_EQ(validateSegment(e, bad, 0, nullptr, Limits()).code(), ErrorCode::Corrupt);
+  EXPECT_EQ(validateSegment(e.header, counts, bad, 0, nullptr, Limits()).code(), ErrorCode::Corrupt);
 }
 
 }  // namespace

@@ -14,10 +14,11 @@
 using pdeanim::ErrorCode;
 using pdeanim::Status;
 
-// Complete files are held as their bytes and decoded lazily: the static part once, then
-// each segment when an evaluation needs it, keeping at most kCachedSegments resolved
-// (the least recently used is dropped). Memory is the file plus the static part's
-// per-vertex data plus a few segments, however long the animation.
+// Complete files are held as their bytes and decoded lazily: the static part once (into
+// the Evaluator; the index then frees its copy), then each segment when an evaluation
+// needs it, keeping at most kCachedSegments resolved (the least recently used is
+// dropped). Memory is the file plus the static part's per-vertex data plus one segment,
+// however long the animation.
 constexpr size_t kCachedSegments = 1;  // the segment being played (a Cont start needs only a stripped copy of its predecessor)
 
 struct pdeanim_decoder {
@@ -93,6 +94,7 @@ int openBytes(const uint8_t* data, size_t size, pdeanim_decoder** out) {
     s = d->index.open(d->bytes.data(), d->bytes.size());
   }
   if (s.ok()) s = d->evaluator.initStatic(d->index.staticPart(), d->options);
+  if (s.ok()) d->index.releaseStaticBulk();  // the evaluator holds the static part now
   if (!s.ok()) {
     const int code = static_cast<int>(s.code());
     delete d;
@@ -184,7 +186,11 @@ uint32_t pdeanim_source_frames(const pdeanim_decoder* d) { return d && d->header
 int pdeanim_triangles(const pdeanim_decoder* d, uint32_t* indices) {
   if (!d || !indices) return PDEANIM_INVALID_ARGUMENT;
   if (!d->ready) return PDEANIM_NOT_AVAILABLE;
-  const std::vector<uint32_t>& t = d->streaming ? d->stream.encoded().triangles : d->index.staticPart().triangles;
+  if (!d->streaming) {
+    d->evaluator.copyTriangles(indices);  // the index has released its copy
+    return PDEANIM_OK;
+  }
+  const std::vector<uint32_t>& t = d->stream.encoded().triangles;
   for (size_t i = 0; i < t.size(); ++i) indices[i] = t[i];
   return PDEANIM_OK;
 }
@@ -197,8 +203,7 @@ int pdeanim_set_time_policy(pdeanim_decoder* d, int policy) {
   Status s;
   if (!d->streaming) {
     std::unique_lock<std::shared_mutex> lock(d->cache_mutex);
-    d->cached.clear();
-    s = d->evaluator.initStatic(d->index.staticPart(), d->options);
+    d->evaluator.setTimePolicy(d->options.policy);  // nothing resolved depends on it
   } else {
     d->ready = false;
     d->segments_added = 0;
@@ -246,7 +251,7 @@ int pdeanim_evaluate(const pdeanim_decoder* d, double t, float* positions, float
 size_t pdeanim_memory_bytes(const pdeanim_decoder* d) {
   if (!d) return 0;
   std::shared_lock<std::shared_mutex> lock(d->cache_mutex);
-  return d->bytes.size() + d->evaluator.memoryBytes();
+  return d->bytes.size() + d->evaluator.memoryBytes() + d->index.heldBytes();
 }
 
 const char* pdeanim_evaluate_error(void) { return t_evaluate_error.c_str(); }

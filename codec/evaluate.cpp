@@ -238,15 +238,13 @@ Status Evaluator::setMotion(const Motion& motion) {
       if (p >= motion.part_count) return corrupt("a vertex's part is out of range");
   }
   motion_ = motion;
-  rot16_.clear();
-  trans16_.clear();
-  // The knots as int16 when every value fits (the same values, so the same transforms).
-  bool narrow = !motion.empty();
-  for (const std::vector<int32_t>* q : {&motion.rot, &motion.trans})
-    for (int32_t v : *q) narrow &= v >= INT16_MIN && v <= INT16_MAX;
-  if (narrow) {
-    rot16_.assign(motion.rot.begin(), motion.rot.end());
-    trans16_.assign(motion.trans.begin(), motion.trans.end());
+  rot_ = PackedKnots();
+  trans_ = PackedKnots();
+  // The knots packed (the same values, so the same transforms): offsets from a minimum per
+  // block of knots, mostly one byte each (|q| <= 2^24; setMotion's caller validated it).
+  if (!motion.empty() && motion.rot.size() < (1u << 28)) {
+    rot_.pack(motion.rot, motion.part_count, motion.knot_count);
+    trans_.pack(motion.trans, motion.part_count, motion.knot_count);
     std::vector<int32_t>().swap(motion_.rot);
     std::vector<int32_t>().swap(motion_.trans);
   }
@@ -443,7 +441,35 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
         cd.width = static_cast<Width>(width);
         cd.exp = static_cast<int8_t>(exp);
         const size_t skip = value && cont ? 4 : 0;  // row 0 follows V'_{K'-1}
-        if (cd.width == Width::I16) {
+        if (cd.width != Width::F64) {
+          // Most chains' values span little: per column a base and a byte a value, when
+          // that is smaller (measured: 80 % of the pieces of armadillo_pinned at 1e-3).
+          int64_t lo[8], hi[8];
+          for (size_t j = 0; j < n; ++j) lo[j] = INT64_MAX, hi[j] = INT64_MIN;
+          for (size_t i = 0; i < rows.size(); ++i) {
+            const int64_t q = static_cast<int64_t>(std::ldexp(rows[i], -exp));
+            lo[i % n] = std::min(lo[i % n], q);
+            hi[i % n] = std::max(hi[i % n], q);
+          }
+          bool fits = true;
+          for (size_t j = 0; j < n; ++j) fits &= hi[j] - lo[j] <= 255;
+          const size_t narrow_bytes = rows.size() * (cd.width == Width::I16 ? 2 : 4);
+          if (fits && 4 * n + rows.size() < narrow_bytes) {
+            cd.width = Width::U8;
+            for (size_t j = 0; j < n; ++j) {
+              const int32_t base = static_cast<int32_t>(lo[j]);
+              uint8_t b4[4];
+              std::memcpy(b4, &base, 4);
+              out->q8.insert(out->q8.end(), b4, b4 + 4);
+            }
+            cd.row = static_cast<uint32_t>(out->q8.size() + skip);
+            for (size_t i = 0; i < rows.size(); ++i)
+              out->q8.push_back(static_cast<uint8_t>(static_cast<int64_t>(std::ldexp(rows[i], -exp)) - lo[i % n]));
+          }
+        }
+        if (cd.width == Width::U8) {
+          // stored above
+        } else if (cd.width == Width::I16) {
           cd.row = static_cast<uint32_t>(out->q16.size() + skip);
           for (double v : rows) out->q16.push_back(static_cast<int16_t>(std::ldexp(v, -exp)));
         } else if (cd.width == Width::I32) {
@@ -464,8 +490,10 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
   out->group_off.back() = static_cast<uint32_t>(out->groups.size());
   extra_off.back() = static_cast<uint32_t>(out->extras.size());
   if (!out->extras.empty()) out->extra_off = std::move(extra_off);
-  if (out->q16.size() > UINT32_MAX / 2 || out->q32.size() > UINT32_MAX / 2 || out->qd.size() > UINT32_MAX / 2)
+  if (out->q16.size() > UINT32_MAX / 2 || out->q32.size() > UINT32_MAX / 2 || out->qd.size() > UINT32_MAX / 2 ||
+      out->q8.size() > UINT32_MAX / 2)
     return Status(ErrorCode::LimitExceeded, "segment too large for the evaluator");
+  out->q8.shrink_to_fit();
   out->q16.shrink_to_fit();
   out->q32.shrink_to_fit();
   out->qd.shrink_to_fit();
@@ -479,6 +507,11 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
 double Evaluator::SegmentData::value(const ChainData& c, int64_t i, int j) const {
   const int64_t at = static_cast<int64_t>(c.row) + i * ((c.flags & kValue) ? 4 : 8) + j;
   switch (c.width) {
+    case Width::U8: {
+      int32_t base;
+      std::memcpy(&base, q8.data() + u8BasesAt(c) + 4 * static_cast<size_t>(j), 4);
+      return static_cast<double>(base + static_cast<int32_t>(q8[static_cast<size_t>(at)])) * pow2(c.exp);
+    }
     case Width::I16: return q16[static_cast<size_t>(at)] * pow2(c.exp);
     case Width::I32: return q32[static_cast<size_t>(at)] * pow2(c.exp);
     case Width::F64: break;
@@ -499,11 +532,21 @@ const double* Evaluator::SegmentData::jumpStart(uint32_t chain, uint32_t p) cons
 // D_0 (k_1 - k_0), or the continued previous end). Every expression is the one the
 // resolved Hermite pieces of format 2.2's first evaluator used, so the results are
 // bit-identical to resolving the chain first.
-template <typename Q>
-void Evaluator::chainPiece(const SegmentData& seg, uint32_t ch, const GroupPiece& gp, const Q* q, double A[8],
-                           double E[8]) {
+// (Inlined into evaluateCurves: measured, a call per chain and its A, E through memory
+// took a third of an evaluation.)
+template <typename Q, bool kBase>
+__attribute__((always_inline)) inline void Evaluator::chainPiece(const SegmentData& seg, uint32_t ch,
+                                                                 const GroupPiece& gp, const Q* q,
+                                                                 const int32_t* base, double A[8], double E[8]) {
   const ChainData& c = seg.chains[ch];
   const double scale = pow2(c.exp);  // 1 for doubles (exact either way)
+  // Value `col` of the row at r, exactly: q 2^exp (U8: (base + byte) 2^exp, the sum exact in int32).
+  auto V = [scale, base](const Q* r, int col) -> double {
+    if constexpr (kBase)
+      return static_cast<double>(base[col] + static_cast<int32_t>(r[col])) * scale;
+    else
+      return r[col] * scale;
+  };
   const uint32_t p = gp.p;
   if (c.flags & kValue) {
     const uint32_t K = seg.groups[c.group].pieces;
@@ -512,24 +555,24 @@ void Evaluator::chainPiece(const SegmentData& seg, uint32_t ch, const GroupPiece
     const Q* v1 = q + 4 * static_cast<size_t>(p);      // V_p
     const Q* vu = q + 4 * static_cast<size_t>(up);     // V_{p+1}, or V_K
     for (int b = 0; b < 4; ++b) {
-      E[b] = v1[b] * scale;
-      E[4 + b] = (vu[b] * scale - v0[b] * scale) / gp.dE * gp.mE;
-      A[b] = v0[b] * scale;
+      E[b] = V(v1, b);
+      E[4 + b] = (V(vu, b) - V(v0, b)) / gp.dE * gp.mE;
+      A[b] = V(v0, b);
     }
     if (p > 1) {
       const Q* vm = v0 - 4;  // V_{p-2}
-      for (int b = 0; b < 4; ++b) A[4 + b] = (v1[b] * scale - vm[b] * scale) / gp.dA * gp.mA * gp.ratio;
+      for (int b = 0; b < 4; ++b) A[4 + b] = (V(v1, b) - V(vm, b)) / gp.dA * gp.mA * gp.ratio;
     } else if (c.flags & kCont) {  // ValueCont: the previous chain's resolved last end slope, rescaled
       const Q* vm = q - 4;  // V'_{K'-1}
       const double ratio = seg.groups[c.group].start_ratio;
-      for (int b = 0; b < 4; ++b) A[4 + b] = (v0[b] * scale - vm[b] * scale) / gp.dC * gp.dC * ratio;
+      for (int b = 0; b < 4; ++b) A[4 + b] = (V(v0, b) - V(vm, b)) / gp.dC * gp.dC * ratio;
     } else {  // ValueStart: D_0 one-sided
-      for (int b = 0; b < 4; ++b) A[4 + b] = (v1[b] * scale - v0[b] * scale) / gp.dA * gp.mA;
+      for (int b = 0; b < 4; ++b) A[4 + b] = (V(v1, b) - V(v0, b)) / gp.dA * gp.mA;
     }
     return;
   }
   const Q* e = q + 8 * static_cast<size_t>(p);
-  for (int j = 0; j < 8; ++j) E[j] = e[j] * scale;
+  for (int j = 0; j < 8; ++j) E[j] = V(e, j);
   const double* js = (c.flags & kJumps) && p > 1 ? seg.jumpStart(ch, p) : nullptr;
   if (js) {  // 2.2: a jump at knot k_{p-1}: the stored start, as it is
     for (int j = 0; j < 8; ++j) A[j] = js[j];
@@ -538,20 +581,26 @@ void Evaluator::chainPiece(const SegmentData& seg, uint32_t ch, const GroupPiece
     const double ratio = p > 1 ? gp.ratio : seg.groups[c.group].start_ratio;
     const bool rescale = p > 1 || (c.flags & kCont);
     for (int b = 0; b < 4; ++b) {
-      A[b] = s[b] * scale;
-      A[4 + b] = rescale ? s[4 + b] * scale * ratio : s[4 + b] * scale;
+      A[b] = V(s, b);
+      A[4 + b] = rescale ? V(s, 4 + b) * ratio : V(s, 4 + b);
     }
   }
 }
 
-void Evaluator::chainPiece(const SegmentData& seg, uint32_t ch, const GroupPiece& gp, double A[8], double E[8]) {
+__attribute__((always_inline)) inline void Evaluator::chainPiece(const SegmentData& seg, uint32_t ch,
+                                                                 const GroupPiece& gp, double A[8], double E[8]) {
   const ChainData& c = seg.chains[ch];
   switch (c.width) {
-    case Width::I16: return chainPiece(seg, ch, gp, seg.q16.data() + c.row, A, E);
-    case Width::I32: return chainPiece(seg, ch, gp, seg.q32.data() + c.row, A, E);
+    case Width::I16: return chainPiece<int16_t, false>(seg, ch, gp, seg.q16.data() + c.row, nullptr, A, E);
+    case Width::I32: return chainPiece<int32_t, false>(seg, ch, gp, seg.q32.data() + c.row, nullptr, A, E);
+    case Width::U8: {
+      int32_t base[8];
+      std::memcpy(base, seg.q8.data() + u8BasesAt(c), 4 * rowSize(c));
+      return chainPiece<uint8_t, true>(seg, ch, gp, seg.q8.data() + c.row, base, A, E);
+    }
     case Width::F64: break;
   }
-  chainPiece(seg, ch, gp, seg.qd.data() + c.row, A, E);
+  chainPiece<double, false>(seg, ch, gp, seg.qd.data() + c.row, nullptr, A, E);
 }
 
 // An upper bound on |kappa_b| over every b and every tau in [0, 1] (|T| <= 1, |h| <= 1),
@@ -692,11 +741,12 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
     const ChainData& c = seg.chains[ch];
     const uint32_t n = (c.flags & kValue) ? 4 : 8;
     const size_t first = c.row + static_cast<size_t>(n) * (gps[c.group].p - 1) - ((c.flags & kValue) && gps[c.group].p > 1 ? 4 : 0);
-    const char* at = c.width == Width::I16 ? reinterpret_cast<const char*>(seg.q16.data() + first)
+    const char* at = c.width == Width::I16   ? reinterpret_cast<const char*>(seg.q16.data() + first)
                      : c.width == Width::I32 ? reinterpret_cast<const char*>(seg.q32.data() + first)
+                     : c.width == Width::U8  ? reinterpret_cast<const char*>(seg.q8.data() + first)
                                              : reinterpret_cast<const char*>(seg.qd.data() + first);
     __builtin_prefetch(at);
-    __builtin_prefetch(at + (c.width == Width::I16 ? 31 : 63));
+    __builtin_prefetch(at + (c.width == Width::U8 ? 15 : c.width == Width::I16 ? 31 : 63));
   }
   const bool any_extras = !seg.extra_off.empty();
   for (uint32_t c = curve_begin; c < curve_end; ++c) {
@@ -814,8 +864,8 @@ Status Evaluator::evaluate(double t, float* positions, float* normals) const {
     evaluateGrid(seg, seg.t0 + tau * (seg.t1 - seg.t0), positions);
   } else if (!motion_.empty()) {
     std::vector<PartTransform>& transforms = evalScratch().transforms;
-    if (!rot16_.empty())
-      motionAt(motion_, rot16_.data(), trans16_.data(), t_start_, fps_, t, &transforms);
+    if (!rot_.empty())
+      motionAt(motion_, rot_, trans_, t_start_, fps_, t, &transforms);
     else
       motionAt(motion_, t_start_, fps_, t, &transforms);
     evaluateAllCurves(seg, tau, transforms.data(), positions);
@@ -891,14 +941,14 @@ Evaluator::MemoryBreakdown Evaluator::memoryBreakdown() const {
   m.triangles = tri16_.size() * sizeof(uint16_t) + tri32_.size() * sizeof(uint32_t);
   m.offsets = offsets_.size() * sizeof(float);
   m.motion = motion_.vertex_part.size() * sizeof(uint32_t) + (motion_.rot.size() + motion_.trans.size()) * sizeof(int32_t) +
-             (rot16_.size() + trans16_.size()) * sizeof(int16_t) +
+             rot_.bytes() + trans_.bytes() +
              motion_.pivot.size() * sizeof(motion_.pivot[0]) + motion_.rot_exp.size();
   for (const SegmentData& s : segments_) {
     m.grid += s.grid_q.size() * sizeof(int32_t);
     m.axes += (s.chain_off.size() + s.extra_off.size() + s.group_off.size()) * sizeof(uint32_t);
     m.chains += s.chains.size() * sizeof(ChainData);
     m.knots += s.groups.size() * sizeof(KnotGroup) + s.knots.size() * sizeof(float);
-    m.pieces += s.q16.size() * sizeof(int16_t) + s.q32.size() * sizeof(int32_t) + s.qd.size() * sizeof(double) +
+    m.pieces += s.q8.size() + s.q16.size() * sizeof(int16_t) + s.q32.size() * sizeof(int32_t) + s.qd.size() * sizeof(double) +
                 s.jump_keys.size() * sizeof(uint64_t) + s.jump_rows.size() * sizeof(double);
     m.extras += s.extras.size() * sizeof(Resolved);
   }

@@ -136,14 +136,16 @@ class Evaluator {
   static constexpr uint8_t kCont = 2;        // continues the previous segment's chain
   static constexpr uint8_t kJumps = 4;       // has HermiteJump starts (SegmentData::jump_keys)
   static constexpr uint8_t kLastStored = 8;  // Value chain: its last piece's two values are stored terms
-  // Where a chain's rows live: int16, int32 (q * 2^exp) or double (the value itself).
-  enum class Width : uint8_t { I16 = 0, I32 = 1, F64 = 2 };
+  // Where a chain's rows live: int16, int32 (q * 2^exp), double (the value itself), or
+  // U8: per column (value index j) an int32 base and per row a byte, q = base_j + byte.
+  enum class Width : uint8_t { I16 = 0, I32 = 1, F64 = 2, U8 = 3 };
   // One chain (one basis) of one curve and axis. Its rows, all exact: q * 2^exp is the
   // double the spec defines (every value of the chain on one exponent, the narrowest
   // integer type that holds them all, else doubles).
   //   Hermite: row 0 the start (stored, or the previous chain's last end, whose slopes
   //            are multiplied by the group's start_ratio), row p the end of piece p
   //            (8 values: 4 values, 4 s-slopes).
+  //   (U8: the columns' bases, 4 bytes each, come right before the rows in q8.)
   //   Value:   row 0 = V_0 (stored, or continued), row i = V_i (4 values); a continued
   //            chain has V'_{K'-1} of the previous segment in the row before row 0. The
   //            slopes are computed at evaluation, in the same double expressions as
@@ -154,8 +156,13 @@ class Evaluator {
     Width width = Width::I16;
     int8_t exp = 0;
     uint32_t group = 0;        // into SegmentData::groups
-    uint32_t row = 0;          // index of row 0's first value in q16 / q32 / qd
+    uint32_t row = 0;          // index of row 0's first value in q16 / q32 / qd / q8
   };
+  // Values a row of chain c (4 Value, 8 Hermite), and where a U8 chain's bases start in q8.
+  static size_t rowSize(const ChainData& c) { return (c.flags & kValue) ? 4 : 8; }
+  static size_t u8BasesAt(const ChainData& c) {
+    return c.row - ((c.flags & kValue) && (c.flags & kCont) ? 4 : 0) - 4 * rowSize(c);
+  }
   // Per curve-axis its chains [chain_off[ca], chain_off[ca+1]) and extras (empty when
   // there are none).
   struct SegmentData {
@@ -167,6 +174,7 @@ class Evaluator {
     std::vector<ChainData> chains;
     std::vector<KnotGroup> groups;
     std::vector<float> knots;
+    std::vector<uint8_t> q8;
     std::vector<int16_t> q16;
     std::vector<int32_t> q32;
     std::vector<double> qd;
@@ -200,9 +208,9 @@ class Evaluator {
   Status resolveSegment(const Segment& segment, const SegmentData* previous, SegmentData* out) const;
   // The start A and end E of the piece gp.p of chain `ch` (spec 12.6, 12.6.1), from its
   // rows Q (row 0 at `row0`), in the spec's double expressions.
-  template <typename Q>
-  static void chainPiece(const SegmentData& seg, uint32_t ch, const GroupPiece& gp, const Q* row0, double A[8],
-                         double E[8]);
+  template <typename Q, bool kBase>
+  static void chainPiece(const SegmentData& seg, uint32_t ch, const GroupPiece& gp, const Q* row0,
+                         const int32_t* base, double A[8], double E[8]);
   static void chainPiece(const SegmentData& seg, uint32_t ch, const GroupPiece& gp, double A[8], double E[8]);
   // True if every factor kappa of curve-axis ca stays within the bound that keeps every
   // position finite, for any tau (checked once per segment, in resolveSegment).
@@ -235,8 +243,8 @@ class Evaluator {
   std::vector<uint16_t> tri16_;       // triangles when every index fits 16 bits, else tri32_
   std::vector<uint32_t> tri32_;
   std::vector<SegmentData> segments_;
-  Motion motion_;                     // empty: positions are the curves'; rot/trans empty when in rot16_/trans16_
-  std::vector<int16_t> rot16_, trans16_;  // the motion knots when every value fits int16 (the same values)
+  Motion motion_;                     // empty: positions are the curves'; its rot/trans are in rot_/trans_
+  PackedKnots rot_, trans_;           // the motion knots (the same values), when motion_'s are released
   uint32_t added_ = 0;                // segments appended by addSegment
   uint32_t max_curve_points_ = 0;
 };

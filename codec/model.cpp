@@ -42,15 +42,22 @@ double motionKnotCoordinate(const Motion& m, double t_start, double fps, double 
 
 namespace {
 
+// The knot values of Motion::rot or Motion::trans, as stored.
+struct PlainKnots {
+  const Motion& m;
+  const std::vector<int32_t>& q;
+  int32_t at(uint32_t p, uint32_t k, int a) const { return q[m.at(p, k) + a]; }
+};
+
 // Channel value at knot k (axis a): rotation vector (rot) or translation (trans).
 template <typename Q>
-inline double knotValue(const Q* q, const Motion& m, uint32_t p, uint32_t k, int a, double step) {
-  return q[m.at(p, k) + a] * step;
+inline double knotValue(const Q& q, const Motion&, uint32_t p, uint32_t k, int a, double step) {
+  return q.at(p, k, a) * step;
 }
 
 // Catmull-Rom value of one channel at knot interval k, local u in [0, 1).
 template <typename Q>
-double interpolate(const Q* q, const Motion& m, uint32_t p, uint32_t k, double u, int a, double step) {
+double interpolate(const Q& q, const Motion& m, uint32_t p, uint32_t k, double u, int a, double step) {
   const uint32_t n = m.knot_count;
   const double v0 = knotValue(q, m, p, k, a, step);
   if (n == 1 || u == 0.0) return v0;
@@ -64,7 +71,7 @@ double interpolate(const Q* q, const Motion& m, uint32_t p, uint32_t k, double u
 }
 
 template <typename Q>
-void motionAtImpl(const Motion& m, const Q* rot, const Q* trans, double t_start, double fps, double t,
+void motionAtImpl(const Motion& m, const Q& rot, const Q& trans, double t_start, double fps, double t,
                   std::vector<PartTransform>* out) {
   out->resize(m.part_count);
   if (m.part_count == 0) return;
@@ -94,13 +101,36 @@ void motionAtImpl(const Motion& m, const Q* rot, const Q* trans, double t_start,
 }  // namespace
 
 void motionAt(const Motion& m, double t_start, double fps, double t, std::vector<PartTransform>* out) {
-  motionAtImpl(m, m.rot.data(), m.trans.data(), t_start, fps, t, out);
+  motionAtImpl(m, PlainKnots{m, m.rot}, PlainKnots{m, m.trans}, t_start, fps, t, out);
 }
 
-void motionAt(const Motion& m, const int16_t* rot, const int16_t* trans, double t_start, double fps, double t,
+void motionAt(const Motion& m, const PackedKnots& rot, const PackedKnots& trans, double t_start, double fps, double t,
               std::vector<PartTransform>* out) {
   motionAtImpl(m, rot, trans, t_start, fps, t, out);
 }
+
+void PackedKnots::pack(const std::vector<int32_t>& values, uint32_t part_count, uint32_t knot_count) {
+  blocks_.clear();
+  bytes_.clear();
+  blocks_per_channel_ = (knot_count + kBlockKnots - 1) / kBlockKnots;
+  for (uint32_t p = 0; p < part_count; ++p)
+    for (uint32_t a = 0; a < 3; ++a)
+      for (uint32_t k0 = 0; k0 < knot_count; k0 += kBlockKnots) {
+        const uint32_t k1 = std::min(knot_count, k0 + kBlockKnots);
+        auto value = [&](uint32_t k) { return values[(static_cast<size_t>(p) * knot_count + k) * 3 + a]; };
+        int64_t lo = value(k0), hi = lo;
+        for (uint32_t k = k0; k < k1; ++k) lo = std::min<int64_t>(lo, value(k)), hi = std::max<int64_t>(hi, value(k));
+        const uint32_t code = hi - lo <= 0xFF ? 0 : hi - lo <= 0xFFFF ? 1 : 2;
+        blocks_.push_back({static_cast<int32_t>(lo), static_cast<uint32_t>(bytes_.size()) << 2 | code});
+        for (uint32_t k = k0; k < k1; ++k) {
+          const uint32_t off = static_cast<uint32_t>(value(k) - lo);
+          for (uint32_t byte = 0; byte < (1u << code); ++byte) bytes_.push_back(static_cast<uint8_t>(off >> (8 * byte)));
+        }
+      }
+  bytes_.shrink_to_fit();
+  blocks_.shrink_to_fit();
+}
+
 
 void applyMotion(const Motion& m, const std::vector<PartTransform>& tr, float* positions) {
   if (m.part_count == 0) return;

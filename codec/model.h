@@ -3,6 +3,7 @@
 // transforms, and the runtime Evaluator applies them.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -28,10 +29,46 @@ double motionKnotCoordinate(const Motion& motion, double t_start, double fps, do
 // The transforms of every part at time t (Catmull-Rom interpolation of the rotation
 // vectors and translations between knots). out gets part_count entries.
 void motionAt(const Motion& motion, double t_start, double fps, double t, std::vector<PartTransform>* out);
-// The same with the knot values given apart ([part][knot][axis] as Motion::rot, trans;
-// motion's own rot and trans are not read): the runtime keeps them as int16 when they fit.
-void motionAt(const Motion& motion, const int16_t* rot, const int16_t* trans, double t_start, double fps, double t,
-              std::vector<PartTransform>* out);
+// Motion knot values held for random access in fewer bytes (the runtime's copy): per
+// part, axis and block of kBlockKnots knots, the block's smallest value and each value's
+// offset from it in 1, 2 or 4 bytes, the fewest that hold the block's range. at() gives
+// back exactly the stored integers.
+class PackedKnots {
+ public:
+  static constexpr uint32_t kBlockKnots = 32;
+  // values: [part][knot][axis], as Motion::rot and Motion::trans (|v| <= kMotionMaxQ).
+  void pack(const std::vector<int32_t>& values, uint32_t part_count, uint32_t knot_count);
+  int32_t at(uint32_t part, uint32_t knot, int axis) const {
+    const Block& b = blocks_[(static_cast<size_t>(part) * 3 + static_cast<size_t>(axis)) * blocks_per_channel_ +
+                             knot / kBlockKnots];
+    const uint32_t i = knot % kBlockKnots;
+    const uint8_t* p = bytes_.data() + (b.at >> 2);
+    uint32_t off;
+    switch (b.at & 3u) {
+      case 0: off = p[i]; break;
+      case 1: off = p[2 * i] | static_cast<uint32_t>(p[2 * i + 1]) << 8; break;
+      default:
+        off = p[4 * i] | static_cast<uint32_t>(p[4 * i + 1]) << 8 | static_cast<uint32_t>(p[4 * i + 2]) << 16 |
+              static_cast<uint32_t>(p[4 * i + 3]) << 24;
+    }
+    return static_cast<int32_t>(static_cast<uint32_t>(b.min) + off);  // the stored value (no overflow in uint32)
+  }
+  bool empty() const { return blocks_.empty(); }
+  size_t bytes() const { return blocks_.size() * sizeof(Block) + bytes_.size(); }
+
+ private:
+  struct Block {
+    int32_t min;
+    uint32_t at;  // byte offset << 2 | width code (0: 1 byte, 1: 2 bytes, 2: 4 bytes)
+  };
+  std::vector<Block> blocks_;
+  std::vector<uint8_t> bytes_;
+  uint32_t blocks_per_channel_ = 0;
+};
+
+// The same with the knot values held apart (motion's own rot and trans are not read).
+void motionAt(const Motion& motion, const PackedKnots& rot, const PackedKnots& trans, double t_start, double fps,
+              double t, std::vector<PartTransform>* out);
 
 // positions (vertex_count * 3 floats) hold the curves' local positions l; replaces them
 // by x = M l + o of each vertex's part.

@@ -162,7 +162,7 @@ std::vector<float> evaluateResolved(const Encoded& e, const std::vector<RSegment
   return out;
 }
 
-enum class QMode { Narrow, Wide, VeryWide };
+enum class QMode { Tiny, Narrow, Wide, VeryWide };
 
 // Random curves with one chain per basis (2 bases an axis; Value or Hermite per curve),
 // 1..5 pieces, knots shared by the curve's chains on even curves, HermiteJump starts,
@@ -196,6 +196,7 @@ Encoded makeChains(uint32_t seed, QMode mode, uint32_t curves = 8, uint32_t segm
   e.header.segment_count = segments;
   auto randomQ = [&](int j) -> int32_t {
     const int32_t narrow = static_cast<int32_t>(rng() % 2001) - 1000;
+    if (mode == QMode::Tiny) return narrow / 16;  // ranges within 255: a byte a value
     if (mode == QMode::Narrow) return narrow;
     if (mode == QMode::Wide) return j % 3 == 0 ? narrow * 997 : narrow;  // beyond int16 after one exponent
     return j % 3 == 0 ? narrow * 1000003 : narrow;  // with exponents 20 apart: beyond int32
@@ -229,7 +230,7 @@ Encoded makeChains(uint32_t seed, QMode mode, uint32_t curves = 8, uint32_t segm
             x.time = kind;
             x.m = m;
             const bool zero = kind == TimeKind::HermiteCont || kind == TimeKind::ValueCont;
-            x.step_exp = zero ? 0 : static_cast<int8_t>(base_exp + static_cast<int>(rng() % (mode == QMode::VeryWide ? 21 : 4)));
+            x.step_exp = zero ? 0 : static_cast<int8_t>(base_exp + static_cast<int>(rng() % (mode == QMode::VeryWide ? 21 : mode == QMode::Tiny ? 1 : 4)));
             const int count = timeKindIsValue(kind) ? 4 : 8;
             if (!zero)
               for (int j = 0; j < count; ++j) x.q[j] = randomQ(j);
@@ -283,6 +284,10 @@ void expectBitIdentical(const Encoded& e, const char* what) {
   }
 }
 
+TEST(EvaluatorCompact, TinyChainsEvaluateLikeTheResolvedForm) {
+  for (uint32_t seed = 31; seed <= 34; ++seed) expectBitIdentical(makeChains(seed, QMode::Tiny), "tiny");
+}
+
 TEST(EvaluatorCompact, NarrowChainsEvaluateLikeTheResolvedForm) {
   for (uint32_t seed = 1; seed <= 4; ++seed) expectBitIdentical(makeChains(seed, QMode::Narrow), "narrow");
 }
@@ -295,11 +300,14 @@ TEST(EvaluatorCompact, VeryWideChainsEvaluateLikeTheResolvedForm) {
   for (uint32_t seed = 21; seed <= 24; ++seed) expectBitIdentical(makeChains(seed, QMode::VeryWide), "very wide");
 }
 
-// Narrow values are held in int16, wide ones in int32, very wide ones as doubles: the
-// same structure takes more bytes as the values widen (and evaluates alike, above).
+// Values within 255 of each other are held as bytes over a base, narrow ones in int16,
+// wide ones in int32, very wide ones as doubles: the same structure takes more bytes as
+// the values widen (and evaluates alike, above).
 TEST(EvaluatorCompact, StorageWidensOnlyAsTheValuesNeed) {
-  Evaluator narrow, wide, very;
+  Evaluator tiny, narrow, wide, very;
+  ASSERT_TRUE(tiny.init(makeChains(3, QMode::Tiny)).ok());
   ASSERT_TRUE(narrow.init(makeChains(3, QMode::Narrow)).ok());
+  EXPECT_LT(tiny.memoryBreakdown().pieces, narrow.memoryBreakdown().pieces);
   ASSERT_TRUE(wide.init(makeChains(3, QMode::Wide)).ok());
   ASSERT_TRUE(very.init(makeChains(3, QMode::VeryWide)).ok());
   EXPECT_LT(narrow.memoryBreakdown().pieces, wide.memoryBreakdown().pieces);

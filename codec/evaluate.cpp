@@ -280,7 +280,26 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
     out->frame_begin = segment.frame_begin;
     out->frames = static_cast<uint32_t>(frames);
     out->grid_step = segment.grid_step;
-    out->grid_q = segment.grid_q;
+    // Per value (vertex and axis) a base and 16-bit offsets when every value's range over
+    // the segment's frames fits (positions move little next to their step), else int32.
+    const size_t n = 3 * static_cast<size_t>(vertex_count_);
+    std::vector<int32_t> lo(n, INT32_MAX), hi(n, INT32_MIN);
+    for (size_t f = 0; f < frames; ++f)
+      for (size_t i = 0; i < n; ++i) {
+        const int32_t q = segment.grid_q[f * n + i];
+        lo[i] = std::min(lo[i], q);
+        hi[i] = std::max(hi[i], q);
+      }
+    bool fits = true;
+    for (size_t i = 0; i < n; ++i) fits &= static_cast<int64_t>(hi[i]) - lo[i] <= 0xFFFF;
+    if (fits && frames > 2) {  // smaller from 3 frames on
+      out->grid_base = lo;
+      out->grid_off.resize(segment.grid_q.size());
+      for (size_t f = 0; f < frames; ++f)
+        for (size_t i = 0; i < n; ++i) out->grid_off[f * n + i] = static_cast<uint16_t>(segment.grid_q[f * n + i] - lo[i]);
+    } else {
+      out->grid_q = segment.grid_q;
+    }
     out->loaded = true;
     return Status();
   }
@@ -889,6 +908,19 @@ void Evaluator::evaluateGrid(const SegmentData& seg, double t, float* positions)
   if (k + 1 >= seg.frames) k = seg.frames > 1 ? seg.frames - 2 : 0;
   const double w = s - k;
   const size_t n = 3 * static_cast<size_t>(vertex_count_);
+  if (!seg.grid_off.empty()) {  // q = base + offset: the same integers as grid_q
+    const int32_t* base = seg.grid_base.data();
+    const uint16_t* oa = seg.grid_off.data() + k * n;
+    if (w == 0.0 || seg.frames == 1) {
+      for (size_t i = 0; i < n; ++i) positions[i] = static_cast<float>((base[i] + static_cast<int32_t>(oa[i])) * seg.grid_step);
+      return;
+    }
+    const uint16_t* ob = oa + n;
+    for (size_t i = 0; i < n; ++i)
+      positions[i] = static_cast<float>((1.0 - w) * ((base[i] + static_cast<int32_t>(oa[i])) * seg.grid_step) +
+                                        w * ((base[i] + static_cast<int32_t>(ob[i])) * seg.grid_step));
+    return;
+  }
   const int32_t* a = seg.grid_q.data() + k * n;
   if (w == 0.0 || seg.frames == 1) {
     for (size_t i = 0; i < n; ++i) positions[i] = static_cast<float>(a[i] * seg.grid_step);
@@ -944,7 +976,7 @@ Evaluator::MemoryBreakdown Evaluator::memoryBreakdown() const {
              rot_.bytes() + trans_.bytes() +
              motion_.pivot.size() * sizeof(motion_.pivot[0]) + motion_.rot_exp.size();
   for (const SegmentData& s : segments_) {
-    m.grid += s.grid_q.size() * sizeof(int32_t);
+    m.grid += s.grid_q.size() * sizeof(int32_t) + s.grid_base.size() * sizeof(int32_t) + s.grid_off.size() * sizeof(uint16_t);
     m.axes += (s.chain_off.size() + s.extra_off.size() + s.group_off.size()) * sizeof(uint32_t);
     m.chains += s.chains.size() * sizeof(ChainData);
     m.knots += s.groups.size() * sizeof(KnotGroup) + s.knots.size() * sizeof(float);

@@ -7,6 +7,14 @@
 // contiguous arrays, which the compiler vectorises). The encoder verifies its bound
 // with this same class: there is one evaluation path.
 //
+// Memory: a segment is held close to its quantized form. Each chain keeps its values on
+// one exponent in the narrowest exact form (a byte over a per-column base, int16, int32,
+// or doubles); Value chains keep only their knot values and compute the Catmull-Rom
+// slopes at evaluation in the spec's double expressions; the chains of a curve share
+// their knots (one piece search per knot group). Motion knots are packed per block of
+// knots. Every value is the double (or integer) the spec defines, so the output is bit
+// for bit that of resolving everything to doubles first.
+//
 // Thread-safety: a const Evaluator may be used by any number of threads at once
 // (evaluate() only reads shared state; its scratch memory is per thread). addSegment() and
 // setSegment() must not run concurrently with anything else on the same object.
@@ -190,7 +198,9 @@ class Evaluator {
     bool grid = false;
     uint32_t frame_begin = 0, frames = 0;
     double grid_step = 0;
-    std::vector<int32_t> grid_q;
+    std::vector<int32_t> grid_q;       // q per frame and value, or (most segments) empty and:
+    std::vector<int32_t> grid_base;    // per value (3 per vertex) its smallest q over the frames,
+    std::vector<uint16_t> grid_off;    // and per frame and value q - base (the same integers)
   };
   struct CurveData {
     uint32_t first_point = 0;  // into chain_ (points of all curves, concatenated)

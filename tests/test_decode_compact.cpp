@@ -14,6 +14,7 @@
 
 #include "codec/basis.h"
 #include "codec/evaluate.h"
+#include "tests/test_format_fixtures.h"
 
 namespace pdeanim {
 namespace {
@@ -349,6 +350,34 @@ TEST(EvaluatorCompact, SetSegmentMatchesInit) {
       EXPECT_EQ(x, y) << s << " " << t;
     }
     lazy.dropSegment(s);
+  }
+}
+
+// Grid segments are held as a base per value and 16-bit offsets when every value's range
+// fits, else as int32: the same q times 2^17 with the step 2^17 smaller are the same
+// positions, held wide, and evaluate bit for bit alike.
+TEST(EvaluatorCompact, GridSegmentsNarrowAndWideEvaluateAlike) {
+  Encoded narrow = fixtures::gridEncoded();
+  Segment& g = narrow.segments[0];
+  const std::vector<int32_t> two = g.grid_q;  // frames 0, 1: add frames 2..5 (x moving on)
+  for (int f = 2; f <= 5; ++f)
+    for (size_t i = 0; i < 9; ++i) g.grid_q.push_back(two[9 + i] + (i % 3 == 0 ? 4 * (f - 1) : 0));
+  g.frame_end = 5;
+  narrow.header.frame_count = 6;
+  narrow.header.fps = 6.0 / (narrow.header.t_end - narrow.header.t_start);
+  Encoded wide = narrow;
+  for (int32_t& q : wide.segments[0].grid_q) q *= 1 << 17;
+  wide.segments[0].grid_step = narrow.segments[0].grid_step / (1 << 17);
+  Evaluator a, b;
+  ASSERT_TRUE(a.init(narrow).ok());
+  ASSERT_TRUE(b.init(wide).ok());
+  EXPECT_LT(a.memoryBreakdown().grid, b.memoryBreakdown().grid);
+  std::vector<float> x(3 * static_cast<size_t>(narrow.header.vertex_count)), y(x.size());
+  for (int i = 0; i <= 50; ++i) {
+    const double t = narrow.header.t_start + (narrow.header.t_end - narrow.header.t_start) * i / 50.0;
+    ASSERT_TRUE(a.evaluate(t, x.data()).ok());
+    ASSERT_TRUE(b.evaluate(t, y.data()).ok());
+    EXPECT_EQ(x, y) << t;
   }
 }
 

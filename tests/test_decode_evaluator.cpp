@@ -25,6 +25,10 @@ double refTime(TimeKind kind, double m, double tau, int a) {
     case TimeKind::HermiteJump:
       return a == 0 ? 2 * tau * tau * tau - 3 * tau * tau + 1 : tau * tau * tau - 2 * tau * tau + tau;
     case TimeKind::HermiteEnd: return a == 0 ? -2 * tau * tau * tau + 3 * tau * tau : tau * tau * tau - tau * tau;
+    case TimeKind::ValueStart:  // Value chains are resolved to Hermite pieces: no term-wise time function
+    case TimeKind::ValueKnot:
+    case TimeKind::ValueCont:
+      break;
   }
   return 0;
 }

@@ -55,7 +55,9 @@ TEST(PackedMotion, GivesBackTheStoredValues) {
           ASSERT_EQ(trans.at(p, k, a), m.trans[m.at(p, k) + a]) << knots << " " << p << " " << k << " " << a;
         }
     // Slowly drifting rotations take about a byte a value, not four (over whole blocks).
-    if (knots >= 32) EXPECT_LT(rot.bytes(), 2 * m.rot.size()) << knots;
+    if (knots >= 32) {
+      EXPECT_LT(rot.bytes(), 2 * m.rot.size()) << knots;
+    }
   }
 }
 

@@ -21,6 +21,10 @@ void timeFunctions(TimeKind kind, double m, double tau, double out[2]) {
     case TimeKind::HermiteEnd:
       out[0] = tau * tau * (3.0 - 2.0 * tau); out[1] = tau * tau * (tau - 1.0);
       return;
+    case TimeKind::ValueStart:  // Value chains have no per-term time functions: the
+    case TimeKind::ValueKnot:   // Evaluator evaluates them as Hermite pieces (spec 12.6.1)
+    case TimeKind::ValueCont:
+      break;
   }
   out[0] = out[1] = 0.0;
 }

@@ -561,6 +561,7 @@ __attribute__((always_inline)) inline void Evaluator::chainPiece(const SegmentDa
   const double scale = pow2(c.exp);  // 1 for doubles (exact either way)
   // Value `col` of the row at r, exactly: q 2^exp (U8: (base + byte) 2^exp, the sum exact in int32).
   auto V = [scale, base](const Q* r, int col) -> double {
+    (void)base;  // read only with kBase
     if constexpr (kBase)
       return static_cast<double>(base[col] + static_cast<int32_t>(r[col])) * scale;
     else

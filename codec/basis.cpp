@@ -14,13 +14,17 @@ void timeFunctions(TimeKind kind, double m, double tau, double out[2]) {
     case TimeKind::HermiteStart:
     case TimeKind::HermiteCont:
     case TimeKind::HermiteJump: {
-      const double s = 1.0 - tau;
-      out[0] = (1.0 + 2.0 * tau) * s * s; out[1] = tau * s * s;
+      double h[4];
+      hermiteFunctions(tau, h);
+      out[0] = h[0]; out[1] = h[1];
       return;
     }
-    case TimeKind::HermiteEnd:
-      out[0] = tau * tau * (3.0 - 2.0 * tau); out[1] = tau * tau * (tau - 1.0);
+    case TimeKind::HermiteEnd: {
+      double h[4];
+      hermiteFunctions(tau, h);
+      out[0] = h[2]; out[1] = h[3];
       return;
+    }
     case TimeKind::ValueStart:  // Value chains have no per-term time functions: the
     case TimeKind::ValueKnot:   // Evaluator evaluates them as Hermite pieces (spec 12.6.1)
     case TimeKind::ValueCont:

@@ -8,6 +8,18 @@
 
 namespace pdeanim {
 
+// The four cubic Hermite functions at local s (spec 12.3): h[0] = h00 and h[1] = h10
+// (a piece's start value and slope; HermiteStart's T_0, T_1), h[2] = h01 and h[3] = h11
+// (its end; HermiteEnd's T_0, T_1). Every Hermite and Catmull-Rom evaluation uses these
+// expressions, so the encoder's checks and the runtime get the same doubles.
+inline void hermiteFunctions(double s, double h[4]) {
+  const double r = 1.0 - s;
+  h[0] = (1.0 + 2.0 * s) * r * r;
+  h[1] = s * r * r;
+  h[2] = s * s * (3.0 - 2.0 * s);
+  h[3] = s * s * (s - 1.0);
+}
+
 // T_0(tau), T_1(tau) for a term's time kind and M.
 void timeFunctions(TimeKind kind, double m, double tau, double out[2]);
 

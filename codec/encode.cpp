@@ -758,14 +758,12 @@ struct ValueFitter {
     std::vector<double> deq[3];
     for (int e = e_hi; e > e_hi - kQuantTries; --e) {
       bool fits = true;
-      const bool exact = e > -1000 && e < 1000;  // q * 2^e is then std::ldexp(q, e)
-      const double step = exact ? pow2(e) : 0.0;
       for (int a = 0; a < 3 && fits; ++a) {
         out.q[a].assign(sol[a].size(), 0);
         deq[a].assign(sol[a].size(), 0.0);
         for (size_t c = 0; c < sol[a].size() && fits; ++c) {
           fits = quantize(sol[a][c], e, &out.q[a][c]);
-          deq[a][c] = exact ? static_cast<double>(out.q[a][c]) * step : std::ldexp(static_cast<double>(out.q[a][c]), e);
+          deq[a][c] = timesPow2(static_cast<double>(out.q[a][c]), e);
         }
       }
       if (!fits) break;

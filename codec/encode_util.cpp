@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "codec/basis.h"
+
 namespace pdeanim {
 
 Status startEncode(const Animation& anim, Encoded* out, EncodeStats* stats, Bounds* first) {
@@ -23,7 +25,7 @@ void countResult(const Encoded& out, EncodeStats* stats) {
 }
 
 bool quantize(double c, int e, int32_t* q) {
-  const double v = (e > -1000 && e < 1000) ? c * pow2(-e) : std::ldexp(c, -e);  // the same value, faster
+  const double v = timesPow2(c, -e);
   if (!(std::fabs(v) < 2.0e9)) return false;
   *q = static_cast<int32_t>(std::llround(v));
   return true;
@@ -83,18 +85,18 @@ void makeValueTable(const std::vector<double>& k, bool free_start, const std::ve
   table->ratio.assign(static_cast<size_t>(Kn) + 1, 0.0);
   for (int p = 2; p <= Kn; ++p) table->ratio[p] = (k[p] - k[p - 1]) / (k[p - 1] - k[p - 2]);
   int p = 1;
-  for (size_t j = 0; j < tau.size(); ++j) {  // the expressions of valueTrajectoryReference
+  for (size_t j = 0; j < tau.size(); ++j) {
     const double t = tau[j];
     while (p < Kn && t >= k[p]) ++p;
     const double lo = k[p - 1], hi = k[p];
-    const double s = (t - lo) / (hi - lo);
-    const double r = 1.0 - s;
+    double h[4];
+    hermiteFunctions((t - lo) / (hi - lo), h);
     ValueTable::Frame& f = table->frames[j];
     f.p = p;
-    f.h00 = (1.0 + 2.0 * s) * r * r;
-    f.h10 = s * r * r;
-    f.h01 = s * s * (3.0 - 2.0 * s);
-    f.h11 = s * s * (s - 1.0);
+    f.h00 = h[0];
+    f.h10 = h[1];
+    f.h01 = h[2];
+    f.h11 = h[3];
   }
 }
 
@@ -112,49 +114,13 @@ void valueKnotSlopes(const ValueTable& table, const double* x, double sv, double
   }
 }
 
-void valueTrajectory(const ValueTable& table, const double* x, double sv, double se, double* out,
-                     std::vector<double>* scratch) {
-  const int Kn = table.K();
-  scratch->resize(2 * (static_cast<size_t>(Kn) + 1));
-  double* V = scratch->data();
-  double* E = V + Kn + 1;
-  double e0 = 0.0;
-  valueKnotSlopes(table, x, sv, se, V, E, &e0);
-  for (size_t j = 0; j < table.frames.size(); ++j) out[j] = valueAt(table, j, V, E, e0);
-}
-
-void valueTrajectoryReference(const std::vector<double>& k, bool free_start, const std::vector<double>& tau,
-                              const double* x, double sv, double se, double* out) {
-  const int Kn = static_cast<int>(k.size()) - 1;
-  std::vector<double> V(Kn + 1), E(Kn + 1);  // E[i]: s-slope at knot i for the piece ending there
-  const int k0 = free_start ? 0 : 1;
-  if (!free_start) V[0] = sv;
-  for (int i = k0; i <= Kn; ++i) V[i] = x[i - k0];
-  double e0 = free_start ? (V[1] - V[0]) / (k[1] - k[0]) * (k[1] - k[0]) : se;
-  for (int i = 1; i <= Kn; ++i) {
-    const int lo = i - 1, hi = i < Kn ? i + 1 : Kn;
-    E[i] = (V[hi] - V[lo]) / (k[hi] - k[lo]) * (k[i] - k[i - 1]);
-  }
-  int p = 1;
-  for (size_t j = 0; j < tau.size(); ++j) {
-    const double t = tau[j];
-    while (p < Kn && t >= k[p]) ++p;
-    const double lo = k[p - 1], hi = k[p];
-    const double s = (t - lo) / (hi - lo);
-    const double r = 1.0 - s;
-    const double h00 = (1.0 + 2.0 * s) * r * r, h10 = s * r * r, h01 = s * s * (3.0 - 2.0 * s), h11 = s * s * (s - 1.0);
-    const double es = p == 1 ? e0 : E[p - 1] * ((hi - lo) / (lo - k[p - 2]));
-    out[j] = V[p - 1] * h00 + es * h10 + V[p] * h01 + E[p] * h11;
-  }
-}
-
 void valueDesign(const ValueTable& table, std::vector<ValueRow>* rows) {
   const std::vector<double>& k = table.k;
   const int Kn = table.K();
   const int k0 = table.free_start ? 0 : 1;
   rows->resize(table.frames.size());
   // One frame's trajectory for V = the unit vector at knot u (u < 0: none) and start
-  // slope se, with valueTrajectory's expressions (zeros included: x + 0 is exact, and
+  // slope se, with valueKnotSlopes' and valueAt's expressions (zeros included: x + 0 is exact, and
   // the signs of zeros do not matter, a zero weight is left out).
   // The slopes depend on the unit's knot, not on the frame: per knot i, E_i for the unit
   // at its upper neighbour, at its lower one and elsewhere (the same expressions once).

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cassert>
+#include <cmath>
 #include <cstring>
 #include <cstdint>
 #include <thread>
@@ -51,6 +52,9 @@ inline double pow2(int e) {
   return v;
 }
 
+// x 2^e, bit for bit std::ldexp(x, e): by pow2 where it is exact, else ldexp (faster).
+inline double timesPow2(double x, int e) { return e > -1000 && e < 1000 ? x * pow2(e) : std::ldexp(x, e); }
+
 // q = round(c / 2^e); false if |q| would reach 2e9 (the coefficient needs a coarser step).
 bool quantize(double c, int e, int32_t* q);
 
@@ -84,14 +88,9 @@ struct ValueTable {
 };
 void makeValueTable(const std::vector<double>& k, bool free_start, const std::vector<double>& tau, ValueTable* table);
 
-// The trajectory at every frame of `table` into out (scratch: any vector, reused). Equal
-// bit for bit to valueTrajectoryReference.
-void valueTrajectory(const ValueTable& table, const double* x, double sv, double se, double* out,
-                     std::vector<double>* scratch);
-
-// valueTrajectory in two steps, for evaluating frames one at a time: the knot values V
-// and the slopes E (K + 1 each, E[0] unused) and the first piece's start slope e0, then
-// the trajectory at frame j.
+// The trajectory, for evaluating frames one at a time: the knot values V and the slopes E
+// (K + 1 each, E[0] unused) and the first piece's start slope e0 from the values x (and
+// the fixed start sv, se), then the trajectory at frame j.
 void valueKnotSlopes(const ValueTable& table, const double* x, double sv, double se, double* V, double* E, double* e0);
 inline double valueAt(const ValueTable& table, size_t j, const double* V, const double* E, double e0) {
   const ValueTable::Frame& f = table.frames[j];
@@ -99,11 +98,6 @@ inline double valueAt(const ValueTable& table, size_t j, const double* V, const 
   const double es = p == 1 ? e0 : E[p - 1] * table.ratio[p];
   return V[p - 1] * f.h00 + es * f.h10 + V[p] * f.h01 + E[p] * f.h11;
 }
-
-// The trajectory evaluated directly from its definition, frame by frame (the
-// reference the table and the design are checked against; slow: divisions per frame).
-void valueTrajectoryReference(const std::vector<double>& k, bool free_start, const std::vector<double>& tau,
-                              const double* x, double sv, double se, double* out);
 
 // One frame's row of the least-squares design: the trajectory is linear in x, sv and se,
 // and a frame of piece p depends on V_{p-2}..V_{p+1} only. col/w: the nonzero weights of

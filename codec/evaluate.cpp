@@ -89,14 +89,7 @@ inline uint32_t findPiece(const float* knots, uint32_t pieces, double tau) {
 inline void groupPiece(const float* knots, uint32_t K, uint32_t p, double tau, float prev_lo, Evaluator::GroupPiece* g) {
   g->p = p;
   const double hi = knotAt(knots, p), lo = knotAt(knots, p - 1);
-  const double s = (tau - lo) / (hi - lo);
-  // The four Hermite functions of spec §12.3 (inlined timeFunctions, same formulas and
-  // operation order, so the results are bit-identical).
-  const double r = 1.0 - s;
-  g->h[0] = (1.0 + 2.0 * s) * r * r;
-  g->h[1] = s * r * r;
-  g->h[2] = s * s * (3.0 - 2.0 * s);
-  g->h[3] = s * s * (s - 1.0);
+  hermiteFunctions((tau - lo) / (hi - lo), g->h);  // spec 12.3
   const uint32_t up = p < K ? p + 1 : K;
   g->dE = knotAt(knots, up) - knotAt(knots, p - 1);
   g->mE = knotAt(knots, p) - knotAt(knots, p - 1);

@@ -70,6 +70,46 @@ std::vector<KnotCase> knotCases() {
   return cases;
 }
 
+// The trajectory at every frame of `table` from the codec's valueKnotSlopes and valueAt
+// (what ValueFitter::fit evaluates frame by frame).
+void valueTrajectory(const ValueTable& table, const double* x, double sv, double se, double* out,
+                     std::vector<double>* scratch) {
+  const int Kn = table.K();
+  scratch->resize(2 * (static_cast<size_t>(Kn) + 1));
+  double* V = scratch->data();
+  double* E = V + Kn + 1;
+  double e0 = 0.0;
+  valueKnotSlopes(table, x, sv, se, V, E, &e0);
+  for (size_t j = 0; j < table.frames.size(); ++j) out[j] = valueAt(table, j, V, E, e0);
+}
+
+// The trajectory evaluated directly from its definition (spec 12.6.1), frame by frame:
+// the reference the codec's table, slopes and design are checked against.
+void valueTrajectoryReference(const std::vector<double>& k, bool free_start, const std::vector<double>& tau,
+                              const double* x, double sv, double se, double* out) {
+  const int Kn = static_cast<int>(k.size()) - 1;
+  std::vector<double> V(Kn + 1), E(Kn + 1);  // E[i]: s-slope at knot i for the piece ending there
+  const int k0 = free_start ? 0 : 1;
+  if (!free_start) V[0] = sv;
+  for (int i = k0; i <= Kn; ++i) V[i] = x[i - k0];
+  double e0 = free_start ? (V[1] - V[0]) / (k[1] - k[0]) * (k[1] - k[0]) : se;
+  for (int i = 1; i <= Kn; ++i) {
+    const int lo = i - 1, hi = i < Kn ? i + 1 : Kn;
+    E[i] = (V[hi] - V[lo]) / (k[hi] - k[lo]) * (k[i] - k[i - 1]);
+  }
+  int p = 1;
+  for (size_t j = 0; j < tau.size(); ++j) {
+    const double t = tau[j];
+    while (p < Kn && t >= k[p]) ++p;
+    const double lo = k[p - 1], hi = k[p];
+    const double s = (t - lo) / (hi - lo);
+    const double r = 1.0 - s;
+    const double h00 = (1.0 + 2.0 * s) * r * r, h10 = s * r * r, h01 = s * s * (3.0 - 2.0 * s), h11 = s * s * (s - 1.0);
+    const double es = p == 1 ? e0 : E[p - 1] * ((hi - lo) / (lo - k[p - 2]));
+    out[j] = V[p - 1] * h00 + es * h10 + V[p] * h01 + E[p] * h11;
+  }
+}
+
 bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 TEST(EncodeValue, FastTrajectoryEqualsReferenceBitForBit) {

@@ -262,8 +262,7 @@ class FileIndex {
   Limits limits_;
   uint16_t version_minor_ = 0;  // the file's (versionMinor()): 2.1 "Q_Bytes" 5, 2.2 HermiteJump
   Encoded static_;
-  std::vector<uint16_t> basis_counts_;  // after releaseStaticBulk: per curve and axis (<= 256)
-  bool released_ = false;
+  std::vector<uint16_t> basis_counts_;  // per curve and axis (<= 256): what loadSegment validates against
   std::vector<SeekEntry> seek_;
   bool open_ = false;
 };

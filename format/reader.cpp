@@ -235,7 +235,6 @@ Status FileIndex::open(const uint8_t* data, size_t size, const Limits& limits) {
   open_ = false;
   static_ = Encoded();
   basis_counts_.clear();
-  released_ = false;
   seek_.clear();
   data_ = data;
   size_ = size;
@@ -288,6 +287,10 @@ Status FileIndex::open(const uint8_t* data, size_t size, const Limits& limits) {
                                           ": before 'HEAD', 'TOPO', 'CRVS', 'PARM' and 'DETL' (and 'MOTN' after 'PART')");
   static_ = std::move(assembler.mutableEncoded());
   const Header& h = static_.header;
+  // What loadSegment validates a segment against (kept when the static part is released).
+  basis_counts_.resize(3 * static_.curves.size());
+  for (size_t c = 0; c < static_.curves.size(); ++c)
+    for (int a = 0; a < 3; ++a) basis_counts_[3 * c + a] = static_cast<uint16_t>(static_.curves[c].bases[a].size());
 
   // "Seek table": one entry per segment, tiling [first 'SEGM', 'SEEK') in time order.
   const uint8_t* payload = nullptr;
@@ -342,9 +345,7 @@ Status FileIndex::loadSegment(size_t index, Segment* out) const {
     PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, h.raw_size, static_.header.curve_count, limits_, version_minor_, &s), where));
   // The previous segment is not read (random access touches one chunk), so the
   // HermiteCont checks that need it are left to readEncoded / StreamDecoder.
-  PDEANIM_RETURN_IF_ERROR(withContext(released_ ? validateSegment(static_.header, basis_counts_, s, index, nullptr, limits_)
-                                                : validateSegment(static_, s, index, nullptr, limits_),
-                                      where));
+  PDEANIM_RETURN_IF_ERROR(withContext(validateSegment(static_.header, basis_counts_, s, index, nullptr, limits_), where));
   if (doubleBits(s.t0) != doubleBits(e.t0) || doubleBits(s.t1) != doubleBits(e.t1))
     return Status(ErrorCode::Corrupt, where + ": t0, t1 differ from the seek table");
   *out = std::move(s);
@@ -352,11 +353,7 @@ Status FileIndex::loadSegment(size_t index, Segment* out) const {
 }
 
 void FileIndex::releaseStaticBulk() {
-  if (!open_ || released_) return;
-  basis_counts_.resize(3 * static_.curves.size());
-  for (size_t c = 0; c < static_.curves.size(); ++c)
-    for (int a = 0; a < 3; ++a) basis_counts_[3 * c + a] = static_cast<uint16_t>(static_.curves[c].bases[a].size());
-  released_ = true;
+  if (!open_) return;
   std::vector<uint32_t>().swap(static_.triangles);
   std::vector<Curve>().swap(static_.curves);
   Motion& m = static_.motion;

@@ -16,19 +16,9 @@
 namespace pdeanim {
 namespace {
 
+using fixtures::gridTriangles;
 using fixtures::tinyEncoded;
 using fixtures::writeBytes;
-
-// A w x h grid of vertices, two triangles per cell.
-std::vector<uint32_t> gridTriangles(uint32_t w, uint32_t h) {
-  std::vector<uint32_t> t;
-  for (uint32_t y = 0; y + 1 < h; ++y)
-    for (uint32_t x = 0; x + 1 < w; ++x) {
-      const uint32_t a = y * w + x, b = a + 1, c = a + w, d = c + 1;
-      t.insert(t.end(), {a, b, d, a, d, c});
-    }
-  return t;
-}
 
 Curve polyCurve(std::vector<uint32_t> vertices) {
   Curve c;

@@ -365,16 +365,18 @@ inline Encoded topoEncoded() {
   return meshEncoded(36, std::vector<uint32_t>(std::begin(kTriangles), std::end(kTriangles)));
 }
 
-// The 6 x 6 grid's triangles in rows, as a mesh would list them (two per quad).
-inline std::vector<uint32_t> gridTriangles(uint32_t n) {
+// The triangles of a w x h grid of vertices in rows, as a mesh would list them (two per
+// quad); gridTriangles(n) is the n x n grid.
+inline std::vector<uint32_t> gridTriangles(uint32_t w, uint32_t h) {
   std::vector<uint32_t> t;
-  for (uint32_t y = 0; y + 1 < n; ++y)
-    for (uint32_t x = 0; x + 1 < n; ++x) {
-      const uint32_t a = y * n + x, b = a + 1, c = a + n, d = c + 1;
+  for (uint32_t y = 0; y + 1 < h; ++y)
+    for (uint32_t x = 0; x + 1 < w; ++x) {
+      const uint32_t a = y * w + x, b = a + 1, c = a + w, d = c + 1;
       t.insert(t.end(), {a, b, d, a, d, c});
     }
   return t;
 }
+inline std::vector<uint32_t> gridTriangles(uint32_t n) { return gridTriangles(n, n); }
 
 inline std::vector<uint8_t> writeBytes(const Encoded& e, int zstd_level,
                                        SegmQCoding coding = SegmQCoding::Auto,

@@ -7,6 +7,11 @@
 add_library(pdeanim_runtime STATIC evaluate.cpp basis.cpp model.cpp)
 target_include_directories(pdeanim_runtime PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pdeanim_runtime PUBLIC pdeanim_format Threads::Threads)
+# The spec's binary32/binary64 expressions, evaluated as written: no fused multiply-add even
+# when the build targets a CPU that has one (-march=native), so every build gives the same bits.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(pdeanim_runtime PRIVATE -ffp-contract=off)
+endif()
 
 if(PDEANIM_RUNTIME_ONLY)
   return()

@@ -9,6 +9,12 @@
 
 #include "codec/basis.h"
 
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
+#define PDEANIM_EVAL_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define PDEANIM_EVAL_CLONES
+#endif
+
 namespace pdeanim {
 
 namespace {
@@ -38,6 +44,8 @@ struct Evaluator::GroupPiece {
   double dE = 1, mE = 1;  // Value chains: E_{4+b} = (V_hi - V_{p-1}) / dE * mE
   double dA = 1, mA = 1;  // p > 1: (V_p - V_{p-2}) / dA * mA (piece p-1's end slope); p = 1: k_1 - k_0
   double dC = 1;          // ValueCont, p = 1: 1 - k'_{K'-1}
+  double start_ratio = 1; // the group's start_ratio (continued chains)
+  uint32_t up = 1;        // p + 1, or K for the last piece (Value chains' next value)
 };
 
 
@@ -86,11 +94,14 @@ inline uint32_t findPiece(const float* knots, uint32_t pieces, double tau) {
   return 1 + static_cast<uint32_t>(base - knots) + (static_cast<double>(*base) <= tau ? 1u : 0u);
 }
 
-inline void groupPiece(const float* knots, uint32_t K, uint32_t p, double tau, float prev_lo, Evaluator::GroupPiece* g) {
+inline void groupPiece(const float* knots, uint32_t K, uint32_t p, double tau, float prev_lo, double start_ratio,
+                       Evaluator::GroupPiece* g) {
   g->p = p;
+  g->start_ratio = start_ratio;
   const double hi = knotAt(knots, p), lo = knotAt(knots, p - 1);
   hermiteFunctions((tau - lo) / (hi - lo), g->h);  // spec 12.3
   const uint32_t up = p < K ? p + 1 : K;
+  g->up = up;
   g->dE = knotAt(knots, up) - knotAt(knots, p - 1);
   g->mE = knotAt(knots, p) - knotAt(knots, p - 1);
   if (p > 1) {
@@ -616,6 +627,53 @@ __attribute__((always_inline)) inline void Evaluator::chainPiece(const SegmentDa
   chainPiece<double, false>(seg, ch, gp, seg.qd.data() + c.row, nullptr, A, E);
 }
 
+template <typename Q, bool kBase>
+__attribute__((always_inline)) inline void Evaluator::valueFactors(const ChainData& c, const GroupPiece& gp, const Q* q,
+                                                                   const int32_t* base, double k[4]) {
+  const double scale = pow2(c.exp);
+  auto V = [scale, base](const Q* r, int col) -> double {
+    (void)base;
+    if constexpr (kBase)
+      return static_cast<double>(base[col] + static_cast<int32_t>(r[col])) * scale;
+    else
+      return r[col] * scale;
+  };
+  const uint32_t p = gp.p;
+  const Q* v0 = q + 4 * static_cast<size_t>(p - 1);  // V_{p-1}
+  const Q* v1 = q + 4 * static_cast<size_t>(p);      // V_p
+  const Q* vu = q + 4 * static_cast<size_t>(gp.up);  // V_{p+1}, or V_K
+  // The start slope (X - Y) / d * m * r: p > 1 (V_p - V_{p-2}) / dA * mA * ratio; p = 1 and
+  // ValueStart (V_1 - V_0) / dA * mA * 1 (exact: the ratio is 1); ValueCont (V_0 - V'_{K'-1})
+  // / dC * dC * start_ratio. Selected, not branched on (tau is random).
+  const bool first = p == 1, cont_first = first && (c.flags & kCont);
+  const Q* x = cont_first ? v0 : v1;
+  const Q* y = first ? (cont_first ? q - 4 : v0) : v0 - 4;
+  const double d = cont_first ? gp.dC : gp.dA;
+  const double m = cont_first ? gp.dC : gp.mA;
+  const double r = cont_first ? gp.start_ratio : gp.ratio;
+  for (int b = 0; b < 4; ++b) {
+    const double a0 = V(v0, b), e0 = V(v1, b);
+    const double e4 = (V(vu, b) - a0) / gp.dE * gp.mE;
+    const double a4 = (V(x, b) - V(y, b)) / d * m * r;
+    k[b] = 0.0 + (a0 * gp.h[0] + a4 * gp.h[1] + e0 * gp.h[2] + e4 * gp.h[3]);
+  }
+}
+
+__attribute__((always_inline)) inline void Evaluator::valueFactors(const SegmentData& seg, const ChainData& c,
+                                                                   const GroupPiece& gp, double k[4]) {
+  switch (c.width) {
+    case Width::U8: {
+      int32_t base[4];
+      std::memcpy(base, seg.q8.data() + u8BasesAt(c), sizeof base);
+      return valueFactors<uint8_t, true>(c, gp, seg.q8.data() + c.row, base, k);
+    }
+    case Width::I16: return valueFactors<int16_t, false>(c, gp, seg.q16.data() + c.row, nullptr, k);
+    case Width::I32: return valueFactors<int32_t, false>(c, gp, seg.q32.data() + c.row, nullptr, k);
+    case Width::F64: break;
+  }
+  valueFactors<double, false>(c, gp, seg.qd.data() + c.row, nullptr, k);
+}
+
 // An upper bound on |kappa_b| over every b and every tau in [0, 1] (|T| <= 1, |h| <= 1),
 // checked once per segment so that evaluate() needs no per-call test: the sum of the
 // absolute coefficients of the extra terms plus, per chain, the largest such sum over
@@ -631,7 +689,7 @@ bool Evaluator::factorsBounded(const SegmentData& seg, uint32_t ca, uint32_t ext
     double worst = 0.0;
     for (uint32_t p = 1; p <= g.pieces; ++p) {
       GroupPiece gp;
-      groupPiece(knots, g.pieces, p, knotAt(knots, p - 1), g.prev_lo, &gp);
+      groupPiece(knots, g.pieces, p, knotAt(knots, p - 1), g.prev_lo, g.start_ratio, &gp);
       double A[8], E[8];
       chainPiece(seg, ch, gp, A, E);
       double piece = 0.0;
@@ -731,6 +789,10 @@ EvalScratch& evalScratch() {
 
 }  // namespace
 
+// Compiled twice on x86-64: for AVX2 (the four factors' double arithmetic 4 lanes wide)
+// and for the baseline, chosen at load time. The same IEEE operations either way (no FMA:
+// the runtime is built with -ffp-contract=off), so the same bits.
+PDEANIM_EVAL_CLONES
 void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
                                const PartTransform* transforms, float* positions) const {
   EvalScratch& scratch = evalScratch();
@@ -747,7 +809,7 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
   for (uint32_t g = group_begin; g < group_end; ++g) {
     const KnotGroup& kg = seg.groups[g];
     const float* knots = seg.knots.data() + kg.knot_begin;
-    groupPiece(knots, kg.pieces, findPiece(knots, kg.pieces, tau), tau, kg.prev_lo, &pieces[g - group_begin]);
+    groupPiece(knots, kg.pieces, findPiece(knots, kg.pieces, tau), tau, kg.prev_lo, kg.start_ratio, &pieces[g - group_begin]);
   }
   const GroupPiece* gps = pieces.data() - group_begin;
   for (uint32_t ch = seg.chain_off[3 * curve_begin]; ch < seg.chain_off[3 * curve_end]; ++ch) {
@@ -766,6 +828,55 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
     const CurveData& cd = curves_[c];
     const uint32_t n = cd.count;
     const uint32_t* chain = chain_.data() + cd.first_point;
+    // Most curves (every curve of the reference encoder's files): one basis and one Value
+    // chain per axis, no other terms. Their factors come from valueFactors and the three
+    // axes are summed and written in one pass over the points; the same float operations
+    // as the general path below (w = offset + (k_0 S_0 + k_1 S_1 + k_2 S_2 + k_3 S_3), or
+    // k_0 + ... for Poly).
+    const uint32_t ch0 = seg.chain_off[3 * c];
+    if (cd.basis_offset[3] - cd.basis_offset[0] == 3 && seg.chain_off[3 * c + 3] - ch0 == 3 &&
+        seg.chain_off[3 * c + 1] == ch0 + 1 && seg.chain_off[3 * c + 2] == ch0 + 2 &&
+        (seg.chains[ch0].flags & seg.chains[ch0 + 1].flags & seg.chains[ch0 + 2].flags & kValue) &&
+        (!any_extras || seg.extra_off[3 * c] == seg.extra_off[3 * c + 3])) {
+      float k[3][4];
+      const float* s[3][4];
+      for (uint32_t a = 0; a < 3; ++a) {
+        const ChainData& chain_data = seg.chains[ch0 + a];
+        double kd[4];
+        valueFactors(seg, chain_data, gps[chain_data.group], kd);
+        for (int b = 0; b < 4; ++b) k[a][b] = static_cast<float>(kd[b]);
+        const uint32_t block = cd.basis_offset[a];
+        const float* sb = s_.data() + block_start_[block];
+        const bool s0 = block_s0_[block] != 0;
+        s[a][0] = s0 ? sb : nullptr;
+        s[a][1] = sb + (s0 ? n : 0);
+        s[a][2] = s[a][1] + n;
+        s[a][3] = s[a][2] + n;
+      }
+      const float* off = cd.offset_start != kNoOffsets ? offsets_.data() + cd.offset_start : nullptr;
+      const bool poly = !s[0][0] && !s[1][0] && !s[2][0];
+      for (uint32_t i = 0; i < n; ++i) {
+        float l[3];
+        for (int a = 0; a < 3; ++a) {
+          const float w = poly || !s[a][0] ? k[a][0] + k[a][1] * s[a][1][i] + k[a][2] * s[a][2][i] + k[a][3] * s[a][3][i]
+                                           : k[a][0] * s[a][0][i] + k[a][1] * s[a][1][i] + k[a][2] * s[a][2][i] +
+                                                 k[a][3] * s[a][3][i];
+          l[a] = (off ? off[static_cast<size_t>(a) * n + i] : 0.0f) + w;
+        }
+        float* p = positions + 3 * static_cast<size_t>(chain[i]);
+        if (vertex_part) {
+          const PartTransform& x = transforms[vertex_part[chain[i]]];
+          p[0] = x.m[0] * l[0] + x.m[1] * l[1] + x.m[2] * l[2] + x.o[0];
+          p[1] = x.m[3] * l[0] + x.m[4] * l[1] + x.m[5] * l[2] + x.o[1];
+          p[2] = x.m[6] * l[0] + x.m[7] * l[1] + x.m[8] * l[2] + x.o[2];
+        } else {
+          p[0] = l[0];
+          p[1] = l[1];
+          p[2] = l[2];
+        }
+      }
+      continue;
+    }
     for (uint32_t a = 0; a < 3; ++a) {
       const uint32_t ca = 3 * c + a;
       const uint32_t nb = cd.basis_offset[a + 1] - cd.basis_offset[a];

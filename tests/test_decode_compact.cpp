@@ -167,8 +167,10 @@ enum class QMode { Tiny, Narrow, Wide, VeryWide };
 
 // Random curves with one chain per basis (2 bases an axis; Value or Hermite per curve),
 // 1..5 pieces, knots shared by the curve's chains on even curves, HermiteJump starts,
-// Cont starts after the first segment, and per-term step exponents.
-Encoded makeChains(uint32_t seed, QMode mode, uint32_t curves = 8, uint32_t segments = 4) {
+// Cont starts after the first segment, and per-term step exponents. one_basis: one basis
+// an axis (Poly, ExpTrig or Damped, the kinds differing between axes on odd curves) and
+// Value chains on 3 curves of 4: the Evaluator's path for curves of one Value chain per axis.
+Encoded makeChains(uint32_t seed, QMode mode, uint32_t curves = 8, uint32_t segments = 4, bool one_basis = false) {
   std::mt19937 rng(seed);
   Encoded e;
   e.header.u_bits = 12;
@@ -182,6 +184,12 @@ Encoded makeChains(uint32_t seed, QMode mode, uint32_t curves = 8, uint32_t segm
     curve.uq.resize(curve.param == ParamKind::Chord ? n : 3 * n);
     for (uint32_t& u : curve.uq) u = rng() % 4096;
     for (int a = 0; a < 3; ++a) {
+      if (one_basis) {
+        const SpaceKind kinds[3] = {SpaceKind::Poly, SpaceKind::ExpTrig, SpaceKind::Damped};
+        const uint32_t kind = (c / 2 + (c % 2 ? a : 0)) % 3;
+        curve.bases[a].push_back({kinds[kind], kind == 0 ? 0.0f : 1.5f});
+        continue;
+      }
       curve.bases[a].push_back({SpaceKind::Poly, 0.0f});
       curve.bases[a].push_back({c % 2 ? SpaceKind::Damped : SpaceKind::ExpTrig, 1.5f});
     }
@@ -210,13 +218,13 @@ Encoded makeChains(uint32_t seed, QMode mode, uint32_t curves = 8, uint32_t segm
     t = seg.t1;
     seg.term_offsets.push_back(0);
     for (uint32_t c = 0; c < curves; ++c) {
-      const bool value = c % 2 == 0;
+      const bool value = one_basis ? c % 4 != 1 : c % 2 == 0;
       std::vector<float> shared;
       const uint32_t pieces_shared = 1 + rng() % 5;
       for (uint32_t p = 1; p <= pieces_shared; ++p)
         shared.push_back(p == pieces_shared ? 1.0f : static_cast<float>(p) / (pieces_shared + 0.37f));
       for (int a = 0; a < 3; ++a) {
-        for (uint8_t basis = 0; basis < 2; ++basis) {
+        for (uint8_t basis = 0; basis < (one_basis ? 1 : 2); ++basis) {
           std::vector<float> knots = shared;
           if (c % 4 >= 2 && (basis == 1 || a == 2)) {  // distinct knots on some chains
             knots.clear();
@@ -295,6 +303,11 @@ TEST(EvaluatorCompact, NarrowChainsEvaluateLikeTheResolvedForm) {
 
 TEST(EvaluatorCompact, WideChainsEvaluateLikeTheResolvedForm) {
   for (uint32_t seed = 11; seed <= 14; ++seed) expectBitIdentical(makeChains(seed, QMode::Wide), "wide");
+}
+
+TEST(EvaluatorCompact, CurvesOfOneValueChainPerAxisEvaluateLikeTheResolvedForm) {
+  for (QMode mode : {QMode::Tiny, QMode::Narrow, QMode::Wide, QMode::VeryWide})
+    for (uint32_t seed = 41; seed <= 43; ++seed) expectBitIdentical(makeChains(seed, mode, 12, 4, true), "one basis");
 }
 
 TEST(EvaluatorCompact, VeryWideChainsEvaluateLikeTheResolvedForm) {

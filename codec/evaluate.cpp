@@ -548,13 +548,56 @@ const double* Evaluator::SegmentData::jumpStart(uint32_t chain, uint32_t p) cons
   return it != jump_keys.end() && *it == key ? jump_rows.data() + 8 * static_cast<size_t>(it - jump_keys.begin()) : nullptr;
 }
 
-// Spec 12.6 and 12.6.1 (Value chains: knots k_0 = 0 < ... < k_K = 1, values V_0 .. V_K,
-// the tau-slope D_i = (V_{i+1} - V_{i-1}) / (k_{i+1} - k_{i-1}) inside, one-sided at the
-// ends; piece i ends with value V_i and s-slope D_i (k_i - k_{i-1}); the start of piece
-// i > 1 is piece i-1's end, its slope rescaled; piece 1 starts with V_0 and s-slope
-// D_0 (k_1 - k_0), or the continued previous end). Every expression is the one the
-// resolved Hermite pieces of format 2.2's first evaluator used, so the results are
-// bit-identical to resolving the chain first.
+// Spec 12.6.1 for a Value chain (knots k_0 = 0 < ... < k_K = 1, values V_0 .. V_K, the
+// tau-slope D_i = (V_{i+1} - V_{i-1}) / (k_{i+1} - k_{i-1}) inside, one-sided at the ends;
+// piece i ends with value V_i and s-slope D_i (k_i - k_{i-1}); the start of piece i > 1 is
+// piece i-1's end, its slope rescaled; piece 1 starts with V_0 and s-slope D_0 (k_1 - k_0),
+// or the continued previous end). Every expression is the one the resolved Hermite pieces
+// of format 2.2's first evaluator used, so the results are bit-identical to resolving the
+// chain first. The start slope is one expression (X - Y) / d * m * r with its operands
+// selected, not branched on (tau is random): p > 1 (V_p - V_{p-2}) / dA * mA * ratio; p = 1
+// and ValueStart (V_1 - V_0) / dA * mA * 1 (exact: the ratio is 1); ValueCont
+// (V_0 - V'_{K'-1}) / dC * dC * start_ratio.
+template <typename Q, bool kBase>
+__attribute__((always_inline)) inline void Evaluator::valuePiece(const ChainData& c, const GroupPiece& gp, const Q* q,
+                                                                 const int32_t* base, double A[8], double E[8]) {
+  const double scale = pow2(c.exp);  // 1 for doubles (exact either way)
+  // Value `col` of the row at r, exactly: q 2^exp (U8: (base + byte) 2^exp, the sum exact in int32).
+  auto V = [scale, base](const Q* r, int col) -> double {
+    (void)base;  // read only with kBase
+    if constexpr (kBase)
+      return static_cast<double>(base[col] + static_cast<int32_t>(r[col])) * scale;
+    else
+      return r[col] * scale;
+  };
+  const uint32_t p = gp.p;
+  const Q* v0 = q + 4 * static_cast<size_t>(p - 1);  // V_{p-1}
+  const Q* v1 = q + 4 * static_cast<size_t>(p);      // V_p
+  const Q* vu = q + 4 * static_cast<size_t>(gp.up);  // V_{p+1}, or V_K
+  const bool first = p == 1, cont_first = first && (c.flags & kCont);
+  const Q* x = cont_first ? v0 : v1;
+  const Q* y = first ? (cont_first ? q - 4 : v0) : v0 - 4;  // V_{p-2}, V_0 or V'_{K'-1}
+  const double d = cont_first ? gp.dC : gp.dA;
+  const double m = cont_first ? gp.dC : gp.mA;
+  const double r = cont_first ? gp.start_ratio : gp.ratio;
+  for (int b = 0; b < 4; ++b) {
+    A[b] = V(v0, b);
+    E[b] = V(v1, b);
+    E[4 + b] = (V(vu, b) - A[b]) / gp.dE * gp.mE;
+    A[4 + b] = (V(x, b) - V(y, b)) / d * m * r;
+  }
+}
+
+template <typename Q, bool kBase>
+__attribute__((always_inline)) inline void Evaluator::valueFactors(const ChainData& c, const GroupPiece& gp, const Q* q,
+                                                                   const int32_t* base, double k[4]) {
+  double A[8], E[8];
+  valuePiece<Q, kBase>(c, gp, q, base, A, E);
+  for (int b = 0; b < 4; ++b) k[b] = 0.0 + (A[b] * gp.h[0] + A[4 + b] * gp.h[1] + E[b] * gp.h[2] + E[4 + b] * gp.h[3]);
+}
+
+// Spec 12.6 for a Hermite chain (its start, or piece p-1's end with its slopes rescaled,
+// or a jump's stored start; its end), and valuePiece for a Value chain.
 // (Inlined into evaluateCurves: measured, a call per chain and its A, E through memory
 // took a third of an evaluation.)
 template <typename Q, bool kBase>
@@ -571,30 +614,8 @@ __attribute__((always_inline)) inline void Evaluator::chainPiece(const SegmentDa
     else
       return r[col] * scale;
   };
+  if (c.flags & kValue) return valuePiece<Q, kBase>(c, gp, q, base, A, E);
   const uint32_t p = gp.p;
-  if (c.flags & kValue) {
-    const uint32_t K = seg.groups[c.group].pieces;
-    const uint32_t up = p < K ? p + 1 : K;
-    const Q* v0 = q + 4 * static_cast<size_t>(p - 1);  // V_{p-1}
-    const Q* v1 = q + 4 * static_cast<size_t>(p);      // V_p
-    const Q* vu = q + 4 * static_cast<size_t>(up);     // V_{p+1}, or V_K
-    for (int b = 0; b < 4; ++b) {
-      E[b] = V(v1, b);
-      E[4 + b] = (V(vu, b) - V(v0, b)) / gp.dE * gp.mE;
-      A[b] = V(v0, b);
-    }
-    if (p > 1) {
-      const Q* vm = v0 - 4;  // V_{p-2}
-      for (int b = 0; b < 4; ++b) A[4 + b] = (V(v1, b) - V(vm, b)) / gp.dA * gp.mA * gp.ratio;
-    } else if (c.flags & kCont) {  // ValueCont: the previous chain's resolved last end slope, rescaled
-      const Q* vm = q - 4;  // V'_{K'-1}
-      const double ratio = seg.groups[c.group].start_ratio;
-      for (int b = 0; b < 4; ++b) A[4 + b] = (V(v0, b) - V(vm, b)) / gp.dC * gp.dC * ratio;
-    } else {  // ValueStart: D_0 one-sided
-      for (int b = 0; b < 4; ++b) A[4 + b] = (V(v1, b) - V(v0, b)) / gp.dA * gp.mA;
-    }
-    return;
-  }
   const Q* e = q + 8 * static_cast<size_t>(p);
   for (int j = 0; j < 8; ++j) E[j] = V(e, j);
   const double* js = (c.flags & kJumps) && p > 1 ? seg.jumpStart(ch, p) : nullptr;
@@ -625,38 +646,6 @@ __attribute__((always_inline)) inline void Evaluator::chainPiece(const SegmentDa
     case Width::F64: break;
   }
   chainPiece<double, false>(seg, ch, gp, seg.qd.data() + c.row, nullptr, A, E);
-}
-
-template <typename Q, bool kBase>
-__attribute__((always_inline)) inline void Evaluator::valueFactors(const ChainData& c, const GroupPiece& gp, const Q* q,
-                                                                   const int32_t* base, double k[4]) {
-  const double scale = pow2(c.exp);
-  auto V = [scale, base](const Q* r, int col) -> double {
-    (void)base;
-    if constexpr (kBase)
-      return static_cast<double>(base[col] + static_cast<int32_t>(r[col])) * scale;
-    else
-      return r[col] * scale;
-  };
-  const uint32_t p = gp.p;
-  const Q* v0 = q + 4 * static_cast<size_t>(p - 1);  // V_{p-1}
-  const Q* v1 = q + 4 * static_cast<size_t>(p);      // V_p
-  const Q* vu = q + 4 * static_cast<size_t>(gp.up);  // V_{p+1}, or V_K
-  // The start slope (X - Y) / d * m * r: p > 1 (V_p - V_{p-2}) / dA * mA * ratio; p = 1 and
-  // ValueStart (V_1 - V_0) / dA * mA * 1 (exact: the ratio is 1); ValueCont (V_0 - V'_{K'-1})
-  // / dC * dC * start_ratio. Selected, not branched on (tau is random).
-  const bool first = p == 1, cont_first = first && (c.flags & kCont);
-  const Q* x = cont_first ? v0 : v1;
-  const Q* y = first ? (cont_first ? q - 4 : v0) : v0 - 4;
-  const double d = cont_first ? gp.dC : gp.dA;
-  const double m = cont_first ? gp.dC : gp.mA;
-  const double r = cont_first ? gp.start_ratio : gp.ratio;
-  for (int b = 0; b < 4; ++b) {
-    const double a0 = V(v0, b), e0 = V(v1, b);
-    const double e4 = (V(vu, b) - a0) / gp.dE * gp.mE;
-    const double a4 = (V(x, b) - V(y, b)) / d * m * r;
-    k[b] = 0.0 + (a0 * gp.h[0] + a4 * gp.h[1] + e0 * gp.h[2] + e4 * gp.h[3]);
-  }
 }
 
 __attribute__((always_inline)) inline void Evaluator::valueFactors(const SegmentData& seg, const ChainData& c,

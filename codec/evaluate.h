@@ -222,9 +222,12 @@ class Evaluator {
   static void chainPiece(const SegmentData& seg, uint32_t ch, const GroupPiece& gp, const Q* row0,
                          const int32_t* base, double A[8], double E[8]);
   static void chainPiece(const SegmentData& seg, uint32_t ch, const GroupPiece& gp, double A[8], double E[8]);
-  // A Value chain's four factors kappa_b = 0 + (A_b h00 + A_{4+b} h10 + E_b h01 + E_{4+b} h11) at gp: the
-  // same double expressions as chainPiece and the general sum, fused and without branches
-  // on the piece (evaluateCurves' path for curves of one Value chain per axis).
+  // chainPiece for a Value chain, without branches on the piece.
+  template <typename Q, bool kBase>
+  static void valuePiece(const ChainData& c, const GroupPiece& gp, const Q* q, const int32_t* base, double A[8],
+                         double E[8]);
+  // A Value chain's four factors kappa_b = 0 + (A_b h00 + A_{4+b} h10 + E_b h01 + E_{4+b} h11) at gp,
+  // as the general path sums them (evaluateCurves' path for curves of one Value chain per axis).
   template <typename Q, bool kBase>
   static void valueFactors(const ChainData& c, const GroupPiece& gp, const Q* q, const int32_t* base, double k[4]);
   static void valueFactors(const SegmentData& seg, const ChainData& c, const GroupPiece& gp, double k[4]);

@@ -778,6 +778,37 @@ EvalScratch& evalScratch() {
 
 }  // namespace
 
+namespace {
+
+// The positions of a curve's n points from their local positions (lx: x of every point,
+// then y, then z): x = M l + o of each vertex's part (the same binary32 operations as
+// applyMotion), or l itself without motion frames. One write per vertex.
+__attribute__((always_inline)) inline void writePoints(uint32_t n, const uint32_t* chain, const float* lx,
+                                                       const uint32_t* vertex_part, const PartTransform* transforms,
+                                                       float* positions) {
+  const float* ly = lx + n;
+  const float* lz = ly + n;
+  if (vertex_part) {
+    for (uint32_t i = 0; i < n; ++i) {
+      const PartTransform& x = transforms[vertex_part[chain[i]]];
+      float* p = positions + 3 * static_cast<size_t>(chain[i]);
+      const float l0 = lx[i], l1 = ly[i], l2 = lz[i];
+      p[0] = x.m[0] * l0 + x.m[1] * l1 + x.m[2] * l2 + x.o[0];
+      p[1] = x.m[3] * l0 + x.m[4] * l1 + x.m[5] * l2 + x.o[1];
+      p[2] = x.m[6] * l0 + x.m[7] * l1 + x.m[8] * l2 + x.o[2];
+    }
+  } else {
+    for (uint32_t i = 0; i < n; ++i) {
+      float* p = positions + 3 * static_cast<size_t>(chain[i]);
+      p[0] = lx[i];
+      p[1] = ly[i];
+      p[2] = lz[i];
+    }
+  }
+}
+
+}  // namespace
+
 // Compiled twice on x86-64: for AVX2 (the four factors' double arithmetic 4 lanes wide)
 // and for the baseline, chosen at load time. The same IEEE operations either way (no FMA:
 // the runtime is built with -ffp-contract=off), so the same bits.
@@ -818,10 +849,10 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
     const uint32_t n = cd.count;
     const uint32_t* chain = chain_.data() + cd.first_point;
     // Most curves (every curve of the reference encoder's files): one basis and one Value
-    // chain per axis, no other terms. Their factors come from valueFactors and the three
-    // axes are summed and written in one pass over the points; the same float operations
-    // as the general path below (w = offset + (k_0 S_0 + k_1 S_1 + k_2 S_2 + k_3 S_3), or
-    // k_0 + ... for Poly).
+    // chain per axis, no other terms. Their factors come from valueFactors (no branch on
+    // the piece); the same float operations as the general path below (w = offset +
+    // (k_0 S_0 + k_1 S_1 + k_2 S_2 + k_3 S_3), or k_0 + ... for Poly), without its loops
+    // over bases and chains.
     const uint32_t ch0 = seg.chain_off[3 * c];
     if (cd.basis_offset[3] - cd.basis_offset[0] == 3 && seg.chain_off[3 * c + 3] - ch0 == 3 &&
         seg.chain_off[3 * c + 1] == ch0 + 1 && seg.chain_off[3 * c + 2] == ch0 + 2 &&
@@ -843,27 +874,29 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
         s[a][3] = s[a][2] + n;
       }
       const float* off = cd.offset_start != kNoOffsets ? offsets_.data() + cd.offset_start : nullptr;
-      const bool poly = !s[0][0] && !s[1][0] && !s[2][0];
-      for (uint32_t i = 0; i < n; ++i) {
-        float l[3];
-        for (int a = 0; a < 3; ++a) {
-          const float w = poly || !s[a][0] ? k[a][0] + k[a][1] * s[a][1][i] + k[a][2] * s[a][2][i] + k[a][3] * s[a][3][i]
-                                           : k[a][0] * s[a][0][i] + k[a][1] * s[a][1][i] + k[a][2] * s[a][2][i] +
-                                                 k[a][3] * s[a][3][i];
-          l[a] = (off ? off[static_cast<size_t>(a) * n + i] : 0.0f) + w;
-        }
-        float* p = positions + 3 * static_cast<size_t>(chain[i]);
-        if (vertex_part) {
-          const PartTransform& x = transforms[vertex_part[chain[i]]];
-          p[0] = x.m[0] * l[0] + x.m[1] * l[1] + x.m[2] * l[2] + x.o[0];
-          p[1] = x.m[3] * l[0] + x.m[4] * l[1] + x.m[5] * l[2] + x.o[1];
-          p[2] = x.m[6] * l[0] + x.m[7] * l[1] + x.m[8] * l[2] + x.o[2];
+      // Per axis l = offset (or 0) + w over the curve's contiguous arrays (vectorised),
+      // then one write per vertex (measured: 1.0-1.2x faster than one pass over the points
+      // that does both, on the 19 benchmark files at 1e-2; the same within noise at 1e-3).
+      float* lx = local.data();
+      for (uint32_t a = 0; a < 3; ++a) {
+        float* __restrict out = lx + static_cast<size_t>(a) * n;
+        const float* __restrict o = off ? off + static_cast<size_t>(a) * n : nullptr;
+        const float* __restrict s0 = s[a][0];
+        const float* __restrict s1 = s[a][1];
+        const float* __restrict s2 = s[a][2];
+        const float* __restrict s3 = s[a][3];
+        const float k0 = k[a][0], k1 = k[a][1], k2 = k[a][2], k3 = k[a][3];
+        if (o && s0) {
+          for (uint32_t i = 0; i < n; ++i) out[i] = o[i] + (k0 * s0[i] + k1 * s1[i] + k2 * s2[i] + k3 * s3[i]);
+        } else if (o) {
+          for (uint32_t i = 0; i < n; ++i) out[i] = o[i] + (k0 + k1 * s1[i] + k2 * s2[i] + k3 * s3[i]);
+        } else if (s0) {
+          for (uint32_t i = 0; i < n; ++i) out[i] = 0.0f + (k0 * s0[i] + k1 * s1[i] + k2 * s2[i] + k3 * s3[i]);
         } else {
-          p[0] = l[0];
-          p[1] = l[1];
-          p[2] = l[2];
+          for (uint32_t i = 0; i < n; ++i) out[i] = 0.0f + (k0 + k1 * s1[i] + k2 * s2[i] + k3 * s3[i]);
         }
       }
+      writePoints(n, chain, lx, vertex_part, transforms, positions);
       continue;
     }
     for (uint32_t a = 0; a < 3; ++a) {
@@ -912,27 +945,7 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
         }
       }
     }
-    // One write per vertex, with its part's transform when there are motion frames.
-    const float* lx = local.data();
-    const float* ly = lx + n;
-    const float* lz = ly + n;
-    if (vertex_part) {
-      for (uint32_t i = 0; i < n; ++i) {
-        const PartTransform& x = transforms[vertex_part[chain[i]]];
-        float* p = positions + 3 * static_cast<size_t>(chain[i]);
-        const float l0 = lx[i], l1 = ly[i], l2 = lz[i];
-        p[0] = x.m[0] * l0 + x.m[1] * l1 + x.m[2] * l2 + x.o[0];
-        p[1] = x.m[3] * l0 + x.m[4] * l1 + x.m[5] * l2 + x.o[1];
-        p[2] = x.m[6] * l0 + x.m[7] * l1 + x.m[8] * l2 + x.o[2];
-      }
-    } else {
-      for (uint32_t i = 0; i < n; ++i) {
-        float* p = positions + 3 * static_cast<size_t>(chain[i]);
-        p[0] = lx[i];
-        p[1] = ly[i];
-        p[2] = lz[i];
-      }
-    }
+    writePoints(n, chain, local.data(), vertex_part, transforms, positions);
   }
 }
 

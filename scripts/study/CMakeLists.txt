@@ -9,3 +9,7 @@ target_link_libraries(pdeanim_topo_study PRIVATE pdeanim_tools pdeanim_format Pk
 #   cmake --build build --target pdeanim_time_study
 add_executable(pdeanim_time_study EXCLUDE_FROM_ALL time_study.cpp)
 target_link_libraries(pdeanim_time_study PRIVATE pdeanim_tools pdeanim_codec Eigen3::Eigen)
+# Evaluator speed A/B between builds (README.md "Evaluator speed"): CPU time per evaluation
+# and a hash of the decoded positions. Links only the runtime.
+add_executable(pdeanim_eval_bench EXCLUDE_FROM_ALL eval_bench.cpp)
+target_link_libraries(pdeanim_eval_bench PRIVATE pdeanim_runtime)

@@ -123,11 +123,12 @@ Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& cur
   if (!(header.u_bits >= 1 && header.u_bits <= 24)) return corrupt("u_bits out of range");
   if (!std::isfinite(t_start_) || !std::isfinite(t_end_) || t_end_ < t_start_)
     return corrupt("bad time range");
-  for (uint32_t v : triangles)
-    if (v >= vertex_count_) return corrupt("triangle index out of range");
-  // Triangles are kept only for normals: as 16-bit indices when they fit.
-  if (vertex_count_ <= 65536u) tri16_.assign(triangles.begin(), triangles.end());
-  else tri32_ = triangles;
+  triangle_count_ = header.triangle_count;
+  if (options_.triangles) PDEANIM_RETURN_IF_ERROR(storeTriangles(triangles));
+  if (!options_.curves) {  // grid segments only: no curve data (resolveSegment refuses the others)
+    segments_.resize(segment_count_);
+    return Status();
+  }
 
   const double u_scale = 1.0 / static_cast<double>((1u << header.u_bits) - 1u);
   std::vector<uint8_t> seen(vertex_count_, 0);
@@ -235,13 +236,104 @@ Status Evaluator::setMotion(const Motion& motion) {
   trans_ = PackedKnots();
   // The knots packed (the same values, so the same transforms): offsets from a minimum per
   // block of knots, mostly one byte each (|q| <= 2^24; setMotion's caller validated it).
-  if (!motion.empty() && motion.rot.size() < (1u << 28)) {
+  if (!motion.empty() && motion.rot.size() < PackedKnots::kMaxValues) {
+    for (size_t i = 0; i < motion.rot.size(); ++i)
+      if (motion.rot[i] > kMotionMaxQ || motion.rot[i] < -kMotionMaxQ || motion.trans[i] > kMotionMaxQ ||
+          motion.trans[i] < -kMotionMaxQ)
+        return corrupt("a motion knot value exceeds 2^24 in magnitude");
     rot_.pack(motion.rot, motion.part_count, motion.knot_count);
     trans_.pack(motion.trans, motion.part_count, motion.knot_count);
     std::vector<int32_t>().swap(motion_.rot);
     std::vector<int32_t>().swap(motion_.trans);
   }
   return Status();
+}
+
+Status Evaluator::setTriangles(const std::vector<uint32_t>& triangles) {
+  if (triangles.size() != 3ull * triangle_count_) return corrupt("triangle count does not match the header");
+  return storeTriangles(triangles);
+}
+
+Status Evaluator::storeTriangles(const std::vector<uint32_t>& triangles) {
+  for (uint32_t v : triangles)
+    if (v >= vertex_count_) return corrupt("triangle index out of range");
+  // Triangles are kept only for normals: as 16-bit indices when they fit.
+  tri16_.clear();
+  tri32_.clear();
+  if (vertex_count_ <= 65536u) tri16_.assign(triangles.begin(), triangles.end());
+  else tri32_ = triangles;
+  has_triangles_ = true;
+  return Status();
+}
+
+void Evaluator::motionKnotsFor(double t0, double t1, uint32_t* first, uint32_t* last) const {
+  const uint32_t n = motion_.knot_count;
+  *first = 1;
+  *last = 0;
+  if (motion_.empty() || n == 0) return;
+  // The knot interval motionAt uses at t (knotCoordinate is non-decreasing in t).
+  auto interval = [&](double t) {
+    const uint32_t k = static_cast<uint32_t>(motionKnotCoordinate(motion_, t_start_, fps_, t));
+    return n >= 2 ? std::min(k, n - 2) : 0u;
+  };
+  const uint32_t k0 = interval(std::min(t0, t1)), k1 = interval(std::max(t0, t1));
+  // It reads knots k-1 .. k+2; one more each side as a margin.
+  *first = k0 >= 2 ? k0 - 2 : 0;
+  *last = static_cast<uint32_t>(std::min<uint64_t>(n - 1, uint64_t(k1) + 3));
+}
+
+bool Evaluator::motionKnotsCover(double t) const {
+  if (motion_.empty() || !motion_.rot.empty()) return true;  // none, or all held unpacked
+  const uint32_t n = motion_.knot_count;
+  const uint32_t s = static_cast<uint32_t>(motionKnotCoordinate(motion_, t_start_, fps_, t));
+  const uint32_t k = n >= 2 ? std::min(s, n - 2) : 0u;
+  return rot_.covers(k >= 1 ? k - 1 : 0, std::min(k + 2, n - 1)) && trans_.covers(k >= 1 ? k - 1 : 0, std::min(k + 2, n - 1));
+}
+
+bool Evaluator::motionKnotsHeld(uint32_t* first, uint32_t* last) const {
+  *first = 1;
+  *last = 0;
+  if (motion_.empty()) return false;
+  if (!motion_.rot.empty()) {
+    *first = 0;
+    *last = motion_.knot_count - 1;
+  } else if (rot_.knotCount() > 0) {
+    *first = rot_.firstKnot();
+    *last = rot_.firstKnot() + rot_.knotCount() - 1;
+  }
+  return *first <= *last;
+}
+
+Status Evaluator::setMotionKnots(const Motion& knots, uint32_t first, uint32_t last) {
+  if (motion_.empty()) return Status(ErrorCode::InvalidArgument, "setMotionKnots: the file has no motion frames");
+  const uint32_t n = motion_.knot_count;
+  if (knots.part_count != motion_.part_count || knots.knot_count != n || knots.knot_step != motion_.knot_step ||
+      knots.trans_exp != motion_.trans_exp || knots.rot_exp != motion_.rot_exp ||
+      knots.rot.size() != 3ull * knots.part_count * n || knots.trans.size() != knots.rot.size())
+    return Status(ErrorCode::InvalidArgument, "setMotionKnots: the knots do not match the static part's motion frames");
+  for (size_t i = 0; i < knots.rot.size(); ++i)
+    if (knots.rot[i] > kMotionMaxQ || knots.rot[i] < -kMotionMaxQ || knots.trans[i] > kMotionMaxQ ||
+        knots.trans[i] < -kMotionMaxQ)
+      return corrupt("a motion knot value exceeds 2^24 in magnitude");
+  if (first <= last && (last >= n || 3ull * knots.part_count * (last - first + 1) >= PackedKnots::kMaxValues))
+    return Status(ErrorCode::InvalidArgument, "setMotionKnots: knot range out of bounds");
+  std::vector<int32_t>().swap(motion_.rot);
+  std::vector<int32_t>().swap(motion_.trans);
+  rot_ = PackedKnots();
+  trans_ = PackedKnots();
+  if (first <= last) {
+    rot_.pack(knots.rot, knots.part_count, n, first, last - first + 1);
+    trans_.pack(knots.trans, knots.part_count, n, first, last - first + 1);
+  }
+  return Status();
+}
+
+void Evaluator::releaseMotionKnots() {
+  if (motion_.empty()) return;
+  std::vector<int32_t>().swap(motion_.rot);
+  std::vector<int32_t>().swap(motion_.trans);
+  rot_ = PackedKnots();
+  trans_ = PackedKnots();
 }
 
 Status Evaluator::initStatic(const Encoded& e, const EvaluatorOptions& options) {
@@ -299,6 +391,8 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
   if (previous && previous->grid)
     for (const Term& t : segment.terms)
       if (t.time == TimeKind::HermiteCont || t.time == TimeKind::ValueCont) return corrupt("Cont term after a grid segment");
+  if (curves_.size() != curve_count_)
+    return Status(ErrorCode::InvalidArgument, "this Evaluator was built without curves (options.curves): grid segments only");
   if (segment.term_offsets.size() != 3 * static_cast<size_t>(curve_count_) + 1 || segment.term_offsets[0] != 0 ||
       segment.term_offsets.back() != segment.terms.size())
     return corrupt("segment term offsets do not match the curves");
@@ -694,6 +788,83 @@ double Evaluator::policyTime(double t) const {
   return std::min(std::max(t, t_start_), t_end_);
 }
 
+Status Evaluator::setGridSegment(uint32_t index, GridFrameReader reader) {
+  if (index >= segment_count_) return Status(ErrorCode::InvalidArgument, "segment index out of range");
+  const Segment& f = reader.segment();
+  if (!f.grid || f.frame_end < f.frame_begin || reader.valuesPerFrame() != 3ull * vertex_count_ ||
+      !(f.grid_step >= kGridMinStep && f.grid_step <= kGridMaxStep))
+    return corrupt("grid segment does not match the vertices");
+  if (!std::isfinite(f.t0) || !std::isfinite(f.t1) || f.t1 < f.t0) return corrupt("segment has a bad time range");
+  SegmentData sd;
+  sd.t0 = f.t0;
+  sd.t1 = f.t1;
+  sd.grid = true;
+  sd.frame_begin = f.frame_begin;
+  sd.frames = reader.frameCount();
+  sd.grid_step = f.grid_step;
+  sd.windowed = true;
+  sd.grid_q.assign(std::min<size_t>(2, sd.frames) * reader.valuesPerFrame(), 0);
+  sd.reader = std::move(reader);
+  sd.reader.rewind();
+  sd.loaded = true;
+  segments_[index] = std::move(sd);
+  return Status();
+}
+
+const int32_t* Evaluator::SegmentData::windowFrame(uint32_t k) const {
+  if (!windowed || window == 0) return nullptr;
+  const size_t n = reader.valuesPerFrame();
+  const uint32_t newest_frame = reader.nextFrame() - 1;
+  if (k == newest_frame) return grid_q.data() + newest * n;
+  if (window == 2 && k + 1 == newest_frame) return grid_q.data() + (1 - newest) * n;
+  return nullptr;
+}
+
+namespace {
+// The time evaluate() hands evaluateGrid for t in `seg` (through tau, as evaluate computes it).
+template <typename S>
+double gridTime(const S& seg, double t) {
+  const double tau = seg.t1 > seg.t0 ? (t - seg.t0) / (seg.t1 - seg.t0) : 0.0;
+  return seg.t0 + tau * (seg.t1 - seg.t0);
+}
+}  // namespace
+
+Status Evaluator::prepareGrid(double t, uint32_t* decoded) {
+  if (decoded) *decoded = 0;
+  if (std::isfinite(t)) t = policyTime(t);
+  const int si = segmentForPolicyTime(t);
+  if (si < 0) return Status(ErrorCode::NotAvailable, "no loaded segment holds t = " + std::to_string(t));
+  SegmentData& seg = segments_[si];
+  if (!seg.windowed) return Status();
+  uint32_t first = 0, last = 0;
+  gridFramesFor(seg, gridTime(seg, t), &first, &last);
+  if (seg.windowFrame(first) && seg.windowFrame(last)) return Status();
+  // Decode up to `target`: the window [target - 1, target] then holds first..last.
+  const uint32_t target = std::max<uint32_t>(last, seg.frames > 1 ? 1 : 0);
+  if (seg.reader.nextFrame() > target) {  // a backward seek: from the segment's first frame
+    seg.reader.rewind();
+    seg.window = 0;
+  }
+  const size_t n = seg.reader.valuesPerFrame();
+  int32_t* half[2] = {seg.grid_q.data(), seg.grid_q.data() + (seg.frames > 1 ? n : 0)};
+  while (seg.reader.nextFrame() <= target) {
+    const uint32_t f = seg.reader.nextFrame();
+    // Window 0: into half 0; 1: the free half; 2: over the older frame (in place).
+    const uint8_t out = seg.window == 0 ? 0 : static_cast<uint8_t>(1 - seg.newest);
+    const Status st = seg.reader.decodeNext(f >= 1 ? half[seg.newest] : nullptr, f >= 2 ? half[1 - seg.newest] : nullptr,
+                                            half[out]);
+    if (!st.ok()) {
+      seg.reader.rewind();
+      seg.window = 0;
+      return st;
+    }
+    seg.newest = out;
+    seg.window = std::min<uint32_t>(2, seg.window + 1);
+    if (decoded) ++*decoded;
+  }
+  return Status();
+}
+
 void Evaluator::dropSegment(uint32_t index) {
   if (index < segment_count_) segments_[index] = SegmentData();
 }
@@ -859,7 +1030,12 @@ Status Evaluator::evaluateSegment(uint32_t segment, double tau, float* positions
   if (!positions) return Status(ErrorCode::InvalidArgument, "null output buffer");
   const SegmentData& seg = segments_[segment];
   if (seg.grid) {
-    evaluateGrid(seg, seg.t0 + tau * (seg.t1 - seg.t0), positions);
+    const double t = seg.t0 + tau * (seg.t1 - seg.t0);
+    uint32_t first = 0, last = 0;
+    gridFramesFor(seg, t, &first, &last);
+    if (seg.windowed && !(seg.windowFrame(first) && seg.windowFrame(last)))
+      return Status(ErrorCode::NotAvailable, "the grid frames at tau are not decoded (prepareGrid)");
+    evaluateGrid(seg, t, positions);
     return Status();
   }
   evaluateAllCurves(seg, tau, nullptr, positions);
@@ -871,11 +1047,22 @@ Status Evaluator::evaluate(double t, float* positions, float* normals) const {
   const int s = segmentForPolicyTime(t);
   if (s < 0) return Status(ErrorCode::NotAvailable, "no loaded segment holds t = " + std::to_string(t));
   if (!positions) return Status(ErrorCode::InvalidArgument, "null output buffer");
+  if (normals && !has_triangles_)
+    return Status(ErrorCode::NotAvailable, "normals need the triangles, which this Evaluator was built without (setTriangles)");
   const SegmentData& seg = segments_[s];
   const double tau = seg.t1 > seg.t0 ? (t - seg.t0) / (seg.t1 - seg.t0) : 0.0;
   if (seg.grid) {
-    evaluateGrid(seg, seg.t0 + tau * (seg.t1 - seg.t0), positions);
+    const double tg = seg.t0 + tau * (seg.t1 - seg.t0);
+    if (seg.windowed) {
+      uint32_t first = 0, last = 0;
+      gridFramesFor(seg, tg, &first, &last);
+      if (!(seg.windowFrame(first) && seg.windowFrame(last)))
+        return Status(ErrorCode::NotAvailable, "the grid frames around t = " + std::to_string(t) + " are not decoded (prepareGrid)");
+    }
+    evaluateGrid(seg, tg, positions);
   } else if (!motion_.empty()) {
+    if (!motionKnotsCover(t))
+      return Status(ErrorCode::NotAvailable, "the motion knots around t = " + std::to_string(t) + " are not held (setMotionKnots)");
     std::vector<PartTransform>& transforms = evalScratch().transforms;
     if (!rot_.empty())
       motionAt(motion_, rot_, trans_, t_start_, fps_, t, &transforms);
@@ -889,10 +1076,11 @@ Status Evaluator::evaluate(double t, float* positions, float* normals) const {
   return Status();
 }
 
-void Evaluator::evaluateGrid(const SegmentData& seg, double t, float* positions) const {
+void Evaluator::gridCoordinate(const SegmentData& seg, double t_start, double fps, double t, uint32_t* k_out,
+                               double* w_out) {
   // Frame coordinate of t among the segment's frames (spec "Grid segments"), snapped to
   // a frame within 1e-9 so that source frame times are exact.
-  double s = (t - t_start_) * fps_ - seg.frame_begin;
+  double s = (t - t_start) * fps - seg.frame_begin;
   const double last = static_cast<double>(seg.frames - 1);
   if (!(s > 0)) s = 0;
   if (s > last) s = last;
@@ -900,7 +1088,20 @@ void Evaluator::evaluateGrid(const SegmentData& seg, double t, float* positions)
   if (std::fabs(s - r) < 1e-9) s = r;
   uint32_t k = static_cast<uint32_t>(s);
   if (k + 1 >= seg.frames) k = seg.frames > 1 ? seg.frames - 2 : 0;
-  const double w = s - k;
+  *k_out = k;
+  *w_out = s - k;
+}
+
+void Evaluator::gridFramesFor(const SegmentData& seg, double t, uint32_t* first, uint32_t* last) const {
+  double w = 0;
+  gridCoordinate(seg, t_start_, fps_, t, first, &w);
+  *last = (w == 0.0 || seg.frames == 1) ? *first : *first + 1;
+}
+
+void Evaluator::evaluateGrid(const SegmentData& seg, double t, float* positions) const {
+  uint32_t k = 0;
+  double w = 0;
+  gridCoordinate(seg, t_start_, fps_, t, &k, &w);
   const size_t n = 3 * static_cast<size_t>(vertex_count_);
   if (!seg.grid_off.empty()) {  // q = base + offset: the same integers as grid_q
     const int32_t* base = seg.grid_base.data();
@@ -915,12 +1116,15 @@ void Evaluator::evaluateGrid(const SegmentData& seg, double t, float* positions)
                                         w * ((base[i] + static_cast<int32_t>(ob[i])) * seg.grid_step));
     return;
   }
-  const int32_t* a = seg.grid_q.data() + k * n;
+  // Every frame in grid_q, or (setGridSegment) the two held (evaluate() checked them).
+  const int32_t* a = seg.windowed ? seg.windowFrame(k) : seg.grid_q.data() + k * n;
+  if (!a) return;
   if (w == 0.0 || seg.frames == 1) {
     for (size_t i = 0; i < n; ++i) positions[i] = static_cast<float>(a[i] * seg.grid_step);
     return;
   }
-  const int32_t* b = a + n;
+  const int32_t* b = seg.windowed ? seg.windowFrame(k + 1) : a + n;
+  if (!b) return;
   for (size_t i = 0; i < n; ++i)
     positions[i] = static_cast<float>((1.0 - w) * (a[i] * seg.grid_step) + w * (b[i] * seg.grid_step));
 }
@@ -971,6 +1175,7 @@ Evaluator::MemoryBreakdown Evaluator::memoryBreakdown() const {
              motion_.pivot.size() * sizeof(motion_.pivot[0]) + motion_.rot_exp.size();
   for (const SegmentData& s : segments_) {
     m.grid += s.grid_q.size() * sizeof(int32_t) + s.grid_base.size() * sizeof(int32_t) + s.grid_off.size() * sizeof(uint16_t);
+    m.grid_stream += s.reader.heldBytes();
     m.axes += (s.chain_off.size() + s.extra_off.size() + s.group_off.size()) * sizeof(uint32_t);
     m.chains += s.chains.size() * sizeof(ChainData);
     m.knots += s.groups.size() * sizeof(KnotGroup) + s.knots.size() * sizeof(float);

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "format/encoded.h"
+#include "format/pdeanim_format.h"
 #include "format/status.h"
 #include "codec/model.h"
 
@@ -50,6 +51,12 @@ enum class TimePolicy : uint8_t {
 struct EvaluatorOptions {
   TimePolicy policy = TimePolicy::Clamp;
   uint32_t threads = 1;  // > 1: curves are split over this many threads per evaluate()
+  // false: initStatic keeps no triangles (evaluate() with normals is NotAvailable until
+  // setTriangles); a runtime that is asked only for positions holds none.
+  bool triangles = true;
+  // false: initStatic builds no per-point curve data (S_b(u_n), chains, offsets); only
+  // grid segments can then be added (for a file whose segments are all grid segments).
+  bool curves = true;
 };
 
 class Evaluator {
@@ -73,6 +80,35 @@ class Evaluator {
   // available until set again). Not concurrently with evaluate().
   void dropSegment(uint32_t index);
   bool segmentLoaded(uint32_t index) const { return index < segment_count_ && segments_[index].loaded; }
+
+  // Random access to a grid segment holding two of its frames at a time instead of all
+  // (about 24 bytes per vertex, plus the reader's decompressed residuals): installs
+  // segment `index` from `reader` (FileIndex::loadGridSegment). evaluate(t) in it then
+  // needs the frames around t decoded: prepareGrid(t) decodes forward from the frames
+  // held, or from the segment's first frame when t is before them (a backward seek).
+  // The positions are those of setSegment with the whole segment, bit for bit.
+  Status setGridSegment(uint32_t index, GridFrameReader reader);
+  // Makes evaluate(t) possible in a segment set by setGridSegment (a no-op for any
+  // other loaded segment; NotAvailable if t's segment is not loaded). Not concurrently
+  // with evaluate(). *decoded (if given): frames decoded by this call.
+  Status prepareGrid(double t, uint32_t* decoded = nullptr);
+
+  // Motion knots for random access with bounded memory: the knots that evaluate() reads
+  // for t in [t0, t1] (with a knot of margin each side), as [*first, *last].
+  void motionKnotsFor(double t0, double t1, uint32_t* first, uint32_t* last) const;
+  // Holds only knots [first, last] of `knots` (the file's whole MOTN: knot_count,
+  // knot_step and exponents equal to the static part's; FileIndex::loadMotionKnots), or
+  // none when first > last. evaluate(t) needing a knot outside them is NotAvailable.
+  // The same knot values, so the same transforms bit for bit. Not concurrently with evaluate().
+  Status setMotionKnots(const Motion& knots, uint32_t first, uint32_t last);
+  void releaseMotionKnots();
+  // The knots held ([first, last]; first > last when none): all of them after initStatic.
+  bool motionKnotsHeld(uint32_t* first, uint32_t* last) const;
+
+  // Triangles for normals after an initStatic with options.triangles false: 3 *
+  // header.triangle_count indices < vertexCount(). Not concurrently with evaluate().
+  Status setTriangles(const std::vector<uint32_t>& triangles);
+  bool hasTriangles() const { return has_triangles_; }
 
   uint32_t vertexCount() const { return vertex_count_; }
   uint32_t segmentCount() const { return segment_count_; }
@@ -112,11 +148,12 @@ class Evaluator {
     // block starts, triangles (for normals), static offsets, motion frames.
     size_t space_blocks = 0, vertex_index = 0, curve_table = 0, triangles = 0, offsets = 0, motion = 0;
     // Resolved segments: per curve-axis ranges, chains, knot groups (knots shared by the
-    // chains of a curve), piece values (quantized), other terms, grid frames.
-    size_t axes = 0, chains = 0, knots = 0, pieces = 0, extras = 0, grid = 0;
+    // chains of a curve), piece values (quantized), other terms, grid frames (every frame,
+    // or the two held of a setGridSegment), and a setGridSegment's decompressed residuals.
+    size_t axes = 0, chains = 0, knots = 0, pieces = 0, extras = 0, grid = 0, grid_stream = 0;
     size_t total() const {
       return space_blocks + vertex_index + curve_table + triangles + offsets + motion + axes + chains + knots + pieces +
-             extras + grid;
+             extras + grid + grid_stream;
     }
   };
   MemoryBreakdown memoryBreakdown() const;
@@ -201,6 +238,14 @@ class Evaluator {
     std::vector<int32_t> grid_q;       // q per frame and value, or (most segments) empty and:
     std::vector<int32_t> grid_base;    // per value (3 per vertex) its smallest q over the frames,
     std::vector<uint16_t> grid_off;    // and per frame and value q - base (the same integers)
+    // setGridSegment: grid_q holds `window` (<= 2) frames in two halves, the newest
+    // decoded (frame reader.nextFrame() - 1) in half `newest`, the one before in the other.
+    bool windowed = false;
+    uint32_t window = 0;
+    uint8_t newest = 0;
+    GridFrameReader reader;
+    // Frame k (relative to frame_begin) of a windowed segment, or null if not held.
+    const int32_t* windowFrame(uint32_t k) const;
   };
   struct CurveData {
     uint32_t first_point = 0;  // into chain_ (points of all curves, concatenated)
@@ -215,6 +260,7 @@ class Evaluator {
   Status initCurves(const Header& header, const std::vector<Curve>& curves, const std::vector<uint32_t>& triangles,
                     const EvaluatorOptions& options);
   Status setMotion(const Motion& motion);
+  Status storeTriangles(const std::vector<uint32_t>& triangles);  // indices checked, not the count
   Status resolveSegment(const Segment& segment, const SegmentData* previous, SegmentData* out) const;
   // The start A and end E of the piece gp.p of chain `ch` (spec 12.6, 12.6.1), from its
   // rows Q (row 0 at `row0`), in the spec's double expressions.
@@ -236,6 +282,12 @@ class Evaluator {
                          float* positions) const;
   void computeNormals(const float* positions, float* normals) const;
   void evaluateGrid(const SegmentData& seg, double t, float* positions) const;
+  // The frame interval k (relative to frame_begin) and weight w of t in a grid segment (spec 12.12).
+  static void gridCoordinate(const SegmentData& seg, double t_start, double fps, double t, uint32_t* k, double* w);
+  // The frames evaluateGrid reads at t: [*first, *last] (relative).
+  void gridFramesFor(const SegmentData& seg, double t, uint32_t* first, uint32_t* last) const;
+  // evaluate(t) (t after the policy) reads only motion knots that are held.
+  bool motionKnotsCover(double t) const;
 
   EvaluatorOptions options_;
   uint32_t vertex_count_ = 0, curve_count_ = 0, segment_count_ = 0;
@@ -252,6 +304,8 @@ class Evaluator {
   std::vector<float> offsets_;        // dequantized static offsets of the curves that have them
   std::vector<uint16_t> tri16_;       // triangles when every index fits 16 bits, else tri32_
   std::vector<uint32_t> tri32_;
+  uint32_t triangle_count_ = 0;       // the header's
+  bool has_triangles_ = false;        // tri16_/tri32_ hold the triangles (options.triangles or setTriangles)
   std::vector<SegmentData> segments_;
   Motion motion_;                     // empty: positions are the curves'; its rot/trans are in rot_/trans_
   PackedKnots rot_, trans_;           // the motion knots (the same values), when motion_'s are released

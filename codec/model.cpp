@@ -110,23 +110,37 @@ void motionAt(const Motion& m, const PackedKnots& rot, const PackedKnots& trans,
 }
 
 void PackedKnots::pack(const std::vector<int32_t>& values, uint32_t part_count, uint32_t knot_count) {
+  pack(values, part_count, knot_count, 0, knot_count);
+}
+
+void PackedKnots::pack(const std::vector<int32_t>& values, uint32_t part_count, uint32_t knot_count, uint32_t first,
+                       uint32_t count) {
   blocks_.clear();
   bytes_.clear();
-  blocks_per_channel_ = (knot_count + kBlockKnots - 1) / kBlockKnots;
+  first_ = first;
+  count_ = count;
+  blocks_per_channel_ = (count + kBlockKnots - 1) / kBlockKnots;
+  const uint32_t end = first + count;  // <= knot_count
   for (uint32_t p = 0; p < part_count; ++p)
     for (uint32_t a = 0; a < 3; ++a)
-      for (uint32_t k0 = 0; k0 < knot_count; k0 += kBlockKnots) {
-        const uint32_t k1 = std::min(knot_count, k0 + kBlockKnots);
+      for (uint32_t k0 = first; k0 < end; k0 += kBlockKnots) {
+        const uint32_t k1 = std::min(end, k0 + kBlockKnots);
         auto value = [&](uint32_t k) { return values[(static_cast<size_t>(p) * knot_count + k) * 3 + a]; };
         int64_t lo = value(k0), hi = lo;
         for (uint32_t k = k0; k < k1; ++k) lo = std::min<int64_t>(lo, value(k)), hi = std::max<int64_t>(hi, value(k));
-        const uint32_t code = hi - lo <= 0xFF ? 0 : hi - lo <= 0xFFFF ? 1 : 2;
-        blocks_.push_back({static_cast<int32_t>(lo), static_cast<uint32_t>(bytes_.size()) << 2 | code});
-        for (uint32_t k = k0; k < k1; ++k) {
-          const uint32_t off = static_cast<uint32_t>(value(k) - lo);
-          for (uint32_t byte = 0; byte < (1u << code); ++byte) bytes_.push_back(static_cast<uint8_t>(off >> (8 * byte)));
+        uint32_t w = 0;
+        while (w < 31 && (int64_t(1) << w) <= hi - lo) ++w;  // <= 26 for |v| <= kMotionMaxQ
+        blocks_.push_back({static_cast<int32_t>(lo), static_cast<uint32_t>(bytes_.size()) << 5 | w});
+        uint64_t acc = 0;
+        uint32_t bits = 0;
+        for (uint32_t k = k0; k < k1; ++k) {  // LSB first
+          acc |= static_cast<uint64_t>(value(k) - lo) << bits;
+          bits += w;
+          for (; bits >= 8; bits -= 8, acc >>= 8) bytes_.push_back(static_cast<uint8_t>(acc));
         }
+        if (bits > 0) bytes_.push_back(static_cast<uint8_t>(acc));
       }
+  bytes_.resize(bytes_.size() + 8, 0);  // at() reads 8 bytes at a value's first byte
   bytes_.shrink_to_fit();
   blocks_.shrink_to_fit();
 }

@@ -229,6 +229,48 @@ struct SeekEntry {
   uint32_t size = 0;          // the chunk's total bytes (header + payload + checksum)
 };
 
+// A grid segment ('SEGG', spec "Grid segments") decoded one source frame at a time, for
+// a runtime that holds two frames instead of the whole segment (FileIndex::loadGridSegment).
+// It keeps the segment's fields and its "Grid_Residuals": read in the file when the chunk
+// is stored uncompressed (the file's bytes must then outlive the reader), else decompressed
+// once and held as zigzag values bit-packed in blocks of kPackBlock (a width byte, then the
+// values in that many bits each: about 0.5-0.75 bytes a value where the varints take 1;
+// heldBytes()). Frames come out in order from frame_begin; rewind() goes back to it (the
+// predictors need the previous one or two frames). Every read is bounds checked; a corrupt
+// residual stream is Corrupt/Truncated (at load for a compressed chunk, else when the
+// frame is decoded), never a crash.
+class GridFrameReader {
+ public:
+  // The segment's fields (grid true, grid_step, grid_predictor, frames, t0, t1); grid_q empty.
+  const Segment& segment() const { return seg_; }
+  uint32_t frameCount() const { return seg_.frame_end - seg_.frame_begin + 1; }
+  uint32_t valuesPerFrame() const { return 3 * vertex_count_; }
+  // Frames decoded since the start (the next one decodeNext() gives, relative to frame_begin).
+  uint32_t nextFrame() const { return next_; }
+  void rewind() { next_ = 0, cursor_ = 0, in_block_ = 0; }
+  // Decodes frame nextFrame() into out (valuesPerFrame() values): prev1 and prev2 hold
+  // the frames before it (nextFrame()-1, -2), read from frame 1 and 2 on (else may be
+  // null). out may be prev2 (decoded in place), never prev1. The same integers as
+  // decodeGridSegment's grid_q rows.
+  Status decodeNext(const int32_t* prev1, const int32_t* prev2, int32_t* out);
+  size_t heldBytes() const { return packed_.size(); }
+  static constexpr uint32_t kPackBlock = 32;
+
+ private:
+  friend class FileIndex;
+  static constexpr size_t kResidualsAt = 29;  // T0, T1, Frame_Begin, Frame_End, Grid_Step, Grid_Predictor
+  // Packs the varint residuals (values of them, all there, nothing after) into packed_.
+  Status pack(const uint8_t* residuals, size_t size, uint64_t values);
+  Segment seg_;
+  uint32_t vertex_count_ = 0;
+  const uint8_t* file_residuals_ = nullptr;  // uncompressed chunk: the varints in the file
+  size_t residual_bytes_ = 0;
+  std::vector<uint8_t> packed_;              // compressed chunk: the packed blocks (+ 8 bytes of padding)
+  size_t cursor_ = 0;                        // varints: the next frame's first byte; packed: its block's
+  uint32_t in_block_ = 0;                    // packed: values of that block before the next frame
+  uint32_t next_ = 0;
+};
+
 // Random access over a complete file held in memory: open() reads only the file
 // header, the footer, the 'SEEK' chunk and the static chunks before the first 'SEGM';
 // loadSegment() then reads, verifies and decodes exactly one 'SEGM' chunk. The span
@@ -247,6 +289,17 @@ class FileIndex {
   // (Whether a HermiteCont chain continues a chain of segment index-1 is not checked:
   // that needs the previous segment, which readEncoded and StreamDecoder check.)
   Status loadSegment(size_t index, Segment* out) const;
+  // True if segment i is stored as a grid segment ('SEGG').
+  bool segmentIsGrid(size_t index) const;
+  // Segment i, a 'SEGG', as a frame-by-frame reader (its fields validated as by
+  // loadSegment; each frame's values when decoded). Corrupt if it is not a 'SEGG'.
+  Status loadGridSegment(size_t index, GridFrameReader* out) const;
+  // The triangles ('TOPO') and the motion knots ('MOTN': knot_count, knot_step, the
+  // exponents, rot and trans; part_count as the file's, vertex_part and pivot left
+  // empty) decoded again from the file, checked as at open(): for a caller that
+  // released them (releaseStaticBulk) and wants them back, or only a part of them.
+  Status loadTriangles(std::vector<uint32_t>* out) const;
+  Status loadMotionKnots(Motion* out) const;
   // Frees what loadSegment does not need of the static part (triangles, curves, motion
   // frames), keeping the header, the number of space bases per curve and axis and the
   // seek table: for a caller that has taken the static part over (the C API's lazy
@@ -264,6 +317,7 @@ class FileIndex {
   Encoded static_;
   std::vector<uint16_t> basis_counts_;  // per curve and axis (<= 256): what loadSegment validates against
   std::vector<SeekEntry> seek_;
+  uint64_t topo_offset_ = 0, motn_offset_ = 0;  // file offsets of 'TOPO' and 'MOTN' (0: none)
   bool open_ = false;
 };
 

@@ -236,6 +236,7 @@ Status FileIndex::open(const uint8_t* data, size_t size, const Limits& limits) {
   static_ = Encoded();
   basis_counts_.clear();
   seek_.clear();
+  topo_offset_ = motn_offset_ = 0;
   data_ = data;
   size_ = size;
   limits_ = limits;
@@ -280,6 +281,8 @@ Status FileIndex::open(const uint8_t* data, size_t size, const Limits& limits) {
     PDEANIM_RETURN_IF_ERROR(chunkPayload(data + offset, h, offset, &storage, &payload));
     const ChunkInfo info = chunkInfoAt(h, offset);
     PDEANIM_RETURN_IF_ERROR(assembler.onChunk(info, payload));
+    if (h.type == kChunkTopo) topo_offset_ = offset;
+    if (h.type == kChunkMotn) motn_offset_ = offset;
     offset += h.totalSize();
   }
   if (!assembler.staticReady())
@@ -349,6 +352,210 @@ Status FileIndex::loadSegment(size_t index, Segment* out) const {
   if (doubleBits(s.t0) != doubleBits(e.t0) || doubleBits(s.t1) != doubleBits(e.t1))
     return Status(ErrorCode::Corrupt, where + ": t0, t1 differ from the seek table");
   *out = std::move(s);
+  return Status();
+}
+
+bool FileIndex::segmentIsGrid(size_t index) const {
+  // open() checked that every entry's chunk lies inside the file.
+  return open_ && index < seek_.size() && loadLE32(data_ + seek_[index].offset) == kChunkSegg;
+}
+
+Status FileIndex::loadGridSegment(size_t index, GridFrameReader* out) const {
+  if (!open_) return Status(ErrorCode::InvalidArgument, "FileIndex::loadGridSegment: index is not open");
+  if (index >= seek_.size())
+    return Status(ErrorCode::InvalidArgument, "FileIndex::loadGridSegment: segment " + std::to_string(index) + " of " +
+                                                  std::to_string(seek_.size()));
+  const SeekEntry& e = seek_[index];
+  const std::string where = chunkContext(kChunkSegg, e.offset, static_cast<long>(index));
+  ChunkHeader h;
+  PDEANIM_RETURN_IF_ERROR(readChunkAt(data_, size_, e.offset, limits_, &h));
+  if (h.type != kChunkSegg || h.totalSize() != e.size)
+    return Status(ErrorCode::Corrupt, where + ": the seek table entry does not point at a 'SEGG' chunk of " +
+                                          std::to_string(e.size) + " bytes");
+  GridFrameReader g;
+  std::vector<uint8_t> storage;  // a compressed chunk's payload, while it is packed
+  const uint8_t* payload = nullptr;
+  PDEANIM_RETURN_IF_ERROR(chunkPayload(data_ + e.offset, h, e.offset, &storage, &payload));
+  // The fields as decodeGridSegment reads and validateSegment checks them.
+  const Header& hd = static_.header;
+  Segment& s = g.seg_;
+  ByteReader r(payload, h.raw_size);
+  r.f64(&s.t0);
+  r.f64(&s.t1);
+  r.le32(&s.frame_begin);
+  r.le32(&s.frame_end);
+  r.f32(&s.grid_step);
+  r.u8(&s.grid_predictor);
+  if (!r.ok()) return withContext(r.status(), where);
+  if (s.frame_begin > s.frame_end || s.frame_end >= hd.frame_count)
+    return Status(ErrorCode::Corrupt, where + ": frame range is not inside [0, frame_count)");
+  if (s.grid_predictor < 1 || s.grid_predictor > 4)
+    return Status(ErrorCode::Corrupt, where + ": grid predictor is not 1 to 4");
+  if (!(s.grid_step >= kGridMinStep && s.grid_step <= kGridMaxStep))
+    return Status(ErrorCode::Corrupt, where + ": grid step is not a finite number in [2^-40, 2^30]");
+  const uint64_t values = 3ull * hd.vertex_count * (uint64_t(s.frame_end) - s.frame_begin + 1);
+  if (!r.need(values, "grid positions")) return withContext(r.status(), where);  // a byte per value at least
+  if (doubleBits(s.t0) != doubleBits(e.t0) || doubleBits(s.t1) != doubleBits(e.t1))
+    return Status(ErrorCode::Corrupt, where + ": t0, t1 differ from the seek table");
+  s.grid = true;
+  g.vertex_count_ = hd.vertex_count;
+  g.residual_bytes_ = r.remaining();
+  if (storage.empty()) g.file_residuals_ = payload + GridFrameReader::kResidualsAt;  // read in the file
+  else PDEANIM_RETURN_IF_ERROR(withContext(g.pack(payload + GridFrameReader::kResidualsAt, r.remaining(), values), where));
+  *out = std::move(g);
+  return Status();
+}
+
+Status GridFrameReader::pack(const uint8_t* residuals, size_t size, uint64_t values) {
+  ByteReader r(residuals, size);
+  std::vector<uint8_t> out;
+  out.reserve(size / 2 + 16);
+  for (uint64_t i = 0; i < values; i += kPackBlock) {
+    const uint32_t n = static_cast<uint32_t>(std::min<uint64_t>(kPackBlock, values - i));
+    uint32_t z[kPackBlock];
+    uint32_t any = 0;
+    for (uint32_t j = 0; j < n; ++j) {
+      if (!r.varint(&z[j])) return withContext(r.status(), "Grid_Residuals");
+      any |= z[j];
+    }
+    const uint32_t w = any ? 32 - static_cast<uint32_t>(__builtin_clz(any)) : 0;
+    out.push_back(static_cast<uint8_t>(w));
+    uint64_t acc = 0;
+    uint32_t bits = 0;
+    for (uint32_t j = 0; j < n; ++j) {  // LSB first
+      acc |= static_cast<uint64_t>(z[j]) << bits;
+      bits += w;
+      for (; bits >= 8; bits -= 8, acc >>= 8) out.push_back(static_cast<uint8_t>(acc));
+    }
+    if (bits > 0) out.push_back(static_cast<uint8_t>(acc));
+  }
+  if (!r.atEnd())
+    return Status(ErrorCode::Corrupt, std::to_string(r.remaining()) + " bytes after the grid segment's last value");
+  out.resize(out.size() + 8, 0);  // decodeNext reads 8 bytes at a value's first byte
+  out.shrink_to_fit();
+  packed_ = std::move(out);
+  return Status();
+}
+
+namespace {
+
+// One frame of grid values from its residuals (next(&d) gives them in order, false when
+// it cannot), with the predictions of decodeGridSegment (predictGrid) over the frames
+// before it. out may be prev2: old[] keeps prev2[j - 3] after out[j - 3] replaced it.
+// Returns 0, 1 if next() failed, or 2 for a value beyond 2^30 (*bad).
+template <typename Next>
+int decodeGridFrame(Next next, uint32_t f, uint8_t order, size_t n, const int32_t* p1, const int32_t* p2, int32_t* out,
+                    int64_t* bad) {
+  int32_t old[3] = {0, 0, 0};
+  for (size_t j = 0; j < n; ++j) {
+    int32_t d = 0;
+    if (!next(&d)) return 1;
+    int64_t pred;
+    if (f == 0) {
+      pred = j >= 3 ? out[j - 3] : 0;  // first frame: the previous vertex, same axis
+    } else {
+      const int64_t a = p1[j];
+      const int64_t b = f >= 2 ? p2[j] : 0;
+      if (order == 2 && f >= 2) pred = 2 * a - b;
+      else if (order == 3 && j >= 3) pred = a + out[j - 3] - p1[j - 3];
+      else if (order == 4 && j >= 3 && f >= 2) pred = 2 * a - b + (int64_t(out[j - 3]) - (2 * int64_t(p1[j - 3]) - old[j % 3]));
+      else pred = a;
+      if (f >= 2) old[j % 3] = p2[j];
+    }
+    const int64_t v = pred + d;
+    if (v > kGridMaxQ || v < -kGridMaxQ) {
+      *bad = v;
+      return 2;
+    }
+    out[j] = static_cast<int32_t>(v);
+  }
+  return 0;
+}
+
+}  // namespace
+
+Status GridFrameReader::decodeNext(const int32_t* p1, const int32_t* p2, int32_t* out) {
+  const uint32_t f = next_;
+  if (f >= frameCount()) return Status(ErrorCode::InvalidArgument, "GridFrameReader: past the segment's last frame");
+  if (!out || (f >= 1 && !p1) || (f >= 2 && !p2) || (f >= 1 && p1 == out))
+    return Status(ErrorCode::InvalidArgument, "GridFrameReader: missing or aliased frame buffers");
+  const size_t n = valuesPerFrame();
+  const std::string where = "grid frame " + std::to_string(f);
+  int64_t bad = 0;
+  int result = 0;
+  if (file_residuals_) {  // varints in the file
+    ByteReader r(file_residuals_ + cursor_, residual_bytes_ - cursor_);
+    result = decodeGridFrame([&](int32_t* d) { return r.zigzag(d); }, f, seg_.grid_predictor, n, p1, p2, out, &bad);
+    if (result == 1) return withContext(r.status(), where);
+    if (result == 0 && f + 1 == frameCount() && !r.atEnd())
+      return Status(ErrorCode::Corrupt, std::to_string(r.remaining()) + " bytes after the grid segment's last frame");
+    if (result == 0) cursor_ += r.position();
+  } else {  // packed blocks (pack() checked the count: every value is there)
+    size_t block = cursor_;
+    uint32_t in = in_block_;
+    const uint8_t* p = packed_.data();
+    const size_t limit = packed_.size() < 8 ? 0 : packed_.size() - 8;  // before the padding
+    result = decodeGridFrame(
+        [&](int32_t* d) {
+          if (block >= limit) return false;
+          const uint32_t w = p[block];
+          const uint64_t bit = static_cast<uint64_t>(in) * w;
+          const size_t at = block + 1 + static_cast<size_t>(bit >> 3);
+          if (w > 32 || at > limit) return false;  // 8 bytes readable at `at`
+          const uint64_t x = loadLE64(p + at) >> (bit & 7);
+          *d = zigzagDecode(static_cast<uint32_t>(w == 32 ? x : x & ((uint64_t(1) << w) - 1)));
+          if (++in == kPackBlock) block += 1 + 4 * static_cast<size_t>(w), in = 0;
+          return true;
+        },
+        f, seg_.grid_predictor, n, p1, p2, out, &bad);
+    if (result == 1) return Status(ErrorCode::Internal, where + ": the packed residuals end early");
+    if (result == 0) cursor_ = block, in_block_ = in;
+  }
+  if (result == 2)
+    return Status(ErrorCode::Corrupt, where + ": value " + std::to_string(bad) + " exceeds 2^30 in magnitude");
+  ++next_;
+  return Status();
+}
+
+Status FileIndex::loadTriangles(std::vector<uint32_t>* out) const {
+  if (!open_ || topo_offset_ == 0) return Status(ErrorCode::InvalidArgument, "FileIndex::loadTriangles: index is not open");
+  ChunkHeader h;
+  PDEANIM_RETURN_IF_ERROR(readChunkAt(data_, size_, topo_offset_, limits_, &h));
+  const std::string where = chunkContext(kChunkTopo, topo_offset_);
+  if (h.type != kChunkTopo) return Status(ErrorCode::Corrupt, where + ": not the 'TOPO' chunk");
+  std::vector<uint8_t> storage;
+  const uint8_t* payload = nullptr;
+  PDEANIM_RETURN_IF_ERROR(chunkPayload(data_ + topo_offset_, h, topo_offset_, &storage, &payload));
+  std::vector<uint32_t> t;
+  PDEANIM_RETURN_IF_ERROR(withContext(decodeTopo(payload, h.raw_size, static_.header, version_minor_ >= 2, &t), where));
+  PDEANIM_RETURN_IF_ERROR(withContext(validateTriangles(static_.header, t), where));
+  *out = std::move(t);
+  return Status();
+}
+
+Status FileIndex::loadMotionKnots(Motion* out) const {
+  if (!open_) return Status(ErrorCode::InvalidArgument, "FileIndex::loadMotionKnots: index is not open");
+  if (motn_offset_ == 0) return Status(ErrorCode::NotAvailable, "the file has no motion frames");
+  ChunkHeader h;
+  PDEANIM_RETURN_IF_ERROR(readChunkAt(data_, size_, motn_offset_, limits_, &h));
+  const std::string where = chunkContext(kChunkMotn, motn_offset_);
+  if (h.type != kChunkMotn) return Status(ErrorCode::Corrupt, where + ": not the 'MOTN' chunk");
+  std::vector<uint8_t> storage;
+  const uint8_t* payload = nullptr;
+  PDEANIM_RETURN_IF_ERROR(chunkPayload(data_ + motn_offset_, h, motn_offset_, &storage, &payload));
+  Motion m;
+  m.part_count = static_.motion.part_count;
+  PDEANIM_RETURN_IF_ERROR(
+      withContext(decodeMotion(payload, h.raw_size, static_.header, &m, version_minor_ >= 2, nullptr, limits_), where));
+  // The knots as open() validated them (validateMotion): same counts and exponents, |q| <= 2^24.
+  const Motion& s = static_.motion;
+  if (m.knot_count != s.knot_count || m.knot_step != s.knot_step || m.trans_exp != s.trans_exp || m.rot_exp != s.rot_exp ||
+      m.rot.size() != 3ull * m.part_count * m.knot_count || m.trans.size() != m.rot.size())
+    return Status(ErrorCode::Corrupt, where + ": differs from the motion frames read at open");
+  for (size_t i = 0; i < m.rot.size(); ++i)
+    if (m.rot[i] > kMotionMaxQ || m.rot[i] < -kMotionMaxQ || m.trans[i] > kMotionMaxQ || m.trans[i] < -kMotionMaxQ)
+      return Status(ErrorCode::Corrupt, where + ": a knot value exceeds 2^24 in magnitude");
+  *out = std::move(m);
   return Status();
 }
 

@@ -1,6 +1,6 @@
 // The runtime's packed motion knots (codec/model.h PackedKnots: per part, axis and block
-// of knots a minimum and 1-, 2- or 4-byte offsets): the same integers back, and the same
-// transforms as the plain Motion arrays, bit for bit.
+// of knots a minimum and offsets in the fewest bits): the same integers back, and the
+// same transforms as the plain Motion arrays, bit for bit.
 #include <gtest/gtest.h>
 
 #include <cstring>

@@ -331,12 +331,24 @@ int runBenchDecode(const DecodeBenchArgs& args) {
   } while (seconds(mstart) < args.seconds);
   const double meshopt_rate = mcalls / seconds(mstart);
   // Memory held by the runtime's lazy C API handle after evaluating at random times.
-  size_t capi_bytes = 0;
+  // Then its evaluation rate at random t and in forward playback (consecutive source
+  // frames, looping): the handle holds a grid segment as two frames, so random t there
+  // decodes forward or from the segment's start.
+  size_t capi_bytes = 0, capi_peak = 0;
+  double capi_random = 0, capi_forward = 0;
   {
     pdeanim_decoder* h = nullptr;
     if (pdeanim_open_memory(bytes.data(), bytes.size(), &h) == PDEANIM_OK) {
       for (int i = 0; i < 64; ++i) (void)pdeanim_evaluate(h, times[i], out.data(), nullptr);
       capi_bytes = pdeanim_memory_bytes(h);
+      capi_peak = pdeanim_memory_peak_bytes(h);
+      capi_random = rate(args.seconds, [&] { (void)pdeanim_evaluate(h, times[k++ & 1023], out.data(), nullptr); });
+      const uint64_t frame_count = std::max(1u, enc.header.frame_count);
+      uint64_t f = 0;
+      capi_forward = rate(args.seconds, [&] {
+        (void)pdeanim_evaluate(h, enc.header.t_start + static_cast<double>(f++ % frame_count) / enc.header.fps, out.data(),
+                               nullptr);
+      });
     }
     pdeanim_close(h);
   }
@@ -348,7 +360,8 @@ int runBenchDecode(const DecodeBenchArgs& args) {
       {"offsets", mb.offsets / double(V)},           {"motion", mb.motion / double(V)},
       {"segment_axes", mb.axes / double(V)},         {"segment_chains", mb.chains / double(V)},
       {"segment_knots", mb.knots / double(V)},       {"segment_pieces", mb.pieces / double(V)},     {"segment_extras", mb.extras / double(V)},
-      {"segment_grid", mb.grid / double(V)},         {"segments", enc.header.segment_count}};
+      {"segment_grid", mb.grid / double(V)},         {"segment_grid_stream", mb.grid_stream / double(V)},
+      {"segments", enc.header.segment_count}};
   const double vps = eval1 * V, vps_n = evaln * V, mem = copy * V, dr = draco_rate * V, mr = meshopt_rate * V;
   if (args.json) {
     nlohmann::json j = {{"file", args.input}, {"vertices", V}, {"evaluations_per_s", eval1},
@@ -357,6 +370,11 @@ int runBenchDecode(const DecodeBenchArgs& args) {
                         {"ratio_to_memcpy", vps / mem}, {"draco_vertices_per_s", dr}, {"ratio_to_draco", vps / dr},
                         {"meshopt_vertices_per_s", mr}, {"ratio_to_meshopt", vps / mr},
                         {"memory_bytes", capi_bytes}, {"file_bytes", bytes.size()},
+                        {"memory_peak_bytes", capi_peak},
+                        {"memory_peak_bytes_over_file_per_vertex",
+                         (static_cast<double>(capi_peak) - static_cast<double>(bytes.size())) / V},
+                        {"capi_evaluations_per_s_random", capi_random},
+                        {"capi_evaluations_per_s_forward", capi_forward},
                         {"memory_bytes_over_file_per_vertex",
                          (static_cast<double>(capi_bytes) - static_cast<double>(bytes.size())) / V},
                         {"evaluator_bytes", single.memoryBytes()},
@@ -372,8 +390,10 @@ int runBenchDecode(const DecodeBenchArgs& args) {
     std::printf("memcpy of the output:   %10.3e vertices/s\n", mem);
     std::printf("Draco decode per frame: %10.3e vertices/s\n", dr);
     std::printf("meshopt decode (16-bit):%10.3e vertices/s (pdeanim %.2f x meshopt)\n", mr, vps / mr);
-    std::printf("C API handle holds %zu bytes: file %zu + %.1f per vertex\n", capi_bytes, bytes.size(),
-                (static_cast<double>(capi_bytes) - static_cast<double>(bytes.size())) / V);
+    std::printf("C API handle holds %zu bytes: file %zu + %.1f per vertex (peak %.1f per vertex)\n", capi_bytes,
+                bytes.size(), (static_cast<double>(capi_bytes) - static_cast<double>(bytes.size())) / V,
+                (static_cast<double>(capi_peak) - static_cast<double>(bytes.size())) / V);
+    std::printf("C API evaluations/s:    %10.3e random t, %10.3e forward playback\n", capi_random, capi_forward);
   }
   return 0;
 }

@@ -45,8 +45,12 @@ const char* pdeanim_result_string(int result);
 
 /* Opens a complete file held in memory (copied; the caller may free data after). The
  * whole file is verified once; then only its static part stays decoded, and segments
- * are decoded when an evaluation needs them (a few are cached), so the memory held is
- * about the file's size plus a few tens of bytes per vertex. */
+ * are decoded when an evaluation needs them (one is cached), so the memory held is
+ * about the file's size plus a few tens of bytes per vertex: the motion frames are held
+ * only for the loaded segment's times, the triangles only once normals are asked for,
+ * and a grid segment as the two frames around t plus its residuals (decoded forward as
+ * t moves on; a jump back decodes from the segment's first frame, so random t in a long
+ * grid segment is slower than playing it forward). */
 int pdeanim_open_memory(const void* data, size_t size, pdeanim_decoder** out);
 /* Opens a complete file from disk. */
 int pdeanim_open_file(const char* path, pdeanim_decoder** out);
@@ -63,7 +67,8 @@ int pdeanim_stream_done(const pdeanim_decoder* decoder);
 uint32_t pdeanim_vertex_count(const pdeanim_decoder* decoder);
 uint32_t pdeanim_triangle_count(const pdeanim_decoder* decoder);
 uint32_t pdeanim_segment_count(const pdeanim_decoder* decoder);
-/* Copies 3 * pdeanim_triangle_count() vertex indices into `indices`. */
+/* Copies 3 * pdeanim_triangle_count() vertex indices into `indices` (a complete file
+ * decodes them from its bytes unless normals were asked for, which keeps them). */
 int pdeanim_triangles(const pdeanim_decoder* decoder, uint32_t* indices);
 /* The animation's time range in seconds and the source frame rate and frame count. */
 double pdeanim_time_start(const pdeanim_decoder* decoder);
@@ -97,6 +102,11 @@ const char* pdeanim_evaluate_error(void);
 
 /* Bytes this handle holds (file bytes, decoded static part, cached segments). */
 size_t pdeanim_memory_bytes(const pdeanim_decoder* decoder);
+/* The most bytes held at once by a complete file's handle since open, counting the
+ * buffers of each lazy decode while it runs (a segment, the motion knots, the
+ * triangles); open's one check of the whole file is not counted. For streams, as
+ * pdeanim_memory_bytes. */
+size_t pdeanim_memory_peak_bytes(const pdeanim_decoder* decoder);
 
 /* The message of the last failure on this handle ("" if none). Not synchronized: read
  * it from the thread that got the error, before calling into the handle again. */

@@ -1,6 +1,7 @@
 // The C API over format/ (reading, streaming) and codec/ (the Evaluator).
 #include "tools/capi/pdeanim.h"
 
+#include <algorithm>
 #include <cmath>
 #include <mutex>
 #include <new>
@@ -18,7 +19,12 @@ using pdeanim::Status;
 // the Evaluator; the index then frees its copy), then each segment when an evaluation
 // needs it, keeping at most kCachedSegments resolved (the least recently used is
 // dropped). Memory is the file plus the static part's per-vertex data plus one segment,
-// however long the animation.
+// however long the animation. Three parts are held smaller still, decoded again from the
+// file bytes when needed: the motion knots only for the loaded segments' times (from
+// 'MOTN' when a segment loads), the triangles only once normals are asked for ('TOPO'),
+// and a grid segment ('SEGG') as two decoded frames around t (decoded forward as t
+// moves on, from the segment's first frame when it moves back) plus its residuals
+// (decompressed when the chunk is compressed).
 constexpr size_t kCachedSegments = 1;  // the segment being played (a Cont start needs only a stripped copy of its predecessor)
 
 struct pdeanim_decoder {
@@ -34,6 +40,11 @@ struct pdeanim_decoder {
   bool ready = false;                 // evaluator's static part built
   size_t segments_added = 0;
   std::string error;
+  mutable size_t peak_bytes = 0;      // most held + transient at once in a lazy decode (cache_mutex)
+
+  size_t heldBytes() const { return bytes.size() + evaluator.memoryBytes() + index.heldBytes(); }
+  // Records held + `transient` (the buffers of a decode in progress) as a peak.
+  void notePeak(size_t transient) const { peak_bytes = std::max(peak_bytes, heldBytes() + transient); }
 
   int fail(const Status& s) {
     error = s.toString();
@@ -58,25 +69,77 @@ int evaluateFailed(const Status& s) {
 // Installs segment i (and decodes i-1 for a continued Hermite chain) if it is not
 // loaded, dropping the least recently used one beyond kCachedSegments. The caller holds
 // cache_mutex exclusively.
+// Bytes of a decoded Segment's arrays (a transient of loading it).
+size_t segmentBytes(const pdeanim::Segment& s) {
+  return s.terms.size() * sizeof(pdeanim::Term) + s.term_offsets.size() * sizeof(uint32_t) +
+         s.grid_q.size() * sizeof(int32_t);
+}
+
+// Holds the motion knots of the loaded model segments (grid segments need none), decoded
+// again from 'MOTN' when that range changes. The caller holds cache_mutex exclusively.
+Status syncMotionLocked(pdeanim_decoder* d) {
+  uint32_t first = UINT32_MAX, last = 0;
+  for (uint32_t i : d->cached) {
+    if (d->index.segmentIsGrid(i)) continue;
+    const pdeanim::SeekEntry& e = d->index.seekTable()[i];
+    uint32_t a = 0, b = 0;
+    d->evaluator.motionKnotsFor(e.t0, e.t1, &a, &b);
+    if (a > b) continue;
+    first = std::min(first, a);
+    last = std::max(last, b);
+  }
+  uint32_t held_first = 0, held_last = 0;
+  const bool held = d->evaluator.motionKnotsHeld(&held_first, &held_last);
+  if (first > last) {  // no model segment loaded (or no motion frames)
+    if (held) d->evaluator.releaseMotionKnots();
+    return Status();
+  }
+  if (held && held_first == first && held_last == last) return Status();
+  pdeanim::Motion knots;
+  PDEANIM_RETURN_IF_ERROR(d->index.loadMotionKnots(&knots));
+  d->notePeak((knots.rot.size() + knots.trans.size()) * sizeof(int32_t));
+  return d->evaluator.setMotionKnots(knots, first, last);
+}
+
+// Installs segment i (and decodes i-1 for a continued Hermite chain) if it is not
+// loaded, dropping the least recently used one beyond kCachedSegments; a grid segment as
+// a frame reader. The caller holds cache_mutex exclusively.
 Status ensureSegmentLocked(pdeanim_decoder* d, uint32_t i) {
   for (size_t k = 0; k < d->cached.size(); ++k)
     if (d->cached[k] == i) {
       d->cached.erase(d->cached.begin() + static_cast<long>(k));
       d->cached.push_back(i);
-      return Status();
+      return syncMotionLocked(d);  // a no-op unless an earlier load failed half way
     }
-  pdeanim::Segment seg, prev;
-  PDEANIM_RETURN_IF_ERROR(d->index.loadSegment(i, &seg));
-  bool needs_prev = false;
-  for (const pdeanim::Term& t : seg.terms) needs_prev |= t.time == pdeanim::TimeKind::HermiteCont || t.time == pdeanim::TimeKind::ValueCont;
-  if (needs_prev) PDEANIM_RETURN_IF_ERROR(d->index.loadSegment(i - 1, &prev));
-  PDEANIM_RETURN_IF_ERROR(d->evaluator.setSegment(i, seg, needs_prev ? &prev : nullptr));
+  if (d->index.segmentIsGrid(i)) {
+    pdeanim::GridFrameReader reader;
+    PDEANIM_RETURN_IF_ERROR(d->index.loadGridSegment(i, &reader));
+    d->notePeak(reader.heldBytes());
+    PDEANIM_RETURN_IF_ERROR(d->evaluator.setGridSegment(i, std::move(reader)));
+  } else {
+    pdeanim::Segment seg, prev;
+    PDEANIM_RETURN_IF_ERROR(d->index.loadSegment(i, &seg));
+    bool needs_prev = false;
+    for (const pdeanim::Term& t : seg.terms) needs_prev |= t.time == pdeanim::TimeKind::HermiteCont || t.time == pdeanim::TimeKind::ValueCont;
+    if (needs_prev) PDEANIM_RETURN_IF_ERROR(d->index.loadSegment(i - 1, &prev));
+    PDEANIM_RETURN_IF_ERROR(d->evaluator.setSegment(i, seg, needs_prev ? &prev : nullptr));
+    d->notePeak(segmentBytes(seg) + segmentBytes(prev));
+  }
   d->cached.push_back(i);
   while (d->cached.size() > kCachedSegments) {
     d->evaluator.dropSegment(d->cached.front());
     d->cached.erase(d->cached.begin());
   }
-  return Status();
+  return syncMotionLocked(d);
+}
+
+// The triangles for normals, decoded from 'TOPO' the first time they are needed.
+Status ensureTrianglesLocked(pdeanim_decoder* d) {
+  if (d->evaluator.hasTriangles()) return Status();
+  std::vector<uint32_t> triangles;
+  PDEANIM_RETURN_IF_ERROR(d->index.loadTriangles(&triangles));
+  d->notePeak(triangles.size() * sizeof(uint32_t));
+  return d->evaluator.setTriangles(triangles);
 }
 
 int openBytes(const uint8_t* data, size_t size, pdeanim_decoder** out) {
@@ -93,8 +156,19 @@ int openBytes(const uint8_t* data, size_t size, pdeanim_decoder** out) {
     d->bytes.assign(data, data + size);
     s = d->index.open(d->bytes.data(), d->bytes.size());
   }
-  if (s.ok()) s = d->evaluator.initStatic(d->index.staticPart(), d->options);
-  if (s.ok()) d->index.releaseStaticBulk();  // the evaluator holds the static part now
+  pdeanim::EvaluatorOptions lazy = d->options;
+  lazy.triangles = false;  // decoded from the file once normals are asked for
+  if (s.ok()) {  // a file of grid segments only needs no curve data
+    bool all_grid = d->index.segmentCount() > 0;
+    for (size_t i = 0; i < d->index.segmentCount() && all_grid; ++i) all_grid = d->index.segmentIsGrid(i);
+    lazy.curves = !all_grid;
+  }
+  if (s.ok()) s = d->evaluator.initStatic(d->index.staticPart(), lazy);
+  if (s.ok()) {
+    d->evaluator.releaseMotionKnots();  // each segment's knots are decoded when it loads
+    d->index.releaseStaticBulk();       // the evaluator holds the static part now
+    d->peak_bytes = d->heldBytes();
+  }
   if (!s.ok()) {
     const int code = static_cast<int>(s.code());
     delete d;
@@ -187,7 +261,19 @@ int pdeanim_triangles(const pdeanim_decoder* d, uint32_t* indices) {
   if (!d || !indices) return PDEANIM_INVALID_ARGUMENT;
   if (!d->ready) return PDEANIM_NOT_AVAILABLE;
   if (!d->streaming) {
-    d->evaluator.copyTriangles(indices);  // the index has released its copy
+    std::shared_lock<std::shared_mutex> lock(d->cache_mutex);
+    if (d->evaluator.hasTriangles()) {
+      d->evaluator.copyTriangles(indices);  // the index has released its copy
+      return PDEANIM_OK;
+    }
+    try {
+      std::vector<uint32_t> t;  // not kept: positions-only use holds no triangles
+      const Status s = d->index.loadTriangles(&t);
+      if (!s.ok()) return static_cast<int>(s.code());
+      std::copy(t.begin(), t.end(), indices);
+    } catch (const std::bad_alloc&) {
+      return PDEANIM_LIMIT_EXCEEDED;
+    }
     return PDEANIM_OK;
   }
   const std::vector<uint32_t>& t = d->stream.encoded().triangles;
@@ -234,24 +320,37 @@ int pdeanim_evaluate(const pdeanim_decoder* d, double t, float* positions, float
   const uint32_t i = static_cast<uint32_t>(d->index.findSegment(d->evaluator.policyTime(t)));
   {
     std::shared_lock<std::shared_mutex> lock(d->cache_mutex);
-    if (d->evaluator.segmentLoaded(i)) {
+    if (d->evaluator.segmentLoaded(i) && (!normals || d->evaluator.hasTriangles())) {
+      // NotAvailable here: the grid frames or motion knots around t are not held yet.
       const Status s = d->evaluator.evaluate(t, positions, normals);
-      return s.ok() ? PDEANIM_OK : evaluateFailed(s);
+      if (s.code() != ErrorCode::NotAvailable) return s.ok() ? PDEANIM_OK : evaluateFailed(s);
     }
   }
-  // Load it and evaluate before any other thread can evict it. The cache is logically
-  // const: it changes what is resident, never a result.
+  // Load what t needs and evaluate before any other thread can evict it. The cache is
+  // logically const: it changes what is resident, never a result.
   pdeanim_decoder* m = const_cast<pdeanim_decoder*>(d);
   std::unique_lock<std::shared_mutex> lock(m->cache_mutex);
-  Status s = ensureSegmentLocked(m, i);
-  if (s.ok()) s = d->evaluator.evaluate(t, positions, normals);
-  return s.ok() ? PDEANIM_OK : evaluateFailed(s);
+  try {
+    Status s = ensureSegmentLocked(m, i);
+    if (s.ok() && normals) s = ensureTrianglesLocked(m);
+    if (s.ok()) s = m->evaluator.prepareGrid(t);
+    if (s.ok()) s = d->evaluator.evaluate(t, positions, normals);
+    return s.ok() ? PDEANIM_OK : evaluateFailed(s);
+  } catch (const std::bad_alloc&) {
+    return evaluateFailed(Status(ErrorCode::LimitExceeded, "pdeanim_evaluate: out of memory decoding a segment"));
+  }
 }
 
 size_t pdeanim_memory_bytes(const pdeanim_decoder* d) {
   if (!d) return 0;
   std::shared_lock<std::shared_mutex> lock(d->cache_mutex);
-  return d->bytes.size() + d->evaluator.memoryBytes() + d->index.heldBytes();
+  return d->heldBytes();
+}
+
+size_t pdeanim_memory_peak_bytes(const pdeanim_decoder* d) {
+  if (!d) return 0;
+  std::shared_lock<std::shared_mutex> lock(d->cache_mutex);
+  return std::max(d->peak_bytes, d->heldBytes());
 }
 
 const char* pdeanim_evaluate_error(void) { return t_evaluate_error.c_str(); }

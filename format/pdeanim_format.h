@@ -254,6 +254,9 @@ class GridFrameReader {
   // decodeGridSegment's grid_q rows.
   Status decodeNext(const int32_t* prev1, const int32_t* prev2, int32_t* out);
   size_t heldBytes() const { return packed_.size(); }
+  // Bytes loadGridSegment held while it made this reader (the decompressed payload of a
+  // compressed chunk, next to the packed residuals): the transient peak of a load.
+  size_t loadBytes() const { return load_bytes_; }
   static constexpr uint32_t kPackBlock = 32;
 
  private:
@@ -268,6 +271,7 @@ class GridFrameReader {
   std::vector<uint8_t> packed_;              // compressed chunk: the packed blocks (+ 8 bytes of padding)
   size_t cursor_ = 0;                        // varints: the next frame's first byte; packed: its block's
   uint32_t in_block_ = 0;                    // packed: values of that block before the next frame
+  size_t load_bytes_ = 0;
   uint32_t next_ = 0;
 };
 

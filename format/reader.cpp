@@ -402,6 +402,7 @@ Status FileIndex::loadGridSegment(size_t index, GridFrameReader* out) const {
   g.residual_bytes_ = r.remaining();
   if (storage.empty()) g.file_residuals_ = payload + GridFrameReader::kResidualsAt;  // read in the file
   else PDEANIM_RETURN_IF_ERROR(withContext(g.pack(payload + GridFrameReader::kResidualsAt, r.remaining(), values), where));
+  g.load_bytes_ = storage.size() + g.packed_.size();
   *out = std::move(g);
   return Status();
 }

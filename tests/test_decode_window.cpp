@@ -47,8 +47,10 @@ TEST(DecodeWindow, PackedKnotSliceHoldsTheSameValues) {
   PackedKnots f, r;
   f.pack(flat, 1, 64);
   r.pack(ramp, 1, 64);
-  EXPECT_EQ(f.bytes(), 6 * 8 + 8u);                 // 6 blocks of (min, at), the padding
-  EXPECT_EQ(r.bytes(), 6 * 8 + 6 * 12 + 8u);        // and 32 x 3 bits a block
+  static_assert(64 % PackedKnots::kBlockKnots == 0, "whole blocks");
+  const size_t blocks = 3 * 64 / PackedKnots::kBlockKnots;
+  EXPECT_EQ(f.bytes(), blocks * 8 + 8u);           // the blocks' (min, at), the padding
+  EXPECT_EQ(r.bytes(), blocks * 8 + 3 * 24 + 8u);  // and 64 x 3 bits a channel
   for (uint32_t k = 0; k < 64; ++k) {
     EXPECT_EQ(f.at(0, k, 1), -77);
     EXPECT_EQ(r.at(0, k, 2), static_cast<int32_t>(k % 8) - 4);

@@ -114,7 +114,7 @@ Status ensureSegmentLocked(pdeanim_decoder* d, uint32_t i) {
   if (d->index.segmentIsGrid(i)) {
     pdeanim::GridFrameReader reader;
     PDEANIM_RETURN_IF_ERROR(d->index.loadGridSegment(i, &reader));
-    d->notePeak(reader.heldBytes());
+    d->notePeak(reader.loadBytes());  // the decompressed payload next to its packed residuals
     PDEANIM_RETURN_IF_ERROR(d->evaluator.setGridSegment(i, std::move(reader)));
   } else {
     pdeanim::Segment seg, prev;

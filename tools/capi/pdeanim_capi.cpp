@@ -26,6 +26,12 @@ using pdeanim::Status;
 // moves on, from the segment's first frame when it moves back) plus its residuals
 // (decompressed when the chunk is compressed).
 constexpr size_t kCachedSegments = 1;  // the segment being played (a Cont start needs only a stripped copy of its predecessor)
+// true: the motion knots are held only for the loaded segment, decoded again from 'MOTN'
+// (0.8-3.6 ms on the articulated files) whenever another segment loads; false: all of
+// them stay packed from open. Measured (s17, the 12 articulated files at 1e-2 / 1e-3):
+// false holds 1.17x / 1.15x the geomean bytes per vertex over the file of true, and its
+// C API is 3.2x / 1.9x as fast at random t and 1.9x / 1.5x in forward playback.
+constexpr bool kMotionKnotsPerSegment = true;
 
 struct pdeanim_decoder {
   bool streaming = false;
@@ -78,6 +84,7 @@ size_t segmentBytes(const pdeanim::Segment& s) {
 // Holds the motion knots of the loaded model segments (grid segments need none), decoded
 // again from 'MOTN' when that range changes. The caller holds cache_mutex exclusively.
 Status syncMotionLocked(pdeanim_decoder* d) {
+  if (!kMotionKnotsPerSegment) return Status();
   uint32_t first = UINT32_MAX, last = 0;
   for (uint32_t i : d->cached) {
     if (d->index.segmentIsGrid(i)) continue;
@@ -165,7 +172,7 @@ int openBytes(const uint8_t* data, size_t size, pdeanim_decoder** out) {
   }
   if (s.ok()) s = d->evaluator.initStatic(d->index.staticPart(), lazy);
   if (s.ok()) {
-    d->evaluator.releaseMotionKnots();  // each segment's knots are decoded when it loads
+    if (kMotionKnotsPerSegment) d->evaluator.releaseMotionKnots();  // each segment's knots are decoded when it loads
     d->index.releaseStaticBulk();       // the evaluator holds the static part now
     d->peak_bytes = d->heldBytes();
   }

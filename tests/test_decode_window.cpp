@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstring>
 #include <random>
 
 #include "codec/evaluate.h"
@@ -54,6 +55,33 @@ TEST(DecodeWindow, PackedKnotSliceHoldsTheSameValues) {
   for (uint32_t k = 0; k < 64; ++k) {
     EXPECT_EQ(f.at(0, k, 1), -77);
     EXPECT_EQ(r.at(0, k, 2), static_cast<int32_t>(k % 8) - 4);
+  }
+}
+
+// The transforms themselves (motionAt over a slice of the knots, as the Evaluator holds
+// them for one segment) equal those over the whole motion, at every probe time.
+TEST(DecodeWindow, SlicedKnotsGiveTheSameTransforms) {
+  for (uint32_t step : {1u, 2u, 7u}) {
+    WindowFile w;
+    w.segments = 4;
+    w.knot_step = step;
+    const Encoded e = windowEncoded(w);
+    Evaluator ev;
+    ASSERT_TRUE(ev.init(e).ok());
+    for (size_t s = 0; s < e.segments.size(); ++s) {
+      uint32_t first = 0, last = 0;
+      ev.motionKnotsFor(e.segments[s].t0, e.segments[s].t1, &first, &last);
+      PackedKnots rot, trans;
+      rot.pack(e.motion.rot, e.motion.part_count, e.motion.knot_count, first, last - first + 1);
+      trans.pack(e.motion.trans, e.motion.part_count, e.motion.knot_count, first, last - first + 1);
+      std::vector<PartTransform> a, b;
+      for (double t : probeTimes(e, s)) {
+        motionAt(e.motion, e.header.t_start, e.header.fps, t, &a);
+        motionAt(e.motion, rot, trans, e.header.t_start, e.header.fps, t, &b);
+        ASSERT_EQ(a.size(), b.size());
+        EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(PartTransform)), 0) << step << " " << t;
+      }
+    }
   }
 }
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "format/encoded.h"
@@ -57,8 +58,13 @@ class PackedKnots {
     const uint32_t w = b.at & 31u;
     const uint32_t bit = (knot % kBlockKnots) * w;
     const uint8_t* p = bytes_.data() + (b.at >> 5) + (bit >> 3);  // 8 bytes readable (padding)
-    uint64_t x = 0;
-    for (int k = 7; k >= 0; --k) x = x << 8 | p[k];  // little-endian
+    uint64_t x;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    std::memcpy(&x, p, sizeof x);  // one load (the bytes are little-endian)
+#else
+    x = 0;
+    for (int k = 7; k >= 0; --k) x = x << 8 | p[k];
+#endif
     const uint32_t off = static_cast<uint32_t>((x >> (bit & 7u)) & ((uint64_t(1) << w) - 1));
     return static_cast<int32_t>(static_cast<uint32_t>(b.min) + off);  // the stored value (no overflow in uint32)
   }

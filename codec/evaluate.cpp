@@ -142,6 +142,8 @@ Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& cur
   }
 
   const double u_scale = 1.0 / static_cast<double>((1u << header.u_bits) - 1u);
+  u_scale_ = u_scale;
+  const bool u16 = header.u_bits <= 16;
   std::vector<uint8_t> seen(vertex_count_, 0);
   curves_.resize(curve_count_);
   size_t total_floats = 0;
@@ -196,17 +198,29 @@ Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& cur
           ++block;
           continue;
         }
-        block_start_.push_back(static_cast<uint32_t>(cursor));
-        const int first = basis.kind == SpaceKind::Poly ? 1 : 0;  // Poly: S_0 = 1 is not stored
-        block_s0_.push_back(static_cast<uint8_t>(first == 0));
-        for (uint32_t i = 0; i < n; ++i) {
-          const uint32_t uq = curve.uq[curve.uIndex(a, i)];
-          if (uq > (1u << header.u_bits) - 1u) return corrupt("u value out of range");
-          double s[4];
-          spaceFunctions(basis.kind, basis.k, uq * u_scale, s);
-          for (int b = first; b < 4; ++b) s_[cursor + (b - first) * n + i] = static_cast<float>(s[b]);
+        for (uint32_t i = 0; i < n; ++i)
+          if (curve.uq[curve.uIndex(a, i)] > (1u << header.u_bits) - 1u) return corrupt("u value out of range");
+        if (basis.kind == SpaceKind::Poly) {  // u, u^2, u^3 computed at evaluation from u
+          const size_t at = u16 ? u16_.size() : u32_.size();
+          if (at > UINT32_MAX - n) return Status(ErrorCode::LimitExceeded, "too many points for the evaluator");
+          block_start_.push_back(static_cast<uint32_t>(at));
+          block_s0_.push_back(0);
+          for (uint32_t i = 0; i < n; ++i) {
+            const uint32_t uq = curve.uq[curve.uIndex(a, i)];
+            if (u16) u16_.push_back(static_cast<uint16_t>(uq));
+            else u32_.push_back(uq);
+          }
+          ++block;
+          continue;
         }
-        cursor += (4 - first) * static_cast<size_t>(n);
+        block_start_.push_back(static_cast<uint32_t>(cursor));
+        block_s0_.push_back(1);
+        for (uint32_t i = 0; i < n; ++i) {
+          double s[4];
+          spaceFunctions(basis.kind, basis.k, curve.uq[curve.uIndex(a, i)] * u_scale, s);
+          for (int b = 0; b < 4; ++b) s_[cursor + b * n + i] = static_cast<float>(s[b]);
+        }
+        cursor += 4 * static_cast<size_t>(n);
         ++block;
       }
     }
@@ -227,6 +241,8 @@ Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& cur
   block_s0_.push_back(0);
   s_.resize(cursor);
   s_.shrink_to_fit();
+  u16_.shrink_to_fit();
+  u32_.shrink_to_fit();
   if (chain_.size() != vertex_count_) return corrupt("curves do not cover every vertex");
   segments_.resize(segment_count_);
   return Status();
@@ -939,6 +955,7 @@ namespace {
 // allocated once per thread, not per call.
 struct EvalScratch {
   std::vector<float> local;                       // 3 * max curve points: w per axis, axis-major
+  std::vector<float> poly;                        // 9 * max curve points: S_1..S_3 of Poly blocks, per axis
   std::vector<PartTransform> transforms;          // motion parts at the current t
   std::vector<Evaluator::GroupPiece> pieces;      // per knot group its piece at tau
 };
@@ -980,6 +997,27 @@ __attribute__((always_inline)) inline void writePoints(uint32_t n, const uint32_
 
 }  // namespace
 
+namespace {
+
+template <typename U>
+__attribute__((always_inline)) inline void polyFunctions(const U* __restrict uq, uint32_t n, double u_scale,
+                                                         float* __restrict s) {
+  for (uint32_t i = 0; i < n; ++i) {
+    const double u = static_cast<double>(uq[i]) * u_scale;
+    s[i] = static_cast<float>(u);
+    s[n + i] = static_cast<float>(u * u);
+    s[2 * static_cast<size_t>(n) + i] = static_cast<float>(u * u * u);
+  }
+}
+
+}  // namespace
+
+__attribute__((always_inline)) inline void Evaluator::polyBlock(uint32_t block, uint32_t n, float* s) const {
+  const uint32_t at = block_start_[block];
+  if (!u16_.empty()) polyFunctions(u16_.data() + at, n, u_scale_, s);
+  else polyFunctions(u32_.data() + at, n, u_scale_, s);
+}
+
 // Compiled twice on x86-64: for AVX2 (the four factors' double arithmetic 4 lanes wide)
 // and for the baseline, chosen at load time. The same IEEE operations either way (no FMA:
 // the runtime is built with -ffp-contract=off), so the same bits.
@@ -989,6 +1027,8 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
   EvalScratch& scratch = evalScratch();
   std::vector<float>& local = scratch.local;
   if (local.size() < 3 * static_cast<size_t>(max_curve_points_)) local.resize(3 * static_cast<size_t>(max_curve_points_));
+  if (scratch.poly.size() < 9 * static_cast<size_t>(max_curve_points_)) scratch.poly.resize(9 * static_cast<size_t>(max_curve_points_));
+  float* const poly = scratch.poly.data();
   const uint32_t* vertex_part = transforms ? motion_.vertex_part.data() : nullptr;
   // First every knot group's piece and Hermite functions (once for all the chains of a
   // curve that share their knots), each chain's rows prefetched; then the curves.
@@ -1037,10 +1077,17 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
         valueFactors(seg, chain_data, gps[chain_data.group], kd);
         for (int b = 0; b < 4; ++b) k[a][b] = static_cast<float>(kd[b]);
         const uint32_t block = cd.basis_offset[a];
-        const float* sb = s_.data() + block_start_[block];
-        const bool s0 = block_s0_[block] != 0;
-        s[a][0] = s0 ? sb : nullptr;
-        s[a][1] = sb + (s0 ? n : 0);
+        if (block_s0_[block]) {
+          s[a][0] = s_.data() + block_start_[block];
+        } else {  // Poly: S_1..S_3 from u, once for the axes that share the block
+          s[a][0] = nullptr;
+          uint32_t same = a;
+          for (uint32_t a2 = 0; a2 < a && same == a; ++a2)
+            if (!block_s0_[cd.basis_offset[a2]] && block_start_[cd.basis_offset[a2]] == block_start_[block]) same = a2;
+          if (same == a) polyBlock(block, n, poly + 3 * static_cast<size_t>(a) * n);
+          s[a][1] = same == a ? poly + 3 * static_cast<size_t>(a) * n : s[same][1];
+        }
+        if (s[a][0]) s[a][1] = s[a][0] + n;
         s[a][2] = s[a][1] + n;
         s[a][3] = s[a][2] + n;
       }
@@ -1099,7 +1146,7 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
       }
       for (uint32_t beta = 0; beta < nb; ++beta) {
         const uint32_t block = cd.basis_offset[a] + beta;
-        const float* __restrict s = s_.data() + block_start_[block];
+        const float* __restrict s = s_.data() + (block_s0_[block] ? block_start_[block] : 0);
         const float k0 = static_cast<float>(kd[beta][0]), k1 = static_cast<float>(kd[beta][1]);
         const float k2 = static_cast<float>(kd[beta][2]), k3 = static_cast<float>(kd[beta][3]);
         if (block_s0_[block]) {
@@ -1109,9 +1156,10 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
           const float* __restrict s3 = s + 3 * n;
           for (uint32_t i = 0; i < n; ++i) out[i] += k0 * s0[i] + k1 * s1[i] + k2 * s2[i] + k3 * s3[i];
         } else {  // Poly: S_0 = 1, and k0 * 1 = k0 exactly
-          const float* __restrict s1 = s;
-          const float* __restrict s2 = s + n;
-          const float* __restrict s3 = s + 2 * n;
+          polyBlock(block, n, poly);
+          const float* __restrict s1 = poly;
+          const float* __restrict s2 = poly + n;
+          const float* __restrict s3 = poly + 2 * n;
           for (uint32_t i = 0; i < n; ++i) out[i] += k0 + k1 * s1[i] + k2 * s2[i] + k3 * s3[i];
         }
       }
@@ -1278,7 +1326,7 @@ void Evaluator::computeNormals(const float* p, float* normals) const {
 
 Evaluator::MemoryBreakdown Evaluator::memoryBreakdown() const {
   MemoryBreakdown m;
-  m.space_blocks = s_.size() * sizeof(float);
+  m.space_blocks = s_.size() * sizeof(float) + u16_.size() * sizeof(uint16_t) + u32_.size() * sizeof(uint32_t);
   m.vertex_index = chain_.size() * sizeof(uint32_t);
   m.curve_table = block_start_.size() * sizeof(uint32_t) + block_s0_.size() + curves_.size() * sizeof(CurveData);
   m.triangles = tri16_.size() * sizeof(uint16_t) + tri32_.size() * sizeof(uint32_t);

@@ -304,12 +304,19 @@ class Evaluator {
   double fps_ = 0;                    // knot rate of the motion frames
   std::vector<uint32_t> chain_;       // vertex index per point, curves concatenated
   std::vector<CurveData> curves_;
-  // Per basis block: offset into s_ of its S_1..S_3 arrays (`count` floats each), and
-  // S_0 before them unless the block is Poly (S_0 = 1: k_0 * 1 is k_0 exactly, so the
-  // float sum is the same without it).
+  // Per basis block: for a Poly block (block_s0_ 0) the offset into u16_ / u32_ of its
+  // points' quantized u, from which evaluate() computes S_1..S_3 (S_0 = 1: k_0 * 1 is k_0
+  // exactly, so the float sum is the same without it); for any other kind the offset
+  // into s_ of its S_0..S_3 arrays (`count` floats each).
   std::vector<uint32_t> block_start_;
-  std::vector<uint8_t> block_s0_;     // per block: 1 if S_0 is stored
-  std::vector<float> s_;              // S_b(u_n)
+  std::vector<uint8_t> block_s0_;     // per block: 1 if S_0..S_3 are stored in s_
+  std::vector<float> s_;              // S_b(u_n) of the blocks that are not Poly
+  std::vector<uint16_t> u16_;         // Poly blocks' u_n quantized (u_bits <= 16), else u32_
+  std::vector<uint32_t> u32_;
+  double u_scale_ = 0;                // u = uq * u_scale_ (spec 12.4)
+  // S_1, S_2, S_3 of Poly block `block` at its n points into s (3 n floats): the binary64
+  // u, u^2, u^3 of spec 12.4 rounded to binary32, as the stored blocks are.
+  void polyBlock(uint32_t block, uint32_t n, float* s) const;
   std::vector<float> offsets_;        // dequantized static offsets of the curves that have them
   std::vector<uint16_t> tri16_;       // triangles when every index fits 16 bits, else tri32_
   std::vector<uint32_t> tri32_;

@@ -310,6 +310,18 @@ TEST(EvaluatorCompact, CurvesOfOneValueChainPerAxisEvaluateLikeTheResolvedForm) 
     for (uint32_t seed = 41; seed <= 43; ++seed) expectBitIdentical(makeChains(seed, mode, 12, 4, true), "one basis");
 }
 
+// Poly blocks keep their points' quantized u (16 bits, or 32 above 16 u bits) and compute
+// u, u^2, u^3 at evaluation: the same floats as the stored blocks of other kinds.
+TEST(EvaluatorCompact, PolyBlocksFromWideUEvaluateLikeTheResolvedForm) {
+  for (uint32_t seed = 51; seed <= 53; ++seed) {
+    Encoded e = makeChains(seed, QMode::Narrow, 12, 3, seed % 2 == 1);
+    e.header.u_bits = 20;
+    for (Curve& c : e.curves)
+      for (uint32_t& u : c.uq) u = u * 256 + (u % 256);
+    expectBitIdentical(e, "20-bit u");
+  }
+}
+
 TEST(EvaluatorCompact, VeryWideChainsEvaluateLikeTheResolvedForm) {
   for (uint32_t seed = 21; seed <= 24; ++seed) expectBitIdentical(makeChains(seed, QMode::VeryWide), "very wide");
 }

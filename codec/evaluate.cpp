@@ -161,7 +161,8 @@ Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& cur
       blocks += static_cast<uint32_t>(curve.bases[a].size());
     }
   }
-  chain_.reserve(vertex_count_);
+  std::vector<uint32_t> chain;  // vertex index per point, curves concatenated
+  chain.reserve(vertex_count_);
   s_.resize(total_floats);
   block_start_.reserve(blocks + 1);
   size_t cursor = 0;
@@ -170,13 +171,13 @@ Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& cur
     const Curve& curve = curves[c];
     const uint32_t n = static_cast<uint32_t>(curve.vertices.size());
     CurveData& cd = curves_[c];
-    cd.first_point = static_cast<uint32_t>(chain_.size());
+    cd.first_point = static_cast<uint32_t>(chain.size());
     cd.count = n;
     max_curve_points_ = std::max(max_curve_points_, n);
     for (uint32_t v : curve.vertices) {
       if (v >= vertex_count_ || seen[v]) return corrupt("curve " + std::to_string(c) + " repeats or exceeds a vertex");
       seen[v] = 1;
-      chain_.push_back(v);
+      chain.push_back(v);
     }
     for (uint32_t a = 0; a < 3; ++a) {
       cd.basis_offset[a] = block;
@@ -243,7 +244,9 @@ Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& cur
   s_.shrink_to_fit();
   u16_.shrink_to_fit();
   u32_.shrink_to_fit();
-  if (chain_.size() != vertex_count_) return corrupt("curves do not cover every vertex");
+  if (chain.size() != vertex_count_) return corrupt("curves do not cover every vertex");
+  if (vertex_count_ <= 65536u) chain16_.assign(chain.begin(), chain.end());
+  else chain32_ = std::move(chain);
   segments_.resize(segment_count_);
   return Status();
 }
@@ -259,6 +262,17 @@ Status Evaluator::setMotion(const Motion& motion) {
       if (p >= motion.part_count) return corrupt("a vertex's part is out of range");
   }
   motion_ = motion;
+  // Each point's part in curve order (parts < 2^16: format Limits), read by evaluate()
+  // instead of vertex_part[vertex].
+  point_part_.clear();
+  const bool have_curves = chain16_.size() + chain32_.size() == vertex_count_;  // not for all-grid files
+  if (!motion.empty() && have_curves) {
+    if (motion.part_count > 65536u) return corrupt("too many motion parts for the evaluator");
+    point_part_.resize(vertex_count_);
+    for (size_t i = 0; i < vertex_count_; ++i)
+      point_part_[i] = static_cast<uint16_t>(motion.vertex_part[chain16_.empty() ? chain32_[i] : chain16_[i]]);
+    std::vector<uint32_t>().swap(motion_.vertex_part);
+  }
   rot_ = PackedKnots();
   trans_ = PackedKnots();
   // The knots packed (the same values, so the same transforms): offsets from a minimum per
@@ -971,14 +985,15 @@ namespace {
 // The positions of a curve's n points from their local positions (lx: x of every point,
 // then y, then z): x = M l + o of each vertex's part (the same binary32 operations as
 // applyMotion), or l itself without motion frames. One write per vertex.
-__attribute__((always_inline)) inline void writePoints(uint32_t n, const uint32_t* chain, const float* lx,
-                                                       const uint32_t* vertex_part, const PartTransform* transforms,
-                                                       float* positions) {
+// chain: the points' vertex indices; part: their motion parts (null without motion).
+template <typename I>
+__attribute__((always_inline)) inline void writePoints(uint32_t n, const I* chain, const float* lx, const uint16_t* part,
+                                                       const PartTransform* transforms, float* positions) {
   const float* ly = lx + n;
   const float* lz = ly + n;
-  if (vertex_part) {
+  if (part) {
     for (uint32_t i = 0; i < n; ++i) {
-      const PartTransform& x = transforms[vertex_part[chain[i]]];
+      const PartTransform& x = transforms[part[i]];
       float* p = positions + 3 * static_cast<size_t>(chain[i]);
       const float l0 = lx[i], l1 = ly[i], l2 = lz[i];
       p[0] = x.m[0] * l0 + x.m[1] * l1 + x.m[2] * l2 + x.o[0];
@@ -1029,7 +1044,7 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
   if (local.size() < 3 * static_cast<size_t>(max_curve_points_)) local.resize(3 * static_cast<size_t>(max_curve_points_));
   if (scratch.poly.size() < 9 * static_cast<size_t>(max_curve_points_)) scratch.poly.resize(9 * static_cast<size_t>(max_curve_points_));
   float* const poly = scratch.poly.data();
-  const uint32_t* vertex_part = transforms ? motion_.vertex_part.data() : nullptr;
+  const uint16_t* point_part = transforms ? point_part_.data() : nullptr;
   // First every knot group's piece and Hermite functions (once for all the chains of a
   // curve that share their knots), each chain's rows prefetched; then the curves.
   // Measured (s15): the piece loads at scattered addresses are the largest cost of an
@@ -1058,7 +1073,7 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
   for (uint32_t c = curve_begin; c < curve_end; ++c) {
     const CurveData& cd = curves_[c];
     const uint32_t n = cd.count;
-    const uint32_t* chain = chain_.data() + cd.first_point;
+    const uint16_t* part = point_part ? point_part + cd.first_point : nullptr;
     // Most curves (every curve of the reference encoder's files): one basis and one Value
     // chain per axis, no other terms. Their factors come from valueFactors (no branch on
     // the piece); the same float operations as the general path below (w = offset +
@@ -1114,7 +1129,8 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
           for (uint32_t i = 0; i < n; ++i) out[i] = 0.0f + (k0 + k1 * s1[i] + k2 * s2[i] + k3 * s3[i]);
         }
       }
-      writePoints(n, chain, lx, vertex_part, transforms, positions);
+      if (!chain16_.empty()) writePoints(n, chain16_.data() + cd.first_point, lx, part, transforms, positions);
+      else writePoints(n, chain32_.data() + cd.first_point, lx, part, transforms, positions);
       continue;
     }
     for (uint32_t a = 0; a < 3; ++a) {
@@ -1164,7 +1180,8 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
         }
       }
     }
-    writePoints(n, chain, local.data(), vertex_part, transforms, positions);
+    if (!chain16_.empty()) writePoints(n, chain16_.data() + cd.first_point, local.data(), part, transforms, positions);
+    else writePoints(n, chain32_.data() + cd.first_point, local.data(), part, transforms, positions);
   }
 }
 
@@ -1327,11 +1344,11 @@ void Evaluator::computeNormals(const float* p, float* normals) const {
 Evaluator::MemoryBreakdown Evaluator::memoryBreakdown() const {
   MemoryBreakdown m;
   m.space_blocks = s_.size() * sizeof(float) + u16_.size() * sizeof(uint16_t) + u32_.size() * sizeof(uint32_t);
-  m.vertex_index = chain_.size() * sizeof(uint32_t);
+  m.vertex_index = chain16_.size() * sizeof(uint16_t) + chain32_.size() * sizeof(uint32_t);
   m.curve_table = block_start_.size() * sizeof(uint32_t) + block_s0_.size() + curves_.size() * sizeof(CurveData);
   m.triangles = tri16_.size() * sizeof(uint16_t) + tri32_.size() * sizeof(uint32_t);
   m.offsets = offsets_.size() * sizeof(float);
-  m.motion = motion_.vertex_part.size() * sizeof(uint32_t) + (motion_.rot.size() + motion_.trans.size()) * sizeof(int32_t) +
+  m.motion = point_part_.size() * sizeof(uint16_t) + (motion_.rot.size() + motion_.trans.size()) * sizeof(int32_t) +
              rot_.bytes() + trans_.bytes() +
              motion_.pivot.size() * sizeof(motion_.pivot[0]) + motion_.rot_exp.size();
   for (const SegmentData& s : segments_) {

@@ -302,7 +302,9 @@ class Evaluator {
   uint32_t vertex_count_ = 0, curve_count_ = 0, segment_count_ = 0;
   double t_start_ = 0, t_end_ = 0;
   double fps_ = 0;                    // knot rate of the motion frames
-  std::vector<uint32_t> chain_;       // vertex index per point, curves concatenated
+  std::vector<uint16_t> chain16_;     // vertex index per point, curves concatenated (V <= 2^16), else chain32_
+  std::vector<uint32_t> chain32_;
+  std::vector<uint16_t> point_part_;  // with motion frames: the part of each point (same order)
   std::vector<CurveData> curves_;
   // Per basis block: for a Poly block (block_s0_ 0) the offset into u16_ / u32_ of its
   // points' quantized u, from which evaluate() computes S_1..S_3 (S_0 = 1: k_0 * 1 is k_0

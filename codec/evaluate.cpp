@@ -229,12 +229,22 @@ Status Evaluator::initCurves(const Header& header, const std::vector<Curve>& cur
     cd.offset_start = kNoOffsets;
     if (!curve.offsets.empty()) {
       if (curve.offsets.size() != 3 * static_cast<size_t>(n)) return corrupt("curve " + std::to_string(c) + " has a wrong offset count");
-      cd.offset_start = static_cast<uint32_t>(offsets_.size());
+      bool narrow = curve.offset_exp >= -126 && curve.offset_exp <= 127 - 15;
       for (int32_t q : curve.offsets) {
         const double v = std::ldexp(static_cast<double>(q), curve.offset_exp);
         if (!(std::fabs(v) <= kMaxOffset))
           return corrupt("curve " + std::to_string(c) + " has an offset beyond the spec's value bound");
-        offsets_.push_back(static_cast<float>(v));
+        narrow &= q >= INT16_MIN && q <= INT16_MAX;
+      }
+      // Narrow: 2 bytes an offset instead of 4. binary32(q) * 2^e is then exactly the
+      // binary32 of q 2^e (|q| < 2^15, 2^e and the product normal binary32 numbers).
+      if (narrow) {
+        cd.offset_start = static_cast<uint32_t>(off16_.size());
+        cd.offset_scale = std::ldexp(1.0f, curve.offset_exp);
+        for (int32_t q : curve.offsets) off16_.push_back(static_cast<int16_t>(q));
+      } else {
+        cd.offset_start = static_cast<uint32_t>(offsets_.size());
+        for (int32_t q : curve.offsets) offsets_.push_back(static_cast<float>(std::ldexp(static_cast<double>(q), curve.offset_exp)));
       }
     }
   }
@@ -970,6 +980,7 @@ namespace {
 struct EvalScratch {
   std::vector<float> local;                       // 3 * max curve points: w per axis, axis-major
   std::vector<float> poly;                        // 9 * max curve points: S_1..S_3 of Poly blocks, per axis
+  std::vector<float> offsets;                     // 3 * max curve points: a curve's narrow offsets as floats
   std::vector<PartTransform> transforms;          // motion parts at the current t
   std::vector<Evaluator::GroupPiece> pieces;      // per knot group its piece at tau
 };
@@ -1033,6 +1044,14 @@ __attribute__((always_inline)) inline void Evaluator::polyBlock(uint32_t block, 
   else polyFunctions(u32_.data() + at, n, u_scale_, s);
 }
 
+__attribute__((always_inline)) inline const float* Evaluator::curveOffsets(const CurveData& cd, float* scratch) const {
+  if (cd.offset_start == kNoOffsets) return nullptr;
+  if (!(cd.offset_scale > 0.0f)) return offsets_.data() + cd.offset_start;
+  const int16_t* q = off16_.data() + cd.offset_start;
+  for (uint32_t i = 0; i < 3 * cd.count; ++i) scratch[i] = static_cast<float>(q[i]) * cd.offset_scale;
+  return scratch;
+}
+
 // Compiled twice on x86-64: for AVX2 (the four factors' double arithmetic 4 lanes wide)
 // and for the baseline, chosen at load time. The same IEEE operations either way (no FMA:
 // the runtime is built with -ffp-contract=off), so the same bits.
@@ -1044,6 +1063,8 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
   if (local.size() < 3 * static_cast<size_t>(max_curve_points_)) local.resize(3 * static_cast<size_t>(max_curve_points_));
   if (scratch.poly.size() < 9 * static_cast<size_t>(max_curve_points_)) scratch.poly.resize(9 * static_cast<size_t>(max_curve_points_));
   float* const poly = scratch.poly.data();
+  if (scratch.offsets.size() < 3 * static_cast<size_t>(max_curve_points_)) scratch.offsets.resize(3 * static_cast<size_t>(max_curve_points_));
+  float* const offs = scratch.offsets.data();
   const uint16_t* point_part = transforms ? point_part_.data() : nullptr;
   // First every knot group's piece and Hermite functions (once for all the chains of a
   // curve that share their knots), each chain's rows prefetched; then the curves.
@@ -1106,7 +1127,7 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
         s[a][2] = s[a][1] + n;
         s[a][3] = s[a][2] + n;
       }
-      const float* off = cd.offset_start != kNoOffsets ? offsets_.data() + cd.offset_start : nullptr;
+      const float* off = curveOffsets(cd, offs);
       // Per axis l = offset (or 0) + w over the curve's contiguous arrays (vectorised),
       // then one write per vertex (measured: 1.0-1.2x faster than one pass over the points
       // that does both, on the 19 benchmark files at 1e-2; the same within noise at 1e-3).
@@ -1154,8 +1175,8 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
           for (int b = 0; b < 4; ++b) kd[r.basis][b] += r.c[b] * T[0] + r.c[4 + b] * T[1];
         }
       float* __restrict out = local.data() + static_cast<size_t>(a) * n;
-      if (cd.offset_start != kNoOffsets) {
-        const float* off = offsets_.data() + cd.offset_start + static_cast<size_t>(a) * n;
+      if (const float* curve_off = curveOffsets(cd, offs)) {
+        const float* off = curve_off + static_cast<size_t>(a) * n;
         for (uint32_t i = 0; i < n; ++i) out[i] = off[i];
       } else {
         for (uint32_t i = 0; i < n; ++i) out[i] = 0.0f;
@@ -1347,7 +1368,7 @@ Evaluator::MemoryBreakdown Evaluator::memoryBreakdown() const {
   m.vertex_index = chain16_.size() * sizeof(uint16_t) + chain32_.size() * sizeof(uint32_t);
   m.curve_table = block_start_.size() * sizeof(uint32_t) + block_s0_.size() + curves_.size() * sizeof(CurveData);
   m.triangles = tri16_.size() * sizeof(uint16_t) + tri32_.size() * sizeof(uint32_t);
-  m.offsets = offsets_.size() * sizeof(float);
+  m.offsets = offsets_.size() * sizeof(float) + off16_.size() * sizeof(int16_t);
   m.motion = point_part_.size() * sizeof(uint16_t) + (motion_.rot.size() + motion_.trans.size()) * sizeof(int32_t) +
              rot_.bytes() + trans_.bytes() +
              motion_.pivot.size() * sizeof(motion_.pivot[0]) + motion_.rot_exp.size();

@@ -251,7 +251,8 @@ class Evaluator {
     uint32_t first_point = 0;  // into chain_ (points of all curves, concatenated)
     uint32_t count = 0;
     uint32_t basis_offset[4] = {0, 0, 0, 0};  // first basis block per axis; [3] = end
-    uint32_t offset_start = 0;  // into offsets_ (3*count floats), or kNoOffsets
+    uint32_t offset_start = 0;  // into offsets_ (3*count floats) or off16_, or kNoOffsets
+    float offset_scale = 0.0f;  // > 0: the offsets are off16_[i] * offset_scale (exact), else offsets_
   };
   static constexpr uint32_t kNoOffsets = 0xFFFFFFFFu;
   // 2^e for a step exponent e, exactly (std::ldexp(1.0, e)), from a table.
@@ -319,7 +320,11 @@ class Evaluator {
   // S_1, S_2, S_3 of Poly block `block` at its n points into s (3 n floats): the binary64
   // u, u^2, u^3 of spec 12.4 rounded to binary32, as the stored blocks are.
   void polyBlock(uint32_t block, uint32_t n, float* s) const;
-  std::vector<float> offsets_;        // dequantized static offsets of the curves that have them
+  // Curve cd's offsets as binary32 (3 count: x of every point, then y, then z): in offsets_,
+  // or narrow ones converted into scratch; null if it has none.
+  const float* curveOffsets(const CurveData& cd, float* scratch) const;
+  std::vector<float> offsets_;        // dequantized static offsets of the curves that have them, or:
+  std::vector<int16_t> off16_;        // their q, when every q of the curve fits 16 bits and q 2^e is exact in binary32
   std::vector<uint16_t> tri16_;       // triangles when every index fits 16 bits, else tri32_
   std::vector<uint32_t> tri32_;
   uint32_t triangle_count_ = 0;       // the header's

@@ -273,7 +273,8 @@ std::vector<RSegment> resolveAll(const Encoded& e) {
 
 void expectBitIdentical(const Encoded& e, const char* what) {
   Evaluator ev;
-  ASSERT_TRUE(ev.init(e).ok()) << what;
+  const Status init = ev.init(e);
+  ASSERT_TRUE(init.ok()) << what << ": " << init.toString();
   const std::vector<RSegment> rs = resolveAll(e);
   std::vector<float> got(3 * static_cast<size_t>(e.header.vertex_count));
   std::mt19937 rng(5);
@@ -320,6 +321,25 @@ TEST(EvaluatorCompact, PolyBlocksFromWideUEvaluateLikeTheResolvedForm) {
       for (uint32_t& u : c.uq) u = u * 256 + (u % 256);
     expectBitIdentical(e, "20-bit u");
   }
+}
+
+// Offsets are held as int16 q when every q of the curve fits and q 2^e is exact in
+// binary32, else as floats: both as the resolved form's binary32(q 2^e).
+TEST(EvaluatorCompact, NarrowAndWideOffsetsEvaluateLikeTheResolvedForm) {
+  Encoded e = makeChains(61, QMode::Narrow, 16, 3, true);
+  uint32_t c = 0;
+  for (Curve& curve : e.curves) {
+    const uint32_t n = static_cast<uint32_t>(curve.vertices.size());
+    curve.offsets.assign(3 * n, 0);
+    for (uint32_t i = 0; i < 3 * n; ++i) curve.offsets[i] = static_cast<int32_t>((i * 2654435761u + c) % 601) - 300;
+    switch (c++ % 4) {
+      case 0: curve.offset_exp = -9; break;                                  // narrow
+      case 1: curve.offset_exp = -9; curve.offsets[0] = 40000; break;        // one q beyond int16: floats
+      case 2: curve.offset_exp = -128; break;                                // 2^e not a normal binary32: floats
+      default: curve.offset_exp = 40; curve.offsets[1] = 32767; break;       // narrow, large values
+    }
+  }
+  expectBitIdentical(e, "offsets");
 }
 
 TEST(EvaluatorCompact, VeryWideChainsEvaluateLikeTheResolvedForm) {

@@ -682,6 +682,20 @@ const double* Evaluator::SegmentData::jumpStart(uint32_t chain, uint32_t p) cons
   return it != jump_keys.end() && *it == key ? jump_rows.data() + 8 * static_cast<size_t>(it - jump_keys.begin()) : nullptr;
 }
 
+namespace {
+
+// Value `col` of a chain's row at r, exactly: q 2^exp (scale = 2^exp; U8: (base + byte)
+// 2^exp, the sum exact in int32; doubles: scale 1).
+template <typename Q, bool kBase>
+__attribute__((always_inline)) inline double rowValue(const Q* r, int col, const int32_t* base, double scale) {
+  if constexpr (kBase)
+    return static_cast<double>(base[col] + static_cast<int32_t>(r[col])) * scale;
+  else
+    return (void)base, r[col] * scale;
+}
+
+}  // namespace
+
 // Spec 12.6.1 for a Value chain (knots k_0 = 0 < ... < k_K = 1, values V_0 .. V_K, the
 // tau-slope D_i = (V_{i+1} - V_{i-1}) / (k_{i+1} - k_{i-1}) inside, one-sided at the ends;
 // piece i ends with value V_i and s-slope D_i (k_i - k_{i-1}); the start of piece i > 1 is
@@ -696,14 +710,7 @@ template <typename Q, bool kBase>
 __attribute__((always_inline)) inline void Evaluator::valuePiece(const ChainData& c, const GroupPiece& gp, const Q* q,
                                                                  const int32_t* base, double A[8], double E[8]) {
   const double scale = pow2(c.exp);  // 1 for doubles (exact either way)
-  // Value `col` of the row at r, exactly: q 2^exp (U8: (base + byte) 2^exp, the sum exact in int32).
-  auto V = [scale, base](const Q* r, int col) -> double {
-    (void)base;  // read only with kBase
-    if constexpr (kBase)
-      return static_cast<double>(base[col] + static_cast<int32_t>(r[col])) * scale;
-    else
-      return r[col] * scale;
-  };
+  auto V = [scale, base](const Q* r, int col) { return rowValue<Q, kBase>(r, col, base, scale); };
   const uint32_t p = gp.p;
   const Q* v0 = q + 4 * static_cast<size_t>(p - 1);  // V_{p-1}
   const Q* v1 = q + 4 * static_cast<size_t>(p);      // V_p
@@ -740,14 +747,7 @@ __attribute__((always_inline)) inline void Evaluator::chainPiece(const SegmentDa
                                                                  const int32_t* base, double A[8], double E[8]) {
   const ChainData& c = seg.chains[ch];
   const double scale = pow2(c.exp);  // 1 for doubles (exact either way)
-  // Value `col` of the row at r, exactly: q 2^exp (U8: (base + byte) 2^exp, the sum exact in int32).
-  auto V = [scale, base](const Q* r, int col) -> double {
-    (void)base;  // read only with kBase
-    if constexpr (kBase)
-      return static_cast<double>(base[col] + static_cast<int32_t>(r[col])) * scale;
-    else
-      return r[col] * scale;
-  };
+  auto V = [scale, base](const Q* r, int col) { return rowValue<Q, kBase>(r, col, base, scale); };
   if (c.flags & kValue) return valuePiece<Q, kBase>(c, gp, q, base, A, E);
   const uint32_t p = gp.p;
   const Q* e = q + 8 * static_cast<size_t>(p);

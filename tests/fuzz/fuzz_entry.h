@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #define XXH_INLINE_ALL  // header-only use: no link dependency for the fuzz target or the tests
@@ -105,6 +106,60 @@ inline const char* fuzzEvaluateIndexed(const FileIndex& index, const std::vector
   return nullptr;
 }
 
+// The C API's lazy path (FileIndex + an Evaluator holding one segment, its motion knots,
+// grid segments as two decoded frames, triangles decoded when normals are asked for), as
+// tools/capi/pdeanim_capi.cpp drives it: every successful evaluation is finite and, where
+// the whole-file Evaluator `full` (if given) evaluates t too, bit for bit the same.
+inline const char* fuzzEvaluateLazy(const FileIndex& index, const std::vector<double>& times, const Evaluator* full) {
+  EvaluatorOptions lazy;
+  lazy.triangles = false;
+  bool all_grid = index.segmentCount() > 0;
+  for (size_t i = 0; i < index.segmentCount() && all_grid; ++i) all_grid = index.segmentIsGrid(i);
+  lazy.curves = !all_grid;
+  Evaluator ev;
+  if (!ev.initStatic(index.staticPart(), lazy).ok()) return nullptr;
+  ev.releaseMotionKnots();
+  std::vector<float> pos(3 * static_cast<size_t>(ev.vertexCount())), nrm(pos.size()), ref(pos.size()), ref_n(pos.size());
+  for (size_t k = 0; k < times.size(); ++k) {
+    const double t = times[k];
+    const size_t i = index.findSegment(ev.policyTime(t));
+    if (i >= index.segmentCount()) continue;
+    if (index.segmentIsGrid(i)) {
+      GridFrameReader reader;
+      if (!index.loadGridSegment(i, &reader).ok() || !ev.setGridSegment(static_cast<uint32_t>(i), std::move(reader)).ok())
+        continue;
+    } else {
+      Segment seg, prev;
+      if (!index.loadSegment(i, &seg).ok()) continue;
+      bool needs_prev = false;
+      for (const Term& term : seg.terms) needs_prev |= term.time == TimeKind::HermiteCont || term.time == TimeKind::ValueCont;
+      if (needs_prev && (i == 0 || !index.loadSegment(i - 1, &prev).ok())) continue;
+      if (!ev.setSegment(static_cast<uint32_t>(i), seg, needs_prev ? &prev : nullptr).ok()) continue;
+      uint32_t first = 0, last = 0;
+      ev.motionKnotsFor(index.seekTable()[i].t0, index.seekTable()[i].t1, &first, &last);
+      Motion knots;
+      if (first <= last && (!index.loadMotionKnots(&knots).ok() || !ev.setMotionKnots(knots, first, last).ok())) continue;
+    }
+    const bool normals = k % 2 == 1;
+    if (normals && !ev.hasTriangles()) {
+      std::vector<uint32_t> triangles;
+      if (!index.loadTriangles(&triangles).ok() || !ev.setTriangles(triangles).ok()) continue;
+    }
+    if (!ev.prepareGrid(t).ok()) continue;
+    const Status st = ev.evaluate(t, pos.data(), normals ? nrm.data() : nullptr);
+    if (st.ok()) {
+      if (!allFinite(pos)) return "the lazy path returned a non-finite position";
+      if (normals && !allFinite(nrm)) return "the lazy path returned a non-finite normal";
+      if (full && full->evaluate(t, ref.data(), normals ? ref_n.data() : nullptr).ok() &&
+          (std::memcmp(pos.data(), ref.data(), pos.size() * sizeof(float)) != 0 ||
+           (normals && std::memcmp(nrm.data(), ref_n.data(), nrm.size() * sizeof(float)) != 0)))
+        return "the lazy path and the whole-file Evaluator differ";
+    }
+    ev.dropSegment(static_cast<uint32_t>(i));
+  }
+  return nullptr;
+}
+
 // Returns nullptr if every property held, else what failed.
 inline const char* fuzzReaderOne(const uint8_t* data, size_t size) {
   const Limits limits = fuzzLimits();
@@ -163,6 +218,9 @@ inline const char* fuzzReaderOne(const uint8_t* data, size_t size) {
     Encoded probe_source = index.staticPart();
     if (read.ok()) probe_source.segments = whole.segments;
     if (const char* failure = fuzzEvaluateIndexed(index, probeTimes(probe_source))) return failure;
+    Evaluator full;
+    const bool full_ok = read.ok() && full.init(whole).ok();
+    if (const char* failure = fuzzEvaluateLazy(index, probeTimes(probe_source), full_ok ? &full : nullptr)) return failure;
   }
 
   if (read.ok()) {

@@ -86,6 +86,17 @@ inline const char* fuzzEvaluate(const Encoded& e) {
   return nullptr;
 }
 
+// Segment i from the index into ev (with segment i-1 when it continues a chain), as
+// `pdeanim eval` and the C API install it. False if the index or the Evaluator refuses it.
+inline bool setModelSegment(const FileIndex& index, size_t i, Evaluator* ev) {
+  Segment seg, prev;
+  if (!index.loadSegment(i, &seg).ok()) return false;
+  bool needs_prev = false;
+  for (const Term& term : seg.terms) needs_prev |= term.time == TimeKind::HermiteCont || term.time == TimeKind::ValueCont;
+  if (needs_prev && (i == 0 || !index.loadSegment(i - 1, &prev).ok())) return false;
+  return ev->setSegment(static_cast<uint32_t>(i), seg, needs_prev ? &prev : nullptr).ok();
+}
+
 // The random-access path (FileIndex + Evaluator::setSegment), as `pdeanim eval` uses it.
 inline const char* fuzzEvaluateIndexed(const FileIndex& index, const std::vector<double>& times) {
   const Encoded& s = index.staticPart();
@@ -94,12 +105,7 @@ inline const char* fuzzEvaluateIndexed(const FileIndex& index, const std::vector
   std::vector<float> pos(3 * static_cast<size_t>(ev.vertexCount()));
   for (double t : times) {
     const size_t i = index.findSegment(ev.policyTime(t));
-    Segment seg, prev;
-    if (!index.loadSegment(i, &seg).ok()) continue;
-    bool needs_prev = false;
-    for (const Term& term : seg.terms) needs_prev |= term.time == TimeKind::HermiteCont || term.time == TimeKind::ValueCont;
-    if (needs_prev && (i == 0 || !index.loadSegment(i - 1, &prev).ok())) continue;
-    if (!ev.setSegment(static_cast<uint32_t>(i), seg, needs_prev ? &prev : nullptr).ok()) continue;
+    if (!setModelSegment(index, i, &ev)) continue;
     const Status st = ev.evaluate(t, pos.data());
     if (st.ok() && !allFinite(pos)) return "random-access evaluation returned a non-finite position";
   }
@@ -129,12 +135,7 @@ inline const char* fuzzEvaluateLazy(const FileIndex& index, const std::vector<do
       if (!index.loadGridSegment(i, &reader).ok() || !ev.setGridSegment(static_cast<uint32_t>(i), std::move(reader)).ok())
         continue;
     } else {
-      Segment seg, prev;
-      if (!index.loadSegment(i, &seg).ok()) continue;
-      bool needs_prev = false;
-      for (const Term& term : seg.terms) needs_prev |= term.time == TimeKind::HermiteCont || term.time == TimeKind::ValueCont;
-      if (needs_prev && (i == 0 || !index.loadSegment(i - 1, &prev).ok())) continue;
-      if (!ev.setSegment(static_cast<uint32_t>(i), seg, needs_prev ? &prev : nullptr).ok()) continue;
+      if (!setModelSegment(index, i, &ev)) continue;
       uint32_t first = 0, last = 0;
       ev.motionKnotsFor(index.seekTable()[i].t0, index.seekTable()[i].t1, &first, &last);
       Motion knots;

@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -221,6 +222,13 @@ struct Motion {
 constexpr int32_t kMotionMaxQ = 1 << 24;
 constexpr int kMotionMinExp = -40, kMotionMaxExp = 16;
 constexpr uint32_t kMotionMaxKnotStep = 1u << 16;
+// Every knot value of m (rot and trans) within +-kMotionMaxQ.
+inline bool motionKnotsInRange(const Motion& m) {
+  for (const std::vector<int32_t>* a : {&m.rot, &m.trans})
+    for (int32_t q : *a)
+      if (q > kMotionMaxQ || q < -kMotionMaxQ) return false;
+  return true;
+}
 // Grid segments: |q| <= 2^30 and step in [2^-40, 2^30], so every position is finite.
 constexpr int32_t kGridMaxQ = 1 << 30;
 constexpr float kGridMinStep = 0x1p-40f, kGridMaxStep = 0x1p30f;

@@ -518,15 +518,26 @@ Status GridFrameReader::decodeNext(const int32_t* p1, const int32_t* p2, int32_t
   return Status();
 }
 
+namespace {
+
+// The chunk that open() recorded at `offset` ('TOPO', 'MOTN'), read again: its header, and
+// its payload (decompressed into *storage when it is compressed). Corrupt if it is not of `type`.
+Status chunkOfTypeAt(const uint8_t* data, size_t size, uint64_t offset, const Limits& limits, uint32_t type,
+                     const std::string& where, ChunkHeader* h, std::vector<uint8_t>* storage, const uint8_t** payload) {
+  PDEANIM_RETURN_IF_ERROR(readChunkAt(data, size, offset, limits, h));
+  if (h->type != type) return Status(ErrorCode::Corrupt, where + ": not the '" + chunkTypeName(type) + "' chunk");
+  return chunkPayload(data + offset, *h, offset, storage, payload);
+}
+
+}  // namespace
+
 Status FileIndex::loadTriangles(std::vector<uint32_t>* out) const {
   if (!open_ || topo_offset_ == 0) return Status(ErrorCode::InvalidArgument, "FileIndex::loadTriangles: index is not open");
-  ChunkHeader h;
-  PDEANIM_RETURN_IF_ERROR(readChunkAt(data_, size_, topo_offset_, limits_, &h));
   const std::string where = chunkContext(kChunkTopo, topo_offset_);
-  if (h.type != kChunkTopo) return Status(ErrorCode::Corrupt, where + ": not the 'TOPO' chunk");
+  ChunkHeader h;
   std::vector<uint8_t> storage;
   const uint8_t* payload = nullptr;
-  PDEANIM_RETURN_IF_ERROR(chunkPayload(data_ + topo_offset_, h, topo_offset_, &storage, &payload));
+  PDEANIM_RETURN_IF_ERROR(chunkOfTypeAt(data_, size_, topo_offset_, limits_, kChunkTopo, where, &h, &storage, &payload));
   std::vector<uint32_t> t;
   PDEANIM_RETURN_IF_ERROR(withContext(decodeTopo(payload, h.raw_size, static_.header, version_minor_ >= 2, &t), where));
   PDEANIM_RETURN_IF_ERROR(withContext(validateTriangles(static_.header, t), where));
@@ -537,13 +548,11 @@ Status FileIndex::loadTriangles(std::vector<uint32_t>* out) const {
 Status FileIndex::loadMotionKnots(Motion* out) const {
   if (!open_) return Status(ErrorCode::InvalidArgument, "FileIndex::loadMotionKnots: index is not open");
   if (motn_offset_ == 0) return Status(ErrorCode::NotAvailable, "the file has no motion frames");
-  ChunkHeader h;
-  PDEANIM_RETURN_IF_ERROR(readChunkAt(data_, size_, motn_offset_, limits_, &h));
   const std::string where = chunkContext(kChunkMotn, motn_offset_);
-  if (h.type != kChunkMotn) return Status(ErrorCode::Corrupt, where + ": not the 'MOTN' chunk");
+  ChunkHeader h;
   std::vector<uint8_t> storage;
   const uint8_t* payload = nullptr;
-  PDEANIM_RETURN_IF_ERROR(chunkPayload(data_ + motn_offset_, h, motn_offset_, &storage, &payload));
+  PDEANIM_RETURN_IF_ERROR(chunkOfTypeAt(data_, size_, motn_offset_, limits_, kChunkMotn, where, &h, &storage, &payload));
   Motion m;
   m.part_count = static_.motion.part_count;
   PDEANIM_RETURN_IF_ERROR(
@@ -553,9 +562,7 @@ Status FileIndex::loadMotionKnots(Motion* out) const {
   if (m.knot_count != s.knot_count || m.knot_step != s.knot_step || m.trans_exp != s.trans_exp || m.rot_exp != s.rot_exp ||
       m.rot.size() != 3ull * m.part_count * m.knot_count || m.trans.size() != m.rot.size())
     return Status(ErrorCode::Corrupt, where + ": differs from the motion frames read at open");
-  for (size_t i = 0; i < m.rot.size(); ++i)
-    if (m.rot[i] > kMotionMaxQ || m.rot[i] < -kMotionMaxQ || m.trans[i] > kMotionMaxQ || m.trans[i] < -kMotionMaxQ)
-      return Status(ErrorCode::Corrupt, where + ": a knot value exceeds 2^24 in magnitude");
+  if (!motionKnotsInRange(m)) return Status(ErrorCode::Corrupt, where + ": a knot value exceeds 2^24 in magnitude");
   *out = std::move(m);
   return Status();
 }

@@ -433,9 +433,7 @@ Status validateMotion(const Header& h, const Motion& m) {
   const size_t values = 3ull * m.part_count * m.knot_count;
   if (m.rot.size() != values || m.trans.size() != values)
     return corrupt("motion knot arrays do not hold 3 * part_count * knot_count values");
-  for (const std::vector<int32_t>* a : {&m.rot, &m.trans})
-    for (int32_t q : *a)
-      if (q > kMotionMaxQ || q < -kMotionMaxQ) return corrupt("a motion knot value exceeds 2^24 in magnitude");
+  if (!motionKnotsInRange(m)) return corrupt("a motion knot value exceeds 2^24 in magnitude");
   return Status();
 }
 

@@ -288,10 +288,7 @@ Status Evaluator::setMotion(const Motion& motion) {
   // The knots packed (the same values, so the same transforms): offsets from a minimum per
   // block of knots, mostly one byte each (|q| <= 2^24; setMotion's caller validated it).
   if (!motion.empty() && motion.rot.size() < PackedKnots::kMaxValues) {
-    for (size_t i = 0; i < motion.rot.size(); ++i)
-      if (motion.rot[i] > kMotionMaxQ || motion.rot[i] < -kMotionMaxQ || motion.trans[i] > kMotionMaxQ ||
-          motion.trans[i] < -kMotionMaxQ)
-        return corrupt("a motion knot value exceeds 2^24 in magnitude");
+    if (!motionKnotsInRange(motion)) return corrupt("a motion knot value exceeds 2^24 in magnitude");
     rot_.pack(motion.rot, motion.part_count, motion.knot_count);
     trans_.pack(motion.trans, motion.part_count, motion.knot_count);
     std::vector<int32_t>().swap(motion_.rot);
@@ -317,17 +314,19 @@ Status Evaluator::storeTriangles(const std::vector<uint32_t>& triangles) {
   return Status();
 }
 
+uint32_t Evaluator::motionInterval(double t) const {
+  const uint32_t n = motion_.knot_count;
+  const uint32_t k = static_cast<uint32_t>(motionKnotCoordinate(motion_, t_start_, fps_, t));
+  return n >= 2 ? std::min(k, n - 2) : 0u;
+}
+
 void Evaluator::motionKnotsFor(double t0, double t1, uint32_t* first, uint32_t* last) const {
   const uint32_t n = motion_.knot_count;
   *first = 1;
   *last = 0;
   if (motion_.empty() || n == 0) return;
-  // The knot interval motionAt uses at t (knotCoordinate is non-decreasing in t).
-  auto interval = [&](double t) {
-    const uint32_t k = static_cast<uint32_t>(motionKnotCoordinate(motion_, t_start_, fps_, t));
-    return n >= 2 ? std::min(k, n - 2) : 0u;
-  };
-  const uint32_t k0 = interval(std::min(t0, t1)), k1 = interval(std::max(t0, t1));
+  // motionInterval is non-decreasing in t.
+  const uint32_t k0 = motionInterval(std::min(t0, t1)), k1 = motionInterval(std::max(t0, t1));
   // It reads knots k-1 .. k+2; one more each side as a margin.
   *first = k0 >= 2 ? k0 - 2 : 0;
   *last = static_cast<uint32_t>(std::min<uint64_t>(n - 1, uint64_t(k1) + 3));
@@ -336,8 +335,7 @@ void Evaluator::motionKnotsFor(double t0, double t1, uint32_t* first, uint32_t* 
 bool Evaluator::motionKnotsCover(double t) const {
   if (motion_.empty() || !motion_.rot.empty()) return true;  // none, or all held unpacked
   const uint32_t n = motion_.knot_count;
-  const uint32_t s = static_cast<uint32_t>(motionKnotCoordinate(motion_, t_start_, fps_, t));
-  const uint32_t k = n >= 2 ? std::min(s, n - 2) : 0u;
+  const uint32_t k = motionInterval(t);
   return rot_.covers(k >= 1 ? k - 1 : 0, std::min(k + 2, n - 1)) && trans_.covers(k >= 1 ? k - 1 : 0, std::min(k + 2, n - 1));
 }
 
@@ -362,10 +360,7 @@ Status Evaluator::setMotionKnots(const Motion& knots, uint32_t first, uint32_t l
       knots.trans_exp != motion_.trans_exp || knots.rot_exp != motion_.rot_exp ||
       knots.rot.size() != 3ull * knots.part_count * n || knots.trans.size() != knots.rot.size())
     return Status(ErrorCode::InvalidArgument, "setMotionKnots: the knots do not match the static part's motion frames");
-  for (size_t i = 0; i < knots.rot.size(); ++i)
-    if (knots.rot[i] > kMotionMaxQ || knots.rot[i] < -kMotionMaxQ || knots.trans[i] > kMotionMaxQ ||
-        knots.trans[i] < -kMotionMaxQ)
-      return corrupt("a motion knot value exceeds 2^24 in magnitude");
+  if (!motionKnotsInRange(knots)) return corrupt("a motion knot value exceeds 2^24 in magnitude");
   if (first <= last && (last >= n || 3ull * knots.part_count * (last - first + 1) >= PackedKnots::kMaxValues))
     return Status(ErrorCode::InvalidArgument, "setMotionKnots: knot range out of bounds");
   std::vector<int32_t>().swap(motion_.rot);
@@ -923,9 +918,10 @@ Status Evaluator::prepareGrid(double t, uint32_t* decoded) {
   if (si < 0) return Status(ErrorCode::NotAvailable, "no loaded segment holds t = " + std::to_string(t));
   SegmentData& seg = segments_[si];
   if (!seg.windowed) return Status();
+  const double tg = gridTime(seg, t);
+  if (gridFramesHeld(seg, tg)) return Status();
   uint32_t first = 0, last = 0;
-  gridFramesFor(seg, gridTime(seg, t), &first, &last);
-  if (seg.windowFrame(first) && seg.windowFrame(last)) return Status();
+  gridFramesFor(seg, tg, &first, &last);
   // Decode up to `target`: the window [target - 1, target] then holds first..last.
   const uint32_t target = std::max<uint32_t>(last, seg.frames > 1 ? 1 : 0);
   if (seg.reader.nextFrame() > target) {  // a backward seek: from the segment's first frame
@@ -1154,6 +1150,7 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
       else writePoints(n, chain32_.data() + cd.first_point, lx, part, transforms, positions);
       continue;
     }
+    const float* curve_off = curveOffsets(cd, offs);
     for (uint32_t a = 0; a < 3; ++a) {
       const uint32_t ca = 3 * c + a;
       const uint32_t nb = cd.basis_offset[a + 1] - cd.basis_offset[a];
@@ -1175,7 +1172,7 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
           for (int b = 0; b < 4; ++b) kd[r.basis][b] += r.c[b] * T[0] + r.c[4 + b] * T[1];
         }
       float* __restrict out = local.data() + static_cast<size_t>(a) * n;
-      if (const float* curve_off = curveOffsets(cd, offs)) {
+      if (curve_off) {
         const float* off = curve_off + static_cast<size_t>(a) * n;
         for (uint32_t i = 0; i < n; ++i) out[i] = off[i];
       } else {
@@ -1183,10 +1180,10 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
       }
       for (uint32_t beta = 0; beta < nb; ++beta) {
         const uint32_t block = cd.basis_offset[a] + beta;
-        const float* __restrict s = s_.data() + (block_s0_[block] ? block_start_[block] : 0);
         const float k0 = static_cast<float>(kd[beta][0]), k1 = static_cast<float>(kd[beta][1]);
         const float k2 = static_cast<float>(kd[beta][2]), k3 = static_cast<float>(kd[beta][3]);
         if (block_s0_[block]) {
+          const float* __restrict s = s_.data() + block_start_[block];
           const float* __restrict s0 = s;
           const float* __restrict s1 = s + n;
           const float* __restrict s2 = s + 2 * n;
@@ -1230,10 +1227,7 @@ Status Evaluator::evaluateSegment(uint32_t segment, double tau, float* positions
   const SegmentData& seg = segments_[segment];
   if (seg.grid) {
     const double t = seg.t0 + tau * (seg.t1 - seg.t0);
-    uint32_t first = 0, last = 0;
-    gridFramesFor(seg, t, &first, &last);
-    if (seg.windowed && !(seg.windowFrame(first) && seg.windowFrame(last)))
-      return Status(ErrorCode::NotAvailable, "the grid frames at tau are not decoded (prepareGrid)");
+    if (!gridFramesHeld(seg, t)) return Status(ErrorCode::NotAvailable, "the grid frames at tau are not decoded (prepareGrid)");
     evaluateGrid(seg, t, positions);
     return Status();
   }
@@ -1252,12 +1246,8 @@ Status Evaluator::evaluate(double t, float* positions, float* normals) const {
   const double tau = seg.t1 > seg.t0 ? (t - seg.t0) / (seg.t1 - seg.t0) : 0.0;
   if (seg.grid) {
     const double tg = seg.t0 + tau * (seg.t1 - seg.t0);
-    if (seg.windowed) {
-      uint32_t first = 0, last = 0;
-      gridFramesFor(seg, tg, &first, &last);
-      if (!(seg.windowFrame(first) && seg.windowFrame(last)))
-        return Status(ErrorCode::NotAvailable, "the grid frames around t = " + std::to_string(t) + " are not decoded (prepareGrid)");
-    }
+    if (!gridFramesHeld(seg, tg))
+      return Status(ErrorCode::NotAvailable, "the grid frames around t = " + std::to_string(t) + " are not decoded (prepareGrid)");
     evaluateGrid(seg, tg, positions);
   } else if (!motion_.empty()) {
     if (!motionKnotsCover(t))
@@ -1295,6 +1285,13 @@ void Evaluator::gridFramesFor(const SegmentData& seg, double t, uint32_t* first,
   double w = 0;
   gridCoordinate(seg, t_start_, fps_, t, first, &w);
   *last = (w == 0.0 || seg.frames == 1) ? *first : *first + 1;
+}
+
+bool Evaluator::gridFramesHeld(const SegmentData& seg, double t) const {
+  if (!seg.windowed) return true;
+  uint32_t first = 0, last = 0;
+  gridFramesFor(seg, t, &first, &last);
+  return seg.windowFrame(first) && seg.windowFrame(last);
 }
 
 void Evaluator::evaluateGrid(const SegmentData& seg, double t, float* positions) const {

@@ -296,6 +296,10 @@ class Evaluator {
   static void gridCoordinate(const SegmentData& seg, double t_start, double fps, double t, uint32_t* k, double* w);
   // The frames evaluateGrid reads at t: [*first, *last] (relative).
   void gridFramesFor(const SegmentData& seg, double t, uint32_t* first, uint32_t* last) const;
+  // Those frames are at hand: every frame, or (setGridSegment) both in the window.
+  bool gridFramesHeld(const SegmentData& seg, double t) const;
+  // The knot interval k motionAt uses at t (it reads knots k-1 .. k+2).
+  uint32_t motionInterval(double t) const;
   // evaluate(t) (t after the policy) reads only motion knots that are held.
   bool motionKnotsCover(double t) const;
 

@@ -434,9 +434,7 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
     out->loaded = true;
     return Status();
   }
-  if (previous && previous->grid)
-    for (const Term& t : segment.terms)
-      if (t.time == TimeKind::HermiteCont || t.time == TimeKind::ValueCont) return corrupt("Cont term after a grid segment");
+  if (previous && previous->grid && segmentContinues(segment)) return corrupt("Cont term after a grid segment");
   if (curves_.size() != curve_count_)
     return Status(ErrorCode::InvalidArgument, "this Evaluator was built without curves (options.curves): grid segments only");
   if (segment.term_offsets.size() != 3 * static_cast<size_t>(curve_count_) + 1 || segment.term_offsets[0] != 0 ||
@@ -521,7 +519,7 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
         cd.basis = static_cast<uint8_t>(basis);
         const TimeKind start_kind = starts[basis]->time;
         const bool value = timeKindIsValue(start_kind);
-        const bool cont = start_kind == TimeKind::HermiteCont || start_kind == TimeKind::ValueCont;
+        const bool cont = timeKindIsCont(start_kind);
         cd.flags = static_cast<uint8_t>((value ? kValue : 0) | (cont ? kCont : 0));
         const size_t n = value ? 4 : 8;  // values a row
         rows.clear();

@@ -68,9 +68,11 @@ enum class TimeKind : uint8_t {
 constexpr uint8_t kTimeKindCount = 11;  // kinds are 0..10
 inline bool timeKindDefined(uint8_t k) { return k < kTimeKindCount; }
 inline bool timeKindIsValue(TimeKind k) { return k >= TimeKind::ValueStart; }
+// A chain start that continues the previous segment's chain.
+inline bool timeKindIsCont(TimeKind k) { return k == TimeKind::HermiteCont || k == TimeKind::ValueCont; }
 // Coefficients a term of kind k stores: 4 for ValueStart/ValueKnot, 0 for the Cont kinds, else 8.
 inline int timeKindCoefficientCount(TimeKind k) {
-  return (k == TimeKind::HermiteCont || k == TimeKind::ValueCont) ? 0 : (k >= TimeKind::ValueStart ? 4 : 8);
+  return timeKindIsCont(k) ? 0 : (k >= TimeKind::ValueStart ? 4 : 8);
 }
 // The first minor version of format 2 that defines a time kind (HermiteJump and the
 // value kinds: 2.2).
@@ -165,6 +167,12 @@ struct Segment {
   std::vector<uint32_t> term_offsets;  // 3*curve_count + 1 entries, non-decreasing, [0] = 0
   std::vector<Term> terms;
 };
+// The segment has a Cont term: evaluating it needs segment index-1 (its chains' ends).
+inline bool segmentContinues(const Segment& s) {
+  for (const Term& t : s.terms)
+    if (timeKindIsCont(t.time)) return true;
+  return false;
+}
 
 // Header_Flags bit 0 (2.0): the file has motion frames ('PART' + 'MOTN' follow 'DETL').
 constexpr uint32_t kHeaderFlagMotion = 1u;

@@ -261,8 +261,7 @@ Status evaluateAt(const std::vector<uint8_t>& bytes, double t, TimePolicy policy
   const size_t i = index.findSegment(ev.policyTime(t));
   Segment seg, prev;
   PDEANIM_RETURN_IF_ERROR(index.loadSegment(i, &seg));
-  bool needs_prev = false;
-  for (const Term& term : seg.terms) needs_prev |= term.time == TimeKind::HermiteCont || term.time == TimeKind::ValueCont;
+  const bool needs_prev = segmentContinues(seg);
   if (needs_prev) PDEANIM_RETURN_IF_ERROR(index.loadSegment(i - 1, &prev));
   PDEANIM_RETURN_IF_ERROR(ev.setSegment(static_cast<uint32_t>(i), seg, needs_prev ? &prev : nullptr));
   pose->resize(static_cast<size_t>(ev.vertexCount()) * 3);

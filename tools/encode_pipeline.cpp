@@ -22,12 +22,6 @@ size_t sizeAt(const Encoded& e, int level) {
   return writeEncoded(e, w, &bytes).ok() ? bytes.size() : SIZE_MAX;
 }
 
-bool hasContinuation(const Segment& s) {
-  for (const Term& t : s.terms)
-    if (t.time == TimeKind::HermiteCont || t.time == TimeKind::ValueCont) return true;
-  return false;
-}
-
 // The plain fallback (spec "Grid segments"): from the last segment back, a segment
 // becomes a grid segment where that makes the file smaller (compared at zstd level 3)
 // and no later segment continues its chains; motion frames go if no segment uses them.
@@ -41,7 +35,7 @@ Status applyGridFallback(const Animation& anim, const Encoded& e, EncodeResult* 
   size_t best_size = sizeAt(best, 3);
   bool changed = false;
   for (size_t i = e.segments.size(); i-- > 0;) {
-    if (i + 1 < best.segments.size() && !best.segments[i + 1].grid && hasContinuation(best.segments[i + 1])) continue;
+    if (i + 1 < best.segments.size() && !best.segments[i + 1].grid && segmentContinues(best.segments[i + 1])) continue;
     const Segment& s = best.segments[i];
     Segment grid;
     if (!makeGridSegment(anim, s.frame_begin, s.frame_end, s.t0, s.t1, step, &grid).ok()) continue;

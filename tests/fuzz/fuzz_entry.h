@@ -91,8 +91,7 @@ inline const char* fuzzEvaluate(const Encoded& e) {
 inline bool setModelSegment(const FileIndex& index, size_t i, Evaluator* ev) {
   Segment seg, prev;
   if (!index.loadSegment(i, &seg).ok()) return false;
-  bool needs_prev = false;
-  for (const Term& term : seg.terms) needs_prev |= term.time == TimeKind::HermiteCont || term.time == TimeKind::ValueCont;
+  const bool needs_prev = segmentContinues(seg);
   if (needs_prev && (i == 0 || !index.loadSegment(i - 1, &prev).ok())) return false;
   return ev->setSegment(static_cast<uint32_t>(i), seg, needs_prev ? &prev : nullptr).ok();
 }

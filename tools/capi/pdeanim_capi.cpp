@@ -126,8 +126,7 @@ Status ensureSegmentLocked(pdeanim_decoder* d, uint32_t i) {
   } else {
     pdeanim::Segment seg, prev;
     PDEANIM_RETURN_IF_ERROR(d->index.loadSegment(i, &seg));
-    bool needs_prev = false;
-    for (const pdeanim::Term& t : seg.terms) needs_prev |= t.time == pdeanim::TimeKind::HermiteCont || t.time == pdeanim::TimeKind::ValueCont;
+    const bool needs_prev = pdeanim::segmentContinues(seg);
     if (needs_prev) PDEANIM_RETURN_IF_ERROR(d->index.loadSegment(i - 1, &prev));
     PDEANIM_RETURN_IF_ERROR(d->evaluator.setSegment(i, seg, needs_prev ? &prev : nullptr));
     d->notePeak(segmentBytes(seg) + segmentBytes(prev));

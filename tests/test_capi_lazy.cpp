@@ -4,10 +4,10 @@
 
 #include <cmath>
 #include <random>
-#include <thread>
 
 #include "codec/evaluate.h"
 #include "format/pdeanim_format.h"
+#include "tests/test_capi_fixtures.h"
 #include "tools/capi/pdeanim.h"
 #include "tools/encode_pipeline.h"
 #include "tools/sim/procedural.h"
@@ -116,22 +116,7 @@ TEST(CapiLazy, ConcurrentEvaluationsAgree) {
   ASSERT_TRUE(full.init(whole).ok());
   pdeanim_decoder* d = nullptr;
   ASSERT_EQ(pdeanim_open_memory(bytes.data(), bytes.size(), &d), PDEANIM_OK);
-  std::atomic<int> mismatches{0};
-  auto worker = [&](int seed) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> u(full.timeStart(), full.timeEnd());
-    std::vector<float> a(3 * static_cast<size_t>(anim.vertex_count)), b(a.size());
-    for (int i = 0; i < 100; ++i) {
-      const double t = u(rng);
-      if (pdeanim_evaluate(d, t, a.data(), nullptr) != PDEANIM_OK || !full.evaluate(t, b.data()).ok() || a != b)
-        ++mismatches;
-    }
-  };
-  std::thread t1(worker, 1), t2(worker, 2), t3(worker, 3);
-  t1.join();
-  t2.join();
-  t3.join();
-  EXPECT_EQ(mismatches.load(), 0);
+  EXPECT_EQ(capi_fixtures::concurrentMismatches(d, full, 100), 0);
   pdeanim_close(d);
 }
 

@@ -4,12 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <atomic>
 #include <random>
-#include <thread>
 
 #include "codec/evaluate.h"
 #include "format/pdeanim_format.h"
+#include "tests/test_capi_fixtures.h"
 #include "tests/test_decode_window.h"
 #include "tools/capi/pdeanim.h"
 
@@ -175,22 +174,7 @@ TEST(CapiMemory, GridConcurrentEvaluationsAgree) {
   Evaluator full;
   ASSERT_TRUE(full.init(e).ok());
   Handle h(bytes);
-  std::atomic<int> mismatches{0};
-  auto worker = [&](int seed) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> u(e.header.t_start, e.header.t_end);
-    std::vector<float> a(3 * static_cast<size_t>(e.header.vertex_count)), b(a.size());
-    for (int i = 0; i < 150; ++i) {
-      const double t = u(rng);
-      if (pdeanim_evaluate(h.d, t, a.data(), nullptr) != PDEANIM_OK || !full.evaluate(t, b.data()).ok() || a != b)
-        ++mismatches;
-    }
-  };
-  std::thread t1(worker, 1), t2(worker, 2), t3(worker, 3);
-  t1.join();
-  t2.join();
-  t3.join();
-  EXPECT_EQ(mismatches.load(), 0);
+  EXPECT_EQ(capi_fixtures::concurrentMismatches(h.d, full, 150), 0);
 }
 
 // Any one flipped byte: open fails cleanly, or every evaluation (with and without

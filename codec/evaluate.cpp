@@ -46,6 +46,7 @@ struct Evaluator::GroupPiece {
   double dC = 1;          // ValueCont, p = 1: 1 - k'_{K'-1}
   double start_ratio = 1; // the group's start_ratio (continued chains)
   uint32_t up = 1;        // p + 1, or K for the last piece (Value chains' next value)
+  uint32_t r = 1, ru = 1; // p and up as row indices into the rows held (p - first, up - first)
 };
 
 
@@ -74,8 +75,11 @@ void choosePacking(const std::vector<double>& v, int* width, int* exp) {
   }
 }
 
-// k_i of a group's knots (k_0 = 0): the binary64 of the f32 M.
-inline double knotAt(const float* knots, uint32_t i) { return i == 0 ? 0.0 : static_cast<double>(knots[i - 1]); }
+// k_i of a group's knots (k_0 = 0): the binary64 of the f32 M; `shift` knots k_1.. are
+// not held (a window: KnotGroup::shift()).
+inline double knotAt(const float* knots, uint32_t i, uint32_t shift = 0) {
+  return i == 0 ? 0.0 : static_cast<double>(knots[i - 1 - shift]);
+}
 
 // The piece holding tau: the first whose upper knot is above tau, or the last (which
 // also holds tau = 1). Knots strictly increase (resolveSegment checks it), so that index
@@ -94,24 +98,29 @@ inline uint32_t findPiece(const float* knots, uint32_t pieces, double tau) {
   return 1 + static_cast<uint32_t>(base - knots) + (static_cast<double>(*base) <= tau ? 1u : 0u);
 }
 
-inline void groupPiece(const float* knots, uint32_t K, uint32_t p, double tau, float prev_lo, double start_ratio,
-                       Evaluator::GroupPiece* g) {
+// Piece p of a group at tau. knots: the group's held knots (k_i at i - 1 - shift); first:
+// the first row held (the rows' indices are relative to it).
+inline void groupPiece(const float* knots, uint32_t shift, uint32_t first, uint32_t K, uint32_t p, double tau,
+                       float prev_lo, double start_ratio, Evaluator::GroupPiece* g) {
+  auto k = [knots, shift](uint32_t i) { return knotAt(knots, i, shift); };
   g->p = p;
   g->start_ratio = start_ratio;
-  const double hi = knotAt(knots, p), lo = knotAt(knots, p - 1);
+  const double hi = k(p), lo = k(p - 1);
   hermiteFunctions((tau - lo) / (hi - lo), g->h);  // spec 12.3
   const uint32_t up = p < K ? p + 1 : K;
   g->up = up;
-  g->dE = knotAt(knots, up) - knotAt(knots, p - 1);
-  g->mE = knotAt(knots, p) - knotAt(knots, p - 1);
+  g->r = p - first;
+  g->ru = up - first;
+  g->dE = k(up) - k(p - 1);
+  g->mE = k(p) - k(p - 1);
   if (p > 1) {
-    const double lo_prev = knotAt(knots, p - 2);
+    const double lo_prev = k(p - 2);
     g->ratio = (hi - lo) / (lo - lo_prev);
-    g->dA = knotAt(knots, p) - lo_prev;
-    g->mA = knotAt(knots, p - 1) - lo_prev;
+    g->dA = k(p) - lo_prev;
+    g->mA = k(p - 1) - lo_prev;
   } else {
     g->ratio = 1.0;
-    g->dA = g->mA = knotAt(knots, 1) - knotAt(knots, 0);
+    g->dA = g->mA = k(1) - k(0);
   }
   g->dC = 1.0 - static_cast<double>(prev_lo);
 }
@@ -435,6 +444,8 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
     return Status();
   }
   if (previous && previous->grid && segmentContinues(segment)) return corrupt("Cont term after a grid segment");
+  if (previous && previous->curves_windowed)
+    return Status(ErrorCode::InvalidArgument, "the previous segment is windowed (windowSegment): its last pieces are not held");
   if (curves_.size() != curve_count_)
     return Status(ErrorCode::InvalidArgument, "this Evaluator was built without curves (options.curves): grid segments only");
   if (segment.term_offsets.size() != 3 * static_cast<size_t>(curve_count_) + 1 || segment.term_offsets[0] != 0 ||
@@ -451,6 +462,7 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
   const double d = segment.t1 - segment.t0;
   const double d_prev = previous ? previous->t1 - previous->t0 : 0.0;
   std::vector<double> rows;    // the chain being built: its values, exactly
+  std::vector<int64_t> q;      // as integers (q 2^exp)
   std::vector<float> knots;    // and its knots
   for (uint32_t c = 0; c < curve_count_; ++c) {
     const uint32_t curve_groups = static_cast<uint32_t>(out->groups.size());
@@ -576,6 +588,7 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
           KnotGroup kg;
           kg.knot_begin = static_cast<uint32_t>(out->knots.size());
           kg.pieces = K;
+          kg.hi = static_cast<uint16_t>(K);  // K <= kMaxTermsPerAxis
           out->knots.insert(out->knots.end(), knots.begin(), knots.end());
           out->groups.push_back(kg);
         }
@@ -591,43 +604,15 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
         cd.width = static_cast<Width>(width);
         cd.exp = static_cast<int8_t>(exp);
         const size_t skip = value && cont ? 4 : 0;  // row 0 follows V'_{K'-1}
-        if (cd.width != Width::F64) {
-          // Most chains' values span little: per column a base and a byte a value, when
-          // that is smaller (measured: 80 % of the pieces of armadillo_pinned at 1e-3).
-          int64_t lo[8], hi[8];
-          for (size_t j = 0; j < n; ++j) lo[j] = INT64_MAX, hi[j] = INT64_MIN;
-          for (size_t i = 0; i < rows.size(); ++i) {
-            const int64_t q = static_cast<int64_t>(std::ldexp(rows[i], -exp));
-            lo[i % n] = std::min(lo[i % n], q);
-            hi[i % n] = std::max(hi[i % n], q);
-          }
-          bool fits = true;
-          for (size_t j = 0; j < n; ++j) fits &= hi[j] - lo[j] <= 255;
-          const size_t narrow_bytes = rows.size() * (cd.width == Width::I16 ? 2 : 4);
-          if (fits && 4 * n + rows.size() < narrow_bytes) {
-            cd.width = Width::U8;
-            for (size_t j = 0; j < n; ++j) {
-              const int32_t base = static_cast<int32_t>(lo[j]);
-              uint8_t b4[4];
-              std::memcpy(b4, &base, 4);
-              out->q8.insert(out->q8.end(), b4, b4 + 4);
-            }
-            cd.row = static_cast<uint32_t>(out->q8.size() + skip);
-            for (size_t i = 0; i < rows.size(); ++i)
-              out->q8.push_back(static_cast<uint8_t>(static_cast<int64_t>(std::ldexp(rows[i], -exp)) - lo[i % n]));
-          }
-        }
-        if (cd.width == Width::U8) {
-          // stored above
-        } else if (cd.width == Width::I16) {
-          cd.row = static_cast<uint32_t>(out->q16.size() + skip);
-          for (double v : rows) out->q16.push_back(static_cast<int16_t>(std::ldexp(v, -exp)));
-        } else if (cd.width == Width::I32) {
-          cd.row = static_cast<uint32_t>(out->q32.size() + skip);
-          for (double v : rows) out->q32.push_back(static_cast<int32_t>(std::ldexp(v, -exp)));
-        } else {
+        if (cd.width == Width::F64) {
           cd.row = static_cast<uint32_t>(out->qd.size() + skip);
           out->qd.insert(out->qd.end(), rows.begin(), rows.end());
+        } else {
+          // Most chains' values span little: per column a base and a byte a value, when
+          // that is smaller (measured: 80 % of the pieces of armadillo_pinned at 1e-3).
+          q.clear();
+          for (double v : rows) q.push_back(static_cast<int64_t>(std::ldexp(v, -exp)));
+          storeRows(q, n, skip, &cd, &out->q8, &out->q16, &out->q32);
         }
         out->chains.push_back(cd);
       }
@@ -655,18 +640,69 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
 }
 
 double Evaluator::SegmentData::value(const ChainData& c, int64_t i, int j) const {
-  const int64_t at = static_cast<int64_t>(c.row) + i * ((c.flags & kValue) ? 4 : 8) + j;
+  const int64_t at = static_cast<int64_t>(c.row) + (i - groups[c.group].first) * ((c.flags & kValue) ? 4 : 8) + j;
   switch (c.width) {
-    case Width::U8: {
-      int32_t base;
-      std::memcpy(&base, q8.data() + u8BasesAt(c) + 4 * static_cast<size_t>(j), 4);
-      return static_cast<double>(base + static_cast<int32_t>(q8[static_cast<size_t>(at)])) * pow2(c.exp);
+    case Width::U8:
+    case Width::U8S: {
+      int32_t base[8];
+      u8Bases(q8, c, base);
+      return static_cast<double>(base[j] + static_cast<int32_t>(q8[static_cast<size_t>(at)])) * pow2(c.exp);
     }
     case Width::I16: return q16[static_cast<size_t>(at)] * pow2(c.exp);
     case Width::I32: return q32[static_cast<size_t>(at)] * pow2(c.exp);
     case Width::F64: break;
   }
   return qd[static_cast<size_t>(at)];
+}
+
+void Evaluator::u8Bases(const std::vector<uint8_t>& q8, const ChainData& c, int32_t* base) {
+  const uint8_t* b = q8.data() + u8BasesAt(c);
+  const size_t n = rowSize(c);
+  if (c.width == Width::U8S) {
+    int16_t b16[8];
+    std::memcpy(b16, b, 2 * n);
+    for (size_t j = 0; j < n; ++j) base[j] = b16[j];
+  } else {
+    std::memcpy(base, b, 4 * n);
+  }
+}
+
+void Evaluator::storeRows(const std::vector<int64_t>& q, size_t n, size_t before, ChainData* c,
+                          std::vector<uint8_t>* q8, std::vector<int16_t>* q16, std::vector<int32_t>* q32) {
+  int64_t lo[8], hi[8];
+  for (size_t j = 0; j < n; ++j) lo[j] = INT64_MAX, hi[j] = INT64_MIN;
+  bool fits16 = true, fits8 = true, bases16 = true;
+  for (size_t i = 0; i < q.size(); ++i) {
+    lo[i % n] = std::min(lo[i % n], q[i]);
+    hi[i % n] = std::max(hi[i % n], q[i]);
+    fits16 &= q[i] >= INT16_MIN && q[i] <= INT16_MAX;
+  }
+  for (size_t j = 0; j < n && !q.empty(); ++j) {
+    fits8 &= hi[j] - lo[j] <= 255;
+    bases16 &= lo[j] >= INT16_MIN && lo[j] <= INT16_MAX;
+  }
+  const size_t bytes_u8 = (bases16 ? 2 : 4) * n + q.size(), bytes_int = (fits16 ? 2 : 4) * q.size();
+  if (fits8 && !q.empty() && bytes_u8 < bytes_int) {
+    c->width = bases16 ? Width::U8S : Width::U8;
+    for (size_t j = 0; j < n; ++j) {
+      uint8_t b[4];
+      const int32_t b32 = static_cast<int32_t>(lo[j]);
+      const int16_t b16 = static_cast<int16_t>(lo[j]);
+      if (bases16) std::memcpy(b, &b16, 2);
+      else std::memcpy(b, &b32, 4);
+      q8->insert(q8->end(), b, b + (bases16 ? 2 : 4));
+    }
+    c->row = static_cast<uint32_t>(q8->size() + before);
+    for (size_t i = 0; i < q.size(); ++i) q8->push_back(static_cast<uint8_t>(q[i] - lo[i % n]));
+  } else if (fits16) {
+    c->width = Width::I16;
+    c->row = static_cast<uint32_t>(q16->size() + before);
+    for (int64_t x : q) q16->push_back(static_cast<int16_t>(x));
+  } else {
+    c->width = Width::I32;
+    c->row = static_cast<uint32_t>(q32->size() + before);
+    for (int64_t x : q) q32->push_back(static_cast<int32_t>(x));
+  }
 }
 
 const double* Evaluator::SegmentData::jumpStart(uint32_t chain, uint32_t p) const {
@@ -705,9 +741,9 @@ __attribute__((always_inline)) inline void Evaluator::valuePiece(const ChainData
   const double scale = pow2(c.exp);  // 1 for doubles (exact either way)
   auto V = [scale, base](const Q* r, int col) { return rowValue<Q, kBase>(r, col, base, scale); };
   const uint32_t p = gp.p;
-  const Q* v0 = q + 4 * static_cast<size_t>(p - 1);  // V_{p-1}
-  const Q* v1 = q + 4 * static_cast<size_t>(p);      // V_p
-  const Q* vu = q + 4 * static_cast<size_t>(gp.up);  // V_{p+1}, or V_K
+  const Q* v0 = q + 4 * static_cast<size_t>(gp.r - 1);  // V_{p-1}
+  const Q* v1 = q + 4 * static_cast<size_t>(gp.r);      // V_p
+  const Q* vu = q + 4 * static_cast<size_t>(gp.ru);     // V_{p+1}, or V_K
   const bool first = p == 1, cont_first = first && (c.flags & kCont);
   const Q* x = cont_first ? v0 : v1;
   const Q* y = first ? (cont_first ? q - 4 : v0) : v0 - 4;  // V_{p-2}, V_0 or V'_{K'-1}
@@ -743,7 +779,7 @@ __attribute__((always_inline)) inline void Evaluator::chainPiece(const SegmentDa
   auto V = [scale, base](const Q* r, int col) { return rowValue<Q, kBase>(r, col, base, scale); };
   if (c.flags & kValue) return valuePiece<Q, kBase>(c, gp, q, base, A, E);
   const uint32_t p = gp.p;
-  const Q* e = q + 8 * static_cast<size_t>(p);
+  const Q* e = q + 8 * static_cast<size_t>(gp.r);
   for (int j = 0; j < 8; ++j) E[j] = V(e, j);
   const double* js = (c.flags & kJumps) && p > 1 ? seg.jumpStart(ch, p) : nullptr;
   if (js) {  // 2.2: a jump at knot k_{p-1}: the stored start, as it is
@@ -765,9 +801,10 @@ __attribute__((always_inline)) inline void Evaluator::chainPiece(const SegmentDa
   switch (c.width) {
     case Width::I16: return chainPiece<int16_t, false>(seg, ch, gp, seg.q16.data() + c.row, nullptr, A, E);
     case Width::I32: return chainPiece<int32_t, false>(seg, ch, gp, seg.q32.data() + c.row, nullptr, A, E);
-    case Width::U8: {
+    case Width::U8:
+    case Width::U8S: {
       int32_t base[8];
-      std::memcpy(base, seg.q8.data() + u8BasesAt(c), 4 * rowSize(c));
+      u8Bases(seg.q8, c, base);
       return chainPiece<uint8_t, true>(seg, ch, gp, seg.q8.data() + c.row, base, A, E);
     }
     case Width::F64: break;
@@ -781,6 +818,12 @@ __attribute__((always_inline)) inline void Evaluator::valueFactors(const Segment
     case Width::U8: {
       int32_t base[4];
       std::memcpy(base, seg.q8.data() + u8BasesAt(c), sizeof base);
+      return valueFactors<uint8_t, true>(c, gp, seg.q8.data() + c.row, base, k);
+    }
+    case Width::U8S: {
+      int16_t b16[4];
+      std::memcpy(b16, seg.q8.data() + u8BasesAt(c), sizeof b16);
+      const int32_t base[4] = {b16[0], b16[1], b16[2], b16[3]};
       return valueFactors<uint8_t, true>(c, gp, seg.q8.data() + c.row, base, k);
     }
     case Width::I16: return valueFactors<int16_t, false>(c, gp, seg.q16.data() + c.row, nullptr, k);
@@ -805,7 +848,7 @@ bool Evaluator::factorsBounded(const SegmentData& seg, uint32_t ca, uint32_t ext
     double worst = 0.0;
     for (uint32_t p = 1; p <= g.pieces; ++p) {
       GroupPiece gp;
-      groupPiece(knots, g.pieces, p, knotAt(knots, p - 1), g.prev_lo, g.start_ratio, &gp);
+      groupPiece(knots, 0, 0, g.pieces, p, knotAt(knots, p - 1), g.prev_lo, g.start_ratio, &gp);
       double A[8], E[8];
       chainPiece(seg, ch, gp, A, E);
       double piece = 0.0;
@@ -868,7 +911,7 @@ double Evaluator::policyTime(double t) const {
   return std::min(std::max(t, t_start_), t_end_);
 }
 
-Status Evaluator::setGridSegment(uint32_t index, GridFrameReader reader) {
+Status Evaluator::setGridSegment(uint32_t index, GridFrameReader reader, bool forward_only) {
   if (index >= segment_count_) return Status(ErrorCode::InvalidArgument, "segment index out of range");
   const Segment& f = reader.segment();
   if (!f.grid || f.frame_end < f.frame_begin || reader.valuesPerFrame() != 3ull * vertex_count_ ||
@@ -883,9 +926,11 @@ Status Evaluator::setGridSegment(uint32_t index, GridFrameReader reader) {
   sd.frames = reader.frameCount();
   sd.grid_step = f.grid_step;
   sd.windowed = true;
+  sd.forward_only = forward_only;
   sd.grid_q.assign(std::min<size_t>(2, sd.frames) * reader.valuesPerFrame(), 0);
   sd.reader = std::move(reader);
-  sd.reader.rewind();
+  if (sd.reader.nextFrame() != 0 && !sd.reader.rewind())
+    return Status(ErrorCode::InvalidArgument, "setGridSegment: the reader has dropped its first frames");
   sd.loaded = true;
   segments_[index] = std::move(sd);
   return Status();
@@ -922,8 +967,11 @@ Status Evaluator::prepareGrid(double t, uint32_t* decoded) {
   gridFramesFor(seg, tg, &first, &last);
   // Decode up to `target`: the window [target - 1, target] then holds first..last.
   const uint32_t target = std::max<uint32_t>(last, seg.frames > 1 ? 1 : 0);
+  if (target >= seg.reader.framesHeld())
+    return Status(ErrorCode::NotAvailable, "the grid frames around t = " + std::to_string(t) + " are not held (loadGridSegment's until)");
   if (seg.reader.nextFrame() > target) {  // a backward seek: from the segment's first frame
-    seg.reader.rewind();
+    if (!seg.reader.rewind())
+      return Status(ErrorCode::NotAvailable, "the grid frames around t = " + std::to_string(t) + " were dropped (forward_only)");
     seg.window = 0;
   }
   const size_t n = seg.reader.valuesPerFrame();
@@ -935,19 +983,108 @@ Status Evaluator::prepareGrid(double t, uint32_t* decoded) {
     const Status st = seg.reader.decodeNext(f >= 1 ? half[seg.newest] : nullptr, f >= 2 ? half[1 - seg.newest] : nullptr,
                                             half[out]);
     if (!st.ok()) {
-      seg.reader.rewind();
-      seg.window = 0;
+      if (!seg.reader.rewind()) seg = SegmentData();  // the frames before are gone: set it again
+      else seg.window = 0;
       return st;
     }
     seg.newest = out;
     seg.window = std::min<uint32_t>(2, seg.window + 1);
     if (decoded) ++*decoded;
   }
+  if (seg.forward_only) seg.reader.dropDecoded();
   return Status();
 }
 
 void Evaluator::dropSegment(uint32_t index) {
   if (index < segment_count_) segments_[index] = SegmentData();
+}
+
+namespace {
+// tau of t in a segment, as evaluate() computes it.
+template <typename S>
+double segmentTau(const S& seg, double t) {
+  return seg.t1 > seg.t0 ? (t - seg.t0) / (seg.t1 - seg.t0) : 0.0;
+}
+}  // namespace
+
+Status Evaluator::windowSegment(uint32_t index, double t_lo, double t_hi) {
+  if (index >= segment_count_ || !segments_[index].loaded)
+    return Status(ErrorCode::InvalidArgument, "windowSegment: segment not loaded");
+  if (!(t_lo <= t_hi)) return Status(ErrorCode::InvalidArgument, "windowSegment: bad time range");
+  SegmentData& seg = segments_[index];
+  if (seg.grid) return Status();
+  if (seg.curves_windowed) return Status(ErrorCode::InvalidArgument, "windowSegment: the segment is windowed already");
+  // tau is monotone in t (evaluate computes it the same way), so every t in [t_lo, t_hi]
+  // has its tau in [tau_lo, tau_hi], and its piece between those of the two ends.
+  const double tau_lo = std::min(1.0, std::max(0.0, segmentTau(seg, t_lo)));
+  const double tau_hi = std::min(1.0, std::max(0.0, segmentTau(seg, t_hi)));
+  std::vector<float> knots;
+  for (KnotGroup& g : seg.groups) {
+    const float* all = seg.knots.data() + g.knot_begin;
+    const uint32_t lo = findPiece(all, g.pieces, tau_lo), hi = findPiece(all, g.pieces, tau_hi);
+    g.lo = static_cast<uint16_t>(lo);
+    g.hi = static_cast<uint16_t>(hi);
+    g.first = static_cast<uint16_t>(lo >= 2 ? lo - 2 : 0);
+    const uint32_t from = std::max<uint32_t>(g.first, 1), to = std::min<uint32_t>(g.pieces, hi + 1);  // knots k_from .. k_to
+    const uint32_t at = static_cast<uint32_t>(knots.size());
+    knots.insert(knots.end(), all + (from - 1), all + to);
+    g.knot_begin = at;
+  }
+  // Each chain's rows first - 1 (the row before, for a continued Value chain) .. min(K, hi + 1),
+  // after a U8 chain's column bases.
+  std::vector<uint8_t> q8;
+  std::vector<int16_t> q16;
+  std::vector<int32_t> q32;
+  std::vector<double> qd;
+  std::vector<int64_t> q;  // a chain's rows held, as integers
+  for (ChainData& c : seg.chains) {
+    const KnotGroup& g = seg.groups[c.group];
+    const size_t n = rowSize(c);
+    const size_t before = (c.flags & kValue) && (c.flags & kCont) ? n : 0;  // the row before row `first`
+    const size_t last = std::min<uint32_t>(g.pieces, g.hi + 1u);
+    const size_t begin = c.row + n * g.first - before, end = c.row + n * (last + 1);  // c.row: row 0 (not windowed)
+    if (c.width == Width::F64) {
+      c.row = static_cast<uint32_t>(qd.size() + before);
+      qd.insert(qd.end(), seg.qd.begin() + static_cast<long>(begin), seg.qd.begin() + static_cast<long>(end));
+      continue;
+    }
+    // The q of the rows held, then the narrowest exact form for them alone (a few rows:
+    // int16 often beats a byte over per-column bases).
+    q.clear();
+    int32_t base[8] = {};
+    const bool bytes = c.width == Width::U8 || c.width == Width::U8S;
+    if (bytes) u8Bases(seg.q8, c, base);
+    for (size_t i = begin; i < end; ++i)
+      q.push_back(bytes ? int64_t(base[(i - begin) % n]) + seg.q8[i]
+                  : c.width == Width::I16 ? int64_t(seg.q16[i])
+                                          : int64_t(seg.q32[i]));
+    storeRows(q, n, before, &c, &q8, &q16, &q32);
+  }
+  seg.knots = std::move(knots);
+  seg.q8 = std::move(q8);
+  seg.q16 = std::move(q16);
+  seg.q32 = std::move(q32);
+  seg.qd = std::move(qd);
+  seg.curves_windowed = true;
+  seg.tau_lo = tau_lo;
+  seg.tau_hi = tau_hi;
+  return Status();
+}
+
+bool Evaluator::segmentHolds(uint32_t index, double t) const {
+  if (index >= segment_count_ || !segments_[index].loaded) return false;
+  const SegmentData& seg = segments_[index];
+  if (seg.windowed) {  // a grid segment of setGridSegment: the frames t needs are held or reachable
+    const double tg = gridTime(seg, t);
+    if (gridFramesHeld(seg, tg)) return true;
+    uint32_t first = 0, last = 0;
+    gridFramesFor(seg, tg, &first, &last);
+    const uint32_t target = std::max<uint32_t>(last, seg.frames > 1 ? 1 : 0);
+    return target < seg.reader.framesHeld() && (seg.reader.nextFrame() <= target || seg.reader.canRewind());
+  }
+  if (!seg.curves_windowed) return true;
+  const double tau = segmentTau(seg, t);
+  return tau >= seg.tau_lo && tau <= seg.tau_hi;
 }
 
 int Evaluator::segmentForTime(double t) const {
@@ -1070,19 +1207,21 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
   for (uint32_t g = group_begin; g < group_end; ++g) {
     const KnotGroup& kg = seg.groups[g];
     const float* knots = seg.knots.data() + kg.knot_begin;
-    groupPiece(knots, kg.pieces, findPiece(knots, kg.pieces, tau), tau, kg.prev_lo, kg.start_ratio, &pieces[g - group_begin]);
+    const uint32_t shift = kg.shift();  // a window searches its pieces lo..hi (all unless windowed)
+    const uint32_t p = (kg.lo - 1u) + findPiece(knots + (kg.lo - 1u - shift), kg.hi - kg.lo + 1u, tau);
+    groupPiece(knots, shift, kg.first, kg.pieces, p, tau, kg.prev_lo, kg.start_ratio, &pieces[g - group_begin]);
   }
   const GroupPiece* gps = pieces.data() - group_begin;
   for (uint32_t ch = seg.chain_off[3 * curve_begin]; ch < seg.chain_off[3 * curve_end]; ++ch) {
     const ChainData& c = seg.chains[ch];
     const uint32_t n = (c.flags & kValue) ? 4 : 8;
-    const size_t first = c.row + static_cast<size_t>(n) * (gps[c.group].p - 1) - ((c.flags & kValue) && gps[c.group].p > 1 ? 4 : 0);
+    const size_t first = c.row + static_cast<size_t>(n) * (gps[c.group].r - 1) - ((c.flags & kValue) && gps[c.group].p > 1 ? 4 : 0);
     const char* at = c.width == Width::I16   ? reinterpret_cast<const char*>(seg.q16.data() + first)
                      : c.width == Width::I32 ? reinterpret_cast<const char*>(seg.q32.data() + first)
-                     : c.width == Width::U8  ? reinterpret_cast<const char*>(seg.q8.data() + first)
+                     : c.width >= Width::U8  ? reinterpret_cast<const char*>(seg.q8.data() + first)
                                              : reinterpret_cast<const char*>(seg.qd.data() + first);
     __builtin_prefetch(at);
-    __builtin_prefetch(at + (c.width == Width::U8 ? 15 : c.width == Width::I16 ? 31 : 63));
+    __builtin_prefetch(at + (c.width >= Width::U8 ? 15 : c.width == Width::I16 ? 31 : 63));
   }
   const bool any_extras = !seg.extra_off.empty();
   for (uint32_t c = curve_begin; c < curve_end; ++c) {
@@ -1229,6 +1368,8 @@ Status Evaluator::evaluateSegment(uint32_t segment, double tau, float* positions
     evaluateGrid(seg, t, positions);
     return Status();
   }
+  if (seg.curves_windowed && !(tau >= seg.tau_lo && tau <= seg.tau_hi))
+    return Status(ErrorCode::NotAvailable, "tau is outside the segment's window (windowSegment)");
   evaluateAllCurves(seg, tau, nullptr, positions);
   return Status();
 }
@@ -1241,7 +1382,9 @@ Status Evaluator::evaluate(double t, float* positions, float* normals) const {
   if (normals && !has_triangles_)
     return Status(ErrorCode::NotAvailable, "normals need the triangles, which this Evaluator was built without (setTriangles)");
   const SegmentData& seg = segments_[s];
-  const double tau = seg.t1 > seg.t0 ? (t - seg.t0) / (seg.t1 - seg.t0) : 0.0;
+  const double tau = segmentTau(seg, t);
+  if (seg.curves_windowed && !(tau >= seg.tau_lo && tau <= seg.tau_hi))
+    return Status(ErrorCode::NotAvailable, "t = " + std::to_string(t) + " is outside the segment's window (windowSegment)");
   if (seg.grid) {
     const double tg = seg.t0 + tau * (seg.t1 - seg.t0);
     if (!gridFramesHeld(seg, tg))

@@ -79,6 +79,16 @@ class Evaluator {
   // Random access with bounded memory: frees segment `index` (it evaluates as not
   // available until set again). Not concurrently with evaluate().
   void dropSegment(uint32_t index);
+  // Random access with bounded memory: keeps of loaded curve segment `index` only the
+  // pieces evaluate(t) reads for t in [t_lo, t_hi] (clamped to the segment), and their
+  // knots and values (with the neighbours their slopes need). evaluate(t) there gives the
+  // positions of the whole segment bit for bit; elsewhere in the segment it is
+  // NotAvailable. Narrows only a segment that holds all its pieces (a no-op for a grid
+  // segment); set it again to move the window. Not concurrently with evaluate().
+  Status windowSegment(uint32_t index, double t_lo, double t_hi);
+  // Segment `index` is loaded and evaluate(t) (t after the time policy) finds its pieces
+  // (a curve segment's window holds t, or it has every piece; grid segments: true).
+  bool segmentHolds(uint32_t index, double t) const;
   bool segmentLoaded(uint32_t index) const { return index < segment_count_ && segments_[index].loaded; }
 
   // Random access to a grid segment holding two of its frames at a time instead of all
@@ -87,7 +97,10 @@ class Evaluator {
   // needs the frames around t decoded: prepareGrid(t) decodes forward from the frames
   // held, or from the segment's first frame when t is before them (a backward seek).
   // The positions are those of setSegment with the whole segment, bit for bit.
-  Status setGridSegment(uint32_t index, GridFrameReader reader);
+  // forward_only: prepareGrid frees the residuals of the frames it has decoded
+  // (GridFrameReader::dropDecoded), so a t before the frames held is NotAvailable (set
+  // the segment again), as is a t beyond the reader's framesHeld().
+  Status setGridSegment(uint32_t index, GridFrameReader reader, bool forward_only = false);
   // Makes evaluate(t) possible in a segment set by setGridSegment (a no-op for any
   // other loaded segment; NotAvailable if t's segment is not loaded). Not concurrently
   // with evaluate(). *decoded (if given): frames decoded by this call.
@@ -169,30 +182,40 @@ class Evaluator {
   // curve): a group holds the knots once, and evaluate() finds the piece holding tau once
   // per group. A chain joins a group of its curve with the same knots (and, for a
   // continued chain, the same start ratio and previous knot).
+  // A windowed segment (windowSegment) holds of each group only pieces [lo, hi]: the knots
+  // k_j and its chains' rows j for j in [first, min(K, hi + 1)], first = max(0, lo - 2).
   struct KnotGroup {
-    uint32_t knot_begin = 0;   // into SegmentData::knots: the upper knots k_1 .. k_K (float M)
-    uint32_t pieces = 0;       // K
     double start_ratio = 1.0;  // continued chains: the slope rescaling of spec 12.6 (HermiteCont)
+    uint32_t knot_begin = 0;   // into SegmentData::knots: the upper knots k_1 .. k_K (float M), from k_max(first, 1)
     float prev_lo = 0.0f;      // ValueCont chains: k'_{K'-1} of the previous segment's chain
-    bool has_cont = false;     // start_ratio / prev_lo are set (a continued chain is in the group)
+    uint16_t pieces : 15;      // K (<= kMaxTermsPerAxis)
+    uint16_t has_cont : 1;     // start_ratio / prev_lo are set (a continued chain is in the group)
+    uint16_t first = 0;        // the first knot and row index held (0 unless windowed)
+    uint16_t lo = 1, hi = 0;   // the pieces held (1..K unless windowed)
+    KnotGroup() : pieces(0), has_cont(0) {}
+    // Knots held before k_first's slot: k_i is knots[knot_begin + i - 1 - shift()] (i >= 1).
+    uint32_t shift() const { return first > 0 ? first - 1u : 0u; }
   };
+  static_assert(sizeof(KnotGroup) == 24, "a knot group per curve and segment: keep it small");
   // Chain flags.
   static constexpr uint8_t kValue = 1;       // (2.2) a Value (Catmull-Rom) chain: rows of 4 values
   static constexpr uint8_t kCont = 2;        // continues the previous segment's chain
   static constexpr uint8_t kJumps = 4;       // has HermiteJump starts (SegmentData::jump_keys)
   static constexpr uint8_t kLastStored = 8;  // Value chain: its last piece's two values are stored terms
   // Where a chain's rows live: int16, int32 (q * 2^exp), double (the value itself), or
-  // U8: per column (value index j) an int32 base and per row a byte, q = base_j + byte.
-  enum class Width : uint8_t { I16 = 0, I32 = 1, F64 = 2, U8 = 3 };
+  // U8: per column (value index j) an int32 base and per row a byte, q = base_j + byte
+  // (U8S: the same with int16 bases).
+  enum class Width : uint8_t { I16 = 0, I32 = 1, F64 = 2, U8 = 3, U8S = 4 };
   // One chain (one basis) of one curve and axis. Its rows, all exact: q * 2^exp is the
   // double the spec defines (every value of the chain on one exponent, the narrowest
   // integer type that holds them all, else doubles).
   //   Hermite: row 0 the start (stored, or the previous chain's last end, whose slopes
   //            are multiplied by the group's start_ratio), row p the end of piece p
   //            (8 values: 4 values, 4 s-slopes).
-  //   (U8: the columns' bases, 4 bytes each, come right before the rows in q8.)
+  //   (U8, U8S: the columns' bases, 4 or 2 bytes each, come right before the rows in q8.)
   //   Value:   row 0 = V_0 (stored, or continued), row i = V_i (4 values); a continued
-  //            chain has V'_{K'-1} of the previous segment in the row before row 0. The
+  //            chain has V'_{K'-1} of the previous segment in the row before row 0 (in a
+  //            window, V_{first-1} in the row before row `first`, where `row` points). The
   //            slopes are computed at evaluation, in the same double expressions as
   //            spec 12.6.1 (so exactly the resolved Hermite pieces' values).
   struct ChainData {
@@ -201,18 +224,28 @@ class Evaluator {
     Width width = Width::I16;
     int8_t exp = 0;
     uint32_t group = 0;        // into SegmentData::groups
-    uint32_t row = 0;          // index of row 0's first value in q16 / q32 / qd / q8
+    uint32_t row = 0;          // index of row first's first value (row 0 unless windowed) in q16 / q32 / qd / q8
   };
-  // Values a row of chain c (4 Value, 8 Hermite), and where a U8 chain's bases start in q8.
+  // Values a row of chain c (4 Value, 8 Hermite), and where a U8 / U8S chain's bases start in q8.
   static size_t rowSize(const ChainData& c) { return (c.flags & kValue) ? 4 : 8; }
   static size_t u8BasesAt(const ChainData& c) {
-    return c.row - ((c.flags & kValue) && (c.flags & kCont) ? 4 : 0) - 4 * rowSize(c);
+    return c.row - ((c.flags & kValue) && (c.flags & kCont) ? 4 : 0) - (c.width == Width::U8S ? 2 : 4) * rowSize(c);
   }
+  // The rowSize(c) column bases of a U8 or U8S chain.
+  static void u8Bases(const std::vector<uint8_t>& q8, const ChainData& c, int32_t* base);
+  // Stores a chain's rows given as integers q (`n` a row; `before` values before row
+  // `c->row` points at) in the narrowest exact form of U8S, U8, I16, I32 (the fewest
+  // bytes; I16 / I32 on a tie), setting c->width and c->row.
+  static void storeRows(const std::vector<int64_t>& q, size_t n, size_t before, ChainData* c, std::vector<uint8_t>* q8,
+                        std::vector<int16_t>* q16, std::vector<int32_t>* q32);
   // Per curve-axis its chains [chain_off[ca], chain_off[ca+1]) and extras (empty when
   // there are none).
   struct SegmentData {
     bool loaded = false;
     double t0 = 0, t1 = 0;
+    // windowSegment: only tau in [tau_lo, tau_hi] is held (every group's pieces [lo, hi]).
+    bool curves_windowed = false;
+    double tau_lo = 0, tau_hi = 1;
     std::vector<uint32_t> chain_off;   // 3*curve_count + 1
     std::vector<uint32_t> extra_off;   // 3*curve_count + 1, or empty (no extras)
     std::vector<uint32_t> group_off;   // curve_count + 1: the groups of curve c
@@ -241,6 +274,7 @@ class Evaluator {
     // setGridSegment: grid_q holds `window` (<= 2) frames in two halves, the newest
     // decoded (frame reader.nextFrame() - 1) in half `newest`, the one before in the other.
     bool windowed = false;
+    bool forward_only = false;  // prepareGrid drops the decoded frames' residuals
     uint32_t window = 0;
     uint8_t newest = 0;
     GridFrameReader reader;

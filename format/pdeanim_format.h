@@ -13,6 +13,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -247,7 +248,19 @@ class GridFrameReader {
   uint32_t valuesPerFrame() const { return 3 * vertex_count_; }
   // Frames decoded since the start (the next one decodeNext() gives, relative to frame_begin).
   uint32_t nextFrame() const { return next_; }
-  void rewind() { next_ = 0, cursor_ = 0, in_block_ = 0; }
+  // Goes back to the first frame; false (and nothing changes) after dropDecoded() freed it.
+  bool rewind() {
+    if (dropped_) return false;
+    next_ = 0, cursor_ = 0, in_block_ = 0;
+    return true;
+  }
+  bool canRewind() const { return !dropped_; }
+  // The frames decodeNext() can give: [0, framesHeld()) (all of them unless loadGridSegment
+  // was given an `until`).
+  uint32_t framesHeld() const { return frames_held_; }
+  // Frees the packed residuals of the frames decoded so far (a player going forward); the
+  // reader can then not rewind. A no-op for residuals read in the file.
+  void dropDecoded();
   // Decodes frame nextFrame() into out (valuesPerFrame() values): prev1 and prev2 hold
   // the frames before it (nextFrame()-1, -2), read from frame 1 and 2 on (else may be
   // null). out may be prev2 (decoded in place), never prev1. The same integers as
@@ -262,8 +275,9 @@ class GridFrameReader {
  private:
   friend class FileIndex;
   static constexpr size_t kResidualsAt = 29;  // T0, T1, Frame_Begin, Frame_End, Grid_Step, Grid_Predictor
-  // Packs the varint residuals (values of them, all there, nothing after) into packed_.
-  Status pack(const uint8_t* residuals, size_t size, uint64_t values);
+  // Packs the varint residuals into packed_: all `values` of them, nothing after, or with
+  // `held` < values only the first `held` (the rest unread).
+  Status pack(const uint8_t* residuals, size_t size, uint64_t values, uint64_t held);
   Segment seg_;
   uint32_t vertex_count_ = 0;
   const uint8_t* file_residuals_ = nullptr;  // uncompressed chunk: the varints in the file
@@ -273,6 +287,8 @@ class GridFrameReader {
   uint32_t in_block_ = 0;                    // packed: values of that block before the next frame
   size_t load_bytes_ = 0;
   uint32_t next_ = 0;
+  uint32_t frames_held_ = 0;
+  bool dropped_ = false;
 };
 
 // Random access over a complete file held in memory: open() reads only the file
@@ -297,7 +313,10 @@ class FileIndex {
   bool segmentIsGrid(size_t index) const;
   // Segment i, a 'SEGG', as a frame-by-frame reader (its fields validated as by
   // loadSegment; each frame's values when decoded). Corrupt if it is not a 'SEGG'.
-  Status loadGridSegment(size_t index, GridFrameReader* out) const;
+  // until (seconds): a compressed chunk's reader holds only the frames up to the second
+  // at or after `until` (the rest are checked when a later load holds them).
+  Status loadGridSegment(size_t index, GridFrameReader* out,
+                         double until = std::numeric_limits<double>::infinity()) const;
   // The triangles ('TOPO') and the motion knots ('MOTN': knot_count, knot_step, the
   // exponents, rot and trans; part_count as the file's, vertex_part and pivot left
   // empty) decoded again from the file, checked as at open(): for a caller that

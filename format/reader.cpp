@@ -360,7 +360,7 @@ bool FileIndex::segmentIsGrid(size_t index) const {
   return open_ && index < seek_.size() && loadLE32(data_ + seek_[index].offset) == kChunkSegg;
 }
 
-Status FileIndex::loadGridSegment(size_t index, GridFrameReader* out) const {
+Status FileIndex::loadGridSegment(size_t index, GridFrameReader* out, double until) const {
   if (!open_) return Status(ErrorCode::InvalidArgument, "FileIndex::loadGridSegment: index is not open");
   if (index >= seek_.size())
     return Status(ErrorCode::InvalidArgument, "FileIndex::loadGridSegment: segment " + std::to_string(index) + " of " +
@@ -400,19 +400,32 @@ Status FileIndex::loadGridSegment(size_t index, GridFrameReader* out) const {
   s.grid = true;
   g.vertex_count_ = hd.vertex_count;
   g.residual_bytes_ = r.remaining();
-  if (storage.empty()) g.file_residuals_ = payload + GridFrameReader::kResidualsAt;  // read in the file
-  else PDEANIM_RETURN_IF_ERROR(withContext(g.pack(payload + GridFrameReader::kResidualsAt, r.remaining(), values), where));
+  const uint32_t frames = g.frameCount();
+  g.frames_held_ = frames;
+  if (storage.empty()) {
+    g.file_residuals_ = payload + GridFrameReader::kResidualsAt;  // read in the file
+  } else {
+    // Frames up to the one after `until`'s (evaluateGrid interpolates between frames
+    // floor((t - t_start) fps) and the next), with a frame of margin for rounding.
+    if (until < std::numeric_limits<double>::infinity()) {
+      const double last = std::ceil((until - hd.t_start) * hd.fps) + 2.0 - s.frame_begin;
+      if (!(last >= 1.0)) g.frames_held_ = std::min<uint32_t>(2, frames);
+      else if (last < frames - 1.0) g.frames_held_ = static_cast<uint32_t>(last) + 1;
+    }
+    const uint64_t held = 3ull * hd.vertex_count * g.frames_held_;
+    PDEANIM_RETURN_IF_ERROR(withContext(g.pack(payload + GridFrameReader::kResidualsAt, r.remaining(), values, held), where));
+  }
   g.load_bytes_ = storage.size() + g.packed_.size();
   *out = std::move(g);
   return Status();
 }
 
-Status GridFrameReader::pack(const uint8_t* residuals, size_t size, uint64_t values) {
+Status GridFrameReader::pack(const uint8_t* residuals, size_t size, uint64_t values, uint64_t held) {
   ByteReader r(residuals, size);
   std::vector<uint8_t> out;
-  out.reserve(size / 2 + 16);
-  for (uint64_t i = 0; i < values; i += kPackBlock) {
-    const uint32_t n = static_cast<uint32_t>(std::min<uint64_t>(kPackBlock, values - i));
+  out.reserve(static_cast<size_t>(std::min<uint64_t>(size, held * 4) / 2 + 16));
+  for (uint64_t i = 0; i < held; i += kPackBlock) {
+    const uint32_t n = static_cast<uint32_t>(std::min<uint64_t>(kPackBlock, held - i));
     uint32_t z[kPackBlock];
     uint32_t any = 0;
     for (uint32_t j = 0; j < n; ++j) {
@@ -430,7 +443,7 @@ Status GridFrameReader::pack(const uint8_t* residuals, size_t size, uint64_t val
     }
     if (bits > 0) out.push_back(static_cast<uint8_t>(acc));
   }
-  if (!r.atEnd())
+  if (held == values && !r.atEnd())
     return Status(ErrorCode::Corrupt, std::to_string(r.remaining()) + " bytes after the grid segment's last value");
   out.resize(out.size() + 8, 0);  // decodeNext reads 8 bytes at a value's first byte
   out.shrink_to_fit();
@@ -475,9 +488,19 @@ int decodeGridFrame(Next next, uint32_t f, uint8_t order, size_t n, const int32_
 
 }  // namespace
 
+void GridFrameReader::dropDecoded() {
+  if (file_residuals_ || cursor_ == 0) return;
+  packed_.erase(packed_.begin(), packed_.begin() + static_cast<long>(cursor_));
+  if (packed_.capacity() > 2 * packed_.size()) packed_.shrink_to_fit();
+  cursor_ = 0;
+  dropped_ = true;
+}
+
 Status GridFrameReader::decodeNext(const int32_t* p1, const int32_t* p2, int32_t* out) {
   const uint32_t f = next_;
   if (f >= frameCount()) return Status(ErrorCode::InvalidArgument, "GridFrameReader: past the segment's last frame");
+  if (f >= frames_held_)
+    return Status(ErrorCode::NotAvailable, "grid frame " + std::to_string(f) + " is not held (loadGridSegment's until)");
   if (!out || (f >= 1 && !p1) || (f >= 2 && !p2) || (f >= 1 && p1 == out))
     return Status(ErrorCode::InvalidArgument, "GridFrameReader: missing or aliased frame buffers");
   const size_t n = valuesPerFrame();

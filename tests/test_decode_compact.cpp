@@ -163,7 +163,7 @@ std::vector<float> evaluateResolved(const Encoded& e, const std::vector<RSegment
   return out;
 }
 
-enum class QMode { Tiny, Narrow, Wide, VeryWide };
+enum class QMode { Tiny, TinyFar, Narrow, Wide, VeryWide };  // TinyFar: Tiny around q = +-100000
 
 // Random curves with one chain per basis (2 bases an axis; Value or Hermite per curve),
 // 1..5 pieces, knots shared by the curve's chains on even curves, HermiteJump starts,
@@ -206,6 +206,7 @@ Encoded makeChains(uint32_t seed, QMode mode, uint32_t curves = 8, uint32_t segm
   auto randomQ = [&](int j) -> int32_t {
     const int32_t narrow = static_cast<int32_t>(rng() % 2001) - 1000;
     if (mode == QMode::Tiny) return narrow / 16;  // ranges within 255: a byte a value
+    if (mode == QMode::TinyFar) return (j % 2 ? 100000 : -100000) + narrow / 16;  // the same over int32 bases
     if (mode == QMode::Narrow) return narrow;
     if (mode == QMode::Wide) return j % 3 == 0 ? narrow * 997 : narrow;  // beyond int16 after one exponent
     return j % 3 == 0 ? narrow * 1000003 : narrow;  // with exponents 20 apart: beyond int32
@@ -239,7 +240,7 @@ Encoded makeChains(uint32_t seed, QMode mode, uint32_t curves = 8, uint32_t segm
             x.time = kind;
             x.m = m;
             const bool zero = kind == TimeKind::HermiteCont || kind == TimeKind::ValueCont;
-            x.step_exp = zero ? 0 : static_cast<int8_t>(base_exp + static_cast<int>(rng() % (mode == QMode::VeryWide ? 21 : mode == QMode::Tiny ? 1 : 4)));
+            x.step_exp = zero ? 0 : static_cast<int8_t>(base_exp + static_cast<int>(rng() % (mode == QMode::VeryWide ? 21 : mode == QMode::Tiny || mode == QMode::TinyFar ? 1 : 4)));
             const int count = timeKindIsValue(kind) ? 4 : 8;
             if (!zero)
               for (int j = 0; j < count; ++j) x.q[j] = randomQ(j);
@@ -296,6 +297,7 @@ void expectBitIdentical(const Encoded& e, const char* what) {
 
 TEST(EvaluatorCompact, TinyChainsEvaluateLikeTheResolvedForm) {
   for (uint32_t seed = 31; seed <= 34; ++seed) expectBitIdentical(makeChains(seed, QMode::Tiny), "tiny");
+  for (uint32_t seed = 35; seed <= 36; ++seed) expectBitIdentical(makeChains(seed, QMode::TinyFar), "tiny, far");
 }
 
 TEST(EvaluatorCompact, NarrowChainsEvaluateLikeTheResolvedForm) {
@@ -307,7 +309,7 @@ TEST(EvaluatorCompact, WideChainsEvaluateLikeTheResolvedForm) {
 }
 
 TEST(EvaluatorCompact, CurvesOfOneValueChainPerAxisEvaluateLikeTheResolvedForm) {
-  for (QMode mode : {QMode::Tiny, QMode::Narrow, QMode::Wide, QMode::VeryWide})
+  for (QMode mode : {QMode::Tiny, QMode::TinyFar, QMode::Narrow, QMode::Wide, QMode::VeryWide})
     for (uint32_t seed = 41; seed <= 43; ++seed) expectBitIdentical(makeChains(seed, mode, 12, 4, true), "one basis");
 }
 
@@ -350,9 +352,11 @@ TEST(EvaluatorCompact, VeryWideChainsEvaluateLikeTheResolvedForm) {
 // wide ones in int32, very wide ones as doubles: the same structure takes more bytes as
 // the values widen (and evaluates alike, above).
 TEST(EvaluatorCompact, StorageWidensOnlyAsTheValuesNeed) {
-  Evaluator tiny, narrow, wide, very;
+  Evaluator tiny, far, narrow, wide, very;
   ASSERT_TRUE(tiny.init(makeChains(3, QMode::Tiny)).ok());
+  ASSERT_TRUE(far.init(makeChains(3, QMode::TinyFar)).ok());
   ASSERT_TRUE(narrow.init(makeChains(3, QMode::Narrow)).ok());
+  EXPECT_LT(tiny.memoryBreakdown().pieces, far.memoryBreakdown().pieces);  // int16 bases, then int32 ones
   EXPECT_LT(tiny.memoryBreakdown().pieces, narrow.memoryBreakdown().pieces);
   ASSERT_TRUE(wide.init(makeChains(3, QMode::Wide)).ok());
   ASSERT_TRUE(very.init(makeChains(3, QMode::VeryWide)).ok());

@@ -271,6 +271,66 @@ TEST(DecodeWindow, GridWindowForwardBackwardRandom) {
     }
 }
 
+// A grid segment held forward only (setGridSegment's forward_only, loadGridSegment's
+// until): forward playback gives the whole segment's poses and holds the residuals of the
+// frames ahead only; a t before the frames held or beyond `until` is NotAvailable, and
+// after a new load with a later `until` it plays on.
+TEST(DecodeWindow, GridForwardOnlyHoldsTheFramesAhead) {
+  for (uint8_t predictor : {1, 4}) {
+    WindowFile w;
+    w.segments = 2;
+    w.frames_per_segment = 40;
+    w.grid = {true, true};
+    w.predictor = predictor;
+    const Encoded e = windowEncoded(w);
+    const std::vector<uint8_t> bytes = windowBytes(e, 19);
+    FileIndex index;
+    ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok());
+    Evaluator full, win;
+    ASSERT_TRUE(full.init(e).ok());
+    ASSERT_TRUE(win.initStatic(index.staticPart()).ok());
+    const Segment& seg = e.segments[0];
+    const double fps = e.header.fps, t_start = e.header.t_start;
+    GridFrameReader all, part;
+    ASSERT_TRUE(index.loadGridSegment(0, &all).ok());
+    const double until = t_start + 10.5 / fps;
+    ASSERT_TRUE(index.loadGridSegment(0, &part, until).ok());
+    EXPECT_EQ(all.framesHeld(), all.frameCount());
+    EXPECT_GE(part.framesHeld(), 12u);  // frames 10 and 11 for t up to until
+    EXPECT_LT(part.framesHeld(), 16u);
+    EXPECT_LT(part.heldBytes(), all.heldBytes() / 2);
+    ASSERT_TRUE(win.setGridSegment(0, part, true).ok());
+    size_t most = 0, first_held = 0;
+    for (uint32_t f = 0; f <= 10; ++f) {
+      const double t = t_start + (f + 0.5) / fps;
+      ASSERT_TRUE(win.segmentHolds(0, t)) << f;
+      ASSERT_TRUE(win.prepareGrid(t).ok()) << f;
+      EXPECT_EQ(pose(win, t), pose(full, t)) << int(predictor) << " frame " << f;
+      const size_t held = win.memoryBreakdown().grid_stream;
+      if (f == 0) first_held = held;
+      most = std::max(most, held);
+    }
+    EXPECT_LT(win.memoryBreakdown().grid_stream, first_held);  // what was decoded is freed
+    EXPECT_LE(most, part.heldBytes());
+    // Beyond `until`, and back before the frames held: not held, NotAvailable.
+    const double beyond = t_start + 20.5 / fps, before = t_start + 2.5 / fps;
+    EXPECT_FALSE(win.segmentHolds(0, beyond));
+    EXPECT_EQ(win.prepareGrid(beyond).code(), ErrorCode::NotAvailable);
+    EXPECT_FALSE(win.segmentHolds(0, before));
+    EXPECT_EQ(win.prepareGrid(before).code(), ErrorCode::NotAvailable);
+    EXPECT_TRUE(win.segmentHolds(0, t_start + 10.5 / fps));  // still there
+    // A new load from t = before with a later until plays on from there.
+    GridFrameReader again;
+    ASSERT_TRUE(index.loadGridSegment(0, &again, beyond).ok());
+    ASSERT_TRUE(win.setGridSegment(0, again, true).ok());
+    for (double t : {before, t_start + 12.0 / fps, beyond}) {
+      ASSERT_TRUE(win.prepareGrid(t).ok());
+      EXPECT_EQ(pose(win, t), pose(full, t)) << t;
+    }
+    EXPECT_GE(seg.frame_end, 21u);
+  }
+}
+
 // Without curve data (options.curves false) grid segments evaluate as before and model
 // segments are refused cleanly.
 TEST(DecodeWindow, WithoutCurvesOnlyGridSegments) {

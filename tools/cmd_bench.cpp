@@ -209,6 +209,7 @@ struct DecodeBenchArgs {
   std::string input;
   double seconds = 0.5;
   bool json = false;
+  uint32_t window_frames = 16;  // the second C API handle's pdeanim_set_window_frames
 };
 
 // Runs body repeatedly for about `budget` seconds; returns calls per second.
@@ -333,25 +334,33 @@ int runBenchDecode(const DecodeBenchArgs& args) {
   // Memory held by the runtime's lazy C API handle after evaluating at random times.
   // Then its evaluation rate at random t and in forward playback (consecutive source
   // frames, looping): the handle holds a grid segment as two frames, so random t there
-  // decodes forward or from the segment's start.
-  size_t capi_bytes = 0, capi_peak = 0;
-  double capi_random = 0, capi_forward = 0;
-  {
+  // decodes forward or from the segment's start. Measured for the default handle (whole
+  // segments) and for one with a window of --window-frames (pdeanim_set_window_frames).
+  struct CapiRun {
+    size_t bytes = 0, peak = 0;
+    double random = 0, forward = 0;
+  };
+  auto capiRun = [&](uint32_t window_frames) {
+    CapiRun r;
     pdeanim_decoder* h = nullptr;
-    if (pdeanim_open_memory(bytes.data(), bytes.size(), &h) == PDEANIM_OK) {
+    if (pdeanim_open_memory(bytes.data(), bytes.size(), &h) == PDEANIM_OK &&
+        pdeanim_set_window_frames(h, window_frames) == PDEANIM_OK) {
       for (int i = 0; i < 64; ++i) (void)pdeanim_evaluate(h, times[i], out.data(), nullptr);
-      capi_bytes = pdeanim_memory_bytes(h);
-      capi_peak = pdeanim_memory_peak_bytes(h);
-      capi_random = rate(args.seconds, [&] { (void)pdeanim_evaluate(h, times[k++ & 1023], out.data(), nullptr); });
+      r.bytes = pdeanim_memory_bytes(h);
+      r.peak = pdeanim_memory_peak_bytes(h);
+      r.random = rate(args.seconds, [&] { (void)pdeanim_evaluate(h, times[k++ & 1023], out.data(), nullptr); });
       const uint64_t frame_count = std::max(1u, enc.header.frame_count);
       uint64_t f = 0;
-      capi_forward = rate(args.seconds, [&] {
+      r.forward = rate(args.seconds, [&] {
         (void)pdeanim_evaluate(h, enc.header.t_start + static_cast<double>(f++ % frame_count) / enc.header.fps, out.data(),
                                nullptr);
       });
     }
     pdeanim_close(h);
-  }
+    return r;
+  };
+  const CapiRun capi = capiRun(PDEANIM_DEFAULT_WINDOW_FRAMES), windowed = capiRun(args.window_frames);
+  auto overFile = [&](size_t held) { return (static_cast<double>(held) - static_cast<double>(bytes.size())) / V; };
   // What the evaluator with every segment resolved holds, per vertex, by kind.
   const Evaluator::MemoryBreakdown mb = single.memoryBreakdown();
   const nlohmann::json breakdown = {
@@ -369,14 +378,20 @@ int runBenchDecode(const DecodeBenchArgs& args) {
                         {"vertices_per_s_with_normals", evalnorm * V}, {"memcpy_vertices_per_s", mem},
                         {"ratio_to_memcpy", vps / mem}, {"draco_vertices_per_s", dr}, {"ratio_to_draco", vps / dr},
                         {"meshopt_vertices_per_s", mr}, {"ratio_to_meshopt", vps / mr},
-                        {"memory_bytes", capi_bytes}, {"file_bytes", bytes.size()},
-                        {"memory_peak_bytes", capi_peak},
-                        {"memory_peak_bytes_over_file_per_vertex",
-                         (static_cast<double>(capi_peak) - static_cast<double>(bytes.size())) / V},
-                        {"capi_evaluations_per_s_random", capi_random},
-                        {"capi_evaluations_per_s_forward", capi_forward},
-                        {"memory_bytes_over_file_per_vertex",
-                         (static_cast<double>(capi_bytes) - static_cast<double>(bytes.size())) / V},
+                        {"memory_bytes", capi.bytes}, {"file_bytes", bytes.size()},
+                        {"memory_peak_bytes", capi.peak},
+                        {"memory_peak_bytes_over_file_per_vertex", overFile(capi.peak)},
+                        {"capi_evaluations_per_s_random", capi.random},
+                        {"capi_evaluations_per_s_forward", capi.forward},
+                        {"memory_bytes_over_file_per_vertex", overFile(capi.bytes)},
+                        {"windowed",
+                         {{"window_frames", args.window_frames},
+                          {"memory_bytes", windowed.bytes},
+                          {"memory_bytes_over_file_per_vertex", overFile(windowed.bytes)},
+                          {"memory_peak_bytes", windowed.peak},
+                          {"memory_peak_bytes_over_file_per_vertex", overFile(windowed.peak)},
+                          {"capi_evaluations_per_s_random", windowed.random},
+                          {"capi_evaluations_per_s_forward", windowed.forward}}},
                         {"evaluator_bytes", single.memoryBytes()},
                         {"evaluator_bytes_per_vertex_by_kind", breakdown},
                         {"evaluator_bytes_per_vertex", static_cast<double>(single.memoryBytes()) / V}};
@@ -390,10 +405,11 @@ int runBenchDecode(const DecodeBenchArgs& args) {
     std::printf("memcpy of the output:   %10.3e vertices/s\n", mem);
     std::printf("Draco decode per frame: %10.3e vertices/s\n", dr);
     std::printf("meshopt decode (16-bit):%10.3e vertices/s (pdeanim %.2f x meshopt)\n", mr, vps / mr);
-    std::printf("C API handle holds %zu bytes: file %zu + %.1f per vertex (peak %.1f per vertex)\n", capi_bytes,
-                bytes.size(), (static_cast<double>(capi_bytes) - static_cast<double>(bytes.size())) / V,
-                (static_cast<double>(capi_peak) - static_cast<double>(bytes.size())) / V);
-    std::printf("C API evaluations/s:    %10.3e random t, %10.3e forward playback\n", capi_random, capi_forward);
+    std::printf("C API handle holds %zu bytes: file %zu + %.1f per vertex (peak %.1f per vertex)\n", capi.bytes,
+                bytes.size(), overFile(capi.bytes), overFile(capi.peak));
+    std::printf("C API evaluations/s:    %10.3e random t, %10.3e forward playback\n", capi.random, capi.forward);
+    std::printf("with a %u-frame window: file + %.1f per vertex (peak %.1f); %10.3e random t, %10.3e forward\n",
+                args.window_frames, overFile(windowed.bytes), overFile(windowed.peak), windowed.random, windowed.forward);
   }
   return 0;
 }
@@ -451,6 +467,10 @@ void addBenchCommands(CLI::App& app, int* exit_code) {
   dec->add_option("--seconds", d->seconds, "Time per measurement")->capture_default_str()
       ->check(numberIn(0.0, 3600.0, "seconds per measurement", true));
   dec->add_flag("--json", d->json, "Print a JSON object");
+  dec->add_option("--window-frames", d->window_frames,
+                  "Window of the second C API handle measured (pdeanim_set_window_frames; 0 = whole segments)")
+      ->capture_default_str()
+      ->check(CLI::Range(0u, 1000000u));
   dec->callback([d, exit_code] { *exit_code = runBenchDecode(*d); });
 }
 

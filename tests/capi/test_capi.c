@@ -102,6 +102,23 @@ int main(int argc, char** argv) {
     }
     CHECK(same);
   }
+  /* With a 2-frame window (segments held for a short time only), backward over every
+   * source frame: the same bits; then whole segments again. */
+  {
+    int same = 1;
+    CHECK(pdeanim_set_window_frames(d, 2) == PDEANIM_OK);
+    for (f = frames; f-- > 0;) {
+      float expect;
+      if (pdeanim_evaluate(d, f / fps, pos, NULL) != PDEANIM_OK) same = 0;
+      for (i = 0; same && i < 3 * v; ++i) {
+        memcpy(&expect, pc2 + 32 + ((size_t)f * v * 3 + i) * 4, 4);
+        if (pos[i] != expect) same = 0;
+      }
+    }
+    CHECK(same);
+    CHECK(pdeanim_set_window_frames(d, 0) == PDEANIM_OK);
+    CHECK(pdeanim_set_window_frames(NULL, 0) == PDEANIM_INVALID_ARGUMENT);
+  }
   /* Normals: unit length where defined; between frames works too. */
   CHECK(pdeanim_evaluate(d, 0.5 * (pdeanim_time_start(d) + pdeanim_time_end(d)) + 0.001, pos, normals) == PDEANIM_OK);
   {

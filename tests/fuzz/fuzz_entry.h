@@ -11,10 +11,12 @@
 // accepted file must write back and read back to the same Encoded.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <vector>
 
 #define XXH_INLINE_ALL  // header-only use: no link dependency for the fuzz target or the tests
@@ -113,8 +115,10 @@ inline const char* fuzzEvaluateIndexed(const FileIndex& index, const std::vector
 
 // The C API's lazy path (FileIndex + an Evaluator holding one segment, its motion knots,
 // grid segments as two decoded frames, triangles decoded when normals are asked for), as
-// tools/capi/pdeanim_capi.cpp drives it: every successful evaluation is finite and, where
-// the whole-file Evaluator `full` (if given) evaluates t too, bit for bit the same.
+// tools/capi/pdeanim_capi.cpp drives it, every third time with a window around t (1 to 16
+// frames: windowSegment, or a grid segment held forward only up to the window's end):
+// every successful evaluation is finite and, where the whole-file Evaluator `full` (if
+// given) evaluates t too, bit for bit the same.
 inline const char* fuzzEvaluateLazy(const FileIndex& index, const std::vector<double>& times, const Evaluator* full) {
   EvaluatorOptions lazy;
   lazy.triangles = false;
@@ -129,14 +133,24 @@ inline const char* fuzzEvaluateLazy(const FileIndex& index, const std::vector<do
     const double t = times[k];
     const size_t i = index.findSegment(ev.policyTime(t));
     if (i >= index.segmentCount()) continue;
+    const double fps = index.staticPart().header.fps;
+    const bool window = k % 3 == 2 && fps > 0;
+    const double w = window ? (1 + k % 16) / fps : 0.0, tp = ev.policyTime(t);
     if (index.segmentIsGrid(i)) {
       GridFrameReader reader;
-      if (!index.loadGridSegment(i, &reader).ok() || !ev.setGridSegment(static_cast<uint32_t>(i), std::move(reader)).ok())
+      if (!index.loadGridSegment(i, &reader, window ? tp + 0.75 * w : std::numeric_limits<double>::infinity()).ok() ||
+          !ev.setGridSegment(static_cast<uint32_t>(i), std::move(reader), window).ok())
         continue;
     } else {
       if (!setModelSegment(index, i, &ev)) continue;
+      double t0 = index.seekTable()[i].t0, t1 = index.seekTable()[i].t1;
+      if (window) {
+        t0 = std::max(t0, tp - 0.25 * w);
+        t1 = std::min(t1, tp + 0.75 * w);
+        if (!ev.windowSegment(static_cast<uint32_t>(i), t0, t1).ok()) continue;
+      }
       uint32_t first = 0, last = 0;
-      ev.motionKnotsFor(index.seekTable()[i].t0, index.seekTable()[i].t1, &first, &last);
+      ev.motionKnotsFor(t0, t1, &first, &last);
       Motion knots;
       if (first <= last && (!index.loadMotionKnots(&knots).ok() || !ev.setMotionKnots(knots, first, last).ok())) continue;
     }

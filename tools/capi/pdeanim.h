@@ -80,6 +80,17 @@ uint32_t pdeanim_source_frames(const pdeanim_decoder* decoder);
  * evaluating (not concurrently with pdeanim_evaluate). */
 int pdeanim_set_time_policy(pdeanim_decoder* decoder, int policy);
 
+/* Complete files: a segment is held for a window of this many source frames around the
+ * time that loaded it, and decoded again from the file bytes when an evaluation leaves
+ * the window. A curve segment keeps its pieces from a quarter of the window before that
+ * time to three quarters after; a grid segment keeps the residuals of the frames up to
+ * three quarters ahead, and frees those of the frames it has decoded as playback moves
+ * on. 0 holds whole segments: more memory, fewer decodes (a player that seeks at
+ * random). The same positions either way. Default PDEANIM_DEFAULT_WINDOW_FRAMES. Not
+ * concurrently with pdeanim_evaluate; streams ignore it (they hold every segment). */
+#define PDEANIM_DEFAULT_WINDOW_FRAMES 0u
+int pdeanim_set_window_frames(pdeanim_decoder* decoder, uint32_t frames);
+
 /* 1 if pdeanim_evaluate(t) can succeed now (its segment has arrived), else 0. */
 int pdeanim_available(const pdeanim_decoder* decoder, double t);
 

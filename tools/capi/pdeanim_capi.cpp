@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <new>
 #include <shared_mutex>
@@ -33,12 +34,20 @@ constexpr size_t kCachedSegments = 1;  // the segment being played (a Cont start
 // C API is 3.2x / 1.9x as fast at random t and 1.9x / 1.5x in forward playback.
 constexpr bool kMotionKnotsPerSegment = true;
 
+// A loaded segment and the times it holds: all of it, or (a curve segment narrowed by
+// Evaluator::windowSegment) its window.
+struct CachedSegment {
+  uint32_t index = 0;
+  double t0 = 0, t1 = 0;
+};
+
 struct pdeanim_decoder {
   bool streaming = false;
   std::vector<uint8_t> bytes;         // complete files: the file itself
   pdeanim::FileIndex index;           // over `bytes`
   mutable std::shared_mutex cache_mutex;  // evaluate: shared; loading a segment: exclusive
-  mutable std::vector<uint32_t> cached;   // loaded segments, most recently used last
+  mutable std::vector<CachedSegment> cached;  // loaded segments, most recently used last
+  uint32_t window_frames = PDEANIM_DEFAULT_WINDOW_FRAMES;  // pdeanim_set_window_frames
   pdeanim::Encoded encoded;           // streams: unused; complete files: unused (index holds the static part)
   pdeanim::StreamDecoder stream;      // streams
   pdeanim::Evaluator evaluator;
@@ -86,11 +95,10 @@ size_t segmentBytes(const pdeanim::Segment& s) {
 Status syncMotionLocked(pdeanim_decoder* d) {
   if (!kMotionKnotsPerSegment) return Status();
   uint32_t first = UINT32_MAX, last = 0;
-  for (uint32_t i : d->cached) {
-    if (d->index.segmentIsGrid(i)) continue;
-    const pdeanim::SeekEntry& e = d->index.seekTable()[i];
+  for (const CachedSegment& c : d->cached) {
+    if (d->index.segmentIsGrid(c.index)) continue;
     uint32_t a = 0, b = 0;
-    d->evaluator.motionKnotsFor(e.t0, e.t1, &a, &b);
+    d->evaluator.motionKnotsFor(c.t0, c.t1, &a, &b);
     if (a > b) continue;
     first = std::min(first, a);
     last = std::max(last, b);
@@ -109,20 +117,34 @@ Status syncMotionLocked(pdeanim_decoder* d) {
 }
 
 // Installs segment i (and decodes i-1 for a continued Hermite chain) if it is not
-// loaded, dropping the least recently used one beyond kCachedSegments; a grid segment as
-// a frame reader. The caller holds cache_mutex exclusively.
-Status ensureSegmentLocked(pdeanim_decoder* d, uint32_t i) {
+// loaded, or its window does not hold t (after the time policy), dropping the least
+// recently used one beyond kCachedSegments; a grid segment as a frame reader, a curve
+// segment narrowed to the window around t. The caller holds cache_mutex exclusively.
+Status ensureSegmentLocked(pdeanim_decoder* d, uint32_t i, double t) {
   for (size_t k = 0; k < d->cached.size(); ++k)
-    if (d->cached[k] == i) {
+    if (d->cached[k].index == i) {
+      const CachedSegment c = d->cached[k];
       d->cached.erase(d->cached.begin() + static_cast<long>(k));
-      d->cached.push_back(i);
+      if (!d->evaluator.segmentHolds(i, t)) {  // outside its window: load it again
+        d->evaluator.dropSegment(i);
+        break;
+      }
+      d->cached.push_back(c);
       return syncMotionLocked(d);  // a no-op unless an earlier load failed half way
     }
+  const pdeanim::SeekEntry& e = d->index.seekTable()[i];
+  CachedSegment entry{i, e.t0, e.t1};
+  const double fps = d->index.staticPart().header.fps;
+  const bool window = d->window_frames > 0 && fps > 0;
+  const double w = window ? d->window_frames / fps : 0.0;
   if (d->index.segmentIsGrid(i)) {
+    // With a window: the residuals of the frames up to 3/4 of it ahead of t, and those of
+    // the frames decoded freed as playback moves on (a t before them loads it again).
     pdeanim::GridFrameReader reader;
-    PDEANIM_RETURN_IF_ERROR(d->index.loadGridSegment(i, &reader));
+    PDEANIM_RETURN_IF_ERROR(
+        d->index.loadGridSegment(i, &reader, window ? t + 0.75 * w : std::numeric_limits<double>::infinity()));
     d->notePeak(reader.loadBytes());  // the decompressed payload next to its packed residuals
-    PDEANIM_RETURN_IF_ERROR(d->evaluator.setGridSegment(i, std::move(reader)));
+    PDEANIM_RETURN_IF_ERROR(d->evaluator.setGridSegment(i, std::move(reader), window));
   } else {
     pdeanim::Segment seg, prev;
     PDEANIM_RETURN_IF_ERROR(d->index.loadSegment(i, &seg));
@@ -130,10 +152,15 @@ Status ensureSegmentLocked(pdeanim_decoder* d, uint32_t i) {
     if (needs_prev) PDEANIM_RETURN_IF_ERROR(d->index.loadSegment(i - 1, &prev));
     PDEANIM_RETURN_IF_ERROR(d->evaluator.setSegment(i, seg, needs_prev ? &prev : nullptr));
     d->notePeak(segmentBytes(seg) + segmentBytes(prev));
+    if (window) {
+      entry.t0 = std::max(e.t0, t - 0.25 * w);
+      entry.t1 = std::min(e.t1, t + 0.75 * w);
+      PDEANIM_RETURN_IF_ERROR(d->evaluator.windowSegment(i, entry.t0, entry.t1));
+    }
   }
-  d->cached.push_back(i);
+  d->cached.push_back(entry);
   while (d->cached.size() > kCachedSegments) {
-    d->evaluator.dropSegment(d->cached.front());
+    d->evaluator.dropSegment(d->cached.front().index);
     d->cached.erase(d->cached.begin());
   }
   return syncMotionLocked(d);
@@ -304,6 +331,13 @@ int pdeanim_set_time_policy(pdeanim_decoder* d, int policy) {
   return s.ok() ? PDEANIM_OK : d->fail(s);
 }
 
+int pdeanim_set_window_frames(pdeanim_decoder* d, uint32_t frames) {
+  if (!d) return PDEANIM_INVALID_ARGUMENT;
+  std::unique_lock<std::shared_mutex> lock(d->cache_mutex);
+  d->window_frames = frames;
+  return PDEANIM_OK;  // loaded windows stay until an evaluation leaves them
+}
+
 int pdeanim_available(const pdeanim_decoder* d, double t) {
   if (!d || !d->ready) return 0;
   if (!d->streaming) return std::isfinite(t) ? 1 : 0;  // complete files: every t (lazily)
@@ -337,7 +371,7 @@ int pdeanim_evaluate(const pdeanim_decoder* d, double t, float* positions, float
   pdeanim_decoder* m = const_cast<pdeanim_decoder*>(d);
   std::unique_lock<std::shared_mutex> lock(m->cache_mutex);
   try {
-    Status s = ensureSegmentLocked(m, i);
+    Status s = ensureSegmentLocked(m, i, d->evaluator.policyTime(t));
     if (s.ok() && normals) s = ensureTrianglesLocked(m);
     if (s.ok()) s = m->evaluator.prepareGrid(t);
     if (s.ok()) s = d->evaluator.evaluate(t, positions, normals);

@@ -541,7 +541,7 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
           // The chain's start continues the previous segment's chain of this curve, axis and basis.
           if (!previous) return Status(ErrorCode::NotAvailable, "HermiteCont term needs the previous segment");
           const ChainData* pc = nullptr;
-          for (uint32_t k = previous->chain_off[ca]; k < previous->chain_off[ca + 1]; ++k)
+          for (uint32_t k = previous->chainAt(ca); k < previous->chainAt(ca + 1); ++k)
             if (previous->chains[k].basis == basis) pc = &previous->chains[k];
           if (!pc || ((pc->flags & kValue) != 0) != value)
             return corrupt("a Cont term without a chain of its kind in the previous segment");
@@ -623,6 +623,14 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
   }
   out->chain_off.back() = static_cast<uint32_t>(out->chains.size());
   out->group_off.back() = static_cast<uint32_t>(out->groups.size());
+  bool regular = out->chains.size() == 3 * static_cast<size_t>(curve_count_) && out->groups.size() == curve_count_;
+  for (size_t i = 0; regular && i < out->chain_off.size(); ++i) regular = out->chain_off[i] == i;
+  for (size_t i = 0; regular && i < out->group_off.size(); ++i) regular = out->group_off[i] == i;
+  if (regular) {  // 16 bytes a curve less
+    out->regular = true;
+    out->chain_off = std::vector<uint32_t>();
+    out->group_off = std::vector<uint32_t>();
+  }
   extra_off.back() = static_cast<uint32_t>(out->extras.size());
   if (!out->extras.empty()) out->extra_off = std::move(extra_off);
   if (out->q16.size() > UINT32_MAX / 2 || out->q32.size() > UINT32_MAX / 2 || out->qd.size() > UINT32_MAX / 2 ||
@@ -841,7 +849,7 @@ bool Evaluator::factorsBounded(const SegmentData& seg, uint32_t ca, uint32_t ext
   double bound = 0.0;
   for (uint32_t i = extra_begin; i < extra_end; ++i)
     for (int j = 0; j < 8; ++j) bound += std::fabs(seg.extras[i].c[j]);
-  for (uint32_t ch = seg.chain_off[ca]; ch < seg.chains.size(); ++ch) {
+  for (uint32_t ch = seg.chainAt(ca); ch < seg.chains.size(); ++ch) {
     const ChainData& c = seg.chains[ch];
     const KnotGroup& g = seg.groups[c.group];
     const float* knots = seg.knots.data() + g.knot_begin;
@@ -888,9 +896,9 @@ Status Evaluator::setSegment(uint32_t index, const Segment& segment, const Segme
     PDEANIM_RETURN_IF_ERROR(resolveSegment(stripped, nullptr, &prev));
     // A stripped ValueCont chain with one knot has an unknown last piece (its start value
     // is in segment index-2): a ValueCont after it stays Corrupt, as with init().
-    if (!prev.grid && previous->term_offsets.size() == prev.chain_off.size())
-      for (size_t ca = 0; ca + 1 < prev.chain_off.size(); ++ca)
-        for (uint32_t ch = prev.chain_off[ca]; ch < prev.chain_off[ca + 1]; ++ch) {
+    if (!prev.grid && previous->term_offsets.size() == 3 * static_cast<size_t>(curve_count_) + 1)
+      for (size_t ca = 0; ca < 3 * static_cast<size_t>(curve_count_); ++ca)
+        for (uint32_t ch = prev.chainAt(ca); ch < prev.chainAt(ca + 1); ++ch) {
           ChainData& cd = prev.chains[ch];
           if (!(cd.flags & kValue) || prev.groups[cd.group].pieces != 1) continue;
           for (uint32_t i = previous->term_offsets[ca]; i < previous->term_offsets[ca + 1]; ++i)
@@ -1201,7 +1209,7 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
   // curve that share their knots), each chain's rows prefetched; then the curves.
   // Measured (s15): the piece loads at scattered addresses are the largest cost of an
   // evaluation whose segment exceeds the caches.
-  const uint32_t group_begin = seg.group_off[curve_begin], group_end = seg.group_off[curve_end];
+  const uint32_t group_begin = seg.groupAt(curve_begin), group_end = seg.groupAt(curve_end);
   std::vector<GroupPiece>& pieces = scratch.pieces;
   if (pieces.size() < group_end - group_begin) pieces.resize(group_end - group_begin);
   for (uint32_t g = group_begin; g < group_end; ++g) {
@@ -1212,7 +1220,7 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
     groupPiece(knots, shift, kg.first, kg.pieces, p, tau, kg.prev_lo, kg.start_ratio, &pieces[g - group_begin]);
   }
   const GroupPiece* gps = pieces.data() - group_begin;
-  for (uint32_t ch = seg.chain_off[3 * curve_begin]; ch < seg.chain_off[3 * curve_end]; ++ch) {
+  for (uint32_t ch = seg.chainAt(3 * curve_begin); ch < seg.chainAt(3 * curve_end); ++ch) {
     const ChainData& c = seg.chains[ch];
     const uint32_t n = (c.flags & kValue) ? 4 : 8;
     const size_t first = c.row + static_cast<size_t>(n) * (gps[c.group].r - 1) - ((c.flags & kValue) && gps[c.group].p > 1 ? 4 : 0);
@@ -1233,9 +1241,9 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
     // the piece); the same float operations as the general path below (w = offset +
     // (k_0 S_0 + k_1 S_1 + k_2 S_2 + k_3 S_3), or k_0 + ... for Poly), without its loops
     // over bases and chains.
-    const uint32_t ch0 = seg.chain_off[3 * c];
-    if (cd.basis_offset[3] - cd.basis_offset[0] == 3 && seg.chain_off[3 * c + 3] - ch0 == 3 &&
-        seg.chain_off[3 * c + 1] == ch0 + 1 && seg.chain_off[3 * c + 2] == ch0 + 2 &&
+    const uint32_t ch0 = seg.chainAt(3 * c);
+    if (cd.basis_offset[3] - cd.basis_offset[0] == 3 && seg.chainAt(3 * c + 3) - ch0 == 3 &&
+        seg.chainAt(3 * c + 1) == ch0 + 1 && seg.chainAt(3 * c + 2) == ch0 + 2 &&
         (seg.chains[ch0].flags & seg.chains[ch0 + 1].flags & seg.chains[ch0 + 2].flags & kValue) &&
         (!any_extras || seg.extra_off[3 * c] == seg.extra_off[3 * c + 3])) {
       float k[3][4];
@@ -1293,7 +1301,7 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
       const uint32_t nb = cd.basis_offset[a + 1] - cd.basis_offset[a];
       double kd[kMaxBasesPerAxis][4];
       for (uint32_t beta = 0; beta < nb; ++beta) kd[beta][0] = kd[beta][1] = kd[beta][2] = kd[beta][3] = 0.0;
-      for (uint32_t ch = seg.chain_off[ca]; ch < seg.chain_off[ca + 1]; ++ch) {
+      for (uint32_t ch = seg.chainAt(ca); ch < seg.chainAt(ca + 1); ++ch) {
         const ChainData& chain_data = seg.chains[ch];
         const GroupPiece& gp = gps[chain_data.group];
         double A[8], E[8];

@@ -246,9 +246,14 @@ class Evaluator {
     // windowSegment: only tau in [tau_lo, tau_hi] is held (every group's pieces [lo, hi]).
     bool curves_windowed = false;
     double tau_lo = 0, tau_hi = 1;
-    std::vector<uint32_t> chain_off;   // 3*curve_count + 1
+    std::vector<uint32_t> chain_off;   // 3*curve_count + 1, or empty when regular
     std::vector<uint32_t> extra_off;   // 3*curve_count + 1, or empty (no extras)
-    std::vector<uint32_t> group_off;   // curve_count + 1: the groups of curve c
+    std::vector<uint32_t> group_off;   // curve_count + 1: the groups of curve c, or empty when regular
+    // Every curve-axis has one chain and every curve one knot group (the reference
+    // encoder's segments): chain ca is chain_off[ca] = ca, group c is group_off[c] = c.
+    bool regular = false;
+    uint32_t chainAt(size_t ca) const { return regular ? static_cast<uint32_t>(ca) : chain_off[ca]; }
+    uint32_t groupAt(size_t c) const { return regular ? static_cast<uint32_t>(c) : group_off[c]; }
     std::vector<ChainData> chains;
     std::vector<KnotGroup> groups;
     std::vector<float> knots;

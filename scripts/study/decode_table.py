@@ -47,7 +47,7 @@ def main():
             'random t /s | forward /s | ×Draco |')
     if per_file:
         print(head.replace(' ≤ 64 |', '') % ('scene', w))
-        print('|---' * 10 + '|')
+        print('|---' * 9 + '|')
         for scene, bound, d in rows:
             x = d['windowed']
             print('| %s | %s | %.1f | %.0f | %.0f | %.1f | %.0f | %.0f | %.2f |' % (

@@ -25,7 +25,10 @@ using pdeanim::Status;
 // 'MOTN' when a segment loads), the triangles only once normals are asked for ('TOPO'),
 // and a grid segment ('SEGG') as two decoded frames around t (decoded forward as t
 // moves on, from the segment's first frame when it moves back) plus its residuals
-// (decompressed when the chunk is compressed).
+// (decompressed when the chunk is compressed). pdeanim_set_window_frames narrows what a
+// loaded segment holds to a window of time (Evaluator::windowSegment; a grid segment's
+// residuals up to the window's end, freed as they are decoded): an evaluation outside it
+// loads the segment again (scripts/study/README.md, "Segment windows", has the costs).
 constexpr size_t kCachedSegments = 1;  // the segment being played (a Cont start needs only a stripped copy of its predecessor)
 // true: the motion knots are held only for the loaded segment, decoded again from 'MOTN'
 // (0.8-3.6 ms on the articulated files) whenever another segment loads; false: all of
@@ -81,9 +84,6 @@ int evaluateFailed(const Status& s) {
   return static_cast<int>(s.code());
 }
 
-// Installs segment i (and decodes i-1 for a continued Hermite chain) if it is not
-// loaded, dropping the least recently used one beyond kCachedSegments. The caller holds
-// cache_mutex exclusively.
 // Bytes of a decoded Segment's arrays (a transient of loading it).
 size_t segmentBytes(const pdeanim::Segment& s) {
   return s.terms.size() * sizeof(pdeanim::Term) + s.term_offsets.size() * sizeof(uint32_t) +

@@ -49,4 +49,15 @@ if(PDEANIM_BUILD_TOOLS)
   set_tests_properties(capi_encode PROPERTIES FIXTURES_REQUIRED capi_input FIXTURES_SETUP capi_file LABELS main)
   set_tests_properties(capi_decode PROPERTIES FIXTURES_REQUIRED capi_file FIXTURES_SETUP capi_decoded LABELS main)
   set_tests_properties(capi_c_api PROPERTIES FIXTURES_REQUIRED "capi_file;capi_decoded" LABELS main)
+
+  # spec/ conformance: a decoder written from spec/pdeanim-format.md alone (scripts/spec_decoder,
+  # Python) must give the reference CLI's positions bit for bit on every golden file and on
+  # an encoder-written file.
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_Interpreter_FOUND)
+    file(GLOB PDEANIM_GOLDEN_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/data/v*/*.pdeanim)
+    add_test(NAME spec_decoder_agrees COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/spec_decoder/check.py
+             --pdeanim $<TARGET_FILE:pdeanim> ${PDEANIM_GOLDEN_FILES} ${CAPI_DIR}/bar.pdeanim)
+    set_tests_properties(spec_decoder_agrees PROPERTIES FIXTURES_REQUIRED capi_file LABELS main TIMEOUT 300)
+  endif()
 endif()

@@ -954,13 +954,23 @@ const int32_t* Evaluator::SegmentData::windowFrame(uint32_t k) const {
 }
 
 namespace {
-// The time evaluate() hands evaluateGrid for t in `seg` (through tau, as evaluate computes it).
+// tau of t in a segment, as evaluate() computes it.
+template <typename S>
+double segmentTau(const S& seg, double t) {
+  return seg.t1 > seg.t0 ? (t - seg.t0) / (seg.t1 - seg.t0) : 0.0;
+}
+// The time evaluate() hands evaluateGrid for t in `seg` (through tau).
 template <typename S>
 double gridTime(const S& seg, double t) {
-  const double tau = seg.t1 > seg.t0 ? (t - seg.t0) / (seg.t1 - seg.t0) : 0.0;
-  return seg.t0 + tau * (seg.t1 - seg.t0);
+  return seg.t0 + segmentTau(seg, t) * (seg.t1 - seg.t0);
 }
 }  // namespace
+
+uint32_t Evaluator::gridDecodeTarget(const SegmentData& seg, double t) const {
+  uint32_t first = 0, last = 0;
+  gridFramesFor(seg, t, &first, &last);
+  return std::max<uint32_t>(last, seg.frames > 1 ? 1 : 0);
+}
 
 Status Evaluator::prepareGrid(double t, uint32_t* decoded) {
   if (decoded) *decoded = 0;
@@ -971,10 +981,7 @@ Status Evaluator::prepareGrid(double t, uint32_t* decoded) {
   if (!seg.windowed) return Status();
   const double tg = gridTime(seg, t);
   if (gridFramesHeld(seg, tg)) return Status();
-  uint32_t first = 0, last = 0;
-  gridFramesFor(seg, tg, &first, &last);
-  // Decode up to `target`: the window [target - 1, target] then holds first..last.
-  const uint32_t target = std::max<uint32_t>(last, seg.frames > 1 ? 1 : 0);
+  const uint32_t target = gridDecodeTarget(seg, tg);
   if (target >= seg.reader.framesHeld())
     return Status(ErrorCode::NotAvailable, "the grid frames around t = " + std::to_string(t) + " are not held (loadGridSegment's until)");
   if (seg.reader.nextFrame() > target) {  // a backward seek: from the segment's first frame
@@ -1006,14 +1013,6 @@ Status Evaluator::prepareGrid(double t, uint32_t* decoded) {
 void Evaluator::dropSegment(uint32_t index) {
   if (index < segment_count_) segments_[index] = SegmentData();
 }
-
-namespace {
-// tau of t in a segment, as evaluate() computes it.
-template <typename S>
-double segmentTau(const S& seg, double t) {
-  return seg.t1 > seg.t0 ? (t - seg.t0) / (seg.t1 - seg.t0) : 0.0;
-}
-}  // namespace
 
 Status Evaluator::windowSegment(uint32_t index, double t_lo, double t_hi) {
   if (index >= segment_count_ || !segments_[index].loaded)
@@ -1085,14 +1084,10 @@ bool Evaluator::segmentHolds(uint32_t index, double t) const {
   if (seg.windowed) {  // a grid segment of setGridSegment: the frames t needs are held or reachable
     const double tg = gridTime(seg, t);
     if (gridFramesHeld(seg, tg)) return true;
-    uint32_t first = 0, last = 0;
-    gridFramesFor(seg, tg, &first, &last);
-    const uint32_t target = std::max<uint32_t>(last, seg.frames > 1 ? 1 : 0);
+    const uint32_t target = gridDecodeTarget(seg, tg);
     return target < seg.reader.framesHeld() && (seg.reader.nextFrame() <= target || seg.reader.canRewind());
   }
-  if (!seg.curves_windowed) return true;
-  const double tau = segmentTau(seg, t);
-  return tau >= seg.tau_lo && tau <= seg.tau_hi;
+  return seg.holdsTau(segmentTau(seg, t));
 }
 
 int Evaluator::segmentForTime(double t) const {
@@ -1376,7 +1371,7 @@ Status Evaluator::evaluateSegment(uint32_t segment, double tau, float* positions
     evaluateGrid(seg, t, positions);
     return Status();
   }
-  if (seg.curves_windowed && !(tau >= seg.tau_lo && tau <= seg.tau_hi))
+  if (!seg.holdsTau(tau))
     return Status(ErrorCode::NotAvailable, "tau is outside the segment's window (windowSegment)");
   evaluateAllCurves(seg, tau, nullptr, positions);
   return Status();
@@ -1391,7 +1386,7 @@ Status Evaluator::evaluate(double t, float* positions, float* normals) const {
     return Status(ErrorCode::NotAvailable, "normals need the triangles, which this Evaluator was built without (setTriangles)");
   const SegmentData& seg = segments_[s];
   const double tau = segmentTau(seg, t);
-  if (seg.curves_windowed && !(tau >= seg.tau_lo && tau <= seg.tau_hi))
+  if (!seg.holdsTau(tau))
     return Status(ErrorCode::NotAvailable, "t = " + std::to_string(t) + " is outside the segment's window (windowSegment)");
   if (seg.grid) {
     const double tg = seg.t0 + tau * (seg.t1 - seg.t0);

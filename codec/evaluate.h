@@ -246,6 +246,7 @@ class Evaluator {
     // windowSegment: only tau in [tau_lo, tau_hi] is held (every group's pieces [lo, hi]).
     bool curves_windowed = false;
     double tau_lo = 0, tau_hi = 1;
+    bool holdsTau(double tau) const { return !curves_windowed || (tau >= tau_lo && tau <= tau_hi); }
     std::vector<uint32_t> chain_off;   // 3*curve_count + 1, or empty when regular
     std::vector<uint32_t> extra_off;   // 3*curve_count + 1, or empty (no extras)
     std::vector<uint32_t> group_off;   // curve_count + 1: the groups of curve c, or empty when regular
@@ -337,6 +338,9 @@ class Evaluator {
   void gridFramesFor(const SegmentData& seg, double t, uint32_t* first, uint32_t* last) const;
   // Those frames are at hand: every frame, or (setGridSegment) both in the window.
   bool gridFramesHeld(const SegmentData& seg, double t) const;
+  // The frame prepareGrid decodes up to for t (relative): the window [target - 1, target]
+  // then holds gridFramesFor's frames.
+  uint32_t gridDecodeTarget(const SegmentData& seg, double t) const;
   // The knot interval k motionAt uses at t (it reads knots k-1 .. k+2).
   uint32_t motionInterval(double t) const;
   // evaluate(t) (t after the policy) reads only motion knots that are held.

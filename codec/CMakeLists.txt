@@ -1,7 +1,8 @@
 # codec/: math only, never I/O. Three libraries, so that each user links only what it needs:
 #   pdeanim_runtime  the closed-form model and the Evaluator (evaluate, basis, model): what a
 #                    game or web runtime links with format/ and the C API. No Eigen.
-#   pdeanim_codec    the encoder (curves, parts, grid, fitting with Eigen's QR).
+#   pdeanim_codec    the encoder (curves, parts, grid, fitting with Eigen's QR) and its one
+#                    entry point for a file, encodeFile (encode_file.h).
 #   pdeanim_paper    the paper's reproduction (codec/paper/: variable-projection fit,
 #                    Bezier/B-spline baselines, paper mode), used by `compare` and the bench.
 add_library(pdeanim_runtime STATIC evaluate.cpp basis.cpp model.cpp)
@@ -17,10 +18,10 @@ if(PDEANIM_RUNTIME_ONLY)
   return()
 endif()
 
-add_library(pdeanim_codec STATIC animation.cpp curves.cpp cuts.cpp encode.cpp encode_util.cpp grid.cpp lsq.cpp params.cpp
-  parts.cpp)
+add_library(pdeanim_codec STATIC animation.cpp curves.cpp cuts.cpp encode.cpp encode_file.cpp encode_util.cpp grid.cpp
+  lsq.cpp params.cpp parts.cpp triangle_order.cpp)
 target_include_directories(pdeanim_codec PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(pdeanim_codec PUBLIC pdeanim_runtime pdeanim_format Threads::Threads PRIVATE Eigen3::Eigen)
+target_link_libraries(pdeanim_codec PUBLIC pdeanim_runtime pdeanim_format Threads::Threads PRIVATE Eigen3::Eigen meshoptimizer::meshoptimizer)
 
 file(GLOB PDEANIM_PAPER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/paper/*.cpp)
 add_library(pdeanim_paper STATIC ${PDEANIM_PAPER_SOURCES})

@@ -23,21 +23,21 @@ struct EncodeOptions {
   // its doubled coefficient count (see the encoder issue's notes).
   bool pde_space_basis = false;
   // Format 2.0 motion frames: -1 = automatic part count (partCandidates(anim)[1] in
-  // encode(); tools/encode_pipeline tries every candidate), 0 = none (a 1.0-style
+  // encode(); encodeFile tries every candidate), 0 = none (a 1.0-style
   // model), N = at most N parts moving rigidly, the curves carrying the residual.
   int parts = -1;
   double motion_step = 0.5;     // knot quantization step, as a fraction of the bound (MotionFitOptions)
   uint32_t motion_knot_step = 0;   // source frames per motion knot; 0 = automatic (MotionFitOptions)
   double motion_knot_tolerance = 1.0;  // automatic knot step: allowed deviation, fraction of the bound
-  // Through tools' encodeVerified: replace segments by quantized positions
+  // encodeFile (codec/encode_file.h): replace segments by quantized positions
   // ('SEGG') where that is smaller (never worse than the plain fallback).
   bool grid_fallback = true;
   // Detect clip cuts (codec/cuts.h) and give the Hermite chains a knot with a jump at
   // each (format 2.2 HermiteJump); off: every chain is C1 across the whole animation.
   // (Cuts apply to Hermite chains; with value_knots the value chains do not use them.)
   bool clip_cuts = true;
-  // Through tools' encodeVerified: keep the source order of the triangles (and of their
-  // corners) instead of reordering them for a smaller 'TOPO' (tools/encode_pipeline.h).
+  // encodeFile: keep the source order of the triangles (and of their corners) instead of
+  // reordering them for a smaller 'TOPO' (codec/triangle_order.h).
   bool keep_triangle_order = false;
   uint32_t max_segment_frames = 120;  // time segment length in source frames (streaming/seek unit)
   // Auto mode time model: value-only (Catmull-Rom) knots (format 2.2 kinds 8-10, 4
@@ -88,7 +88,9 @@ struct EncodeStats {
   uint32_t attempts = 0;         // encodes needed to meet the bound in float (paper mode: 1)
 };
 
-// Encodes `anim`. The result is validated data ready for format::writeEncoded. It is
+// Encodes `anim` with options.parts as given (not the search over part counts), without
+// the grid fallback and the triangle order: the fit that encodeFile (codec/encode_file.h)
+// builds the file from. The result is validated data ready for format::writeEncoded. It is
 // evaluated with the runtime Evaluator on every source frame (stats->errors,
 // header.max_error). It guarantees the bound: if float evaluation misses it, the
 // internal target is tightened and the fit repeated; header.error_bound is the bound

@@ -9,7 +9,7 @@
 #include "format/pdeanim_format.h"
 #include "tests/test_capi_fixtures.h"
 #include "tools/capi/pdeanim.h"
-#include "tools/encode_pipeline.h"
+#include "codec/encode_file.h"
 #include "tools/sim/procedural.h"
 
 namespace pdeanim {
@@ -26,7 +26,7 @@ std::vector<uint8_t> manySegmentFile(Animation* anim_out) {
   o.max_error = 1e-3;
   o.max_segment_frames = 10;  // 9 segments, more than the cache holds
   EncodeResult r;
-  EXPECT_TRUE(encodeVerified(anim, o, "{}", &r).ok());
+  EXPECT_TRUE(encodeFile(anim, o, "{}", &r).ok());
   *anim_out = anim;
   return r.bytes;
 }

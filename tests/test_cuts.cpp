@@ -10,7 +10,7 @@
 #include "codec/cuts.h"
 #include "codec/encode.h"
 #include "format/pdeanim_format.h"
-#include "tools/encode_pipeline.h"
+#include "codec/encode_file.h"
 #include "tools/sim/procedural.h"
 #include "tests/encode_fixtures.h"
 
@@ -111,7 +111,7 @@ TEST(ClipCuts, EncodeWithCutsMeetsTheBoundAtEveryFrame) {
       o.parts = parts;
       o.max_segment_frames = 16;
       EncodeResult r;
-      const Status st = encodeVerified(anim, o, "{}", &r);
+      const Status st = encodeFile(anim, o, "{}", &r);
       ASSERT_TRUE(st.ok()) << st.toString();
       EXPECT_EQ(r.stats.source_cuts, 5u);
       EXPECT_EQ(r.stats.cuts, (std::vector<uint32_t>{9, 31, 32, 46, 47}));
@@ -127,7 +127,7 @@ TEST(ClipCuts, EncodeWithCutsMeetsTheBoundAtEveryFrame) {
       // within the bound, and larger.
       o.clip_cuts = false;
       EncodeResult plain;
-      ASSERT_TRUE(encodeVerified(anim, o, "{}", &plain).ok());
+      ASSERT_TRUE(encodeFile(anim, o, "{}", &plain).ok());
       EXPECT_TRUE(plain.stats.cuts.empty());
       Encoded pe;
       ASSERT_TRUE(readEncoded(plain.bytes.data(), plain.bytes.size(), &pe).ok());
@@ -150,9 +150,9 @@ TEST(ClipCuts, RigidJumpsFollowedByMotionFramesNeedNoJumpKnot) {
   o.max_error = 1e-3;
   o.max_segment_frames = 16;
   EncodeResult r, plain;
-  ASSERT_TRUE(encodeVerified(anim, o, "{}", &r).ok());
+  ASSERT_TRUE(encodeFile(anim, o, "{}", &r).ok());
   o.clip_cuts = false;
-  ASSERT_TRUE(encodeVerified(anim, o, "{}", &plain).ok());
+  ASSERT_TRUE(encodeFile(anim, o, "{}", &plain).ok());
   EXPECT_EQ(r.stats.source_cuts, 5u);
   EXPECT_GT(r.stats.parts, 0u);
   EXPECT_TRUE(r.stats.cuts.empty());

@@ -10,7 +10,8 @@
 #include "codec/paper/fit.h"
 #include "codec/params.h"
 #include "format/pdeanim_format.h"
-#include "tools/encode_pipeline.h"
+#include "codec/encode_file.h"
+#include "codec/paper/paper.h"
 #include "tools/sim/procedural.h"
 #include "tests/encode_fixtures.h"
 
@@ -95,7 +96,7 @@ void expectBoundHolds(const Animation& anim, double rel, const char* what) {
   EncodeOptions o;
   o.max_error = rel;
   EncodeResult r;
-  const Status st = encodeVerified(anim, o, "{}", &r);
+  const Status st = encodeFile(anim, o, "{}", &r);
   ASSERT_TRUE(st.ok()) << what << ": " << st.toString();
   const double bound = rel * frameBounds(anim, 0).diagonal();
   EXPECT_NEAR(r.stats.bound_abs, bound, 1e-12 * bound);
@@ -133,7 +134,7 @@ TEST(Encode, BoundInSceneUnits) {
   EncodeOptions o;
   o.max_error_abs = 0.002;
   EncodeResult r;
-  ASSERT_TRUE(encodeVerified(anim, o, "{}", &r).ok());
+  ASSERT_TRUE(encodeFile(anim, o, "{}", &r).ok());
   EXPECT_DOUBLE_EQ(r.stats.bound_abs, 0.002);
   EXPECT_LE(decodedMaxError(r.bytes, anim), 0.002);
 }
@@ -145,7 +146,7 @@ TEST(Encode, DeterministicAcrossThreadCounts) {
     EncodeOptions o;
     o.threads = threads;
     EncodeResult r;
-    ASSERT_TRUE(encodeVerified(anim, o, "{}", &r).ok());
+    ASSERT_TRUE(encodeFile(anim, o, "{}", &r).ok());
     if (reference.empty())
       reference = r.bytes;
     else
@@ -170,14 +171,14 @@ TEST(Encode, DegenerateInputs) {
   EncodeOptions o;
   o.max_error_abs = 1e-3;
   EncodeResult r;
-  ASSERT_TRUE(encodeVerified(single, o, "{}", &r).ok());
+  ASSERT_TRUE(encodeFile(single, o, "{}", &r).ok());
   EXPECT_LE(decodedMaxError(r.bytes, single), 1e-3);
   // Zero-size bounding box on the first frame: falls back to the animation's extent.
   Animation point = single;
   for (uint32_t f = 0; f < 20; ++f) point.frame(f)[0] = point.frame(f)[1] = 0.0f;
   point.frame(19)[2] = 1.0f;
   o = EncodeOptions();
-  ASSERT_TRUE(encodeVerified(point, o, "{}", &r).ok());
+  ASSERT_TRUE(encodeFile(point, o, "{}", &r).ok());
   EXPECT_LE(decodedMaxError(r.bytes, point), 1e-3 * 1.0 + 1e-12);
   // Isolated vertices (on no triangle) and a non-manifold edge.
   Animation nm = smallBar(sim::Motion::Wave, 20);
@@ -259,7 +260,7 @@ TEST(Encode, PaperModeReproducesTheFitter) {
   }
   // The paper's mode reports its error honestly on every frame (no bound).
   EncodeResult r;
-  ASSERT_TRUE(encodePaperVerified(anim, o, "{}", &r).ok());
+  ASSERT_TRUE(encodePaperFile(anim, o, "{}", &r).ok());
   EXPECT_GT(r.stats.errors.max, 0.0);
   EXPECT_EQ(r.stats.errors.frame_max.size(), anim.frame_count);
 }
@@ -279,7 +280,7 @@ TEST(Encode, PdeSpaceBasisOptionKeepsTheBound) {
   o.pde_space_basis = true;
   o.curve_length = 21;
   EncodeResult r;
-  ASSERT_TRUE(encodeVerified(anim, o, "{}", &r).ok());
+  ASSERT_TRUE(encodeFile(anim, o, "{}", &r).ok());
   EXPECT_LE(decodedMaxError(r.bytes, anim), 1e-4 * frameBounds(anim, 0).diagonal());
   EXPECT_GT(r.stats.pde_curves, 0u);
   Encoded enc;

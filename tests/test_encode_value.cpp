@@ -14,7 +14,7 @@
 #include "codec/evaluate.h"
 #include "codec/pdeanim_codec.h"
 #include "format/pdeanim_format.h"
-#include "tools/encode_pipeline.h"
+#include "codec/encode_file.h"
 #include "tools/sim/procedural.h"
 #include "tests/encode_fixtures.h"
 
@@ -327,7 +327,7 @@ TEST(EncodeValue, PipelineBoundHolds) {
   EncodeOptions o;
   o.max_error = 1e-3;
   EncodeResult r;
-  ASSERT_TRUE(encodeVerified(anim, o, "{}", &r).ok());
+  ASSERT_TRUE(encodeFile(anim, o, "{}", &r).ok());
   Encoded back;
   ASSERT_TRUE(readEncoded(r.bytes.data(), r.bytes.size(), &back).ok());
   EXPECT_LE(maxError(back, anim), 1e-3 * frameBounds(anim, 0).diagonal());

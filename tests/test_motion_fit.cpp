@@ -10,7 +10,7 @@
 #include "codec/grid.h"
 #include "codec/parts.h"
 #include "format/pdeanim_format.h"
-#include "tools/encode_pipeline.h"
+#include "codec/encode_file.h"
 #include "tools/sim/procedural.h"
 
 namespace pdeanim {
@@ -109,7 +109,7 @@ TEST(MotionFit, EncodeWithPartsMeetsTheBoundAndIsSmaller) {
     o.max_error = 1e-3;
     o.parts = parts;
     EncodeResult r;
-    ASSERT_TRUE(encodeVerified(a, o, "{}", &r).ok());
+    ASSERT_TRUE(encodeFile(a, o, "{}", &r).ok());
     EXPECT_LE(r.stats.errors.max, 1e-3 * diag);
     Encoded back;
     ASSERT_TRUE(readEncoded(r.bytes.data(), r.bytes.size(), &back).ok());
@@ -155,12 +155,12 @@ TEST(GridFallback, ASourceOnAGridIsCodedExactlyAtATightBound) {
   EncodeOptions o;
   o.max_error = 1e-4;
   EncodeResult r;
-  ASSERT_TRUE(encodeVerified(a, o, "{}", &r).ok());
+  ASSERT_TRUE(encodeFile(a, o, "{}", &r).ok());
   EXPECT_GT(r.stats.grid_segments, 0u);
   EXPECT_EQ(r.stats.errors.max, 0.0);  // lossless on the source's own grid
   o.grid_fallback = false;
   EncodeResult no_grid;
-  ASSERT_TRUE(encodeVerified(a, o, "{}", &no_grid).ok());
+  ASSERT_TRUE(encodeFile(a, o, "{}", &no_grid).ok());
   EXPECT_LT(r.bytes.size(), no_grid.bytes.size());
   EXPECT_EQ(no_grid.stats.grid_segments, 0u);
 }

@@ -7,7 +7,7 @@
 #include <cstring>
 
 #include "codec/encode.h"
-#include "tools/encode_pipeline.h"
+#include "codec/encode_file.h"
 #include "tools/sim/scenes.h"
 #include "tools/sim/xpbd.h"
 
@@ -141,7 +141,7 @@ TEST(Sim, SimulatedClothEncodesWithinTheBoundOnEveryFrame) {
   EncodeOptions o;
   o.max_error = 1e-3;
   EncodeResult r;
-  ASSERT_TRUE(encodeVerified(sim.anim, o, "{}", &r).ok());
+  ASSERT_TRUE(encodeFile(sim.anim, o, "{}", &r).ok());
   ASSERT_EQ(r.stats.errors.frame_max.size(), sim.anim.frame_count);
   for (uint32_t f = 0; f < sim.anim.frame_count; ++f) EXPECT_LE(r.stats.errors.frame_max[f], r.stats.bound_abs) << f;
   EXPECT_GT(r.stats.bound_abs, 0.0);

@@ -8,7 +8,6 @@ file(GLOB PDEANIM_TOOLS_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/*_pipeline.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 add_library(pdeanim_tools STATIC ${PDEANIM_TOOLS_SOURCES})
 target_include_directories(pdeanim_tools PUBLIC ${PROJECT_SOURCE_DIR})

@@ -25,7 +25,7 @@
 #include "tools/bench/draco_frames.h"
 #include "tools/cli_check.h"
 #include "tools/commands.h"
-#include "tools/encode_pipeline.h"
+#include "codec/encode_file.h"
 #include "tools/io/animation_io.h"
 #include "tools/io/output_files.h"
 

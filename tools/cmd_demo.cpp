@@ -22,7 +22,7 @@
 #include "tools/cli_check.h"
 #include "tools/bench/bench_run.h"
 #include "tools/commands.h"
-#include "tools/encode_pipeline.h"
+#include "codec/encode_file.h"
 #include "tools/io/animation_io.h"
 #include "tools/io/gltf_morph.h"
 #include "tools/io/output_files.h"
@@ -353,7 +353,7 @@ Status closedFormInbetween(const Animation& key, uint32_t k, double fps, double 
   EncodeOptions o;
   o.max_error = max_error;
   o.threads = 1;
-  PDEANIM_RETURN_IF_ERROR(encodeVerified(key, o, "{}", r));
+  PDEANIM_RETURN_IF_ERROR(encodeFile(key, o, "{}", r));
   const uint32_t last = (key.frame_count - 1) * k;
   poses->assign(static_cast<size_t>(last + 1) * key.vertex_count * 3, 0.0f);
   // Timed: parsing the file and evaluating the frames is the work that replaces the
@@ -503,7 +503,7 @@ int runDemo(const SimArgs& a) {
   o.max_error = a.max_error;
   o.threads = a.threads;
   EncodeResult r;
-  st = encodeVerified(anim, o, "{\"encoder\":\"pdeanim 0.1.0\",\"source\":\"pdeanim demo " + in.name + "\"}", &r);
+  st = encodeFile(anim, o, "{\"encoder\":\"pdeanim 0.1.0\",\"source\":\"pdeanim demo " + in.name + "\"}", &r);
   if (!st.ok()) return fail("demo", st);
   const std::string path = a.out_dir + "/demo.pdeanim";
   st = outputs.stageBytes(path, r.bytes.data(), r.bytes.size());

@@ -11,7 +11,8 @@
 
 #include "tools/cli_check.h"
 #include "tools/commands.h"
-#include "tools/encode_pipeline.h"
+#include "codec/encode_file.h"
+#include "codec/paper/paper.h"
 #include "tools/io/animation_io.h"
 #include "tools/io/gltf_morph.h"
 #include "tools/io/output_files.h"
@@ -188,8 +189,8 @@ int runEncode(EncodeArgs args) {
   o.progress = [&bar](double x) { bar.update(x); };
   EncodeResult r;
   po.curves = o.curves;
-  st = args.mode == "paper" ? encodePaperVerified(anim, po, metadataJson(args, o), &r)
-                            : encodeVerified(anim, o, metadataJson(args, o), &r);
+  st = args.mode == "paper" ? encodePaperFile(anim, po, metadataJson(args, o), &r)
+                            : encodeFile(anim, o, metadataJson(args, o), &r);
   bar.finish();
   if (!st.ok()) {
     std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 
 #include "codec/basis.h"
@@ -106,6 +107,17 @@ Status encodePaper(const Animation& anim, const PaperOptions& options, Encoded* 
   out->header.max_error = static_cast<float>(stats->errors.max);
   stats->attempts = 1;
   countResult(*out, stats);
+  return Status();
+}
+
+Status encodePaperFile(const Animation& anim, const PaperOptions& options, const std::string& metadata_json,
+                       EncodeResult* result) {
+  *result = EncodeResult();
+  const auto start = std::chrono::steady_clock::now();
+  Encoded encoded;
+  PDEANIM_RETURN_IF_ERROR(encodePaper(anim, options, &encoded, &result->stats));
+  PDEANIM_RETURN_IF_ERROR(serializeVerified(&encoded, metadata_json, result));
+  result->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return Status();
 }
 

@@ -6,10 +6,12 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "codec/curves.h"
 #include "codec/encode.h"
+#include "codec/encode_file.h"
 #include "codec/pdeanim_codec.h"
 
 namespace pdeanim {
@@ -26,5 +28,10 @@ struct PaperOptions {
 // stats->errors: measured by the runtime Evaluator on every covered frame; header.max_error
 // is that maximum; header.error_bound is 0 (no bound).
 Status encodePaper(const Animation& anim, const PaperOptions& options, Encoded* out, EncodeStats* stats);
+
+// encodePaper serialized with `metadata_json` and read back like encodeFile's output
+// (serializeVerified); it has no bound and reports the error it reached (stats.errors).
+Status encodePaperFile(const Animation& anim, const PaperOptions& options, const std::string& metadata_json,
+                       EncodeResult* result);
 
 }  // namespace pdeanim

@@ -14,7 +14,8 @@
 #include "format/pdeanim_format.h"
 #include "tools/bench/draco_frames.h"
 #include "tools/bench/pca.h"
-#include "tools/encode_pipeline.h"
+#include "codec/encode_file.h"
+#include "codec/paper/paper.h"
 #include "tools/io/gltf_morph.h"
 
 namespace pdeanim::bench {
@@ -158,7 +159,7 @@ Status benchScene(const std::string& scene, const Animation& anim, const BenchOp
     PaperOptions o;
     o.threads = opt.threads;
     EncodeResult r;
-    PDEANIM_RETURN_IF_ERROR(encodePaperVerified(anim, o, "{}", &r));
+    PDEANIM_RETURN_IF_ERROR(encodePaperFile(anim, o, "{}", &r));
     PDEANIM_RETURN_IF_ERROR(c.add(Method::PdeanimPaper, "paper", 0, r.bytes, r.encode_seconds,
                                   [&](std::vector<float>* f) { return pdeanimDecode(r.bytes, anim, f); }, "pdeanim"));
   }
@@ -211,7 +212,7 @@ Status benchScene(const std::string& scene, const Animation& anim, const BenchOp
       o.max_error = rel;
       o.threads = opt.threads;
       EncodeResult r;
-      PDEANIM_RETURN_IF_ERROR(encodeVerified(anim, o, "{}", &r));
+      PDEANIM_RETURN_IF_ERROR(encodeFile(anim, o, "{}", &r));
       PDEANIM_RETURN_IF_ERROR(c.add(Method::Pdeanim, set, rel, r.bytes, r.encode_seconds,
                                     [&](std::vector<float>* f) { return pdeanimDecode(r.bytes, anim, f); }, "pdeanim"));
       speed.pdeanim = last_rate();

@@ -3,7 +3,7 @@
 // Used by `pdeanim bench` (tools/cmd_bench.cpp) and meant for `pdeanim demo`.
 //
 // Methods (the ids are the CSV column `method`):
-//   pdeanim       at each bound (encodeVerified)
+//   pdeanim       at each bound (encodeFile)
 //   pdeanim-paper paper mode (no bound; its reached error is reported)
 //   draco         one Draco mesh per frame, coarsest quantization meeting the bound
 //   gltf-f32      .glb, float32 morph target per frame (lossless)

@@ -1,13 +1,11 @@
-#include "tools/encode_pipeline.h"
+#include "codec/encode_file.h"
 
-#include <meshoptimizer.h>
-
-#include <algorithm>
-#include <array>
 #include <chrono>
 
 #include "codec/evaluate.h"
 #include "codec/grid.h"
+#include "codec/parts.h"
+#include "codec/triangle_order.h"
 
 namespace pdeanim {
 
@@ -77,17 +75,16 @@ Status applyGridFallback(const Animation& anim, const Encoded& e, EncodeResult* 
 }
 }  // namespace
 
-Status encodeVerified(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
+Status encodeFile(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
                       EncodeResult* result) {
   if (options.parts >= 0) {
     Encoded encoded;
     PDEANIM_RETURN_IF_ERROR(encodeOnce(anim, options, metadata_json, result, &encoded));
     return options.grid_fallback ? applyGridFallback(anim, encoded, result) : Status();
   }
-  // Automatic motion frames: encode with each candidate part count, each with its grid
-  // fallback, and keep the smallest file. (The fallback on the winner alone picked worse
-  // files once SEGM got smaller: at 1e-4 bunny_drop's curves with 64 parts beat its curves
-  // without parts, but not its grid segments without parts.)
+  // Automatic motion frames: encode with each candidate part count, each with its own grid
+  // fallback (the candidate smallest without the fallback is not always smallest with it),
+  // and keep the smallest file.
   const auto start = std::chrono::steady_clock::now();
   const std::vector<int> candidates = partCandidates(anim);
   EncodeResult best;
@@ -111,10 +108,7 @@ Status encodeVerified(const Animation& anim, const EncodeOptions& options, const
   return Status();
 }
 
-namespace {
-// The bytes of `encoded` (with metadata_json), which must read back to exactly it, so
-// the file evaluates to exactly what the encoder measured.
-Status serializeChecked(Encoded* encoded, const std::string& metadata_json, EncodeResult* result) {
+Status serializeVerified(Encoded* encoded, const std::string& metadata_json, EncodeResult* result) {
   encoded->metadata_json = metadata_json;
   PDEANIM_RETURN_IF_ERROR(writeEncoded(*encoded, WriteOptions(), &result->bytes));
   Encoded decoded;
@@ -126,6 +120,7 @@ Status serializeChecked(Encoded* encoded, const std::string& metadata_json, Enco
   return Status();
 }
 
+namespace {
 // One encode (which measured its result with the runtime Evaluator on every source
 // frame and guaranteed the bound), serialized and read back; *encoded is what the bytes hold.
 Status encodeOnce(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
@@ -135,70 +130,10 @@ Status encodeOnce(const Animation& anim, const EncodeOptions& options, const std
   PDEANIM_RETURN_IF_ERROR(encode(anim, options, encoded, &result->stats));
   if (!options.keep_triangle_order)
     encoded->triangles = smallestTriangleOrder(encoded->triangles, encoded->header.vertex_count);
-  PDEANIM_RETURN_IF_ERROR(serializeChecked(encoded, metadata_json, result));
+  PDEANIM_RETURN_IF_ERROR(serializeVerified(encoded, metadata_json, result));
   result->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return Status();
 }
 }  // namespace
-
-Status encodePaperVerified(const Animation& anim, const PaperOptions& options, const std::string& metadata_json,
-                           EncodeResult* result) {
-  *result = EncodeResult();
-  const auto start = std::chrono::steady_clock::now();
-  Encoded encoded;
-  PDEANIM_RETURN_IF_ERROR(encodePaper(anim, options, &encoded, &result->stats));
-  PDEANIM_RETURN_IF_ERROR(serializeChecked(&encoded, metadata_json, result));
-  result->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return Status();
-}
-
-
-std::vector<uint32_t> orderTriangles(const std::vector<uint32_t>& triangles, uint32_t vertex_count,
-                                     TriangleOrder order) {
-  if (order == TriangleOrder::Source || triangles.size() % 3 != 0) return triangles;
-  for (uint32_t v : triangles)
-    if (v >= vertex_count) return triangles;  // not a valid mesh: left to validation
-  std::vector<uint32_t> out(triangles.size());
-  switch (order) {
-    case TriangleOrder::Source:
-      break;
-    case TriangleOrder::VertexCache:
-      meshopt_optimizeVertexCache(out.data(), triangles.data(), triangles.size(), vertex_count);
-      break;
-    case TriangleOrder::VertexCacheStrip:
-      meshopt_optimizeVertexCacheStrip(out.data(), triangles.data(), triangles.size(), vertex_count);
-      break;
-    case TriangleOrder::VertexCacheFifo:
-      meshopt_optimizeVertexCacheFifo(out.data(), triangles.data(), triangles.size(), vertex_count, 16);
-      break;
-    case TriangleOrder::SourceRotated:
-      out = triangles;
-      break;
-    case TriangleOrder::SortedRotated: {
-      std::vector<std::array<uint32_t, 3>> tri(triangles.size() / 3);
-      for (size_t i = 0; i < tri.size(); ++i) {
-        const uint32_t* c = &triangles[3 * i];
-        const int r = c[1] < c[0] && c[1] <= c[2] ? 1 : (c[2] < c[0] && c[2] < c[1] ? 2 : 0);
-        tri[i] = {c[r], c[(r + 1) % 3], c[(r + 2) % 3]};
-      }
-      std::sort(tri.begin(), tri.end());
-      for (size_t i = 0; i < tri.size(); ++i) std::copy(tri[i].begin(), tri[i].end(), &out[3 * i]);
-      break;
-    }
-  }
-  return rotateTrianglesForTopo(std::move(out));
-}
-
-std::vector<uint32_t> smallestTriangleOrder(const std::vector<uint32_t>& triangles, uint32_t vertex_count) {
-  std::vector<uint32_t> best = triangles;
-  uint64_t best_bytes = UINT64_MAX;
-  for (TriangleOrder order : {TriangleOrder::Source, TriangleOrder::VertexCacheStrip, TriangleOrder::SortedRotated}) {
-    std::vector<uint32_t> t = orderTriangles(triangles, vertex_count, order);
-    uint64_t bytes = 0;
-    if (!topologyChunkBytes(t, WriteOptions(), &bytes).ok()) continue;
-    if (bytes < best_bytes) best_bytes = bytes, best = std::move(t);
-  }
-  return best;
-}
 
 }  // namespace pdeanim

@@ -53,7 +53,6 @@ if(PDEANIM_RUNTIME_ONLY)
 endif()
 if(PDEANIM_BUILD_TOOLS)
   add_subdirectory(tools)
-  add_subdirectory(scripts/study)  # EXCLUDE_FROM_ALL study programs
 endif()
 if(PDEANIM_BUILD_TESTS)
   enable_testing()

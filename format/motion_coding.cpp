@@ -29,25 +29,17 @@ constexpr int kMotionContexts = 2 * kMotionStreamPredictors * 10 * 10;
 // "Motion_Context" of residual k of channel c: from the residuals coded before it.
 // a: this channel's residual k-1; b: residual k of the previous channel of the same kind
 // (r_y after r_x, ...) of this part; n: residual k of the same channel of the previous part.
-inline int motionContext(int variant, int c, int order, int a, int b, int n) {
+inline int motionContext(int c, int order, int a, int b, int n) {
   const int base = (c < 3 ? 0 : 1) * kMotionStreamPredictors + order;
-  switch (variant) {
-    case 0: return base;
-    case 1: return base * 10 + a;
-    case 2: return (base * 10 + a) * 10 + b;
-    case 3: return (base * 10 + a) * 10 + n;
-    case 5: return ((c < 3 ? 0 : 1) * 10 + a) * 10 + b;
-    default: {  // 4 (the format): b and n together, their rounded mean when both are known
-      int d = kClassNone;
-      if (b != kClassNone && n != kClassNone)
-        d = (b + n + 1) / 2;
-      else if (b != kClassNone)
-        d = b;
-      else if (n != kClassNone)
-        d = n;
-      return (base * 10 + a) * 10 + d;
-    }
-  }
+  // b and n together: their rounded mean when both are known.
+  int d = kClassNone;
+  if (b != kClassNone && n != kClassNone)
+    d = (b + n + 1) / 2;
+  else if (b != kClassNone)
+    d = b;
+  else if (n != kClassNone)
+    d = n;
+  return (base * 10 + a) * 10 + d;
 }
 
 // The writer's predictor choice: the smallest sum of (1 + 2 * magnitude class) over the
@@ -74,7 +66,7 @@ inline auto channelOf(M& m, uint32_t p, int c) -> decltype(m.rot.data()) {
 
 }  // namespace
 
-void encodeMotionStream(const Motion& m, std::vector<uint8_t>* out, int variant) {
+void encodeMotionStream(const Motion& m, std::vector<uint8_t>* out) {
   const uint32_t K = m.knot_count;
   std::vector<IntContext> ctx(kMotionContexts);
   IntContext pred_ctx[2];
@@ -91,7 +83,7 @@ void encodeMotionStream(const Motion& m, std::vector<uint8_t>* out, int variant)
         const int a = k > 0 ? capClass(cur[c * K + k - 1]) : kClassNone;
         const int b = c % 3 != 0 ? capClass(cur[(c - 1) * K + k]) : kClassNone;
         const int n = p > 0 ? capClass(prev[c * K + k]) : kClassNone;
-        encodeInt(&rc, &ctx[static_cast<size_t>(motionContext(variant, c, order, a, b, n))], d);
+        encodeInt(&rc, &ctx[static_cast<size_t>(motionContext(c, order, a, b, n))], d);
         cur[c * K + k] = d;
       }
     }
@@ -118,7 +110,7 @@ Status decodeMotionStream(const uint8_t* data, size_t size, Motion* m) {
         const int b = c % 3 != 0 ? capClass(cur[(c - 1) * K + k]) : kClassNone;
         const int n = p > 0 ? capClass(prev[c * K + k]) : kClassNone;
         const int32_t d =
-            decodeInt(&rc, &ctx[static_cast<size_t>(motionContext(kMotionVariantFormat, c, order, a, b, n))]);
+            decodeInt(&rc, &ctx[static_cast<size_t>(motionContext(c, order, a, b, n))]);
         const int64_t v = predictStreamKnot(q, k, order) + d;
         if (v > kMotionMaxQ || v < -kMotionMaxQ)
           return Status(ErrorCode::Corrupt, "part " + std::to_string(p) + " knot " + std::to_string(k) +

@@ -27,12 +27,8 @@ constexpr int kMotionStreamPredictors = 4;
 // what a short stream can make a decoder allocate and do.
 constexpr uint64_t kMaxCodedValuesPerByte = 1024;
 
-// Context variants measured by scripts/streams_study.cpp (the format: kMotionVariantFormat).
-constexpr int kMotionVariantFormat = 4;
-constexpr int kMotionVariantCount = 6;
-
 // Appends the "Motion_Stream" of m's knots (m valid: rot/trans of 3 P K values).
-void encodeMotionStream(const Motion& m, std::vector<uint8_t>* out, int variant = kMotionVariantFormat);
+void encodeMotionStream(const Motion& m, std::vector<uint8_t>* out);
 // Decodes exactly `size` bytes into m->rot, m->trans (m holds part_count, knot_count,
 // and rot/trans already sized 3 P K). Corrupt on a stream that is not exactly the coding
 // of that many values, on a predictor > 3 and on a knot value beyond +-2^24.

@@ -619,7 +619,7 @@ Status decodeSegmentCounts(ByteReader* r, const uint8_t* p, size_t size, uint32_
 
 void encodeSegment(const Segment& s, std::vector<uint8_t>* out) { encodeSegment(s, QCoding::Planes, out); }
 
-void encodeSegment(const Segment& s, QCoding coding, std::vector<uint8_t>* out, int variant) {
+void encodeSegment(const Segment& s, QCoding coding, std::vector<uint8_t>* out) {
   putF64(out, s.t0);
   putF64(out, s.t1);
   putLE32(out, s.frame_begin);
@@ -634,14 +634,14 @@ void encodeSegment(const Segment& s, QCoding coding, std::vector<uint8_t>* out, 
     if (timeKindHasCoefficients(t.time)) putU8(out, static_cast<uint8_t>(t.step_exp));
   // "Q_Bytes" and "Q_Planes": the zigzag values of all q, coefficient-major (every term's
   // q[0], then every term's q[1], ...), as Q_Bytes byte planes (all low bytes first).
-  // Measured on encoder output (spec 'SEGM'): 12-20% smaller after zstd than 8 varints
-  // per term, as each plane holds bytes of one kind and similar coefficients are adjacent.
+  // Planes, not 8 varints per term, because each plane holds bytes of one kind and
+  // similar coefficients are adjacent, which zstd exploits (spec/rationale.md, "Q_Bytes").
   // Or (2.1) "Q_Bytes" 5 and "Q_Stream": the same residuals range coded (q_coding.h).
   const std::vector<int64_t> pred = hermitePredictors(s);
   const std::vector<int32_t> res = qResiduals(s, pred, coding == QCoding::Coded);
   if (coding == QCoding::Coded) {
     putU8(out, kQBytesCoded);
-    encodeQStream(res, qTermInfo(s, pred), out, variant);
+    encodeQStream(res, qTermInfo(s, pred), out);
     return;
   }
   uint32_t all = 0;
@@ -855,14 +855,14 @@ inline auto channel(M& m, uint32_t p, int c) -> decltype(m.rot.data()) {
 
 void encodeMotion(const Motion& m, std::vector<uint8_t>* out) { encodeMotion(m, MotionCoding::Varints, out); }
 
-void encodeMotion(const Motion& m, MotionCoding coding, std::vector<uint8_t>* out, int variant) {
+void encodeMotion(const Motion& m, MotionCoding coding, std::vector<uint8_t>* out) {
   putLE32(out, m.knot_count);                          // "Knot_Count"
   putLE32(out, m.knot_step);                           // "Knot_Step"
   putU8(out, static_cast<uint8_t>(m.trans_exp));       // "Trans_Exp"
   for (int8_t e : m.rot_exp) putU8(out, static_cast<uint8_t>(e));  // "Rot_Exps"
   if (coding == MotionCoding::Stream) {  // (2.2) "Motion_Coding" 3, then "Motion_Stream"
     putU8(out, kMotionCodingStream);
-    encodeMotionStream(m, out, variant < 0 ? kMotionVariantFormat : variant);
+    encodeMotionStream(m, out);
     return;
   }
   for (uint32_t p = 0; p < m.part_count; ++p) {

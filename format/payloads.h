@@ -79,7 +79,7 @@ Status decodeParts(const uint8_t* p, size_t size, const Header& header, const st
 // motion_coding.h). The writer stores whichever chunk is smaller.
 enum class MotionCoding : uint8_t { Varints, Stream };
 void encodeMotion(const Motion& motion, std::vector<uint8_t>* out);
-void encodeMotion(const Motion& motion, MotionCoding coding, std::vector<uint8_t>* out, int variant = -1);
+void encodeMotion(const Motion& motion, MotionCoding coding, std::vector<uint8_t>* out);
 // motion_stream_allowed: the file is 2.2 or later ("Motion_Coding" 3 is Corrupt before).
 // *used_motion_stream (if given): whether the chunk held a "Motion_Stream".
 Status decodeMotion(const uint8_t* p, size_t size, const Header& header, Motion* motion,
@@ -91,7 +91,7 @@ Status decodeMotion(const uint8_t* p, size_t size, const Header& header, Motion*
 enum class QCoding : uint8_t { Planes, Coded };
 constexpr uint8_t kQBytesCoded = 5;
 void encodeSegment(const Segment& segment, std::vector<uint8_t>* out);
-void encodeSegment(const Segment& segment, QCoding coding, std::vector<uint8_t>* out, int variant = kQVariantFormat);
+void encodeSegment(const Segment& segment, QCoding coding, std::vector<uint8_t>* out);
 // Grid segments ('SEGG').
 void encodeGridSegment(const Segment& segment, std::vector<uint8_t>* out);
 // Every residual of the segment's predictor fits an int32 (checked before writing).

@@ -23,22 +23,16 @@ struct QTermInfo {
   uint8_t count = 8;       // values the term stores (j < count): 4 for ValueStart/ValueKnot (2.2)
 };
 
-// Context variants measured by scripts/q_study (format: kQVariantFormat only).
-constexpr int kQVariantFormat = 7;
-constexpr int kQVariantCount = 9;
-int qContextCount(int variant);
-
 // Appends the coded stream of `residuals` (8 * info.size() values, coefficient-major:
 // residuals[j * n + k]; value j of term k is coded only if j < info[k].count, the others
 // must be 0 and count as 0 where a context reads them).
 void encodeQStream(const std::vector<int32_t>& residuals, const std::vector<QTermInfo>& info,
-                   std::vector<uint8_t>* out, int variant = kQVariantFormat);
+                   std::vector<uint8_t>* out);
 // The same values coded with / decoded from a coder the caller owns (2.2 'SEGR': the
 // term fields come first in the same stream). decodeQValues stops early on an overrun.
 class RangeEncoder;
 class RangeDecoder;
-void encodeQValues(RangeEncoder* rc, const std::vector<int32_t>& residuals, const std::vector<QTermInfo>& info,
-                   int variant = kQVariantFormat);
+void encodeQValues(RangeEncoder* rc, const std::vector<int32_t>& residuals, const std::vector<QTermInfo>& info);
 void decodeQValues(RangeDecoder* rc, const std::vector<QTermInfo>& info, std::vector<int32_t>* residuals);
 // Decodes exactly `size` bytes into 8 * info.size() residuals; Corrupt on a stream that
 // is not exactly the coding of that many values.

@@ -11,8 +11,6 @@ bash scripts/deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j2
 ctest --test-dir build --output-on-failure -j2
-# The time-model study still builds (EXCLUDE_FROM_ALL; scripts/study/README.md).
-cmake --build build -j2 --target pdeanim_time_study
 # The libFuzzer target still builds (clang) and accepts its seed corpus (scripts/fuzz.sh
 # runs it for real).
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPDEANIM_BUILD_TOOLS=OFF >/dev/null

@@ -3,8 +3,8 @@
 and prints per-scene sizes and the geometric mean of bits per vertex per frame per
 family: the design-study runs of the Codec 2.0 notes.
 
-    python3 scripts/encode_study.py BOUND TAG [pdeanim encode flags...]
-    e.g. python3 scripts/encode_study.py 1e-3 p32 --parts 32
+    python3 research/encode_study.py BOUND TAG [pdeanim encode flags...]
+    e.g. python3 research/encode_study.py 1e-3 p32 --parts 32
 
 Environment: BIN (default build/bin/pdeanim), DATA (default ../shared/data),
 FAMS (default "pbd articulated"), KEEP (a directory: keep each scene's file there as

@@ -3,7 +3,7 @@
 estimate of each variant (for R and the B variants the better of pdeanim's part-count
 candidates), per-family geometric means, and the residual RMS / max over the bound.
 
-  python3 scripts/study/summarize.py run.tsv [--frame world|local] > table.md
+  python3 research/summarize.py run.tsv [--frame world|local] > table.md
 """
 import math
 import sys

@@ -1,6 +1,6 @@
 // pdeanim study (issue #8 item 4, "Time"): value-only knots and knots shared within a
 // motion-frame part, against today's per-curve value + slope (C1 Hermite) knots.
-// A measurement program, not part of the codec. See scripts/study/README.md ("Time-model
+// A measurement program, not part of the codec. See research/README.md ("Time-model
 // study") for the method, the estimator and the results.
 //
 //   pdeanim_time_study [--bounds 1e-3,1e-4] [--variants H,CR,Hg,CRg] [--threads 2] SCENE_DIR...
@@ -37,7 +37,7 @@
 #include "codec/basis.h"
 #include "codec/encode.h"
 #include "codec/parts.h"
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 #include "format/pdeanim_format.h"
 #include "format/q_coding.h"
 #include "format/range_coder.h"

@@ -1,7 +1,7 @@
 // pdeanim study (issue #8 item 1): plain rigid parts against blended frames (<= 4
 // weights per vertex, SSDR-style, Le & Deng 2012). A measurement program, not part of
 // the codec: it estimates the rate of each variant with ONE entropy estimator so that
-// the variants compare fairly. See scripts/study/README.md for the estimator and the
+// the variants compare fairly. See research/README.md for the estimator and the
 // results.
 //
 //   pdeanim_skinning_study [--bounds 1e-2,1e-3,1e-4] [--iterations 10] [--two-weights]
@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "codec/parts.h"
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 #include "tools/io/animation_io.h"
 
 namespace {
@@ -465,7 +465,7 @@ Estimate estimate(const Animation& a, const Skin* s, double bound) {
   return est;
 }
 
-std::vector<int> partCandidates(uint32_t v) {  // as tools/encode_pipeline.cpp, without 0
+std::vector<int> partCandidates(uint32_t v) {  // as codec/encode_file.cpp, without 0
   const int coarse = static_cast<int>(std::max(1u, std::min(64u, v / 16)));
   std::vector<int> c = {coarse};
   if (v < 2048) c.push_back(std::min<int>(static_cast<int>(v), std::max(2 * coarse, 24)));

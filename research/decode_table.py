@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
-"""Tables of `pdeanim bench-decode --json` outputs (bench/results-decode.md, scripts/study/README.md
+"""Tables of `pdeanim bench-decode --json` outputs (bench/results-decode.md, research/README.md
 "Segment windows"): per file and per family x bound, the C API handle's bytes per vertex over the
 file and its evaluations per second (random t, forward playback), for the default handle (whole
 segments) and for the windowed one (--window-frames), plus the Evaluator's ratio to Draco.
 
-    python3 scripts/study/decode_table.py OUT.json... [--files] [--json ALL.json]
+    python3 research/decode_table.py OUT.json... [--files] [--json ALL.json]
 
 Files are named <scene>.pdeanim.1e-0X.pdeanim(.json); the PBD scenes are those of ../shared/data/pbd.
 --json writes every output as one list (bench/results-decode.json).

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Tables of the time-model study (pdeanim_time_study TSV rows) by family and bound.
 
-  python3 scripts/study/time_summarize.py scripts/study/results/time_study.tsv [more.tsv ...]
+  python3 research/time_summarize.py research/results/time_study.tsv [more.tsv ...]
 
 Per family x bound x variant/prediction: the geometric mean over the scenes of
 time_bytes / base time_bytes (same estimator), the geometric mean of the estimated file

@@ -2,7 +2,7 @@
 """Evaluator speed A/B: runs two builds of pdeanim_eval_bench alternately (3 rounds) on each
 file, keeps each one's best us/eval, and checks that both decode to the same bits (hash).
 
-    python3 scripts/study/eval_ab.py BENCH_A BENCH_B FILE.pdeanim... [--seconds 0.3]
+    python3 research/eval_ab.py BENCH_A BENCH_B FILE.pdeanim... [--seconds 0.3]
 
 Prints one row per file and the geometric mean of the speed-up per bound found in the file
 names (e.g. 'scene.1e-03.pdeanim'). Exit 1 if any hash differs.

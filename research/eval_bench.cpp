@@ -1,4 +1,4 @@
-// Evaluator speed A/B (scripts/study/README.md, "Evaluator speed"): per file, the
+// Evaluator speed A/B (research/README.md, "Evaluator speed"): per file, the
 // microseconds of one Evaluator::evaluate of every vertex at random t (the best of 5
 // rounds, each timed by this thread's CPU time, so that other jobs on a shared machine
 // count less than with wall time), and a hash of the positions at 64 fixed random times:

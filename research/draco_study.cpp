@@ -2,7 +2,7 @@
 // variants, geomean bpvf per bound. A standalone diagnostic (libdraco only, its own
 // OBJ/PC2 reader), not part of the CLI; see bench/README.md "Draco anchor study".
 //
-//   g++ -O2 -std=c++17 tools/bench/study/draco_study.cpp -ldraco -o build/draco_study
+//   g++ -O2 -std=c++17 research/draco_study.cpp -ldraco -o build/draco_study
 //   build/draco_study [options] SCENE_DIR...
 //
 // Options (defaults = today's bench measurement):

@@ -1,9 +1,9 @@
 // TOPO study (format 2.2, spec §8.2): the 'TOPO' chunk of each scene's mesh, as the
 // writer stores it (payload, then zstd 19 if smaller, 16-byte chunk header), for
 // "Topology_Method" 0 (delta varints) and 1 (meshoptimizer's index codec) on each
-// triangle order of tools/encode_pipeline.h. Only the triangles matter, so no encode.
-//   cmake --build build -j2 --target pdeanim_topo_study
-//   build/bin/pdeanim_topo_study /work/shared/data/pbd/*/ /work/shared/data/articulated/*/
+// triangle order of codec/triangle_order.h. Only the triangles matter, so no encode.
+//   cmake --build build-research -j2 --target pdeanim_topo_study
+//   build-research/bin/pdeanim_topo_study /work/shared/data/pbd/*/ /work/shared/data/articulated/*/
 // Prints TSV: scene, V, T, order, method-0 chunk bytes, method-1 chunk bytes (- if the
 // codec does not give the triangles back exactly), the writer's choice.
 #include <zstd.h>
@@ -12,9 +12,12 @@
 #include <string>
 #include <vector>
 
+#include <meshoptimizer.h>
+
+#include "codec/triangle_order.h"
 #include "format/chunks.h"
 #include "format/payloads.h"
-#include "tools/encode_pipeline.h"
+#include "format/pdeanim_format.h"
 #include "tools/io/animation_io.h"
 
 using namespace pdeanim;
@@ -25,19 +28,26 @@ size_t chunkBytes(const std::vector<uint8_t>& payload, ZSTD_CCtx* cctx) {
   if (!appendChunk(&chunk, kChunkTopo, payload, 19, cctx).ok()) return 0;
   return chunk.size();
 }
+// The orders the encoder does not choose from, for comparison.
+enum class StudyOrder { VertexCache, VertexCacheFifo, SourceRotated };
+std::vector<uint32_t> studyOrder(const std::vector<uint32_t>& tri, uint32_t V, StudyOrder order) {
+  std::vector<uint32_t> out(tri.size());
+  switch (order) {
+    case StudyOrder::VertexCache: meshopt_optimizeVertexCache(out.data(), tri.data(), tri.size(), V); break;
+    case StudyOrder::VertexCacheFifo: meshopt_optimizeVertexCacheFifo(out.data(), tri.data(), tri.size(), V, 16); break;
+    case StudyOrder::SourceRotated: out = tri; break;
+  }
+  return rotateTrianglesForTopo(std::move(out));
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   ZSTD_CCtx* cctx = ZSTD_createCCtx();
   const struct {
-    TriangleOrder order;
+    int order;  // < 3: TriangleOrder, else StudyOrder + 3
     const char* name;
-  } orders[] = {{TriangleOrder::Source, "source"},
-                {TriangleOrder::VertexCache, "vcache"},
-                {TriangleOrder::VertexCacheStrip, "vcache-strip"},
-                {TriangleOrder::VertexCacheFifo, "vcache-fifo16"},
-                {TriangleOrder::SourceRotated, "source-rotated"},
-                {TriangleOrder::SortedRotated, "sorted-rotated"}};
+  } orders[] = {{0, "source"},       {3, "vcache"},         {1, "vcache-strip"},
+                {4, "vcache-fifo16"}, {5, "source-rotated"}, {2, "sorted-rotated"}};
   std::printf("scene\tV\tT\torder\tmethod0\tmethod1\tchosen\n");
   for (int i = 1; i < argc; ++i) {
     std::string dir = argv[i];
@@ -51,7 +61,9 @@ int main(int argc, char** argv) {
     const uint32_t V = static_cast<uint32_t>(mesh.positions.size() / 3);
     const std::string scene = dir.substr(dir.find_last_of('/') + 1);
     for (const auto& o : orders) {
-      const std::vector<uint32_t> t = orderTriangles(mesh.triangles, V, o.order);
+      const std::vector<uint32_t> t =
+          o.order < 3 ? orderTriangles(mesh.triangles, V, static_cast<TriangleOrder>(o.order))
+                      : studyOrder(mesh.triangles, V, static_cast<StudyOrder>(o.order - 3));
       std::vector<uint8_t> p0, p1;
       encodeTopo(t, &p0);
       const size_t c0 = chunkBytes(p0, cctx);

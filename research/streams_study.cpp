@@ -2,8 +2,9 @@
 // only the coding differs): the 'MOTN' chunk as varints + zstd (2.0) and range coded with
 // each context variant (format/motion_coding.h); the bytes each 'SEGM' term field takes
 // after zstd (the chunk with that field left out, one at a time); and the file as this
-// writer writes it with the 2.2 codings off (2.1) and on. A development tool; not built
-// by CMake:
+// writer writes it with the 2.2 codings off (2.1) and on. Builds against commit e305649
+// (the variants it measures are not in the product since), where this file is
+// scripts/streams_study.cpp:
 //
 //   g++ -O2 -std=c++17 -I. scripts/streams_study.cpp build/format/libpdeanim_format.a -lzstd -lxxhash -o build/streams_study
 //   build/streams_study FILE.pdeanim...

@@ -3,7 +3,8 @@
 // planes + zstd (the 2.0 coding) and with the range coder of each context variant
 // (format/q_coding.h), the writer keeping the smaller chunk. Prints one line per file
 // and per variant: file bytes and bpvf (bits per vertex per frame) with that choice.
-// A development tool for the issue #8 measurements; not built by CMake:
+// Builds against commit e305649 (the variants it measures are not in the product since),
+// where this file is scripts/q_study.cpp:
 //
 //   g++ -O2 -std=c++17 -I. scripts/q_study.cpp build/format/libpdeanim_format.a -lzstd -lxxhash -o build/q_study
 //   build/q_study FILE.pdeanim...

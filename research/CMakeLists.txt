@@ -1,0 +1,35 @@
+# pdeanim research: studies, their scripts and results. Its own CMake project over the
+# product's libraries; the product's build and its test command never build it.
+#   cmake -S research -B build-research -DCMAKE_BUILD_TYPE=Release
+#   cmake --build build-research -j2 --target pdeanim_time_study
+cmake_minimum_required(VERSION 3.18)
+project(pdeanim_research LANGUAGES C CXX)
+
+set(PDEANIM_BUILD_TESTS OFF CACHE BOOL "" FORCE)
+add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/.. pdeanim)
+# Imported targets are visible only where they were found.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+find_package(draco REQUIRED)
+find_package(meshoptimizer REQUIRED)
+
+# Rigid parts vs blended frames (README.md "Skinning study").
+add_executable(pdeanim_skinning_study skinning_study.cpp)
+target_link_libraries(pdeanim_skinning_study PRIVATE pdeanim_tools pdeanim_codec Eigen3::Eigen)
+# 'TOPO' methods x triangle orders (README.md "TOPO study").
+add_executable(pdeanim_topo_study topo_study.cpp)
+target_link_libraries(pdeanim_topo_study PRIVATE pdeanim_tools pdeanim_codec pdeanim_format PkgConfig::ZSTD
+  meshoptimizer::meshoptimizer)
+# Value-only and part-shared knots vs value + slope (README.md "Time-model study").
+add_executable(pdeanim_time_study time_study.cpp)
+target_link_libraries(pdeanim_time_study PRIVATE pdeanim_tools pdeanim_codec Eigen3::Eigen)
+# Evaluator speed A/B between builds (README.md "Evaluator speed"). Links only the runtime.
+add_executable(pdeanim_eval_bench eval_bench.cpp)
+target_link_libraries(pdeanim_eval_bench PRIVATE pdeanim_runtime)
+# Draco anchor study (bench/README.md "Draco anchor study"): libdraco only.
+add_executable(pdeanim_draco_study draco_study.cpp)
+target_link_libraries(pdeanim_draco_study PRIVATE draco::draco)
+# q_study.cpp and streams_study.cpp measured the context variants of the 'SEGM' q values
+# and the 'MOTN' stream; the product keeps only the format's contexts, so they build
+# against the tree they were written for (README.md "Stream coding studies").

@@ -1,11 +1,11 @@
 # codec/: math only, never I/O. Three libraries, so that each user links only what it needs:
-#   pdeanim_runtime  the closed-form model and the Evaluator (evaluate, basis, model): what a
+#   pdeanim_runtime  the closed-form model and the Evaluator (evaluate, basis, motion): what a
 #                    game or web runtime links with format/ and the C API. No Eigen.
 #   pdeanim_codec    the encoder (curves, parts, grid, fitting with Eigen's QR) and its one
 #                    entry point for a file, encodeFile (encode_file.h).
 #   pdeanim_paper    the paper's reproduction (codec/paper/: variable-projection fit,
 #                    Bezier/B-spline baselines, paper mode), used by `compare` and the bench.
-add_library(pdeanim_runtime STATIC evaluate.cpp basis.cpp model.cpp)
+add_library(pdeanim_runtime STATIC evaluate.cpp basis.cpp motion.cpp)
 target_include_directories(pdeanim_runtime PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pdeanim_runtime PUBLIC pdeanim_format Threads::Threads)
 # The spec's binary32/binary64 expressions, evaluated as written: no fused multiply-add even
@@ -19,7 +19,7 @@ if(PDEANIM_RUNTIME_ONLY)
 endif()
 
 add_library(pdeanim_codec STATIC animation.cpp curves.cpp cuts.cpp encode.cpp encode_file.cpp encode_util.cpp grid.cpp
-  lsq.cpp params.cpp parts.cpp triangle_order.cpp)
+  lsq.cpp parameterization.cpp parts.cpp triangle_order.cpp)
 target_include_directories(pdeanim_codec PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pdeanim_codec PUBLIC pdeanim_runtime pdeanim_format Threads::Threads PRIVATE Eigen3::Eigen meshoptimizer::meshoptimizer)
 

@@ -1,7 +1,7 @@
 #include <cmath>
 #include <string>
 
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 
 namespace pdeanim {
 

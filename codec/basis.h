@@ -1,4 +1,4 @@
-// pdeanim — the closed-form separated solutions of m w_tt = D w_uuuu (MODEL.md §2).
+// pdeanim — the closed-form separated solutions of m w_tt = D w_uuuu (spec §12.3-12.5).
 //
 // One evaluation of each function, used by the fitter, the encoder's verification and
 // the runtime Evaluator alike (spec/pdeanim-format.md, "Evaluation"). Computed in double.

@@ -43,9 +43,8 @@ constexpr double kDeadEndPenalty = 1.5;
 // (Warnsdorff's rule).
 constexpr double kCrowdWeight = 0.1;
 // Per neighbour of the candidate that would be left with no way out but the candidate.
-// Both weights are small so straightness still dominates. Measured on the PBD bunny at
-// target 12: together they cut the curve count from 749 to 576 (chains of <= 3 vertices
-// from 319 to 137) for a drop in mean turn cosine from 0.75 to 0.70.
+// Both weights are small so straightness still dominates; together they give fewer,
+// longer curves (spec/rationale.md, "Curve extraction weights").
 constexpr double kStrandWeight = 0.6;
 // Vertices of higher degree skip the strand look-ahead, so scoring stays O(1) per
 // candidate next to a fan centre.

@@ -1,5 +1,5 @@
-// pdeanim codec — clip cuts: the frame intervals where an animation jumps (issue #8
-// "Time"). Game animations are clips laid end to end; between two clips the pose jumps
+// pdeanim codec — clip cuts: the frame intervals where an animation jumps (spec §12.6,
+// HermiteJump). Game animations are clips laid end to end; between two clips the pose jumps
 // with no transition. The encoder ends its Hermite pieces at a cut and restarts the
 // chain there with a stored start (format 2.2 HermiteJump), instead of spending a burst
 // of short C1 pieces on the jump.
@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 
 namespace pdeanim {
 

@@ -28,14 +28,14 @@
 #include "codec/cuts.h"
 #include "codec/encode_util.h"
 #include "codec/lsq.h"
-#include "codec/params.h"
+#include "codec/parameterization.h"
 
 namespace pdeanim {
 namespace {
 
 constexpr double kTargetFraction = 0.99;   // internal target vs bound: room for float evaluation
-constexpr double kSpatialFraction = 0.85;  // share of the bound a curve's shape fit may use (measured: 0.25-0.92)
-constexpr double kSlopeWeight = 0.05;      // slope-row weight per sqrt(frames of the piece) (measured: 0.02-1.0)
+constexpr double kSpatialFraction = 0.85;  // share of the bound a curve's shape fit may use (spec/rationale.md, "Encoder constants")
+constexpr double kSlopeWeight = 0.05;      // slope-row weight per sqrt(frames of the piece) (spec/rationale.md, "Encoder constants")
 constexpr int kQuantTries = 10;            // step exponents tried per fit, coarse to fine
 
 struct CurveWork {
@@ -96,10 +96,8 @@ struct PieceFit {
 
 // u only places a point on its curve's space functions: the fit uses the quantized u,
 // so a coarse u costs no error, only a slightly less cubic-like spacing. A step of
-// half the bound over the animation's extent (format 2.1 used 1/100 of the bound,
-// 6 bits more) made PARM 58 % (1e-2) and 36 % (1e-3) smaller on armadillo_pinned, and
-// the files 1-5 % smaller at 1e-2 (0.1-1 % at 1e-3) on 5 of 6 PBD and all 3
-// articulated scenes measured; the sixth, cloth_sphere 1e-2, grew 0.25 %.
+// half the bound over the animation's extent keeps 'PARM' small at no cost in error
+// (spec/rationale.md, "u step").
 uint32_t chooseUBits(double bound, double extent) {
   if (!(bound > 0) || !(extent > 0)) return 16;
   const double bits = std::ceil(std::log2(extent / (0.5 * bound)));
@@ -219,8 +217,8 @@ PieceFit fitPiece(const Animation& anim, const CurveWork& cw, const PieceSpan& s
   // structure: a row of frame j and point n is h(s_j) (x) S(u_n), so
   //   A^T A = sum_j h_j h_j^T (x) G  with  G = sum_n S_n S_n^T,
   // and the slope rows add w^2 e e^T (x) G. A tiny ridge resolves the directions short
-  // curves leave free (3 points, 4 space functions). Measured: the fits were 30 % of an
-  // encode with a pivoted QR on the full matrix.
+  // curves leave free (3 points, 4 space functions). The normal equations, not a
+  // pivoted QR of the full matrix, because these fits dominate an encode.
   const int ntime = free_start ? 4 : 2;  // time functions: [h00, h10,] h01, h11
   auto col = [half](int t, int m) { return (t / 2) * half + 8 * (m / 4) + 4 * (t % 2) + (m % 4); };
   double c[3][32] = {};
@@ -258,7 +256,7 @@ PieceFit fitPiece(const Animation& anim, const CurveWork& cw, const PieceSpan& s
     // Slope rows: the s-slope at the piece's end (and start, if free) follows the
     // finite-difference velocity, which fixes what the frames leave free (short pieces).
     // Weight grows with the piece: long pieces leave their end slope poorly determined
-    // by the frames, short ones need the freedom (measured across 1e-2 .. 1e-4).
+    // by the frames, short ones need the freedom (spec/rationale.md, "Encoder constants").
     const double w2 = kSlopeWeight * kSlopeWeight * frames;
     auto slopeRows = [&](int t, uint32_t frame) {
       H(t, t) += w2;
@@ -516,10 +514,8 @@ double chainBits(const CurveWork& cw) {
 // encodeCurveChain with the clip cuts and without, keeping the chain of fewer estimated
 // bits (ties and failures: without). A jump costs a term (a HermiteJump, whose value
 // is predicted across the jump) at every cut, whether or not this curve's input jumps
-// there much; a C1 chain follows a small jump with no or one extra piece. (Measured,
-// assassin_lower 1e-2, 19 parts: every curve at every cut, 4425 terms for 4071 without
-// cuts, +3.4 % bpvf; keeping the chain of fewer terms still lost on the procedural
-// scenes of tests/test_cuts.cpp, whose jump terms hold large values.)
+// there much; a C1 chain follows a small jump with no or one extra piece
+// (spec/rationale.md, "Clip cuts").
 double encodeCurveChainChoosingCuts(const Animation& anim, const std::vector<std::pair<uint32_t, uint32_t>>& segments,
                                     const std::vector<uint8_t>& cut, double target, CurveWork* cw) {
   if (cut.empty()) return encodeCurveChain(anim, segments, cut, target, cw);
@@ -535,7 +531,7 @@ double encodeCurveChainChoosingCuts(const Animation& anim, const std::vector<std
 
 // ---------------------------------------------------------------------------------
 // Value-only (Catmull-Rom) chains (format 2.2, spec 12.6; EncodeOptions::value_knots).
-// Ported from scripts/study/time_study.cpp ("CR"): per curve and segment, global least
+// Ported from research/time_study.cpp ("CR"): per curve and segment, global least
 // squares of the knot values on a knot set in frames (bisect the failing intervals, then
 // remove knots greedily while the fit holds), one quantization step per curve and segment.
 
@@ -790,8 +786,8 @@ struct ValueFitter {
 };
 
 // Knot removal trials as pass/fail only, quantized from one step coarser than the current
-// fit. Off: measured (scripts/study/README.md, "Value knots built") it made files up to
-// 1.4 % bigger and saved no time; the banded normal equations in fit() halved the time.
+// fit. Off: it made files bigger and saved no time (research/README.md, "Value knots
+// built").
 constexpr bool kCheapSearch = false;
 
 // Encodes one curve's Value chains over the segments. Returns the largest fitted error,
@@ -972,9 +968,9 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
     return false;
   };
   // Each extracted chain whole if it can be described, else split in halves,
-  // recursively. (Measured: halving beats the greedy longest-prefix split on the PBD
-  // scenes, because pieces that barely pass the shape test leave little of the bound
-  // for time, so their Hermite pieces get short.)
+  // recursively: halving, not the greedy longest-prefix split, because pieces that
+  // barely pass the shape test leave little of the bound for time, so their time
+  // pieces get short.
   auto describeOrSplit = [&](const Chain& whole, std::vector<CurveWork>* out_parts) {
     std::vector<Chain> todo = {whole};
     while (!todo.empty()) {
@@ -1014,7 +1010,7 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
   };
   parallelFor(static_cast<uint32_t>(work.size()), threads,
               [&](uint32_t c) { curve_error[c] = encodeChain(&work[c]); });
-  // Every valid mesh encodes (issue 9): a curve whose time fit cannot meet the target
+  // Every valid mesh encodes: a curve whose time fit cannot meet the target
   // -- typically 2..4 points whose u values nearly coincide (a degenerate or sliver
   // triangle, an edge spanning the mesh), so the cubic in u is ill-conditioned -- is
   // split again and refit, down to single points if need be. A one-point curve has one
@@ -1109,9 +1105,8 @@ Status encodeVerifiedAuto(const Animation& anim, const EncodeOptions& options, d
   // Clip cuts. The curves' chains get a jump where their input jumps: the source's cuts
   // (stats->source_cuts) less those the motion frames follow (rigid jumps with knots on
   // both sides of the cut leave a residual without a jump), so they are detected on the
-  // curves' input, with the source's reference length. (Measured on the procedural
-  // rigid-jump bar of tests/test_cuts.cpp with motion frames: detected on the source,
-  // the file was 3-27 % larger than without cuts.)
+  // curves' input, with the source's reference length (detected on the source, cuts
+  // made files larger than none: spec/rationale.md, "Clip cuts").
   std::vector<uint8_t> cut;
   stats->cuts.clear();
   stats->source_cuts = 0;
@@ -1152,9 +1147,9 @@ Status encodeVerifiedAuto(const Animation& anim, const EncodeOptions& options, d
                                          "float32 precision of the coordinates?); no file written");
 }
 
-// The reference length of a relative bound (spec "Reference length"; issue 9: a
-// degenerate first frame must not change the bound silently, so the choice is
-// recorded in the stats and printed by the CLI).
+// The reference length of a relative bound (spec "Reference length"): a degenerate
+// first frame must not change the bound silently, so the choice is recorded in the
+// stats and printed by the CLI.
 void chooseReferenceLength(const Animation& anim, const Bounds& first, EncodeStats* stats) {
   const double d0 = first.diagonal();
   if (d0 > 0) {

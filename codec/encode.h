@@ -8,7 +8,7 @@
 
 #include "codec/curves.h"
 #include "codec/evaluate.h"
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 
 namespace pdeanim {
 
@@ -44,10 +44,8 @@ struct EncodeOptions {
   // values a knot) instead of value + slope Hermite knots (8 a knot).
   bool value_knots = true;
   // Value knots: solve each (re)fit's normal equations with a banded Cholesky instead
-  // of a dense pivoted LDLT (the same least squares up to rounding). Measured on the 19
-  // shared scenes at 1e-2 and 1e-3, 1 thread: the same bpvf geomeans and the same
-  // coefficient bytes on every scene; encode time summed 83.5 -> 65.3 s (PBD) and
-  // 48.9 -> 23.2 s (articulated) at 1e-3. Off: the dense solve of format 2.2's first encoder.
+  // of a dense pivoted LDLT: the same least squares up to rounding, faster
+  // (spec/rationale.md, "Encoder constants"). Off: the dense solve.
   bool value_fast_refit = true;
   // Called with the fraction done (0..1), from the calling thread. May be empty.
   std::function<void(double)> progress;
@@ -64,7 +62,8 @@ enum class ReferenceLength : uint8_t { FirstFrame = 0, AllFrames = 1, Unit = 2 }
 // bound below a few ulps cannot be met. A smaller request is InvalidArgument saying so.
 constexpr double kMinBoundUlps = 8.0;
 
-// Errors of a decoder against the source on every source frame (MODEL.md §5).
+// Errors of a decoder against the source on every source frame (spec/rationale.md,
+// "Error measures").
 struct ErrorStats {
   double max = 0.0, mean = 0.0, rms = 0.0;  // Euclidean vertex distances, scene units
   double karni_gotsman = 0.0;               // 100 ||A - A'||_F / ||A - E(A)||_F (0 if static)

@@ -14,7 +14,7 @@
 
 #include "codec/curves.h"
 #include "codec/encode.h"
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 
 namespace pdeanim {
 

@@ -24,7 +24,7 @@ constexpr uint32_t kMaxTermsPerAxis = 1024;  // as format Limits::max_terms_per_
 
 Status corrupt(const std::string& what) { return Status(ErrorCode::Corrupt, what); }
 
-// Never a non-finite position (issue 9). |w| <= |offset| + sum over <= 8 bases of
+// Never a non-finite position (spec §9 "Value bounds"). |w| <= |offset| + sum over <= 8 bases of
 // sum_b |kappa_b| |S_b| with |S_b| <= 1, so positions are finite in binary32 if every
 // factor kappa is at most 2^100 for every tau (offsets are at most 2^64, the spec's
 // value bound). Files within the spec's value bounds (|c| <= 2^64) stay far below that;
@@ -609,7 +609,7 @@ Status Evaluator::resolveSegment(const Segment& segment, const SegmentData* prev
           out->qd.insert(out->qd.end(), rows.begin(), rows.end());
         } else {
           // Most chains' values span little: per column a base and a byte a value, when
-          // that is smaller (measured: 80 % of the pieces of armadillo_pinned at 1e-3).
+          // that is smaller.
           q.clear();
           for (double v : rows) q.push_back(static_cast<int64_t>(std::ldexp(v, -exp)));
           storeRows(q, n, skip, &cd, &out->q8, &out->q16, &out->q32);
@@ -776,8 +776,7 @@ __attribute__((always_inline)) inline void Evaluator::valueFactors(const ChainDa
 
 // Spec 12.6 for a Hermite chain (its start, or piece p-1's end with its slopes rescaled,
 // or a jump's stored start; its end), and valuePiece for a Value chain.
-// (Inlined into evaluateCurves: measured, a call per chain and its A, E through memory
-// took a third of an evaluation.)
+// (Inlined into evaluateCurves: a call per chain would pass A, E through memory.)
 template <typename Q, bool kBase>
 __attribute__((always_inline)) inline void Evaluator::chainPiece(const SegmentData& seg, uint32_t ch,
                                                                  const GroupPiece& gp, const Q* q,
@@ -1202,8 +1201,8 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
   const uint16_t* point_part = transforms ? point_part_.data() : nullptr;
   // First every knot group's piece and Hermite functions (once for all the chains of a
   // curve that share their knots), each chain's rows prefetched; then the curves.
-  // Measured (s15): the piece loads at scattered addresses are the largest cost of an
-  // evaluation whose segment exceeds the caches.
+  // The piece loads at scattered addresses are the largest cost of an evaluation
+  // whose segment exceeds the caches, hence the prefetch.
   const uint32_t group_begin = seg.groupAt(curve_begin), group_end = seg.groupAt(curve_end);
   std::vector<GroupPiece>& pieces = scratch.pieces;
   if (pieces.size() < group_end - group_begin) pieces.resize(group_end - group_begin);
@@ -1265,8 +1264,8 @@ void Evaluator::evaluateCurves(const SegmentData& seg, double tau, uint32_t curv
       }
       const float* off = curveOffsets(cd, offs);
       // Per axis l = offset (or 0) + w over the curve's contiguous arrays (vectorised),
-      // then one write per vertex (measured: 1.0-1.2x faster than one pass over the points
-      // that does both, on the 19 benchmark files at 1e-2; the same within noise at 1e-3).
+      // then one write per vertex, rather than one pass over the points that does both
+      // (research/README.md, "Evaluator speed").
       float* lx = local.data();
       for (uint32_t a = 0; a < 3; ++a) {
         float* __restrict out = lx + static_cast<size_t>(a) * n;

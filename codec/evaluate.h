@@ -25,9 +25,10 @@
 #include <vector>
 
 #include "format/encoded.h"
+#include "format/grid_frame_reader.h"
 #include "format/pdeanim_format.h"
 #include "format/status.h"
-#include "codec/model.h"
+#include "codec/motion.h"
 
 namespace pdeanim {
 

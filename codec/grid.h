@@ -5,7 +5,7 @@
 
 #include <cstdint>
 
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 
 namespace pdeanim {
 

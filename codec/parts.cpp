@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include "codec/model.h"
+#include "codec/motion.h"
 
 namespace pdeanim {
 namespace {

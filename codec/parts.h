@@ -1,12 +1,12 @@
 // pdeanim codec — motion frames: partition the mesh into parts that move together and
-// fit each part a rigid motion over time (spec "Motion frames"; MODEL.md §9 in the
-// design notes). Encoder side only.
+// fit each part a rigid motion over time (spec §12.11 "Motion frames").
+// Encoder side only.
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 
 namespace pdeanim {
 
@@ -28,8 +28,8 @@ struct MotionFitOptions {
 // The part counts worth trying for `anim` (EncodeOptions::parts = -1): 0 (no motion
 // frames: the curves alone) and counts that scale with the mesh, about one part per 16
 // vertices (at most 64), plus a finer max(2x that, 24) for meshes under 2048 vertices,
-// whose best count varies most (measured on both data families, issue #8 notes). The
-// tools encode with each and keep the smallest file; encode() alone uses the second.
+// whose best count varies most (spec/rationale.md, "Part counts"). encodeFile encodes
+// with each and keeps the smallest file; encode() alone uses the second.
 std::vector<int> partCandidates(const Animation& anim);
 
 // Partitions the vertices (k-means on sampled trajectories, then reassignment to the
@@ -38,7 +38,7 @@ std::vector<uint32_t> partitionVertices(const Animation& anim, const MotionFitOp
 
 // Fits and quantizes the motion of the given partition on every frame, and computes
 // the local animation l = M^-1 (x - o) with the quantized transforms exactly as the
-// runtime evaluates them (codec/model.h), so that |x' - x| = |l' - l| for any l'.
+// runtime evaluates them (codec/motion.h), so that |x' - x| = |l' - l| for any l'.
 Status fitMotion(const Animation& anim, const std::vector<uint32_t>& vertex_part, const MotionFitOptions& options,
                  Motion* motion, Animation* local);
 

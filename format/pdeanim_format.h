@@ -1,5 +1,5 @@
-// pdeanim format — the public header of format/: the .pdeanim container v1.0
-// (spec/pdeanim-format.md). format/ moves bytes: chunks, checksums, zstd and the
+// pdeanim format — the public header of format/: the .pdeanim container, format 2.2
+// (spec/pdeanim-format.md; readers accept 1.0 to 2.2). format/ moves bytes: chunks, checksums, zstd and the
 // quantized arrays of an Encoded (format/encoded.h). It never includes codec/.
 //
 // Safety: every reader here (readEncoded, listChunks, FileIndex, StreamReader,
@@ -102,17 +102,19 @@ struct Limits {
 // Returns Corrupt (ReservedBitSet, LimitExceeded) naming the first violation.
 Status validateEncoded(const Encoded& encoded, const Limits& limits = Limits());
 
-// How 'SEGM' chunks store their q values (2.1): Auto writes each chunk both ways and
-// keeps the smaller; the others force one way (tests, measurements).
-enum class SegmQCoding : uint8_t { Auto, Planes, Coded };
+// The writer's choices below: Auto writes a chunk each way the format defines and keeps
+// the smaller; the other values force one way, so that tests pin every coding a reader
+// must accept. Each names the payload coding it chooses (format/payloads.h).
+// How 'SEGM' chunks store their q values (2.1, QCoding).
+enum class QCodingChoice : uint8_t { Auto, Planes, Coded };
 // How 'CRVS' stores its chain steps (2.2): vertex deltas or neighbour ranks.
 enum class ChainCoding : uint8_t { Auto, Deltas, Neighbours };
 // How 'PART' orders "Vertex_Parts" (2.2): by vertex or along the chains.
 enum class PartOrder : uint8_t { Auto, Vertices, Chains };
 
-// How the 'MOTN' chunk stores its knots (2.2): Auto writes it both ways and keeps the
-// smaller; Varints is the 2.0 layout, Stream the range-coded "Motion_Stream".
-enum class MotnCoding : uint8_t { Auto, Varints, Stream };
+// How the 'MOTN' chunk stores its knots (2.2, MotionCoding): Varints is the 2.0 layout,
+// Stream the range-coded "Motion_Stream".
+enum class MotionCodingChoice : uint8_t { Auto, Varints, Stream };
 
 // Whether a segment may be stored as 'SEGR' (2.2: term fields and q values range coded):
 // Auto keeps it where that chunk is smaller than the 'SEGM' chosen by segm_q_coding;
@@ -121,17 +123,17 @@ enum class SegrCoding : uint8_t { Auto, Never, Always };
 
 // How 'TOPO' stores the triangles (2.2): Auto writes "Topology_Method" 0 and, when
 // meshoptimizer's codec reproduces the triangles exactly, 1, and keeps the smaller chunk;
-// Delta forces method 0; Meshopt forces 1 where it reproduces them (tests, measurements).
+// Delta forces method 0; Meshopt forces 1 where it reproduces them.
 enum class TopoCoding : uint8_t { Auto, Delta, Meshopt };
 
 struct WriteOptions {
   int zstd_level = 19;  // 1..22; 0 stores every chunk uncompressed
-  SegmQCoding segm_q_coding = SegmQCoding::Auto;
+  QCodingChoice segm_q_coding = QCodingChoice::Auto;
   // 'CRVS' chain steps: Auto keeps the smaller chunk of vertex deltas and (2.2)
   // neighbour ranks; the others force one (tests).
   ChainCoding chain_coding = ChainCoding::Auto;
   PartOrder part_order = PartOrder::Auto;  // Auto: the smaller 'PART' chunk (ties: vertex order)
-  MotnCoding motn_coding = MotnCoding::Auto;
+  MotionCodingChoice motn_coding = MotionCodingChoice::Auto;
   SegrCoding segr_coding = SegrCoding::Auto;
   TopoCoding topo_coding = TopoCoding::Auto;
 };
@@ -211,7 +213,7 @@ struct FileBytes {
   uint64_t parameters = 0;    // 'PARM': param kinds and quantized u
   uint64_t detail = 0;        // 'DETL': static per-point offsets (the detail layer)
   uint64_t motion = 0;        // 'PART' + 'MOTN': motion frames (2.0)
-  uint64_t coefficients = 0;  // all 'SEGM'
+  uint64_t coefficients = 0;  // every segment chunk: 'SEGM', 'SEGR', 'SEGG'
   uint64_t metadata = 0;      // 'meta'
   uint64_t seek = 0;          // 'SEEK'
   uint64_t other = 0;         // unknown skippable chunks
@@ -225,71 +227,13 @@ Status measureFile(const uint8_t* data, size_t size, FileBytes* out, const Limit
 // --- Random access --------------------------------------------------------------------
 
 struct SeekEntry {
-  double t0 = 0.0, t1 = 0.0;  // the segment's time range, equal to its 'SEGM' t0, t1
-  uint64_t offset = 0;        // file offset of the segment's 'SEGM' chunk
+  double t0 = 0.0, t1 = 0.0;  // the segment's time range, equal to its chunk's t0, t1
+  uint64_t offset = 0;        // file offset of the segment's chunk ('SEGM', 'SEGR' or 'SEGG')
   uint32_t size = 0;          // the chunk's total bytes (header + payload + checksum)
 };
 
-// A grid segment ('SEGG', spec "Grid segments") decoded one source frame at a time, for
-// a runtime that holds two frames instead of the whole segment (FileIndex::loadGridSegment).
-// It keeps the segment's fields and its "Grid_Residuals": read in the file when the chunk
-// is stored uncompressed (the file's bytes must then outlive the reader), else decompressed
-// once and held as zigzag values bit-packed in blocks of kPackBlock (a width byte, then the
-// values in that many bits each: about 0.5-0.75 bytes a value where the varints take 1;
-// heldBytes()). Frames come out in order from frame_begin; rewind() goes back to it (the
-// predictors need the previous one or two frames). Every read is bounds checked; a corrupt
-// residual stream is Corrupt/Truncated (at load for a compressed chunk, else when the
-// frame is decoded), never a crash.
-class GridFrameReader {
- public:
-  // The segment's fields (grid true, grid_step, grid_predictor, frames, t0, t1); grid_q empty.
-  const Segment& segment() const { return seg_; }
-  uint32_t frameCount() const { return seg_.frame_end - seg_.frame_begin + 1; }
-  uint32_t valuesPerFrame() const { return 3 * vertex_count_; }
-  // Frames decoded since the start (the next one decodeNext() gives, relative to frame_begin).
-  uint32_t nextFrame() const { return next_; }
-  // Goes back to the first frame; false (and nothing changes) after dropDecoded() freed it.
-  bool rewind() {
-    if (dropped_) return false;
-    next_ = 0, cursor_ = 0, in_block_ = 0;
-    return true;
-  }
-  bool canRewind() const { return !dropped_; }
-  // The frames decodeNext() can give: [0, framesHeld()) (all of them unless loadGridSegment
-  // was given an `until`).
-  uint32_t framesHeld() const { return frames_held_; }
-  // Frees the packed residuals of the frames decoded so far (a player going forward); the
-  // reader can then not rewind. A no-op for residuals read in the file.
-  void dropDecoded();
-  // Decodes frame nextFrame() into out (valuesPerFrame() values): prev1 and prev2 hold
-  // the frames before it (nextFrame()-1, -2), read from frame 1 and 2 on (else may be
-  // null). out may be prev2 (decoded in place), never prev1. The same integers as
-  // decodeGridSegment's grid_q rows.
-  Status decodeNext(const int32_t* prev1, const int32_t* prev2, int32_t* out);
-  size_t heldBytes() const { return packed_.size(); }
-  // Bytes loadGridSegment held while it made this reader (the decompressed payload of a
-  // compressed chunk, next to the packed residuals): the transient peak of a load.
-  size_t loadBytes() const { return load_bytes_; }
-  static constexpr uint32_t kPackBlock = 32;
-
- private:
-  friend class FileIndex;
-  static constexpr size_t kResidualsAt = 29;  // T0, T1, Frame_Begin, Frame_End, Grid_Step, Grid_Predictor
-  // Packs the varint residuals into packed_: all `values` of them, nothing after, or with
-  // `held` < values only the first `held` (the rest unread).
-  Status pack(const uint8_t* residuals, size_t size, uint64_t values, uint64_t held);
-  Segment seg_;
-  uint32_t vertex_count_ = 0;
-  const uint8_t* file_residuals_ = nullptr;  // uncompressed chunk: the varints in the file
-  size_t residual_bytes_ = 0;
-  std::vector<uint8_t> packed_;              // compressed chunk: the packed blocks (+ 8 bytes of padding)
-  size_t cursor_ = 0;                        // varints: the next frame's first byte; packed: its block's
-  uint32_t in_block_ = 0;                    // packed: values of that block before the next frame
-  size_t load_bytes_ = 0;
-  uint32_t next_ = 0;
-  uint32_t frames_held_ = 0;
-  bool dropped_ = false;
-};
+// A grid segment decoded one source frame at a time (format/grid_frame_reader.h).
+class GridFrameReader;
 
 // Random access over a complete file held in memory: open() reads only the file
 // header, the footer, the 'SEEK' chunk and the static chunks before the first 'SEGM';

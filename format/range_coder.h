@@ -24,7 +24,7 @@ namespace pdeanim {
 
 constexpr int kProbBits = 12;                          // P(bit = 0) = p / 4096
 constexpr uint16_t kProbInit = 1u << (kProbBits - 1);  // 1/2
-constexpr int kProbShiftLimit = 5;                     // measured: 4 and 6 lose on PBD
+constexpr int kProbShiftLimit = 5;                     // spec §8.7 (spec/rationale.md)
 
 // One adaptive probability: P(bit = 0) = p / 4096, and how many bits it has seen
 // (capped). The adaptation rate starts fast and slows down: after a bit, p moves by

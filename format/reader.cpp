@@ -13,6 +13,7 @@
 #include "format/chunks.h"
 #include "format/payloads.h"
 #include "format/term_coding.h"
+#include "format/grid_frame_reader.h"
 #include "format/pdeanim_format.h"
 #include "format/validate.h"
 

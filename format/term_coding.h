@@ -25,7 +25,7 @@ constexpr uint64_t kMaxCodedTermsPerByte = 64;
 
 // The whole 'SEGR' payload of a valid non-grid segment.
 void encodeSegmentStream(const Segment& segment, std::vector<uint8_t>* out);
-// Measurements (scripts/streams_study.cpp): the bytes of a stream that codes only field
+// Measurements (research/streams_study.cpp): the bytes of a stream that codes only field
 // `only` of the term fields (0 basis, 1 time, 2-6 M by path, 7 step), 8 the counts, 9 the q values.
 size_t segmentStreamFieldBytes(const Segment& segment, int only);
 // Whether a decoder accepts the term count of this payload (kMaxCodedTermsPerByte).

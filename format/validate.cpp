@@ -26,8 +26,8 @@ std::string curveAxis(size_t c, size_t a) {
 
 }  // namespace
 
-// --- Issue 9 value rules (spec invariants 11 "Frame count" and 12 "Value bounds"); one
-// --- function each so the v2.0 reader can take them over as they are.
+// --- Value rules (spec invariants 11 "Frame count" and 12 "Value bounds"); one
+// --- function each, shared by every version's reader.
 namespace {
 
 // Frame_Count against the time range and fps: source frame f is at t_start + f / fps,

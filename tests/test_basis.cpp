@@ -1,5 +1,5 @@
 // Tests of codec/basis: every closed form satisfies its separated ODEs and, for the
-// physical forms 1 and 4, the PDE m w_tt = D w_uuuu itself (MODEL.md §1-2), checked by
+// physical forms 1 and 4, the PDE m w_tt = D w_uuuu itself (spec §12.3-12.5), checked by
 // finite differences on the paper's un-normalized functions and the normalized ones.
 #include <gtest/gtest.h>
 
@@ -85,7 +85,7 @@ TEST(Basis, NormalizedFunctionsSatisfySeparatedOdes) {
         }
 }
 
-// w(u,t) = sum c_i phi_i with M = sqrt(|c0|/m), K = (|c0|/D)^{1/4} (MODEL.md §2).
+// w(u,t) = sum c_i phi_i with M = sqrt(|c0|/m), K = (|c0|/D)^{1/4} (spec §12.10).
 double pdeResidual(int form, double mass, double stiff, double c0_abs, const double c[8], double u, double t,
                    bool normalized, double* scale) {
   const double m = std::sqrt(c0_abs / mass), k = std::pow(c0_abs / stiff, 0.25);

@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 #include "tools/bench/bench_run.h"
 #include "tools/bench/draco_frames.h"
 #include "tools/bench/pca.h"

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "codec/evaluate.h"
-#include "codec/model.h"
+#include "codec/motion.h"
 #include "format/bytes.h"
 #include "format/pdeanim_format.h"
 #include "tests/test_format_fixtures.h"

@@ -1,4 +1,4 @@
-// The runtime's packed motion knots (codec/model.h PackedKnots: per part, axis and block
+// The runtime's packed motion knots (codec/motion.h PackedKnots: per part, axis and block
 // of knots a minimum and offsets in the fewest bits): the same integers back, and the
 // same transforms as the plain Motion arrays, bit for bit.
 #include <gtest/gtest.h>
@@ -7,7 +7,7 @@
 #include <random>
 
 #include "codec/evaluate.h"
-#include "codec/model.h"
+#include "codec/motion.h"
 #include "tests/test_format_fixtures.h"
 
 namespace pdeanim {

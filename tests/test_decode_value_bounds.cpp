@@ -1,4 +1,4 @@
-// Issue 9, format and codec half (these run under ASan/UBSan too): counts are checked
+// Value bounds, format and codec half (these run under ASan/UBSan too): counts are checked
 // against what they describe (Frame_Count against the time range and fps), stored
 // values are bounded (spec invariants 11, 12), and the Evaluator never returns a
 // non-finite position.

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "codec/evaluate.h"
+#include "format/grid_frame_reader.h"
 #include "format/pdeanim_format.h"
 #include "tests/test_decode_window.h"
 #include "tests/test_format_fixtures.h"

@@ -8,7 +8,7 @@
 
 #include "codec/encode.h"
 #include "codec/paper/fit.h"
-#include "codec/params.h"
+#include "codec/parameterization.h"
 #include "format/pdeanim_format.h"
 #include "codec/encode_file.h"
 #include "codec/paper/paper.h"

@@ -12,7 +12,7 @@
 #include "codec/encode_util.h"
 #include "codec/lsq.h"
 #include "codec/evaluate.h"
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 #include "format/pdeanim_format.h"
 #include "codec/encode_file.h"
 #include "tools/sim/procedural.h"
@@ -314,7 +314,7 @@ TEST(EncodeValue, HermitePathStaysAvailable) {
   WriteOptions wo;
   wo.chain_coding = ChainCoding::Deltas;
   wo.part_order = PartOrder::Vertices;
-  wo.motn_coding = MotnCoding::Varints;
+  wo.motn_coding = MotionCodingChoice::Varints;
   wo.segr_coding = SegrCoding::Never;
   wo.topo_coding = TopoCoding::Delta;
   ASSERT_TRUE(writeEncoded(enc, wo, &bytes).ok());

@@ -187,8 +187,8 @@ TEST(FormatChains, RandomPayloadsNeverCrash) {
 
 TEST(FormatChains, FileLevelVersionsAndFlag) {
   const Encoded tiny = tinyEncoded();
-  const std::vector<uint8_t> ranks = writeBytes(tiny, 0, SegmQCoding::Auto, ChainCoding::Neighbours);
-  const std::vector<uint8_t> deltas = writeBytes(tiny, 0, SegmQCoding::Auto, ChainCoding::Deltas);
+  const std::vector<uint8_t> ranks = writeBytes(tiny, 0, QCodingChoice::Auto, ChainCoding::Neighbours);
+  const std::vector<uint8_t> deltas = writeBytes(tiny, 0, QCodingChoice::Auto, ChainCoding::Deltas);
   const std::vector<uint8_t> autos = writeBytes(tiny, 0);
   ASSERT_FALSE(ranks.empty());
   ASSERT_FALSE(deltas.empty());
@@ -270,7 +270,7 @@ TEST(FormatChains, ChainOrderPartsInFiles) {
   old[10] = 1;
   EXPECT_EQ(readEncoded(old.data(), old.size(), &back).code(), ErrorCode::ReservedBitSet);
   // Bit 2 without motion frames (bit 0) is Corrupt: set it in a motionless 2.2 file.
-  std::vector<uint8_t> still = writeBytes(tinyEncoded(), 0, SegmQCoding::Auto, ChainCoding::Neighbours);
+  std::vector<uint8_t> still = writeBytes(tinyEncoded(), 0, QCodingChoice::Auto, ChainCoding::Neighbours);
   const size_t flags_at = 16 + kChunkHeaderSize;
   storeLE32(still.data() + flags_at, loadLE32(still.data() + flags_at) | kHeaderFlagChainOrderParts);
   fixtures::fixChecksum(&still, 16);

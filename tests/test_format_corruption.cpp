@@ -135,7 +135,7 @@ TEST(FormatCorruption, UnsupportedVersions) {
   expectRejected(bytes, ErrorCode::Corrupt, "2.2 without a 2.2 feature");
   // 1.0 and 2.0 are read (a 1.0 file is a 2.0 file without motion frames, a 2.0 file a
   // 2.1 file with byte planes only); 1.1 never existed.
-  bytes = writeBytes(tinyEncoded(), 0, SegmQCoding::Planes);
+  bytes = writeBytes(tinyEncoded(), 0, QCodingChoice::Planes);
   bytes[10] = 0;
   EXPECT_TRUE(readStatus(bytes).ok());
   bytes[8] = 1;
@@ -143,7 +143,7 @@ TEST(FormatCorruption, UnsupportedVersions) {
   bytes[10] = 1;
   expectRejected(bytes, ErrorCode::UnsupportedVersion, "1.1");
   // Range-coded 'SEGM' q values ("Q_Bytes" 5) are defined from 2.1 only.
-  bytes = writeBytes(tinyEncoded(), 0, SegmQCoding::Coded);
+  bytes = writeBytes(tinyEncoded(), 0, QCodingChoice::Coded);
   EXPECT_TRUE(readStatus(bytes).ok());
   bytes[10] = 0;
   expectRejected(bytes, ErrorCode::Corrupt, "Q_Bytes 5 in a 2.0 file");
@@ -342,7 +342,7 @@ TEST(FormatCorruption, CountsAskingForTerabytesAreRefusedWithoutAllocating) {
 }
 
 TEST(FormatCorruption, StructurallyInvalidPayloads) {
-  const std::vector<RawChunk> base = splitFile(writeBytes(tinyEncoded(), 0, SegmQCoding::Planes));
+  const std::vector<RawChunk> base = splitFile(writeBytes(tinyEncoded(), 0, QCodingChoice::Planes));
   auto withPayload = [&](size_t index, std::vector<uint8_t> payload) {
     std::vector<RawChunk> chunks = base;
     chunks[index].payload = std::move(payload);
@@ -406,7 +406,7 @@ TEST(FormatCorruption, StructurallyInvalidPayloads) {
     const Status c = readStatus(withPayload(7, p));
     EXPECT_EQ(c.code(), ErrorCode::Corrupt);
     EXPECT_NE(c.message().find("defined from version 2.1"), std::string::npos) << c.toString();
-    const std::vector<RawChunk> minimal = splitFile(writeBytes(fixtures::minimalEncoded(), 0, SegmQCoding::Planes));
+    const std::vector<RawChunk> minimal = splitFile(writeBytes(fixtures::minimalEncoded(), 0, QCodingChoice::Planes));
     std::vector<RawChunk> chunks = minimal;
     std::vector<uint8_t>& m = chunks[5].payload;
     ASSERT_EQ(chunks[5].type, kChunkSegm);

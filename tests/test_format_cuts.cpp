@@ -24,7 +24,7 @@ Term* hermite(Encoded* e, size_t s, size_t k) {
 
 TEST(FormatCuts, RoundTripsAsVersion22) {
   for (int level : {0, 19})
-    for (SegmQCoding coding : {SegmQCoding::Auto, SegmQCoding::Planes, SegmQCoding::Coded}) {
+    for (QCodingChoice coding : {QCodingChoice::Auto, QCodingChoice::Planes, QCodingChoice::Coded}) {
       const std::vector<uint8_t> bytes = fixtures::writeBytes(cutsEncoded(), level, coding);
       ASSERT_FALSE(bytes.empty());
       EXPECT_EQ(bytes[8], 2);
@@ -54,7 +54,7 @@ std::vector<uint8_t> relabel(std::vector<uint8_t> bytes, uint16_t minor) {
 }
 
 TEST(FormatCuts, OlderVersionCannotHoldAJump) {
-  const std::vector<uint8_t> bytes = fixtures::writeBytes(cutsEncoded(), 0, SegmQCoding::Coded);
+  const std::vector<uint8_t> bytes = fixtures::writeBytes(cutsEncoded(), 0, QCodingChoice::Coded);
   for (uint16_t minor : {0, 1}) {
     const std::vector<uint8_t> old = relabel(bytes, minor);
     Encoded back;
@@ -76,7 +76,7 @@ TEST(FormatCuts, OlderVersionCannotHoldAJump) {
 
 TEST(FormatCuts, Version22WithoutAJumpIsCorrupt) {
   // The lowest minor version that defines the content: 2.1 content labelled 2.2 is Corrupt.
-  const std::vector<uint8_t> bytes = relabel(fixtures::writeBytes(fixtures::tinyEncoded(), 0, SegmQCoding::Coded), 2);
+  const std::vector<uint8_t> bytes = relabel(fixtures::writeBytes(fixtures::tinyEncoded(), 0, QCodingChoice::Coded), 2);
   Encoded back;
   const Status s = readEncoded(bytes.data(), bytes.size(), &back);
   EXPECT_EQ(s.code(), ErrorCode::Corrupt) << s.toString();
@@ -115,7 +115,7 @@ TEST(FormatCuts, MisplacedJumpsAreCorrupt) {
   std::swap(*hermite(&bad, 0, 2), *hermite(&bad, 0, 3));  // a jump at the end of the chain
   std::vector<uint8_t> payload;
   encodeSegment(bad.segments[0], &payload);
-  std::vector<fixtures::RawChunk> chunks = fixtures::splitFile(fixtures::writeBytes(cutsEncoded(), 0, SegmQCoding::Planes));
+  std::vector<fixtures::RawChunk> chunks = fixtures::splitFile(fixtures::writeBytes(cutsEncoded(), 0, QCodingChoice::Planes));
   for (fixtures::RawChunk& c : chunks)
     if (c.type == kChunkSegm) {
       c.payload = payload;

@@ -180,8 +180,8 @@ TEST(FormatRangeCoder, WriterKeepsTheSmallerCoding) {
   for (const Encoded& e : {fixtures::tinyEncoded(), fixtures::minimalEncoded(), fixtures::motionEncoded()}) {
     for (int level : {0, 19}) {
       const std::vector<uint8_t> automatic = fixtures::writeBytes(e, level);
-      const std::vector<uint8_t> planes = fixtures::writeBytes(e, level, SegmQCoding::Planes);
-      const std::vector<uint8_t> coded = fixtures::writeBytes(e, level, SegmQCoding::Coded);
+      const std::vector<uint8_t> planes = fixtures::writeBytes(e, level, QCodingChoice::Planes);
+      const std::vector<uint8_t> coded = fixtures::writeBytes(e, level, QCodingChoice::Coded);
       ASSERT_FALSE(automatic.empty());
       EXPECT_LE(automatic.size(), planes.size());
       EXPECT_LE(automatic.size(), coded.size());
@@ -197,8 +197,8 @@ TEST(FormatRangeCoder, WriterKeepsTheSmallerCoding) {
   Encoded zero = fixtures::minimalEncoded();
   for (Segment& s : zero.segments)
     for (Term& t : s.terms) t.q = {};
-  EXPECT_EQ(fixtures::writeBytes(zero, 0), fixtures::writeBytes(zero, 0, SegmQCoding::Planes));
-  EXPECT_NE(fixtures::writeBytes(zero, 0), fixtures::writeBytes(zero, 0, SegmQCoding::Coded));
+  EXPECT_EQ(fixtures::writeBytes(zero, 0), fixtures::writeBytes(zero, 0, QCodingChoice::Planes));
+  EXPECT_NE(fixtures::writeBytes(zero, 0), fixtures::writeBytes(zero, 0, QCodingChoice::Coded));
 }
 
 }  // namespace

@@ -66,7 +66,7 @@ WriteOptions topoOptions(TopoCoding coding, int zstd_level = 0) {
   // No other 2.2 coding, so that the version is TOPO's alone.
   o.chain_coding = ChainCoding::Deltas;
   o.segr_coding = SegrCoding::Never;
-  o.motn_coding = MotnCoding::Varints;
+  o.motn_coding = MotionCodingChoice::Varints;
   return o;
 }
 

@@ -23,7 +23,7 @@ uint16_t minorOf(const std::vector<uint8_t>& file) { return static_cast<uint16_t
 TEST(FormatValue, RoundTripsInBothCodings) {
   const Encoded e = fixtures::valueEncoded();
   ASSERT_TRUE(validateEncoded(e).ok()) << validateEncoded(e).toString();
-  for (SegmQCoding coding : {SegmQCoding::Planes, SegmQCoding::Coded, SegmQCoding::Auto}) {
+  for (QCodingChoice coding : {QCodingChoice::Planes, QCodingChoice::Coded, QCodingChoice::Auto}) {
     for (int level : {0, 19}) {
       const std::vector<uint8_t> bytes = writeBytes(e, level, coding);
       ASSERT_FALSE(bytes.empty());
@@ -71,11 +71,11 @@ TEST(FormatValue, PayloadStoresFourValuesPerValueTerm) {
 
 TEST(FormatValue, OlderVersionLabelIsCorrupt) {
   // The version field is outside every checksum: relabel a 2.2 file 2.1 and 2.0.
-  for (SegmQCoding coding : {SegmQCoding::Planes, SegmQCoding::Coded}) {
+  for (QCodingChoice coding : {QCodingChoice::Planes, QCodingChoice::Coded}) {
     std::vector<uint8_t> bytes = writeBytes(fixtures::valueEncoded(), 0, coding);
     ASSERT_FALSE(bytes.empty());
     for (uint8_t minor : {1, 0}) {
-      if (coding == SegmQCoding::Coded && minor == 0) continue;  // "Q_Bytes" 5 is refused first
+      if (coding == QCodingChoice::Coded && minor == 0) continue;  // "Q_Bytes" 5 is refused first
       bytes[10] = minor;
       Encoded back;
       EXPECT_EQ(readEncoded(bytes.data(), bytes.size(), &back).code(), ErrorCode::Corrupt) << int(minor);

@@ -1,4 +1,4 @@
-// glTF in and out (issue 11), OBJ sequences and MDD caches: round trips through the
+// glTF in and out, OBJ sequences and MDD caches: round trips through the
 // CLI, the glTF reader on hand-made files (interpolations, sparse, resampling), files
 // written by other tools (gltfpack, @gltf-transform/core), the Khronos validator on
 // our output, and malformed inputs (one line, exit 1, nothing written).

@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "codec/encode.h"
-#include "codec/model.h"
+#include "codec/motion.h"
 #include "codec/grid.h"
 #include "codec/parts.h"
 #include "format/pdeanim_format.h"

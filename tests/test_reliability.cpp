@@ -1,6 +1,6 @@
-// Issue 9 "Reliability", end to end through the CLI: never destroy an input, never
+// Reliability, end to end through the CLI: never destroy an input, never
 // leave a failed command's output behind, never trust a count or a value from a file,
-// check every number, encode every valid mesh. One test per case of the issue (the
+// check every number, encode every valid mesh. One test per case (the
 // format/codec halves are in tests/test_decode_value_bounds.cpp; the C API's t = NaN
 // case in tests/capi/test_capi.c).
 #include <gtest/gtest.h>
@@ -309,11 +309,10 @@ TEST_F(Reliability, EveryNumericOptionIsCheckedWithOneLineStatingTheRange) {
 
 // --- Every valid mesh encodes ---------------------------------------------------------
 
-// The scene plus one of the issue's awkward shapes; each encodes at 1e-3 and 1e-4
+// The scene plus one awkward shape; each encodes at 1e-3 and 1e-4
 // with the bound met and the header's error_bound equal to the requested bound.
-// (Before issue 9 the first two failed with "Internal: curve 42 (first vertex 170)
-// cannot meet the bound" at 1e-3 / 1e-4 and encoded at 1e-2: points a hair apart on
-// frame 0 share a quantized chord u, so no cubic in u fits a short curve holding both.)
+// The first two catch a curve that cannot meet the bound: points a hair apart on
+// frame 0 share a quantized chord u, so no cubic in u fits a short curve holding both.
 TEST_F(Reliability, MeshesWithDegenerateSpanningAndSliverTrianglesEncode) {
   io::ObjMesh mesh;
   io::PointCache cache;

@@ -334,7 +334,7 @@ int runBenchDecode(const DecodeBenchArgs& args) {
   // Memory held by the runtime's lazy C API handle after evaluating at random times.
   // Then its evaluation rate at random t and in forward playback (consecutive source
   // frames, looping): the handle holds a grid segment as two frames, so random t there
-  // decodes forward or from the segment's start. Measured for the default handle (whole
+  // decodes forward or from the segment's start. Both for the default handle (whole
   // segments) and for one with a window of --window-frames (pdeanim_set_window_frames).
   struct CapiRun {
     size_t bytes = 0, peak = 0;

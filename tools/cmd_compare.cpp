@@ -1,4 +1,4 @@
-// pdeanim compare — the paper's comparison (MODEL.md §6, Tables 2 and 3): the PDE
+// pdeanim compare — the paper's comparison (the paper's Tables 2 and 3; spec/rationale.md, "The paper's experiments"): the PDE
 // closed form fitted to two keyframes against a least-squares cubic Bézier and a
 // uniform cubic B-spline fitted to each keyframe separately, at the same u values.
 #include <algorithm>
@@ -13,7 +13,7 @@
 #include "codec/paper/baselines.h"
 #include "codec/curves.h"
 #include "codec/paper/fit.h"
-#include "codec/params.h"
+#include "codec/parameterization.h"
 #include "tools/cli_check.h"
 #include "tools/commands.h"
 #include "tools/io/animation_io.h"

@@ -53,7 +53,7 @@ Status summarize(const std::string& path, Summary* s) {
   return Status();
 }
 
-// Bits per vertex per frame of the whole file (MODEL.md §5).
+// Bits per vertex per frame of the whole file (spec/rationale.md, "Error measures").
 double bitsPerVertexFrame(const Summary& s) {
   const Header& h = s.encoded.header;
   const double vf = static_cast<double>(h.vertex_count) * h.frame_count;

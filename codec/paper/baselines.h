@@ -1,4 +1,4 @@
-// pdeanim codec — the paper's static baselines (MODEL.md §6): a least-squares cubic
+// pdeanim codec — the paper's static baselines (spec/rationale.md, "The paper's experiments"): a least-squares cubic
 // Bézier curve (paper Eq. 17, k = 3) and a uniform cubic B-spline with four control
 // points (Eqs. 19-21), each fitted to one frame at given parameter values u.
 //

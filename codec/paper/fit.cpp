@@ -421,7 +421,7 @@ double kronCoefficients(const Problem& pr, int form, double m, double k, double 
   for (int a = 0; a < 2; ++a)
     for (int b = 0; b < 4; ++b) c[4 * a + b] = y[2 * b + a];
   // The SSE of exactly these coefficients: fitted(i, j) = sum_b kb(j) S(i, b),
-  // kb(j) = sum_a c[4a+b] T(j, a) (the decoder's evaluation order, MODEL.md §2).
+  // kb(j) = sum_a c[4a+b] T(j, a) (the decoder's evaluation order, spec §12.8).
   double sse = 0.0;
   for (int j = 0; j < frames; ++j) {
     double kb[4];

@@ -75,7 +75,7 @@ struct TermSpec {
   double k = 0.0;  // K (ignored for Poly)
 };
 
-// Joint linear least squares of a fixed list of blocks (superposition, MODEL.md §7.4):
+// Joint linear least squares of a fixed list of blocks (superposition of closed-form terms, spec §12.7):
 // w(u, tau) = sum_t sum_{a,b} c[8t + 4a + b] T_a(tau) S_b(u). Same sample layout as
 // fitAxis; c receives 8 * term_count coefficients (block-major, paper order inside a
 // block). Dependent columns (e.g. two blocks sharing a basis) get 0. Returns the SSE.

@@ -10,7 +10,7 @@
 #include "codec/encode_util.h"
 #include "codec/evaluate.h"
 #include "codec/paper/fit.h"
-#include "codec/params.h"
+#include "codec/parameterization.h"
 
 namespace pdeanim {
 namespace {

@@ -12,7 +12,7 @@
 #include "codec/curves.h"
 #include "codec/encode.h"
 #include "codec/encode_file.h"
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 
 namespace pdeanim {
 

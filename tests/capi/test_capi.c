@@ -153,7 +153,7 @@ int main(int argc, char** argv) {
     free(pb);
   }
 
-  /* Issue 9: t = NaN or +-Inf is bad input with a message, never NOT_AVAILABLE (an
+  /* t = NaN or +-Inf is bad input with a message, never NOT_AVAILABLE (an
    * engine waiting for data would wait forever), on complete files and streams alike. */
   {
     const double bad_t[3] = {NAN, INFINITY, -INFINITY};

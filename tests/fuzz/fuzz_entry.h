@@ -23,6 +23,7 @@
 #include <xxhash.h>
 
 #include "codec/evaluate.h"
+#include "format/grid_frame_reader.h"
 #include "format/pdeanim_format.h"
 
 namespace pdeanim::fuzz {

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 #include "format/status.h"
 #include "tools/bench/draco_frames.h"
 

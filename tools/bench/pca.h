@@ -12,7 +12,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 #include "format/status.h"
 
 namespace pdeanim::bench {

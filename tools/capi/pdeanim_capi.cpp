@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "codec/evaluate.h"
+#include "format/grid_frame_reader.h"
 #include "format/pdeanim_format.h"
 
 using pdeanim::ErrorCode;
@@ -28,13 +29,11 @@ using pdeanim::Status;
 // (decompressed when the chunk is compressed). pdeanim_set_window_frames narrows what a
 // loaded segment holds to a window of time (Evaluator::windowSegment; a grid segment's
 // residuals up to the window's end, freed as they are decoded): an evaluation outside it
-// loads the segment again (scripts/study/README.md, "Segment windows", has the costs).
+// loads the segment again (research/README.md, "Segment windows", has the costs).
 constexpr size_t kCachedSegments = 1;  // the segment being played (a Cont start needs only a stripped copy of its predecessor)
 // true: the motion knots are held only for the loaded segment, decoded again from 'MOTN'
-// (0.8-3.6 ms on the articulated files) whenever another segment loads; false: all of
-// them stay packed from open. Measured (s17, the 12 articulated files at 1e-2 / 1e-3):
-// false holds 1.17x / 1.15x the geomean bytes per vertex over the file of true, and its
-// C API is 3.2x / 1.9x as fast at random t and 1.9x / 1.5x in forward playback.
+// whenever another segment loads; false: all of them stay packed from open, more memory
+// for faster loads (spec/rationale.md, "Runtime constants").
 constexpr bool kMotionKnotsPerSegment = true;
 
 // A loaded segment and the times it holds: all of it, or (a curve segment narrowed by

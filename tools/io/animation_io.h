@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 #include "format/status.h"
 
 namespace pdeanim::io {

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 
 namespace pdeanim::sim {
 

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 #include "tools/sim/xpbd.h"
 
 namespace pdeanim::sim {

@@ -1,11 +1,11 @@
-// pdeanim codec — parameter values u along a curve (MODEL.md §3).
+// pdeanim codec — parameter values u along a curve (spec §8.4 'PARM'; the paper's Eqs. 9-10).
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
 #include "codec/curves.h"
-#include "codec/pdeanim_codec.h"
+#include "codec/animation.h"
 
 namespace pdeanim {
 

@@ -1,4 +1,4 @@
-#include "codec/model.h"
+#include "codec/motion.h"
 
 #include <cmath>
 

@@ -39,8 +39,8 @@ void motionAt(const Motion& motion, double t_start, double fps, double t, std::v
 // segment it plays): at() must then be asked only for those (covers() says which).
 class PackedKnots {
  public:
-  // Measured (s17, whole motions of 4 articulated files): 64 knots a block hold 0.34-1.04
-  // bytes a value, 32 hold 0.44-1.10 (the block headers), 128 hold 0.43-1.06.
+  // Block length: shorter blocks pay more headers, longer ones wider values
+  // (spec/rationale.md, "Runtime constants").
   static constexpr uint32_t kBlockKnots = 64;
   // values: [part][knot][axis], as Motion::rot and Motion::trans (|v| <= kMotionMaxQ),
   // fewer than kMaxValues of them.

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <random>
 
-#include "codec/params.h"
+#include "codec/parameterization.h"
 
 namespace pdeanim {
 namespace {

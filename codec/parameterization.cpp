@@ -1,4 +1,4 @@
-#include "codec/params.h"
+#include "codec/parameterization.h"
 
 #include <algorithm>
 #include <cassert>

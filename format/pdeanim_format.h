@@ -165,11 +165,6 @@ Status topologyChunkBytes(const std::vector<uint32_t>& triangles, const WriteOpt
 // writer checks exactness and falls back to method 0). Indices are not checked.
 std::vector<uint32_t> rotateTrianglesForTopo(std::vector<uint32_t> triangles);
 
-// Writes data to path atomically: a temporary file in the same directory, fsync,
-// rename over path, fsync of the directory. On any failure the temporary file is
-// removed and an existing file at path is untouched. Io on failure.
-Status writeFileAtomic(const std::string& path, const uint8_t* data, size_t size);
-
 // Reads and fully validates a complete file held in data[0, size) (non-owning; not
 // retained). On success *out equals what the writer was given (bitwise for floats,
 // ignored fields 0). On failure *out is left untouched.

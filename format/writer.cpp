@@ -1,11 +1,6 @@
-// writeEncoded and writeFileAtomic.
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
+// writeEncoded and topologyChunkBytes.
 #include <zstd.h>
 
-#include <cerrno>
-#include <cstring>
 #include <memory>
 
 #include "format/bytes.h"
@@ -36,23 +31,41 @@ Status emit(std::vector<uint8_t>* file, uint32_t type, const std::vector<uint8_t
   return appendChunk(file, type, payload, may_compress ? o.zstd_level : 0, cctx);
 }
 
+// One chunk that the format lets the writer code in several ways: each way is offered in
+// turn and the smallest chunk kept (ties: the one offered first), unless an offer is
+// forced (WriteOptions), which is then kept over everything offered before it.
+struct ChunkChoice {
+  std::vector<uint8_t> chunk;  // the chunk kept (header, payload, checksum)
+  uint64_t raw = 0;            // the decoded bytes counted up to and with it
+  int kept = -1;               // which offer it is (-1: none yet)
+
+  // Emits `payload` as a chunk of `type`, counting from base_raw decoded bytes before it,
+  // and keeps it if it is the first offer, forced, or smaller than the chunk kept.
+  Status offer(int which, uint32_t type, const std::vector<uint8_t>& payload, bool forced, const WriteOptions& o,
+               ZSTD_CCtx* cctx, uint64_t base_raw) {
+    std::vector<uint8_t> c;
+    uint64_t r = base_raw;
+    PDEANIM_RETURN_IF_ERROR(emit(&c, type, payload, o, cctx, &r));
+    if (kept < 0 || forced || c.size() < chunk.size()) chunk = std::move(c), raw = r, kept = which;
+    return Status();
+  }
+};
+
 // The 'TOPO' chunk: "Topology_Method" 0 or (2.2) 1, whichever chunk is smaller (ties:
 // method 0; options.topo_coding may force one). Method 1 only if meshoptimizer's codec
 // gives back exactly these triangles (it may rotate corners).
 Status topoChunk(const std::vector<uint32_t>& triangles, const WriteOptions& options, ZSTD_CCtx* cctx,
                  uint64_t* total_raw, std::vector<uint8_t>* chunk, bool* meshopt_used) {
-  std::vector<uint8_t> delta, delta_chunk, meshopt, meshopt_chunk;
+  std::vector<uint8_t> delta, meshopt;
   encodeTopo(triangles, &delta);
-  uint64_t delta_raw = *total_raw, meshopt_raw = *total_raw;
-  PDEANIM_RETURN_IF_ERROR(emit(&delta_chunk, kChunkTopo, delta, options, cctx, &delta_raw));
-  bool use_meshopt = false;
-  if (options.topo_coding != TopoCoding::Delta && encodeTopoMeshopt(triangles, &meshopt)) {
-    PDEANIM_RETURN_IF_ERROR(emit(&meshopt_chunk, kChunkTopo, meshopt, options, cctx, &meshopt_raw));
-    use_meshopt = options.topo_coding == TopoCoding::Meshopt || meshopt_chunk.size() < delta_chunk.size();
-  }
-  *total_raw = use_meshopt ? meshopt_raw : delta_raw;
-  *chunk = use_meshopt ? std::move(meshopt_chunk) : std::move(delta_chunk);
-  *meshopt_used = use_meshopt;
+  ChunkChoice topo;
+  PDEANIM_RETURN_IF_ERROR(topo.offer(0, kChunkTopo, delta, false, options, cctx, *total_raw));
+  if (options.topo_coding != TopoCoding::Delta && encodeTopoMeshopt(triangles, &meshopt))
+    PDEANIM_RETURN_IF_ERROR(
+        topo.offer(1, kChunkTopo, meshopt, options.topo_coding == TopoCoding::Meshopt, options, cctx, *total_raw));
+  *total_raw = topo.raw;
+  *chunk = std::move(topo.chunk);
+  *meshopt_used = topo.kept == 1;
   return Status();
 }
 
@@ -75,42 +88,33 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   appendFileHeader(&file);
   // 'CRVS' first, as the header announces its coding: vertex deltas or (2.2) neighbour
   // ranks, whichever chunk is smaller (ties: deltas).
-  std::vector<uint8_t> crvs_chunk;
-  uint64_t crvs_raw = 0;
-  bool neighbour_chains = options.chain_coding == ChainCoding::Neighbours;
+  ChunkChoice crvs;
   {
-    std::vector<uint8_t> deltas, ranks, deltas_chunk, ranks_chunk;
-    uint64_t deltas_raw = 0, ranks_raw = 0;
+    std::vector<uint8_t> deltas, ranks;
     if (options.chain_coding != ChainCoding::Neighbours) {
       encodeCurves(e.curves, &deltas);
-      PDEANIM_RETURN_IF_ERROR(emit(&deltas_chunk, kChunkCrvs, deltas, options, cctx.get(), &deltas_raw));
+      PDEANIM_RETURN_IF_ERROR(crvs.offer(0, kChunkCrvs, deltas, false, options, cctx.get(), 0));
     }
     if (options.chain_coding != ChainCoding::Deltas) {
       encodeCurves(e.curves, &e.triangles, e.header.vertex_count, &ranks);
-      PDEANIM_RETURN_IF_ERROR(emit(&ranks_chunk, kChunkCrvs, ranks, options, cctx.get(), &ranks_raw));
-      neighbour_chains = neighbour_chains || ranks_chunk.size() < deltas_chunk.size();
+      PDEANIM_RETURN_IF_ERROR(crvs.offer(1, kChunkCrvs, ranks, options.chain_coding == ChainCoding::Neighbours,
+                                         options, cctx.get(), 0));
     }
-    crvs_chunk = neighbour_chains ? std::move(ranks_chunk) : std::move(deltas_chunk);
-    crvs_raw = neighbour_chains ? ranks_raw : deltas_raw;
   }
+  const bool neighbour_chains = crvs.kept == 1;
   // 'PART' likewise: "Vertex_Parts" in vertex order or (2.2) chain order.
-  std::vector<uint8_t> part_chunk;
-  uint64_t part_raw = 0;
-  bool chain_order_parts = false;
+  ChunkChoice part;
   if (!e.motion.empty()) {
-    std::vector<uint8_t> by_vertex, by_chain, by_vertex_chunk, by_chain_chunk;
-    uint64_t by_vertex_raw = 0, by_chain_raw = 0;
+    std::vector<uint8_t> by_vertex, by_chain;
     encodeParts(e.motion, &by_vertex);
-    PDEANIM_RETURN_IF_ERROR(emit(&by_vertex_chunk, kChunkPart, by_vertex, options, cctx.get(), &by_vertex_raw));
+    PDEANIM_RETURN_IF_ERROR(part.offer(0, kChunkPart, by_vertex, false, options, cctx.get(), 0));
     if (options.part_order != PartOrder::Vertices) {
       encodeParts(e.motion, &e.curves, &by_chain);
-      PDEANIM_RETURN_IF_ERROR(emit(&by_chain_chunk, kChunkPart, by_chain, options, cctx.get(), &by_chain_raw));
-      chain_order_parts =
-          options.part_order == PartOrder::Chains || by_chain_chunk.size() < by_vertex_chunk.size();
+      PDEANIM_RETURN_IF_ERROR(
+          part.offer(1, kChunkPart, by_chain, options.part_order == PartOrder::Chains, options, cctx.get(), 0));
     }
-    part_chunk = chain_order_parts ? std::move(by_chain_chunk) : std::move(by_vertex_chunk);
-    part_raw = chain_order_parts ? by_chain_raw : by_vertex_raw;
   }
+  const bool chain_order_parts = part.kept == 1;
   // Static part first (spec "File structure"), so a stream can start playing after it
   // and the first segment.
   Header head = e.header;
@@ -124,10 +128,10 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
     PDEANIM_RETURN_IF_ERROR(topoChunk(e.triangles, options, cctx.get(), &total_raw, &chunk, &topo_meshopt));
     file.insert(file.end(), chunk.begin(), chunk.end());
   }
-  total_raw += crvs_raw;
+  total_raw += crvs.raw;
   if (total_raw > Limits().max_total_decoded_bytes)
     return Status(ErrorCode::LimitExceeded, "writeEncoded: the chunks exceed the default reader limits");
-  file.insert(file.end(), crvs_chunk.begin(), crvs_chunk.end());
+  file.insert(file.end(), crvs.chunk.begin(), crvs.chunk.end());
   payload.clear();
   encodeParams(e.curves, &payload);
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkParm, payload, options, cctx.get(), &total_raw));
@@ -135,27 +139,24 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   encodeDetail(e.curves, &payload);
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkDetl, payload, options, cctx.get(), &total_raw));
   if (!e.motion.empty()) {  // 2.0 motion frames: 'PART' then 'MOTN'
-    total_raw += part_raw;
-    file.insert(file.end(), part_chunk.begin(), part_chunk.end());
+    total_raw += part.raw;
+    file.insert(file.end(), part.chunk.begin(), part.chunk.end());
     // Varint residuals (+ zstd) or the range-coded stream (2.2), whichever chunk is
     // smaller (ties: varints).
-    payload.clear();
-    std::vector<uint8_t> varint_chunk, coded, coded_chunk;
-    uint64_t varint_raw = total_raw, coded_raw = total_raw;
-    if (options.motn_coding != MotnCoding::Stream) {
-      encodeMotion(e.motion, MotionCoding::Varints, &payload);
-      PDEANIM_RETURN_IF_ERROR(emit(&varint_chunk, kChunkMotn, payload, options, cctx.get(), &varint_raw));
+    ChunkChoice motn;
+    std::vector<uint8_t> varints, coded;
+    if (options.motn_coding != MotionCodingChoice::Stream) {
+      encodeMotion(e.motion, MotionCoding::Varints, &varints);
+      PDEANIM_RETURN_IF_ERROR(motn.offer(0, kChunkMotn, varints, false, options, cctx.get(), total_raw));
     }
-    if (options.motn_coding != MotnCoding::Varints) {
+    if (options.motn_coding != MotionCodingChoice::Varints) {
       encodeMotion(e.motion, MotionCoding::Stream, &coded);
-      PDEANIM_RETURN_IF_ERROR(emit(&coded_chunk, kChunkMotn, coded, options, cctx.get(), &coded_raw));
+      PDEANIM_RETURN_IF_ERROR(motn.offer(1, kChunkMotn, coded, options.motn_coding == MotionCodingChoice::Stream,
+                                         options, cctx.get(), total_raw));
     }
-    const bool use_coded = options.motn_coding == MotnCoding::Stream ||
-                           (options.motn_coding == MotnCoding::Auto && coded_chunk.size() < varint_chunk.size());
-    any_v22 = any_v22 || use_coded;
-    total_raw = use_coded ? coded_raw : varint_raw;
-    const std::vector<uint8_t>& chunk = use_coded ? coded_chunk : varint_chunk;
-    file.insert(file.end(), chunk.begin(), chunk.end());
+    any_v22 = any_v22 || motn.kept == 1;
+    total_raw = motn.raw;
+    file.insert(file.end(), motn.chunk.begin(), motn.chunk.end());
   }
   if (!e.metadata_json.empty()) {
     payload.assign(e.metadata_json.begin(), e.metadata_json.end());
@@ -175,34 +176,27 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
       PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSegg, payload, options, cctx.get(), &total_raw));
     } else {
       // Byte planes (+ zstd) or the range-coded stream (2.1), whichever chunk is smaller
-      // (ties: byte planes), so a file is never bigger than with byte planes alone.
-      encodeSegment(s, QCoding::Planes, &payload);
-      std::vector<uint8_t> planes_chunk, coded, coded_chunk;
-      uint64_t planes_raw = total_raw, coded_raw = total_raw;
-      PDEANIM_RETURN_IF_ERROR(emit(&planes_chunk, kChunkSegm, payload, options, cctx.get(), &planes_raw));
-      bool use_coded = options.segm_q_coding == SegmQCoding::Coded;
-      if (options.segm_q_coding != SegmQCoding::Planes) {
-        encodeSegment(s, QCoding::Coded, &coded);
-        PDEANIM_RETURN_IF_ERROR(emit(&coded_chunk, kChunkSegm, coded, options, cctx.get(), &coded_raw));
-        use_coded = use_coded || coded_chunk.size() < planes_chunk.size();
-      }
+      // (ties: byte planes), so a file is never bigger than with byte planes alone; then
       // (2.2) 'SEGR', where it is smaller still (ties: 'SEGM') and a decoder accepts it.
-      std::vector<uint8_t> segr, segr_chunk;
-      uint64_t segr_raw = total_raw;
-      bool use_segr = false;
+      ChunkChoice seg;
+      encodeSegment(s, QCoding::Planes, &payload);
+      PDEANIM_RETURN_IF_ERROR(seg.offer(0, kChunkSegm, payload, false, options, cctx.get(), total_raw));
+      std::vector<uint8_t> coded, segr;
+      if (options.segm_q_coding != QCodingChoice::Planes) {
+        encodeSegment(s, QCoding::Coded, &coded);
+        PDEANIM_RETURN_IF_ERROR(seg.offer(1, kChunkSegm, coded, options.segm_q_coding == QCodingChoice::Coded, options,
+                                          cctx.get(), total_raw));
+      }
       if (options.segr_coding != SegrCoding::Never) {
         encodeSegmentStream(s, &segr);
-        if (segmentStreamFits(s, segr)) {
-          PDEANIM_RETURN_IF_ERROR(emit(&segr_chunk, kChunkSegr, segr, options, cctx.get(), &segr_raw));
-          const size_t segm_size = use_coded ? coded_chunk.size() : planes_chunk.size();
-          use_segr = options.segr_coding == SegrCoding::Always || segr_chunk.size() < segm_size;
-        }
+        if (segmentStreamFits(s, segr))
+          PDEANIM_RETURN_IF_ERROR(seg.offer(2, kChunkSegr, segr, options.segr_coding == SegrCoding::Always, options,
+                                            cctx.get(), total_raw));
       }
-      const std::vector<uint8_t>& chunk = use_segr ? segr_chunk : (use_coded ? coded_chunk : planes_chunk);
-      any_q_stream = any_q_stream || (use_coded && !use_segr);
-      any_v22 = any_v22 || use_segr;
-      total_raw = use_segr ? segr_raw : (use_coded ? coded_raw : planes_raw);
-      file.insert(file.end(), chunk.begin(), chunk.end());
+      any_q_stream = any_q_stream || seg.kept == 1;
+      any_v22 = any_v22 || seg.kept == 2;
+      total_raw = seg.raw;
+      file.insert(file.end(), seg.chunk.begin(), seg.chunk.end());
     }
     entry.size = static_cast<uint32_t>(file.size() - entry.offset);
     seek.push_back(entry);
@@ -236,47 +230,6 @@ Status topologyChunkBytes(const std::vector<uint32_t>& triangles, const WriteOpt
   bool meshopt = false;
   PDEANIM_RETURN_IF_ERROR(topoChunk(triangles, options, cctx.get(), &total_raw, &chunk, &meshopt));
   *bytes = chunk.size();
-  return Status();
-}
-
-Status writeFileAtomic(const std::string& path, const uint8_t* data, size_t size) {
-  if (path.empty() || (data == nullptr && size != 0))
-    return Status(ErrorCode::InvalidArgument, "writeFileAtomic: empty path or null data");
-  const size_t slash = path.find_last_of('/');
-  const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
-  // The temporary file lives next to the target, so rename() is atomic (same filesystem).
-  std::string tmp = path + ".tmp.XXXXXX";
-  std::vector<char> name(tmp.begin(), tmp.end());
-  name.push_back('\0');
-  const int fd = ::mkstemp(name.data());
-  if (fd < 0) return Status(ErrorCode::Io, "cannot create a temporary file for '" + path + "': " + std::strerror(errno));
-  tmp.assign(name.data());
-  auto failWith = [&](const std::string& what, int err, bool fd_open) {
-    if (fd_open) ::close(fd);
-    ::unlink(tmp.c_str());
-    return Status(ErrorCode::Io, what + " '" + path + "': " + std::strerror(err));
-  };
-  // mkstemp creates 0600; keep the mode of a file we replace, else the usual 0644.
-  struct stat st;
-  const mode_t mode = ::stat(path.c_str(), &st) == 0 ? (st.st_mode & 07777) : 0644;
-  if (::fchmod(fd, mode) != 0) return failWith("cannot set the mode of the temporary file for", errno, true);
-  size_t written = 0;
-  while (written < size) {
-    const ssize_t n = ::write(fd, data + written, size - written);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return failWith("cannot write", n < 0 ? errno : EIO, true);
-    written += static_cast<size_t>(n);
-  }
-  if (::fsync(fd) != 0) return failWith("cannot fsync", errno, true);
-  if (::close(fd) != 0) return failWith("cannot close", errno, false);
-  if (::rename(tmp.c_str(), path.c_str()) != 0) return failWith("cannot rename the temporary file onto", errno, false);
-  // Make the rename itself durable. Best effort: the new file is already in place, so a
-  // failure here cannot be undone and is not reported.
-  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
-  }
   return Status();
 }
 

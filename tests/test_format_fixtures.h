@@ -5,8 +5,10 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <fstream>
 #include <iterator>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include <xxhash.h>
@@ -19,6 +21,14 @@
 #include "format/pdeanim_format.h"
 
 namespace pdeanim::fixtures {
+
+// Writes bytes to path, for the tests that regenerate golden files and fuzz seeds (the
+// product's atomic writer is tools/io/output_files.h, which these format tests do not link).
+inline bool writeFileForTest(const std::string& path, const std::vector<uint8_t>& bytes) {
+  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  return static_cast<bool>(f.flush());
+}
 
 inline Term makeTerm(uint8_t basis, TimeKind time, float m, int8_t step_exp, std::array<int32_t, 8> q) {
   Term t;
@@ -379,7 +389,7 @@ inline std::vector<uint32_t> gridTriangles(uint32_t w, uint32_t h) {
 inline std::vector<uint32_t> gridTriangles(uint32_t n) { return gridTriangles(n, n); }
 
 inline std::vector<uint8_t> writeBytes(const Encoded& e, int zstd_level,
-                                       SegmQCoding coding = SegmQCoding::Auto,
+                                       QCodingChoice coding = QCodingChoice::Auto,
                                        ChainCoding chains = ChainCoding::Auto, bool v21 = true) {
   std::vector<uint8_t> out;
   WriteOptions o;
@@ -387,7 +397,7 @@ inline std::vector<uint8_t> writeBytes(const Encoded& e, int zstd_level,
   o.segm_q_coding = coding;
   o.chain_coding = chains;
   if (v21) {  // the 2.1 writer's 'MOTN' and 'SEGM' (the 2.1 golden files' bytes)
-    o.motn_coding = MotnCoding::Varints;
+    o.motn_coding = MotionCodingChoice::Varints;
     o.segr_coding = SegrCoding::Never;
   }
   o.topo_coding = TopoCoding::Auto;

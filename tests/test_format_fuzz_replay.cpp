@@ -58,7 +58,7 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
   using namespace fixtures;
   const std::string dir = PDEANIM_FUZZ_CORPUS_DIR;
   auto put = [&](const std::string& name, const std::vector<uint8_t>& bytes) {
-    ASSERT_TRUE(writeFileAtomic(dir + "/" + name, bytes.data(), bytes.size()).ok()) << name;
+    ASSERT_TRUE(writeFileForTest(dir + "/" + name, bytes)) << name;
   };
   const std::vector<uint8_t> tiny19 = writeBytes(tinyEncoded(), 19), tiny0 = writeBytes(tinyEncoded(), 0);
   put("valid-minimal-raw", writeBytes(minimalEncoded(), 0));
@@ -75,10 +75,10 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
   put("valid-motion-zstd", writeBytes(motionEncoded(), 19));
   put("valid-grid-raw", writeBytes(gridEncoded(), 0));
   // 2.1: every 'SEGM' range coded ("Q_Stream"), raw so mutations reach the range decoder.
-  put("valid-tiny-coded-raw", writeBytes(tinyEncoded(), 0, SegmQCoding::Coded));
-  put("valid-motion-coded-raw", writeBytes(motionEncoded(), 0, SegmQCoding::Coded));
+  put("valid-tiny-coded-raw", writeBytes(tinyEncoded(), 0, QCodingChoice::Coded));
+  put("valid-motion-coded-raw", writeBytes(motionEncoded(), 0, QCodingChoice::Coded));
   // 2.2: 'CRVS' chain steps as neighbour ranks, raw so mutations reach the rank decoder.
-  put("valid-tiny-chains-raw", writeBytes(tinyEncoded(), 0, SegmQCoding::Auto, ChainCoding::Neighbours));
+  put("valid-tiny-chains-raw", writeBytes(tinyEncoded(), 0, QCodingChoice::Auto, ChainCoding::Neighbours));
   {
     WriteOptions o;
     o.zstd_level = 0;
@@ -92,20 +92,20 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
   {
     WriteOptions o;
     o.zstd_level = 0;
-    o.motn_coding = MotnCoding::Stream;
+    o.motn_coding = MotionCodingChoice::Stream;
     o.segr_coding = SegrCoding::Always;
     std::vector<uint8_t> f;
     ASSERT_TRUE(writeEncoded(streamsEncoded(), o, &f).ok());
     put("valid-streams-raw", f);
   }
   // 2.2: knots with a jump (HermiteJump), raw, with byte planes and range coded.
-  put("valid-cuts-raw", writeBytes(cutsEncoded(), 0, SegmQCoding::Planes));
-  put("valid-cuts-coded-raw", writeBytes(cutsEncoded(), 0, SegmQCoding::Coded));
+  put("valid-cuts-raw", writeBytes(cutsEncoded(), 0, QCodingChoice::Planes));
+  put("valid-cuts-coded-raw", writeBytes(cutsEncoded(), 0, QCodingChoice::Coded));
   // 2.2: 'TOPO' "Topology_Method" 1 (meshoptimizer's index codec), raw.
   put("valid-topo-meshopt-raw", writeBytes(topoEncoded(), 0));
   // 2.2: value-only chains (time kinds 8-10) in byte planes and range coded.
-  put("valid-value-raw", writeBytes(valueEncoded(), 0, SegmQCoding::Planes));
-  put("valid-value-coded-raw", writeBytes(valueEncoded(), 0, SegmQCoding::Coded));
+  put("valid-value-raw", writeBytes(valueEncoded(), 0, QCodingChoice::Planes));
+  put("valid-value-coded-raw", writeBytes(valueEncoded(), 0, QCodingChoice::Coded));
   // Broken ones.
   put("broken-truncated", std::vector<uint8_t>(tiny19.begin(), tiny19.begin() + tiny19.size() / 2));
   std::vector<uint8_t> b = tiny19;

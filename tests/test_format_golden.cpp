@@ -112,7 +112,7 @@ TEST(FormatGolden, MinimalBytesArePinned) {
   // checksum), equal to the 2.0 golden file.
   std::vector<uint8_t> expected(kMinimalV1, kMinimalV1 + sizeof(kMinimalV1));
   expected[8] = 0x02;
-  const std::vector<uint8_t> bytes = writeBytes(minimalEncoded(), 0, SegmQCoding::Planes);
+  const std::vector<uint8_t> bytes = writeBytes(minimalEncoded(), 0, QCodingChoice::Planes);
   ASSERT_EQ(bytes.size(), expected.size());
   for (size_t i = 0; i < bytes.size(); ++i) ASSERT_EQ(bytes[i], expected[i]) << "byte " << i;
   EXPECT_EQ(readOrEmpty(dataPath2("minimal.pdeanim")), expected);
@@ -148,7 +148,7 @@ TEST(FormatGolden, CodedSegmentFileIsPinned) {
   // tinyEncoded() with every 'SEGM' range coded, chunks raw: pins the 2.1 coder's bytes.
   const std::vector<uint8_t> golden = readOrEmpty(dataPath21("tiny-coded-raw.pdeanim"));
   ASSERT_FALSE(golden.empty()) << dataPath21("tiny-coded-raw.pdeanim");
-  EXPECT_EQ(writeBytes(tinyEncoded(), 0, SegmQCoding::Coded), golden);
+  EXPECT_EQ(writeBytes(tinyEncoded(), 0, QCodingChoice::Coded), golden);
   std::vector<ChunkInfo> chunks;
   ASSERT_TRUE(listChunks(golden.data(), golden.size(), &chunks).ok());
   const Encoded tiny = tinyEncoded();
@@ -209,7 +209,7 @@ TEST(FormatGolden, NeighbourChainsFileIsPinned) {
   // 2.2: 'CRVS' chain steps as neighbour ranks (header flag bit 1), chunks raw.
   const std::vector<uint8_t> golden = readOrEmpty(dataPath22("chains-raw.pdeanim"));
   ASSERT_FALSE(golden.empty()) << dataPath22("chains-raw.pdeanim");
-  EXPECT_EQ(writeBytes(tinyEncoded(), 0, SegmQCoding::Auto, ChainCoding::Neighbours), golden);
+  EXPECT_EQ(writeBytes(tinyEncoded(), 0, QCodingChoice::Auto, ChainCoding::Neighbours), golden);
   ASSERT_GE(golden.size(), 40u);
   EXPECT_EQ(golden[10], 2);  // version 2.2
   EXPECT_EQ(loadLE32(golden.data() + 16 + kChunkHeaderSize) & kHeaderFlagNeighbourChains, kHeaderFlagNeighbourChains);
@@ -355,14 +355,14 @@ TEST(FormatGolden, ValueRawFileIsPinned) {
 }
 
 void writeOut(const std::string& path, const std::vector<uint8_t>& bytes) {
-  ASSERT_TRUE(writeFileAtomic(path, bytes.data(), bytes.size()).ok()) << path;
+  ASSERT_TRUE(fixtures::writeFileForTest(path, bytes)) << path;
 }
 
 TEST(FormatGolden, DISABLED_RegenerateGoldenFiles) {
   // Writes the current version's (2.2) files only; tests/data/v1.0/, v2.0/ and v2.1/ stay
   // as those versions wrote them (the 2.1 files' bytes are still pinned above).
   writeOut(dataPath22("cuts-raw.pdeanim"), writeBytes(fixtures::cutsEncoded(), 0));
-  writeOut(dataPath22("chains-raw.pdeanim"), writeBytes(tinyEncoded(), 0, SegmQCoding::Auto, ChainCoding::Neighbours));
+  writeOut(dataPath22("chains-raw.pdeanim"), writeBytes(tinyEncoded(), 0, QCodingChoice::Auto, ChainCoding::Neighbours));
   writeOut(dataPath22("parts-raw.pdeanim"), chainOrderPartsBytes());
   // Writes the current version's files only; tests/data/v1.0/, v2.0/ and v2.1/ stay as
   // those versions wrote them (the 2.1 ones are still what the writer writes for their

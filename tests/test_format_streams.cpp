@@ -24,7 +24,7 @@ using fixtures::splitFile;
 using fixtures::streamsEncoded;
 using fixtures::writeBytes;
 
-std::vector<uint8_t> write22(const Encoded& e, int zstd_level, MotnCoding motn = MotnCoding::Auto,
+std::vector<uint8_t> write22(const Encoded& e, int zstd_level, MotionCodingChoice motn = MotionCodingChoice::Auto,
                              SegrCoding segr = SegrCoding::Auto) {
   WriteOptions o;
   o.zstd_level = zstd_level;
@@ -199,7 +199,7 @@ TEST(FormatStreams, SegmentStreamRoundTripsFixtures) {
       ASSERT_TRUE(st.ok()) << st.toString();
       EXPECT_TRUE(termsEqual(back, seg));
     }
-    const std::vector<uint8_t> file = write22(e, 0, MotnCoding::Auto, SegrCoding::Always);
+    const std::vector<uint8_t> file = write22(e, 0, MotionCodingChoice::Auto, SegrCoding::Always);
     ASSERT_FALSE(file.empty());
     EXPECT_EQ(file[10], 2);
     Encoded back;
@@ -285,7 +285,7 @@ TEST(FormatStreams, SegmentStreamTruncationAndGarbageAreCleanErrors) {
     }
   }
   // The whole file: a flipped stream byte is caught (checksum fixed up) as a clean error.
-  const std::vector<uint8_t> file = write22(e, 0, MotnCoding::Auto, SegrCoding::Always);
+  const std::vector<uint8_t> file = write22(e, 0, MotionCodingChoice::Auto, SegrCoding::Always);
   const size_t off = fixtures::chunkOffset(file, kChunkSegr);
   ASSERT_GT(off, 0u);
   for (size_t i = off + kChunkHeaderSize + 24 + 9; i < off + kChunkHeaderSize + loadLE32(file.data() + off + 8); ++i) {
@@ -328,8 +328,8 @@ TEST(FormatStreams, WriterKeepsTheSmallerCodings) {
   const Encoded e = streamsEncoded();
   for (int level : {0, 19}) {
     const std::vector<uint8_t> chosen = write22(e, level);
-    const std::vector<uint8_t> v21 = write22(e, level, MotnCoding::Varints, SegrCoding::Never);
-    const std::vector<uint8_t> all = write22(e, level, MotnCoding::Stream, SegrCoding::Always);
+    const std::vector<uint8_t> v21 = write22(e, level, MotionCodingChoice::Varints, SegrCoding::Never);
+    const std::vector<uint8_t> all = write22(e, level, MotionCodingChoice::Stream, SegrCoding::Always);
     ASSERT_FALSE(chosen.empty());
     EXPECT_LE(chosen.size(), v21.size());
     EXPECT_LE(chosen.size(), all.size());
@@ -354,8 +354,8 @@ TEST(FormatStreams, VersionRules) {
   // A 2.2 file relabelled 2.1 (the version is outside every checksum): Corrupt, for a
   // coded 'MOTN' and for a 'SEGR' alike.
   for (int which = 0; which < 2; ++which) {
-    std::vector<uint8_t> f = which == 0 ? write22(e, 0, MotnCoding::Stream, SegrCoding::Never)
-                                        : write22(e, 0, MotnCoding::Varints, SegrCoding::Always);
+    std::vector<uint8_t> f = which == 0 ? write22(e, 0, MotionCodingChoice::Stream, SegrCoding::Never)
+                                        : write22(e, 0, MotionCodingChoice::Varints, SegrCoding::Always);
     ASSERT_EQ(f[10], 2);
     Encoded back;
     ASSERT_TRUE(readEncoded(f.data(), f.size(), &back).ok());
@@ -376,7 +376,7 @@ TEST(FormatStreams, VersionRules) {
   Encoded back;
   EXPECT_EQ(readEncoded(plain.data(), plain.size(), &back).code(), ErrorCode::Corrupt);
   // Random access of a 'SEGR' segment through FileIndex.
-  const std::vector<uint8_t> f = write22(e, 19, MotnCoding::Stream, SegrCoding::Always);
+  const std::vector<uint8_t> f = write22(e, 19, MotionCodingChoice::Stream, SegrCoding::Always);
   FileIndex index;
   ASSERT_TRUE(index.open(f.data(), f.size()).ok());
   EXPECT_EQ(index.staticPart().motion.rot, e.motion.rot);
@@ -425,7 +425,7 @@ TEST(FormatStreams, GoldenFileIsPinned) {
   // streamsEncoded() with a range-coded 'MOTN' and every segment as 'SEGR', chunks raw.
   std::vector<uint8_t> golden;
   ASSERT_TRUE(readFile(dataPath22("streams-raw.pdeanim"), &golden).ok()) << dataPath22("streams-raw.pdeanim");
-  EXPECT_EQ(write22(streamsEncoded(), 0, MotnCoding::Stream, SegrCoding::Always), golden);
+  EXPECT_EQ(write22(streamsEncoded(), 0, MotionCodingChoice::Stream, SegrCoding::Always), golden);
   ASSERT_EQ(golden[10], 2);
   Encoded back;
   ASSERT_TRUE(readEncoded(golden.data(), golden.size(), &back).ok());
@@ -440,10 +440,10 @@ TEST(FormatStreams, GoldenFileIsPinned) {
 TEST(FormatStreams, DISABLED_RegenerateGoldenFile) {
   // The 2.2 golden file and the same bytes as fuzz seed (FormatFuzzReplay's regenerate
   // test writes that seed too).
-  const std::vector<uint8_t> f = write22(streamsEncoded(), 0, MotnCoding::Stream, SegrCoding::Always);
-  ASSERT_TRUE(writeFileAtomic(dataPath22("streams-raw.pdeanim"), f.data(), f.size()).ok());
+  const std::vector<uint8_t> f = write22(streamsEncoded(), 0, MotionCodingChoice::Stream, SegrCoding::Always);
+  ASSERT_TRUE(fixtures::writeFileForTest(dataPath22("streams-raw.pdeanim"), f));
   const std::string seed = std::string(PDEANIM_FUZZ_CORPUS_DIR) + "/valid-streams-raw";
-  ASSERT_TRUE(writeFileAtomic(seed, f.data(), f.size()).ok());
+  ASSERT_TRUE(fixtures::writeFileForTest(seed, f));
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include <sstream>
 #include <string>
 
+#include "tools/io/output_files.h"
 #include "format/pdeanim_format.h"
 #include "tools/bench/bench_run.h"
 #include "tools/sim/procedural.h"
@@ -52,7 +53,7 @@ TEST(SizeRegression, BytesPerMethodMatchTheCommittedTable) {
   if (const char* u = std::getenv("PDEANIM_UPDATE_SIZES"); u && std::string(u) == "1") {
     std::string text = "input,method,setting,bytes\n";
     for (const auto& [key, bytes] : got) text += key + "," + std::to_string(bytes) + "\n";
-    ASSERT_TRUE(writeFileAtomic(kSizesPath, reinterpret_cast<const uint8_t*>(text.data()), text.size()).ok());
+    ASSERT_TRUE(io::writeFileAtomic(kSizesPath, reinterpret_cast<const uint8_t*>(text.data()), text.size()).ok());
     std::printf("rewrote %s (%zu rows)\n", kSizesPath.c_str(), got.size());
     return;
   }

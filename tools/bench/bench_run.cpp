@@ -17,6 +17,7 @@
 #include "codec/encode_file.h"
 #include "codec/paper/paper.h"
 #include "tools/io/gltf_morph.h"
+#include "tools/io/output_files.h"
 
 namespace pdeanim::bench {
 namespace {
@@ -93,7 +94,7 @@ struct SceneCtx {
                    setting.c_str(), r.bytes, r.bpvf, r.max_error, r.meets ? "" : " (fails)", enc_s, dec_s);
     if (!opt.keep_dir.empty()) {
       const std::string path = opt.keep_dir + "/" + scene + "." + r.method + "." + setting + "." + ext;
-      PDEANIM_RETURN_IF_ERROR(writeFileAtomic(path, bytes.data(), bytes.size()));
+      PDEANIM_RETURN_IF_ERROR(io::writeFileAtomic(path, bytes.data(), bytes.size()));
     }
     return Status();
   }

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "format/pdeanim_format.h"
+#include "tools/io/output_files.h"
 
 namespace pdeanim::io {
 namespace {

@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -146,6 +147,14 @@ Status OutputFiles::stageBytes(const std::string& path, const void* data, size_t
 }
 
 Status OutputFiles::commit() {
+  // Durable before visible: a crash after a rename must not leave an empty target.
+  for (const File& f : files_) {
+    const int fd = ::open(f.temp.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return sysError("cannot reopen the temporary file", f.target, errno);
+    const int rc = ::fsync(fd), err = errno;
+    ::close(fd);
+    if (rc != 0) return sysError("cannot flush to disk", f.target, err);
+  }
   for (File& f : files_) {
     if (::rename(f.temp.c_str(), f.target.c_str()) != 0) {
       const int err = errno;
@@ -159,7 +168,29 @@ Status OutputFiles::commit() {
     f.renamed = true;
   }
   committed_ = true;
+  // Make the renames durable. Best effort: the files are in place, a failure cannot be undone.
+  std::vector<std::string> dirs;
+  for (const File& f : files_) {
+    std::string dir, name;
+    splitPath(f.target, &dir, &name);
+    if (std::find(dirs.begin(), dirs.end(), dir) == dirs.end()) dirs.push_back(dir);
+  }
+  for (const std::string& dir : dirs) {
+    const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dfd >= 0) {
+      ::fsync(dfd);
+      ::close(dfd);
+    }
+  }
   return Status();
+}
+
+Status writeFileAtomic(const std::string& path, const void* data, size_t size) {
+  if (path.empty() || (data == nullptr && size != 0))
+    return Status(ErrorCode::InvalidArgument, "writeFileAtomic: empty path or null data");
+  OutputFiles out;
+  PDEANIM_RETURN_IF_ERROR(out.stageBytes(path, data, size));
+  return out.commit();
 }
 
 }  // namespace pdeanim::io

@@ -39,9 +39,10 @@ class OutputFiles {
   Status stage(const std::string& path, std::string* temp_path);
   // stage() + write `size` bytes + fsync.
   Status stageBytes(const std::string& path, const void* data, size_t size);
-  // Renames every staged file over its target, in staging order. On a failure the
-  // files not yet renamed are removed, and the ones already renamed too, if they did
-  // not exist before.
+  // Flushes every staged file to disk (fsync), renames each over its target in staging
+  // order, then flushes the directories (best effort: the files are already in place).
+  // On a failure the files not yet renamed are removed, and the ones already renamed
+  // too, if they did not exist before.
   Status commit();
   size_t size() const { return files_.size(); }
 
@@ -54,5 +55,11 @@ class OutputFiles {
   std::vector<File> files_;
   bool committed_ = false;
 };
+
+// One output written atomically (an OutputFiles of one file): a temporary next to
+// `path`, created with the mode of the file it replaces or 0644 under the umask, fsync,
+// rename over `path`, fsync of the directory. On failure the temporary is removed and
+// an existing file at `path` is untouched. Io with strerror on failure.
+Status writeFileAtomic(const std::string& path, const void* data, size_t size);
 
 }  // namespace pdeanim::io

@@ -14,6 +14,7 @@
 
 #include "format/pdeanim_format.h"
 #include "tools/io/animation_io.h"
+#include "tools/io/output_files.h"
 
 namespace pdeanim::io {
 namespace {

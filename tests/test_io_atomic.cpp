@@ -1,4 +1,4 @@
-// writeFileAtomic and readFile.
+// The one atomic writer (tools/io/output_files.h, io::writeFileAtomic) and format's readFile.
 #include <gtest/gtest.h>
 
 #include <dirent.h>
@@ -9,6 +9,7 @@
 #include <string>
 
 #include "format/pdeanim_format.h"
+#include "tools/io/output_files.h"
 
 namespace pdeanim {
 namespace {
@@ -41,34 +42,34 @@ class TempDir {
   std::string path_;
 };
 
-TEST(FormatAtomic, WritesAndReplaces) {
+TEST(AtomicWrite, WritesAndReplaces) {
   TempDir dir;
   const std::string path = dir.path() + "/a.pdeanim";
   const std::vector<uint8_t> first = {1, 2, 3}, second(100000, 7);
-  ASSERT_TRUE(writeFileAtomic(path, first.data(), first.size()).ok());
+  ASSERT_TRUE(io::writeFileAtomic(path, first.data(), first.size()).ok());
   std::vector<uint8_t> got;
   ASSERT_TRUE(readFile(path, &got).ok());
   EXPECT_EQ(got, first);
-  ASSERT_TRUE(writeFileAtomic(path, second.data(), second.size()).ok());
+  ASSERT_TRUE(io::writeFileAtomic(path, second.data(), second.size()).ok());
   ASSERT_TRUE(readFile(path, &got).ok());
   EXPECT_EQ(got, second);
   EXPECT_EQ(dir.files(), std::vector<std::string>{"a.pdeanim"});  // no temporary left
-  ASSERT_TRUE(writeFileAtomic(path, nullptr, 0).ok());  // empty file
+  ASSERT_TRUE(io::writeFileAtomic(path, nullptr, 0).ok());  // empty file
   ASSERT_TRUE(readFile(path, &got).ok());
   EXPECT_TRUE(got.empty());
 }
 
-TEST(FormatAtomic, FailureIntoMissingDirectoryLeavesNothing) {
+TEST(AtomicWrite, FailureIntoMissingDirectoryLeavesNothing) {
   TempDir dir;
   const std::string path = dir.path() + "/missing/sub/a.pdeanim";
   const std::vector<uint8_t> data = {1, 2, 3};
-  const Status s = writeFileAtomic(path, data.data(), data.size());
+  const Status s = io::writeFileAtomic(path, data.data(), data.size());
   EXPECT_EQ(s.code(), ErrorCode::Io);
   EXPECT_NE(s.message().find(path), std::string::npos) << s.toString();
   EXPECT_TRUE(dir.files().empty());
 }
 
-TEST(FormatAtomic, FailedRenameKeepsTheTargetAndRemovesTheTemporary) {
+TEST(AtomicWrite, FailedRenameKeepsTheTargetAndRemovesTheTemporary) {
   TempDir dir;
   // The target is a non-empty directory: the temporary file is written, fsynced, and
   // then rename() fails; the target must survive and the temporary must be gone.
@@ -76,9 +77,9 @@ TEST(FormatAtomic, FailedRenameKeepsTheTargetAndRemovesTheTemporary) {
   ASSERT_EQ(::mkdir(path.c_str(), 0700), 0);
   const std::string inside = path + "/keep";
   const std::vector<uint8_t> keep = {42};
-  ASSERT_TRUE(writeFileAtomic(inside, keep.data(), keep.size()).ok());
+  ASSERT_TRUE(io::writeFileAtomic(inside, keep.data(), keep.size()).ok());
   const std::vector<uint8_t> data(1000, 1);
-  EXPECT_EQ(writeFileAtomic(path, data.data(), data.size()).code(), ErrorCode::Io);
+  EXPECT_EQ(io::writeFileAtomic(path, data.data(), data.size()).code(), ErrorCode::Io);
   EXPECT_EQ(dir.files(), std::vector<std::string>{"target"});
   std::vector<uint8_t> got;
   ASSERT_TRUE(readFile(inside, &got).ok());
@@ -87,14 +88,14 @@ TEST(FormatAtomic, FailedRenameKeepsTheTargetAndRemovesTheTemporary) {
   ::rmdir(path.c_str());
 }
 
-TEST(FormatAtomic, ReadOnlyDirectoryKeepsExistingFile) {
+TEST(AtomicWrite, ReadOnlyDirectoryKeepsExistingFile) {
   if (::geteuid() == 0) GTEST_SKIP() << "root ignores directory permissions";
   TempDir dir;
   const std::string path = dir.path() + "/a.pdeanim";
   const std::vector<uint8_t> old_data = {9, 9}, new_data = {1, 2, 3};
-  ASSERT_TRUE(writeFileAtomic(path, old_data.data(), old_data.size()).ok());
+  ASSERT_TRUE(io::writeFileAtomic(path, old_data.data(), old_data.size()).ok());
   ASSERT_EQ(::chmod(dir.path().c_str(), 0500), 0);
-  EXPECT_EQ(writeFileAtomic(path, new_data.data(), new_data.size()).code(), ErrorCode::Io);
+  EXPECT_EQ(io::writeFileAtomic(path, new_data.data(), new_data.size()).code(), ErrorCode::Io);
   ::chmod(dir.path().c_str(), 0700);
   std::vector<uint8_t> got;
   ASSERT_TRUE(readFile(path, &got).ok());
@@ -102,7 +103,25 @@ TEST(FormatAtomic, ReadOnlyDirectoryKeepsExistingFile) {
   EXPECT_EQ(dir.files(), std::vector<std::string>{"a.pdeanim"});
 }
 
-TEST(FormatAtomic, ReadFileErrors) {
+TEST(AtomicWrite, NewFilesHonourTheUmaskAndReplacedFilesKeepTheirMode) {
+  TempDir dir;
+  const std::string fresh = dir.path() + "/new.pdeanim", kept = dir.path() + "/kept.pdeanim";
+  const std::vector<uint8_t> data = {1, 2, 3};
+  const mode_t old_mask = ::umask(027);
+  const Status st = io::writeFileAtomic(fresh, data.data(), data.size());
+  ::umask(old_mask);
+  ASSERT_TRUE(st.ok()) << st.toString();
+  struct stat s;
+  ASSERT_EQ(::stat(fresh.c_str(), &s), 0);
+  EXPECT_EQ(s.st_mode & 07777, 0640u);
+  ASSERT_TRUE(io::writeFileAtomic(kept, data.data(), data.size()).ok());
+  ASSERT_EQ(::chmod(kept.c_str(), 0600), 0);
+  ASSERT_TRUE(io::writeFileAtomic(kept, data.data(), data.size()).ok());
+  ASSERT_EQ(::stat(kept.c_str(), &s), 0);
+  EXPECT_EQ(s.st_mode & 07777, 0600u);
+}
+
+TEST(AtomicWrite, ReadFileErrors) {
   std::vector<uint8_t> got;
   EXPECT_EQ(readFile("/nonexistent/x.pdeanim", &got).code(), ErrorCode::Io);
   EXPECT_EQ(readFile("/tmp", &got).code(), ErrorCode::Io);

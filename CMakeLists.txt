@@ -18,6 +18,7 @@ option(PDEANIM_BUILD_TESTS "Build the tests" ON)
 # Eigen and builds no encoder; its one test evaluates the golden files through the C API.
 option(PDEANIM_RUNTIME_ONLY "Build only the runtime (format + Evaluator + C API), without Eigen" OFF)
 
+include(GNUInstallDirs)
 add_compile_options(-Wall -Wextra)
 if(PDEANIM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -61,3 +61,9 @@ if(PDEANIM_BUILD_TOOLS)
     set_tests_properties(spec_decoder_agrees PROPERTIES FIXTURES_REQUIRED capi_file LABELS main TIMEOUT 300)
   endif()
 endif()
+
+# cmake --install gives a usable library: a C consumer builds against the installed tree
+# with find_package (shared, static) and pkg-config, and agrees with itself.
+add_test(NAME install_consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/check.sh ${PROJECT_BINARY_DIR}
+         ${CMAKE_CURRENT_SOURCE_DIR}/data/v2.1/motion.pdeanim)
+set_tests_properties(install_consumer PROPERTIES LABELS main TIMEOUT 300)

@@ -16,3 +16,4 @@ target_link_libraries(pdeanim_tools PUBLIC pdeanim_c pdeanim_paper pdeanim_codec
 
 add_executable(pdeanim pdeanim.cpp)
 target_link_libraries(pdeanim PRIVATE pdeanim_tools)
+install(TARGETS pdeanim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

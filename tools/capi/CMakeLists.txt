@@ -3,3 +3,42 @@
 add_library(pdeanim_c STATIC pdeanim_capi.cpp)
 target_include_directories(pdeanim_c PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pdeanim_c PUBLIC pdeanim_runtime pdeanim_format)
+
+# The installable runtime: format/ + the Evaluator + the C API in one library, shared
+# (libpdeanim.so, exporting only the pdeanim_* functions of pdeanim.h, versioned by
+# pdeanim.map) and static (libpdeanim.a). The C API is the only interface they promise.
+set(PDEANIM_RUNTIME_OBJECTS $<TARGET_OBJECTS:pdeanim_format> $<TARGET_OBJECTS:pdeanim_runtime>
+  $<TARGET_OBJECTS:pdeanim_c>)
+add_library(pdeanim_shared SHARED ${PDEANIM_RUNTIME_OBJECTS})
+add_library(pdeanim_static STATIC ${PDEANIM_RUNTIME_OBJECTS})
+foreach(t pdeanim_shared pdeanim_static)
+  set_target_properties(${t} PROPERTIES OUTPUT_NAME pdeanim LINKER_LANGUAGE CXX
+    ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+  target_include_directories(${t} INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+endforeach()
+set_target_properties(pdeanim_shared PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pdeanim.map)
+target_link_options(pdeanim_shared PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/pdeanim.map
+  -Wl,--no-undefined)
+target_link_libraries(pdeanim_shared PRIVATE PkgConfig::ZSTD PkgConfig::XXHASH meshoptimizer::meshoptimizer
+  Threads::Threads)
+# A static consumer links what the objects need (find_dependency in pdeanimConfig.cmake),
+# the C++ runtime included, so that a C program can link it.
+target_link_libraries(pdeanim_static INTERFACE $<BUILD_INTERFACE:PkgConfig::ZSTD> $<BUILD_INTERFACE:PkgConfig::XXHASH>
+  $<INSTALL_INTERFACE:zstd> $<INSTALL_INTERFACE:xxhash> meshoptimizer::meshoptimizer Threads::Threads stdc++ m)
+
+install(TARGETS pdeanim_shared pdeanim_static EXPORT pdeanimTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(FILES pdeanim.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT pdeanimTargets NAMESPACE pdeanim:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pdeanim)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(pdeanimConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/pdeanimConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pdeanim)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pdeanimConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pdeanimConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/pdeanimConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pdeanim)
+file(RELATIVE_PATH PDEANIM_PC_TO_PREFIX /${CMAKE_INSTALL_LIBDIR}/pkgconfig /)
+configure_file(pdeanim.pc.in ${CMAKE_CURRENT_BINARY_DIR}/pdeanim.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pdeanim.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

@@ -18,8 +18,8 @@ if(PDEANIM_RUNTIME_ONLY)
   return()
 endif()
 
-add_library(pdeanim_codec STATIC animation.cpp curves.cpp cuts.cpp encode.cpp encode_file.cpp encode_util.cpp grid.cpp
-  lsq.cpp parameterization.cpp parts.cpp triangle_order.cpp)
+add_library(pdeanim_codec STATIC animation.cpp curves.cpp cuts.cpp encode.cpp encode_file.cpp encode_hermite.cpp encode_space.cpp
+  encode_util.cpp encode_value.cpp error_stats.cpp grid.cpp lsq.cpp parameterization.cpp parts.cpp triangle_order.cpp)
 target_include_directories(pdeanim_codec PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pdeanim_codec PUBLIC pdeanim_runtime pdeanim_format Threads::Threads PRIVATE Eigen3::Eigen meshoptimizer::meshoptimizer)
 

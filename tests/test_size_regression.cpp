@@ -1,12 +1,12 @@
-// Size regression: the bytes every benchmark method writes for two procedural inputs,
-// compared exactly with tests/regression/sizes.csv (like zstd's
+// Size regression: the bytes pdeanim writes (at two bounds, and in paper mode) for two
+// procedural inputs, compared exactly with tests/regression/sizes.csv (like zstd's
 // tests/regression/results.csv). A change of these numbers is a deliberate commit:
 //
 //   PDEANIM_UPDATE_SIZES=1 build/bin/pdeanim_tests --gtest_filter='SizeRegression.*'
 //
 // rewrites the file (then review `git diff tests/regression/sizes.csv` and commit it).
-// The pdeanim rows change with the codec; the baselines (draco, gltf-*, pca, raw-zstd)
-// only change with their libraries or writers.
+// Only pdeanim's own bytes are pinned: the baselines (draco, gltf-*, pca, raw-zstd) change
+// with Debian's library versions, so their sizes belong to the bench report (bench/).
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -40,6 +40,7 @@ std::map<std::string, size_t> measure() {
     const Animation anim = sim::makeBar(o);
     bench::BenchOptions bo;
     bo.bounds = {1e-2, 1e-3};
+    bo.methods = {bench::Method::Pdeanim, bench::Method::PdeanimPaper};
     bench::SceneResult r;
     const Status st = bench::benchScene(in.name, anim, bo, &r);
     EXPECT_TRUE(st.ok()) << st.toString();

@@ -1,4 +1,5 @@
-// pdeanim format (internal) — the raw (uncompressed) payload of each chunk type
+// pdeanim format (internal) — the raw (uncompressed) payload of each chunk type, coded in
+// format/chunk_<type>.cpp
 // (spec/pdeanim-format.md, one section per chunk). Encoders take valid data
 // (validateEncoded); decoders take untrusted bytes and check every count against the
 // limits and the bytes left before allocating. Decoders check only what the byte layout

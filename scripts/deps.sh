@@ -14,7 +14,7 @@ if [ -n "$missing" ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends $missing
 fi
 
-# The glTF tests' outside tools (tests/test_gltf.cpp skips them, saying so, when absent):
+# The glTF tests' outside tools (tests/cli/test_gltf.cpp skips them, saying so, when absent):
 # the Khronos glTF-Validator and @gltf-transform/core from npm, into a project-local
 # folder (never global). An unreachable registry is a warning, not a failure.
 NODE_TOOLS_DIR="${NODE_TOOLS_DIR:-$(cd "$(dirname "$0")/.." && pwd)/build/node_tools}"

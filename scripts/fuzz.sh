@@ -4,7 +4,7 @@
 # in one process on a copy of the seed corpus (tests/fuzz/corpus/ is never modified).
 # New interesting inputs collect in build-fuzz/corpus/, crashes and their inputs in
 # build-fuzz/findings/. Fix a finding, then copy its input into tests/fuzz/corpus/ so
-# that tests/test_format_fuzz_replay.cpp replays it in every build.
+# that tests/format/test_format_fuzz_replay.cpp replays it in every build.
 #
 #   scripts/fuzz.sh [DURATION]
 set -euo pipefail

@@ -1,27 +1,47 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds, and runs the whole test suite:
-#  1. the Release build and every ctest test;
-#  2. the libFuzzer target (clang) built and run over its seed corpus;
-#  3. the runtime alone (format + Evaluator + C API, Eigen not even looked for) on the
-#     golden files;
-#  4. the format/decoder tests and the fuzz-corpus replay under ASan + UBSan.
+# Installs what is missing (scripts/deps.sh, the only place that installs anything),
+# builds, and runs the whole test suite. Stages, in order (default: all of them):
+#   unit      the Release build (-Werror) and every ctest test
+#   fuzz      the libFuzzer target (clang) built and run over its seed corpus
+#             (scripts/fuzz.sh runs it for real)
+#   runtime   the runtime alone (format + Evaluator + C API, Eigen not even looked for)
+#             on the golden files
+#   asan      the format/decoder tests and the fuzz-corpus replay under
+#             AddressSanitizer + UndefinedBehaviorSanitizer
+# e.g. `bash scripts/test.sh unit asan`; `bash scripts/test.sh --list` names the stages.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+ALL_STAGES="unit fuzz runtime asan"
+if [ "${1:-}" = "--list" ]; then echo "$ALL_STAGES"; exit 0; fi
+STAGES="${*:-$ALL_STAGES}"
+for s in $STAGES; do
+  case " $ALL_STAGES " in *" $s "*) ;; *) echo "test.sh: unknown stage '$s' (stages: $ALL_STAGES)" >&2; exit 2;; esac
+done
 bash scripts/deps.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
-cmake --build build -j2
-ctest --test-dir build --output-on-failure -j2
-# The libFuzzer target still builds (clang) and accepts its seed corpus (scripts/fuzz.sh
-# runs it for real).
-CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPDEANIM_BUILD_TOOLS=OFF >/dev/null
-cmake --build build-fuzz -j2 --target pdeanim_fuzz_reader
-build-fuzz/bin/pdeanim_fuzz_reader -runs=0 tests/fuzz/corpus
-# The runtime builds and runs without Eigen or any encoder code.
-cmake -S . -B build-runtime -DCMAKE_BUILD_TYPE=Release -DPDEANIM_RUNTIME_ONLY=ON \
-  -DCMAKE_DISABLE_FIND_PACKAGE_Eigen3=ON >/dev/null
-cmake --build build-runtime -j2
-ctest --test-dir build-runtime --output-on-failure -L runtime
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPDEANIM_SANITIZE=ON -DPDEANIM_BUILD_TOOLS=OFF
-cmake --build build-asan -j2 --target pdeanim_safe_tests
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan --output-on-failure -j2 -L safe
+
+stage_unit() {
+  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPDEANIM_WERROR=ON
+  cmake --build build -j2
+  ctest --test-dir build --output-on-failure -j2
+}
+stage_fuzz() {
+  CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPDEANIM_BUILD_TOOLS=OFF >/dev/null
+  cmake --build build-fuzz -j2 --target pdeanim_fuzz_reader
+  build-fuzz/bin/pdeanim_fuzz_reader -runs=0 tests/fuzz/corpus
+}
+stage_runtime() {
+  cmake -S . -B build-runtime -DCMAKE_BUILD_TYPE=Release -DPDEANIM_RUNTIME_ONLY=ON -DPDEANIM_WERROR=ON \
+    -DCMAKE_DISABLE_FIND_PACKAGE_Eigen3=ON >/dev/null
+  cmake --build build-runtime -j2
+  ctest --test-dir build-runtime --output-on-failure -L runtime
+}
+stage_asan() {
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPDEANIM_SANITIZE=ON -DPDEANIM_BUILD_TOOLS=OFF
+  cmake --build build-asan -j2 --target pdeanim_safe_tests
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir build-asan --output-on-failure -j2 -L safe
+}
+for s in $STAGES; do
+  echo "== test.sh: stage $s"
+  "stage_$s"
+done

@@ -1,33 +1,48 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# tests/test_format_*.cpp and tests/test_decode_*.cpp: format + codec only. These also
-# run under AddressSanitizer/UBSan in .ci (scripts/test.sh), so they must not need tools/.
-file(GLOB PDEANIM_SAFE_TESTS CONFIGURE_DEPENDS
-  ${CMAKE_CURRENT_SOURCE_DIR}/test_format_*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/test_decode_*.cpp)
-add_executable(pdeanim_safe_tests ${PDEANIM_SAFE_TESTS})
-target_link_libraries(pdeanim_safe_tests PRIVATE pdeanim_codec pdeanim_format GTest::gtest_main)
-target_compile_definitions(pdeanim_safe_tests PRIVATE
-  PDEANIM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+# One test program per room, each with its source list (a new test file is added here):
+#   format/   the container: chunks, codings, golden files, corruption, the corpus replay
+#   runtime/  the Evaluator and the C API
+#   encoder/  the encoder and the paper's fit
+#   cli/      the CLI, file I/O, bench, simulator
+# The "safe" programs need neither tools/ nor Draco: scripts/test.sh also runs them under
+# AddressSanitizer + UBSan (label safe, target pdeanim_safe_tests builds them all).
+set(PDEANIM_TEST_DEFS PDEANIM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   PDEANIM_FUZZ_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus")
-gtest_discover_tests(pdeanim_safe_tests PROPERTIES LABELS "safe" DISCOVERY_TIMEOUT 60)
+function(pdeanim_test_program name label)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE ${PDEANIM_TEST_DEFS})
+  gtest_discover_tests(${name} PROPERTIES LABELS "${label}" DISCOVERY_TIMEOUT 60)
+endfunction()
 
-# All other tests/test_*.cpp: may use tools/ (OBJ/PC2 I/O, the CLI pieces).
+pdeanim_test_program(pdeanim_format_tests safe LIBS pdeanim_runtime pdeanim_format SOURCES
+  format/test_format_chains.cpp format/test_format_codec_agreement.cpp format/test_format_corruption.cpp
+  format/test_format_cuts.cpp format/test_format_fuzz_replay.cpp format/test_format_golden.cpp
+  format/test_format_index.cpp format/test_format_range_coder.cpp format/test_format_roundtrip.cpp
+  format/test_format_status.cpp format/test_format_stream.cpp format/test_format_streams.cpp
+  format/test_format_topo.cpp format/test_format_value.cpp)
+pdeanim_test_program(pdeanim_runtime_tests safe LIBS pdeanim_codec pdeanim_runtime pdeanim_format SOURCES
+  runtime/test_basis.cpp runtime/test_decode_compact.cpp runtime/test_decode_evaluator.cpp
+  runtime/test_decode_motion.cpp runtime/test_decode_packed_motion.cpp runtime/test_decode_stream.cpp
+  runtime/test_decode_value_bounds.cpp runtime/test_decode_window.cpp)
+add_custom_target(pdeanim_safe_tests DEPENDS pdeanim_format_tests pdeanim_runtime_tests)
+
 if(PDEANIM_BUILD_TOOLS)
-  file(GLOB PDEANIM_ALL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-  list(REMOVE_ITEM PDEANIM_ALL_TESTS ${PDEANIM_SAFE_TESTS})
-  if(PDEANIM_ALL_TESTS)
-    add_executable(pdeanim_tests ${PDEANIM_ALL_TESTS})
-    target_link_libraries(pdeanim_tests PRIVATE pdeanim_tools pdeanim_c Eigen3::Eigen GTest::gtest_main)
-    target_compile_definitions(pdeanim_tests PRIVATE
-      PDEANIM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-      PDEANIM_BINARY="$<TARGET_FILE:pdeanim>"
-      PDEANIM_REGRESSION_DIR="${CMAKE_CURRENT_SOURCE_DIR}/regression"
-      PDEANIM_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts"
-      PDEANIM_NODE_TOOLS_DIR="${PROJECT_BINARY_DIR}/node_tools")
-    gtest_discover_tests(pdeanim_tests PROPERTIES LABELS "main" DISCOVERY_TIMEOUT 60)
-  endif()
+  list(APPEND PDEANIM_TEST_DEFS PDEANIM_BINARY="$<TARGET_FILE:pdeanim>"
+    PDEANIM_REGRESSION_DIR="${CMAKE_CURRENT_SOURCE_DIR}/regression"
+    PDEANIM_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts" PDEANIM_NODE_TOOLS_DIR="${PROJECT_BINARY_DIR}/node_tools")
+  # The C API over encoder-written files (these make their inputs with tools/sim).
+  pdeanim_test_program(pdeanim_capi_tests main LIBS pdeanim_tools pdeanim_c SOURCES
+    runtime/test_capi_lazy.cpp runtime/test_capi_memory.cpp runtime/test_segment_window.cpp)
+  pdeanim_test_program(pdeanim_encoder_tests main LIBS pdeanim_tools pdeanim_paper Eigen3::Eigen SOURCES
+    encoder/test_baselines.cpp encoder/test_curves.cpp encoder/test_cuts.cpp encoder/test_encode.cpp
+    encoder/test_encode_value.cpp encoder/test_fit.cpp encoder/test_motion_fit.cpp encoder/test_parameterization.cpp)
+  pdeanim_test_program(pdeanim_cli_tests main LIBS pdeanim_tools pdeanim_c SOURCES
+    cli/test_bench.cpp cli/test_cli.cpp cli/test_compare.cpp cli/test_gltf.cpp cli/test_io.cpp cli/test_io_atomic.cpp
+    cli/test_reliability.cpp cli/test_size_regression.cpp cli/test_sim.cpp)
 endif()
 
 # The fuzz target (tests/fuzz/) when clang's libFuzzer is available.
@@ -37,7 +52,7 @@ endif()
 
 # The C API test, compiled as C, on a file the CLI makes in a ctest fixture.
 if(PDEANIM_BUILD_TOOLS)
-  add_executable(pdeanim_capi_test capi/test_capi.c)
+  add_executable(pdeanim_capi_test runtime/capi/test_capi.c)
   set_target_properties(pdeanim_capi_test PROPERTIES LINKER_LANGUAGE CXX C_STANDARD 99 C_STANDARD_REQUIRED ON)
   target_link_libraries(pdeanim_capi_test PRIVATE pdeanim_c Threads::Threads m)
   set(CAPI_DIR ${CMAKE_CURRENT_BINARY_DIR}/capi_data)

@@ -1,4 +1,4 @@
-// The CLI test fixture shared by tests/test_cli.cpp and tests/test_reliability.cpp: a
+// The CLI test fixture shared by tests/cli/test_cli.cpp and tests/cli/test_reliability.cpp: a
 // fresh temporary directory holding a small simulated scene (mesh.obj + anim.pc2), and
 // run(), which calls the built `pdeanim` binary and captures its exit code and output.
 #pragma once

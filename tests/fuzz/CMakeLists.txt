@@ -1,6 +1,6 @@
 # The libFuzzer target for format/'s readers and the runtime Evaluator. Built only with Clang when it supports
 # -fsanitize=fuzzer (scripts/fuzz.sh configures such a build); GCC builds skip it.
-# The corpus in corpus/ is also replayed by tests/test_format_fuzz_replay.cpp in every build.
+# The corpus in corpus/ is also replayed by tests/format/test_format_fuzz_replay.cpp in every build.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   return()
 endif()

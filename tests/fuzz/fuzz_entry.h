@@ -1,5 +1,5 @@
 // The body of the reader fuzz target, shared by tests/fuzz/fuzz_reader.cpp (libFuzzer)
-// and tests/test_format_fuzz_replay.cpp (the corpus replay in the normal test suite,
+// and tests/format/test_format_fuzz_replay.cpp (the corpus replay in the normal test suite,
 // like zstd's regression_driver.c).
 //
 // Beyond "no crash, no UB, no leak" (the sanitizers' job) it checks that an accepted

@@ -87,7 +87,7 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
     ASSERT_TRUE(writeEncoded(motionEncoded(), o, &parts).ok());
     put("valid-motion-parts-raw", parts);
   }
-  // 2.2: a range-coded 'MOTN' and every segment as 'SEGR' (tests/test_format_streams.cpp
+  // 2.2: a range-coded 'MOTN' and every segment as 'SEGR' (tests/format/test_format_streams.cpp
   // writes the same file).
   {
     WriteOptions o;

@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "tests/capi/check.h"
+#include "tests/runtime/capi/check.h"
 #include "tools/capi/pdeanim.h"
 
 

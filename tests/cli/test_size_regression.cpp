@@ -2,7 +2,7 @@
 // procedural inputs, compared exactly with tests/regression/sizes.csv (like zstd's
 // tests/regression/results.csv). A change of these numbers is a deliberate commit:
 //
-//   PDEANIM_UPDATE_SIZES=1 build/bin/pdeanim_tests --gtest_filter='SizeRegression.*'
+//   PDEANIM_UPDATE_SIZES=1 build/bin/pdeanim_cli_tests --gtest_filter='SizeRegression.*'
 //
 // rewrites the file (then review `git diff tests/regression/sizes.csv` and commit it).
 // Only pdeanim's own bytes are pinned: the baselines (draco, gltf-*, pca, raw-zstd) change
@@ -78,7 +78,7 @@ TEST(SizeRegression, BytesPerMethodMatchTheCommittedTable) {
     if (!want.count(key)) diff << "  new: " << key << " = " << bytes << "\n";
   EXPECT_TRUE(diff.str().empty()) << "sizes differ from " << kSizesPath << ":\n" << diff.str()
                                   << "If the change is intended, rewrite the table with\n"
-                                     "  PDEANIM_UPDATE_SIZES=1 build/bin/pdeanim_tests --gtest_filter='SizeRegression.*'\n"
+                                     "  PDEANIM_UPDATE_SIZES=1 build/bin/pdeanim_cli_tests --gtest_filter='SizeRegression.*'\n"
                                      "and commit tests/regression/sizes.csv.";
 }
 

@@ -1,8 +1,8 @@
 // Reliability, end to end through the CLI: never destroy an input, never
 // leave a failed command's output behind, never trust a count or a value from a file,
 // check every number, encode every valid mesh. One test per case (the
-// format/codec halves are in tests/test_decode_value_bounds.cpp; the C API's t = NaN
-// case in tests/capi/test_capi.c).
+// format/codec halves are in tests/runtime/test_decode_value_bounds.cpp; the C API's t = NaN
+// case in tests/runtime/capi/test_capi.c).
 #include <gtest/gtest.h>
 #include <stdlib.h>
 #include <sys/stat.h>

@@ -122,9 +122,12 @@ TEST_F(Gltf, DecodeToGlbAndGltfAndEncodeBack) {
   }
   // --fps resamples the glTF on decode, and on encode.
   ASSERT_EQ(run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/b.glb --fps 30").code, 0);
+  // 39 / 60 s at 30 fps: 20 frames, then the last source time (the tail is kept).
   Animation b;
-  ASSERT_TRUE(io::readGltfAnimationFile(dir_ + "/b.glb", io::GltfReadOptions(), &b).ok());
-  EXPECT_EQ(b.frame_count, (ref.sample_count - 1) / 2 + 1);
+  std::vector<double> bt;
+  ASSERT_TRUE(io::readGltfMorphFile(dir_ + "/b.glb", &b, &bt).ok());
+  EXPECT_EQ(b.frame_count, (ref.sample_count - 1) / 2 + 2);
+  EXPECT_NEAR(bt.back(), (ref.sample_count - 1) / 60.0, 1e-6);
   CmdResult r = run("encode --gltf " + dir_ + "/a.glb --fps 120 -o " + dir_ + "/c.pdeanim --quiet --json -");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(json::parse(r.out)["frames"].get<uint32_t>(), 2 * (ref.sample_count - 1) + 1);

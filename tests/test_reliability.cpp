@@ -228,7 +228,8 @@ TEST_F(Reliability, DecodeMemoryStaysBoundedHoweverLongTheOutput) {
   ASSERT_EQ(r.code, 0) << r.err;
   io::PointCache dec;
   ASSERT_TRUE(io::readPc2(dir_ + "/long.pc2", &dec).ok());
-  EXPECT_EQ(dec.sample_count, 299u * 10000 / 60 + 1);  // (299 / 60 s) * 10000 fps + 1
+  // (299 / 60 s) * 10000 fps + 1, and the last source time (not a multiple of 1 / 10000 s).
+  EXPECT_EQ(dec.sample_count, 299u * 10000 / 60 + 2);
   EXPECT_GT(dec.positions.size() * 4, 60u * 1024 * 1024);
   // The first sample is frame 0 (to within the bound).
   io::PointCache src;

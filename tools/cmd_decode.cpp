@@ -1,6 +1,8 @@
 // pdeanim decode / eval — .pdeanim to PC2 or OBJ frames, or one pose at any time t.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <unordered_map>
@@ -61,6 +63,14 @@ bool endsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
+// "dir/walk.glb" -> "walk".
+std::string fileStem(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  std::string s = slash == std::string::npos ? path : path.substr(slash + 1);
+  const size_t dot = s.find_last_of('.');
+  return dot == std::string::npos || dot == 0 ? s : s.substr(0, dot);
+}
+
 int fail(const char* cmd, const Status& st) {
   std::fprintf(stderr, "pdeanim %s: %s\n", cmd, st.toString().c_str());
   return 1;
@@ -73,8 +83,18 @@ int usage(const char* cmd, const std::string& what) {
 struct DecodeArgs {
   std::string input, output, times;
   double fps = 0.0;
-  bool loop = false, gltf_compress = false;
+  bool loop = false, no_normals = false;
+  std::string gltf_compress;  // "", "meshopt" (KHR_mesh_quantization + EXT_meshopt_compression) or "quant"
+  std::string up;             // the file's up axis for a glTF output: "y", "z", or "" (its metadata's)
 };
+
+// The up axis recorded in the file's metadata ('meta', spec §8.6): "y", "z" or "".
+std::string metadataUp(const Encoded& enc) {
+  const nlohmann::json j = nlohmann::json::parse(enc.metadata_json, nullptr, false);
+  if (!j.is_object() || !j.contains("up") || !j["up"].is_string()) return "";
+  const std::string up = j["up"].get<std::string>();
+  return up == "y" || up == "z" ? up : "";
+}
 
 // The output times: --times, or every 1/fps over the file's range, or the source frames.
 // LimitExceeded if that is more than kMaxOutputFrames (counted in double: the header's
@@ -98,6 +118,12 @@ Status outputTimes(const DecodeArgs& args, const Header& h, std::vector<double>*
   const uint32_t n = static_cast<uint32_t>(frames);
   times->reserve(n);
   for (uint32_t i = 0; i < n; ++i) times->push_back(h.t_start + i / fps);
+  // Resampled: the last output time is the last source time, so a duration that is not
+  // a whole number of output frames keeps its tail (the last interval is shorter).
+  if (args.fps > 0 && n > 0 && h.t_end - times->back() > 1e-6 / fps) {
+    if (n + 1 > kMaxOutputFrames) return Status(ErrorCode::LimitExceeded, "the output would have more than 1000000 frames");
+    times->push_back(h.t_end);
+  }
   return Status();
 }
 
@@ -129,16 +155,48 @@ int writeWholeAnimation(const DecodeArgs& args, const Encoded& enc, Evaluator& e
   }
   std::vector<uint8_t> bytes;
   Status st;
+  if ((glb || gltf) && (args.up.empty() ? metadataUp(enc) : args.up) == "z") {
+    // Z-up into glTF's Y-up: (x, y, z) -> (x, z, -y), a rotation of -90 degrees about x
+    // (what Blender's glTF exporter does).
+    for (size_t i = 0; i + 2 < anim.positions.size(); i += 3) {
+      const float y = anim.positions[i + 1];
+      anim.positions[i + 1] = anim.positions[i + 2];
+      anim.positions[i + 2] = -y;
+    }
+  }
   if (glb || gltf) {
     if (anim.triangles.empty()) return fail("decode", Status(ErrorCode::BadInput, "the file has no triangles: glTF needs a mesh"));
     io::GltfMorphOptions o;
-    o.normals = true;
+    o.normals = !args.no_normals;
     o.linear = true;
-    if (args.gltf_compress) {
+    o.name = fileStem(args.output);
+    o.target_names = true;
+    if (!args.gltf_compress.empty()) {
       o.positions = io::GltfPositions::Int16;
-      o.meshopt = true;
+      o.meshopt = args.gltf_compress == "meshopt";
+      // The file's bound holds end to end: what quantization adds must fit in what the
+      // encoder left of it (spec §8.1: Max_Error is measured, Error_Bound asked for).
+      const double bound = enc.header.error_bound, used = enc.header.max_error;
+      o.max_error = bound > 0 ? std::max(bound - used, 1e-30) : 0.0;
     }
-    st = io::writeGltfMorph(anim, times, o, &bytes);
+    io::GltfMorphInfo info;
+    st = io::writeGltfMorph(anim, times, o, &bytes, &info);
+    if (st.ok()) {
+      char text[512];
+      const double bound = enc.header.error_bound, used = enc.header.max_error;
+      const std::string what = info.positions == io::GltfPositions::Int16
+                                   ? "int16 positions (step " + humanNumber(info.step) + ")"
+                                   : info.exp_bits > 0 ? "float32 positions (" + std::to_string(info.exp_bits) + "-bit EXPONENTIAL filter)"
+                                                       : std::string("float32 positions");
+      std::snprintf(text, sizeof text, "%s: %s, at most %.3g from the decoded frames; with the file's %.4g, at most %.4g from the source%s",
+                    args.output.c_str(), what.c_str(), info.max_error, used, used + info.max_error,
+                    bound > 0 ? (" (bound " + humanNumber(bound) + ")").c_str() : "");
+      std::printf("%s%s\n", text,
+                  !args.gltf_compress.empty() && info.positions != io::GltfPositions::Int16
+                      ? ("; no int16 step keeps the bound (the file leaves " + humanNumber(std::max(bound - used, 0.0)) +
+                         " of it; a looser encode bound leaves more)").c_str()
+                      : "");
+    }
     if (st.ok() && gltf) {
       std::string text;
       st = io::gltfTextFromGlb(bytes, &text);
@@ -173,7 +231,9 @@ int runDecode(const DecodeArgs& args) {
   const bool glb = endsWith(args.output, ".glb"), gltf = endsWith(args.output, ".gltf"), mdd = endsWith(args.output, ".mdd");
   if (!obj && !glb && !gltf && !mdd && !endsWith(args.output, ".pc2"))
     return usage("decode", "output must end in .pc2, .mdd, .glb, .gltf or .obj (with a %d frame pattern)");
-  if (args.gltf_compress && !glb && !gltf) return usage("decode", "--gltf-compress needs a .glb or .gltf output");
+  if ((!args.gltf_compress.empty() || args.no_normals || !args.up.empty()) && !glb && !gltf)
+    return usage("decode", "--gltf-compress, --no-normals and --up need a .glb or .gltf output (other outputs keep the "
+                           "source's axes)");
   std::vector<double> times;
   if (!args.times.empty() && !parseTimes(args.times, &times))
     return usage("decode", "--times takes comma-separated seconds, each a finite number from " +
@@ -298,8 +358,18 @@ void addDecodeCommands(CLI::App& app, int* exit_code) {
                   ->check(fpsCheck());
   sub->add_option("--times", d->times, "Comma-separated times in seconds")->excludes(fps);
   sub->add_flag("--loop", d->loop, "Times outside the range wrap around (default: clamp)");
-  sub->add_flag("--gltf-compress", d->gltf_compress,
-                "glTF output: KHR_mesh_quantization (int16 positions) + EXT_meshopt_compression");
+  sub->add_flag("--gltf-compress{meshopt}", d->gltf_compress,
+                "glTF output: KHR_mesh_quantization (int16 positions) + EXT_meshopt_compression; "
+                "--gltf-compress=quant: KHR_mesh_quantization only (Blender 3.4 opens it). The step keeps the "
+                "file's bound (float32 where int16 cannot)")
+      ->check(CLI::IsMember({"meshopt", "quant"}));
+  sub->add_option("--up", d->up,
+                  "glTF output: the file's up axis (default: as its metadata records, else y); z is rotated into "
+                  "glTF's Y-up")
+      ->check(CLI::IsMember({"y", "z"}));
+  sub->add_flag("--no-normals", d->no_normals,
+                "glTF output: no NORMAL attribute and no normal per morph target (about half the size; viewers "
+                "compute normals)");
   sub->callback([d, exit_code] { *exit_code = runDecode(*d); });
 
   auto e = std::make_shared<EvalArgs>();

@@ -2,6 +2,7 @@
 // in, a verified .pdeanim out.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -21,9 +22,11 @@ namespace {
 
 struct EncodeArgs {
   std::string mesh, cache, output, json_path, mode = "auto", keyframes, curves_file, param = "paper";
-  std::string gltf, mesh_name, obj_sequence, mdd;
+  std::string gltf, mesh_name, animation, obj_sequence, mdd;
+  std::string up;  // "y", "z" or "" (not given: glTF is Y-up, other sources unrecorded)
   double max_error = 1e-3, max_error_abs = 0.0, fps = 60.0;
   bool fps_given = false;
+  float pc2_start_frame = 0.0f;  // the PC2's startFrame (recorded in the metadata)
   uint32_t threads = 1, curve_length = 0, max_segment = 120;
   std::string value_refit = "fast";
   int parts = -1;
@@ -82,6 +85,11 @@ std::string metadataJson(const EncodeArgs& args, const EncodeOptions& o) {
   else
     j["source"] = {{"mesh", base(args.mesh)}, {args.mdd.empty() ? "cache" : "mdd", base(args.mdd.empty() ? args.cache : args.mdd)}};
   j["source"]["fps"] = args.fps;
+  if (args.pc2_start_frame != 0.0f && std::isfinite(args.pc2_start_frame)) j["source"]["start_frame"] = args.pc2_start_frame;
+  // The source's up axis: positions are stored as the source has them (never rotated);
+  // a glTF output of decode rotates a Z-up file into glTF's Y-up.
+  const std::string up = !args.up.empty() ? args.up : !args.gltf.empty() ? "y" : "";
+  if (!up.empty()) j["up"] = up;
   j["units"] = "source scene units; time in seconds";
   return j.dump();
 }
@@ -93,6 +101,7 @@ Status loadSource(EncodeArgs* args, Animation* anim, std::string* warning, std::
   if (!args->gltf.empty()) {
     io::GltfReadOptions o;
     o.mesh_name = args->mesh_name;
+    o.animation = args->animation;
     o.fps = args->fps_given ? args->fps : 0.0;
     io::GltfReadInfo info;
     PDEANIM_RETURN_IF_ERROR(io::readGltfAnimationFile(args->gltf, o, anim, nullptr, &info));
@@ -103,16 +112,58 @@ Status loadSource(EncodeArgs* args, Animation* anim, std::string* warning, std::
                     "key interval, rounded); --fps sets the rate", info.keys, info.mesh_name.c_str(), info.fps);
       *warning = text;
     }
+    for (const std::string& w : info.warnings) *warning += (warning->empty() ? "" : "\n") + w;
+    if (info.animation_count > 1 && !args->quiet)
+      std::fprintf(stderr, "pdeanim encode: read animation %s of the %u in '%s'\n", info.animations.c_str(),
+                   info.animation_count, args->gltf.c_str());
     args->fps = anim->fps;
     return Status();
   }
-  if (!args->obj_sequence.empty()) return io::loadObjSequence(args->obj_sequence, args->fps, anim, read);
+  if (!args->obj_sequence.empty()) {
+    PDEANIM_RETURN_IF_ERROR(io::loadObjSequence(args->obj_sequence, args->fps, anim, read));
+    if (!args->fps_given) *warning = "an OBJ sequence has no frame rate: assumed " + humanNumber(args->fps) + " fps (--fps sets it)";
+    return Status();
+  }
   if (!args->mdd.empty()) {
     PDEANIM_RETURN_IF_ERROR(io::loadMddAnimation(args->mesh, args->mdd, args->fps_given ? args->fps : 0.0, anim, warning));
     args->fps = anim->fps;
     return Status();
   }
-  return io::loadAnimation(args->mesh, args->cache, args->fps, anim, warning);
+  // The frame rate of a PC2 without --fps: the "fps" of a meta.json beside it (what
+  // `simulate` and the benchmark scenes write), else assumed, with a warning.
+  bool fps_known = args->fps_given;
+  if (!fps_known) {
+    const size_t slash = args->cache.find_last_of('/');
+    const std::string meta = (slash == std::string::npos ? std::string() : args->cache.substr(0, slash + 1)) + "meta.json";
+    std::ifstream f(meta);
+    if (f) {
+      const nlohmann::json j = nlohmann::json::parse(f, nullptr, false);
+      if (j.is_object() && j.contains("fps") && j["fps"].is_number()) {
+        const double fps = j["fps"].get<double>();
+        if (fps >= kMinFps && fps <= kMaxFps) {
+          args->fps = fps;
+          fps_known = true;
+          read->push_back(meta);
+        }
+      }
+    }
+  }
+  io::PointCache pc2;
+  PDEANIM_RETURN_IF_ERROR(io::loadAnimation(args->mesh, args->cache, args->fps, anim, warning, &pc2));
+  // A PC2 stores its samples' spacing in frames (sampleRate) and the first frame's
+  // number, never the frame rate: samples per second = fps / sampleRate.
+  const bool spaced = std::isfinite(pc2.sample_rate) && pc2.sample_rate > 0 && pc2.sample_rate != 1.0f &&
+                      args->fps / pc2.sample_rate <= kMaxFps && args->fps / pc2.sample_rate >= kMinFps;
+  if (spaced) anim->fps = args->fps / pc2.sample_rate;
+  if (!fps_known) {
+    std::string w = "'" + args->cache + "' (PC2) has no frame rate: assumed " + humanNumber(args->fps) + " fps";
+    if (spaced) w += ", one sample every " + humanNumber(pc2.sample_rate) + " frames (" + humanNumber(anim->fps) + " per second)";
+    w += "; --fps sets it";
+    *warning += (warning->empty() ? "" : "\n") + w;
+  }
+  args->pc2_start_frame = pc2.start_frame;
+  args->fps = anim->fps;
+  return Status();
 }
 
 int runEncode(EncodeArgs args) {
@@ -125,6 +176,10 @@ int runEncode(EncodeArgs args) {
   }
   if (!args.mesh_name.empty() && args.gltf.empty()) {
     std::fprintf(stderr, "pdeanim encode: --mesh-name needs --gltf\n");
+    return 2;
+  }
+  if (!args.animation.empty() && args.gltf.empty()) {
+    std::fprintf(stderr, "pdeanim encode: --animation needs --gltf\n");
     return 2;
   }
   std::string probe;
@@ -150,7 +205,10 @@ int runEncode(EncodeArgs args) {
     std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
     return 1;
   }
-  if (!warning.empty()) std::fprintf(stderr, "pdeanim encode: warning: %s\n", warning.c_str());
+  for (size_t a = 0, b = 0; !warning.empty() && a <= warning.size(); a = b + 1) {
+    b = std::min(warning.find('\n', a), warning.size());
+    std::fprintf(stderr, "pdeanim encode: warning: %s\n", warning.substr(a, b - a).c_str());
+  }
   EncodeOptions o;
   o.max_error = args.max_error;
   o.max_error_abs = args.max_error_abs;
@@ -295,6 +353,13 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
                   "glTF 2.0 morph-target animation (.glb or .gltf), sampled at its weights keys (or at --fps)")
       ->check(CLI::ExistingFile);
   sub->add_option("--mesh-name", args->mesh_name, "--gltf: the mesh (or node) to read when several are animated");
+  sub->add_option("--animation", args->animation,
+                  "--gltf: the animation to read, by name or index (default: every animation that moves the mesh, "
+                  "merged)");
+  sub->add_option("--up", args->up,
+                  "The source's up axis, recorded in the file's metadata (positions are kept as they are; decode "
+                  "to glTF turns a Z-up file Y-up). Default: y for --gltf (glTF is Y-up), else not recorded")
+      ->check(CLI::IsMember({"y", "z"}));
   sub->add_option("--obj-sequence", args->obj_sequence,
                   "One OBJ per frame, a printf pattern such as 'frames/f_%04d.obj' (from index 0 or 1 to the first "
                   "missing index; one connectivity)");

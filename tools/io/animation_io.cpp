@@ -67,13 +67,19 @@ Status animationFromMeshAndCache(const std::string& mesh_path, const std::string
 }
 
 Status loadAnimation(const std::string& mesh_path, const std::string& cache_path, double fps,
-                     Animation* anim, std::string* warning) {
+                     Animation* anim, std::string* warning, PointCache* pc2) {
   if (warning) warning->clear();
   try {
     ObjMesh mesh;
     PDEANIM_RETURN_IF_ERROR(readObj(mesh_path, &mesh));
     PointCache cache;
     PDEANIM_RETURN_IF_ERROR(readPc2(cache_path, &cache));
+    if (pc2) {
+      pc2->point_count = cache.point_count;
+      pc2->sample_count = cache.sample_count;
+      pc2->start_frame = cache.start_frame;
+      pc2->sample_rate = cache.sample_rate;
+    }
     // PC2 is sample-major, which is exactly Animation's frame-major layout.
     return animationFromMeshAndCache(mesh_path, cache_path, std::move(mesh), cache.point_count, cache.sample_count,
                                      std::move(cache.positions), fps, anim, warning);

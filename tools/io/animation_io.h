@@ -68,8 +68,10 @@ class Pc2Writer {
 // kObjCacheTolerance x the frame-0 bbox diagonal (printed rounding of a float32 is far
 // below that), *warning says by how much and where (else it is cleared).
 constexpr double kObjCacheTolerance = 1e-5;
+// *pc2 (if given) gets the cache's own timing fields: startFrame and sampleRate (the
+// frames between two samples; the frame rate itself is not in a PC2).
 Status loadAnimation(const std::string& mesh_path, const std::string& cache_path, double fps,
-                     Animation* anim, std::string* warning = nullptr);
+                     Animation* anim, std::string* warning = nullptr, PointCache* pc2 = nullptr);
 
 // The Animation of a mesh read from mesh_path and a point cache read from cache_path
 // (points per frame, frames, frame-major positions): the checks and the warning of

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <new>
@@ -220,6 +221,78 @@ void vertexNormals(const Animation& anim, uint32_t f, std::vector<float>* out) {
   }
 }
 
+// What float32 arithmetic in a viewer (base + weight x target, node scale and offset)
+// may add to a reconstructed position: a few roundings of the largest coordinate.
+double positionSlack(const Animation& anim) {
+  double big = 0.0;
+  for (float x : anim.positions) big = std::max(big, std::fabs(static_cast<double>(x)));
+  return 8.0 * std::numeric_limits<float>::epsilon() * big;
+}
+
+// Largest distance between a frame and its reconstruction from int16 values
+// round((x - offset) / step) (base) and their differences (targets), exact arithmetic.
+double int16Error(const Animation& anim, const double offset[3], double step) {
+  double worst = 0.0;
+  for (size_t i = 0; i + 2 < anim.positions.size(); i += 3) {
+    double d2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      const double x = anim.positions[i + a];
+      const double n = std::clamp(std::round((x - offset[a]) / step), -double(kInt16Max), double(kInt16Max));
+      d2 += std::pow(offset[a] + n * step - x, 2);
+    }
+    worst = std::max(worst, d2);
+  }
+  return std::sqrt(worst);
+}
+
+// The same for float32 targets (base + (frame - base), each rounded to float).
+double floatError(const Animation& anim) {
+  const size_t n = static_cast<size_t>(anim.vertex_count) * 3;
+  double worst = 0.0;
+  for (uint32_t f = 1; f < anim.frame_count; ++f) {
+    const float* p = anim.frame(f);
+    const float* b = anim.frame(0);
+    for (size_t i = 0; i + 2 < n; i += 3) {
+      double d2 = 0.0;
+      for (int a = 0; a < 3; ++a) {
+        const float d = p[i + a] - b[i + a];
+        d2 += std::pow(static_cast<double>(b[i + a] + d) - p[i + a], 2);
+      }
+      worst = std::max(worst, d2);
+    }
+  }
+  return std::sqrt(worst);
+}
+
+// The same through meshopt's EXPONENTIAL filter with `bits` mantissa bits, which the
+// writer applies to the base (frame 0) and to every target.
+double expError(const Animation& anim, int bits) {
+  const size_t V = anim.vertex_count, n = V * 3;
+  auto filtered = [&](const std::vector<float>& d) {
+    std::vector<uint32_t> e(n);
+    meshopt_encodeFilterExp(e.data(), V, 12, bits, d.data());
+    meshopt_decodeFilterExp(e.data(), V, 12);
+    std::vector<float> r(n);
+    std::memcpy(r.data(), e.data(), n * sizeof(float));
+    return r;
+  };
+  const float* b = anim.frame(0);
+  const std::vector<float> base = filtered(std::vector<float>(b, b + n));
+  std::vector<float> d(n);
+  double worst = 0.0;
+  for (uint32_t f = 0; f < anim.frame_count; ++f) {
+    const float* p = anim.frame(f);
+    for (size_t i = 0; i < n; ++i) d[i] = f == 0 ? 0.0f : p[i] - b[i];
+    const std::vector<float> r = f == 0 ? d : filtered(d);
+    for (size_t i = 0; i + 2 < n; i += 3) {
+      double d2 = 0.0;
+      for (int a = 0; a < 3; ++a) d2 += std::pow(static_cast<double>(base[i + a] + r[i + a]) - p[i + a], 2);
+      worst = std::max(worst, d2);
+    }
+  }
+  return std::sqrt(worst);
+}
+
 const char kBase64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
 
 std::string base64(const std::vector<uint8_t>& in) {
@@ -286,7 +359,33 @@ Status writeGltfMorph(const Animation& anim, const std::vector<double>& times_in
     tinygltf::Model& m = b.model;
     m.asset.version = "2.0";
     m.asset.generator = "pdeanim";
-    const bool quant = options.positions == GltfPositions::Int16;
+    // The positions: with a budget (options.max_error), the coarsest int16 step whose
+    // reconstruction stays inside it, else float32 (with meshopt, the fewest
+    // EXPONENTIAL mantissa bits that do).
+    const double slack = positionSlack(anim);
+    bool quant = options.positions == GltfPositions::Int16;
+    double step = 0.0, offset[3] = {0, 0, 0};
+    int exp_bits = std::clamp(options.exp_bits, 1, 24);
+    if (quant) {
+      double lo[3], hi[3];
+      frameRange(anim, lo, hi);
+      for (int a = 0; a < 3; ++a) offset[a] = 0.5 * (lo[a] + hi[a]);
+      info->min_step = gltfMinInt16Step(anim);
+      step = std::max(options.step, info->min_step);
+      if (options.max_error > 0 && options.step <= 0) {
+        // Rounding moves a vertex by at most sqrt(3)/2 steps.
+        step = std::max(info->min_step, 2.0 * (options.max_error - slack) / std::sqrt(3.0));
+        if (int16Error(anim, offset, step) + slack > options.max_error) quant = false;
+      }
+    }
+    if (!quant && options.meshopt && options.max_error > 0) {
+      exp_bits = 24;
+      for (int bits = 8; bits < 24; ++bits)
+        if (expError(anim, bits) + slack <= options.max_error) {
+          exp_bits = bits;
+          break;
+        }
+    }
     if (quant) {
       m.extensionsUsed.push_back(kQuant);
       m.extensionsRequired.push_back(kQuant);
@@ -331,7 +430,7 @@ Status writeGltfMorph(const Animation& anim, const std::vector<double>& times_in
         if (options.meshopt) {
           // EXPONENTIAL filter: the view then holds the filter's output (what a decoder
           // reconstructs), so the bound is checked on the decoded file, not on `buf`.
-          meshopt_encodeFilterExp(filtered.data(), V, 12, std::clamp(options.exp_bits, 1, 24), buf.data());
+          meshopt_encodeFilterExp(filtered.data(), V, 12, exp_bits, buf.data());
           view = b.addView(buf.data(), V, 12, TINYGLTF_TARGET_ARRAY_BUFFER, "ATTRIBUTES", "EXPONENTIAL",
                            filtered.data());
         } else {
@@ -344,12 +443,6 @@ Status writeGltfMorph(const Animation& anim, const std::vector<double>& times_in
           prim.targets.push_back({{"POSITION", acc}});
       }
     } else {
-      double lo[3], hi[3];
-      frameRange(anim, lo, hi);
-      double offset[3];
-      for (int a = 0; a < 3; ++a) offset[a] = 0.5 * (lo[a] + hi[a]);
-      info->min_step = gltfMinInt16Step(anim);
-      const double step = std::max(options.step, info->min_step);
       info->step = step;
       const double scale = step * kInt16Max;  // node scale: normalized 1.0 = kInt16Max steps
       node.translation = {offset[0], offset[1], offset[2]};
@@ -382,6 +475,9 @@ Status writeGltfMorph(const Animation& anim, const std::vector<double>& times_in
           prim.targets.push_back({{"POSITION", acc}});
       }
     }
+    info->positions = quant ? GltfPositions::Int16 : GltfPositions::Float32;
+    info->exp_bits = !quant && options.meshopt ? exp_bits : 0;
+    info->max_error = (quant ? int16Error(anim, offset, step) : options.meshopt ? expError(anim, exp_bits) : floatError(anim)) + slack;
     if (options.normals) {
       // Area-weighted vertex normals of every frame: the base's as NORMAL, the others
       // as displacements from it in the targets (what a renderer adds up).
@@ -408,8 +504,22 @@ Status writeGltfMorph(const Animation& anim, const std::vector<double>& times_in
     }
     tinygltf::Mesh mesh;
     mesh.name = "pdeanim";
+    if (!options.name.empty()) node.name = options.name;
     mesh.primitives.push_back(prim);
     mesh.weights.assign(F - 1, 0.0);
+    if (F > 1 && options.target_names) {
+      // mesh.extras.targetNames: the convention Blender and three.js read shape-key /
+      // morph-target names from; a target is named after its output frame.
+      tinygltf::Value::Array names;
+      char text[32];
+      for (uint32_t f = 1; f < F; ++f) {
+        std::snprintf(text, sizeof text, "frame_%04u", f);
+        names.emplace_back(std::string(text));
+      }
+      tinygltf::Value::Object extras;
+      extras["targetNames"] = tinygltf::Value(names);
+      mesh.extras = tinygltf::Value(extras);
+    }
     m.meshes.push_back(mesh);
     m.nodes.push_back(node);
     tinygltf::Scene scene;
@@ -428,7 +538,7 @@ Status writeGltfMorph(const Animation& anim, const std::vector<double>& times_in
       const int wview = b.addView(w.data(), w.size(), 4, 0, "ATTRIBUTES", "NONE", nullptr, false);
       const int wacc = b.addAccessor(wview, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_SCALAR, w.size(), false);
       tinygltf::Animation an;
-      an.name = "frames";
+      an.name = options.name.empty() ? "frames" : options.name;
       tinygltf::AnimationSampler s;
       s.input = tacc;
       s.output = wacc;

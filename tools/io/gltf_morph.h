@@ -53,11 +53,25 @@ struct GltfMorphOptions {
   // LINEAR instead of STEP weights: between two frame times a viewer blends the two
   // frames linearly (at the frame times the frames are exact either way).
   bool linear = false;
+  // > 0: the largest distance (scene units) a written position may be from the frame's,
+  // as a viewer reconstructs it (dequantized base + weight x target in float32). Int16
+  // then takes the coarsest step within it (when `step` is 0), or, if even the finest
+  // int16 step is not, writes Float32 (with meshopt: the fewest EXPONENTIAL mantissa
+  // bits within it; 24 at most).
+  double max_error = 0.0;
+  // The node and the animation clip (unnamed / "frames" if empty); the mesh is
+  // "pdeanim". target_names: the targets are named frame_0001... in
+  // mesh.extras.targetNames (Blender's shape-key names, three.js's morphTargetDictionary).
+  std::string name;
+  bool target_names = false;
 };
 
 struct GltfMorphInfo {
   double step = 0.0;       // Int16: the step used (scene units); Float32: 0
   double min_step = 0.0;   // Int16: the finest step the int16 range allows for these frames
+  GltfPositions positions = GltfPositions::Float32;  // what was written
+  int exp_bits = 0;        // Float32 + meshopt: the EXPONENTIAL mantissa bits
+  double max_error = 0.0;  // largest distance of a written position from its frame (scene units)
 };
 
 // Smallest Int16 step for which every frame and every displacement from frame 0 fits
@@ -80,9 +94,13 @@ Status gltfTextFromGlb(const std::vector<uint8_t>& glb, std::string* gltf);
 //     animated transform (or the one named GltfReadOptions::mesh_name, by mesh or node
 //     name). Several such meshes without a name is an error that lists them. Every
 //     primitive must be TRIANGLES; all primitives are merged (indices offset), in order.
-//   * The animation: the first one with a channel on that node's weights, on its node
-//     chain's translation/rotation/scale or (skinned) on a joint's chain; its other
-//     clips are ignored. STEP, LINEAR (rotation: slerp) and CUBICSPLINE.
+//   * The animation: GltfReadOptions::animation (a name, else an index); by default
+//     every animation with a channel on that node's weights, on its node chain's
+//     translation/rotation/scale or (skinned) on a joint's chain whose values change
+//     over its keys, merged (an error that lists them if two move the same channel);
+//     if none changes anything, the first that drives it. A result whose frames are all
+//     the same gets a warning in info->warnings. STEP, LINEAR (rotation: slerp) and
+//     CUBICSPLINE.
 //   * Frame positions: local = POSITION + sum_i w_i x target_i.POSITION (w sampled from
 //     the weights channel, else 0); unskinned: the node's world matrix x local;
 //     skinned: linear blend skinning, sum_k weight_k x world(joint_k) x inverseBind_k x
@@ -106,6 +124,7 @@ struct GltfReadOptions {
   double fps = 0.0;       // > 0: resample at this rate
   std::string base_dir;   // .gltf from memory: where relative buffer URIs are resolved
   bool key_times = false; // sample at the key times even if they are not uniform
+  std::string animation;  // empty: every animation that moves the mesh; else its name or index
 };
 struct GltfReadInfo {
   std::string mesh_name;     // the mesh read
@@ -116,6 +135,9 @@ struct GltfReadInfo {
   uint32_t moving_nodes = 0;  // nodes with animated translation/rotation/scale that were sampled
   double fps = 0.0;           // anim->fps
   std::vector<std::string> files;  // the external buffer files read (a .gltf's .bin), as opened
+  std::string animations;          // the animations read, e.g. "1 'KeyAction'"
+  uint32_t animation_count = 0;    // animations in the file
+  std::vector<std::string> warnings;  // e.g. the result does not move
 };
 Status readGltfAnimation(const uint8_t* data, size_t size, const GltfReadOptions& options, Animation* anim,
                          std::vector<double>* times = nullptr, GltfReadInfo* info = nullptr);

@@ -621,20 +621,46 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     out.erase(std::unique(out.begin(), out.end()), out.end());
     return out;
   };
-  // The first animation with a channel on node n's weights or on a relevant transform.
-  auto animationOf = [&](size_t n) -> long {
+  // The animations with a channel on node n's weights or on a relevant transform.
+  auto animationsOf = [&](size_t n) {
     const std::vector<size_t> rel = relevantNodes(n);
+    std::vector<size_t> out;
     for (size_t a = 0; a < animations.size(); ++a)
       for (const json& ch : arrayAt(animations[a], "channels")) {
         const long cn = channelNode(ch);
         if (cn < 0) continue;
         const std::string path = channelPath(ch);
         if ((path == "weights" && cn == static_cast<long>(n)) ||
-            (path != "weights" && std::binary_search(rel.begin(), rel.end(), static_cast<size_t>(cn))))
-          return static_cast<long>(a);
+            (path != "weights" && std::binary_search(rel.begin(), rel.end(), static_cast<size_t>(cn)))) {
+          out.push_back(a);
+          break;
+        }
       }
-    return -1;
+    return out;
   };
+  auto animationName = [&](size_t a) {
+    const std::string n = animations[a].is_object() ? stringAt(animations[a], "name") : std::string();
+    return std::to_string(a) + (n.empty() ? "" : " '" + n + "'");
+  };
+  auto animationList = [&](const std::vector<size_t>& list) {
+    std::string s;
+    for (size_t a : list) s += (s.empty() ? "" : ", ") + animationName(a);
+    return s.empty() ? std::string("none") : s;
+  };
+  std::vector<size_t> all_animations(animations.size());
+  for (size_t a = 0; a < animations.size(); ++a) all_animations[a] = a;
+  // options.animation: a name, else a decimal index.
+  long chosen = -1;
+  if (!options.animation.empty()) {
+    for (size_t a = 0; a < animations.size() && chosen < 0; ++a)
+      if (animations[a].is_object() && stringAt(animations[a], "name") == options.animation) chosen = static_cast<long>(a);
+    if (chosen < 0 && options.animation.find_first_not_of("0123456789") == std::string::npos && options.animation.size() < 10) {
+      const long a = std::stol(options.animation);
+      if (a < static_cast<long>(animations.size())) chosen = a;
+    }
+    if (chosen < 0)
+      unsupported("no animation is named or numbered '" + options.animation + "' (animations: " + animationList(all_animations) + ")");
+  }
 
   // Candidate nodes: they instance a mesh with morph targets, or are skinned, or move.
   std::vector<size_t> candidates;
@@ -644,7 +670,7 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     if (m >= meshes.size()) corrupt(nodeName(nodes, i) + ": mesh " + std::to_string(m) + " does not exist");
     if (!options.mesh_name.empty()) {
       if (meshName(m) == options.mesh_name || stringAt(nodes[i], "name") == options.mesh_name) candidates.push_back(i);
-    } else if (targetCount(m) > 0 || nodes[i].contains("skin") || animationOf(i) >= 0) {
+    } else if (targetCount(m) > 0 || nodes[i].contains("skin") || !animationsOf(i).empty()) {
       candidates.push_back(i);
     }
   }
@@ -668,48 +694,120 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     for (size_t m : distinct) names += (names.empty() ? "'" : ", '") + meshName(m) + "'";
     unsupported("several animated meshes (" + names + "): choose one with --mesh-name");
   }
-  // The node: the first candidate with an animation, else the first.
+  // The node: the first candidate the chosen animation drives (by default the first
+  // candidate with an animation), else the first.
   size_t node = candidates.front();
-  long anim_index = -1;
-  for (size_t c : candidates)
-    if ((anim_index = animationOf(c)) >= 0) {
+  bool animated = false;
+  for (size_t c : candidates) {
+    const std::vector<size_t> as = animationsOf(c);
+    if (chosen >= 0 ? std::find(as.begin(), as.end(), static_cast<size_t>(chosen)) != as.end() : !as.empty()) {
       node = c;
+      animated = true;
       break;
     }
+  }
   const size_t mesh = uintOf(nodes[node]["mesh"], "node.mesh");
   const size_t T = targetCount(mesh);
-  if (anim_index < 0) unsupported("mesh '" + meshName(mesh) + "' is not animated: no animation drives its weights, its node or its skin");
+  if (!animated && chosen >= 0)
+    unsupported("animation " + animationName(static_cast<size_t>(chosen)) + " does not drive mesh '" + meshName(mesh) +
+                "' (animations that drive it: " + animationList(animationsOf(node)) + ")");
+  if (!animated)
+    unsupported("mesh '" + meshName(mesh) + "' is not animated: no animation drives its weights, its node or its skin (animations: " +
+                animationList(all_animations) + ")");
   const bool skinned = nodes[node].contains("skin");
 
-  // The channels of that animation that matter.
-  const json& an = animations[anim_index];
-  const std::string aw = "animation " + std::to_string(anim_index);
+  // The channels of one animation that matter for the node, with whether any of them
+  // changes over its keys (a constant channel only restates the node's static pose).
+  struct Channel {
+    size_t node;
+    std::string path;
+    Sampler sampler;
+  };
+  const std::vector<size_t> rel = relevantNodes(node);
+  auto channelsOf = [&](size_t a, bool* moves) {
+    const json& an = animations[a];
+    const std::string aw = "animation " + animationName(a);
+    std::vector<Channel> out;
+    bool have_weights = false;
+    *moves = false;
+    for (const json& ch : arrayAt(an, "channels")) {
+      const long cn = channelNode(ch);
+      if (cn < 0) continue;
+      const std::string path = channelPath(ch);
+      const size_t si = uintAt(ch, "sampler", aw + " channel", 0, true);
+      if (path == "weights") {
+        if (cn != static_cast<long>(node) || have_weights) continue;
+        if (T == 0) corrupt(aw + " animates the weights of a mesh without morph targets");
+        out.push_back({node, path, readSampler(doc, an, si, T, false, "SCALAR", aw)});
+        have_weights = true;
+      } else {
+        if (!std::binary_search(rel.begin(), rel.end(), static_cast<size_t>(cn))) continue;
+        if (path != "translation" && path != "rotation" && path != "scale")
+          unsupported(aw + ": channel path '" + path + "' is not supported");
+        if (nodes[cn].contains("matrix")) corrupt(nodeName(nodes, cn) + " has a matrix and an animated " + path);
+        out.push_back({static_cast<size_t>(cn), path,
+                       readSampler(doc, an, si, path == "rotation" ? 4 : 3, path == "rotation",
+                                   path == "rotation" ? "VEC4" : "VEC3", aw)});
+      }
+      const Sampler& sm = out.back().sampler;
+      const bool cubic = sm.interpolation == "CUBICSPLINE";
+      for (size_t k = 0; k < sm.keys.size() && !*moves; ++k)
+        for (size_t i = 0; i < sm.width; ++i) {
+          const double v0 = cubic ? sm.values[sm.width + i] : sm.values[i];
+          const double vk = cubic ? sm.values[(3 * k + 1) * sm.width + i] : sm.values[k * sm.width + i];
+          const bool tangent = cubic && (sm.values[3 * k * sm.width + i] != 0.0 || sm.values[(3 * k + 2) * sm.width + i] != 0.0);
+          if (vk != v0 || (tangent && sm.keys.size() > 1)) *moves = true;
+        }
+    }
+    return out;
+  };
+
+  // Which animations are read: the chosen one; by default every animation that drives
+  // the node and changes something (exporters such as Blender's write one clip per
+  // object or action, e.g. a constant node transform next to the morph weights), merged
+  // when they drive distinct channels; if none changes anything, the first.
+  std::vector<size_t> used;
+  std::vector<Channel> channels;
+  const std::vector<size_t> driving = animationsOf(node);
+  if (chosen >= 0) {
+    bool moves = false;
+    channels = channelsOf(static_cast<size_t>(chosen), &moves);
+    used.push_back(static_cast<size_t>(chosen));
+  } else {
+    for (size_t a : driving) {
+      bool moves = false;
+      std::vector<Channel> c = channelsOf(a, &moves);
+      if (!moves) continue;
+      for (const Channel& x : c)
+        for (const Channel& y : channels)
+          if (x.node == y.node && x.path == y.path)
+            unsupported("animations " + animationList(used) + " and " + animationName(a) + " both move " +
+                        nodeName(nodes, x.node) + " (" + x.path + "): choose one with --animation (animations that drive mesh '" +
+                        meshName(mesh) + "': " + animationList(driving) + ")");
+      used.push_back(a);
+      for (Channel& x : c) channels.push_back(std::move(x));
+    }
+    if (used.empty()) {
+      bool moves = false;
+      channels = channelsOf(driving.front(), &moves);
+      used.push_back(driving.front());
+    }
+  }
   std::vector<Sampler> samplers;
   int weights = -1;
   std::map<size_t, NodeChannels> moving;
-  const std::vector<size_t> rel = relevantNodes(node);
-  for (const json& ch : arrayAt(an, "channels")) {
-    const long cn = channelNode(ch);
-    if (cn < 0) continue;
-    const std::string path = channelPath(ch);
-    const size_t si = uintAt(ch, "sampler", aw + " channel", 0, true);
-    if (path == "weights") {
-      if (cn != static_cast<long>(node) || weights >= 0) continue;
-      if (T == 0) corrupt(aw + " animates the weights of a mesh without morph targets");
-      samplers.push_back(readSampler(doc, an, si, T, false, "SCALAR", aw));
-      weights = static_cast<int>(samplers.size() - 1);
-      continue;
+  for (Channel& c : channels) {
+    samplers.push_back(std::move(c.sampler));
+    const int si = static_cast<int>(samplers.size() - 1);
+    if (c.path == "weights") {
+      weights = si;
+    } else {
+      NodeChannels& nc = moving[c.node];
+      (c.path == "translation" ? nc.t : c.path == "rotation" ? nc.r : nc.s) = si;
     }
-    if (!std::binary_search(rel.begin(), rel.end(), static_cast<size_t>(cn))) continue;
-    if (path != "translation" && path != "rotation" && path != "scale")
-      unsupported(aw + ": channel path '" + path + "' is not supported");
-    if (nodes[cn].contains("matrix")) corrupt(nodeName(nodes, cn) + " has a matrix and an animated " + path);
-    samplers.push_back(readSampler(doc, an, si, path == "rotation" ? 4 : 3, path == "rotation",
-                                   path == "rotation" ? "VEC4" : "VEC3", aw));
-    NodeChannels& nc = moving[static_cast<size_t>(cn)];
-    (path == "translation" ? nc.t : path == "rotation" ? nc.r : nc.s) = static_cast<int>(samplers.size() - 1);
   }
-  if (samplers.empty()) unsupported("mesh '" + meshName(mesh) + "': " + aw + " has no channel that moves it");
+  if (samplers.empty())
+    unsupported("mesh '" + meshName(mesh) + "': animation " + animationList(used) + " has no channel that moves it");
 
   // Static transforms.
   std::vector<Mat4> local(nodes.size());
@@ -927,7 +1025,27 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
       }
     }
   }
+  // A static result from a file that animates: say so, and name what would move it.
+  bool still = F > 1;
+  for (size_t f = 1; f < F && still; ++f)
+    still = std::equal(res.frame(static_cast<uint32_t>(f)), res.frame(static_cast<uint32_t>(f)) + 3 * V, res.frame(0));
+  if (still && info) {
+    std::vector<size_t> others;
+    for (size_t a : driving) {
+      if (std::find(used.begin(), used.end(), a) != used.end()) continue;
+      bool moves = false;
+      channelsOf(a, &moves);
+      if (moves) others.push_back(a);
+    }
+    std::string w = "mesh '" + meshName(mesh) + "' does not move in animation " + animationList(used) + " (all " +
+                    std::to_string(F) + " frames are the same)";
+    if (!others.empty()) w += "; animation " + animationList(others) + " moves it: choose with --animation";
+    else w += "; no animation of the file moves it";
+    info->warnings.push_back(w);
+  }
   if (info) {
+    info->animations = animationList(used);
+    info->animation_count = static_cast<uint32_t>(animations.size());
     info->mesh_name = meshName(mesh);
     info->primitives = static_cast<uint32_t>(prims.size());
     info->targets = static_cast<uint32_t>(T);

@@ -53,6 +53,7 @@ if(PDEANIM_RUNTIME_ONLY)
 endif()
 if(PDEANIM_BUILD_TOOLS)
   add_subdirectory(tools)
+  add_subdirectory(blender)  # the Blender add-on's installable zip
   add_subdirectory(scripts/study)  # EXCLUDE_FROM_ALL study programs
 endif()
 if(PDEANIM_BUILD_TESTS)

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# Installs the Debian packages pdeanim needs, only if some are missing.
+# Installs the Debian packages pdeanim needs, only if some are missing (blender and
+# python3-numpy, which its glTF exporter imports, for the add-on tests in blender/).
 set -euo pipefail
 PKGS="cmake g++ make pkg-config libeigen3-dev libzstd-dev libxxhash-dev libdraco-dev libtinygltf-dev libmeshoptimizer-dev
-      libgtest-dev libcli11-dev nlohmann-json3-dev clang libclang-rt-14-dev gltfpack nodejs"
+      libgtest-dev libcli11-dev nlohmann-json3-dev clang libclang-rt-14-dev gltfpack nodejs
+      blender python3-numpy"
 missing=""
 for p in $PKGS; do
   dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"

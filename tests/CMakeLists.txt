@@ -61,3 +61,38 @@ if(PDEANIM_BUILD_TOOLS)
     set_tests_properties(spec_decoder_agrees PROPERTIES FIXTURES_REQUIRED capi_file LABELS main TIMEOUT 300)
   endif()
 endif()
+
+# The Blender add-on (blender/), run in Debian's Blender headless (label "blender").
+# A missing Blender is a failing test, not a skipped one: scripts/deps.sh installs it.
+if(PDEANIM_BUILD_TOOLS)
+  find_program(BLENDER_EXECUTABLE blender)
+  set(PDEANIM_BLENDER_TESTS import export gltf_inputs)
+  foreach(t ${PDEANIM_BLENDER_TESTS})
+    if(BLENDER_EXECUTABLE)
+      add_test(NAME blender_${t}
+               COMMAND ${BLENDER_EXECUTABLE} -b --factory-startup --python-exit-code 1
+                       --python ${PROJECT_SOURCE_DIR}/blender/tests/test_${t}.py --
+                       --cli $<TARGET_FILE:pdeanim> --lib $<TARGET_FILE:pdeanim_shared>
+                       --work ${CMAKE_CURRENT_BINARY_DIR}/blender_${t})
+    else()
+      add_test(NAME blender_${t} COMMAND sh -c "echo 'blender is not installed (scripts/deps.sh installs Debian blender)'; exit 1")
+    endif()
+    set_tests_properties(blender_${t} PROPERTIES LABELS blender TIMEOUT 300 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+  endforeach()
+  if(BLENDER_EXECUTABLE)
+    set(ZIP_WORK ${CMAKE_CURRENT_BINARY_DIR}/blender_zip)
+    add_test(NAME blender_zip
+             COMMAND ${CMAKE_COMMAND} -E env BLENDER_USER_SCRIPTS=${ZIP_WORK}/scripts
+                     ${BLENDER_EXECUTABLE} -b --factory-startup --python-exit-code 1
+                     --python ${PROJECT_SOURCE_DIR}/blender/tests/test_zip.py --
+                     --zip ${PROJECT_BINARY_DIR}/pdeanim_blender.zip --cli $<TARGET_FILE:pdeanim> --work ${ZIP_WORK})
+  else()
+    add_test(NAME blender_zip COMMAND sh -c "echo 'blender is not installed (scripts/deps.sh installs Debian blender)'; exit 1")
+  endif()
+  set_tests_properties(blender_zip PROPERTIES LABELS blender TIMEOUT 300 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+  # The shared library exports the C API and nothing else.
+  add_test(NAME capi_shared_exports
+           COMMAND sh -c "nm -D --defined-only \"$1\" | awk '$2 ~ /^[TDBRW]$/ {print $3}' | grep -v '^pdeanim_' && exit 1; nm -D --defined-only \"$1\" | grep -q ' T pdeanim_evaluate$'"
+                   sh $<TARGET_FILE:pdeanim_shared>)
+  set_tests_properties(capi_shared_exports PROPERTIES LABELS main)
+endif()

@@ -66,7 +66,7 @@ endif()
 # A missing Blender is a failing test, not a skipped one: scripts/deps.sh installs it.
 if(PDEANIM_BUILD_TOOLS)
   find_program(BLENDER_EXECUTABLE blender)
-  set(PDEANIM_BLENDER_TESTS import export gltf_inputs)
+  set(PDEANIM_BLENDER_TESTS import export gltf_inputs gltf_outputs)
   foreach(t ${PDEANIM_BLENDER_TESTS})
     if(BLENDER_EXECUTABLE)
       add_test(NAME blender_${t}

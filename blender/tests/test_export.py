@@ -23,10 +23,10 @@ scene.render.fps, scene.render.fps_base = 24, 1.0
 scene.frame_start, scene.frame_end = 1, 12
 
 
-def check(obj, name, world=True):
+def check(obj, name, world=True, cache="PC2"):
     """Exports obj, decodes the file and compares every frame with Blender's evaluation."""
     out = "%s/%s.pdeanim" % (w, name)
-    rep = addon.export_pdeanim(ctx, obj, out, max_error=1e-3, world=world)
+    rep = addon.export_pdeanim(ctx, obj, out, max_error=1e-3, world=world, cache=cache)
     common.run(a.cli, "decode", out, "-o", out + ".pc2")
     dec, _, _ = common.read_pc2(out + ".pc2")
     _, ref = addon.evaluated_frames(ctx, obj, world)
@@ -105,3 +105,4 @@ rig.location = (0.5, 0, 0)
 rig.keyframe_insert("location", frame=12)
 ctx.view_layer.objects.active = tube
 check(tube, "armature")
+check(tube, "armature_mdd_object_space", world=False, cache="MDD")

@@ -67,4 +67,13 @@ for mode in ("SHAPE_KEYS", "PC2", "MDD"):
     worst[mode] = e
     o.hide_viewport = True
     assert e <= 1e-5, (mode, e)
+# "Set scene fps and range" off: the scene's 30 fps and range are kept, and scene frame f
+# still shows the file at (f - start) / 30 s.
+scene.render.fps, scene.render.fps_base = 30, 1.0
+scene.frame_end = 99
+o = addon.import_pdeanim(ctx, path, mode="LIVE", set_scene=False)
+assert scene.render.fps == 30 and scene.frame_end == 99
+scene.frame_set(16)
+kept = common.max_distance(common.mesh_positions(o, ctx, evaluated=False), list(d.evaluate(0.5)))
+assert kept == 0.0, kept
 common.report("import", live_vs_eval=worst_eval, live_vs_capi=worst_capi, live_checks=checks, moved=moved, **worst)

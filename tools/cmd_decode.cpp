@@ -354,7 +354,8 @@ void addDecodeCommands(CLI::App& app, int* exit_code) {
   CLI::App* sub = app.add_subcommand("decode", "Decode .pdeanim to PC2, MDD, glTF (.glb/.gltf morph targets) or OBJ frames (pattern with %d)");
   sub->add_option("input", d->input, "Input .pdeanim")->required();
   sub->add_option("-o,--output", d->output, "OUT.pc2, OUT.mdd, OUT.glb, OUT.gltf, or OUT_%04d.obj for one OBJ per frame")->required();
-  auto* fps = sub->add_option("--fps", d->fps, "Resample at this frame rate over the file's time range")
+  auto* fps = sub->add_option("--fps", d->fps, "Resample at this frame rate over the file's time range (the last frame is the last source "
+                              "time)")
                   ->check(fpsCheck());
   sub->add_option("--times", d->times, "Comma-separated times in seconds")->excludes(fps);
   sub->add_flag("--loop", d->loop, "Times outside the range wrap around (default: clamp)");

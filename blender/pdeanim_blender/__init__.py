@@ -181,6 +181,24 @@ def import_pdeanim(context, path, mode="LIVE", set_scene=True, cache_path=""):
     return obj
 
 
+def _transformed(co, m):
+    """Flat float positions times the 4 x 4 matrix m (numpy when Blender has it)."""
+    try:
+        import numpy as np
+    except ImportError:
+        out = array("f", [0.0]) * len(co)
+        for i in range(0, len(co), 3):
+            x, y, z = co[i], co[i + 1], co[i + 2]
+            for r in range(3):
+                out[i + r] = m[r][0] * x + m[r][1] * y + m[r][2] * z + m[r][3]
+        return out
+    a = np.frombuffer(co, dtype=np.float32).reshape(-1, 3).astype(np.float64)
+    mm = np.array([list(row) for row in m], dtype=np.float64)
+    out = array("f")
+    out.frombytes((a @ mm[:3, :3].T + mm[:3, 3]).astype(np.float32).tobytes())
+    return out
+
+
 def evaluated_frames(context, obj, world=True):
     """The evaluated mesh of obj at every frame of the scene's range: (triangles,
     [flat positions per frame]). The vertex count must not change."""
@@ -204,12 +222,7 @@ def evaluated_frames(context, obj, world=True):
                 co = array("f", [0.0]) * (3 * count)
                 me.vertices.foreach_get("co", co)
                 if world:
-                    m = ob.matrix_world
-                    out = array("f", [0.0]) * (3 * count)
-                    for i in range(count):
-                        v = m @ me.vertices[i].co
-                        out[3 * i], out[3 * i + 1], out[3 * i + 2] = v.x, v.y, v.z
-                    co = out
+                    co = _transformed(co, ob.matrix_world)
                 frames.append(co)
             finally:
                 ob.to_mesh_clear()

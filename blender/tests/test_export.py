@@ -1,13 +1,14 @@
 # Export: a baked cloth simulation and an armature animation, exported by the add-on
 # (evaluated mesh over the scene's range at the scene's fps, through the CLI), decode
 # within the file's bound of Blender's own evaluation of every frame.
+import json
 import math
 
 import os
 import sys
 
 import bpy
-from mathutils import Euler
+from mathutils import Euler, Vector
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common  # noqa: E402
@@ -29,15 +30,27 @@ def check(obj, name, world=True, cache="PC2"):
     rep = addon.export_pdeanim(ctx, obj, out, max_error=1e-3, world=world, cache=cache)
     common.run(a.cli, "decode", out, "-o", out + ".pc2")
     dec, _, _ = common.read_pc2(out + ".pc2")
-    _, ref = addon.evaluated_frames(ctx, obj, world)
+    # Blender's own evaluation, frame by frame (not the add-on's code): the evaluated
+    # mesh, times the evaluated object's world matrix with mathutils.
+    ref = []
+    for f in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(f)
+        p = common.mesh_positions(obj, ctx)
+        if world:
+            m = obj.evaluated_get(ctx.evaluated_depsgraph_get()).matrix_world
+            q = [m @ Vector(p[i:i + 3]) for i in range(0, len(p), 3)]
+            p = [c for v in q for c in v]
+        ref.append(p)
     assert len(dec) == len(ref) == scene.frame_end - scene.frame_start + 1, (len(dec), len(ref))
     err = max(common.max_distance(dec[f], ref[f]) for f in range(len(ref)))
     moved = max(common.max_distance(ref[f], ref[0]) for f in range(len(ref)))
     assert err <= rep["bound_abs"], (name, err, rep["bound_abs"])
     assert moved > 20 * rep["bound_abs"], (name, moved)
-    info = common.run(a.cli, "info", out, "--json").stdout
+    info = json.loads(common.run(a.cli, "info", out, "--json").stdout)
+    assert info["header"]["fps"] == 24.0, info["header"]  # the scene's fps
+    assert info["metadata"]["up"] == "z", info["metadata"]  # Blender is Z-up
     common.report(name, max_error=err, bound=rep["bound_abs"], moved=moved, frames=len(ref),
-                  vertices=len(ref[0]) // 3, bytes=rep.get("bytes", 0), fps=24, info_up='"up": "z"' in info or '"up":"z"' in info)
+                  vertices=len(ref[0]) // 3, bytes=rep.get("bytes", 0), fps=info["header"]["fps"])
     return rep
 
 

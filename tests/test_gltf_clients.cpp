@@ -350,6 +350,35 @@ TEST_F(GltfClients, CompressedGlbKeepsTheFilesBoundAgainstTheSource) {
   EXPECT_EQ(r.code, 2);
 }
 
+TEST_F(GltfClients, EncodeReserveLeavesRoomForInt16StepsWithinTheUsersBound) {
+  // --reserve 0.3 encodes to 0.7 x the bound and leaves the rest to decode's int16 steps:
+  // a coarser step than without it, the total still within the user's bound.
+  io::PointCache source;
+  ASSERT_TRUE(io::readPc2(dir_ + "/anim.pc2", &source).ok());
+  auto step = [](const std::string& out) {
+    const size_t at = out.find("(step ");
+    return at == std::string::npos ? 0.0 : std::atof(out.c_str() + at + 6);
+  };
+  double steps[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    CmdResult r = run("encode " + src() + " -o " + dir_ + "/r.pdeanim --quiet --json - --max-error 1e-4" +
+                      (k ? " --reserve 0.3" : ""));
+    ASSERT_EQ(r.code, 0) << r.err;
+    const json rep = json::parse(r.out);
+    const double user = k ? rep["output_bound_abs"].get<double>() : rep["bound_abs"].get<double>();
+    if (k) EXPECT_NEAR(rep["bound_abs"].get<double>(), 0.7 * user, 1e-6 * user);
+    r = run("decode " + dir_ + "/r.pdeanim -o " + dir_ + "/r.glb --gltf-compress=quant");
+    ASSERT_EQ(r.code, 0) << r.err;
+    steps[k] = step(r.out);
+    EXPECT_GT(steps[k], 0.0) << r.out;
+    EXPECT_LE(printedTotal(r.out), user) << r.out;
+    uint32_t F = 0, V = 0;
+    EXPECT_LE(maxDistance(viewerFrames(dir_ + "/r.glb", &F, &V), source.positions), user);
+  }
+  EXPECT_GT(steps[1], 1.5 * steps[0]);
+  EXPECT_EQ(run("encode " + src() + " -o " + dir_ + "/x.pdeanim --reserve 0.6").code, 2);
+}
+
 TEST_F(GltfClients, UpAxisIsRecordedAndAZUpFileIsTurnedYUpInGltfOnly) {
   ASSERT_EQ(run("encode " + src() + " -o " + dir_ + "/z.pdeanim --quiet --up z").code, 0);
   CmdResult r = run("info " + dir_ + "/z.pdeanim --json");

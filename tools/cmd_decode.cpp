@@ -88,6 +88,15 @@ struct DecodeArgs {
   std::string up;             // the file's up axis for a glTF output: "y", "z", or "" (its metadata's)
 };
 
+// The fraction of the user's bound an encode left for quantized outputs (metadata
+// "output_reserve", 0 if none): the user's bound is Error_Bound / (1 - it).
+double metadataReserve(const Encoded& enc) {
+  const nlohmann::json j = nlohmann::json::parse(enc.metadata_json, nullptr, false);
+  if (!j.is_object() || !j.contains("output_reserve") || !j["output_reserve"].is_number()) return 0.0;
+  const double r = j["output_reserve"].get<double>();
+  return r > 0 && r <= 0.5 ? r : 0.0;
+}
+
 // The up axis recorded in the file's metadata ('meta', spec §8.6): "y", "z" or "".
 std::string metadataUp(const Encoded& enc) {
   const nlohmann::json j = nlohmann::json::parse(enc.metadata_json, nullptr, false);
@@ -176,14 +185,14 @@ int writeWholeAnimation(const DecodeArgs& args, const Encoded& enc, Evaluator& e
       o.meshopt = args.gltf_compress == "meshopt";
       // The file's bound holds end to end: what quantization adds must fit in what the
       // encoder left of it (spec §8.1: Max_Error is measured, Error_Bound asked for).
-      const double bound = enc.header.error_bound, used = enc.header.max_error;
+      const double bound = enc.header.error_bound / (1.0 - metadataReserve(enc)), used = enc.header.max_error;
       o.max_error = bound > 0 ? std::max(bound - used, 1e-30) : 0.0;
     }
     io::GltfMorphInfo info;
     st = io::writeGltfMorph(anim, times, o, &bytes, &info);
     if (st.ok()) {
       char text[512];
-      const double bound = enc.header.error_bound, used = enc.header.max_error;
+      const double bound = enc.header.error_bound / (1.0 - metadataReserve(enc)), used = enc.header.max_error;
       const std::string what = info.positions == io::GltfPositions::Int16
                                    ? "int16 positions (step " + humanNumber(info.step) + ")"
                                    : info.exp_bits > 0 ? "float32 positions (" + std::to_string(info.exp_bits) + "-bit EXPONENTIAL filter)"
@@ -194,7 +203,7 @@ int writeWholeAnimation(const DecodeArgs& args, const Encoded& enc, Evaluator& e
       std::printf("%s%s\n", text,
                   !args.gltf_compress.empty() && info.positions != io::GltfPositions::Int16
                       ? ("; no int16 step keeps the bound (the file leaves " + humanNumber(std::max(bound - used, 0.0)) +
-                         " of it; a looser encode bound leaves more)").c_str()
+                         " of it; encode --reserve 0.1 leaves a tenth of the bound)").c_str()
                       : "");
     }
     if (st.ok() && gltf) {

@@ -27,6 +27,7 @@ struct EncodeArgs {
   double max_error = 1e-3, max_error_abs = 0.0, fps = 60.0;
   bool fps_given = false;
   float pc2_start_frame = 0.0f;  // the PC2's startFrame (recorded in the metadata)
+  double reserve = 0.0;           // fraction of the bound left for a quantized output
   uint32_t threads = 1, curve_length = 0, max_segment = 120;
   std::string value_refit = "fast";
   int parts = -1;
@@ -90,6 +91,9 @@ std::string metadataJson(const EncodeArgs& args, const EncodeOptions& o) {
   // a glTF output of decode rotates a Z-up file into glTF's Y-up.
   const std::string up = !args.up.empty() ? args.up : !args.gltf.empty() ? "y" : "";
   if (!up.empty()) j["up"] = up;
+  // The file was encoded to (1 - reserve) x the bound asked for; decode's quantized
+  // outputs may use the rest (Error_Bound / (1 - reserve) is the user's bound).
+  if (args.reserve > 0) j["output_reserve"] = args.reserve;
   j["units"] = "source scene units; time in seconds";
   return j.dump();
 }
@@ -210,8 +214,8 @@ int runEncode(EncodeArgs args) {
     std::fprintf(stderr, "pdeanim encode: warning: %s\n", warning.substr(a, b - a).c_str());
   }
   EncodeOptions o;
-  o.max_error = args.max_error;
-  o.max_error_abs = args.max_error_abs;
+  o.max_error = args.max_error * (1.0 - args.reserve);
+  o.max_error_abs = args.max_error_abs * (1.0 - args.reserve);
   o.threads = args.threads;
   o.curve_length = args.curve_length;
   o.max_segment_frames = std::max<uint32_t>(1, args.max_segment);
@@ -279,6 +283,7 @@ int runEncode(EncodeArgs args) {
   j["bpvf"] = bpvf;
   j["ratio_to_float32"] = raw / r.bytes.size();
   j["bound_abs"] = r.stats.bound_abs;
+  if (args.reserve > 0) j["output_bound_abs"] = r.stats.bound_abs / (1.0 - args.reserve);
   j["bound_rel"] = r.stats.bound_abs / diag;
   j["bbox_diagonal"] = r.stats.bbox_diagonal;
   j["reference_length"] = diag;
@@ -369,6 +374,10 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
                   "frame's bbox diagonal; if the first frame is a single point, the diagonal of all frames' bbox; "
                   "if that is 0 too, 1 scene unit (the summary prints the one used)")
       ->capture_default_str()->check(relativeErrorCheck());
+  sub->add_option("--reserve", args->reserve,
+                  "Leave this fraction of the bound for a quantized output: the file is encoded to (1 - F) x the "
+                  "bound, and decode --gltf-compress may use the rest for its int16 steps (recorded in the metadata)")
+      ->capture_default_str()->check(numberIn(0.0, 0.5, "fraction of the bound"));
   sub->add_option("--max-error-abs", args->max_error_abs, "The same bound in scene units (overrides --max-error)")
       ->check(positiveUpTo(kMaxAbsoluteError, "scene units"));
   sub->add_option("--mode", args->mode, "auto (the codec) or paper (the paper's method, no bound)")

@@ -11,6 +11,7 @@ bl_info = {
     "category": "Import-Export",
 }
 
+import math
 import os
 import shutil
 import struct
@@ -114,8 +115,25 @@ def _write_mdd(path, frames, times, vertex_count):
             a.tofile(f)
 
 
-def import_pdeanim(context, path, mode="LIVE", set_scene=True, cache_path=""):
-    """Creates the mesh object of `path` in the scene; returns it."""
+def file_up_axis(path, context=None):
+    """The up axis the file's metadata records ("y", "z" or ""), read with `pdeanim info`
+    (the C API does not expose the metadata); "" without the CLI."""
+    import json
+    cli = find_cli(context)
+    if not cli:
+        return ""
+    r = subprocess.run([cli, "info", bpy.path.abspath(path), "--json"], capture_output=True, text=True)
+    if r.returncode != 0:
+        return ""
+    meta = json.loads(r.stdout).get("metadata") or {}
+    up = meta.get("up", "") if isinstance(meta, dict) else ""
+    return up if up in ("y", "z") else ""
+
+
+def import_pdeanim(context, path, mode="LIVE", set_scene=True, cache_path="", up="AUTO"):
+    """Creates the mesh object of `path` in the scene; returns it. up: "AUTO" (the file's
+    metadata, else Z), "Y" or "Z": a Y-up file's object is turned 90 degrees about X so
+    that it stands in Blender's Z-up (the mesh keeps the file's coordinates)."""
     scene = context.scene
     d = decoder(path, context)
     if d.triangle_count == 0:
@@ -134,6 +152,10 @@ def import_pdeanim(context, path, mode="LIVE", set_scene=True, cache_path=""):
     mesh.validate(clean_customdata=False)
     obj = bpy.data.objects.new(name, mesh)
     context.collection.objects.link(obj)
+    if up == "AUTO":
+        up = file_up_axis(path, context).upper() or "Z"
+    if up == "Y":
+        obj.rotation_euler = (math.pi / 2, 0.0, 0.0)
     obj["pdeanim_path"] = os.path.abspath(bpy.path.abspath(path))
     obj["pdeanim_frame_start"] = scene.frame_start
     fps = scene_fps(scene)
@@ -294,10 +316,15 @@ class IMPORT_OT_pdeanim(bpy.types.Operator, ImportHelper):
     ], default="LIVE")
     set_scene: BoolProperty(name="Set scene fps and range", default=True,
                             description="Set the scene's frame rate to the file's and its end frame to the file's end")
+    up: EnumProperty(name="Up axis", items=[
+        ("AUTO", "From the file", "As the file's metadata records (pdeanim info), else Z"),
+        ("Z", "Z (Blender)", "The file is Z-up: no rotation"),
+        ("Y", "Y (glTF)", "The file is Y-up: the object is turned 90 degrees about X"),
+    ], default="AUTO")
 
     def execute(self, context):
         try:
-            import_pdeanim(context, self.filepath, self.mode, self.set_scene)
+            import_pdeanim(context, self.filepath, self.mode, self.set_scene, up=self.up)
         except (OSError, ValueError) as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}

@@ -2,6 +2,7 @@
 # the C API, at frames and at sub-frames (the live mode, through `pdeanim eval` as the
 # reference), bakes to shape keys and to Mesh Cache files that give the same positions
 # at the frames, and sets the scene's fps and range.
+import math
 import os
 
 import sys
@@ -76,4 +77,13 @@ assert scene.render.fps == 30 and scene.frame_end == 99
 scene.frame_set(16)
 kept = common.max_distance(common.mesh_positions(o, ctx, evaluated=False), list(d.evaluate(0.5)))
 assert kept == 0.0, kept
+# The up axis: the file above has none recorded (Z, no rotation); one encoded --up y
+# stands up in Blender (its object turned 90 degrees about X), and one from Blender's
+# own export (--up z) is not turned.
+assert tuple(obj.rotation_euler) == (0.0, 0.0, 0.0), tuple(obj.rotation_euler)
+common.run(a.cli, "encode", "--mesh", w + "/mesh.obj", "--cache", w + "/anim.pc2", "--fps", "24", "--up", "y",
+           "-o", w + "/bar_y.pdeanim", "--quiet")
+oy = addon.import_pdeanim(ctx, w + "/bar_y.pdeanim", mode="LIVE", set_scene=False)
+assert abs(oy.rotation_euler.x - math.pi / 2) < 1e-6, tuple(oy.rotation_euler)
+assert tuple(addon.import_pdeanim(ctx, w + "/bar_y.pdeanim", up="Z").rotation_euler) == (0.0, 0.0, 0.0)
 common.report("import", live_vs_eval=worst_eval, live_vs_capi=worst_capi, live_checks=checks, moved=moved, **worst)

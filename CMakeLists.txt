@@ -58,6 +58,7 @@ if(PDEANIM_RUNTIME_ONLY)
 endif()
 if(PDEANIM_BUILD_TOOLS)
   add_subdirectory(tools)
+  add_subdirectory(blender)  # the Blender add-on's installable zip
 endif()
 if(PDEANIM_BUILD_TESTS)
   enable_testing()

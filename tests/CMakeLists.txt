@@ -42,7 +42,7 @@ if(PDEANIM_BUILD_TOOLS)
     encoder/test_encode_value.cpp encoder/test_fit.cpp encoder/test_motion_fit.cpp encoder/test_parameterization.cpp)
   pdeanim_test_program(pdeanim_cli_tests main LIBS pdeanim_tools pdeanim_c SOURCES
     cli/test_bench.cpp cli/test_cli.cpp cli/test_compare.cpp cli/test_gltf.cpp cli/test_io.cpp cli/test_io_atomic.cpp
-    cli/test_reliability.cpp cli/test_size_regression.cpp cli/test_sim.cpp)
+    cli/test_gltf_clients.cpp cli/test_reliability.cpp cli/test_size_regression.cpp cli/test_sim.cpp)
 endif()
 
 # The fuzz target (tests/fuzz/) when clang's libFuzzer is available.
@@ -82,3 +82,33 @@ endif()
 add_test(NAME install_consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/check.sh ${PROJECT_BINARY_DIR}
          ${CMAKE_CURRENT_SOURCE_DIR}/data/v2.1/motion.pdeanim)
 set_tests_properties(install_consumer PROPERTIES LABELS main TIMEOUT 300)
+
+# The Blender add-on (blender/), run in Debian's Blender headless (label "blender").
+# A missing Blender is a failing test, not a skipped one: scripts/deps.sh installs it.
+if(PDEANIM_BUILD_TOOLS)
+  find_program(BLENDER_EXECUTABLE blender)
+  set(PDEANIM_BLENDER_TESTS import export gltf_inputs gltf_outputs)
+  foreach(t ${PDEANIM_BLENDER_TESTS})
+    if(BLENDER_EXECUTABLE)
+      add_test(NAME blender_${t}
+               COMMAND ${BLENDER_EXECUTABLE} -b --factory-startup --python-exit-code 1
+                       --python ${PROJECT_SOURCE_DIR}/blender/tests/test_${t}.py --
+                       --cli $<TARGET_FILE:pdeanim> --lib $<TARGET_FILE:pdeanim_shared>
+                       --work ${CMAKE_CURRENT_BINARY_DIR}/blender_${t})
+    else()
+      add_test(NAME blender_${t} COMMAND sh -c "echo 'blender is not installed (scripts/deps.sh installs Debian blender)'; exit 1")
+    endif()
+    set_tests_properties(blender_${t} PROPERTIES LABELS blender TIMEOUT 300 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+  endforeach()
+  if(BLENDER_EXECUTABLE)
+    set(ZIP_WORK ${CMAKE_CURRENT_BINARY_DIR}/blender_zip)
+    add_test(NAME blender_zip
+             COMMAND ${CMAKE_COMMAND} -E env BLENDER_USER_SCRIPTS=${ZIP_WORK}/scripts
+                     ${BLENDER_EXECUTABLE} -b --factory-startup --python-exit-code 1
+                     --python ${PROJECT_SOURCE_DIR}/blender/tests/test_zip.py --
+                     --zip ${PROJECT_BINARY_DIR}/pdeanim_blender.zip --cli $<TARGET_FILE:pdeanim> --work ${ZIP_WORK})
+  else()
+    add_test(NAME blender_zip COMMAND sh -c "echo 'blender is not installed (scripts/deps.sh installs Debian blender)'; exit 1")
+  endif()
+  set_tests_properties(blender_zip PROPERTIES LABELS blender TIMEOUT 300 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+endif()

@@ -2,7 +2,8 @@
 # Installs the Debian packages pdeanim needs, only if some are missing.
 set -euo pipefail
 PKGS="cmake g++ make pkg-config libeigen3-dev libzstd-dev libxxhash-dev libdraco-dev libtinygltf-dev libmeshoptimizer-dev
-      libgtest-dev libcli11-dev nlohmann-json3-dev clang libclang-rt-14-dev gltfpack nodejs"
+      libgtest-dev libcli11-dev nlohmann-json3-dev clang libclang-rt-14-dev gltfpack nodejs
+      emscripten node-acorn chromium"
 missing=""
 for p in $PKGS; do
   dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"
@@ -30,4 +31,14 @@ if command -v npm >/dev/null 2>&1 && [ ! -d "$NODE_TOOLS_DIR/node_modules/gltf-v
   else
     echo "deps: warning: npm install failed (registry unreachable?); the glTF validator tests will be skipped"
   fi
+fi
+
+# web/: the WebAssembly build's C sources (zstd's decoder, meshoptimizer's index codec,
+# from Debian's source packages) and the browser tests' npm packages (puppeteer-core,
+# three; pinned in web/package-lock.json). Both are required: a failure stops here.
+bash "$(dirname "$0")/../web/fetch_sources.sh" "$(cd "$(dirname "$0")/.." && pwd)/build/web_src"
+WEB_DIR="$(cd "$(dirname "$0")/../web" && pwd)"
+if [ ! -d "$WEB_DIR/node_modules/puppeteer-core" ] || [ ! -d "$WEB_DIR/node_modules/three" ]; then
+  timeout 300 npm ci --no-audit --no-fund --silent --prefix "$WEB_DIR"
+  echo "deps: web npm packages in $WEB_DIR/node_modules"
 fi

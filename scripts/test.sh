@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs the whole test suite:
-#  1. the Release build and every ctest test;
+#  1. the Release build, the WebAssembly runtime (web/build.sh) and every ctest test
+#     (the browser tests among them: web/test/run.mjs in headless chromium);
 #  2. the libFuzzer target (clang) built and run over its seed corpus;
 #  3. the runtime alone (format + Evaluator + C API, Eigen not even looked for) on the
 #     golden files;
@@ -10,6 +11,8 @@ cd "$(dirname "$0")/.."
 bash scripts/deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j2
+# The WebAssembly runtime (web/dist/) for ctest's browser test (label web).
+bash web/build.sh
 ctest --test-dir build --output-on-failure -j2
 # The time-model study still builds (EXCLUDE_FROM_ALL; scripts/study/README.md).
 cmake --build build -j2 --target pdeanim_time_study

@@ -61,3 +61,20 @@ if(PDEANIM_BUILD_TOOLS)
     set_tests_properties(spec_decoder_agrees PROPERTIES FIXTURES_REQUIRED capi_file LABELS main TIMEOUT 300)
   endif()
 endif()
+
+# The browser tests (web/test/run.mjs, label web): the WebAssembly runtime (web/build.sh,
+# run by scripts/test.sh before ctest) in headless chromium against the C API's positions
+# (pdeanim_capi_hash) on every golden file and on encoder-written files, the three.js
+# plugin on a `decode --embed` .glb, damaged files, and a rendered frame. A missing
+# browser, node package or wasm build fails the test.
+if(PDEANIM_BUILD_TOOLS)
+  add_executable(pdeanim_capi_hash ${PROJECT_SOURCE_DIR}/web/test/capi_hash.c)
+  set_target_properties(pdeanim_capi_hash PROPERTIES LINKER_LANGUAGE CXX C_STANDARD 99 C_STANDARD_REQUIRED ON)
+  target_link_libraries(pdeanim_capi_hash PRIVATE pdeanim_c Threads::Threads m)
+  find_program(PDEANIM_NODE node REQUIRED)
+  add_test(NAME web_browser COMMAND ${PDEANIM_NODE} ${PROJECT_SOURCE_DIR}/web/test/run.mjs
+           --pdeanim $<TARGET_FILE:pdeanim> --capi-hash $<TARGET_FILE:pdeanim_capi_hash>
+           --work ${CMAKE_CURRENT_BINARY_DIR}/web_data --validator ${PROJECT_SOURCE_DIR}/scripts/gltf_validate.cjs)
+  set_tests_properties(web_browser PROPERTIES LABELS web TIMEOUT 600
+                       ENVIRONMENT "PDEANIM_NODE_TOOLS=${PROJECT_BINARY_DIR}/node_tools")
+endif()

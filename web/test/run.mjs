@@ -1,0 +1,108 @@
+// The browser tests (ctest `web_browser`, label web): makes small files with the CLI,
+// takes the C API's reference from pdeanim_capi_hash, serves the repository, and runs
+// web/test/tests.js in headless chromium. Fails (exit 1) on any difference, on a missing
+// browser or tool, and on a page that crashes or hangs.
+// usage: node web/test/run.mjs --pdeanim BIN --capi-hash BIN --work DIR [--screenshot PNG]
+import { execFileSync } from 'node:child_process';
+import fs from 'node:fs';
+import path from 'node:path';
+import { serve, REPO_ROOT } from './server.mjs';
+import { launch } from './browser.mjs';
+
+const args = {};
+for (let i = 2; i < process.argv.length; i += 2) args[process.argv[i].replace(/^--/, '')] = process.argv[i + 1];
+for (const k of ['pdeanim', 'capi-hash', 'work'])
+  if (!args[k]) { console.error(`usage: run.mjs --pdeanim BIN --capi-hash BIN --work DIR [--screenshot PNG]`); process.exit(2); }
+if (!fs.existsSync(path.join(REPO_ROOT, 'web/dist/pdeanim_wasm.wasm'))) {
+  console.error('web/dist/pdeanim_wasm.wasm is missing: run web/build.sh');
+  process.exit(1);
+}
+
+const work = path.resolve(args.work);
+fs.rmSync(work, { recursive: true, force: true });
+fs.mkdirSync(work, { recursive: true });
+const run = (bin, a) => execFileSync(bin, a, { stdio: ['ignore', 'pipe', 'inherit'] }).toString();
+const cli = (...a) => run(args.pdeanim, a);
+
+// Encoder-written files of both families, small: a PBD cloth and a rigid-parts motion.
+cli('simulate', '--scene', 'cloth', '--resolution', '8', '--frames', '24', '--out-dir', `${work}/cloth_src`);
+cli('encode', '--mesh', `${work}/cloth_src/mesh.obj`, '--cache', `${work}/cloth_src/anim.pc2`, '-o', `${work}/cloth.pdeanim`,
+  '--max-segment', '10', '--quiet');
+cli('simulate', '--motion', 'rigid', '--rings', '13', '--sides', '6', '--frames', '30', '--out-dir', `${work}/rigid_src`);
+cli('encode', '--mesh', `${work}/rigid_src/mesh.obj`, '--cache', `${work}/rigid_src/anim.pc2`, '-o', `${work}/rigid.pdeanim`,
+  '--quiet');
+cli('simulate', '--motion', 'twist', '--rings', '17', '--sides', '8', '--frames', '40', '--out-dir', `${work}/twist_src`);
+cli('encode', '--mesh', `${work}/twist_src/mesh.obj`, '--cache', `${work}/twist_src/anim.pc2`, '-o', `${work}/twist.pdeanim`,
+  '--max-segment', '12', '--quiet');
+const encoded = ['cloth', 'rigid', 'twist'].map((n) => `${work}/${n}.pdeanim`);
+const golden = [];
+for (const v of fs.readdirSync(path.join(REPO_ROOT, 'tests/data')).sort())
+  for (const f of fs.readdirSync(path.join(REPO_ROOT, 'tests/data', v)).sort())
+    if (f.endsWith('.pdeanim')) golden.push(path.join(REPO_ROOT, 'tests/data', v, f));
+const files = [...golden, ...encoded];
+const urlOf = (f) => f.startsWith(work + path.sep) ? `/work/${path.relative(work, f)}` : `/${path.relative(REPO_ROOT, f)}`;
+
+const ref = new Map();
+for (const line of run(args['capi-hash'], files).trim().split('\n')) {
+  const r = JSON.parse(line);
+  ref.set(r.file, r);
+}
+
+let failures = 0;
+const fail = (msg) => { failures++; console.log(`FAIL ${msg}`); };
+const ok = (msg) => console.log(`ok   ${msg}`);
+
+const server = await serve({ work });
+const base = `http://127.0.0.1:${server.address().port}`;
+const browser = await launch();
+let crashed = null;
+try {
+  const page = await browser.newPage();
+  page.on('error', (e) => { crashed = `page crashed: ${e}`; });
+  page.on('pageerror', (e) => console.log(`page error: ${e.message}`));
+  page.on('console', (m) => { if (m.type() === 'error') console.log(`console: ${m.text()}`); });
+  page.setDefaultTimeout(120000);
+  await page.goto(`${base}/web/test/index.html`);
+  await page.waitForFunction('window.pdeanimTestsReady === true');
+  const call = (fn, ...a) => Promise.race([
+    page.evaluate(fn, ...a),
+    new Promise((_, rej) => setTimeout(() => rej(new Error(`timed out (hang?) in ${fn}`)), 300000)),
+  ]);
+
+  // 1. Bit for bit with the C API: every golden file, the encoder-written files, at every
+  // source frame and three times between frames, from bytes and from a stream.
+  const rows = await call((urls) => window.pdeanimTests.wasmHashes(urls), files.map(urlOf));
+  for (let i = 0; i < files.length; ++i) {
+    const f = files[i], r = ref.get(f), w = rows[i], name = path.relative(REPO_ROOT, f).startsWith('..') ? path.basename(f) : path.relative(REPO_ROOT, f);
+    if (r.error || w.error) {
+      if (r.error !== w.error) fail(`${name}: C API ${r.error || 'opens'}, wasm ${w.error || 'opens'}`);
+      else ok(`${name}: both ${r.error}`);
+      continue;
+    }
+    const fields = ['vertices', 'triangles', 'segments', 'frames', 'fps', 't0', 't1'];
+    const bad = fields.filter((k) => r[k] !== w[k]);
+    if (bad.length) { fail(`${name}: ${bad.map((k) => `${k} ${r[k]} vs ${w[k]}`).join(', ')}`); continue; }
+    if (w.trianglesLength !== 3 * r.triangles) fail(`${name}: triangles() gave ${w.trianglesLength} indices`);
+    const diff = r.samples.findIndex((h, k) => h !== w.samples[k]);
+    const sdiff = r.samples.findIndex((h, k) => h !== w.streamSamples[k]);
+    if (r.samples.length !== w.samples.length || diff >= 0) fail(`${name}: sample ${diff - 1}/4 frame: C API ${r.samples[diff]}, wasm ${w.samples[diff]}`);
+    else if (!w.streamDone || sdiff >= 0) fail(`${name}: stream sample ${sdiff}: ${r.samples[sdiff]} vs ${w.streamSamples[sdiff]} (done ${w.streamDone})`);
+    else ok(`${name}: ${r.samples.length} times bit for bit (bytes and stream), ${r.vertices} vertices`);
+  }
+
+  // 2. Damaged files: errors with the C API's result names, never anything else.
+  const t = await call((urls) => window.pdeanimTests.damaged(urls), [...golden.slice(0, 4), ...encoded].map(urlOf));
+  if (t.problems.length) for (const p of t.problems.slice(0, 10)) fail(`damaged: ${p}`);
+  else ok(`damaged: ${t.cases} cases, ${t.openErrors} refused at open, ${t.evalErrors} at evaluate, ${t.clean} clean; ${JSON.stringify(t.results)}`);
+  if (JSON.stringify(t.misuse) !== JSON.stringify(['BadInput', 'InvalidArgument', 'InvalidArgument', 'InvalidArgument']))
+    fail(`misuse gave ${JSON.stringify(t.misuse)}`);
+  else ok(`misuse: ${t.misuse.join(', ')}`);
+  if (crashed) fail(crashed);
+} catch (e) {
+  fail(String(e && e.stack ? e.stack : e));
+} finally {
+  await browser.close();
+  server.close();
+}
+console.log(failures ? `${failures} failed` : 'all passed');
+process.exit(failures ? 1 : 0);

@@ -11,6 +11,7 @@
 #include "tools/cli_check.h"
 #include "tools/commands.h"
 #include "tools/io/animation_io.h"
+#include "tools/io/gltf_embed.h"
 #include "tools/io/gltf_morph.h"
 #include "tools/io/output_files.h"
 
@@ -74,6 +75,7 @@ struct DecodeArgs {
   std::string input, output, times;
   double fps = 0.0;
   bool loop = false, gltf_compress = false;
+  bool embed = false, fallback = false;  // PDEANIM_mesh_animation (tools/io/gltf_embed.h)
 };
 
 // The output times: --times, or every 1/fps over the file's range, or the source frames.
@@ -139,6 +141,11 @@ int writeWholeAnimation(const DecodeArgs& args, const Encoded& enc, Evaluator& e
       o.meshopt = true;
     }
     st = io::writeGltfMorph(anim, times, o, &bytes);
+    if (st.ok() && args.embed) {
+      std::vector<uint8_t> file;
+      st = readFile(args.input, &file);
+      if (st.ok()) st = io::embedPdeanimAnimation(file, enc.header.t_start, enc.header.t_end, &bytes);
+    }
     if (st.ok() && gltf) {
       std::string text;
       st = io::gltfTextFromGlb(bytes, &text);
@@ -174,6 +181,9 @@ int runDecode(const DecodeArgs& args) {
   if (!obj && !glb && !gltf && !mdd && !endsWith(args.output, ".pc2"))
     return usage("decode", "output must end in .pc2, .mdd, .glb, .gltf or .obj (with a %d frame pattern)");
   if (args.gltf_compress && !glb && !gltf) return usage("decode", "--gltf-compress needs a .glb or .gltf output");
+  if (args.embed && !glb && !gltf) return usage("decode", "--embed needs a .glb or .gltf output");
+  if (args.fallback && !args.embed) return usage("decode", "--fallback needs --embed");
+  if (args.embed && args.gltf_compress) return usage("decode", "--embed writes float positions: no --gltf-compress");
   std::vector<double> times;
   if (!args.times.empty() && !parseTimes(args.times, &times))
     return usage("decode", "--times takes comma-separated seconds, each a finite number from " +
@@ -186,6 +196,7 @@ int runDecode(const DecodeArgs& args) {
   if (!st.ok()) return fail("decode", st);
   st = outputTimes(args, enc.header, &times);
   if (!st.ok()) return fail("decode", st);
+  if (args.embed && !args.fallback) times.assign(1, enc.header.t_start);  // the mesh only: the file animates it
   std::vector<std::string> names;
   if (obj) {
     std::unordered_map<std::string, size_t> seen;
@@ -300,6 +311,9 @@ void addDecodeCommands(CLI::App& app, int* exit_code) {
   sub->add_flag("--loop", d->loop, "Times outside the range wrap around (default: clamp)");
   sub->add_flag("--gltf-compress", d->gltf_compress,
                 "glTF output: KHR_mesh_quantization (int16 positions) + EXT_meshopt_compression");
+  sub->add_flag("--embed", d->embed,
+                "glTF output: the mesh plus this .pdeanim in the PDEANIM_mesh_animation extension");
+  sub->add_flag("--fallback", d->fallback, "--embed: also every output frame as morph targets, for other loaders");
   sub->callback([d, exit_code] { *exit_code = runDecode(*d); });
 
   auto e = std::make_shared<EvalArgs>();

@@ -35,6 +35,10 @@ cli('simulate', '--motion', 'twist', '--rings', '17', '--sides', '8', '--frames'
 cli('encode', '--mesh', `${work}/twist_src/mesh.obj`, '--cache', `${work}/twist_src/anim.pc2`, '-o', `${work}/twist.pdeanim`,
   '--max-segment', '12', '--quiet');
 const encoded = ['cloth', 'rigid', 'twist'].map((n) => `${work}/${n}.pdeanim`);
+// The PDEANIM_mesh_animation scenes: mesh + extension, and with fallback morph targets.
+cli('decode', `${work}/cloth.pdeanim`, '-o', `${work}/cloth.glb`, '--embed');
+cli('decode', `${work}/rigid.pdeanim`, '-o', `${work}/rigid_fallback.glb`, '--embed', '--fallback');
+const scenes = ['cloth.glb', 'rigid_fallback.glb'].map((n) => `${work}/${n}`);
 const golden = [];
 for (const v of fs.readdirSync(path.join(REPO_ROOT, 'tests/data')).sort())
   for (const f of fs.readdirSync(path.join(REPO_ROOT, 'tests/data', v)).sort())
@@ -51,6 +55,15 @@ for (const line of run(args['capi-hash'], files).trim().split('\n')) {
 let failures = 0;
 const fail = (msg) => { failures++; console.log(`FAIL ${msg}`); };
 const ok = (msg) => console.log(`ok   ${msg}`);
+
+// The Khronos glTF-Validator accepts the scenes: no error, no warning.
+if (args.validator) {
+  for (const line of run(process.execPath, [args.validator, ...scenes]).trim().split('\n')) {
+    const r = JSON.parse(line);
+    if (r.errors || r.warnings) fail(`validator: ${path.basename(r.file)}: ${JSON.stringify(r.messages)}`);
+    else ok(`validator: ${path.basename(r.file)}: 0 errors, 0 warnings (${r.infos} infos)`);
+  }
+}
 
 const server = await serve({ work });
 const base = `http://127.0.0.1:${server.address().port}`;

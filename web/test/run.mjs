@@ -110,6 +110,36 @@ try {
   if (JSON.stringify(t.misuse) !== JSON.stringify(['BadInput', 'InvalidArgument', 'InvalidArgument', 'InvalidArgument']))
     fail(`misuse gave ${JSON.stringify(t.misuse)}`);
   else ok(`misuse: ${t.misuse.join(', ')}`);
+
+  // 3. The GLTFLoader plugin on --embed scenes (without and with fallback morph targets):
+  // the positions it shows are the C API's at every sample time; a mixer drives it.
+  for (const [glb, src] of [[scenes[0], encoded[0]], [scenes[1], encoded[1]]]) {
+    const g = await call((u) => window.pdeanimTests.gltfPlugin(u), urlOf(glb)), r = ref.get(src), name = path.basename(glb);
+    if (g.players !== 1) { fail(`${name}: ${g.players} players, errors ${g.errors}`); continue; }
+    const diff = r.samples.findIndex((h, k) => h !== g.samples[k]);
+    if (g.vertices !== r.vertices || !g.hasNormals) fail(`${name}: ${g.vertices} vertices, normals ${g.hasNormals}`);
+    else if (diff >= 0) fail(`${name}: plugin sample ${diff}: C API ${r.samples[diff]}, plugin ${g.samples[diff]}`);
+    else ok(`${name}: plugin positions and normals = C API at ${r.samples.length} times`);
+    if (g.morphLeft || g.morphTracks) fail(`${name}: fallback morph targets still applied (${g.morphLeft}, ${g.morphTracks} tracks)`);
+    if (Math.abs(g.clipDuration - r.t1) > 1e-6) fail(`${name}: clip duration ${g.clipDuration}, file ends at ${r.t1}`);
+    const bad = g.mixer.filter((m) => !m.same || Math.abs(m.got - m.want) > 1e-6);
+    if (bad.length) fail(`${name}: mixer ${JSON.stringify(bad)}`);
+    else ok(`${name}: AnimationMixer drives it (${g.mixer.map((m) => m.got.toFixed(6)).join(', ')} s), clip ${g.clipDuration.toFixed(6)} s`);
+  }
+
+  // 4. The standalone loader on a plain .pdeanim.
+  const sl = await call((u) => window.pdeanimTests.standaloneLoader(u), urlOf(encoded[2]));
+  const rt = ref.get(encoded[2]);
+  if (sl.vertices !== rt.vertices || sl.indices !== 3 * rt.triangles || sl.hash !== rt.samples[2] || Math.abs(sl.duration - rt.t1) > 1e-6)
+    fail(`PdeanimLoader: ${JSON.stringify(sl)} vs ${rt.vertices} vertices, ${rt.triangles} triangles, ${rt.samples[2]}`);
+  else ok(`PdeanimLoader: ${sl.vertices} vertices, ${sl.indices / 3} triangles, pose = C API`);
+
+  // 5. A rendered frame (SwiftShader WebGL 2) is not empty.
+  const img = await call((u, t) => window.pdeanimTests.render(u, t), urlOf(scenes[0]), 0.5 * ref.get(encoded[0]).t1);
+  if (!img.webgl2 || !(img.covered > 0.02)) fail(`render: ${JSON.stringify(img)}`);
+  else ok(`render: WebGL 2 (${img.renderer}), ${(100 * img.covered).toFixed(1)} % of the pixels drawn`);
+  if (args.screenshot) await (await page.$('#view')).screenshot({ path: args.screenshot });
+
   if (crashed) fail(crashed);
 } catch (e) {
   fail(String(e && e.stack ? e.stack : e));

@@ -121,3 +121,97 @@ export async function damaged(urls, perFile = 60) {
   try { d.evaluate(0, new Float32Array(3)); tally.misuse.push('no error'); } catch (e) { tally.misuse.push(e.result); }
   return tally;
 }
+
+// The GLTFLoader plugin on a `decode --embed` .glb: the players it makes, their positions
+// at the sample times (explicit update(t)), and an AnimationMixer driving them.
+export async function gltfPlugin(url) {
+  const THREE = await import('three');
+  const { GLTFLoader } = await import('three/addons/loaders/GLTFLoader.js');
+  const { PdeanimGLTFPlugin, syncPdeanim } = await import('../src/three/index.js');
+  const loader = new GLTFLoader();
+  loader.register((parser) => new PdeanimGLTFPlugin(parser));
+  const gltf = await loader.loadAsync(url);
+  const players = gltf.userData.pdeanimPlayers;
+  const out = { url, players: players.length, errors: gltf.userData.pdeanimErrors.map(String) };
+  if (players.length !== 1) return out;
+  const p = players[0], d = p.decoder, mesh = p.mesh;
+  out.morphLeft = Object.keys(mesh.geometry.morphAttributes).length + (mesh.morphTargetInfluences ? 1 : 0);
+  out.vertices = mesh.geometry.getAttribute('position').count;
+  out.hasNormals = !!p.normals;
+  // Explicit update(t): the attribute's bytes at each sample time, hashed like capi_hash.c.
+  const { fnv } = await import('./samples.js');
+  out.samples = [];
+  const frames = d.sourceFrames, fps = d.sourceFps, t0 = d.timeStart;
+  for (let k = -1; k <= 4 * frames + 1; ++k) {
+    const t = t0 + k / (4.0 * fps);
+    p.update(t);
+    const pos = mesh.geometry.getAttribute('position').array;
+    out.samples.push(k % 4 === 0 && p.normals ? `${fnv(pos)}/${fnv(mesh.geometry.getAttribute('normal').array)}` : fnv(pos));
+  }
+  // AnimationMixer: the clip of the extension's animation moves pdeanimTime; sync() shows
+  // the pose at exactly that time.
+  const clip = gltf.animations[0];
+  out.clipDuration = clip.duration;
+  out.morphTracks = clip.tracks.filter((t) => t.name.endsWith('.morphTargetInfluences')).length;
+  const mixer = new THREE.AnimationMixer(gltf.scene);
+  mixer.clipAction(clip).play();
+  out.mixer = [];
+  const ref = new Float32Array(3 * d.vertexCount);
+  for (const tau of [0.1, 0.2501, 0.37]) {
+    mixer.setTime(tau * (d.timeEnd - d.timeStart) + d.timeStart);
+    syncPdeanim(gltf.scene);
+    d.evaluate(mesh.pdeanimTime, ref);
+    out.mixer.push({ want: tau * (d.timeEnd - d.timeStart) + d.timeStart, got: mesh.pdeanimTime,
+      same: fnv(ref) === fnv(mesh.geometry.getAttribute('position').array) });
+  }
+  return out;
+}
+
+// The standalone loader on a plain .pdeanim file: counts and the first pose.
+export async function standaloneLoader(url) {
+  const { PdeanimLoader } = await import('../src/three/index.js');
+  const { fnv } = await import('./samples.js');
+  const { mesh, player, clip } = await new PdeanimLoader().loadAsync(url);
+  player.update(player.timeStart + 1 / (4 * player.decoder.sourceFps));
+  return { vertices: mesh.geometry.getAttribute('position').count, indices: mesh.geometry.index.count,
+    duration: clip.duration, hash: fnv(mesh.geometry.getAttribute('position').array) };
+}
+
+// Renders a .glb (SwiftShader WebGL 2) at time t into the page's canvas and counts the
+// pixels that differ from the background.
+export async function render(url, t) {
+  const THREE = await import('three');
+  const { GLTFLoader } = await import('three/addons/loaders/GLTFLoader.js');
+  const { PdeanimGLTFPlugin } = await import('../src/three/index.js');
+  const canvas = document.getElementById('view');
+  const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+  const gl = renderer.getContext();
+  const info = { webgl2: typeof WebGL2RenderingContext !== 'undefined' && gl instanceof WebGL2RenderingContext,
+    renderer: gl.getParameter(gl.RENDERER) };
+  renderer.setClearColor(0xffffff, 1);
+  const loader = new GLTFLoader();
+  loader.register((parser) => new PdeanimGLTFPlugin(parser));
+  const gltf = await loader.loadAsync(url);
+  const player = gltf.userData.pdeanimPlayers[0];
+  player.update(t);
+  const scene = new THREE.Scene();
+  scene.add(gltf.scene);
+  scene.add(new THREE.HemisphereLight(0xffffff, 0x404050, 1.2));
+  const sun = new THREE.DirectionalLight(0xffffff, 2.0);
+  sun.position.set(1, 2, 1.5);
+  scene.add(sun);
+  gltf.scene.traverse((o) => { if (o.isMesh) o.material.side = THREE.DoubleSide; });
+  const geometry = player.mesh.geometry;
+  geometry.computeBoundingSphere();
+  const s = geometry.boundingSphere;
+  const camera = new THREE.PerspectiveCamera(40, canvas.width / canvas.height, s.radius / 100, s.radius * 100);
+  camera.position.copy(s.center).add(new THREE.Vector3(0.9, 0.8, 1.6).normalize().multiplyScalar(s.radius * 3.0));
+  camera.lookAt(s.center);
+  renderer.render(scene, camera);
+  const px = new Uint8Array(canvas.width * canvas.height * 4);
+  gl.readPixels(0, 0, canvas.width, canvas.height, gl.RGBA, gl.UNSIGNED_BYTE, px);
+  let covered = 0;
+  for (let i = 0; i < px.length; i += 4) if (px[i] < 250 || px[i + 1] < 250 || px[i + 2] < 250) covered++;
+  info.covered = covered / (canvas.width * canvas.height);
+  return info;
+}

@@ -4,14 +4,15 @@
 # factory) and pdeanim_wasm.wasm; web/src/pdeanim.js is the typed API over them.
 # zstd's decoder and meshoptimizer's index codec are compiled from their Debian sources
 # (web/fetch_sources.sh). Usage: web/build.sh [SRC_DIR]   (default build/web_src)
-# PDEANIM_WASM_FLAGS adds compiler flags (variants: -msimd128, -O2, ...).
+# PDEANIM_WASM_FLAGS adds compiler and linker flags (variants: -msimd128, -Oz, -flto, ...);
+# PDEANIM_WASM_OUT / PDEANIM_WASM_OBJ put a variant's output and objects elsewhere.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SRC="${1:-build/web_src}"
 bash web/fetch_sources.sh "$SRC"
 export NODE_PATH="${NODE_PATH:-/usr/share/nodejs}"  # Debian's emcc finds acorn only there
-OUT=web/dist
-OBJ=build/web_obj
+OUT="${PDEANIM_WASM_OUT:-web/dist}"
+OBJ="${PDEANIM_WASM_OBJ:-build/web_obj}"
 mkdir -p "$OUT" "$OBJ"
 # xxhash: the header-only form of the system header (same version as the native build).
 mkdir -p "$OBJ/include" && cp /usr/include/xxhash.h "$OBJ/include/xxhash.h"

@@ -30,9 +30,19 @@ export async function firstFrame(url, wasmUrl) {
 }
 
 // pdeanim: every source frame in order (forward playback, positions only), best of `rounds`.
-export async function pdeanimThroughput(url, rounds = 3) {
+// mode 'open': a complete file's handle (segments decoded lazily, one held); 'stream': the
+// file fed to a stream handle, which holds every segment decoded (more memory, no segment
+// decodes during playback).
+export async function pdeanimThroughput(url, rounds = 3, mode = 'open') {
   const rt = await loadPdeanim();
-  const d = rt.open(await bytesOf(url));
+  const bytes = await bytesOf(url);
+  let d;
+  if (mode === 'stream') {
+    d = rt.createStream();
+    d.feed(bytes);
+  } else {
+    d = rt.open(bytes);
+  }
   const p = new Float32Array(3 * d.vertexCount);
   const F = d.sourceFrames, fps = d.sourceFps, t0 = d.timeStart;
   let best = Infinity;

@@ -90,16 +90,19 @@ try {
   for (const f of tfiles) {
     const ff = await page.evaluate((u, w) => window.pdeanimBench.firstFrame(u, w), url(f), '/web/dist/pdeanim_wasm.wasm');
     const pa = await page.evaluate((u) => window.pdeanimBench.pdeanimThroughput(u), url(f));
+    const ps = await page.evaluate((u) => window.pdeanimBench.pdeanimThroughput(u, 3, 'stream'), url(f));
     const mo = await page.evaluate((u) => window.pdeanimBench.meshoptThroughput(u), url(packed.get(f)));
     const row = { file: path.basename(f), pdeanimBytes: fs.statSync(f).size, meshoptGlbBytes: fs.statSync(packed.get(f)).size,
-      firstFrame: ff, pdeanim: pa, meshopt: mo, ratio: pa.vertexFramesPerSecond / mo.vertexFramesPerSecond };
+      firstFrame: ff, pdeanim: pa, pdeanimStream: ps, meshopt: mo, ratio: pa.vertexFramesPerSecond / mo.vertexFramesPerSecond,
+      ratioStream: ps.vertexFramesPerSecond / mo.vertexFramesPerSecond };
     report.throughput.push(row);
-    console.log(`${row.file}: pdeanim ${(pa.vertexFramesPerSecond / 1e6).toFixed(1)} M vertex-frames/s, meshopt ${(mo.vertexFramesPerSecond / 1e6).toFixed(1)} (${mo.frames} targets, elements by stride ${JSON.stringify(mo.elementsByStride)}), ratio ${row.ratio.toFixed(3)}; first frame ${ff.totalMs.toFixed(1)} ms (module ${ff.moduleMs.toFixed(1)}, open ${ff.openMs.toFixed(1)}, evaluate ${ff.evaluateMs.toFixed(1)})`);
+    console.log(`${row.file}: pdeanim ${(pa.vertexFramesPerSecond / 1e6).toFixed(1)} M vertex-frames/s, meshopt ${(mo.vertexFramesPerSecond / 1e6).toFixed(1)} (${mo.frames} targets, elements by stride ${JSON.stringify(mo.elementsByStride)}), ratio ${row.ratio.toFixed(3)} (stream handle ${(ps.vertexFramesPerSecond / 1e6).toFixed(1)} M, ${row.ratioStream.toFixed(3)}); first frame ${ff.totalMs.toFixed(1)} ms (module ${ff.moduleMs.toFixed(1)}, open ${ff.openMs.toFixed(1)}, evaluate ${ff.evaluateMs.toFixed(1)})`);
   }
-  const r = report.throughput.map((x) => x.ratio);
-  if (r.length) {
-    report.ratioGeomean = Math.exp(r.reduce((a, x) => a + Math.log(x), 0) / r.length);
-    console.log(`ratio geomean over ${r.length} files: ${report.ratioGeomean.toFixed(3)} (min ${Math.min(...r).toFixed(3)}, max ${Math.max(...r).toFixed(3)})`);
+  for (const key of ['ratio', 'ratioStream']) {
+    const r = report.throughput.map((x) => x[key]);
+    if (!r.length) continue;
+    report[key + 'Geomean'] = Math.exp(r.reduce((a, x) => a + Math.log(x), 0) / r.length);
+    console.log(`${key} geomean over ${r.length} files: ${report[key + 'Geomean'].toFixed(3)} (min ${Math.min(...r).toFixed(3)}, max ${Math.max(...r).toFixed(3)})`);
   }
 } finally {
   await browser.close();

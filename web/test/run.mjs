@@ -56,6 +56,27 @@ let failures = 0;
 const fail = (msg) => { failures++; console.log(`FAIL ${msg}`); };
 const ok = (msg) => console.log(`ok   ${msg}`);
 
+// --embed's usage errors: exit 2, one line on stderr, nothing written.
+for (const bad of [['-o', `${work}/x.pc2`, '--embed'], ['-o', `${work}/x.glb`, '--fallback'],
+  ['-o', `${work}/x.glb`, '--embed', '--gltf-compress']]) {
+  let code = 0;
+  try { execFileSync(args.pdeanim, ['decode', encoded[0], ...bad], { stdio: 'pipe' }); } catch (e) { code = e.status; }
+  if (code !== 2 || fs.existsSync(bad[1])) fail(`decode ${bad.join(' ')}: exit ${code}, output ${fs.existsSync(bad[1]) ? 'written' : 'absent'}`);
+  else ok(`decode ${bad.slice(2).join(' ')} ${path.extname(bad[1])}: usage error, nothing written`);
+}
+
+// The bufferView holds the .pdeanim byte for byte.
+{
+  const glb = fs.readFileSync(scenes[0]);
+  const jlen = glb.readUInt32LE(12), j = JSON.parse(glb.subarray(20, 20 + jlen).toString());
+  const ext = j.meshes[0].primitives[0].extensions.PDEANIM_mesh_animation, v = j.bufferViews[ext.bufferView];
+  const bin = glb.subarray(20 + jlen + 8);
+  if (!bin.subarray(v.byteOffset, v.byteOffset + v.byteLength).equals(fs.readFileSync(encoded[0])) ||
+      !(j.extensionsUsed || []).includes('PDEANIM_mesh_animation') || (j.extensionsRequired || []).length)
+    fail('cloth.glb: the extension\'s bufferView is not the .pdeanim file, or the extension is not used / is required');
+  else ok(`cloth.glb: bufferView ${ext.bufferView} = cloth.pdeanim (${v.byteLength} bytes), extensionsUsed, not required`);
+}
+
 // The Khronos glTF-Validator accepts the scenes: no error, no warning.
 if (args.validator) {
   for (const line of run(process.execPath, [args.validator, ...scenes]).trim().split('\n')) {

@@ -16,7 +16,18 @@ OBJ="${PDEANIM_WASM_OBJ:-build/web_obj}"
 mkdir -p "$OUT" "$OBJ"
 # xxhash: the header-only form of the system header (same version as the native build).
 mkdir -p "$OBJ/include" && cp /usr/include/xxhash.h "$OBJ/include/xxhash.h"
-CFLAGS=(-O3 -ffp-contract=off -DNDEBUG -DXXH_INLINE_ALL ${PDEANIM_WASM_FLAGS:-})
+# Optimization per part: the evaluation (codec/) runs per vertex and frame, the rest once
+# per file or segment. PDEANIM_WASM_HOT_OPT / _COLD_OPT / _LINK_OPT override them.
+HOT_OPT="${PDEANIM_WASM_HOT_OPT:--O3}"
+COLD_OPT="${PDEANIM_WASM_COLD_OPT:--O3}"
+LINK_OPT="${PDEANIM_WASM_LINK_OPT:--O3}"
+CFLAGS=(-ffp-contract=off -DNDEBUG -DXXH_INLINE_ALL ${PDEANIM_WASM_FLAGS:-})
+STAMP="$HOT_OPT $COLD_OPT ${CFLAGS[*]}"
+# Objects are rebuilt when the flags change or any header is newer than the last build.
+if [ "$(cat "$OBJ/flags" 2>/dev/null)" != "$STAMP" ] || [ -n "$(find format codec tools/capi -name '*.h' -newer "$OBJ/flags" | head -1)" ]; then
+  rm -f "$OBJ"/*.o
+  echo "$STAMP" > "$OBJ/flags"
+fi
 INC=(-I. -I"$OBJ/include" -I"$SRC/zstd/lib" -I"$SRC/meshoptimizer/src")
 # The runtime's sources: format/ minus the writer, codec's runtime three, the C API.
 CXX_SRC=(format/assemble.cpp format/bytes.cpp format/chunks.cpp format/motion_coding.cpp format/payloads.cpp
@@ -34,12 +45,13 @@ ZFLAGS=(-DZSTD_DISABLE_ASM -DZSTD_LEGACY_SUPPORT=0 -DZSTD_NO_TRACE -DZSTD_STRIP_
 objs=()
 for f in "${CXX_SRC[@]}"; do
   o="$OBJ/$(echo "$f" | tr '/' '_').o"
-  [ "$o" -nt "$f" ] && [ -z "${PDEANIM_WASM_FLAGS:-}" ] || em++ -std=c++17 "${CFLAGS[@]}" "${INC[@]}" -c "$f" -o "$o"
+  case "$f" in codec/*) opt="$HOT_OPT" ;; *) opt="$COLD_OPT" ;; esac
+  [ "$o" -nt "$f" ] || em++ -std=c++17 $opt "${CFLAGS[@]}" "${INC[@]}" -c "$f" -o "$o"
   objs+=("$o")
 done
 for f in "${C_SRC[@]}"; do
   o="$OBJ/$(basename "$f").o"
-  [ "$o" -nt "$f" ] && [ -z "${PDEANIM_WASM_FLAGS:-}" ] || emcc "${CFLAGS[@]}" -Oz "${ZFLAGS[@]}" -I"$Z" -I"$Z/common" -c "$f" -o "$o"
+  [ "$o" -nt "$f" ] || emcc -Oz "${CFLAGS[@]}" "${ZFLAGS[@]}" -I"$Z" -I"$Z/common" -c "$f" -o "$o"
   objs+=("$o")
 done
 EXPORTS='["_malloc","_free","_pdeanim_result_string","_pdeanim_open_memory","_pdeanim_stream_create",
@@ -47,7 +59,7 @@ EXPORTS='["_malloc","_free","_pdeanim_result_string","_pdeanim_open_memory","_pd
 "_pdeanim_segment_count","_pdeanim_triangles","_pdeanim_time_start","_pdeanim_time_end","_pdeanim_source_fps",
 "_pdeanim_source_frames","_pdeanim_set_time_policy","_pdeanim_set_window_frames","_pdeanim_available",
 "_pdeanim_evaluate","_pdeanim_evaluate_error","_pdeanim_memory_bytes","_pdeanim_last_error","_pdeanim_close"]'
-em++ "${CFLAGS[@]}" "${objs[@]}" -o "$OUT/pdeanim_wasm.js" \
+em++ $LINK_OPT "${CFLAGS[@]}" "${objs[@]}" -o "$OUT/pdeanim_wasm.js" \
   -sMODULARIZE=1 -sEXPORT_ES6=1 -sEXPORT_NAME=createPdeanimModule -sENVIRONMENT=web,worker \
   -sALLOW_MEMORY_GROWTH=1 -sMAXIMUM_MEMORY=2GB -sFILESYSTEM=0 -sTOTAL_STACK=1MB \
   -sEXPORTED_FUNCTIONS="$(echo $EXPORTS | tr -d ' \n')" -sEXPORTED_RUNTIME_METHODS='["UTF8ToString","HEAPU8","HEAPF32","HEAPU32"]' \

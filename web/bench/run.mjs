@@ -6,6 +6,7 @@
 // the first frame; the gzip'd sizes of the decoders; the --embed .glb of cloth_drape
 // against the .pdeanim plus the static mesh.
 // usage: node web/bench/run.mjs --pdeanim BIN --capi-hash BIN --dir DIR [--throughput 1e-3] [--json OUT]
+//        [--dist DIR]   (a variant build of web/dist/, e.g. PDEANIM_WASM_OUT of web/build.sh)
 import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -22,9 +23,10 @@ const report = { files: files.length };
 
 // Sizes: each decoder's code as a page loads it, gzip -9.
 const gz = (f) => zlib.gzipSync(fs.readFileSync(f), { level: 9 }).length;
+const distDir = args.dist ? path.resolve(args.dist) : path.join(REPO_ROOT, 'web/dist');
 const three = path.join(REPO_ROOT, 'web/node_modules/three/examples/jsm/libs');
 report.sizes = {
-  pdeanim: { wasm: gz(path.join(REPO_ROOT, 'web/dist/pdeanim_wasm.wasm')), glue: gz(path.join(REPO_ROOT, 'web/dist/pdeanim_wasm.js')),
+  pdeanim: { wasm: gz(path.join(distDir, 'pdeanim_wasm.wasm')), glue: gz(path.join(distDir, 'pdeanim_wasm.js')),
     api: gz(path.join(REPO_ROOT, 'web/src/pdeanim.js')) },
   meshopt: { decoder: gz(path.join(three, 'meshopt_decoder.module.js')) },
   draco: { wasm: gz(path.join(three, 'draco/draco_decoder.wasm')), glue: gz(path.join(three, 'draco/draco_wasm_wrapper.js')) },
@@ -66,7 +68,7 @@ for (const f of tfiles) {
   packed.set(f, `${base}.meshopt.glb`);
 }
 
-const server = await serve({ work: dir });
+const server = await serve({ work: dir, dist: args.dist || null });
 const base = `http://127.0.0.1:${server.address().port}`;
 const browser = await launch();
 let mismatches = 0;

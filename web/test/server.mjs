@@ -20,11 +20,13 @@ function under(root, rel) {
   return p === root || p.startsWith(root + path.sep) ? p : null;
 }
 
-export function serve({ port = 0, root = REPO_ROOT, work = null } = {}) {
+// `dist` (optional) replaces web/dist/: a variant build of the module (web/build.sh).
+export function serve({ port = 0, root = REPO_ROOT, work = null, dist = null } = {}) {
   const server = http.createServer((req, res) => {
     const url = new URL(req.url, 'http://localhost');
     let file = null;
     if (work && url.pathname.startsWith('/work/')) file = under(path.resolve(work), url.pathname.slice(6));
+    else if (dist && url.pathname.startsWith('/web/dist/')) file = under(path.resolve(dist), url.pathname.slice(10));
     else file = under(path.resolve(root), url.pathname.slice(1));
     if (file && fs.existsSync(file) && fs.statSync(file).isDirectory()) file = path.join(file, 'index.html');
     if (!file || !fs.existsSync(file)) {

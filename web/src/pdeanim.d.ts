@@ -25,8 +25,12 @@ export interface LoadOptions {
 }
 
 export interface PdeanimRuntime {
-  /** Opens a complete .pdeanim file (the bytes are copied). */
-  open(bytes: Uint8Array | ArrayBuffer | ArrayBufferView): PdeanimDecoder;
+  /**
+   * Opens a complete .pdeanim file (the bytes are copied). Segments are decoded when an
+   * evaluation needs them, one held; `decodeAll` decodes and holds all of them now (more
+   * memory, faster playback, the same positions).
+   */
+  open(bytes: Uint8Array | ArrayBuffer | ArrayBufferView, options?: { decodeAll?: boolean }): PdeanimDecoder;
   /** A decoder fed with feed() as the file arrives. */
   createStream(): PdeanimDecoder;
 }

@@ -59,9 +59,26 @@ class PdeanimRuntime {
     }
   }
 
-  /** Opens a complete file held in `bytes` (copied into the module). */
-  open(bytes) {
+  /**
+   * Opens a complete file held in `bytes` (copied into the module). The handle decodes a
+   * segment when an evaluation needs it and holds one (pdeanim_open_memory);
+   * `{ decodeAll: true }` instead decodes every segment now and holds them (a stream
+   * handle fed the whole file): more memory, no segment decode during playback, the same
+   * positions.
+   */
+  open(bytes, options = {}) {
     const data = toBytes(bytes);
+    if (options.decodeAll) {
+      const d = this.createStream();
+      try {
+        d.feed(data);
+        if (!d.done) throw new PdeanimError(3, RESULT_NAMES[3], 'the file ends before its footer');
+      } catch (e) {
+        d.close();
+        throw e;
+      }
+      return d;
+    }
     return this._call(() => {
       const m = this._m;
       const ptr = m._malloc(Math.max(1, data.length));

@@ -118,10 +118,10 @@ try {
     if (bad.length) { fail(`${name}: ${bad.map((k) => `${k} ${r[k]} vs ${w[k]}`).join(', ')}`); continue; }
     if (w.trianglesLength !== 3 * r.triangles) fail(`${name}: triangles() gave ${w.trianglesLength} indices`);
     const diff = r.samples.findIndex((h, k) => h !== w.samples[k]);
-    const sdiff = r.samples.findIndex((h, k) => h !== w.streamSamples[k]);
+    const sdiff = r.samples.findIndex((h, k) => h !== w.streamSamples[k] || h !== w.decodeAllSamples[k]);
     if (r.samples.length !== w.samples.length || diff >= 0) fail(`${name}: sample ${diff - 1}/4 frame: C API ${r.samples[diff]}, wasm ${w.samples[diff]}`);
     else if (!w.streamDone || sdiff >= 0) fail(`${name}: stream sample ${sdiff}: ${r.samples[sdiff]} vs ${w.streamSamples[sdiff]} (done ${w.streamDone})`);
-    else ok(`${name}: ${r.samples.length} times bit for bit (bytes and stream), ${r.vertices} vertices`);
+    else ok(`${name}: ${r.samples.length} times bit for bit (bytes, stream, decodeAll), ${r.vertices} vertices`);
   }
 
   // 2. Damaged files: errors with the C API's result names, never anything else.

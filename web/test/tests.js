@@ -28,6 +28,9 @@ export async function wasmHashes(urls, piece = 97) {
       row.streamDone = s.done;
       row.streamSamples = sampleHashes(s);
       s.close();
+      const a = rt.open(bytes, { decodeAll: true });
+      row.decodeAllSamples = sampleHashes(a);
+      a.close();
     } catch (e) {
       row.error = e instanceof PdeanimError ? e.result : `non-PdeanimError ${e}`;
     }

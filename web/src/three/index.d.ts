@@ -30,6 +30,8 @@ export declare function autoSync(scene: Scene): void;
 export interface PdeanimPluginOptions {
   runtime?: PdeanimRuntime | Promise<PdeanimRuntime>;
   normals?: boolean;
+  /** runtime.open's decodeAll: every segment decoded at load. */
+  decodeAll?: boolean;
 }
 
 export declare class PdeanimGLTFPlugin implements GLTFLoaderPlugin {

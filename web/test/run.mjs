@@ -128,6 +128,9 @@ try {
   const t = await call((urls) => window.pdeanimTests.damaged(urls), [...golden.slice(0, 4), ...encoded].map(urlOf));
   if (t.problems.length) for (const p of t.problems.slice(0, 10)) fail(`damaged: ${p}`);
   else ok(`damaged: ${t.cases} cases, ${t.openErrors} refused at open, ${t.evalErrors} at evaluate, ${t.clean} clean; ${JSON.stringify(t.results)}`);
+  const tp = await call((urls) => window.pdeanimTests.damagedPayloads(urls), [...golden, ...encoded].map(urlOf));
+  if (tp.problems.length || tp.cases < 100) for (const p of tp.problems.slice(0, 10).concat(tp.cases < 100 ? [`only ${tp.cases} cases`] : [])) fail(`damaged payloads: ${p}`);
+  else ok(`damaged payloads, checksums recomputed: ${tp.cases} cases, ${tp.openErrors} refused at open, ${tp.evalErrors} at evaluate, ${tp.clean} evaluate cleanly; ${JSON.stringify(tp.results)}`);
   if (JSON.stringify(t.misuse) !== JSON.stringify(['BadInput', 'InvalidArgument', 'InvalidArgument', 'InvalidArgument']))
     fail(`misuse gave ${JSON.stringify(t.misuse)}`);
   else ok(`misuse: ${t.misuse.join(', ')}`);

@@ -218,3 +218,92 @@ export async function render(url, t) {
   info.covered = covered / (canvas.width * canvas.height);
   return info;
 }
+
+// XXH32 with seed 0 (the chunk checksum, format §6), to damage a payload and still pass
+// the checksum: the damage then reaches the payload decoders, zstd and the evaluation.
+const P1 = 2654435761, P2 = 2246822519, P3 = 3266489917, P4 = 668265263, P5 = 374761393;
+export function xxh32(b) {
+  const len = b.length, mul = Math.imul;
+  const rd = (i) => (b[i] | (b[i + 1] << 8) | (b[i + 2] << 16) | (b[i + 3] << 24)) >>> 0;
+  const rotl = (x, r) => ((x << r) | (x >>> (32 - r))) >>> 0;
+  const round = (v, x) => mul(rotl((v + mul(x, P2)) >>> 0, 13), P1) >>> 0;
+  let i = 0, h;
+  if (len >= 16) {
+    let v1 = (P1 + P2) >>> 0, v2 = P2, v3 = 0, v4 = (0 - P1) >>> 0;
+    for (; i + 16 <= len; i += 16) {
+      v1 = round(v1, rd(i)); v2 = round(v2, rd(i + 4)); v3 = round(v3, rd(i + 8)); v4 = round(v4, rd(i + 12));
+    }
+    h = (rotl(v1, 1) + rotl(v2, 7) + rotl(v3, 12) + rotl(v4, 18)) >>> 0;
+  } else {
+    h = P5;
+  }
+  h = (h + len) >>> 0;
+  for (; i + 4 <= len; i += 4) h = mul(rotl((h + mul(rd(i), P3)) >>> 0, 17), P4) >>> 0;
+  for (; i < len; ++i) h = mul(rotl((h + mul(b[i], P5)) >>> 0, 11), P1) >>> 0;
+  h = (h ^ (h >>> 15)) >>> 0; h = mul(h, P2) >>> 0;
+  h = (h ^ (h >>> 13)) >>> 0; h = mul(h, P3) >>> 0;
+  return (h ^ (h >>> 16)) >>> 0;
+}
+
+// The chunks of a file (format §4, §6): offset, stored size; null if the walk fails.
+function chunksOf(bytes) {
+  const dv = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+  const out = [];
+  for (let at = 16; at + 20 <= bytes.length - 24;) {
+    const stored = dv.getUint32(at + 8, true);
+    if (at + 20 + stored > bytes.length - 24) return null;
+    out.push({ at, stored, sum: dv.getUint32(at + 16 + stored, true) });
+    at += 20 + stored;
+  }
+  return out;
+}
+
+// Payload bytes changed and the chunk checksum recomputed: each file must open or throw a
+// PdeanimError, and evaluate (with normals) to finite positions or throw one.
+export async function damagedPayloads(urls, perFile = 80) {
+  const rt = await loadPdeanim();
+  const names = new Set(RESULT_NAMES);
+  const tally = { cases: 0, openErrors: 0, evalErrors: 0, clean: 0, results: {}, problems: [] };
+  for (const url of urls) {
+    const bytes = await bytesOf(url);
+    const chunks = chunksOf(bytes);
+    if (!chunks || !chunks.length) { tally.problems.push(`${url}: cannot walk its chunks`); continue; }
+    const c0 = chunks[0];
+    if (xxh32(bytes.subarray(c0.at, c0.at + 16 + c0.stored)) !== c0.sum) { tally.problems.push(`${url}: xxh32 disagrees`); continue; }
+    const rnd = lcg(bytes.length * 7 + 1);
+    for (let k = 0; k < perFile; ++k) {
+      const b = bytes.slice();
+      const c = chunks[rnd() % chunks.length];
+      if (c.stored === 0) continue;
+      const n = 1 + (rnd() % 3);
+      for (let j = 0; j < n; ++j) b[c.at + 16 + (rnd() % c.stored)] ^= 1 + (rnd() % 255);
+      new DataView(b.buffer).setUint32(c.at + 16 + c.stored, xxh32(b.subarray(c.at, c.at + 16 + c.stored)), true);
+      tally.cases++;
+      let d;
+      try {
+        d = rt.open(b);
+      } catch (e) {
+        if (!(e instanceof PdeanimError) || !names.has(e.result)) tally.problems.push(`${url} case ${k}: open threw ${e}`);
+        else { tally.openErrors++; tally.results[e.result] = (tally.results[e.result] || 0) + 1; }
+        continue;
+      }
+      let failed = false;
+      try {
+        const m = 3 * d.vertexCount, p = new Float32Array(m), q = new Float32Array(m);
+        for (const f of [0, 0.37, 1]) {
+          try {
+            d.evaluate(d.timeStart + f * (d.timeEnd - d.timeStart), p, q);
+            for (let i = 0; i < m; ++i) if (!Number.isFinite(p[i])) { tally.problems.push(`${url} case ${k}: non-finite`); break; }
+          } catch (e) {
+            if (!(e instanceof PdeanimError) || !names.has(e.result)) tally.problems.push(`${url} case ${k}: evaluate threw ${e}`);
+            else { failed = true; tally.results[e.result] = (tally.results[e.result] || 0) + 1; }
+          }
+        }
+      } finally {
+        d.close();
+      }
+      if (failed) tally.evalErrors++; else tally.clean++;
+    }
+  }
+  return tally;
+}

@@ -30,7 +30,7 @@ export declare function autoSync(scene: Scene): void;
 export interface PdeanimPluginOptions {
   runtime?: PdeanimRuntime | Promise<PdeanimRuntime>;
   normals?: boolean;
-  /** runtime.open's decodeAll: every segment decoded at load. */
+  /** runtime.open's decodeAll (default true): every segment decoded at load. */
   decodeAll?: boolean;
 }
 

@@ -91,7 +91,9 @@ export function autoSync(scene) {
 /**
  * The GLTFLoader plugin: `loader.register((parser) => new PdeanimGLTFPlugin(parser, options))`.
  * options.runtime: a PdeanimRuntime (or its promise; default loadPdeanim()); options.normals
- * (default true): also rewrite NORMAL; options.decodeAll: runtime.open's option. After loading, gltf.userData.pdeanimPlayers lists the
+ * (default true): also rewrite NORMAL; options.decodeAll (default true): runtime.open's
+ * option, every segment decoded at load (on the shared scenes 1.0-1.4x the memory of the
+ * lazy handle and 3-22x its forward-playback speed). After loading, gltf.userData.pdeanimPlayers lists the
  * players, and each clip of an animation with the extension drives its nodes' players.
  * Fallback morph targets are dropped (spec rule 5). A file the runtime refuses leaves the
  * primitive as glTF gave it and is listed in gltf.userData.pdeanimErrors.
@@ -120,7 +122,7 @@ export class PdeanimGLTFPlugin {
       if (!ext) continue;
       try {
         const view = await parser.getDependency('bufferView', ext.bufferView);
-        const decoder = runtime.open(new Uint8Array(view), { decodeAll: !!this.options.decodeAll });
+        const decoder = runtime.open(new Uint8Array(view), { decodeAll: this.options.decodeAll !== false });
         if (decoder.vertexCount !== object.geometry.getAttribute('position').count) {
           decoder.close();
           throw new Error(`${EXTENSION_NAME}: the file has another vertex count than POSITION`);
@@ -183,7 +185,7 @@ export class PdeanimLoader extends Loader {
 
   async parse(buffer) {
     const runtime = await (this.options.runtime || loadPdeanim());
-    const decoder = runtime.open(buffer, { decodeAll: !!this.options.decodeAll });
+    const decoder = runtime.open(buffer, { decodeAll: this.options.decodeAll !== false });
     const geometry = new BufferGeometry();
     geometry.setIndex(new BufferAttribute(decoder.triangles(), 1));
     const mesh = new Mesh(geometry, this.options.material || new MeshStandardMaterial({ color: 0xb0b8c8, side: DoubleSide }));

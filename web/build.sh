@@ -17,8 +17,8 @@ mkdir -p "$OUT" "$OBJ"
 # xxhash: the header-only form of the system header (same version as the native build).
 mkdir -p "$OBJ/include" && cp /usr/include/xxhash.h "$OBJ/include/xxhash.h"
 # Optimization per part: the evaluation (codec/) runs per vertex and frame and is built for
-# speed; the rest runs once per file or segment and is built for size (all -Oz: 2-3x
-# slower playback; all -O3: 16 KB more gzip'd, the same speed; web/README.md, "Variants").
+# speed; the rest runs once per file or segment and is built for size (web/README.md,
+# "Variants", measures the alternatives).
 # PDEANIM_WASM_HOT_OPT / _COLD_OPT / _LINK_OPT override them.
 HOT_OPT="${PDEANIM_WASM_HOT_OPT:--O3}"
 COLD_OPT="${PDEANIM_WASM_COLD_OPT:--Oz}"

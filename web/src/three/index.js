@@ -92,9 +92,10 @@ export function autoSync(scene) {
  * The GLTFLoader plugin: `loader.register((parser) => new PdeanimGLTFPlugin(parser, options))`.
  * options.runtime: a PdeanimRuntime (or its promise; default loadPdeanim()); options.normals
  * (default true): also rewrite NORMAL; options.decodeAll (default true): runtime.open's
- * option, every segment decoded at load (on the shared scenes 1.0-1.4x the memory of the
- * lazy handle and 3-22x its forward-playback speed). After loading, gltf.userData.pdeanimPlayers lists the
- * players, and each clip of an animation with the extension drives its nodes' players.
+ * option, every segment decoded at load, because playback then decodes no segment for a
+ * little more memory (web/README.md, "three.js"). After loading,
+ * gltf.userData.pdeanimPlayers lists the players, and each clip of an animation with the
+ * extension drives its nodes' players.
  * Fallback morph targets are dropped (spec rule 5). A file the runtime refuses leaves the
  * primitive as glTF gave it and is listed in gltf.userData.pdeanimErrors.
  */

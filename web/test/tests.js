@@ -268,8 +268,10 @@ export async function damagedPayloads(urls, perFile = 80) {
     const bytes = await bytesOf(url);
     const chunks = chunksOf(bytes);
     if (!chunks || !chunks.length) { tally.problems.push(`${url}: cannot walk its chunks`); continue; }
-    const c0 = chunks[0];
-    if (xxh32(bytes.subarray(c0.at, c0.at + 16 + c0.stored)) !== c0.sum) { tally.problems.push(`${url}: xxh32 disagrees`); continue; }
+    if (chunks.some((c) => xxh32(bytes.subarray(c.at, c.at + 16 + c.stored)) !== c.sum)) {
+      tally.problems.push(`${url}: xxh32 disagrees with a chunk checksum`);
+      continue;
+    }
     const rnd = lcg(bytes.length * 7 + 1);
     for (let k = 0; k < perFile; ++k) {
       const b = bytes.slice();
@@ -305,5 +307,7 @@ export async function damagedPayloads(urls, perFile = 80) {
       if (failed) tally.evalErrors++; else tally.clean++;
     }
   }
+  // Every damaged chunk carries a correct checksum, so none may be refused for it.
+  if (tally.results.ChecksumMismatch) tally.problems.push(`${tally.results.ChecksumMismatch} ChecksumMismatch: the damage did not reach the payloads`);
   return tally;
 }

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs what is missing (scripts/deps.sh, the only place that installs anything),
 # builds, and runs the whole test suite. Stages, in order (default: all of them):
-#   unit      the Release build (-Werror) and every ctest test
+#   unit      the Release build (-Werror), the WebAssembly runtime (web/build.sh) and every
+#             ctest test (the browser tests among them: web/test/run.mjs in headless chromium,
+#             and the Blender add-on's in Debian's blender)
 #   fuzz      the libFuzzer target (clang) built and run over its seed corpus
 #             (scripts/fuzz.sh runs it for real)
 #   runtime   the runtime alone (format + Evaluator + C API, Eigen not even looked for)
@@ -22,6 +24,7 @@ bash scripts/deps.sh
 stage_unit() {
   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPDEANIM_WERROR=ON
   cmake --build build -j2
+  bash web/build.sh  # web/dist/ for ctest's browser test (label web)
   ctest --test-dir build --output-on-failure -j2
 }
 stage_fuzz() {

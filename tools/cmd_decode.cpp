@@ -13,6 +13,7 @@
 #include "tools/cli_check.h"
 #include "tools/commands.h"
 #include "tools/io/animation_io.h"
+#include "tools/io/gltf_embed.h"
 #include "tools/io/gltf_morph.h"
 #include "tools/io/output_files.h"
 
@@ -86,6 +87,7 @@ struct DecodeArgs {
   bool loop = false, no_normals = false;
   std::string gltf_compress;  // "", "meshopt" (KHR_mesh_quantization + EXT_meshopt_compression) or "quant"
   std::string up;             // the file's up axis for a glTF output: "y", "z", or "" (its metadata's)
+  bool embed = false, fallback = false;  // PDEANIM_mesh_animation (tools/io/gltf_embed.h)
 };
 
 // The fraction of the user's bound an encode left for quantized outputs (metadata
@@ -206,6 +208,11 @@ int writeWholeAnimation(const DecodeArgs& args, const Encoded& enc, Evaluator& e
                          " of it; encode --reserve 0.1 leaves a tenth of the bound)").c_str()
                       : "");
     }
+    if (st.ok() && args.embed) {
+      std::vector<uint8_t> file;
+      st = readFile(args.input, &file);
+      if (st.ok()) st = io::embedPdeanimAnimation(file, enc.header.t_start, enc.header.t_end, &bytes);
+    }
     if (st.ok() && gltf) {
       std::string text;
       st = io::gltfTextFromGlb(bytes, &text);
@@ -243,6 +250,10 @@ int runDecode(const DecodeArgs& args) {
   if ((!args.gltf_compress.empty() || args.no_normals || !args.up.empty()) && !glb && !gltf)
     return usage("decode", "--gltf-compress, --no-normals and --up need a .glb or .gltf output (other outputs keep the "
                            "source's axes)");
+  if (args.embed && !glb && !gltf) return usage("decode", "--embed needs a .glb or .gltf output");
+  if (args.fallback && !args.embed) return usage("decode", "--fallback needs --embed");
+  if (args.embed && !args.gltf_compress.empty())
+    return usage("decode", "--embed writes float positions: no --gltf-compress");
   std::vector<double> times;
   if (!args.times.empty() && !parseTimes(args.times, &times))
     return usage("decode", "--times takes comma-separated seconds, each a finite number from " +
@@ -255,6 +266,7 @@ int runDecode(const DecodeArgs& args) {
   if (!st.ok()) return fail("decode", st);
   st = outputTimes(args, enc.header, &times);
   if (!st.ok()) return fail("decode", st);
+  if (args.embed && !args.fallback) times.assign(1, enc.header.t_start);  // the mesh only: the file animates it
   std::vector<std::string> names;
   if (obj) {
     std::unordered_map<std::string, size_t> seen;
@@ -380,6 +392,9 @@ void addDecodeCommands(CLI::App& app, int* exit_code) {
   sub->add_flag("--no-normals", d->no_normals,
                 "glTF output: no NORMAL attribute and no normal per morph target (about half the size; viewers "
                 "compute normals)");
+  sub->add_flag("--embed", d->embed,
+                "glTF output: the mesh plus this .pdeanim in the PDEANIM_mesh_animation extension");
+  sub->add_flag("--fallback", d->fallback, "--embed: also every output frame as morph targets, for other loaders");
   sub->callback([d, exit_code] { *exit_code = runDecode(*d); });
 
   auto e = std::make_shared<EvalArgs>();

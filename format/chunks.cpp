@@ -103,6 +103,11 @@ Status parseChunkHeader(const uint8_t* p, uint64_t offset, const Limits& limits,
                                           std::to_string(out->raw_size));
   if ((out->flags & kChunkFlagZstd) != 0 && out->raw_size == 0)
     return Status(ErrorCode::Corrupt, where + ": compressed chunk with raw size 0");
+  // The inflate ratio (spec §6): checked here, from the header, before anything is allocated.
+  if ((out->flags & kChunkFlagZstd) != 0 && out->raw_size > uint64_t{kMaxInflateRatio} * out->stored_size)
+    return Status(ErrorCode::Corrupt, where + ": raw size " + std::to_string(out->raw_size) + " is more than " +
+                                          std::to_string(kMaxInflateRatio) + " times the stored size " +
+                                          std::to_string(out->stored_size) + " (the format's inflate limit)");
   return Status();
 }
 
@@ -131,9 +136,15 @@ Status chunkPayload(const uint8_t* chunk, const ChunkHeader& header, uint64_t of
     *payload = stored;
     return Status();
   }
+  // A compressed unknown skippable chunk is skipped (spec §4): nothing reads it, so it is
+  // not inflated (*payload is null); its framing and checksum were verified.
+  if (!chunkIsCritical(header.type) && header.type != kChunkMeta) {
+    *payload = nullptr;
+    return Status();
+  }
   const std::string where = chunkContext(header.type, offset);
   // Exactly one zstd frame that declares its content size, equal to "Raw_Size". The size
-  // was checked against the limits already, so this allocation is bounded.
+  // was checked against the limits and the inflate ratio already, so this allocation is bounded.
   const unsigned long long content = ZSTD_getFrameContentSize(stored, header.stored_size);
   if (content == ZSTD_CONTENTSIZE_ERROR)
     return Status(ErrorCode::Corrupt, where + ": payload is not a zstd frame");
@@ -194,7 +205,8 @@ Status appendChunk(std::vector<uint8_t>* out, uint32_t type, const std::vector<u
                                        payload.data(), payload.size(), zstd_level);
     if (ZSTD_isError(n)) return Status(ErrorCode::Internal, std::string("zstd compression failed: ") + ZSTD_getErrorName(n));
     compressed.resize(n);
-    use_zstd = n < payload.size();  // keep raw unless compression actually helps
+    // Keep raw unless compression actually helps, and never beyond the inflate ratio (spec §6).
+    use_zstd = n < payload.size() && payload.size() <= uint64_t{kMaxInflateRatio} * n;
   }
   const std::vector<uint8_t>& stored = use_zstd ? compressed : payload;
   const size_t start = out->size();

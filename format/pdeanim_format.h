@@ -51,6 +51,12 @@ constexpr uint32_t kChunkSeek = chunkTypeFromChars('S', 'E', 'E', 'K');  // seek
 
 // Chunk flags (spec "Chunk"): bit 0 = payload is one zstd frame. Bits 1..31 reserved.
 constexpr uint32_t kChunkFlagZstd = 1u;
+// A compressed chunk's "Raw_Size" is at most this many times its "Stored_Size" (spec §6),
+// so that a file of N bytes never inflates to more than kMaxInflateRatio * N bytes and a
+// reader can refuse a decompression bomb from its header alone. Encoder-written chunks
+// stay far below it (spec §6 gives the measurement); a writer stores a chunk raw rather
+// than exceed it.
+constexpr uint32_t kMaxInflateRatio = 1024;
 
 // "HEAD" for a type of four letters; other bytes are shown as \xNN.
 std::string chunkTypeName(uint32_t type);
@@ -348,7 +354,9 @@ class FileIndex {
 
 struct StreamChunk {
   ChunkInfo info;
-  std::vector<uint8_t> payload;  // the raw payload (decompressed if it was compressed)
+  // The raw payload (decompressed if it was compressed); empty for a compressed unknown
+  // skippable chunk, which is skipped without being inflated (spec §4).
+  std::vector<uint8_t> payload;
 };
 
 // Incremental chunk framing: feed bytes in pieces of any size; each chunk is yielded

@@ -286,7 +286,7 @@ Status FileIndex::open(const uint8_t* data, size_t size, const Limits& limits) {
     offset += h.totalSize();
   }
   if (!assembler.staticReady())
-    return Status(ErrorCode::Corrupt, chunkContext(kChunkSegm, offset) +
+    return Status(ErrorCode::Corrupt, chunkContext(loadLE32(data + offset), offset) +
                                           ": before 'HEAD', 'TOPO', 'CRVS', 'PARM' and 'DETL' (and 'MOTN' after 'PART')");
   static_ = std::move(assembler.mutableEncoded());
   const Header& h = static_.header;
@@ -329,11 +329,12 @@ Status FileIndex::loadSegment(size_t index, Segment* out) const {
     return Status(ErrorCode::InvalidArgument, "FileIndex::loadSegment: segment " + std::to_string(index) + " of " +
                                                   std::to_string(seek_.size()));
   const SeekEntry& e = seek_[index];
-  const std::string where = chunkContext(kChunkSegm, e.offset, static_cast<long>(index));
   ChunkHeader h;
   PDEANIM_RETURN_IF_ERROR(readChunkAt(data_, size_, e.offset, limits_, &h));
+  // Named by its real type ('SEGM', 'SEGG' or 'SEGR'), as readEncoded names it.
+  const std::string where = chunkContext(h.type, e.offset, static_cast<long>(index));
   if (!chunkIsSegment(h.type) || h.totalSize() != e.size)
-    return Status(ErrorCode::Corrupt, where + ": the seek table entry does not point at a 'SEGM' or 'SEGG' chunk of " +
+    return Status(ErrorCode::Corrupt, where + ": the seek table entry does not point at a 'SEGM', 'SEGG' or 'SEGR' chunk of " +
                                           std::to_string(e.size) + " bytes");
   std::vector<uint8_t> storage;
   const uint8_t* payload = nullptr;
@@ -366,9 +367,9 @@ Status FileIndex::loadGridSegment(size_t index, GridFrameReader* out, double unt
     return Status(ErrorCode::InvalidArgument, "FileIndex::loadGridSegment: segment " + std::to_string(index) + " of " +
                                                   std::to_string(seek_.size()));
   const SeekEntry& e = seek_[index];
-  const std::string where = chunkContext(kChunkSegg, e.offset, static_cast<long>(index));
   ChunkHeader h;
   PDEANIM_RETURN_IF_ERROR(readChunkAt(data_, size_, e.offset, limits_, &h));
+  const std::string where = chunkContext(h.type, e.offset, static_cast<long>(index));
   if (h.type != kChunkSegg || h.totalSize() != e.size)
     return Status(ErrorCode::Corrupt, where + ": the seek table entry does not point at a 'SEGG' chunk of " +
                                           std::to_string(e.size) + " bytes");

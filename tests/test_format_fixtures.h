@@ -432,7 +432,7 @@ inline std::vector<uint8_t> joinFile(const std::vector<RawChunk>& chunks, bool f
       encodeSeek(seek, &payload);
     }
     appendChunk(&file, c.type, payload, zstd_level, cctx);
-    if ((c.type == kChunkSegm || c.type == kChunkSegr) && c.payload.size() >= 16) {
+    if (chunkIsSegment(c.type) && c.payload.size() >= 16) {  // 'SEGM', 'SEGG', 'SEGR' all start with t0, t1
       SeekEntry e;
       e.t0 = bitsDouble(loadLE64(c.payload.data()));
       e.t1 = bitsDouble(loadLE64(c.payload.data() + 8));

@@ -10,7 +10,7 @@
 
 #include "format/pdeanim_format.h"
 #include "tests/fuzz/fuzz_entry.h"
-#include "tests/test_format_fixtures.h"
+#include "tests/test_patch_fixtures.h"
 
 namespace pdeanim {
 namespace {
@@ -71,6 +71,23 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
   std::vector<RawChunk> chunks = splitFile(tiny19);
   chunks.insert(chunks.begin() + 5, RawChunk{chunkTypeFromChars('x', 't', 'R', 'A'), {1, 2, 3}});
   put("valid-tiny-skippable", joinFile(chunks));
+  // A compressed skippable chunk that is skipped, not inflated (spec §4): its stored bytes
+  // are not a zstd frame and it claims kMaxInflateRatio times their size.
+  put("valid-tiny-skippable-zstd",
+      insertChunk(tiny19, 5, chunkTypeFromChars('x', 't', 'R', 'a'), kChunkFlagZstd, 64 * kMaxInflateRatio,
+                  std::vector<uint8_t>(64, 0xA5)));
+  {
+    // Chunks beyond the inflate ratio (spec §6): 64 KiB of zeros in one zstd frame, as a
+    // skippable chunk and as 'meta'.
+    const std::vector<uint8_t> zeros(1u << 16, 0);
+    std::vector<uint8_t> frame(ZSTD_compressBound(zeros.size()));
+    frame.resize(ZSTD_compress(frame.data(), frame.size(), zeros.data(), zeros.size(), 3));
+    put("broken-inflate-skippable",
+        insertChunk(tiny19, 5, chunkTypeFromChars('x', 't', 'R', 'a'), kChunkFlagZstd, 1u << 16, frame));
+    Encoded no_meta = tinyEncoded();
+    no_meta.metadata_json.clear();
+    put("broken-inflate-meta", insertChunk(writeBytes(no_meta, 19), 5, kChunkMeta, kChunkFlagZstd, 1u << 16, frame));
+  }
   put("valid-motion-raw", writeBytes(motionEncoded(), 0));
   put("valid-motion-zstd", writeBytes(motionEncoded(), 19));
   put("valid-grid-raw", writeBytes(gridEncoded(), 0));

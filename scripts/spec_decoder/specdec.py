@@ -365,13 +365,18 @@ class File:
                 raise DecodeError("ReservedBitSet", "chunk flags")
             if not flags & 1 and stored != raw:
                 raise DecodeError("Corrupt", "stored != raw")
+            if flags & 1 and raw > 1024 * stored:  # the inflate limit, spec §6
+                raise DecodeError("Corrupt", "raw size beyond 1024 x stored size")
             if p + 20 + stored > len(d):
                 raise DecodeError("Truncated", "chunk extent")
             ck = struct.unpack_from('<I', d, p + 16 + stored)[0]
             if xxh32(d[p:p + 16 + stored]) != ck:
                 raise DecodeError("ChecksumMismatch", typ)
             pay = d[p + 16:p + 16 + stored]
-            if flags & 1:
+            known = ('HEAD', 'TOPO', 'CRVS', 'PARM', 'DETL', 'PART', 'MOTN', 'meta', 'SEGM', 'SEGG', 'SEGR', 'CORR', 'SEEK')
+            if flags & 1 and typ[0].islower() and typ not in known:
+                pay = b''  # an unknown skippable chunk is skipped, never decompressed (spec §4)
+            elif flags & 1:
                 pay = zstd_decompress(pay, raw)
             self.chunks.append(dict(type=typ, offset=p, stored_size=stored, raw_size=raw, compressed=bool(flags & 1)))
             self.chunk(typ, pay, p, 20 + stored)

@@ -184,6 +184,11 @@ inline const char* fuzzReaderOne(const uint8_t* data, size_t size) {
   std::vector<ChunkInfo> chunks;
   const Status listed = listChunks(data, size, &chunks, limits);
   if (read.ok() && !listed.ok()) return "readEncoded accepted a file listChunks rejects";
+  // The inflate limit (spec §6): no accepted chunk inflates beyond kMaxInflateRatio.
+  if (listed.ok())
+    for (const ChunkInfo& c : chunks)
+      if ((c.flags & kChunkFlagZstd) != 0 && c.raw_size > uint64_t{kMaxInflateRatio} * c.stored_size)
+        return "listChunks accepted a chunk beyond the inflate ratio";
   FileBytes bytes;
   if (measureFile(data, size, &bytes, limits).ok() && bytes.total() != size) return "measureFile does not add up";
 

@@ -1,0 +1,98 @@
+// A hostile pass on 2.2, end to end through the CLI: crafted files that validate must
+// cost bounded time and memory in every command, inputs the format cannot represent are
+// BadInput, a glTF reads nothing outside its folder and no accessor type its semantic
+// forbids, and the smaller CLI checks (times, output sizes, chunk names).
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "format/payloads.h"
+#include "tests/cli_fixture.h"
+#include "tests/test_patch_fixtures.h"
+#include "tools/io/animation_io.h"
+
+namespace pdeanim {
+namespace {
+
+using nlohmann::json;
+using testing_cli::CmdResult;
+using testing_cli::slurp;
+
+void spit(const std::string& path, const std::string& bytes) { std::ofstream(path, std::ios::binary) << bytes; }
+void spit(const std::string& path, const std::vector<uint8_t>& bytes) {
+  spit(path, std::string(bytes.begin(), bytes.end()));
+}
+std::vector<uint8_t> bytesOf(const std::string& path) {
+  const std::string s = slurp(path);
+  return std::vector<uint8_t>(s.begin(), s.end());
+}
+
+// Memory and CPU guards for a command that must stay small: the address space and CPU
+// seconds a run may use (a runaway is killed and fails the test instead of hanging it).
+const std::string kSmall = "ulimit -v 1500000; ulimit -t 120; ";
+
+class Hostile : public testing_cli::CliFixture {
+ protected:
+  // The procedural twisted bar (the shared bar_twist's kind of file), encoded.
+  std::string twistFile() {
+    EXPECT_EQ(run("simulate --motion twist --rings 21 --sides 8 --frames 40 --out-dir " + dir_ + "/twist").code, 0);
+    const CmdResult r = run("encode --mesh " + dir_ + "/twist/mesh.obj --cache " + dir_ + "/twist/anim.pc2 -o " + dir_ +
+                            "/twist.pdeanim --quiet");
+    EXPECT_EQ(r.code, 0) << r.err;
+    return dir_ + "/twist.pdeanim";
+  }
+};
+
+// --- 2. A small file never costs gigabytes ------------------------------------------
+
+// A skippable chunk claiming 2^30 raw bytes (stored 2^30 / kMaxInflateRatio bytes, within
+// the ratio): info, decode and eval skip it instead of inflating it, under an
+// address-space limit of 400 MB.
+TEST_F(Hostile, ASkippableChunkIsSkippedNotInflated) {
+  const std::vector<uint8_t> file = bytesOf(twistFile());
+  const std::vector<uint8_t> f = fixtures::insertChunk(file, 5, chunkTypeFromChars('x', 't', 'R', 'a'), kChunkFlagZstd,
+                                                       1u << 30, std::vector<uint8_t>((1u << 30) / kMaxInflateRatio, 7));
+  ASSERT_FALSE(f.empty());
+  spit(dir_ + "/s.pdeanim", f);
+  for (const std::string& cmd : {"info " + dir_ + "/s.pdeanim", "decode " + dir_ + "/s.pdeanim -o " + dir_ + "/s.pc2",
+                                "eval " + dir_ + "/s.pdeanim --t 0.2 -o " + dir_ + "/s.obj"}) {
+    const CmdResult r = run(cmd, "ulimit -v 400000; ");
+    EXPECT_EQ(r.code, 0) << cmd << ": " << r.err;
+  }
+}
+
+// --- 7. Smaller things ---------------------------------------------------------------
+
+// A damaged 'SEGR' (its t0 differs from the seek table; checksums valid): every command
+// names the chunk 'SEGR'.
+TEST_F(Hostile, ReaderErrorsNameTheRealChunkType) {
+  WriteOptions o;
+  o.zstd_level = 0;
+  o.segr_coding = SegrCoding::Always;
+  std::vector<uint8_t> f;
+  ASSERT_TRUE(writeEncoded(fixtures::streamsEncoded(), o, &f).ok());
+  const size_t at = fixtures::chunkOffset(f, kChunkSegr);
+  ASSERT_GT(at, 0u);
+  f[at + kChunkHeaderSize] ^= 1;  // the lowest mantissa bit of t0
+  fixtures::fixChecksum(&f, at);
+  spit(dir_ + "/r.pdeanim", f);
+  for (const std::string& cmd : {"eval " + dir_ + "/r.pdeanim --t 0.1 -o " + dir_ + "/r.obj",
+                                "decode " + dir_ + "/r.pdeanim -o " + dir_ + "/r.pc2", "info " + dir_ + "/r.pdeanim"}) {
+    const CmdResult r = run(cmd);
+    EXPECT_EQ(r.code, 1) << cmd;
+    EXPECT_NE(r.err.find("'SEGR'"), std::string::npos) << cmd << ": " << r.err;
+    EXPECT_EQ(r.err.find("'SEGM'"), std::string::npos) << cmd << ": " << r.err;
+  }
+}
+
+}  // namespace
+}  // namespace pdeanim

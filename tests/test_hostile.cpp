@@ -52,6 +52,47 @@ class Hostile : public testing_cli::CliFixture {
   }
 };
 
+// --- 1. A crafted file that validates costs bounded time and memory ------------------
+
+// One 'DETL' "Offset_Exps" set to 17 (checksums, seek table and footer repaired): the
+// file is valid and decodes to large but finite positions; bench-decode (whose Draco and
+// meshoptimizer comparisons quantize those positions) finishes within the guards.
+TEST_F(Hostile, ALargeOffsetExponentKeepsBenchDecodeBounded) {
+  const std::vector<uint8_t> file = bytesOf(twistFile());
+  Encoded enc;
+  ASSERT_TRUE(readEncoded(file.data(), file.size(), &enc).ok());
+  size_t with_offsets = 0;
+  for (const Curve& c : enc.curves) with_offsets += !c.offsets.empty();
+  ASSERT_GT(with_offsets, 0u);
+  const std::vector<uint8_t> patched = fixtures::patchChunk(file, kChunkDetl, 0, [&](std::vector<uint8_t>* p) {
+    (*p)[enc.header.curve_count] = 17;  // the first "Offset_Exps" entry, after C "Offset_Flags"
+  });
+  ASSERT_FALSE(patched.empty());
+  Encoded back;
+  ASSERT_TRUE(readEncoded(patched.data(), patched.size(), &back).ok());
+  spit(dir_ + "/x.pdeanim", patched);
+  CmdResult r = run("decode " + dir_ + "/x.pdeanim -o " + dir_ + "/x.pc2", kSmall);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run("bench-decode " + dir_ + "/x.pdeanim --seconds 0.01 --json", kSmall);
+  EXPECT_EQ(r.code, 0) << r.err;
+  if (r.code == 0) {
+    const json j = json::parse(r.out);
+    EXPECT_GT(j["vertices_per_s"].get<double>(), 0.0);
+  }
+}
+
+// The comparison frames bench-decode encodes with Draco and meshoptimizer (its fixed
+// cost) shrink with --seconds: two at 1e-9 s, all 40 source frames at 0.05 s.
+TEST_F(Hostile, BenchDecodeMinimumWorkIsSmall) {
+  const std::string file = twistFile();
+  CmdResult r = run("bench-decode " + file + " --seconds 1e-9 --json", kSmall);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["comparison_frames"].get<uint32_t>(), 2u);
+  r = run("bench-decode " + file + " --seconds 0.05 --json", kSmall);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["comparison_frames"].get<uint32_t>(), 40u);
+}
+
 // --- 2. A small file never costs gigabytes ------------------------------------------
 
 // A skippable chunk claiming 2^30 raw bytes (stored 2^30 / kMaxInflateRatio bytes, within

@@ -261,10 +261,13 @@ int runBenchDecode(const DecodeBenchArgs& args) {
   // At most kMaxDracoFrames frames, evenly spread over the source frames, and at most
   // kMaxDracoBytes of positions: memory is bounded whatever the header's frame_count
   // (the reader checks it against the time range, but a long animation is still long).
+  // Fewer frames for a short --seconds (240 from 0.2 s up), so that the fixed cost of
+  // encoding the comparison frames shrinks with the budget too.
   constexpr uint32_t kMaxDracoFrames = 240;
   constexpr double kMaxDracoBytes = 256.0 * 1024 * 1024;
   const uint32_t by_bytes = static_cast<uint32_t>(std::max(1.0, std::floor(kMaxDracoBytes / (12.0 * V))));
-  const uint32_t sample = std::min({enc.header.frame_count, kMaxDracoFrames, by_bytes});
+  const uint32_t by_budget = static_cast<uint32_t>(std::min(240.0, std::max(2.0, std::ceil(args.seconds * 1200.0))));
+  const uint32_t sample = std::min({enc.header.frame_count, kMaxDracoFrames, by_bytes, by_budget});
   Animation frames;
   frames.vertex_count = V;
   frames.frame_count = sample;
@@ -340,12 +343,15 @@ int runBenchDecode(const DecodeBenchArgs& args) {
     size_t bytes = 0, peak = 0;
     double random = 0, forward = 0;
   };
+  // The memory figures are taken after 64 random evaluations (each may resolve a
+  // segment), fewer for a --seconds below 0.1 so that the minimum work stays small.
+  const uint32_t probes = static_cast<uint32_t>(std::min(64.0, std::max(4.0, std::ceil(args.seconds * 640.0))));
   auto capiRun = [&](uint32_t window_frames) {
     CapiRun r;
     pdeanim_decoder* h = nullptr;
     if (pdeanim_open_memory(bytes.data(), bytes.size(), &h) == PDEANIM_OK &&
         pdeanim_set_window_frames(h, window_frames) == PDEANIM_OK) {
-      for (int i = 0; i < 64; ++i) (void)pdeanim_evaluate(h, times[i], out.data(), nullptr);
+      for (uint32_t i = 0; i < probes; ++i) (void)pdeanim_evaluate(h, times[i], out.data(), nullptr);
       r.bytes = pdeanim_memory_bytes(h);
       r.peak = pdeanim_memory_peak_bytes(h);
       r.random = rate(args.seconds, [&] { (void)pdeanim_evaluate(h, times[k++ & 1023], out.data(), nullptr); });
@@ -378,6 +384,7 @@ int runBenchDecode(const DecodeBenchArgs& args) {
                         {"vertices_per_s_with_normals", evalnorm * V}, {"memcpy_vertices_per_s", mem},
                         {"ratio_to_memcpy", vps / mem}, {"draco_vertices_per_s", dr}, {"ratio_to_draco", vps / dr},
                         {"meshopt_vertices_per_s", mr}, {"ratio_to_meshopt", vps / mr},
+                        {"comparison_frames", sample},
                         {"memory_bytes", capi.bytes}, {"file_bytes", bytes.size()},
                         {"memory_peak_bytes", capi.peak},
                         {"memory_peak_bytes_over_file_per_vertex", overFile(capi.peak)},

@@ -78,7 +78,7 @@ Status dracoEncodeFrames(const Animation& anim, double bound_abs, int speed, Dra
   const auto start = std::chrono::steady_clock::now();
   for (uint32_t f = 0; f < anim.frame_count; ++f) {
     int bits = 1;
-    while (bits < 30 && dracoQuantizationError(anim.frame(f), anim.vertex_count, bits) > bound_abs) ++bits;
+    while (bits < kMaxDracoBits && dracoQuantizationError(anim.frame(f), anim.vertex_count, bits) > bound_abs) ++bits;
     out->max_error = std::max(out->max_error, dracoQuantizationError(anim.frame(f), anim.vertex_count, bits));
     std::vector<uint8_t> buf;
     PDEANIM_RETURN_IF_ERROR(encodePositions(anim, anim.frame(f), bits, speed, &buf));

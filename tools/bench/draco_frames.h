@@ -29,9 +29,16 @@ struct DracoFrames {
 // positions are exactly these (edgebreaker only reorders them).
 double dracoQuantizationError(const float* positions, uint32_t vertex_count, int bits);
 
-// Encodes every frame with the coarsest bits in [1, 30] whose error is <= bound_abs
-// (speed 0 .. 10: Draco's encoder/decoder speed setting; 5 = the library's default,
-// 3 = draco_encoder's default compression level 7).
+// At most this many quantization bits: Draco's entropy coder allocates a histogram of
+// 2^bits entries per attribute (draco::ComputeShannonEntropy), so 30 bits costs 4 GiB
+// and minutes per frame. 20 bits is a step of 1e-6 of the range, below every bound the
+// benchmark uses.
+constexpr int kMaxDracoBits = 20;
+
+// Encodes every frame with the coarsest bits in [1, kMaxDracoBits] whose error is <=
+// bound_abs, or kMaxDracoBits where none is (max_error then says by how much the bound
+// is missed) (speed 0 .. 10: Draco's encoder/decoder speed setting; 5 = the library's
+// default, 3 = draco_encoder's default compression level 7).
 Status dracoEncodeFrames(const Animation& anim, double bound_abs, int speed, DracoFrames* out);
 
 // The mesh a positions-only Draco user encodes: vertices whose positions are equal (bit

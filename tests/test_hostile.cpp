@@ -111,6 +111,61 @@ TEST_F(Hostile, ASkippableChunkIsSkippedNotInflated) {
   }
 }
 
+// --- 3. Coordinates beyond what the format stores are BadInput -----------------------
+
+// The wave scaled so that its largest coordinate is 2^57 (twice the limit), 1e30 and
+// 3e38: BadInput naming the limit and how far over; at 2^55 it encodes.
+TEST_F(Hostile, CoordinatesBeyondTheFormatAreBadInput) {
+  io::PointCache cache;
+  ASSERT_TRUE(io::readPc2(dir_ + "/anim.pc2", &cache).ok());
+  double largest = 0;
+  for (float v : cache.positions) largest = std::max(largest, std::fabs(double(v)));
+  const std::string obj = slurp(dir_ + "/mesh.obj");
+  auto scaled = [&](const std::string& name, double target) {
+    const double k = target / largest;
+    ASSERT_EQ(::mkdir((dir_ + "/" + name).c_str(), 0755), 0);
+    io::PointCache c = cache;
+    for (float& v : c.positions) v = static_cast<float>(v * k);
+    ASSERT_TRUE(io::writePc2(dir_ + "/" + name + "/anim.pc2", c).ok());
+    std::string out;
+    std::istringstream in(obj);
+    char buf[160];
+    for (std::string line; std::getline(in, line);) {
+      double x, y, z;
+      if (std::sscanf(line.c_str(), "v %lf %lf %lf", &x, &y, &z) == 3) {
+        std::snprintf(buf, sizeof buf, "v %.9g %.9g %.9g", float(x * k), float(y * k), float(z * k));
+        line = buf;
+      }
+      out += line + "\n";
+    }
+    spit(dir_ + "/" + name + "/mesh.obj", out);
+  };
+  auto encodeScaled = [&](const std::string& name) {
+    return run("encode --mesh " + dir_ + "/" + name + "/mesh.obj --cache " + dir_ + "/" + name + "/anim.pc2 -o " + dir_ +
+               "/" + name + ".pdeanim --quiet");
+  };
+  scaled("over", std::ldexp(1.0, 57));
+  CmdResult r = encodeScaled("over");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(r.lines(), 1u) << r.err;
+  EXPECT_NE(r.err.find("BadInput"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("2^56"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(" 2 times over"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists(dir_ + "/over.pdeanim"));
+  for (double big : {1e30, 3e38}) {
+    const std::string name = big > 1e31 ? "huge" : "big";
+    scaled(name, big);
+    r = encodeScaled(name);
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_NE(r.err.find("BadInput"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("Internal"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("Corrupt"), std::string::npos) << r.err;
+  }
+  scaled("under", std::ldexp(1.0, 55));
+  r = encodeScaled("under");
+  EXPECT_EQ(r.code, 0) << r.err;
+}
+
 // --- 7. Smaller things ---------------------------------------------------------------
 
 // A damaged 'SEGR' (its t0 differs from the seek table; checksums valid): every command

@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
 
 #include "codec/evaluate.h"
 #include "codec/grid.h"
@@ -75,10 +78,39 @@ Status applyGridFallback(const Animation& anim, const Encoded& e, EncodeResult* 
   if (best.motion.empty()) result->stats.parts = 0;
   return Status();
 }
+// The largest coordinate magnitude an encode accepts. Every value a file stores is at
+// most 2^64 in magnitude (spec §9, item 12); curve coefficients, part pivots and
+// translations and grid values reach a few times the largest coordinate, so inputs are
+// kept 2^8 below that (encodes measured to succeed up to 2^60).
+constexpr int kMaxCoordinateExp = 56;
+
+// BadInput naming the first coordinate beyond 2^kMaxCoordinateExp and how far over the
+// largest one is, before any encoding work.
+Status checkCoordinatesRepresentable(const Animation& anim) {
+  const double limit = std::ldexp(1.0, kMaxCoordinateExp);
+  double largest = 0.0;
+  size_t first = SIZE_MAX;
+  for (size_t i = 0; i < anim.positions.size(); ++i) {
+    const double v = std::fabs(static_cast<double>(anim.positions[i]));
+    if (v > limit && first == SIZE_MAX) first = i;
+    largest = std::max(largest, v);
+  }
+  if (first == SIZE_MAX) return Status();
+  const size_t per = 3 * static_cast<size_t>(std::max<uint32_t>(anim.vertex_count, 1));
+  char text[360];
+  std::snprintf(text, sizeof text,
+                "coordinate %.4g (frame %zu, vertex %zu, axis %c) is beyond the largest magnitude the format "
+                "stores, 2^%d = %.4g (spec: every stored value is at most 2^64, with room for the fitted "
+                "coefficients); the largest coordinate, %.4g, is %.3g times over: scale the scene down",
+                static_cast<double>(anim.positions[first]), first / per, first % per / 3, "xyz"[first % 3],
+                kMaxCoordinateExp, limit, largest, largest / limit);
+  return Status(ErrorCode::BadInput, text);
+}
 }  // namespace
 
 Status encodeVerified(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
                       EncodeResult* result) {
+  PDEANIM_RETURN_IF_ERROR(checkCoordinatesRepresentable(anim));
   if (options.parts >= 0) {
     Encoded encoded;
     PDEANIM_RETURN_IF_ERROR(encodeOnce(anim, options, metadata_json, result, &encoded));
@@ -144,6 +176,7 @@ Status encodeOnce(const Animation& anim, const EncodeOptions& options, const std
 Status encodePaperVerified(const Animation& anim, const PaperOptions& options, const std::string& metadata_json,
                            EncodeResult* result) {
   *result = EncodeResult();
+  PDEANIM_RETURN_IF_ERROR(checkCoordinatesRepresentable(anim));
   const auto start = std::chrono::steady_clock::now();
   Encoded encoded;
   PDEANIM_RETURN_IF_ERROR(encodePaper(anim, options, &encoded, &result->stats));

@@ -430,6 +430,7 @@ TEST(GltfReader, SparseQuantizedAndNodeTransforms) {
   const size_t q = h.add(std::vector<int16_t>{0, 0, 0, 0, 32767, 0, 0, 0, 0, 32767, 0, 0});
   h.j["bufferViews"][q]["byteStride"] = 8;
   h.j["accessors"][0] = {{"bufferView", q}, {"componentType", 5122}, {"normalized", true}, {"count", 3}, {"type", "VEC3"}};
+  h.j["extensionsUsed"] = {"KHR_mesh_quantization"};  // SHORT positions are valid only with it
   // A parent translation and a node scale + 90 degree rotation about z.
   h.j["nodes"] = json::array({json{{"mesh", 0}, {"scale", {2, 2, 2}}, {"rotation", {0, 0, 0.70710678, 0.70710678}}},
                                json{{"translation", {10, 0, 0}}, {"children", json::array({1 - 1})}}});

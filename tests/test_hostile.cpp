@@ -166,6 +166,118 @@ TEST_F(Hostile, CoordinatesBeyondTheFormatAreBadInput) {
   EXPECT_EQ(r.code, 0) << r.err;
 }
 
+// --- 4. A glTF reads nothing outside its folder ---------------------------------------
+
+class HostileGltf : public Hostile {
+ protected:
+  // The JSON and BIN chunk of a decoded .glb, from which each test writes a .gltf in
+  // dir_/g/ with an external buffer.
+  void SetUp() override {
+    Hostile::SetUp();
+    ASSERT_EQ(run("encode " + src() + " -o " + dir_ + "/a.pdeanim --quiet").code, 0);
+    ASSERT_EQ(run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/a.glb --times 0,0.1,0.2").code, 0);
+    const std::string glb = slurp(dir_ + "/a.glb");
+    auto le32 = [&](size_t at) {
+      return uint32_t(uint8_t(glb[at])) | uint32_t(uint8_t(glb[at + 1])) << 8 | uint32_t(uint8_t(glb[at + 2])) << 16 |
+             uint32_t(uint8_t(glb[at + 3])) << 24;
+    };
+    const uint32_t json_len = le32(12);
+    doc_ = json::parse(glb.substr(20, json_len));
+    const size_t bin_at = 20 + json_len;
+    bin_ = glb.substr(bin_at + 8, le32(bin_at));
+    ASSERT_EQ(::mkdir((dir_ + "/g").c_str(), 0755), 0);
+    ASSERT_EQ(::mkdir((dir_ + "/outside").c_str(), 0755), 0);
+  }
+  // Writes dir_/g/a.gltf with buffer 0's uri set, and the buffer bytes at dir_/bin_path.
+  std::string gltfWithUri(const std::string& uri, const std::string& bin_path, json doc = json()) {
+    if (doc.is_null()) doc = doc_;
+    doc["buffers"][0]["uri"] = uri;
+    if (!bin_path.empty()) spit(dir_ + "/" + bin_path, bin_);
+    spit(dir_ + "/g/a.gltf", doc.dump());
+    return dir_ + "/g/a.gltf";
+  }
+  CmdResult encodeGltf(const std::string& path, const std::string& extra = "") {
+    return run("encode --gltf " + path + " -o " + dir_ + "/g.pdeanim --quiet " + extra);
+  }
+  json doc_;
+  std::string bin_;
+};
+
+TEST_F(HostileGltf, BufferUrisOutsideTheFolderAreRefused) {
+  // Inside the folder (also through "sub/.."): read.
+  ASSERT_EQ(::mkdir((dir_ + "/g/sub").c_str(), 0755), 0);
+  CmdResult r = encodeGltf(gltfWithUri("buf.bin", "g/buf.bin"));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(encodeGltf(gltfWithUri("sub/../buf.bin", "g/buf.bin")).code, 0);
+  EXPECT_EQ(encodeGltf(gltfWithUri("./sub/%2e%2e/buf.bin", "g/buf.bin")).code, 0);
+  std::remove((dir_ + "/g.pdeanim").c_str());
+  // Outside: refused in one line naming the buffer, unless --allow-external-uris.
+  ASSERT_EQ(::symlink((dir_ + "/outside/buf.bin").c_str(), (dir_ + "/g/link.bin").c_str()), 0);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"../outside/buf.bin", "leads out of"},
+      {"sub/../../outside/buf.bin", "leads out of"},
+      {"%2e%2e/outside/buf.bin", "leads out of"},
+      {dir_ + "/outside/buf.bin", "absolute path"},
+      {"file://" + dir_ + "/outside/buf.bin", "scheme 'file:'"},
+      {"http://example.com/buf.bin", "scheme 'http:'"},
+      {"link.bin", "link to a file outside"}};
+  for (const auto& [uri, why] : cases) {
+    const std::string path = gltfWithUri(uri, "outside/buf.bin");
+    r = encodeGltf(path);
+    EXPECT_NE(r.code, 0) << uri;
+    EXPECT_EQ(r.lines(), 1u) << r.err;
+    EXPECT_NE(r.err.find(why), std::string::npos) << uri << ": " << r.err;
+    EXPECT_NE(r.err.find("buffer 0"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--allow-external-uris"), std::string::npos) << r.err;
+    EXPECT_FALSE(exists(dir_ + "/g.pdeanim"));
+    if (uri.rfind("http", 0) == 0 || uri.rfind("file", 0) == 0) continue;  // not files
+    r = encodeGltf(path, "--allow-external-uris");
+    EXPECT_EQ(r.code, 0) << uri << ": " << r.err;
+    std::remove((dir_ + "/g.pdeanim").c_str());
+  }
+}
+
+// --- 5. Accessor types the glTF spec forbids for their semantic -----------------------
+
+TEST_F(HostileGltf, ForbiddenComponentTypesAreRefusedNamingTheAccessor) {
+  const std::string bin = "buf.bin";
+  auto expectRefused = [&](json doc, const std::string& what, const std::string& because) {
+    const CmdResult r = encodeGltf(gltfWithUri(bin, "g/" + bin, doc));
+    EXPECT_EQ(r.code, 1) << what;
+    EXPECT_EQ(r.lines(), 1u) << r.err;
+    EXPECT_NE(r.err.find(what), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(because), std::string::npos) << r.err;
+  };
+  const CmdResult ok = encodeGltf(gltfWithUri(bin, "g/" + bin));
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  const json& prim = doc_["meshes"][0]["primitives"][0];
+  const size_t target = prim["targets"][0]["POSITION"].get<size_t>();
+  const size_t position = prim["attributes"]["POSITION"].get<size_t>();
+  const size_t input = doc_["animations"][0]["samplers"][0]["input"].get<size_t>();
+  const size_t output = doc_["animations"][0]["samplers"][0]["output"].get<size_t>();
+  // A morph target POSITION of unsigned bytes: never valid (KHR_mesh_quantization allows
+  // only signed types for morph targets).
+  json d = doc_;
+  d["accessors"][target]["componentType"] = 5121;
+  expectRefused(d, "accessor " + std::to_string(target), "not allowed for morph target POSITION");
+  d["extensionsUsed"] = {"KHR_mesh_quantization"};
+  expectRefused(d, "accessor " + std::to_string(target), "with KHR_mesh_quantization");
+  // A SHORT base POSITION without the extension.
+  d = doc_;
+  d["accessors"][position]["componentType"] = 5122;
+  expectRefused(d, "accessor " + std::to_string(position), "more with KHR_mesh_quantization");
+  // Key times of unsigned shorts; a weights output of unnormalized bytes; a normalized FLOAT.
+  d = doc_;
+  d["accessors"][input]["componentType"] = 5123;
+  expectRefused(d, "accessor " + std::to_string(input), "not allowed for animation sampler input");
+  d = doc_;
+  d["accessors"][output]["componentType"] = 5121;
+  expectRefused(d, "accessor " + std::to_string(output), "not allowed for weights sampler output");
+  d = doc_;
+  d["accessors"][position]["normalized"] = true;
+  expectRefused(d, "accessor " + std::to_string(position), "normalized is true for componentType FLOAT");
+}
+
 // --- 7. Smaller things ---------------------------------------------------------------
 
 // A damaged 'SEGR' (its t0 differs from the seek table; checksums valid): every command

@@ -30,7 +30,7 @@ struct EncodeArgs {
   double motion_step = 0.5, knot_tolerance = 1.0;
   uint32_t knot_step = 0;
   bool quiet = false, pde_basis = false, no_grid = false, no_clip_cuts = false, keep_triangle_order = false,
-       no_value_knots = false;
+       no_value_knots = false, allow_external_uris = false;
 };
 
 class ProgressBar {
@@ -94,6 +94,7 @@ Status loadSource(EncodeArgs* args, Animation* anim, std::string* warning, std::
     io::GltfReadOptions o;
     o.mesh_name = args->mesh_name;
     o.fps = args->fps_given ? args->fps : 0.0;
+    o.allow_external_uris = args->allow_external_uris;
     io::GltfReadInfo info;
     PDEANIM_RETURN_IF_ERROR(io::readGltfAnimationFile(args->gltf, o, anim, nullptr, &info));
     *read = info.files;
@@ -295,6 +296,9 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
                   "glTF 2.0 morph-target animation (.glb or .gltf), sampled at its weights keys (or at --fps)")
       ->check(CLI::ExistingFile);
   sub->add_option("--mesh-name", args->mesh_name, "--gltf: the mesh (or node) to read when several are animated");
+  sub->add_flag("--allow-external-uris", args->allow_external_uris,
+               "--gltf: also read buffer uris outside the .gltf's folder (absolute paths, '..' above it, "
+               "links out of it, schemes other than data:); refused by default");
   sub->add_option("--obj-sequence", args->obj_sequence,
                   "One OBJ per frame, a printf pattern such as 'frames/f_%04d.obj' (from index 0 or 1 to the first "
                   "missing index; one connectivity)");

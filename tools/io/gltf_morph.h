@@ -106,6 +106,9 @@ struct GltfReadOptions {
   double fps = 0.0;       // > 0: resample at this rate
   std::string base_dir;   // .gltf from memory: where relative buffer URIs are resolved
   bool key_times = false; // sample at the key times even if they are not uniform
+  // Buffer uris may name any file (absolute, "..", other schemes than data:); by
+  // default only data: URIs and files inside the .gltf's folder are read.
+  bool allow_external_uris = false;
 };
 struct GltfReadInfo {
   std::string mesh_name;     // the mesh read

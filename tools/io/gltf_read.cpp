@@ -10,12 +10,16 @@
 #include <array>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <map>
 #include <new>
 #include <string>
 #include <vector>
+
+#include <limits.h>
+#include <stdlib.h>
 
 #include <meshoptimizer.h>
 
@@ -138,6 +142,51 @@ std::string percentDecode(const std::string& s) {
 
 // --- the document: JSON, buffers, views ----------------------------------------------
 
+// A buffer uri other than data: must name a file inside the .gltf's folder (a
+// conversion service must not be made to read other files): no scheme, no absolute
+// path, no ".." above the folder, and no symbolic link leading out of it. BadInput
+// naming the buffer otherwise; `encode --allow-external-uris` lifts this.
+void checkUriInsideFolder(const std::string& uri, const std::string& base_dir, const std::string& what) {
+  const std::string hint = " (a buffer must be a data: URI or a file inside the .gltf's folder; "
+                           "--allow-external-uris reads it anyway)";
+  // RFC 3986 scheme: a letter, then letters, digits, '+', '-', '.', then ':'.
+  size_t k = 0;
+  if (!uri.empty() && std::isalpha(static_cast<unsigned char>(uri[0]))) {
+    k = 1;
+    while (k < uri.size() && (std::isalnum(static_cast<unsigned char>(uri[k])) || uri[k] == '+' || uri[k] == '-' || uri[k] == '.')) ++k;
+    if (k < uri.size() && uri[k] == ':')
+      unsupported(what + ": uri '" + uri + "' has the scheme '" + uri.substr(0, k) + ":', only data: is read" + hint);
+  }
+  const std::string path = percentDecode(uri);
+  if (path.empty()) corrupt(what + ": uri is empty");
+  if (path[0] == '/') unsupported(what + ": uri '" + uri + "' is an absolute path" + hint);
+  if (path.find('\0') != std::string::npos) corrupt(what + ": uri '" + uri + "' holds a NUL byte");
+  long depth = 0;
+  for (size_t b = 0; b <= path.size();) {
+    size_t e = path.find('/', b);
+    if (e == std::string::npos) e = path.size();
+    const std::string seg = path.substr(b, e - b);
+    if (seg == "..") {
+      if (--depth < 0) unsupported(what + ": uri '" + uri + "' leads out of the .gltf's folder" + hint);
+    } else if (!seg.empty() && seg != ".") {
+      ++depth;
+    }
+    b = e + 1;
+  }
+  // Symbolic links: the file's real path must still be inside the folder's.
+  const std::string dir = base_dir.empty() ? std::string(".") : base_dir;
+  char* real_dir = ::realpath(dir.c_str(), nullptr);
+  char* real_file = ::realpath((dir + "/" + path).c_str(), nullptr);
+  bool inside = true;
+  if (real_dir && real_file) {
+    const std::string d = real_dir, f = real_file;
+    inside = d == "/" || (f.size() > d.size() && f.compare(0, d.size(), d) == 0 && f[d.size()] == '/');
+  }
+  std::free(real_dir);
+  std::free(real_file);
+  if (!inside) unsupported(what + ": uri '" + uri + "' is a link to a file outside the .gltf's folder" + hint);
+}
+
 struct View {
   const uint8_t* data = nullptr;
   size_t size = 0;
@@ -150,6 +199,8 @@ struct Doc {
   size_t bin_size = 0;
   bool glb = false;
   std::string base_dir;
+  bool allow_external_uris = false;
+  bool quantization = false;  // KHR_mesh_quantization in extensionsUsed or extensionsRequired
   std::map<size_t, std::vector<uint8_t>> files;     // buffers loaded from URIs
   std::vector<std::string> file_paths;              // the files those came from
   std::map<size_t, std::vector<uint8_t>> decoded;   // meshopt views, decoded
@@ -183,8 +234,10 @@ struct Doc {
             !base64Decode(uri, comma + 1, &bytes))
           corrupt(what + ": the data URI is not base64");
       } else {
-        if (uri.find("://") != std::string::npos) unsupported(what + ": remote uri '" + uri + "' is not read");
-        const std::string path = (base_dir.empty() ? std::string() : base_dir + "/") + percentDecode(uri);
+        if (!allow_external_uris) checkUriInsideFolder(uri, base_dir, what);
+        else if (uri.find("://") != std::string::npos) unsupported(what + ": remote uri '" + uri + "' is not read");
+        const std::string name = percentDecode(uri);
+        const std::string path = (base_dir.empty() || name[0] == '/' ? std::string() : base_dir + "/") + name;
         const Status st = readFile(path, &bytes);
         if (!st.ok()) fail(ErrorCode::Io, what + ": cannot read '" + uri + "' (" + st.message() + ")");
         file_paths.push_back(path);
@@ -321,22 +374,112 @@ struct Values {
   std::vector<double> v;  // count x comps
 };
 
-// Accessor `index` as doubles; `types` lists the accepted "SCALAR"/"VEC3"...; integer
-// components are accepted only when `integers` (KHR_mesh_quantization attributes,
-// indices, quantized weights).
-Values readAccessor(Doc& doc, size_t index, const std::string& type_wanted, bool integers) {
-  const std::string what = "accessor " + std::to_string(index);
+// What an accessor is read as: each use allows its own component types (glTF 2.0
+// §3.7.2.1 mesh attributes and indices, §3.7.2.2 morph targets, §3.11 animation
+// samplers, §3.10 inverseBindMatrices; KHR_mesh_quantization's tables widen the mesh
+// and morph target attributes when the file uses the extension).
+enum class Use { Position, Normal, MorphPosition, MorphNormal, Joints, Weights, Indices, KeyTimes,
+                 TranslationOrScale, Rotation, MorphWeights, InverseBind };
+
+struct ComponentKind {
+  size_t type;
+  bool normalized;
+};
+
+std::vector<ComponentKind> allowedComponents(Use use, bool quantization) {
+  const ComponentKind F{5126, false}, B{5120, false}, Bn{5120, true}, UB{5121, false}, UBn{5121, true},
+      S{5122, false}, Sn{5122, true}, US{5123, false}, USn{5123, true}, UI{5125, false};
+  switch (use) {
+    case Use::Position:
+      if (quantization) return {F, B, Bn, UB, UBn, S, Sn, US, USn};
+      return {F};
+    case Use::MorphPosition:
+      if (quantization) return {F, B, Bn, S, Sn};
+      return {F};
+    case Use::Normal:
+    case Use::MorphNormal:
+      if (quantization) return {F, Bn, Sn};
+      return {F};
+    case Use::Joints: return {UB, US};
+    case Use::Weights: return {F, UBn, USn};
+    case Use::Indices: return {UB, US, UI};
+    case Use::Rotation:
+    case Use::MorphWeights: return {F, Bn, UBn, Sn, USn};
+    case Use::KeyTimes:
+    case Use::TranslationOrScale:
+    case Use::InverseBind: return {F};
+  }
+  return {F};
+}
+
+const char* useName(Use use) {
+  switch (use) {
+    case Use::Position: return "POSITION";
+    case Use::Normal: return "NORMAL";
+    case Use::MorphPosition: return "morph target POSITION";
+    case Use::MorphNormal: return "morph target NORMAL";
+    case Use::Joints: return "JOINTS_n";
+    case Use::Weights: return "WEIGHTS_n";
+    case Use::Indices: return "indices";
+    case Use::KeyTimes: return "animation sampler input";
+    case Use::TranslationOrScale: return "translation or scale sampler output";
+    case Use::Rotation: return "rotation sampler output";
+    case Use::MorphWeights: return "weights sampler output";
+    case Use::InverseBind: return "inverseBindMatrices";
+  }
+  return "";
+}
+
+std::string componentName(ComponentKind k) {
+  std::string n;
+  switch (k.type) {
+    case 5120: n = "BYTE"; break;
+    case 5121: n = "UNSIGNED_BYTE"; break;
+    case 5122: n = "SHORT"; break;
+    case 5123: n = "UNSIGNED_SHORT"; break;
+    case 5125: n = "UNSIGNED_INT"; break;
+    case 5126: n = "FLOAT"; break;
+    default: n = std::to_string(k.type);
+  }
+  return n + (k.normalized ? " normalized" : "");
+}
+
+// Checks accessor `index`'s type and componentType for `use` (without reading its data);
+// returns the accessor. Corrupt naming the accessor and what its use allows.
+const json& checkAccessor(Doc& doc, size_t index, const std::string& type_wanted, Use use, const std::string& what) {
   const json& a = item(doc.j, "accessors", index, "accessor");
-  Values out;
-  out.count = uintAt(a, "count", what, 0, true);
   const std::string type = stringAt(a, "type");
-  out.comps = componentCount(type);
-  if (out.comps == 0) corrupt(what + ": type '" + type + "' is not SCALAR/VEC2/VEC3/VEC4/MAT4");
-  if (type != type_wanted) corrupt(what + " is " + type + ", expected " + type_wanted);
+  if (componentCount(type) == 0) corrupt(what + ": type '" + type + "' is not SCALAR/VEC2/VEC3/VEC4/MAT4");
+  if (type != type_wanted) corrupt(what + " is " + type + ", expected " + type_wanted + " for " + useName(use));
   const size_t ctype = uintAt(a, "componentType", what, 0, true);
   if (componentSize(ctype) == 0) corrupt(what + ": componentType " + std::to_string(ctype) + " is not a glTF component type");
-  if (ctype != 5126 && !integers) corrupt(what + ": componentType " + std::to_string(ctype) + " where FLOAT (5126) is expected");
-  const bool normalized = a.contains("normalized") && a["normalized"].is_boolean() && a["normalized"].get<bool>();
+  if (a.contains("normalized") && !a["normalized"].is_boolean()) corrupt(what + ".normalized is not a boolean");
+  const bool normalized = a.contains("normalized") && a["normalized"].get<bool>();
+  if (normalized && (ctype == 5126 || ctype == 5125))
+    corrupt(what + ": normalized is true for componentType " + componentName({ctype, false}) + " (glTF 2.0 §5.1)");
+  const std::vector<ComponentKind> allowed = allowedComponents(use, doc.quantization);
+  for (const ComponentKind& k : allowed)
+    if (k.type == ctype && k.normalized == normalized) return a;
+  std::string list;
+  for (const ComponentKind& k : allowed) list += (list.empty() ? "" : ", ") + componentName(k);
+  const std::string allows = allowed.size() == 1 ? ", where FLOAT (5126) is expected" : "; glTF allows " + list;
+  corrupt(what + ": componentType " + std::to_string(ctype) + " (" + componentName({ctype, normalized}) +
+          ") is not allowed for " + useName(use) + allows +
+          (doc.quantization ? " (with KHR_mesh_quantization)" : "") +
+          (!doc.quantization && allowedComponents(use, true).size() > allowed.size()
+               ? " (more with KHR_mesh_quantization, which the file does not use)"
+               : ""));
+}
+
+// Accessor `index` as doubles, checked for its use (checkAccessor).
+Values readAccessor(Doc& doc, size_t index, const std::string& type_wanted, Use use, const std::string& context = "") {
+  const std::string what = "accessor " + std::to_string(index) + (context.empty() ? "" : " (" + context + ")");
+  const json& a = checkAccessor(doc, index, type_wanted, use, what);
+  Values out;
+  out.count = uintAt(a, "count", what, 0, true);
+  out.comps = componentCount(type_wanted);
+  const size_t ctype = uintAt(a, "componentType", what, 0, true);
+  const bool normalized = a.contains("normalized") && a["normalized"].get<bool>();
   if (out.count == 0) corrupt(what + " has count 0");
   if (out.count > kMaxElements || out.count * out.comps > kMaxElements)
     fail(ErrorCode::LimitExceeded, what + ": count " + std::to_string(out.count) + " is too large");
@@ -505,10 +648,11 @@ Sampler readSampler(Doc& doc, const json& animation, size_t index, size_t width,
   sampler.width = width;
   sampler.rotation = rotation;
   sampler.interpolation = stringAt(s, "interpolation", "LINEAR");
+  const Use use = rotation ? Use::Rotation : type == "SCALAR" ? Use::MorphWeights : Use::TranslationOrScale;
   if (sampler.interpolation != "STEP" && sampler.interpolation != "LINEAR" && sampler.interpolation != "CUBICSPLINE")
     corrupt(aw + ": interpolation '" + sampler.interpolation + "' is not STEP, LINEAR or CUBICSPLINE");
-  const Values in = readAccessor(doc, uintAt(s, "input", aw + " sampler", 0, true), "SCALAR", false);
-  const Values out = readAccessor(doc, uintAt(s, "output", aw + " sampler", 0, true), type, true);
+  const Values in = readAccessor(doc, uintAt(s, "input", aw + " sampler", 0, true), "SCALAR", Use::KeyTimes, aw + " sampler input");
+  const Values out = readAccessor(doc, uintAt(s, "output", aw + " sampler", 0, true), type, use, aw + " sampler output");
   sampler.keys = in.v;
   for (size_t k = 1; k < sampler.keys.size(); ++k)
     if (!(sampler.keys[k] > sampler.keys[k - 1])) corrupt(aw + ": the key times are not increasing");
@@ -554,6 +698,9 @@ void parseContainer(const uint8_t* data, size_t size, Doc* doc) {
   if (doc->j.is_discarded() || !doc->j.is_object()) corrupt("the JSON does not parse (truncated or damaged file?)");
   const json& asset = member(doc->j, "asset", "the file");
   if (stringAt(asset, "version").rfind("2.", 0) != 0) fail(ErrorCode::UnsupportedVersion, "asset.version is not 2.x");
+  for (const char* key : {"extensionsUsed", "extensionsRequired"})
+    for (const json& e : arrayAt(doc->j, key))
+      if (e.is_string() && e.get<std::string>() == "KHR_mesh_quantization") doc->quantization = true;
   for (const json& e : arrayAt(doc->j, "extensionsRequired")) {
     const std::string name = e.is_string() ? e.get<std::string>() : std::string();
     if (name == "KHR_draco_mesh_compression" || name == "KHR_meshopt_compression" || name == "EXT_mesh_gpu_instancing")
@@ -738,7 +885,11 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     if (hasExtension(prim, "KHR_draco_mesh_compression")) unsupported(pw + " is Draco-compressed (not supported)");
     const json& attrs = member(prim, "attributes", pw);
     if (!attrs.contains("POSITION")) corrupt(pw + " has no POSITION");
-    const Values pos = readAccessor(doc, uintOf(attrs["POSITION"], pw + " POSITION"), "VEC3", true);
+    const Values pos = readAccessor(doc, uintOf(attrs["POSITION"], pw + " POSITION"), "VEC3", Use::Position, pw + " POSITION");
+    if (attrs.contains("NORMAL")) {  // not read (normals are recomputed), but a file with a wrong one is not valid glTF
+      const size_t ni = uintOf(attrs["NORMAL"], pw + " NORMAL");
+      checkAccessor(doc, ni, "VEC3", Use::Normal, "accessor " + std::to_string(ni) + " (" + pw + " NORMAL)");
+    }
     const size_t first = base.size() / 3, V = pos.count;
     if (first + V > kMaxVertices) fail(ErrorCode::LimitExceeded, "more than 2^26 vertices");
     base.insert(base.end(), pos.v.begin(), pos.v.end());
@@ -746,8 +897,14 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     if (pt != T) corrupt(pw + " has " + std::to_string(pt) + " morph targets, primitive 0 has " + std::to_string(T));
     for (size_t t = 0; t < T; ++t) {
       const json& tg = prim["targets"][t];
+      if (tg.is_object() && tg.contains("NORMAL")) {
+        const size_t ni = uintOf(tg["NORMAL"], pw + " target NORMAL");
+        checkAccessor(doc, ni, "VEC3", Use::MorphNormal,
+                      "accessor " + std::to_string(ni) + " (" + pw + " target " + std::to_string(t) + " NORMAL)");
+      }
       if (tg.is_object() && tg.contains("POSITION")) {
-        const Values d = readAccessor(doc, uintOf(tg["POSITION"], pw + " target"), "VEC3", true);
+        const Values d = readAccessor(doc, uintOf(tg["POSITION"], pw + " target"), "VEC3", Use::MorphPosition,
+                                      pw + " target " + std::to_string(t) + " POSITION");
         if (d.count != V) corrupt(pw + " target " + std::to_string(t) + " has " + std::to_string(d.count) + " positions, the primitive " + std::to_string(V));
         targets[t].insert(targets[t].end(), d.v.begin(), d.v.end());
       } else {
@@ -765,8 +922,8 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
           if (p > 0 && set != joints.size()) corrupt(pw + " has another number of JOINTS_n sets than primitive 0");
           break;
         }
-        const Values jv = readAccessor(doc, uintOf(attrs[jn], pw + " " + jn), "VEC4", true);
-        const Values wv = readAccessor(doc, uintOf(attrs[wn], pw + " " + wn), "VEC4", true);
+        const Values jv = readAccessor(doc, uintOf(attrs[jn], pw + " " + jn), "VEC4", Use::Joints, pw + " " + jn);
+        const Values wv = readAccessor(doc, uintOf(attrs[wn], pw + " " + wn), "VEC4", Use::Weights, pw + " " + wn);
         if (jv.count != V || wv.count != V) corrupt(pw + ": " + jn + "/" + wn + " count differs from POSITION");
         if (p == 0) {
           joints.emplace_back();
@@ -784,7 +941,7 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
       const size_t ct = uintAt(acc, "componentType", "accessor " + std::to_string(ia), 0, true);
       if (ct != 5121 && ct != 5123 && ct != 5125)
         corrupt("accessor " + std::to_string(ia) + " (indices of " + pw + "): componentType " + std::to_string(ct) + " is not unsigned");
-      const Values idx = readAccessor(doc, ia, "SCALAR", true);
+      const Values idx = readAccessor(doc, ia, "SCALAR", Use::Indices, "indices of " + pw);
       if (idx.count % 3 != 0) corrupt(pw + ": the index count is not a multiple of 3");
       for (size_t k = 0; k < idx.count; ++k) {
         if (idx.v[k] >= V)
@@ -809,7 +966,8 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     if (joint_nodes.empty()) corrupt("skin " + std::to_string(si) + " has no joints");
     inverse_bind.assign(joint_nodes.size(), identity());
     if (skin.contains("inverseBindMatrices")) {
-      const Values ibm = readAccessor(doc, uintOf(skin["inverseBindMatrices"], "skin.inverseBindMatrices"), "MAT4", false);
+      const Values ibm = readAccessor(doc, uintOf(skin["inverseBindMatrices"], "skin.inverseBindMatrices"), "MAT4", Use::InverseBind,
+                                      "skin " + std::to_string(si) + " inverseBindMatrices");
       if (ibm.count != joint_nodes.size()) corrupt("skin " + std::to_string(si) + ": inverseBindMatrices count differs from the joints");
       for (size_t k = 0; k < ibm.count; ++k) std::copy(ibm.v.begin() + 16 * k, ibm.v.begin() + 16 * (k + 1), inverse_bind[k].begin());
     }
@@ -952,6 +1110,7 @@ Status readGltfAnimation(const uint8_t* data, size_t size, const GltfReadOptions
   try {
     Doc doc;
     doc.base_dir = options.base_dir;
+    doc.allow_external_uris = options.allow_external_uris;
     parseContainer(data, size, &doc);
     readAnimation(doc, options, anim, times, info);
     return Status();

@@ -278,6 +278,25 @@ TEST_F(HostileGltf, ForbiddenComponentTypesAreRefusedNamingTheAccessor) {
   expectRefused(d, "accessor " + std::to_string(position), "normalized is true for componentType FLOAT");
 }
 
+// --- 6. A NaN MDD frame time ---------------------------------------------------------
+
+TEST_F(Hostile, ANanMddFrameTimeIsRefused) {
+  ASSERT_EQ(run("encode " + src() + " -o " + dir_ + "/a.pdeanim --quiet").code, 0);
+  ASSERT_EQ(run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/a.mdd").code, 0);
+  io::MddCache mdd;
+  ASSERT_TRUE(io::readMdd(dir_ + "/a.mdd", &mdd).ok());
+  mdd.times[3] = std::nanf("");
+  ASSERT_TRUE(io::writeMdd(dir_ + "/nan.mdd", mdd).ok());
+  for (const std::string& fps : {std::string(), std::string(" --fps 60")}) {
+    const CmdResult r =
+        run("encode --mesh " + dir_ + "/mesh.obj --mdd " + dir_ + "/nan.mdd -o " + dir_ + "/n.pdeanim --quiet" + fps);
+    EXPECT_EQ(r.code, 1) << fps;
+    EXPECT_EQ(r.lines(), 1u) << r.err;
+    EXPECT_NE(r.err.find("frame time 3 is not finite"), std::string::npos) << r.err;
+    EXPECT_FALSE(exists(dir_ + "/n.pdeanim"));
+  }
+}
+
 // --- 7. Smaller things ---------------------------------------------------------------
 
 // A damaged 'SEGR' (its t0 differs from the seek table; checksums valid): every command

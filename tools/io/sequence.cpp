@@ -47,7 +47,7 @@ double uniformRate(const std::vector<float>& t) {
   const double dt = (static_cast<double>(t.back()) - t.front()) / (t.size() - 1);
   if (!(dt > 0)) return 0.0;
   for (size_t k = 0; k < t.size(); ++k)
-    if (std::fabs(t[k] - (t.front() + k * dt)) > 1e-3 * dt + 1e-6 * std::fabs(t[k])) return 0.0;
+    if (!(std::fabs(t[k] - (t.front() + k * dt)) <= 1e-3 * dt + 1e-6 * std::fabs(t[k]))) return 0.0;  // NaN: not uniform
   return 1.0 / dt;
 }
 
@@ -70,7 +70,12 @@ Status readMdd(const std::string& path, MddCache* cache) {
   c.frame_count = static_cast<uint32_t>(frames);
   c.point_count = static_cast<uint32_t>(points);
   c.times.resize(c.frame_count);
-  for (uint32_t f = 0; f < c.frame_count; ++f) c.times[f] = readBEFloat(b.data() + 8 + 4 * f);
+  for (uint32_t f = 0; f < c.frame_count; ++f) {
+    c.times[f] = readBEFloat(b.data() + 8 + 4 * f);
+    // A NaN compares false with everything, so the uniformity check would let it through.
+    if (!std::isfinite(c.times[f]))
+      return Status(ErrorCode::BadInput, path + ": MDD frame time " + std::to_string(f) + " is not finite");
+  }
   const size_t n = static_cast<size_t>(frames) * points * 3;
   c.positions.resize(n);
   const uint8_t* p = b.data() + 8 + 4 * static_cast<size_t>(frames);

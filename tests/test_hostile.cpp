@@ -321,5 +321,57 @@ TEST_F(Hostile, ReaderErrorsNameTheRealChunkType) {
   }
 }
 
+TEST_F(Hostile, EmptyAndHexTimesAreRefused) {
+  ASSERT_EQ(run("encode " + src() + " -o " + dir_ + "/a.pdeanim --quiet").code, 0);
+  for (const std::string& times : {"''", "0x10", "0.1,0x10", "' 1'", "inf", "nan", "1e", "."}) {
+    const CmdResult r = run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/t.pc2 --times " + times);
+    EXPECT_EQ(r.code, 2) << times;
+    EXPECT_EQ(r.lines(), 1u) << r.err;
+    EXPECT_FALSE(exists(dir_ + "/t.pc2")) << times;
+  }
+  // Numeric options take decimal numbers only.
+  EXPECT_EQ(run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/t.pc2 --fps 0x10").code, 2);
+  const CmdResult r = run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/t.pc2 --times 0.1,+.2,3e-1");
+  EXPECT_EQ(r.code, 0) << r.err;
+}
+
+// decode says what it will write first, and refuses more than --max-output-size (default
+// 1 GiB) before writing anything.
+TEST_F(Hostile, DecodeStatesAndLimitsTheOutputSize) {
+  ASSERT_EQ(run("encode " + src() + " -o " + dir_ + "/a.pdeanim --quiet").code, 0);
+  io::PointCache src;
+  ASSERT_TRUE(io::readPc2(dir_ + "/anim.pc2", &src).ok());
+  CmdResult r = run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/a.pc2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  struct stat st;
+  ASSERT_EQ(::stat((dir_ + "/a.pc2").c_str(), &st), 0);
+  const size_t bytes = 32 + size_t{src.sample_count} * src.point_count * 12;
+  char said[64];
+  std::snprintf(said, sizeof said, "(%.3g kB)", bytes / 1e3);
+  EXPECT_NE(r.out.find("decode: " + std::to_string(src.sample_count) + " frames x " + std::to_string(src.point_count) +
+                       " vertices to " + dir_ + "/a.pc2 " + said),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(size_t(st.st_size), bytes);
+  r = run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/b.pc2 --fps 10000 --max-output-size 1000000");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.lines(), 1u) << r.err;
+  EXPECT_NE(r.err.find("more than --max-output-size 1000000 bytes"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists(dir_ + "/b.pc2"));
+  // The default limit: 1000 s of 20000 vertices is 240 MB at its own 1 fps, 24 GB at 100.
+  Encoded e = fixtures::meshEncoded(20000, fixtures::gridTriangles(8));
+  e.header.frame_count = 1001;
+  e.header.t_end = 1000.0;
+  e.segments[0].t1 = 1000.0;
+  e.segments[0].frame_end = 1000;
+  ASSERT_TRUE(validateEncoded(e).ok()) << validateEncoded(e).toString();
+  spit(dir_ + "/long.pdeanim", fixtures::writeBytes(e, 3));
+  r = run("decode " + dir_ + "/long.pdeanim -o " + dir_ + "/c.pc2 --fps 100");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("more than --max-output-size 1073741824 bytes"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("24 GB"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists(dir_ + "/c.pc2"));
+}
+
 }  // namespace
 }  // namespace pdeanim

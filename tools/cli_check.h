@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cerrno>
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -35,9 +36,26 @@ inline std::string humanNumber(double v) {
   return s;
 }
 
-// Parses the whole of `text` as a finite double.
+// Parses the whole of `text` as a finite decimal double: [+-] digits [. digits]
+// [e [+-] digits]. strtod alone would also take "0x10", " 1", "inf" and "nan".
 inline bool parseFiniteNumber(const std::string& text, double* value) {
   if (text.empty()) return false;
+  size_t i = 0, digits = 0;
+  if (text[i] == '+' || text[i] == '-') ++i;
+  while (i < text.size() && std::isdigit(static_cast<unsigned char>(text[i]))) ++i, ++digits;
+  if (i < text.size() && text[i] == '.') {
+    ++i;
+    while (i < text.size() && std::isdigit(static_cast<unsigned char>(text[i]))) ++i, ++digits;
+  }
+  if (digits == 0) return false;
+  if (i < text.size() && (text[i] == 'e' || text[i] == 'E')) {
+    ++i;
+    if (i < text.size() && (text[i] == '+' || text[i] == '-')) ++i;
+    size_t exp_digits = 0;
+    while (i < text.size() && std::isdigit(static_cast<unsigned char>(text[i]))) ++i, ++exp_digits;
+    if (exp_digits == 0) return false;
+  }
+  if (i != text.size()) return false;
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
   // Overflow gives +-HUGE_VAL (refused as not finite); underflow a tiny finite value (kept).

@@ -51,6 +51,9 @@ bool parseTimes(const std::string& text, std::vector<double>* times) {
 // untrusted, so it is checked before any frame is evaluated.
 constexpr double kMaxOutputFrames = 1e6;
 using io::formatFramePath;
+// decode refuses to write more than this unless --max-output-size says otherwise: a small
+// file decoded at a high --fps can ask for gigabytes.
+constexpr uint64_t kDefaultMaxOutputBytes = uint64_t(1) << 30;
 using io::kMaxPatternWidth;
 
 // A glTF output holds every frame as a morph target and F x (F - 1) weights (the
@@ -72,16 +75,37 @@ int usage(const char* cmd, const std::string& what) {
 
 struct DecodeArgs {
   std::string input, output, times;
+  bool times_given = false;  // --times was on the command line (an empty list is refused)
   double fps = 0.0;
   bool loop = false, gltf_compress = false;
+  uint64_t max_output_size = kDefaultMaxOutputBytes;  // 0: no limit
 };
+
+std::string bytesText(double n) {
+  char t[64];
+  if (n >= 1e9) std::snprintf(t, sizeof t, "%.3g GB", n / 1e9);
+  else if (n >= 1e6) std::snprintf(t, sizeof t, "%.3g MB", n / 1e6);
+  else if (n >= 1e3) std::snprintf(t, sizeof t, "%.3g kB", n / 1e3);
+  else std::snprintf(t, sizeof t, "%.0f bytes", n);
+  return t;
+}
+
+// About how many bytes the outputs will take (PC2/MDD exactly; OBJ text and glTF
+// estimated from their layout), for the line decode prints and the --max-output-size check.
+double outputBytes(const std::string& output, size_t frames, uint32_t vertices, size_t triangles, bool compress) {
+  const double f = static_cast<double>(frames), v = vertices, t = static_cast<double>(triangles) / 3;
+  if (endsWith(output, ".pc2")) return 32 + 12 * f * v;
+  if (endsWith(output, ".mdd")) return 8 + 4 * f + 12 * f * v;
+  if (endsWith(output, ".obj")) return f * (v * 36 + t * 24);          // "v x y z" at %.9g, "f a b c"
+  return f * v * (compress ? 12 : 24) + t * 12 + 16 * f * f;           // positions + normals per frame, weights
+}
 
 // The output times: --times, or every 1/fps over the file's range, or the source frames.
 // LimitExceeded if that is more than kMaxOutputFrames (counted in double: the header's
 // fields are untrusted and a product of them may not fit any integer).
 Status outputTimes(const DecodeArgs& args, const Header& h, std::vector<double>* times) {
   const double dur = h.t_end - h.t_start;
-  if (!args.times.empty())  // parsed by the caller
+  if (args.times_given)  // parsed by the caller
     return times->size() <= kMaxOutputFrames
                ? Status()
                : Status(ErrorCode::LimitExceeded, "--times lists more than 1000000 times");
@@ -175,7 +199,7 @@ int runDecode(const DecodeArgs& args) {
     return usage("decode", "output must end in .pc2, .mdd, .glb, .gltf or .obj (with a %d frame pattern)");
   if (args.gltf_compress && !glb && !gltf) return usage("decode", "--gltf-compress needs a .glb or .gltf output");
   std::vector<double> times;
-  if (!args.times.empty() && !parseTimes(args.times, &times))
+  if (args.times_given && !parseTimes(args.times, &times))
     return usage("decode", "--times takes comma-separated seconds, each a finite number from " +
                                humanNumber(-kMaxSeconds) + " to " + humanNumber(kMaxSeconds));
   // Every output name first: two frames must never map to one file, and no output may
@@ -204,6 +228,20 @@ int runDecode(const DecodeArgs& args) {
   }
   st = io::checkOutputs({args.input}, names);
   if (!st.ok()) return fail("decode", st);
+  // What will be written, said before anything is (and refused above the limit).
+  const double size = outputBytes(args.output, times.size(), ev.vertexCount(), enc.triangles.size(), args.gltf_compress);
+  if (args.max_output_size > 0 && size > static_cast<double>(args.max_output_size)) {
+    char text[320];
+    std::snprintf(text, sizeof text,
+                  "the output would be about %s (%zu frames x %u vertices), more than --max-output-size %s bytes: "
+                  "use a lower --fps, fewer --times, or a larger --max-output-size (0 = no limit)",
+                  bytesText(size).c_str(), times.size(), ev.vertexCount(),
+                  std::to_string(args.max_output_size).c_str());
+    return fail("decode", Status(ErrorCode::LimitExceeded, text));
+  }
+  std::printf("decode: %zu frames x %u vertices to %s (%s%s)\n", times.size(), ev.vertexCount(),
+              args.output.c_str(), obj || glb || gltf ? "about " : "", bytesText(size).c_str());
+  std::fflush(stdout);
 
   if (glb || gltf || mdd) return writeWholeAnimation(args, enc, ev, times, glb, gltf);
 
@@ -296,7 +334,13 @@ void addDecodeCommands(CLI::App& app, int* exit_code) {
   sub->add_option("-o,--output", d->output, "OUT.pc2, OUT.mdd, OUT.glb, OUT.gltf, or OUT_%04d.obj for one OBJ per frame")->required();
   auto* fps = sub->add_option("--fps", d->fps, "Resample at this frame rate over the file's time range")
                   ->check(fpsCheck());
-  sub->add_option("--times", d->times, "Comma-separated times in seconds")->excludes(fps);
+  sub->add_option("--times", d->times, "Comma-separated times in seconds")
+      ->excludes(fps)
+      ->each([d](const std::string&) { d->times_given = true; });
+  sub->add_option("--max-output-size", d->max_output_size,
+                  "Refuse to write more than this many bytes (0 = no limit); decode says what it writes first")
+      ->capture_default_str()
+      ->check(wholeIn(0, uint64_t(1) << 50, "bytes"));
   sub->add_flag("--loop", d->loop, "Times outside the range wrap around (default: clamp)");
   sub->add_flag("--gltf-compress", d->gltf_compress,
                 "glTF output: KHR_mesh_quantization (int16 positions) + EXT_meshopt_compression");

@@ -182,10 +182,10 @@ int makeInput(const char* cmd, const SimArgs& a, uint32_t stride, Input* in) {
     std::fprintf(stderr, "pdeanim %s: unknown scene '%s' (twist-bar, drop, cloth)\n", cmd, a.scene.c_str());
     return 2;
   }
-  // Soft bodies: memory (the bar at 64 has 1.8 M particles). Cloth: with 20 substeps of
-  // one iteration the 10 x 10 cloth was seen to blow up at 100 cells across (edges
-  // stretched > 50% where it hits the sphere); 64 was stable.
-  constexpr uint32_t kMaxResolution = 64;
+  // Soft bodies: memory (the bar at 64 has 1.8 M particles). Cloth: memory and time
+  // only (the solver is stable at any resolution, tools/sim/xpbd.cpp); 512 cells across
+  // is 263 k particles.
+  const uint32_t kMaxResolution = kind == sim::SceneKind::Cloth ? 512 : 64;
   if (a.resolution > kMaxResolution) {
     std::fprintf(stderr, "pdeanim %s: --resolution %u is too large for scene '%s' (max %u)\n", cmd, a.resolution,
                  sim::sceneName(kind), kMaxResolution);
@@ -582,7 +582,7 @@ void addInputOptions(CLI::App* sub, SimArgs* a) {
   CLI::Option* motion = sub->add_option("--motion", a->motion, "Procedural bar instead: rigid, bend, twist, noise, wave");
   scene->excludes(motion);
   sub->add_option("--frames", a->frames, "Frames (default: the scene's)")->check(wholeIn(1, 100000, "frames"));
-  sub->add_option("--resolution", a->resolution, "Cells across (default: twist-bar 6, drop 8, cloth 50)")
+  sub->add_option("--resolution", a->resolution, "Cells across (default: twist-bar 6, drop 8, cloth 50; at most 64, cloth 512)")
       ->check(wholeIn(1, 100000, "cells across"))
       ->excludes(motion);
   sub->add_option("--fps", a->fps, "Frame rate")->capture_default_str()->check(fpsCheck());

@@ -87,56 +87,79 @@ void XpbdSolver::applyKinematic(double t) {
   }
 }
 
-void XpbdSolver::solveConstraints(double h) {
+void XpbdSolver::solveDistance(size_t c, double inv_h2) {
   std::vector<Vec3>& x = model_.x;
   const std::vector<double>& w = model_.inv_mass;
+  const DistanceConstraint& d = model_.distances[c];
+  const double wsum = w[d.i] + w[d.j];
+  if (wsum == 0.0) return;
+  const Vec3 e = x[d.i] - x[d.j];
+  const double len = norm(e);
+  if (len < 1e-12) return;
+  const Vec3 n = (1.0 / len) * e;
+  const double alpha = d.compliance * inv_h2;
+  const double dl = (-(len - d.rest) - alpha * lambda_distance_[c]) / (wsum + alpha);
+  lambda_distance_[c] += dl;
+  x[d.i] += (w[d.i] * dl) * n;
+  x[d.j] += (-w[d.j] * dl) * n;
+}
+
+void XpbdSolver::solveBending(size_t c, double inv_h2) {
+  std::vector<Vec3>& x = model_.x;
+  const std::vector<double>& w = model_.inv_mass;
+  const BendingConstraint& b = model_.bendings[c];
+  Vec3 sum;  // sum_i k_i x_i: zero when the stencil is flat
+  for (int r = 0; r < 4; ++r) sum += b.k[r] * x[b.p[r]];
+  const double len = norm(sum);
+  if (len < 1e-12) return;
+  const Vec3 n = (1.0 / len) * sum;  // grad_i C = k_i n
+  double denom = 0.0;
+  for (int r = 0; r < 4; ++r) denom += w[b.p[r]] * b.k[r] * b.k[r];
+  const double alpha = b.compliance * inv_h2;
+  if (denom + alpha < 1e-18) return;
+  const double dl = (-len - alpha * lambda_bending_[c]) / (denom + alpha);
+  lambda_bending_[c] += dl;
+  for (int r = 0; r < 4; ++r) x[b.p[r]] += (w[b.p[r]] * b.k[r] * dl) * n;
+}
+
+void XpbdSolver::solveVolume(size_t c, double inv_h2) {
+  std::vector<Vec3>& x = model_.x;
+  const std::vector<double>& w = model_.inv_mass;
+  const VolumeConstraint& t = model_.volumes[c];
+  const Vec3 &x0 = x[t.p[0]], &x1 = x[t.p[1]], &x2 = x[t.p[2]], &x3 = x[t.p[3]];
+  Vec3 grad[4];
+  grad[1] = (1.0 / 6.0) * cross(x2 - x0, x3 - x0);
+  grad[2] = (1.0 / 6.0) * cross(x3 - x0, x1 - x0);
+  grad[3] = (1.0 / 6.0) * cross(x1 - x0, x2 - x0);
+  grad[0] = -1.0 * (grad[1] + grad[2] + grad[3]);
+  const double vol = dot(x1 - x0, cross(x2 - x0, x3 - x0)) / 6.0;
+  double denom = 0.0;
+  for (int r = 0; r < 4; ++r) denom += w[t.p[r]] * dot(grad[r], grad[r]);
+  const double alpha = t.compliance * inv_h2;
+  if (denom + alpha < 1e-18) return;
+  const double dl = (-(vol - t.rest) - alpha * lambda_volume_[c]) / (denom + alpha);
+  lambda_volume_[c] += dl;
+  for (int r = 0; r < 4; ++r) x[t.p[r]] += (w[t.p[r]] * dl) * grad[r];
+}
+
+// One symmetric Gauss-Seidel sweep: every constraint in the order added, then again in
+// reverse. A forward sweep alone is not enough: on a triangle mesh (whose constraint
+// graph has odd cycles) the iteration matrix of one Gauss-Seidel sweep has eigenvalues
+// with negative real part, and the velocity update v = (x - x_prev) / h feeds each
+// substep's correction into the next prediction, so such a mode grows by up to
+// |mu + sqrt(mu^2 - mu)| > 1 per substep (a rigid flat 128 x 128 cloth with 1e-9 of
+// in-plane noise and no gravity reached metres within 40 frames). The symmetric sweep's
+// iteration matrix is similar to a symmetric one with eigenvalues in [0, 1), for which
+// that growth factor is sqrt(mu) < 1.
+void XpbdSolver::solveConstraints(double h) {
   const double inv_h2 = 1.0 / (h * h);
-  for (size_t c = 0; c < model_.distances.size(); ++c) {
-    const DistanceConstraint& d = model_.distances[c];
-    const double wsum = w[d.i] + w[d.j];
-    if (wsum == 0.0) continue;
-    const Vec3 e = x[d.i] - x[d.j];
-    const double len = norm(e);
-    if (len < 1e-12) continue;
-    const Vec3 n = (1.0 / len) * e;
-    const double alpha = d.compliance * inv_h2;
-    const double dl = (-(len - d.rest) - alpha * lambda_distance_[c]) / (wsum + alpha);
-    lambda_distance_[c] += dl;
-    x[d.i] += (w[d.i] * dl) * n;
-    x[d.j] += (-w[d.j] * dl) * n;
-  }
-  for (size_t c = 0; c < model_.bendings.size(); ++c) {
-    const BendingConstraint& b = model_.bendings[c];
-    Vec3 sum;  // sum_i k_i x_i: zero when the stencil is flat
-    for (int r = 0; r < 4; ++r) sum += b.k[r] * x[b.p[r]];
-    const double len = norm(sum);
-    if (len < 1e-12) continue;
-    const Vec3 n = (1.0 / len) * sum;  // grad_i C = k_i n
-    double denom = 0.0;
-    for (int r = 0; r < 4; ++r) denom += w[b.p[r]] * b.k[r] * b.k[r];
-    const double alpha = b.compliance * inv_h2;
-    if (denom + alpha < 1e-18) continue;
-    const double dl = (-len - alpha * lambda_bending_[c]) / (denom + alpha);
-    lambda_bending_[c] += dl;
-    for (int r = 0; r < 4; ++r) x[b.p[r]] += (w[b.p[r]] * b.k[r] * dl) * n;
-  }
-  for (size_t c = 0; c < model_.volumes.size(); ++c) {
-    const VolumeConstraint& t = model_.volumes[c];
-    const Vec3 &x0 = x[t.p[0]], &x1 = x[t.p[1]], &x2 = x[t.p[2]], &x3 = x[t.p[3]];
-    Vec3 grad[4];
-    grad[1] = (1.0 / 6.0) * cross(x2 - x0, x3 - x0);
-    grad[2] = (1.0 / 6.0) * cross(x3 - x0, x1 - x0);
-    grad[3] = (1.0 / 6.0) * cross(x1 - x0, x2 - x0);
-    grad[0] = -1.0 * (grad[1] + grad[2] + grad[3]);
-    const double vol = dot(x1 - x0, cross(x2 - x0, x3 - x0)) / 6.0;
-    double denom = 0.0;
-    for (int r = 0; r < 4; ++r) denom += w[t.p[r]] * dot(grad[r], grad[r]);
-    const double alpha = t.compliance * inv_h2;
-    if (denom + alpha < 1e-18) continue;
-    const double dl = (-(vol - t.rest) - alpha * lambda_volume_[c]) / (denom + alpha);
-    lambda_volume_[c] += dl;
-    for (int r = 0; r < 4; ++r) x[t.p[r]] += (w[t.p[r]] * dl) * grad[r];
-  }
+  const size_t nd = model_.distances.size(), nb = model_.bendings.size(), nv = model_.volumes.size();
+  for (size_t c = 0; c < nd; ++c) solveDistance(c, inv_h2);
+  for (size_t c = 0; c < nb; ++c) solveBending(c, inv_h2);
+  for (size_t c = 0; c < nv; ++c) solveVolume(c, inv_h2);
+  for (size_t c = nv; c-- > 0;) solveVolume(c, inv_h2);
+  for (size_t c = nb; c-- > 0;) solveBending(c, inv_h2);
+  for (size_t c = nd; c-- > 0;) solveDistance(c, inv_h2);
 }
 
 void XpbdSolver::solveContacts() {

@@ -24,7 +24,9 @@
 // 2020). Particles with inverse mass 0 are pinned; kinematic groups are moved to a
 // prescribed rigid pose every substep.
 //
-// Deterministic: one thread, constraints solved in the order they were added, no
+// Each iteration is one symmetric Gauss-Seidel sweep: the constraints in the order they
+// were added, then in reverse (a forward sweep alone amplifies rounding noise on fine
+// triangle meshes; xpbd.cpp, solveConstraints). Deterministic: one thread, no
 // randomness. The same model and calls give bit-identical positions.
 #pragma once
 
@@ -121,6 +123,9 @@ class XpbdSolver {
  private:
   void applyKinematic(double t);
   void solveConstraints(double h);
+  void solveDistance(size_t c, double inv_h2);
+  void solveBending(size_t c, double inv_h2);
+  void solveVolume(size_t c, double inv_h2);
   void solveContacts();
 
   XpbdModel model_;

@@ -94,8 +94,11 @@ TEST(FormatInflate, TheWriterStaysWithinTheRatio) {
   ASSERT_TRUE(writeEncoded(e, o, &f).ok());
   std::vector<ChunkInfo> chunks;
   ASSERT_TRUE(listChunks(f.data(), f.size(), &chunks).ok());
-  for (const ChunkInfo& c : chunks)
-    if (c.flags & kChunkFlagZstd) EXPECT_LE(c.raw_size, uint64_t{kMaxInflateRatio} * c.stored_size) << chunkTypeName(c.type);
+  for (const ChunkInfo& c : chunks) {
+    if (c.flags & kChunkFlagZstd) {
+      EXPECT_LE(c.raw_size, uint64_t{kMaxInflateRatio} * c.stored_size) << chunkTypeName(c.type);
+    }
+  }
   Encoded back;
   const Status s = readEncoded(f.data(), f.size(), &back);
   ASSERT_TRUE(s.ok()) << s.toString();

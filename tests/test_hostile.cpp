@@ -323,8 +323,8 @@ TEST_F(Hostile, ReaderErrorsNameTheRealChunkType) {
 
 TEST_F(Hostile, EmptyAndHexTimesAreRefused) {
   ASSERT_EQ(run("encode " + src() + " -o " + dir_ + "/a.pdeanim --quiet").code, 0);
-  for (const std::string& times : {"''", "0x10", "0.1,0x10", "' 1'", "inf", "nan", "1e", "."}) {
-    const CmdResult r = run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/t.pc2 --times " + times);
+  for (const char* times : {"''", "0x10", "0.1,0x10", "' 1'", "inf", "nan", "1e", "."}) {
+    const CmdResult r = run("decode " + dir_ + "/a.pdeanim -o " + dir_ + "/t.pc2 --times " + std::string(times));
     EXPECT_EQ(r.code, 2) << times;
     EXPECT_EQ(r.lines(), 1u) << r.err;
     EXPECT_FALSE(exists(dir_ + "/t.pc2")) << times;

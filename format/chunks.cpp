@@ -108,6 +108,10 @@ Status parseChunkHeader(const uint8_t* p, uint64_t offset, const Limits& limits,
     return Status(ErrorCode::Corrupt, where + ": raw size " + std::to_string(out->raw_size) + " is more than " +
                                           std::to_string(kMaxInflateRatio) + " times the stored size " +
                                           std::to_string(out->stored_size) + " (the format's inflate limit)");
+  // 'meta' against its own limit (spec §10) before its payload is inflated.
+  if (out->type == kChunkMeta && out->raw_size > limits.max_metadata_bytes)
+    return Status(ErrorCode::LimitExceeded, where + ": metadata of " + std::to_string(out->raw_size) +
+                                                " bytes exceeds the limit of " + std::to_string(limits.max_metadata_bytes));
   return Status();
 }
 

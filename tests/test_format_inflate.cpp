@@ -83,6 +83,22 @@ TEST(FormatInflate, AChunkBeyondTheInflateRatioIsCorrupt) {
   }
 }
 
+// A 'meta' chunk claiming more than the metadata limit (within the ratio; its bytes are
+// not a zstd frame) is LimitExceeded from its header, before it is inflated.
+TEST(FormatInflate, OversizedMetadataIsRefusedBeforeInflating) {
+  Encoded no_meta = tinyEncoded();
+  no_meta.metadata_json.clear();
+  const uint32_t raw = Limits().max_metadata_bytes + 1;
+  const std::vector<uint8_t> f = insertChunk(writeBytes(no_meta, 19), 5, kChunkMeta, kChunkFlagZstd, raw,
+                                             std::vector<uint8_t>(raw / kMaxInflateRatio + 1, 0xA5));
+  ASSERT_FALSE(f.empty());
+  const Verdicts v = readAll(f);
+  for (const Status& s : {v.read, v.index, v.stream}) {
+    EXPECT_EQ(s.code(), ErrorCode::LimitExceeded) << s.toString();
+    EXPECT_NE(s.message().find("metadata of"), std::string::npos) << s.toString();
+  }
+}
+
 // The writer never writes a chunk beyond the ratio: metadata that zstd shrinks ~10^4
 // times is stored raw (or within the ratio), so the file reads back.
 TEST(FormatInflate, TheWriterStaysWithinTheRatio) {

@@ -21,7 +21,7 @@ endfunction()
 pdeanim_test_program(pdeanim_format_tests safe LIBS pdeanim_runtime pdeanim_format SOURCES
   format/test_format_chains.cpp format/test_format_codec_agreement.cpp format/test_format_corruption.cpp
   format/test_format_cuts.cpp format/test_format_fuzz_replay.cpp format/test_format_golden.cpp
-  format/test_format_index.cpp format/test_format_range_coder.cpp format/test_format_roundtrip.cpp
+  format/test_format_index.cpp format/test_format_inflate.cpp format/test_format_range_coder.cpp format/test_format_roundtrip.cpp
   format/test_format_status.cpp format/test_format_stream.cpp format/test_format_streams.cpp
   format/test_format_topo.cpp format/test_format_value.cpp)
 pdeanim_test_program(pdeanim_runtime_tests safe LIBS pdeanim_codec pdeanim_runtime pdeanim_format SOURCES
@@ -42,7 +42,8 @@ if(PDEANIM_BUILD_TOOLS)
     encoder/test_encode_value.cpp encoder/test_fit.cpp encoder/test_motion_fit.cpp encoder/test_parameterization.cpp)
   pdeanim_test_program(pdeanim_cli_tests main LIBS pdeanim_tools pdeanim_c SOURCES
     cli/test_bench.cpp cli/test_cli.cpp cli/test_compare.cpp cli/test_gltf.cpp cli/test_io.cpp cli/test_io_atomic.cpp
-    cli/test_gltf_clients.cpp cli/test_reliability.cpp cli/test_size_regression.cpp cli/test_sim.cpp)
+    cli/test_gltf_clients.cpp cli/test_hostile.cpp cli/test_reliability.cpp cli/test_sim.cpp
+    cli/test_sim_cloth.cpp cli/test_size_regression.cpp)
 endif()
 
 # The fuzz target (tests/fuzz/) when clang's libFuzzer is available.

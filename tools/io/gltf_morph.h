@@ -125,6 +125,9 @@ struct GltfReadOptions {
   std::string base_dir;   // .gltf from memory: where relative buffer URIs are resolved
   bool key_times = false; // sample at the key times even if they are not uniform
   std::string animation;  // empty: every animation that moves the mesh; else its name or index
+  // Buffer uris may name any file (absolute, "..", other schemes than data:); by
+  // default only data: URIs and files inside the .gltf's folder are read.
+  bool allow_external_uris = false;
 };
 struct GltfReadInfo {
   std::string mesh_name;     // the mesh read

@@ -62,7 +62,7 @@ struct EvaluatorOptions {
 
 class Evaluator {
  public:
-  // Static part of a file (FileIndex::staticPart(), StreamDecoder::encoded(), or a
+  // Static part of a file (RandomAccessReader::staticPart(), StreamDecoder::encoded(), or a
   // whole Encoded, whose segments are ignored): header, curves (u, bases), triangles
   // (kept for normals) and motion frames. Validates what it needs (indices, enums) and
   // precomputes S_b(u_n).
@@ -94,7 +94,7 @@ class Evaluator {
 
   // Random access to a grid segment holding two of its frames at a time instead of all
   // (about 24 bytes per vertex, plus the reader's decompressed residuals): installs
-  // segment `index` from `reader` (FileIndex::loadGridSegment). evaluate(t) in it then
+  // segment `index` from `reader` (RandomAccessReader::loadGridSegment). evaluate(t) in it then
   // needs the frames around t decoded: prepareGrid(t) decodes forward from the frames
   // held, or from the segment's first frame when t is before them (a backward seek).
   // The positions are those of setSegment with the whole segment, bit for bit.
@@ -111,7 +111,7 @@ class Evaluator {
   // for t in [t0, t1] (with a knot of margin each side), as [*first, *last].
   void motionKnotsFor(double t0, double t1, uint32_t* first, uint32_t* last) const;
   // Holds only knots [first, last] of `knots` (the file's whole MOTN: knot_count,
-  // knot_step and exponents equal to the static part's; FileIndex::loadMotionKnots), or
+  // knot_step and exponents equal to the static part's; RandomAccessReader::loadMotionKnots), or
   // none when first > last. evaluate(t) needing a knot outside them is NotAvailable.
   // The same knot values, so the same transforms bit for bit. Not concurrently with evaluate().
   Status setMotionKnots(const Motion& knots, uint32_t first, uint32_t last);

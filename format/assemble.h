@@ -1,6 +1,6 @@
 // pdeanim format (internal) — turns the chunks of a file, in file order, into an
 // Encoded, enforcing the chunk order of spec "File structure" and validating each
-// part as it completes. Shared by readEncoded, FileIndex (static part only) and
+// part as it completes. Shared by readEncoded, RandomAccessReader (static part only) and
 // StreamDecoder, so that all three accept exactly the same files.
 #pragma once
 

@@ -1,6 +1,6 @@
 // pdeanim format — a grid segment ('SEGG', spec "Grid segments") read one source frame at
 // a time, for a runtime that holds two frames instead of the whole segment
-// (FileIndex::loadGridSegment makes one).
+// (RandomAccessReader::loadGridSegment makes one).
 #pragma once
 
 #include <cstddef>
@@ -53,7 +53,7 @@ class GridFrameReader {
   static constexpr uint32_t kPackBlock = 32;
 
  private:
-  friend class FileIndex;
+  friend class RandomAccessReader;
   static constexpr size_t kResidualsAt = 29;  // T0, T1, Frame_Begin, Frame_End, Grid_Step, Grid_Predictor
   // Packs the varint residuals into packed_: all `values` of them, nothing after, or with
   // `held` < values only the first `held` (the rest unread).

@@ -2,7 +2,7 @@
 // (spec/pdeanim-format.md; readers accept 1.0 to 2.2). format/ moves bytes: chunks, checksums, zstd and the
 // quantized arrays of an Encoded (format/encoded.h). It never includes codec/.
 //
-// Safety: every reader here (readEncoded, listChunks, FileIndex, StreamReader,
+// Safety: every reader here (readEncoded, listChunks, RandomAccessReader, StreamReader,
 // StreamDecoder) is meant for untrusted input. It never reads outside the span it was
 // given, checks every count against Limits and against the bytes that remain before
 // allocating, verifies each chunk's XXH32 before decompressing it, and reports every
@@ -240,7 +240,7 @@ class GridFrameReader;
 // header, the footer, the 'SEEK' chunk and the static chunks before the first 'SEGM';
 // loadSegment() then reads, verifies and decodes exactly one 'SEGM' chunk. The span
 // passed to open() is not copied and must outlive the index.
-class FileIndex {
+class RandomAccessReader {
  public:
   Status open(const uint8_t* data, size_t size, const Limits& limits = Limits());
 

@@ -1,4 +1,4 @@
-// readEncoded, listChunks, readFile, FileIndex, and the small pure helpers of the
+// readEncoded, listChunks, readFile, RandomAccessReader, and the small pure helpers of the
 // public header (encodedEqual, segmentForTime).
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -230,9 +230,9 @@ size_t segmentForTime(const std::vector<Segment>& s, double t) {
   return findByTime(s.size(), t, [&](size_t i) { return s[i].t0; }, [&](size_t i) { return s[i].t1; });
 }
 
-// --- FileIndex -------------------------------------------------------------------------
+// --- RandomAccessReader -------------------------------------------------------------------------
 
-Status FileIndex::open(const uint8_t* data, size_t size, const Limits& limits) {
+Status RandomAccessReader::open(const uint8_t* data, size_t size, const Limits& limits) {
   open_ = false;
   static_ = Encoded();
   basis_counts_.clear();
@@ -241,7 +241,7 @@ Status FileIndex::open(const uint8_t* data, size_t size, const Limits& limits) {
   data_ = data;
   size_ = size;
   limits_ = limits;
-  if (data == nullptr && size != 0) return Status(ErrorCode::InvalidArgument, "FileIndex::open: null data");
+  if (data == nullptr && size != 0) return Status(ErrorCode::InvalidArgument, "RandomAccessReader::open: null data");
   PDEANIM_RETURN_IF_ERROR(parseFileHeader(data, size));
   if (size < kFileHeaderSize + kFooterSize)
     return Status(ErrorCode::Truncated, "file of " + std::to_string(size) + " bytes is too short for a footer");
@@ -320,14 +320,14 @@ Status FileIndex::open(const uint8_t* data, size_t size, const Limits& limits) {
   return Status();
 }
 
-size_t FileIndex::findSegment(double t) const {
+size_t RandomAccessReader::findSegment(double t) const {
   return findByTime(seek_.size(), t, [&](size_t i) { return seek_[i].t0; }, [&](size_t i) { return seek_[i].t1; });
 }
 
-Status FileIndex::loadSegment(size_t index, Segment* out) const {
-  if (!open_) return Status(ErrorCode::InvalidArgument, "FileIndex::loadSegment: index is not open");
+Status RandomAccessReader::loadSegment(size_t index, Segment* out) const {
+  if (!open_) return Status(ErrorCode::InvalidArgument, "RandomAccessReader::loadSegment: index is not open");
   if (index >= seek_.size())
-    return Status(ErrorCode::InvalidArgument, "FileIndex::loadSegment: segment " + std::to_string(index) + " of " +
+    return Status(ErrorCode::InvalidArgument, "RandomAccessReader::loadSegment: segment " + std::to_string(index) + " of " +
                                                   std::to_string(seek_.size()));
   const SeekEntry& e = seek_[index];
   ChunkHeader h;
@@ -357,15 +357,15 @@ Status FileIndex::loadSegment(size_t index, Segment* out) const {
   return Status();
 }
 
-bool FileIndex::segmentIsGrid(size_t index) const {
+bool RandomAccessReader::segmentIsGrid(size_t index) const {
   // open() checked that every entry's chunk lies inside the file.
   return open_ && index < seek_.size() && loadLE32(data_ + seek_[index].offset) == kChunkSegg;
 }
 
-Status FileIndex::loadGridSegment(size_t index, GridFrameReader* out, double until) const {
-  if (!open_) return Status(ErrorCode::InvalidArgument, "FileIndex::loadGridSegment: index is not open");
+Status RandomAccessReader::loadGridSegment(size_t index, GridFrameReader* out, double until) const {
+  if (!open_) return Status(ErrorCode::InvalidArgument, "RandomAccessReader::loadGridSegment: index is not open");
   if (index >= seek_.size())
-    return Status(ErrorCode::InvalidArgument, "FileIndex::loadGridSegment: segment " + std::to_string(index) + " of " +
+    return Status(ErrorCode::InvalidArgument, "RandomAccessReader::loadGridSegment: segment " + std::to_string(index) + " of " +
                                                   std::to_string(seek_.size()));
   const SeekEntry& e = seek_[index];
   ChunkHeader h;
@@ -556,8 +556,8 @@ Status chunkOfTypeAt(const uint8_t* data, size_t size, uint64_t offset, const Li
 
 }  // namespace
 
-Status FileIndex::loadTriangles(std::vector<uint32_t>* out) const {
-  if (!open_ || topo_offset_ == 0) return Status(ErrorCode::InvalidArgument, "FileIndex::loadTriangles: index is not open");
+Status RandomAccessReader::loadTriangles(std::vector<uint32_t>* out) const {
+  if (!open_ || topo_offset_ == 0) return Status(ErrorCode::InvalidArgument, "RandomAccessReader::loadTriangles: index is not open");
   const std::string where = chunkContext(kChunkTopo, topo_offset_);
   ChunkHeader h;
   std::vector<uint8_t> storage;
@@ -570,8 +570,8 @@ Status FileIndex::loadTriangles(std::vector<uint32_t>* out) const {
   return Status();
 }
 
-Status FileIndex::loadMotionKnots(Motion* out) const {
-  if (!open_) return Status(ErrorCode::InvalidArgument, "FileIndex::loadMotionKnots: index is not open");
+Status RandomAccessReader::loadMotionKnots(Motion* out) const {
+  if (!open_) return Status(ErrorCode::InvalidArgument, "RandomAccessReader::loadMotionKnots: index is not open");
   if (motn_offset_ == 0) return Status(ErrorCode::NotAvailable, "the file has no motion frames");
   const std::string where = chunkContext(kChunkMotn, motn_offset_);
   ChunkHeader h;
@@ -592,7 +592,7 @@ Status FileIndex::loadMotionKnots(Motion* out) const {
   return Status();
 }
 
-void FileIndex::releaseStaticBulk() {
+void RandomAccessReader::releaseStaticBulk() {
   if (!open_) return;
   std::vector<uint32_t>().swap(static_.triangles);
   std::vector<Curve>().swap(static_.curves);
@@ -602,7 +602,7 @@ void FileIndex::releaseStaticBulk() {
   std::vector<int32_t>().swap(m.trans);
 }
 
-size_t FileIndex::heldBytes() const {
+size_t RandomAccessReader::heldBytes() const {
   size_t bytes = seek_.size() * sizeof(SeekEntry) + static_.triangles.size() * sizeof(uint32_t) +
                  static_.curves.size() * sizeof(Curve) + static_.metadata_json.size() + basis_counts_.size() * sizeof(uint16_t);
   for (const Curve& c : static_.curves) {

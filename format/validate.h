@@ -47,7 +47,7 @@ Status validateMetadata(const std::string& json, const Limits& limits);
 // One segment against the static part (curves, header): term_offsets shape, term counts
 // <= limits, basis indices, time kinds, M, Hermite chains; t0 <= t1 finite; frames <
 // frame_count. index is the segment's index; previous is segment index-1, or nullptr
-// when it is not at hand (FileIndex): then the HermiteCont checks that need it are
+// when it is not at hand (RandomAccessReader): then the HermiteCont checks that need it are
 // skipped (a HermiteCont in segment 0 is always an error).
 Status validateSegment(const Encoded& static_part, const Segment& segment, size_t index, const Segment* previous,
                        const Limits& limits);

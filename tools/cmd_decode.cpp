@@ -14,7 +14,7 @@
 #include "tools/commands.h"
 #include "tools/io/animation_io.h"
 #include "tools/io/gltf_embed.h"
-#include "tools/io/gltf_morph.h"
+#include "tools/io/gltf.h"
 #include "tools/io/output_files.h"
 
 namespace pdeanim::cli {
@@ -370,7 +370,7 @@ struct EvalArgs {
 // values a continued Hermite chain starts from) is read and decoded.
 Status evaluateAt(const std::vector<uint8_t>& bytes, double t, TimePolicy policy, std::vector<float>* pose,
                   std::vector<uint32_t>* triangles) {
-  FileIndex index;
+  RandomAccessReader index;
   PDEANIM_RETURN_IF_ERROR(index.open(bytes.data(), bytes.size()));
   const Encoded& s = index.staticPart();
   EvaluatorOptions eo;

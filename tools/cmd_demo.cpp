@@ -24,7 +24,7 @@
 #include "tools/commands.h"
 #include "codec/encode_file.h"
 #include "tools/io/animation_io.h"
-#include "tools/io/gltf_morph.h"
+#include "tools/io/gltf.h"
 #include "tools/io/output_files.h"
 #include "tools/sim/procedural.h"
 #include "tools/sim/scenes.h"

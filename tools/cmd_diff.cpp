@@ -16,7 +16,7 @@
 #include "tools/cli_check.h"
 #include "tools/io/output_files.h"
 #include "tools/io/animation_io.h"
-#include "tools/io/gltf_morph.h"
+#include "tools/io/gltf.h"
 
 namespace pdeanim::cli {
 namespace {

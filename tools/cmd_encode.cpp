@@ -15,7 +15,7 @@
 #include "codec/encode_file.h"
 #include "codec/paper/paper.h"
 #include "tools/io/animation_io.h"
-#include "tools/io/gltf_morph.h"
+#include "tools/io/gltf.h"
 #include "tools/io/output_files.h"
 
 namespace pdeanim::cli {

@@ -12,7 +12,7 @@
 #include "tools/bench/bench_run.h"
 #include "tools/bench/draco_frames.h"
 #include "tools/bench/pca.h"
-#include "tools/io/gltf_morph.h"
+#include "tools/io/gltf.h"
 #include "tools/sim/procedural.h"
 
 namespace pdeanim {

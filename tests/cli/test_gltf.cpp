@@ -22,7 +22,7 @@
 #include "format/pdeanim_format.h"
 #include "tests/cli_fixture.h"
 #include "tools/io/animation_io.h"
-#include "tools/io/gltf_morph.h"
+#include "tools/io/gltf.h"
 
 namespace pdeanim {
 namespace {

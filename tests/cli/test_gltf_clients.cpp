@@ -17,7 +17,7 @@
 
 #include "tests/cli_fixture.h"
 #include "tools/io/animation_io.h"
-#include "tools/io/gltf_morph.h"
+#include "tools/io/gltf.h"
 
 namespace pdeanim {
 namespace {

@@ -203,7 +203,7 @@ TEST(FormatChains, FileLevelVersionsAndFlag) {
     StreamDecoder d;
     ASSERT_TRUE(d.feed(bytes->data(), bytes->size()).ok());
     ASSERT_TRUE(d.finish().ok());
-    FileIndex index;
+    RandomAccessReader index;
     ASSERT_TRUE(index.open(bytes->data(), bytes->size()).ok());
   }
   // The flag in a file labelled 2.1 is a reserved bit; a 2.2 label without it is Corrupt.

@@ -33,9 +33,9 @@ void expectRejected(const std::vector<uint8_t>& bytes, ErrorCode code, const std
   StreamDecoder d;
   d.feed(bytes.data(), bytes.size());
   EXPECT_EQ(d.finish().code(), code) << what << ": stream: " << d.finish().toString();
-  // FileIndex reads only the static part and the seek table, so it may accept a file
+  // RandomAccessReader reads only the static part and the seek table, so it may accept a file
   // whose damage is elsewhere; it must not crash, and what it loads must be valid.
-  FileIndex index;
+  RandomAccessReader index;
   if (index.open(bytes.data(), bytes.size()).ok()) {
     for (size_t i = 0; i < index.segmentCount(); ++i) {
       Segment seg;
@@ -54,7 +54,7 @@ TEST(FormatCorruption, EveryPrefixFails) {
       ASSERT_EQ(s.code(), ErrorCode::Truncated) << "prefix " << n << ": " << s.toString();
       std::vector<ChunkInfo> chunks;
       ASSERT_FALSE(listChunks(prefix.data(), prefix.size(), &chunks).ok());
-      FileIndex index;
+      RandomAccessReader index;
       ASSERT_FALSE(index.open(prefix.data(), prefix.size()).ok()) << "prefix " << n;
       StreamDecoder d;
       ASSERT_TRUE(d.feed(prefix.data(), prefix.size()).ok()) << "prefix " << n;
@@ -195,7 +195,7 @@ TEST(FormatCorruption, HeadAndSeekMustBeStoredRaw) {
     raw_head.insert(raw_head.end(), compressed_seek.begin() + kFileHeaderSize, compressed_seek.end() - kFooterSize);
     appendFooter(&raw_head, seek, static_cast<uint32_t>(raw_head.size() - seek));
     expectRejected(raw_head, ErrorCode::Corrupt, "compressed SEEK");
-    FileIndex index;
+    RandomAccessReader index;
     EXPECT_EQ(index.open(raw_head.data(), raw_head.size()).code(), ErrorCode::Corrupt);
   }
 }
@@ -223,7 +223,7 @@ TEST(FormatCorruption, UnknownSkippableChunkIsSkipped) {
     ASSERT_TRUE(d.feed(bytes.data(), bytes.size()).ok());
     ASSERT_TRUE(d.finish().ok());
     EXPECT_TRUE(encodedEqual(d.encoded(), e));
-    FileIndex index;
+    RandomAccessReader index;
     ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok()) << "at " << at;
     Segment seg;
     ASSERT_TRUE(index.loadSegment(2, &seg).ok());
@@ -434,7 +434,7 @@ TEST(FormatCorruption, StructurallyInvalidPayloads) {
     fixChecksum(&bytes, seek);
     const Status s = readStatus(bytes);
     EXPECT_EQ(s.code(), ErrorCode::Corrupt) << s.toString();
-    FileIndex index;
+    RandomAccessReader index;
     EXPECT_EQ(index.open(bytes.data(), bytes.size()).code(), ErrorCode::Corrupt);
   }
   // Footer pointing elsewhere (with a valid footer checksum).

@@ -36,7 +36,7 @@ TEST(FormatCuts, RoundTripsAsVersion22) {
       StreamDecoder stream;
       ASSERT_TRUE(stream.feed(bytes.data(), bytes.size()).ok());
       ASSERT_TRUE(stream.finish().ok());
-      FileIndex index;
+      RandomAccessReader index;
       ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok());
       for (size_t s = 0; s < index.segmentCount(); ++s) {
         Segment seg;
@@ -63,7 +63,7 @@ TEST(FormatCuts, OlderVersionCannotHoldAJump) {
     EXPECT_NE(s.message().find("2.2"), std::string::npos) << s.toString();
     StreamDecoder stream;
     EXPECT_FALSE(stream.feed(old.data(), old.size()).ok() && stream.finish().ok());
-    FileIndex index;
+    RandomAccessReader index;
     ASSERT_TRUE(index.open(old.data(), old.size()).ok());  // the static part is unchanged
     Segment seg;
     EXPECT_EQ(index.loadSegment(0, &seg).code(), ErrorCode::Corrupt);

@@ -1,4 +1,4 @@
-// FileIndex: random access through the footer and the seek table.
+// RandomAccessReader: random access through the footer and the seek table.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -20,7 +20,7 @@ TEST(FormatIndex, LoadsEachSegmentEqualToReadEncoded) {
     const std::vector<uint8_t> bytes = writeBytes(tinyEncoded(), level);
     Encoded whole;
     ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &whole).ok());
-    FileIndex index;
+    RandomAccessReader index;
     const Status s = index.open(bytes.data(), bytes.size());
     ASSERT_TRUE(s.ok()) << s.toString();
     ASSERT_EQ(index.segmentCount(), whole.segments.size());
@@ -43,7 +43,7 @@ TEST(FormatIndex, LoadsEachSegmentEqualToReadEncoded) {
 
 TEST(FormatIndex, FindsTheSegmentForAnyTime) {
   const std::vector<uint8_t> bytes = writeBytes(tinyEncoded(), 19);  // [0, .5) [.5, 1) [1, 1.25]
-  FileIndex index;
+  RandomAccessReader index;
   ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok());
   const struct { double t; size_t segment; } cases[] = {
       {0.0, 0}, {0.25, 0}, {std::nextafter(0.5, 0.0), 0}, {0.5, 1}, {0.75, 1}, {std::nextafter(1.0, 0.0), 1},
@@ -58,7 +58,7 @@ TEST(FormatIndex, TouchesOnlyTheSegmentItLoads) {
   std::vector<uint8_t> bytes = writeBytes(tinyEncoded(), 19);
   const size_t segm1 = chunkOffset(bytes, kChunkSegm, 1);
   bytes[segm1 + kChunkHeaderSize + 3] ^= 0x55;
-  FileIndex index;
+  RandomAccessReader index;
   ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok());
   Segment seg;
   EXPECT_TRUE(index.loadSegment(0, &seg).ok());
@@ -72,7 +72,7 @@ TEST(FormatIndex, TouchesOnlyTheSegmentItLoads) {
 
 TEST(FormatIndex, RejectsBrokenFooterAndSeekTable) {
   const std::vector<uint8_t> good = writeBytes(tinyEncoded(), 0);
-  FileIndex index;
+  RandomAccessReader index;
   // Trailing bytes: the footer is no longer at the end.
   std::vector<uint8_t> bytes = good;
   bytes.push_back(0);
@@ -95,7 +95,7 @@ TEST(FormatIndex, RejectsBrokenFooterAndSeekTable) {
   fixtures::fixChecksum(&bytes, seek);
   EXPECT_EQ(index.open(bytes.data(), bytes.size()).code(), ErrorCode::Corrupt);
   // loadSegment before a successful open.
-  FileIndex closed;
+  RandomAccessReader closed;
   Segment seg;
   EXPECT_EQ(closed.loadSegment(0, &seg).code(), ErrorCode::InvalidArgument);
 }
@@ -105,7 +105,7 @@ TEST(FormatIndex, RejectsBrokenFooterAndSeekTable) {
 // bytes, and loads and validates every segment exactly as before.
 TEST(FormatIndex, ReleasedStaticPartLoadsTheSameSegments) {
   const std::vector<uint8_t> bytes = writeBytes(tinyEncoded(), 0);
-  FileIndex full, released;
+  RandomAccessReader full, released;
   ASSERT_TRUE(full.open(bytes.data(), bytes.size()).ok());
   ASSERT_TRUE(released.open(bytes.data(), bytes.size()).ok());
   released.releaseStaticBulk();

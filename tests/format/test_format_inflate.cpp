@@ -15,7 +15,7 @@ namespace {
 
 using namespace fixtures;
 
-// Every reader's verdict on one file: readEncoded, FileIndex::open and StreamDecoder
+// Every reader's verdict on one file: readEncoded, RandomAccessReader::open and StreamDecoder
 // (fed in one piece).
 struct Verdicts {
   Status read, index, stream;
@@ -24,7 +24,7 @@ Verdicts readAll(const std::vector<uint8_t>& f) {
   Verdicts v;
   Encoded e;
   v.read = readEncoded(f.data(), f.size(), &e);
-  FileIndex index;
+  RandomAccessReader index;
   v.index = index.open(f.data(), f.size());
   StreamDecoder d;
   v.stream = d.feed(f.data(), f.size());

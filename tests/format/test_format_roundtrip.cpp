@@ -103,7 +103,7 @@ TEST(FormatRoundTrip, OneInstantAnimation) {
   Encoded back;
   ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &back).ok());
   EXPECT_TRUE(encodedEqual(back, e));
-  FileIndex index;
+  RandomAccessReader index;
   ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok());
   EXPECT_EQ(index.findSegment(5.0), 0u);
 }

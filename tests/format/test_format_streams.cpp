@@ -375,9 +375,9 @@ TEST(FormatStreams, VersionRules) {
   plain[10] = 2;
   Encoded back;
   EXPECT_EQ(readEncoded(plain.data(), plain.size(), &back).code(), ErrorCode::Corrupt);
-  // Random access of a 'SEGR' segment through FileIndex.
+  // Random access of a 'SEGR' segment through RandomAccessReader.
   const std::vector<uint8_t> f = write22(e, 19, MotionCodingChoice::Stream, SegrCoding::Always);
-  FileIndex index;
+  RandomAccessReader index;
   ASSERT_TRUE(index.open(f.data(), f.size()).ok());
   EXPECT_EQ(index.staticPart().motion.rot, e.motion.rot);
   for (size_t i = 0; i < e.segments.size(); ++i) {

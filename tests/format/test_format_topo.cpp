@@ -124,7 +124,7 @@ TEST(FormatTopo, Method1RoundTripsRandomGridAndEmptyMeshes) {
     Encoded read;
     ASSERT_TRUE(readEncoded(file.data(), file.size(), &read).ok()) << c.name;
     EXPECT_TRUE(encodedEqual(read, e)) << c.name;
-    FileIndex index;
+    RandomAccessReader index;
     ASSERT_TRUE(index.open(file.data(), file.size()).ok()) << c.name;
     EXPECT_EQ(index.staticPart().triangles, t) << c.name;
     StreamDecoder stream;

@@ -33,7 +33,7 @@ TEST(FormatValue, RoundTripsInBothCodings) {
       ASSERT_TRUE(s.ok()) << s.toString();
       EXPECT_TRUE(encodedEqual(back, e));
       // Random access decodes each segment alone.
-      FileIndex index;
+      RandomAccessReader index;
       ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok());
       for (size_t i = 0; i < e.segments.size(); ++i) {
         Segment seg;
@@ -79,7 +79,7 @@ TEST(FormatValue, OlderVersionLabelIsCorrupt) {
       bytes[10] = minor;
       Encoded back;
       EXPECT_EQ(readEncoded(bytes.data(), bytes.size(), &back).code(), ErrorCode::Corrupt) << int(minor);
-      FileIndex index;
+      RandomAccessReader index;
       if (index.open(bytes.data(), bytes.size()).ok()) {
         Segment seg;
         EXPECT_EQ(index.loadSegment(0, &seg).code(), ErrorCode::Corrupt);
@@ -163,7 +163,7 @@ Encoded valueChainFile(uint32_t segments, uint32_t knots, uint32_t seed) {
   h.t_end = static_cast<double>(segments);
   h.u_bits = 8;
   Curve c;
-  c.vertices = {0};
+  c.vertices.assign(1, 0);
   c.uq = {0};
   for (auto& axis : c.bases) axis = {SpaceBasis{SpaceKind::Poly, 0.0f}};
   e.curves = {c};
@@ -173,7 +173,7 @@ Encoded valueChainFile(uint32_t segments, uint32_t knots, uint32_t seed) {
     s.t1 = g + 1.0;
     s.frame_begin = 10 * g;
     s.frame_end = 10 * (g + 1);
-    s.term_offsets = {0};
+    s.term_offsets.assign(1, 0);
     const uint32_t kn = (g % 2 == 1) ? knots + 1 : knots;  // vary the knot count
     for (int a = 0; a < 3; ++a) {
       if (g == 0) {

@@ -6,7 +6,7 @@
 // file reaches the runtime Evaluator and never decodes to a non-finite position (at
 // several t: frame times, between frames, outside the range, with clamp and loop; both
 // the whole-file Evaluator and the random-access path of `pdeanim eval`), and that the
-// readers agree: readEncoded, listChunks, FileIndex and StreamDecoder (fed in pieces whose sizes
+// readers agree: readEncoded, listChunks, RandomAccessReader and StreamDecoder (fed in pieces whose sizes
 // come from the input) must accept the same files and produce the same Encoded; and an
 // accepted file must write back and read back to the same Encoded.
 #pragma once
@@ -91,7 +91,7 @@ inline const char* fuzzEvaluate(const Encoded& e) {
 
 // Segment i from the index into ev (with segment i-1 when it continues a chain), as
 // `pdeanim eval` and the C API install it. False if the index or the Evaluator refuses it.
-inline bool setModelSegment(const FileIndex& index, size_t i, Evaluator* ev) {
+inline bool setModelSegment(const RandomAccessReader& index, size_t i, Evaluator* ev) {
   Segment seg, prev;
   if (!index.loadSegment(i, &seg).ok()) return false;
   const bool needs_prev = segmentContinues(seg);
@@ -99,8 +99,8 @@ inline bool setModelSegment(const FileIndex& index, size_t i, Evaluator* ev) {
   return ev->setSegment(static_cast<uint32_t>(i), seg, needs_prev ? &prev : nullptr).ok();
 }
 
-// The random-access path (FileIndex + Evaluator::setSegment), as `pdeanim eval` uses it.
-inline const char* fuzzEvaluateIndexed(const FileIndex& index, const std::vector<double>& times) {
+// The random-access path (RandomAccessReader + Evaluator::setSegment), as `pdeanim eval` uses it.
+inline const char* fuzzEvaluateIndexed(const RandomAccessReader& index, const std::vector<double>& times) {
   const Encoded& s = index.staticPart();
   Evaluator ev;
   if (!ev.initStatic(s).ok()) return nullptr;
@@ -114,13 +114,13 @@ inline const char* fuzzEvaluateIndexed(const FileIndex& index, const std::vector
   return nullptr;
 }
 
-// The C API's lazy path (FileIndex + an Evaluator holding one segment, its motion knots,
+// The C API's lazy path (RandomAccessReader + an Evaluator holding one segment, its motion knots,
 // grid segments as two decoded frames, triangles decoded when normals are asked for), as
 // tools/capi/pdeanim_capi.cpp drives it, every third time with a window around t (1 to 16
 // frames: windowSegment, or a grid segment held forward only up to the window's end):
 // every successful evaluation is finite and, where the whole-file Evaluator `full` (if
 // given) evaluates t too, bit for bit the same.
-inline const char* fuzzEvaluateLazy(const FileIndex& index, const std::vector<double>& times, const Evaluator* full) {
+inline const char* fuzzEvaluateLazy(const RandomAccessReader& index, const std::vector<double>& times, const Evaluator* full) {
   EvaluatorOptions lazy;
   lazy.triangles = false;
   bool all_grid = index.segmentCount() > 0;
@@ -216,9 +216,9 @@ inline const char* fuzzReaderOne(const uint8_t* data, size_t size) {
   if (!read.ok() && read.code() != streamed.code()) return "stream and whole-buffer reader give different errors";
   if (read.ok() && !encodedEqual(whole, stream.encoded())) return "stream result differs from readEncoded";
 
-  FileIndex index;
+  RandomAccessReader index;
   const Status opened = index.open(data, size, limits);
-  if (read.ok() && !opened.ok()) return "readEncoded accepted a file FileIndex rejects";
+  if (read.ok() && !opened.ok()) return "readEncoded accepted a file RandomAccessReader rejects";
   if (opened.ok()) {
     Encoded assembled = index.staticPart();
     bool all = true;
@@ -230,11 +230,11 @@ inline const char* fuzzReaderOne(const uint8_t* data, size_t size) {
       }
       assembled.segments.push_back(std::move(s));
     }
-    if (read.ok() && (!all || !encodedEqual(assembled, whole))) return "FileIndex segments differ from readEncoded";
+    if (read.ok() && (!all || !encodedEqual(assembled, whole))) return "RandomAccessReader segments differ from readEncoded";
     const Header& h = index.staticPart().header;
     const double probes[] = {h.t_start, h.t_end, 0.5 * (h.t_start + h.t_end), h.t_start - 1.0, h.t_end + 1.0, NAN};
     for (double t : probes)
-      if (index.findSegment(t) >= index.segmentCount()) return "FileIndex::findSegment out of range";
+      if (index.findSegment(t) >= index.segmentCount()) return "RandomAccessReader::findSegment out of range";
     Encoded probe_source = index.staticPart();
     if (read.ok()) probe_source.segments = whole.segments;
     if (const char* failure = fuzzEvaluateIndexed(index, probeTimes(probe_source))) return failure;

@@ -151,7 +151,7 @@ TEST(DecodeMotion, RoundTripAndStreamWaitsForMotion) {
     EXPECT_TRUE(d.staticReady());
     EXPECT_EQ(d.encoded().motion.part_count, 2u);
     // Random access gets the motion frames with the static part.
-    FileIndex index;
+    RandomAccessReader index;
     ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok());
     Evaluator ev, whole;
     ASSERT_TRUE(ev.initStatic(index.staticPart()).ok());
@@ -298,7 +298,7 @@ TEST(DecodeGrid, EveryPredictorRoundTrips) {
 
 TEST(DecodeGrid, RandomAccessReadsGridSegments) {
   const std::vector<uint8_t> bytes = writeBytes(fixtures::gridEncoded(), 19);
-  FileIndex index;
+  RandomAccessReader index;
   ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok());
   Segment s;
   ASSERT_TRUE(index.loadSegment(0, &s).ok());

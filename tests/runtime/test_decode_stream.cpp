@@ -103,9 +103,9 @@ TEST(DecodeStream, RandomPiecesGiveTheWholeFilePositions) {
   }
 }
 
-// Random access with FileIndex: the segment for t (and its predecessor).
+// Random access with RandomAccessReader: the segment for t (and its predecessor).
 std::vector<float> randomAccess(const std::vector<uint8_t>& bytes, double t, Status* status) {
-  FileIndex index;
+  RandomAccessReader index;
   *status = index.open(bytes.data(), bytes.size());
   if (!status->ok()) return {};
   const Encoded& s = index.staticPart();
@@ -145,7 +145,7 @@ TEST(DecodeStream, RandomAccessMatchesAndReadsOnlyWhatItNeeds) {
   }
   // Corrupt the last segment's payload: the whole-file read fails, random access to an
   // early time still works because it never touches that chunk.
-  FileIndex index;
+  RandomAccessReader index;
   ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok());
   const SeekEntry last = index.seekTable().back();
   bytes[last.offset + last.size / 2] ^= 0x5A;

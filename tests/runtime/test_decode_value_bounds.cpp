@@ -86,7 +86,7 @@ TEST(DecodeValueBounds, EveryReaderRejectsAnOutOfBoundsCoefficient) {
   const std::vector<uint8_t> bytes = fixtures::joinFile(chunks);
   Encoded out;
   EXPECT_EQ(readEncoded(bytes.data(), bytes.size(), &out).code(), ErrorCode::Corrupt);
-  FileIndex index;
+  RandomAccessReader index;
   ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok());
   Segment seg;
   EXPECT_EQ(index.loadSegment(1, &seg).code(), ErrorCode::Corrupt);

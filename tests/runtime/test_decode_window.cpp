@@ -1,5 +1,5 @@
 // The Evaluator's bounded-memory paths: motion knots held per segment (setMotionKnots),
-// grid segments held as two decoded frames (FileIndex::loadGridSegment, setGridSegment,
+// grid segments held as two decoded frames (RandomAccessReader::loadGridSegment, setGridSegment,
 // prepareGrid) and triangles given later (setTriangles). Each gives exactly the poses of
 // the Evaluator holding everything.
 #include <gtest/gtest.h>
@@ -128,14 +128,14 @@ TEST(DecodeWindow, MotionKnotsPerSegmentGiveTheSamePoses) {
   }
 }
 
-TEST(DecodeWindow, FileIndexDecodesTheMotionKnotsAndTrianglesAgain) {
+TEST(DecodeWindow, RandomAccessReaderDecodesTheMotionKnotsAndTrianglesAgain) {
   WindowFile w;
   w.knot_step = 2;
   const Encoded e = windowEncoded(w);
   for (int level : {0, 19}) {
     const std::vector<uint8_t> bytes = windowBytes(e, level);
     ASSERT_FALSE(bytes.empty());
-    FileIndex index;
+    RandomAccessReader index;
     ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok());
     index.releaseStaticBulk();
     Motion m;
@@ -190,7 +190,7 @@ TEST(DecodeWindow, GridFrameReaderGivesTheWholeSegmentsRows) {
       const Encoded e = windowEncoded(w);
       ASSERT_TRUE(validateEncoded(e).ok()) << validateEncoded(e).toString();
       const std::vector<uint8_t> bytes = windowBytes(e, level);
-      FileIndex index;
+      RandomAccessReader index;
       ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok());
       EXPECT_FALSE(index.segmentIsGrid(1));
       GridFrameReader none;
@@ -225,7 +225,7 @@ TEST(DecodeWindow, GridWindowForwardBackwardRandom) {
       w.predictor = predictor;
       const Encoded e = windowEncoded(w);
       const std::vector<uint8_t> bytes = windowBytes(e, level);
-      FileIndex index;
+      RandomAccessReader index;
       ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok());
       Evaluator full, win;
       ASSERT_TRUE(full.init(e).ok());
@@ -285,7 +285,7 @@ TEST(DecodeWindow, GridForwardOnlyHoldsTheFramesAhead) {
     w.predictor = predictor;
     const Encoded e = windowEncoded(w);
     const std::vector<uint8_t> bytes = windowBytes(e, 19);
-    FileIndex index;
+    RandomAccessReader index;
     ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok());
     Evaluator full, win;
     ASSERT_TRUE(full.init(e).ok());
@@ -353,7 +353,7 @@ TEST(DecodeWindow, WithoutCurvesOnlyGridSegments) {
 }
 
 // A damaged residual stream (in a file whose framing and checksums are valid, so that
-// FileIndex::open accepts it; the chunk keeps its size) fails cleanly when the frame is
+// RandomAccessReader::open accepts it; the chunk keeps its size) fails cleanly when the frame is
 // decoded, and nothing half decoded is evaluated.
 TEST(DecodeWindow, GridWindowCorruptResidualsFailCleanly) {
   WindowFile w;
@@ -379,7 +379,7 @@ TEST(DecodeWindow, GridWindowCorruptResidualsFailCleanly) {
     fixtures::fixChecksum(&bytes, chunk);
     Encoded whole;
     EXPECT_FALSE(readEncoded(bytes.data(), bytes.size(), &whole).ok()) << damage;
-    FileIndex index;
+    RandomAccessReader index;
     ASSERT_TRUE(index.open(bytes.data(), bytes.size()).ok()) << damage;
     GridFrameReader r;
     ASSERT_TRUE(index.loadGridSegment(0, &r).ok()) << damage;

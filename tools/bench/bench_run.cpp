@@ -16,7 +16,7 @@
 #include "tools/bench/pca.h"
 #include "codec/encode_file.h"
 #include "codec/paper/paper.h"
-#include "tools/io/gltf_morph.h"
+#include "tools/io/gltf.h"
 #include "tools/io/output_files.h"
 
 namespace pdeanim::bench {

@@ -46,7 +46,7 @@ struct CachedSegment {
 struct pdeanim_decoder {
   bool streaming = false;
   std::vector<uint8_t> bytes;         // complete files: the file itself
-  pdeanim::FileIndex index;           // over `bytes`
+  pdeanim::RandomAccessReader index;           // over `bytes`
   mutable std::shared_mutex cache_mutex;  // evaluate: shared; loading a segment: exclusive
   mutable std::vector<CachedSegment> cached;  // loaded segments, most recently used last
   uint32_t window_frames = PDEANIM_DEFAULT_WINDOW_FRAMES;  // pdeanim_set_window_frames

@@ -1,4 +1,4 @@
-// pdeanim tools — the glTF 2.0 morph-target reader (tools/io/gltf_morph.h says what
+// pdeanim tools — the glTF 2.0 morph-target reader (tools/io/gltf.h says what
 // it reads). It parses the JSON with nlohmann::json itself rather than through
 // tinygltf: EXT_meshopt_compression views, the meshopt fallback buffer without data,
 // KHR_mesh_quantization's integer accessors and sparse accessors all need their own
@@ -26,7 +26,7 @@
 #include <nlohmann/json.hpp>
 
 #include "format/pdeanim_format.h"
-#include "tools/io/gltf_morph.h"
+#include "tools/io/gltf.h"
 
 namespace pdeanim::io {
 namespace {

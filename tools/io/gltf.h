@@ -1,9 +1,10 @@
-// pdeanim tools — animated meshes as glTF 2.0 morph targets (.glb), the way a real
+// pdeanim tools — glTF 2.0 in and out.
+//
+// Writing (gltf_write.cpp): animated meshes as morph targets (.glb), the way a real
 // engine would ship them: the first frame is the base mesh, every later frame is one
 // morph target (its POSITION displacement from the base), and an animation drives the
 // node's `weights` one-hot with STEP interpolation at the frame times, so frame f shows
-// exactly target f. Written with tinygltf; read back with tinygltf (after undoing
-// EXT_meshopt_compression with meshoptimizer's decoder).
+// exactly target f. Built with tinygltf.
 //
 // Encodings (GltfMorphOptions):
 //   Float32  — POSITION and targets as FLOAT VEC3 (lossless).
@@ -17,11 +18,15 @@
 //              buffer with no bytes ("fallback": true), so the extension is required.
 //
 // tinygltf 2.7 (Debian) serializes neither bufferView nor buffer extensions, so the
-// writer lets tinygltf produce the .glb and then rewrites its JSON chunk to add them;
-// the reader decodes the compressed views into a plain .glb before tinygltf parses it.
-// The reader only accepts what this writer produces (one mesh, one primitive, POSITION
-// targets, one weights animation) and checks every count against the buffer sizes; it
-// is safe on untrusted input in that malformed files return an error.
+// writer lets tinygltf produce the .glb and then rewrites its JSON chunk to add them.
+//
+// Reading (gltf_read.cpp): any glTF 2.0 file (.glb or .gltf) with one animated mesh, parsed
+// with its own checks (nlohmann::json, no tinygltf): morph targets, skins and node
+// animation sampled into frames, EXT_meshopt_compression decoded with meshoptimizer.
+// It is meant for untrusted input: every count is checked against the buffer sizes and
+// limits before allocating, and a malformed file is an error, never a crash.
+//
+// PDEANIM_mesh_animation (the .pdeanim embedded in a .glb) is gltf_embed.h.
 #pragma once
 
 #include <cstddef>

@@ -1,4 +1,4 @@
-#include "tools/io/gltf_morph.h"
+#include "tools/io/gltf.h"
 
 #include <algorithm>
 #include <cmath>

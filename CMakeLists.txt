@@ -13,7 +13,8 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(PDEANIM_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(PDEANIM_WERROR "Treat compiler warnings as errors (scripts/test.sh sets it)" OFF)
-option(PDEANIM_BUILD_TOOLS "Build the CLI and tools/ (needs Draco, tinygltf, CLI11)" ON)
+option(PDEANIM_BUILD_TOOLS "Build the CLI and tools/ (needs tinygltf, CLI11)" ON)
+option(PDEANIM_BUILD_BENCH "Build the baselines and bench, bench-decode, demo (needs Draco)" ON)
 option(PDEANIM_BUILD_TESTS "Build the tests" ON)
 # Only what a game or web runtime links: format/, the Evaluator and the C API. Finds no
 # Eigen and builds no encoder; its one test evaluates the golden files through the C API.

@@ -40,10 +40,13 @@ if(PDEANIM_BUILD_TOOLS)
   pdeanim_test_program(pdeanim_encoder_tests main LIBS pdeanim_tools pdeanim_paper Eigen3::Eigen SOURCES
     encoder/test_baselines.cpp encoder/test_curves.cpp encoder/test_cuts.cpp encoder/test_encode.cpp
     encoder/test_encode_value.cpp encoder/test_fit.cpp encoder/test_motion_fit.cpp encoder/test_parameterization.cpp)
-  pdeanim_test_program(pdeanim_cli_tests main LIBS pdeanim_tools pdeanim_c SOURCES
+  # The CLI with every command (bench, bench-decode and demo need PDEANIM_BUILD_BENCH).
+  if(PDEANIM_BUILD_BENCH)
+  pdeanim_test_program(pdeanim_cli_tests main LIBS pdeanim_bench pdeanim_tools pdeanim_c SOURCES
     cli/test_bench.cpp cli/test_cli.cpp cli/test_compare.cpp cli/test_gltf.cpp cli/test_io.cpp cli/test_io_atomic.cpp
     cli/test_gltf_clients.cpp cli/test_hostile.cpp cli/test_reliability.cpp cli/test_sim.cpp
     cli/test_sim_cloth.cpp cli/test_size_regression.cpp)
+  endif()
 endif()
 
 # The fuzz target (tests/fuzz/) when clang's libFuzzer is available.

@@ -10,8 +10,10 @@ void addCompareCommand(CLI::App& app, int* exit_code);      // tools/cmd_compare
 void addEncodeCommand(CLI::App& app, int* exit_code);       // tools/cmd_encode.cpp
 void addDecodeCommands(CLI::App& app, int* exit_code);      // tools/cmd_decode.cpp: decode, eval
 void addInfoCommand(CLI::App& app, int* exit_code);         // tools/cmd_info.cpp
-void addBenchCommands(CLI::App& app, int* exit_code);       // tools/cmd_bench.cpp: bench, bench-decode
 void addDiffCommand(CLI::App& app, int* exit_code);         // tools/cmd_diff.cpp
-void addDemoCommands(CLI::App& app, int* exit_code);        // tools/cmd_demo.cpp: demo, simulate
+void addSimulateCommand(CLI::App& app, int* exit_code);     // tools/cmd_simulate.cpp
+// The benchmark commands (PDEANIM_BUILD_BENCH: they need Draco).
+void addBenchCommands(CLI::App& app, int* exit_code);       // tools/cmd_bench.cpp: bench, bench-decode
+void addDemoCommands(CLI::App& app, int* exit_code);        // tools/cmd_demo.cpp: demo
 
 }  // namespace pdeanim::cli

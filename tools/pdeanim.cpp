@@ -14,9 +14,12 @@ int main(int argc, char** argv) {
   pdeanim::cli::addDecodeCommands(app, &exit_code);
   pdeanim::cli::addInfoCommand(app, &exit_code);
   pdeanim::cli::addCompareCommand(app, &exit_code);
-  pdeanim::cli::addBenchCommands(app, &exit_code);
   pdeanim::cli::addDiffCommand(app, &exit_code);
+  pdeanim::cli::addSimulateCommand(app, &exit_code);
+#ifdef PDEANIM_WITH_BENCH
+  pdeanim::cli::addBenchCommands(app, &exit_code);
   pdeanim::cli::addDemoCommands(app, &exit_code);
+#endif
   // Bad usage is one line (CLI11's default adds "Run with --help for more information.").
   app.failure_message([](const CLI::App*, const CLI::Error& e) { return std::string("pdeanim: ") + e.what() + "\n"; });
   try {

@@ -82,7 +82,7 @@ Status applyGridFallback(const Animation& anim, const Encoded& e, EncodeResult* 
 // The largest coordinate magnitude an encode accepts. Every value a file stores is at
 // most 2^64 in magnitude (spec §9, item 12); curve coefficients, part pivots and
 // translations and grid values reach a few times the largest coordinate, so inputs are
-// kept 2^8 below that (encodes measured to succeed up to 2^60).
+// kept 2^8 below that.
 constexpr int kMaxCoordinateExp = 56;
 
 Status checkCoordinatesRepresentable(const Animation& anim) {

@@ -9,10 +9,12 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace pdeanim::testing_cli {
 
@@ -21,6 +23,18 @@ struct CmdResult {
   std::string out, err;
   size_t lines() const { return static_cast<size_t>(std::count(err.begin(), err.end(), '\n')); }
 };
+
+// Largest per-vertex distance between two frame-major position arrays.
+inline double maxDistance(const std::vector<float>& a, const std::vector<float>& b) {
+  EXPECT_EQ(a.size(), b.size());
+  double worst = 0;
+  for (size_t i = 0; i + 2 < std::min(a.size(), b.size()); i += 3) {
+    double d2 = 0;
+    for (int k = 0; k < 3; ++k) d2 += std::pow(double(a[i + k]) - b[i + k], 2);
+    worst = std::max(worst, std::sqrt(d2));
+  }
+  return worst;
+}
 
 inline std::string slurp(const std::string& path) {
   std::ifstream f(path, std::ios::binary);

@@ -38,6 +38,17 @@ def addon():
     return pdeanim_blender
 
 
+def empty_scene(fps, frame_start, frame_end):
+    """The factory scene without its objects, at `fps` over [frame_start, frame_end]."""
+    import bpy
+    scene = bpy.context.scene
+    for o in list(bpy.data.objects):
+        bpy.data.objects.remove(o)
+    scene.render.fps, scene.render.fps_base = fps, 1.0
+    scene.frame_start, scene.frame_end = frame_start, frame_end
+    return scene
+
+
 def run(cli, *args):
     r = subprocess.run([cli] + [str(x) for x in args], capture_output=True, text=True)
     if r.returncode != 0:

@@ -17,11 +17,7 @@ a = common.parse()
 addon = common.addon()
 w = a.work
 ctx = bpy.context
-scene = ctx.scene
-for o in list(bpy.data.objects):
-    bpy.data.objects.remove(o)
-scene.render.fps, scene.render.fps_base = 24, 1.0
-scene.frame_start, scene.frame_end = 1, 12
+scene = common.empty_scene(24, 1, 12)
 
 
 def check(obj, name, world=True, cache="PC2"):

@@ -19,11 +19,7 @@ a = common.parse()
 common.addon()
 w = a.work
 ctx = bpy.context
-scene = ctx.scene
-for o in list(bpy.data.objects):
-    bpy.data.objects.remove(o)
-scene.render.fps, scene.render.fps_base = 24, 1.0
-scene.frame_start, scene.frame_end = 1, 6
+scene = common.empty_scene(24, 1, 6)
 bpy.ops.mesh.primitive_grid_add(x_subdivisions=5, y_subdivisions=5, size=1.0)
 grid = ctx.active_object
 grid.shape_key_add(name="Basis", from_mix=False)

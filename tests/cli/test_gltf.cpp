@@ -40,17 +40,6 @@ void spit(const std::string& path, const std::string& bytes) {
   f << bytes;
 }
 
-// Largest per-vertex distance between two frame-major position arrays.
-double maxDistance(const std::vector<float>& a, const std::vector<float>& b) {
-  EXPECT_EQ(a.size(), b.size());
-  double worst = 0;
-  for (size_t i = 0; i + 2 < std::min(a.size(), b.size()); i += 3) {
-    double d2 = 0;
-    for (int k = 0; k < 3; ++k) d2 += std::pow(double(a[i + k]) - b[i + k], 2);
-    worst = std::max(worst, std::sqrt(d2));
-  }
-  return worst;
-}
 
 bool haveProgram(const std::string& name) { return std::system(("command -v " + name + " >/dev/null 2>&1").c_str()) == 0; }
 
@@ -86,7 +75,7 @@ json encodeGltfAndCheckBound(Gltf* t, const std::string& file, double* max_err, 
   EXPECT_TRUE(io::readPc2(pc2, &dec).ok());
   EXPECT_EQ(dec.sample_count, ref.frame_count);
   EXPECT_EQ(dec.point_count, ref.vertex_count);
-  *max_err = maxDistance(dec.positions, ref.positions);
+  *max_err = testing_cli::maxDistance(dec.positions, ref.positions);
   EXPECT_LE(*max_err, rep["bound_abs"].get<double>());
   return rep;
 }
@@ -109,7 +98,7 @@ TEST_F(Gltf, DecodeToGlbAndGltfAndEncodeBack) {
     ASSERT_TRUE(io::readGltfAnimationFile(g, io::GltfReadOptions(), &back, &times).ok());
     ASSERT_EQ(back.frame_count, ref.sample_count);
     ASSERT_EQ(back.vertex_count, ref.point_count);
-    EXPECT_LE(maxDistance(back.positions, ref.positions), 1e-5) << ext;
+    EXPECT_LE(testing_cli::maxDistance(back.positions, ref.positions), 1e-5) << ext;
     EXPECT_NEAR(back.fps, 60.0, 1e-3);
     EXPECT_NEAR(times[1], 1.0 / 60.0, 1e-6);
     // The glTF has normals and LINEAR weights.
@@ -154,7 +143,7 @@ TEST_F(Gltf, CompressedGlbRoundTripsWithinTheQuantizationStep) {
   ASSERT_TRUE(io::readGltfAnimationFile(dir_ + "/c.glb", io::GltfReadOptions(), &back).ok());
   ASSERT_EQ(back.frame_count, ref.sample_count);
   // Base and displacement are each rounded to the grid: at most one step per axis.
-  EXPECT_LE(maxDistance(back.positions, ref.positions), 1.01 * std::sqrt(3.0) * step);
+  EXPECT_LE(testing_cli::maxDistance(back.positions, ref.positions), 1.01 * std::sqrt(3.0) * step);
   double err = 0;
   encodeGltfAndCheckBound(this, dir_ + "/c.glb", &err);
   // Also as .gltf text with the meshopt data embedded.
@@ -180,7 +169,7 @@ TEST_F(Gltf, ObjSequenceRoundTripAndConnectivityErrors) {
   // The OBJ text rounds positions; the bound holds against what the OBJs say.
   Animation seq;
   ASSERT_TRUE(io::loadObjSequence(dir_ + "/f_%04d.obj", 60, &seq).ok());
-  EXPECT_LE(maxDistance(back.positions, seq.positions), rep["bound_abs"].get<double>());
+  EXPECT_LE(testing_cli::maxDistance(back.positions, seq.positions), rep["bound_abs"].get<double>());
 
   // Starting at 1: frames f_0001..; the sequence ends at the first missing index.
   std::system(("mkdir " + dir_ + "/one && for i in 1 2 3; do cp " + dir_ + "/f_000$i.obj " + dir_ +
@@ -284,7 +273,7 @@ TEST_F(Gltf, MddRoundTripAndBadFiles) {
   ASSERT_EQ(run("decode " + dir_ + "/m.pdeanim -o " + dir_ + "/m.pc2").code, 0);
   io::PointCache back;
   ASSERT_TRUE(io::readPc2(dir_ + "/m.pc2", &back).ok());
-  EXPECT_LE(maxDistance(back.positions, mdd.positions), rep["bound_abs"].get<double>());
+  EXPECT_LE(testing_cli::maxDistance(back.positions, mdd.positions), rep["bound_abs"].get<double>());
   // PC2 round trip of the same file (as before).
   r = run("encode --mesh " + dir_ + "/mesh.obj --cache " + dir_ + "/a.pc2 -o " + dir_ + "/p.pdeanim --quiet --json -");
   ASSERT_EQ(r.code, 0) << r.err;

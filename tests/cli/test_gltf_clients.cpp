@@ -300,16 +300,6 @@ std::vector<float> viewerFrames(const std::string& path, uint32_t* frames, uint3
   return out;
 }
 
-double maxDistance(const std::vector<float>& a, const std::vector<float>& b) {
-  EXPECT_EQ(a.size(), b.size());
-  double worst = 0;
-  for (size_t i = 0; i + 2 < std::min(a.size(), b.size()); i += 3) {
-    double d2 = 0;
-    for (int k = 0; k < 3; ++k) d2 += std::pow(double(a[i + k]) - b[i + k], 2);
-    worst = std::max(worst, std::sqrt(d2));
-  }
-  return worst;
-}
 
 // "... at most X from the source ..." in decode's line.
 double printedTotal(const std::string& out) {
@@ -333,14 +323,14 @@ TEST_F(GltfClients, CompressedGlbKeepsTheFilesBoundAgainstTheSource) {
       EXPECT_LE(printedTotal(r.out), bound_abs) << r.out;
       Animation back;
       ASSERT_TRUE(io::readGltfMorphFile(glb, &back).ok());
-      EXPECT_LE(maxDistance(back.positions, source.positions), bound_abs) << mode << " " << bound;
+      EXPECT_LE(testing_cli::maxDistance(back.positions, source.positions), bound_abs) << mode << " " << bound;
       const std::string text = testing_cli::slurp(glb);
       EXPECT_EQ(text.find("EXT_meshopt_compression") != std::string::npos, mode == "meshopt");
       if (mode == "quant") {
         uint32_t F = 0, V = 0;
         const std::vector<float> view = viewerFrames(glb, &F, &V);
         EXPECT_EQ(F, source.sample_count);
-        EXPECT_LE(maxDistance(view, source.positions), bound_abs) << bound;
+        EXPECT_LE(testing_cli::maxDistance(view, source.positions), bound_abs) << bound;
         // At 2e-2 the bound leaves room for int16 steps.
         if (std::string(bound) == "2e-2") {
           EXPECT_NE(text.find("KHR_mesh_quantization"), std::string::npos);
@@ -377,7 +367,7 @@ TEST_F(GltfClients, EncodeReserveLeavesRoomForInt16StepsWithinTheUsersBound) {
     EXPECT_GT(steps[k], 0.0) << r.out;
     EXPECT_LE(printedTotal(r.out), user) << r.out;
     uint32_t F = 0, V = 0;
-    EXPECT_LE(maxDistance(viewerFrames(dir_ + "/r.glb", &F, &V), source.positions), user);
+    EXPECT_LE(testing_cli::maxDistance(viewerFrames(dir_ + "/r.glb", &F, &V), source.positions), user);
   }
   EXPECT_GT(steps[1], 1.5 * steps[0]);
   EXPECT_EQ(run("encode " + src() + " -o " + dir_ + "/x.pdeanim --reserve 0.6").code, 2);
@@ -398,14 +388,14 @@ TEST_F(GltfClients, UpAxisIsRecordedAndAZUpFileIsTurnedYUpInGltfOnly) {
   ASSERT_TRUE(io::readGltfMorphFile(dir_ + "/y.glb", &y).ok());
   // PC2 keeps the source's axes; --up y writes them as they are; Z-up (x, y, z) is
   // glTF's (x, z, -y).
-  EXPECT_LE(maxDistance(y.positions, pc2.positions), 1e-5);
+  EXPECT_LE(testing_cli::maxDistance(y.positions, pc2.positions), 1e-5);
   std::vector<float> turned = pc2.positions;
   for (size_t i = 0; i < turned.size(); i += 3) {
     turned[i + 1] = pc2.positions[i + 2];
     turned[i + 2] = -pc2.positions[i + 1];
   }
-  EXPECT_LE(maxDistance(z.positions, turned), 1e-5);
-  EXPECT_GT(maxDistance(z.positions, pc2.positions), 1e-2);
+  EXPECT_LE(testing_cli::maxDistance(z.positions, turned), 1e-5);
+  EXPECT_GT(testing_cli::maxDistance(z.positions, pc2.positions), 1e-2);
   // A glTF source is Y-up: recorded without asking.
   const std::string in = dir_ + "/selected.glb";
   blenderLike().write(in);

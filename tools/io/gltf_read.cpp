@@ -210,48 +210,58 @@ struct NodeChannels {
   int t = -1, r = -1, s = -1;  // index into the samplers read
 };
 
-void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, std::vector<double>* times,
-                   GltfReadInfo* info) {
-  const json& nodes = arrayAt(doc.j, "nodes");
-  const json& meshes = arrayAt(doc.j, "meshes");
-  const json& animations = arrayAt(doc.j, "animations");
-  auto meshName = [&](size_t m) {
+// The scene as the animation reader sees it: nodes, meshes, animations, the node
+// hierarchy, and which animations drive a node (its weights, or a transform of its chain
+// or of its skin's joints).
+struct SceneGraph {
+  Doc& doc;
+  const json& nodes;
+  const json& meshes;
+  const json& animations;
+  std::vector<long> parent;  // per node, -1 for a root
+
+  explicit SceneGraph(Doc& d)
+      : doc(d),
+        nodes(arrayAt(d.j, "nodes")),
+        meshes(arrayAt(d.j, "meshes")),
+        animations(arrayAt(d.j, "animations")),
+        parent(nodes.size(), -1) {
+    for (size_t i = 0; i < nodes.size(); ++i)
+      for (const json& c : arrayAt(nodes[i], "children")) {
+        const size_t ci = uintOf(c, nodeName(nodes, i) + ".children");
+        if (ci >= nodes.size()) corrupt(nodeName(nodes, i) + ": child " + std::to_string(ci) + " does not exist");
+        if (parent[ci] >= 0 || ci == i) corrupt("node " + std::to_string(ci) + " has two parents (or is its own)");
+        parent[ci] = static_cast<long>(i);
+      }
+  }
+  auto meshName(size_t m) const {
     const std::string n = stringAt(item(doc.j, "meshes", m, "mesh"), "name");
     return n.empty() ? "mesh " + std::to_string(m) : n;
-  };
-  auto targetCount = [&](size_t m) {
+  }
+  auto targetCount(size_t m) const {
     const json& prims = member(item(doc.j, "meshes", m, "mesh"), "primitives", "mesh " + std::to_string(m));
     if (!prims.is_array() || prims.empty() || !prims[0].is_object()) corrupt("mesh " + std::to_string(m) + " has no primitives");
     return prims[0].contains("targets") && prims[0]["targets"].is_array() ? prims[0]["targets"].size() : size_t(0);
-  };
-  auto channelNode = [&](const json& ch) -> long {
+  }
+  long channelNode(const json& ch) const {
     if (!ch.is_object() || !ch.contains("target") || !ch["target"].is_object() || !ch["target"].contains("node")) return -1;
     const size_t n = uintOf(ch["target"]["node"], "channel target.node");
     if (n >= nodes.size()) corrupt("an animation channel targets node " + std::to_string(n) + ", which does not exist");
     return static_cast<long>(n);
-  };
-  auto channelPath = [&](const json& ch) {
+  }
+  auto channelPath(const json& ch) const {
     return ch.is_object() && ch.contains("target") ? stringAt(ch["target"], "path") : std::string();
-  };
-  // Parents, and the chain from a node to its root.
-  std::vector<long> parent(nodes.size(), -1);
-  for (size_t i = 0; i < nodes.size(); ++i)
-    for (const json& c : arrayAt(nodes[i], "children")) {
-      const size_t ci = uintOf(c, nodeName(nodes, i) + ".children");
-      if (ci >= nodes.size()) corrupt(nodeName(nodes, i) + ": child " + std::to_string(ci) + " does not exist");
-      if (parent[ci] >= 0 || ci == i) corrupt("node " + std::to_string(ci) + " has two parents (or is its own)");
-      parent[ci] = static_cast<long>(i);
-    }
-  auto chainOf = [&](size_t n) {
+  }
+  auto chainOf(size_t n) const {
     std::vector<size_t> chain;
     for (long k = static_cast<long>(n); k >= 0; k = parent[k]) {
       if (chain.size() > nodes.size()) corrupt("the node hierarchy has a cycle");
       chain.push_back(static_cast<size_t>(k));
     }
     return chain;
-  };
+  }
   // The nodes whose transforms matter for node n (its chain; with a skin, every joint's chain).
-  auto relevantNodes = [&](size_t n) {
+  auto relevantNodes(size_t n) const {
     std::vector<size_t> out = chainOf(n);
     if (nodes[n].contains("skin")) {
       const json& skin = item(doc.j, "skins", uintOf(nodes[n]["skin"], nodeName(nodes, n) + ".skin"), "skin");
@@ -264,9 +274,9 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     std::sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());
     return out;
-  };
+  }
   // The animations with a channel on node n's weights or on a relevant transform.
-  auto animationsOf = [&](size_t n) {
+  auto animationsOf(size_t n) const {
     const std::vector<size_t> rel = relevantNodes(n);
     std::vector<size_t> out;
     for (size_t a = 0; a < animations.size(); ++a)
@@ -281,16 +291,30 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
         }
       }
     return out;
-  };
-  auto animationName = [&](size_t a) {
+  }
+  auto animationName(size_t a) const {
     const std::string n = animations[a].is_object() ? stringAt(animations[a], "name") : std::string();
     return std::to_string(a) + (n.empty() ? "" : " '" + n + "'");
-  };
-  auto animationList = [&](const std::vector<size_t>& list) {
+  }
+  auto animationList(const std::vector<size_t>& list) const {
     std::string s;
     for (size_t a : list) s += (s.empty() ? "" : ", ") + animationName(a);
     return s.empty() ? std::string("none") : s;
-  };
+  }
+};
+
+// Which node is read (the mesh it instances) and which animation the user chose (-1: by
+// default every one that moves it); errors list the meshes and the animations.
+struct NodeChoice {
+  size_t node = 0, mesh = 0, targets = 0;
+  bool skinned = false;
+  long animation = -1;
+};
+
+NodeChoice chooseNode(const SceneGraph& g, const GltfReadOptions& options) {
+  const json& nodes = g.nodes;
+  const json& meshes = g.meshes;
+  const json& animations = g.animations;
   std::vector<size_t> all_animations(animations.size());
   for (size_t a = 0; a < animations.size(); ++a) all_animations[a] = a;
   // options.animation: a name, else a decimal index.
@@ -303,7 +327,7 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
       if (a < static_cast<long>(animations.size())) chosen = a;
     }
     if (chosen < 0)
-      unsupported("no animation is named or numbered '" + options.animation + "' (animations: " + animationList(all_animations) + ")");
+      unsupported("no animation is named or numbered '" + options.animation + "' (animations: " + g.animationList(all_animations) + ")");
   }
 
   // Candidate nodes: they instance a mesh with morph targets, or are skinned, or move.
@@ -313,14 +337,14 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     const size_t m = uintOf(nodes[i]["mesh"], nodeName(nodes, i) + ".mesh");
     if (m >= meshes.size()) corrupt(nodeName(nodes, i) + ": mesh " + std::to_string(m) + " does not exist");
     if (!options.mesh_name.empty()) {
-      if (meshName(m) == options.mesh_name || stringAt(nodes[i], "name") == options.mesh_name) candidates.push_back(i);
-    } else if (targetCount(m) > 0 || nodes[i].contains("skin") || !animationsOf(i).empty()) {
+      if (g.meshName(m) == options.mesh_name || stringAt(nodes[i], "name") == options.mesh_name) candidates.push_back(i);
+    } else if (g.targetCount(m) > 0 || nodes[i].contains("skin") || !g.animationsOf(i).empty()) {
       candidates.push_back(i);
     }
   }
   if (candidates.empty()) {
     std::string names;
-    for (size_t m = 0; m < meshes.size(); ++m) names += (names.empty() ? "" : ", ") + meshName(m);
+    for (size_t m = 0; m < meshes.size(); ++m) names += (names.empty() ? "" : ", ") + g.meshName(m);
     if (!options.mesh_name.empty())
       unsupported("no mesh or node named '" + options.mesh_name + "' instances a mesh (meshes: " +
                   (names.empty() ? "none" : names) + ")");
@@ -335,7 +359,7 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
   }
   if (distinct.size() > 1) {
     std::string names;
-    for (size_t m : distinct) names += (names.empty() ? "'" : ", '") + meshName(m) + "'";
+    for (size_t m : distinct) names += (names.empty() ? "'" : ", '") + g.meshName(m) + "'";
     unsupported("several animated meshes (" + names + "): choose one with --mesh-name");
   }
   // The node: the first candidate the chosen animation drives (by default the first
@@ -343,7 +367,7 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
   size_t node = candidates.front();
   bool animated = false;
   for (size_t c : candidates) {
-    const std::vector<size_t> as = animationsOf(c);
+    const std::vector<size_t> as = g.animationsOf(c);
     if (chosen >= 0 ? std::find(as.begin(), as.end(), static_cast<size_t>(chosen)) != as.end() : !as.empty()) {
       node = c;
       animated = true;
@@ -351,92 +375,125 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     }
   }
   const size_t mesh = uintOf(nodes[node]["mesh"], "node.mesh");
-  const size_t T = targetCount(mesh);
   if (!animated && chosen >= 0)
-    unsupported("animation " + animationName(static_cast<size_t>(chosen)) + " does not drive mesh '" + meshName(mesh) +
-                "' (animations that drive it: " + animationList(animationsOf(node)) + ")");
+    unsupported("animation " + g.animationName(static_cast<size_t>(chosen)) + " does not drive mesh '" + g.meshName(mesh) +
+                "' (animations that drive it: " + g.animationList(g.animationsOf(node)) + ")");
   if (!animated)
-    unsupported("mesh '" + meshName(mesh) + "' is not animated: no animation drives its weights, its node or its skin (animations: " +
-                animationList(all_animations) + ")");
-  const bool skinned = nodes[node].contains("skin");
+    unsupported("mesh '" + g.meshName(mesh) + "' is not animated: no animation drives its weights, its node or its skin (animations: " +
+                g.animationList(all_animations) + ")");
+  NodeChoice out;
+  out.node = node;
+  out.mesh = mesh;
+  out.targets = g.targetCount(mesh);
+  out.skinned = nodes[node].contains("skin");
+  out.animation = chosen;
+  return out;
+}
 
-  // The channels of one animation that matter for the node, with whether any of them
-  // changes over its keys (a constant channel only restates the node's static pose).
-  struct Channel {
-    size_t node;
-    std::string path;
-    Sampler sampler;
-  };
-  const std::vector<size_t> rel = relevantNodes(node);
-  auto channelsOf = [&](size_t a, bool* moves) {
-    const json& an = animations[a];
-    const std::string aw = "animation " + animationName(a);
-    std::vector<Channel> out;
-    bool have_weights = false;
-    *moves = false;
-    for (const json& ch : arrayAt(an, "channels")) {
-      const long cn = channelNode(ch);
-      if (cn < 0) continue;
-      const std::string path = channelPath(ch);
-      const size_t si = uintAt(ch, "sampler", aw + " channel", 0, true);
-      if (path == "weights") {
-        if (cn != static_cast<long>(node) || have_weights) continue;
-        if (T == 0) corrupt(aw + " animates the weights of a mesh without morph targets");
-        out.push_back({node, path, readSampler(doc, an, si, T, false, "SCALAR", aw)});
-        have_weights = true;
-      } else {
-        if (!std::binary_search(rel.begin(), rel.end(), static_cast<size_t>(cn))) continue;
-        if (path != "translation" && path != "rotation" && path != "scale")
-          unsupported(aw + ": channel path '" + path + "' is not supported");
-        if (nodes[cn].contains("matrix")) corrupt(nodeName(nodes, cn) + " has a matrix and an animated " + path);
-        out.push_back({static_cast<size_t>(cn), path,
-                       readSampler(doc, an, si, path == "rotation" ? 4 : 3, path == "rotation",
-                                   path == "rotation" ? "VEC4" : "VEC3", aw)});
-      }
-      const Sampler& sm = out.back().sampler;
-      const bool cubic = sm.interpolation == "CUBICSPLINE";
-      for (size_t k = 0; k < sm.keys.size() && !*moves; ++k)
-        for (size_t i = 0; i < sm.width; ++i) {
-          const double v0 = cubic ? sm.values[sm.width + i] : sm.values[i];
-          const double vk = cubic ? sm.values[(3 * k + 1) * sm.width + i] : sm.values[k * sm.width + i];
-          const bool tangent = cubic && (sm.values[3 * k * sm.width + i] != 0.0 || sm.values[(3 * k + 2) * sm.width + i] != 0.0);
-          if (vk != v0 || (tangent && sm.keys.size() > 1)) *moves = true;
-        }
+// One animation channel read for the node: the node it moves, its path, its sampler.
+struct Channel {
+  size_t node;
+  std::string path;
+  Sampler sampler;
+};
+
+// The channels read for the chosen node, and in *used the animations they come from.
+// The channels of animation `a` that matter for the chosen node (rel: g.relevantNodes of
+// it), and in *moves whether any of them changes over its keys (a constant channel only
+// restates the node's static pose).
+std::vector<Channel> channelsOf(const SceneGraph& g, const NodeChoice& choice, const std::vector<size_t>& rel, size_t a,
+                                bool* moves) {
+  Doc& doc = g.doc;
+  const json& nodes = g.nodes;
+  const json& animations = g.animations;
+  const size_t node = choice.node, T = choice.targets;
+  const json& an = animations[a];
+  const std::string aw = "animation " + g.animationName(a);
+  std::vector<Channel> out;
+  bool have_weights = false;
+  *moves = false;
+  for (const json& ch : arrayAt(an, "channels")) {
+    const long cn = g.channelNode(ch);
+    if (cn < 0) continue;
+    const std::string path = g.channelPath(ch);
+    const size_t si = uintAt(ch, "sampler", aw + " channel", 0, true);
+    if (path == "weights") {
+      if (cn != static_cast<long>(node) || have_weights) continue;
+      if (T == 0) corrupt(aw + " animates the weights of a mesh without morph targets");
+      out.push_back({node, path, readSampler(doc, an, si, T, false, "SCALAR", aw)});
+      have_weights = true;
+    } else {
+      if (!std::binary_search(rel.begin(), rel.end(), static_cast<size_t>(cn))) continue;
+      if (path != "translation" && path != "rotation" && path != "scale")
+        unsupported(aw + ": channel path '" + path + "' is not supported");
+      if (nodes[cn].contains("matrix")) corrupt(nodeName(nodes, cn) + " has a matrix and an animated " + path);
+      out.push_back({static_cast<size_t>(cn), path,
+                     readSampler(doc, an, si, path == "rotation" ? 4 : 3, path == "rotation",
+                                 path == "rotation" ? "VEC4" : "VEC3", aw)});
     }
-    return out;
-  };
+    const Sampler& sm = out.back().sampler;
+    const bool cubic = sm.interpolation == "CUBICSPLINE";
+    for (size_t k = 0; k < sm.keys.size() && !*moves; ++k)
+      for (size_t i = 0; i < sm.width; ++i) {
+        const double v0 = cubic ? sm.values[sm.width + i] : sm.values[i];
+        const double vk = cubic ? sm.values[(3 * k + 1) * sm.width + i] : sm.values[k * sm.width + i];
+        const bool tangent = cubic && (sm.values[3 * k * sm.width + i] != 0.0 || sm.values[(3 * k + 2) * sm.width + i] != 0.0);
+        if (vk != v0 || (tangent && sm.keys.size() > 1)) *moves = true;
+      }
+  }
+  return out;
+}
+
+std::vector<Channel> readChannels(const SceneGraph& g, const NodeChoice& choice, std::vector<size_t>* used) {
+  const json& nodes = g.nodes;
+  const long chosen = choice.animation;
+  const size_t node = choice.node, mesh = choice.mesh;
+  const std::vector<size_t> rel = g.relevantNodes(node);
 
   // Which animations are read: the chosen one; by default every animation that drives
   // the node and changes something (exporters such as Blender's write one clip per
   // object or action, e.g. a constant node transform next to the morph weights), merged
   // when they drive distinct channels; if none changes anything, the first.
-  std::vector<size_t> used;
   std::vector<Channel> channels;
-  const std::vector<size_t> driving = animationsOf(node);
+  const std::vector<size_t> driving = g.animationsOf(node);
   if (chosen >= 0) {
     bool moves = false;
-    channels = channelsOf(static_cast<size_t>(chosen), &moves);
-    used.push_back(static_cast<size_t>(chosen));
+    channels = channelsOf(g, choice, rel, static_cast<size_t>(chosen), &moves);
+    used->push_back(static_cast<size_t>(chosen));
   } else {
     for (size_t a : driving) {
       bool moves = false;
-      std::vector<Channel> c = channelsOf(a, &moves);
+      std::vector<Channel> c = channelsOf(g, choice, rel, a, &moves);
       if (!moves) continue;
       for (const Channel& x : c)
         for (const Channel& y : channels)
           if (x.node == y.node && x.path == y.path)
-            unsupported("animations " + animationList(used) + " and " + animationName(a) + " both move " +
+            unsupported("animations " + g.animationList(*used) + " and " + g.animationName(a) + " both move " +
                         nodeName(nodes, x.node) + " (" + x.path + "): choose one with --animation (animations that drive mesh '" +
-                        meshName(mesh) + "': " + animationList(driving) + ")");
-      used.push_back(a);
+                        g.meshName(mesh) + "': " + g.animationList(driving) + ")");
+      used->push_back(a);
       for (Channel& x : c) channels.push_back(std::move(x));
     }
-    if (used.empty()) {
+    if (used->empty()) {
       bool moves = false;
-      channels = channelsOf(driving.front(), &moves);
-      used.push_back(driving.front());
+      channels = channelsOf(g, choice, rel, driving.front(), &moves);
+      used->push_back(driving.front());
     }
   }
+  return channels;
+}
+
+void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, std::vector<double>* times,
+                   GltfReadInfo* info) {
+  SceneGraph g(doc);
+  const json& nodes = g.nodes;
+  const json& animations = g.animations;
+  const NodeChoice choice = chooseNode(g, options);
+  const size_t node = choice.node, mesh = choice.mesh, T = choice.targets;
+  const bool skinned = choice.skinned;
+
+  std::vector<size_t> used;
+  std::vector<Channel> channels = readChannels(g, choice, &used);
   std::vector<Sampler> samplers;
   int weights = -1;
   std::map<size_t, NodeChannels> moving;
@@ -451,7 +508,7 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     }
   }
   if (samplers.empty())
-    unsupported("mesh '" + meshName(mesh) + "': animation " + animationList(used) + " has no channel that moves it");
+    unsupported("mesh '" + g.meshName(mesh) + "': animation " + g.animationList(used) + " has no channel that moves it");
 
   // Static transforms.
   std::vector<Mat4> local(nodes.size());
@@ -462,7 +519,7 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
   }
 
   // Primitives: merged.
-  MergedMesh merged = mergePrimitives(doc, mesh, meshName(mesh), T, skinned);
+  MergedMesh merged = mergePrimitives(doc, mesh, g.meshName(mesh), T, skinned);
   std::vector<double>& base = merged.base;
   std::vector<std::vector<double>>& targets = merged.targets;
   std::vector<uint32_t>& triangles = merged.triangles;
@@ -505,7 +562,7 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     }
     std::fill(done.begin(), done.end(), 0);
     auto worldOf = [&](size_t n) {
-      const std::vector<size_t> chain = chainOf(n);  // n ... root
+      const std::vector<size_t> chain = g.chainOf(n);  // n ... root
       Mat4 m = identity();
       for (size_t k = chain.size(); k-- > 0;) {
         const size_t c = chain[k];
@@ -559,22 +616,23 @@ void readAnimation(Doc& doc, const GltfReadOptions& options, Animation* anim, st
     still = std::equal(res.frame(static_cast<uint32_t>(f)), res.frame(static_cast<uint32_t>(f)) + 3 * V, res.frame(0));
   if (still && info) {
     std::vector<size_t> others;
-    for (size_t a : driving) {
+    const std::vector<size_t> rel = g.relevantNodes(node);
+    for (size_t a : g.animationsOf(node)) {
       if (std::find(used.begin(), used.end(), a) != used.end()) continue;
       bool moves = false;
-      channelsOf(a, &moves);
+      channelsOf(g, choice, rel, a, &moves);
       if (moves) others.push_back(a);
     }
-    std::string w = "mesh '" + meshName(mesh) + "' does not move in animation " + animationList(used) + " (all " +
+    std::string w = "mesh '" + g.meshName(mesh) + "' does not move in animation " + g.animationList(used) + " (all " +
                     std::to_string(F) + " frames are the same)";
-    if (!others.empty()) w += "; animation " + animationList(others) + " moves it: choose with --animation";
+    if (!others.empty()) w += "; animation " + g.animationList(others) + " moves it: choose with --animation";
     else w += "; no animation of the file moves it";
     info->warnings.push_back(w);
   }
   if (info) {
-    info->animations = animationList(used);
+    info->animations = g.animationList(used);
     info->animation_count = static_cast<uint32_t>(animations.size());
-    info->mesh_name = meshName(mesh);
+    info->mesh_name = g.meshName(mesh);
     info->primitives = merged.primitives;
     info->targets = static_cast<uint32_t>(T);
     info->keys = static_cast<uint32_t>(K);

@@ -366,6 +366,53 @@ int runBenchDecode(const DecodeBenchArgs& args) {
     return r;
   };
   const CapiRun capi = capiRun(PDEANIM_DEFAULT_WINDOW_FRAMES), windowed = capiRun(args.window_frames);
+  // What a player sees, on one fresh default handle and one thread: every call timed.
+  // Forward playback at 60 fps from the start to the end of the file (segment loads
+  // included, at most kMaxPlaybackCalls calls), then random seeks.
+  struct CallTimes {
+    uint64_t calls = 0;
+    double median_us = 0, p99_us = 0, worst_us = 0, total_s = 0;
+  };
+  auto summarize = [](std::vector<double> us) {
+    CallTimes c;
+    c.calls = us.size();
+    if (us.empty()) return c;
+    for (double u : us) c.total_s += u * 1e-6;
+    std::sort(us.begin(), us.end());
+    c.median_us = us[us.size() / 2];
+    c.p99_us = us[std::min(us.size() - 1, static_cast<size_t>(std::ceil(0.99 * us.size())) - 1)];
+    c.worst_us = us.back();
+    return c;
+  };
+  constexpr uint64_t kMaxPlaybackCalls = 36000;  // ten minutes at 60 fps
+  const double duration = std::max(0.0, enc.header.t_end - enc.header.t_start);
+  const uint64_t playback_calls =
+      std::min<uint64_t>(kMaxPlaybackCalls, static_cast<uint64_t>(std::floor(duration * 60.0 + 1e-9)) + 1);
+  const uint32_t seek_calls = static_cast<uint32_t>(std::min(1024.0, std::max(16.0, std::ceil(args.seconds * 1000.0))));
+  CallTimes playback, seeks;
+  {
+    pdeanim_decoder* h = nullptr;
+    if (pdeanim_open_memory(bytes.data(), bytes.size(), &h) == PDEANIM_OK) {
+      std::vector<double> us;
+      us.reserve(playback_calls);
+      for (uint64_t i = 0; i < playback_calls; ++i) {
+        const double t = std::min(enc.header.t_end, enc.header.t_start + static_cast<double>(i) / 60.0);
+        const auto c0 = Clock::now();
+        (void)pdeanim_evaluate(h, t, out.data(), nullptr);
+        us.push_back(seconds(c0) * 1e6);
+      }
+      playback = summarize(std::move(us));
+      us.clear();
+      for (uint32_t i = 0; i < seek_calls; ++i) {
+        const auto c0 = Clock::now();
+        (void)pdeanim_evaluate(h, times[i & 1023], out.data(), nullptr);
+        us.push_back(seconds(c0) * 1e6);
+      }
+      seeks = summarize(std::move(us));
+    }
+    pdeanim_close(h);
+  }
+  const double playback_vps = playback.total_s > 0 ? playback.calls * static_cast<double>(V) / playback.total_s : 0.0;
   auto overFile = [&](size_t held) { return (static_cast<double>(held) - static_cast<double>(bytes.size())) / V; };
   // What the evaluator with every segment resolved holds, per vertex, by kind.
   const Evaluator::MemoryBreakdown mb = single.memoryBreakdown();
@@ -399,6 +446,18 @@ int runBenchDecode(const DecodeBenchArgs& args) {
                           {"memory_peak_bytes_over_file_per_vertex", overFile(windowed.peak)},
                           {"capi_evaluations_per_s_random", windowed.random},
                           {"capi_evaluations_per_s_forward", windowed.forward}}},
+                        {"playback_60fps",
+                         {{"calls", playback.calls},
+                          {"median_us", playback.median_us},
+                          {"p99_us", playback.p99_us},
+                          {"worst_us", playback.worst_us},
+                          {"vertices_per_s", playback_vps},
+                          {"ratio_to_meshopt", playback_vps / mr}}},
+                        {"seeks",
+                         {{"calls", seeks.calls},
+                          {"median_us", seeks.median_us},
+                          {"p99_us", seeks.p99_us},
+                          {"worst_us", seeks.worst_us}}},
                         {"evaluator_bytes", single.memoryBytes()},
                         {"evaluator_bytes_per_vertex_by_kind", breakdown},
                         {"evaluator_bytes_per_vertex", static_cast<double>(single.memoryBytes()) / V}};
@@ -417,6 +476,12 @@ int runBenchDecode(const DecodeBenchArgs& args) {
     std::printf("C API evaluations/s:    %10.3e random t, %10.3e forward playback\n", capi.random, capi.forward);
     std::printf("with a %u-frame window: file + %.1f per vertex (peak %.1f); %10.3e random t, %10.3e forward\n",
                 args.window_frames, overFile(windowed.bytes), overFile(windowed.peak), windowed.random, windowed.forward);
+    std::printf("playback at 60 fps:     median %.1f us, p99 %.1f us, worst %.1f us a call (%llu calls, loads "
+                "included: %.3f x meshopt)\n",
+                playback.median_us, playback.p99_us, playback.worst_us, static_cast<unsigned long long>(playback.calls),
+                playback_vps / mr);
+    std::printf("random seeks:           median %.1f us, p99 %.1f us, worst %.1f us a call (%llu calls)\n",
+                seeks.median_us, seeks.p99_us, seeks.worst_us, static_cast<unsigned long long>(seeks.calls));
   }
   return 0;
 }

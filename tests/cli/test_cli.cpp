@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <array>
 #include <cstdio>
 #include <fstream>
@@ -76,6 +77,17 @@ TEST_F(Cli, EncodeInfoDecodeEval) {
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json bd = nlohmann::json::parse(r.out);
   for (const char* key : {"vertices_per_s", "ratio_to_memcpy", "ratio_to_draco"}) EXPECT_GT(bd[key].get<double>(), 0.0) << key;
+  // What a player sees: a call per 1/60 s over the whole file, then random seeks, each timed.
+  const double duration = info["header"]["t_end"].get<double>() - info["header"]["t_start"].get<double>();
+  const nlohmann::json& pb = bd["playback_60fps"];
+  EXPECT_EQ(pb["calls"].get<uint64_t>(), static_cast<uint64_t>(std::floor(duration * 60.0 + 1e-9)) + 1);
+  for (const nlohmann::json* c : {&pb, &bd["seeks"]}) {
+    EXPECT_GT((*c)["calls"].get<uint64_t>(), 0u);
+    EXPECT_GT((*c)["median_us"].get<double>(), 0.0);
+    EXPECT_LE((*c)["median_us"].get<double>(), (*c)["p99_us"].get<double>());
+    EXPECT_LE((*c)["p99_us"].get<double>(), (*c)["worst_us"].get<double>());
+  }
+  EXPECT_GT(pb["ratio_to_meshopt"].get<double>(), 0.0);
 }
 
 // Each triangle rotated to start at its smallest index (orientation kept), sorted.

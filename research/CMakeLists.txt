@@ -6,6 +6,7 @@ cmake_minimum_required(VERSION 3.18)
 project(pdeanim_research LANGUAGES C CXX)
 
 set(PDEANIM_BUILD_TESTS OFF CACHE BOOL "" FORCE)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)  # the study programs, as research/README.md names them
 add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/.. pdeanim)
 # Imported targets are visible only where they were found.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

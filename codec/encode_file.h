@@ -30,11 +30,6 @@ struct EncodeResult {
 Status encodeFile(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
                   EncodeResult* result);
 
-// BadInput naming the first coordinate beyond what the format can store within a bound
-// (2^56: every stored value is at most 2^64, spec §9) and how far over the largest one is;
-// encodeFile and encodePaperFile check it before any encoding work.
-Status checkCoordinatesRepresentable(const Animation& anim);
-
 // The bytes of `encoded` (with metadata_json), checked to read back to exactly it, so
 // the file evaluates to exactly what the encoder measured. Used by encodeFile and by the
 // paper's reproduction (codec/paper/paper.h, encodePaperFile).

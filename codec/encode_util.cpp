@@ -3,13 +3,49 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 
 #include "codec/basis.h"
 
 namespace pdeanim {
 
+namespace {
+
+// The largest coordinate magnitude an encode accepts. Every value a file stores is at
+// most 2^64 in magnitude (spec §9, item 12); curve coefficients, part pivots and
+// translations and grid values reach a few times the largest coordinate, so inputs are
+// kept 2^8 below that.
+constexpr int kMaxCoordinateExp = 56;
+
+// BadInput naming the first coordinate beyond 2^kMaxCoordinateExp and how far over the
+// largest one is.
+Status checkCoordinatesRepresentable(const Animation& anim) {
+  const double limit = std::ldexp(1.0, kMaxCoordinateExp);
+  double largest = 0.0;
+  size_t first = SIZE_MAX;
+  for (size_t i = 0; i < anim.positions.size(); ++i) {
+    const double v = std::fabs(static_cast<double>(anim.positions[i]));
+    if (v > limit && first == SIZE_MAX) first = i;
+    largest = std::max(largest, v);
+  }
+  if (first == SIZE_MAX) return Status();
+  const size_t per = 3 * static_cast<size_t>(std::max<uint32_t>(anim.vertex_count, 1));
+  char text[360];
+  std::snprintf(text, sizeof text,
+                "coordinate %.4g (frame %zu, vertex %zu, axis %c) is beyond the largest magnitude the format "
+                "stores, 2^%d = %.4g (spec: every stored value is at most 2^64, with room for the fitted "
+                "coefficients); the largest coordinate, %.4g, is %.3g times over: scale the scene down",
+                static_cast<double>(anim.positions[first]), first / per, first % per / 3, "xyz"[first % 3],
+                kMaxCoordinateExp, limit, largest, largest / limit);
+  return Status(ErrorCode::BadInput, text);
+}
+
+}  // namespace
+
 Status startEncode(const Animation& anim, Encoded* out, EncodeStats* stats, Bounds* first) {
   PDEANIM_RETURN_IF_ERROR(validateAnimation(anim));
+  PDEANIM_RETURN_IF_ERROR(checkCoordinatesRepresentable(anim));
   if (!out) return Status(ErrorCode::InvalidArgument, "null output");
   *out = Encoded();
   *stats = EncodeStats();

@@ -18,8 +18,9 @@
 
 namespace pdeanim {
 
-// What every encoder does first: the animation checked (BadInput), out and stats reset,
-// the first frame's bounds (stats->bbox_diagonal).
+// What every encoder does first: the animation checked (BadInput, also for a coordinate
+// beyond 2^56, which the format could not store with room for the fitted values), out and
+// stats reset, the first frame's bounds (stats->bbox_diagonal).
 Status startEncode(const Animation& anim, Encoded* out, EncodeStats* stats, Bounds* first);
 
 // The counts in stats (curves, segments, terms) of an encoded result.

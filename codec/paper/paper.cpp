@@ -113,7 +113,6 @@ Status encodePaper(const Animation& anim, const PaperOptions& options, Encoded* 
 Status encodePaperFile(const Animation& anim, const PaperOptions& options, const std::string& metadata_json,
                        EncodeResult* result) {
   *result = EncodeResult();
-  PDEANIM_RETURN_IF_ERROR(checkCoordinatesRepresentable(anim));
   const auto start = std::chrono::steady_clock::now();
   Encoded encoded;
   PDEANIM_RETURN_IF_ERROR(encodePaper(anim, options, &encoded, &result->stats));

@@ -216,6 +216,14 @@ TEST(Encode, BadInputsAreClearErrors) {
   EncodeOptions bad_curves;
   bad_curves.curves = {{0, 1, 2}};  // does not cover the mesh
   EXPECT_EQ(encode(anim, bad_curves, &out, &stats).code(), ErrorCode::InvalidArgument);
+  // Coordinates the format cannot store are bad input for every encoder entry point,
+  // not only for encodeFile.
+  Animation huge = anim;
+  for (float& v : huge.positions) v *= std::ldexp(1.0f, 57);
+  st = encode(huge, EncodeOptions(), &out, &stats);
+  EXPECT_EQ(st.code(), ErrorCode::BadInput);
+  EXPECT_NE(st.message().find("2^56"), std::string::npos) << st.message();
+  EXPECT_EQ(encodePaper(huge, PaperOptions(), &out, &stats).code(), ErrorCode::BadInput);
 }
 
 TEST(Encode, PaperModeReproducesTheFitter) {

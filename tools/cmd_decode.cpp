@@ -29,8 +29,11 @@ Status withPath(const Status& st, const std::string& temp, const std::string& pa
   return Status(st.code(), m);
 }
 
-Status openEvaluator(const std::string& path, Encoded* encoded, Evaluator* evaluator, TimePolicy policy) {
-  std::vector<uint8_t> bytes;
+// file_bytes (if given) keeps the file as read, so that nothing reads it twice.
+Status openEvaluator(const std::string& path, Encoded* encoded, Evaluator* evaluator, TimePolicy policy,
+                     std::vector<uint8_t>* file_bytes = nullptr) {
+  std::vector<uint8_t> local;
+  std::vector<uint8_t>& bytes = file_bytes ? *file_bytes : local;
   PDEANIM_RETURN_IF_ERROR(readFile(path, &bytes));
   PDEANIM_RETURN_IF_ERROR(readEncoded(bytes.data(), bytes.size(), encoded));
   EvaluatorOptions eo;
@@ -164,8 +167,9 @@ Status outputTimes(const DecodeArgs& args, const Header& h, std::vector<double>*
 
 // .glb / .gltf / .mdd: every frame is evaluated first (these formats are written in one
 // piece), then the file is staged and renamed.
+// file: the input's bytes (what --embed stores).
 int writeWholeAnimation(const DecodeArgs& args, const Encoded& enc, Evaluator& ev, const std::vector<double>& times,
-                        bool glb, bool gltf) {
+                        bool glb, bool gltf, const std::vector<uint8_t>& file) {
   if ((glb || gltf) && times.size() > kMaxGltfFrames)
     return fail("decode", Status(ErrorCode::LimitExceeded,
                                  "a glTF output holds at most " + std::to_string(kMaxGltfFrames) + " frames (one morph target each), "
@@ -206,19 +210,18 @@ int writeWholeAnimation(const DecodeArgs& args, const Encoded& enc, Evaluator& e
     o.linear = true;
     o.name = fileStem(args.output);
     o.target_names = true;
+    // The file's bound holds end to end: what quantization adds must fit in what the
+    // encoder left of it (spec §8.1: Max_Error is measured, Error_Bound asked for).
+    const double bound = enc.header.error_bound / (1.0 - metadataReserve(enc)), used = enc.header.max_error;
     if (!args.gltf_compress.empty()) {
       o.positions = io::GltfPositions::Int16;
       o.meshopt = args.gltf_compress == "meshopt";
-      // The file's bound holds end to end: what quantization adds must fit in what the
-      // encoder left of it (spec §8.1: Max_Error is measured, Error_Bound asked for).
-      const double bound = enc.header.error_bound / (1.0 - metadataReserve(enc)), used = enc.header.max_error;
       o.max_error = bound > 0 ? std::max(bound - used, 1e-30) : 0.0;
     }
     io::GltfMorphInfo info;
     st = io::writeGltfMorph(anim, times, o, &bytes, &info);
     if (st.ok()) {
       char text[512];
-      const double bound = enc.header.error_bound / (1.0 - metadataReserve(enc)), used = enc.header.max_error;
       const std::string what = info.positions == io::GltfPositions::Int16
                                    ? "int16 positions (step " + humanNumber(info.step) + ")"
                                    : info.exp_bits > 0 ? "float32 positions (" + std::to_string(info.exp_bits) + "-bit EXPONENTIAL filter)"
@@ -232,11 +235,7 @@ int writeWholeAnimation(const DecodeArgs& args, const Encoded& enc, Evaluator& e
                          " of it; encode --reserve 0.1 leaves a tenth of the bound)").c_str()
                       : "");
     }
-    if (st.ok() && args.embed) {
-      std::vector<uint8_t> file;
-      st = readFile(args.input, &file);
-      if (st.ok()) st = io::embedPdeanimAnimation(file, enc.header.t_start, enc.header.t_end, &bytes);
-    }
+    if (st.ok() && args.embed) st = io::embedPdeanimAnimation(file, enc.header.t_start, enc.header.t_end, &bytes);
     if (st.ok() && gltf) {
       std::string text;
       st = io::gltfTextFromGlb(bytes, &text);
@@ -286,7 +285,9 @@ int runDecode(const DecodeArgs& args) {
   // be the input. Nothing is written before these checks.
   Encoded enc;
   Evaluator ev;
-  Status st = openEvaluator(args.input, &enc, &ev, args.loop ? TimePolicy::Loop : TimePolicy::Clamp);
+  std::vector<uint8_t> file;
+  Status st = openEvaluator(args.input, &enc, &ev, args.loop ? TimePolicy::Loop : TimePolicy::Clamp,
+                            args.embed ? &file : nullptr);  // --embed stores the bytes read
   if (!st.ok()) return fail("decode", st);
   st = outputTimes(args, enc.header, &times);
   if (!st.ok()) return fail("decode", st);
@@ -324,7 +325,7 @@ int runDecode(const DecodeArgs& args) {
               args.output.c_str(), obj || glb || gltf ? "about " : "", bytesText(size).c_str());
   std::fflush(stdout);
 
-  if (glb || gltf || mdd) return writeWholeAnimation(args, enc, ev, times, glb, gltf);
+  if (glb || gltf || mdd) return writeWholeAnimation(args, enc, ev, times, glb, gltf, file);
 
   // Frames are evaluated and written one at a time (memory does not grow with the
   // frame count), each file to a temporary that is renamed only when all are written.

@@ -137,12 +137,7 @@ Status OutputFiles::stageBytes(const std::string& path, const void* data, size_t
     }
     written += static_cast<size_t>(n);
   }
-  if (::fsync(fd) != 0) {
-    const int err = errno;
-    ::close(fd);
-    return sysError("cannot flush to disk", path, err);
-  }
-  if (::close(fd) != 0) return sysError("cannot write", path, errno);
+  if (::close(fd) != 0) return sysError("cannot write", path, errno);  // commit() flushes it to disk
   return Status();
 }
 

@@ -37,7 +37,7 @@ class OutputFiles {
   // atomic) and stores its name in *temp_path; the caller writes it by name (it is
   // closed). Io with strerror if it cannot be created.
   Status stage(const std::string& path, std::string* temp_path);
-  // stage() + write `size` bytes + fsync.
+  // stage() + write `size` bytes (commit() flushes them to disk).
   Status stageBytes(const std::string& path, const void* data, size_t size);
   // Flushes every staged file to disk (fsync), renames each over its target in staging
   // order, then flushes the directories (best effort: the files are already in place).

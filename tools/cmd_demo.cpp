@@ -28,14 +28,10 @@
 #include "tools/io/output_files.h"
 #include "tools/sim/procedural.h"
 #include "tools/sim/scenes.h"
-
 #include "tools/sim_input.h"
 
 namespace pdeanim::cli {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
 
 // ---------------------------------------------------------------------------------
 // The comparison table: pdeanim (the file the demo wrote) next to the bench module's

@@ -16,11 +16,8 @@
 #include "tools/sim/scenes.h"
 
 namespace pdeanim::cli {
-namespace {
 
-using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
-}  // namespace
 
 double frameDiagonal(const Animation& a, uint32_t f) { return frameBounds(a, f).diagonal(); }
 

@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <chrono>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -15,6 +16,10 @@
 #include "tools/io/output_files.h"
 
 namespace pdeanim::cli {
+
+// Wall-clock seconds since `a` (the simulation and demo timings).
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point a);
 
 struct SimArgs {
   std::string scene, motion, out_dir;

@@ -5,7 +5,7 @@
 #                    entry point for a file, encodeFile (encode_file.h).
 #   pdeanim_paper    the paper's reproduction (codec/paper/: variable-projection fit,
 #                    Bezier/B-spline baselines, paper mode), used by `compare` and the bench.
-add_library(pdeanim_runtime STATIC evaluate.cpp basis.cpp motion.cpp)
+add_library(pdeanim_runtime STATIC evaluate.cpp basis.cpp motion.cpp frame_sampler.cpp)
 target_include_directories(pdeanim_runtime PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pdeanim_runtime PUBLIC pdeanim_format Threads::Threads)
 # The spec's binary32/binary64 expressions, evaluated as written: no fused multiply-add even

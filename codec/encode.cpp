@@ -238,11 +238,13 @@ Status encodeVerifiedAuto(const Animation& anim, const EncodeOptions& options, d
   // curves' input, with the source's reference length (detected on the source, cuts
   // made files larger than none: spec/rationale.md, "Clip cuts").
   std::vector<uint8_t> cut;
+  std::vector<uint32_t> source_cuts;  // the file's 'CUTS' (spec §8.14): interpolation between frames stops at them
   stats->cuts.clear();
   stats->source_cuts = 0;
   if (options.clip_cuts) {
     std::vector<CutInfo> found = detectCuts(anim, stats->reference_length);
     stats->source_cuts = static_cast<uint32_t>(found.size());
+    for (const CutInfo& c : found) source_cuts.push_back(c.frame);
     if (curves_input != &anim) found = detectCuts(*curves_input, stats->reference_length);
     if (!found.empty()) cut.assign(anim.frame_count, 0);
     for (const CutInfo& c : found) {
@@ -261,6 +263,9 @@ Status encodeVerifiedAuto(const Animation& anim, const EncodeOptions& options, d
     PDEANIM_RETURN_IF_ERROR(encodeAuto(*curves_input, o, inner, bounds, cut, out, stats));
     out->motion = motion;
     if (!motion.empty()) out->header.flags |= kHeaderFlagMotion;
+    // Between source frames the file is the cubic through its verified frames (spec §12.13).
+    out->header.flags |= kHeaderFlagFrameInterpolation;
+    out->cuts = source_cuts;
     Evaluator ev;
     PDEANIM_RETURN_IF_ERROR(ev.init(*out));
     PDEANIM_RETURN_IF_ERROR(measureError(ev, anim, &stats->errors));

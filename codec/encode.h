@@ -35,6 +35,8 @@ struct EncodeOptions {
   // Detect clip cuts (codec/cuts.h) and give the Hermite chains a knot with a jump at
   // each (format 2.2 HermiteJump); off: every chain is C1 across the whole animation.
   // (Cuts apply to Hermite chains; with value_knots the value chains do not use them.)
+  // The source's cuts are also the file's 'CUTS' (spec §8.14), which the interpolation
+  // between frames does not cross (§12.13); off: none.
   bool clip_cuts = true;
   // encodeFile: keep the source order of the triangles (and of their corners) instead of
   // reordering them for a smaller 'TOPO' (codec/triangle_order.h).

@@ -1489,6 +1489,13 @@ void addTriangleNormals(const I* tri, size_t count, const float* p, float* norma
 
 }  // namespace
 
+Status Evaluator::normalsOf(const float* positions, float* normals) const {
+  if (!has_triangles_)
+    return Status(ErrorCode::NotAvailable, "normals need the triangles, which this Evaluator was built without (setTriangles)");
+  computeNormals(positions, normals);
+  return Status();
+}
+
 void Evaluator::computeNormals(const float* p, float* normals) const {
   std::fill(normals, normals + 3 * static_cast<size_t>(vertex_count_), 0.0f);
   addTriangleNormals(tri16_.data(), tri16_.size(), p, normals);

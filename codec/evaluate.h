@@ -140,6 +140,9 @@ class Evaluator {
   // Never writes a non-finite position: a segment whose coefficients could give one (a
   // file outside the spec's value bounds) is refused as Corrupt when it is added.
   Status evaluate(double t, float* positions, float* normals = nullptr) const;
+  // The area-weighted unit vertex normals of `positions` (as evaluate() computes them);
+  // NotAvailable without triangles.
+  Status normalsOf(const float* positions, float* normals) const;
   // Evaluates the curves of segment `segment` at local time tau in [0,1], without the
   // motion frames: the local positions (the encoder's check of its curves).
   Status evaluateSegment(uint32_t segment, double tau, float* positions) const;

@@ -19,7 +19,7 @@ bool isKnown(uint32_t type) {
   switch (type) {
     case kChunkHead: case kChunkTopo: case kChunkCrvs: case kChunkParm: case kChunkDetl:
     case kChunkMeta: case kChunkSegm: case kChunkSeek: case kChunkCorr: case kChunkPart: case kChunkMotn: case kChunkSegg:
-    case kChunkSegr:
+    case kChunkSegr: case kChunkCuts:
       return true;
   }
   return false;
@@ -30,8 +30,14 @@ bool isKnown(uint32_t type) {
 Status Assembler::outOfOrder(const std::string& where) const {
   // Indexed by stage_.
   static const char* const kExpected[] = {"'HEAD'", "'TOPO'", "'CRVS'", "'PARM'", "'DETL'",
-                                          "'PART', 'meta' or 'SEGM'", "'SEGM' or 'SEEK'", "the footer"};
+                                          "'PART', 'CUTS', 'meta' or 'SEGM'", "'SEGM' or 'SEEK'", "the footer"};
   return corruptAt(where, "chunk out of order or repeated (expected " + std::string(kExpected[static_cast<int>(stage_)]) + ")");
+}
+
+std::string Assembler::staticMissing() const {
+  if (motn_seen_ != ((encoded_.header.flags & kHeaderFlagMotion) != 0))
+    return "the header announces motion frames, but 'PART' and 'MOTN' did not follow 'DETL'";
+  return "the header sets frame interpolation (flag bit 3), but no 'CUTS' followed 'DETL' (and 'MOTN')";
 }
 
 Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
@@ -62,6 +68,11 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
     case kChunkHead:
       if (stage_ != Stage::ExpectHead) return outOfOrder(where);
       PDEANIM_RETURN_IF_ERROR(withContext(decodeHead(payload, size, &h), where));
+      // Bit 3 is defined from 2.3 (before, a reserved bit).
+      if (version_minor_ < 3 && (h.flags & kHeaderFlagFrameInterpolation) != 0)
+        return Status(ErrorCode::ReservedBitSet, where + ": header flag bit 3 (frame interpolation) is defined from "
+                                                          "version 2.3; this file is version 2." +
+                                                          std::to_string(version_minor_) + " or 1.0");
       // A coding flag, not content: consumed here (a 2.1 reader sees a reserved bit).
       if (version_minor_ >= 2) {
         coding_flags_ = h.flags & kHeaderCodingFlags;
@@ -134,9 +145,22 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       motn_seen_ = true;
       return Status();
 
-    case kChunkMeta: {
-      if (stage_ == Stage::AfterStatic && !staticReady())
+    case kChunkCuts:
+      if (version_minor_ < 3)
+        return corruptAt(where, "'CUTS' is defined from version 2.3; this file is version 2." +
+                                    std::to_string(version_minor_) + " or 1.0");
+      if ((h.flags & kHeaderFlagFrameInterpolation) == 0)
+        return corruptAt(where, "'CUTS' in a file whose header does not set frame interpolation (flag bit 3)");
+      if (stage_ == Stage::AfterStatic && motn_seen_ != ((h.flags & kHeaderFlagMotion) != 0))
         return corruptAt(where, "the header announces motion frames, but 'PART' and 'MOTN' did not follow 'DETL'");
+      if (stage_ != Stage::AfterStatic || meta_seen_ || cuts_seen_)
+        return corruptAt(where, "'CUTS' must come once, after 'DETL' (and 'MOTN'), before 'meta' and the first segment");
+      PDEANIM_RETURN_IF_ERROR(withContext(decodeCuts(payload, size, h, &encoded_.cuts), where));
+      cuts_seen_ = true;
+      return Status();
+
+    case kChunkMeta: {
+      if (stage_ == Stage::AfterStatic && !staticReady()) return corruptAt(where, staticMissing());
       if (stage_ != Stage::AfterStatic || meta_seen_) {
         if (stage_ == Stage::Segments) return corruptAt(where, "'meta' must come before the first 'SEGM'");
         return outOfOrder(where);
@@ -156,8 +180,7 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
     case kChunkSegg:
     case kChunkSegr: {
       if (stage_ != Stage::AfterStatic && stage_ != Stage::Segments) return outOfOrder(where);
-      if (!staticReady())
-        return corruptAt(where, "the header announces motion frames, but 'PART' and 'MOTN' did not follow 'DETL'");
+      if (!staticReady()) return corruptAt(where, staticMissing());
       const size_t index = encoded_.segments.size();
       if (index >= h.segment_count)
         return corruptAt(where, "more 'SEGM' chunks than segment_count " + std::to_string(h.segment_count));
@@ -198,7 +221,10 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       // spec "Versions": a file carries the lowest minor version that defines what it holds.
       if (version_minor_ == 1 && !any_q_stream_)
         return corruptAt(where, "a version 2.1 file without a range-coded 'SEGM' (\"Q_Bytes\" 5) must be version 2.0");
-      if (version_minor_ >= 2 && !any_v22_)
+      if (version_minor_ >= 3 && (h.flags & kHeaderFlagFrameInterpolation) == 0)
+        return corruptAt(where, "a version 2.3 file without header flag bit 3 (frame interpolation) must be version "
+                                "2.2 or earlier");
+      if (version_minor_ == 2 && !any_v22_)
         return corruptAt(where, "a version 2.2 file without header coding flags, a range-coded 'MOTN', a 'SEGR' or a "
                                 "HermiteJump term must be version 2.1 or 2.0");
       std::vector<SeekEntry> seek;

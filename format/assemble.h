@@ -19,10 +19,11 @@ class Assembler {
   // The footer arrived after 'SEEK'.
   Status onEnd() const;
 
-  // The static part is complete: after 'DETL', and after 'MOTN' when the header's
-  // motion flag announces motion frames.
+  // The static part is complete: after 'DETL', after 'MOTN' when the header's motion
+  // flag announces motion frames, and after 'CUTS' when it sets frame interpolation (2.3).
   bool staticReady() const {
-    return stage_ >= Stage::AfterStatic && motn_seen_ == ((encoded_.header.flags & kHeaderFlagMotion) != 0);
+    return stage_ >= Stage::AfterStatic && motn_seen_ == ((encoded_.header.flags & kHeaderFlagMotion) != 0) &&
+           cuts_seen_ == ((encoded_.header.flags & kHeaderFlagFrameInterpolation) != 0);
   }
   bool seekSeen() const { return stage_ == Stage::Done; }
   // Set from the (parsed) file header (versionMinor()): "Q_Bytes" 5 is Corrupt in a file
@@ -35,6 +36,7 @@ class Assembler {
  private:
   enum class Stage { ExpectHead, ExpectTopo, ExpectCrvs, ExpectParm, ExpectDetl, AfterStatic, Segments, Done };
   Status outOfOrder(const std::string& where) const;
+  std::string staticMissing() const;  // why staticReady() is false after 'DETL'
 
   Limits limits_;
   Stage stage_ = Stage::ExpectHead;
@@ -44,6 +46,7 @@ class Assembler {
   bool any_v22_ = false;  // a 2.2 file must hold something 2.2 defines (a "Motion_Stream", ...)
   uint32_t coding_flags_ = 0;  // (2.2) the header's coding flags (consumed)
   bool part_seen_ = false, motn_seen_ = false;  // 2.0 motion frames
+  bool cuts_seen_ = false;                      // 2.3 'CUTS'
   Encoded encoded_;
   std::vector<SeekEntry> actual_;  // where each 'SEGM' chunk really was
 };

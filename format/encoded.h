@@ -15,7 +15,8 @@
 
 namespace pdeanim {
 
-// Format version (spec/pdeanim-format.md, "Versions"). Writers write 2.2 when the header
+// Format version (spec/pdeanim-format.md, "Versions"). Writers write 2.3 when the header
+// sets kHeaderFlagFrameInterpolation (the reference encoder always does), 2.2 when it
 // sets a coding flag, 'TOPO' uses "Topology_Method" 1 (meshoptimizer), 'MOTN' is range
 // coded, a segment is a 'SEGR' or holds a HermiteJump term or value-only knots (time
 // kinds 8-10), else 2.1 when a 'SEGM' is range coded, else 2.0 (the lowest minor version
@@ -23,9 +24,9 @@ namespace pdeanim {
 // accepts 2.x files whose minor version is <= its own, and 1.0 files (a 1.0 file is a
 // 2.0 file without motion frames: the same chunks, 'PART' and 'MOTN' absent; a 2.0 file
 // is a 2.1 file whose 'SEGM' chunks all store byte planes; a 2.1 file is a 2.2 file
-// without any of the 2.2 features).
+// without any of the 2.2 features; a 2.2 file is a 2.3 file without header flag bit 3).
 constexpr uint16_t kFormatVersionMajor = 2;
-constexpr uint16_t kFormatVersionMinor = 2;
+constexpr uint16_t kFormatVersionMinor = 3;
 constexpr uint16_t kFormatVersionOldestMajor = 1;  // 1.0 files still decode
 
 // Time functions T_0(tau), T_1(tau) of one term; tau in [0,1] is the segment-local time.
@@ -184,11 +185,15 @@ constexpr uint32_t kHeaderFlagNeighbourChains = 2u;
 // Header_Flags bit 2 (2.2): 'PART' stores "Vertex_Parts" in chain order, as run flags
 // (spec 'PART'). A coding flag like bit 1: consumed by the reader.
 constexpr uint32_t kHeaderFlagChainOrderParts = 4u;
+// Header_Flags bit 3 (2.3): between source frames, positions are the interpolation of
+// the positions at the frames around t (spec §12.13), not the closed form at t; 'CUTS'
+// may list the frame intervals it does not cross. Content, kept in the decoded Header.
+constexpr uint32_t kHeaderFlagFrameInterpolation = 8u;
 // The coding flags (2.2): the writer sets them, the reader consumes them.
 constexpr uint32_t kHeaderCodingFlags = kHeaderFlagNeighbourChains | kHeaderFlagChainOrderParts;
 
 struct Header {
-  uint32_t flags = 0;               // kHeaderFlagMotion or 0; other bits reserved (0)
+  uint32_t flags = 0;               // kHeaderFlagMotion, kHeaderFlagFrameInterpolation; other bits reserved (0)
   uint32_t vertex_count = 0;
   uint32_t triangle_count = 0;
   uint32_t curve_count = 0;
@@ -251,6 +256,9 @@ struct Encoded {
   std::vector<Curve> curves;        // their vertices form a permutation of [0, vertex_count)
   std::vector<Segment> segments;    // in time order, contiguous: segments[i].t1 == segments[i+1].t0
   Motion motion;                    // format 2.0; empty in 1.0 files
+  // (2.3, with kHeaderFlagFrameInterpolation) clip cuts: frames f < frame_count - 1,
+  // strictly increasing, each a jump between source frames f and f + 1 (spec §8.14).
+  std::vector<uint32_t> cuts;
   std::string metadata_json;        // UTF-8 JSON object (encoder, settings, sources, units)
 };
 

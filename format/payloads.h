@@ -87,6 +87,11 @@ Status decodeMotion(const uint8_t* p, size_t size, const Header& header, Motion*
                     bool motion_stream_allowed = false, bool* used_motion_stream = nullptr,
                     const Limits& limits = Limits());
 
+// Clip cuts ('CUTS', 2.3): strictly increasing frames f < Frame_Count - 1, each a jump
+// between source frames f and f + 1 (none is a valid list).
+void encodeCuts(const std::vector<uint32_t>& cuts, std::vector<uint8_t>* out);
+Status decodeCuts(const uint8_t* p, size_t size, const Header& header, std::vector<uint32_t>* out);
+
 // 'SEGM' with its q values as byte planes (the 2.0 layout), or (2.1) range coded
 // ("Q_Bytes" kQBytesCoded, q_coding.h). The writer stores whichever chunk is smaller.
 enum class QCoding : uint8_t { Planes, Coded };

@@ -41,6 +41,7 @@ constexpr uint32_t kChunkParm = chunkTypeFromChars('P', 'A', 'R', 'M');  // para
 constexpr uint32_t kChunkDetl = chunkTypeFromChars('D', 'E', 'T', 'L');  // static per-point offsets
 constexpr uint32_t kChunkPart = chunkTypeFromChars('P', 'A', 'R', 'T');  // 2.0: vertex parts + pivots
 constexpr uint32_t kChunkMotn = chunkTypeFromChars('M', 'O', 'T', 'N');  // 2.0: part motion knots
+constexpr uint32_t kChunkCuts = chunkTypeFromChars('C', 'U', 'T', 'S');  // 2.3: clip cuts (frame intervals with a jump)
 constexpr uint32_t kChunkMeta = chunkTypeFromChars('m', 'e', 't', 'a');  // UTF-8 JSON (skippable)
 constexpr uint32_t kChunkSegm = chunkTypeFromChars('S', 'E', 'G', 'M');  // one time segment
 constexpr uint32_t kChunkSegg = chunkTypeFromChars('S', 'E', 'G', 'G');  // 2.0: one grid segment
@@ -214,12 +215,13 @@ struct FileBytes {
   uint64_t parameters = 0;    // 'PARM': param kinds and quantized u
   uint64_t detail = 0;        // 'DETL': static per-point offsets (the detail layer)
   uint64_t motion = 0;        // 'PART' + 'MOTN': motion frames (2.0)
+  uint64_t cuts = 0;          // 'CUTS': clip cuts (2.3)
   uint64_t coefficients = 0;  // every segment chunk: 'SEGM', 'SEGR', 'SEGG'
   uint64_t metadata = 0;      // 'meta'
   uint64_t seek = 0;          // 'SEEK'
   uint64_t other = 0;         // unknown skippable chunks
   uint64_t total() const {
-    return header + topology + curves + parameters + detail + motion + coefficients + metadata + seek + other;
+    return header + topology + curves + parameters + detail + motion + cuts + coefficients + metadata + seek + other;
   }
 };
 // Accounts the chunks of a complete file (framing checked as by listChunks).

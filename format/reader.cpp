@@ -180,6 +180,7 @@ Status measureFile(const uint8_t* data, size_t size, FileBytes* out, const Limit
       case kChunkParm: out->parameters += n; break;
       case kChunkDetl: out->detail += n; break;
       case kChunkPart: case kChunkMotn: out->motion += n; break;
+      case kChunkCuts: out->cuts += n; break;
       case kChunkSegm: case kChunkSegg: case kChunkSegr: out->coefficients += n; break;
       case kChunkMeta: out->metadata += n; break;
       case kChunkSeek: out->seek += n; break;
@@ -216,7 +217,7 @@ Status readFile(const std::string& path, std::vector<uint8_t>* out) {
 }
 
 bool encodedEqual(const Encoded& a, const Encoded& b) {
-  if (!sameHeader(a.header, b.header) || a.triangles != b.triangles || a.metadata_json != b.metadata_json ||
+  if (!sameHeader(a.header, b.header) || a.triangles != b.triangles || a.metadata_json != b.metadata_json || a.cuts != b.cuts ||
       a.curves.size() != b.curves.size() || a.segments.size() != b.segments.size() || !sameMotion(a.motion, b.motion))
     return false;
   for (size_t i = 0; i < a.curves.size(); ++i)
@@ -288,7 +289,7 @@ Status RandomAccessReader::open(const uint8_t* data, size_t size, const Limits& 
   }
   if (!assembler.staticReady())
     return Status(ErrorCode::Corrupt, chunkContext(loadLE32(data + offset), offset) +
-                                          ": before 'HEAD', 'TOPO', 'CRVS', 'PARM' and 'DETL' (and 'MOTN' after 'PART')");
+                                          ": before 'HEAD', 'TOPO', 'CRVS', 'PARM' and 'DETL' (and 'MOTN' after 'PART', 'CUTS' with frame interpolation)");
   static_ = std::move(assembler.mutableEncoded());
   const Header& h = static_.header;
   // What loadSegment validates a segment against (kept when the static part is released).

@@ -67,9 +67,9 @@ bool valueInBounds(int32_t q, int exp) {
 }  // namespace
 
 Status validateHeader(const Header& h, const Limits& limits) {
-  if ((h.flags & ~kHeaderFlagMotion) != 0)
+  if ((h.flags & ~(kHeaderFlagMotion | kHeaderFlagFrameInterpolation)) != 0)
     return Status(ErrorCode::ReservedBitSet, "header flags are " + std::to_string(h.flags) +
-                                                 ", only bit 0 (motion frames) is defined");
+                                                 ", only bits 0 (motion frames) and 3 (frame interpolation) are defined");
   if (h.vertex_count == 0) return corrupt("vertex_count is 0");
   if (h.vertex_count > limits.max_vertices) return overLimit("vertex_count", h.vertex_count, limits.max_vertices);
   if (h.triangle_count > limits.max_triangles) return overLimit("triangle_count", h.triangle_count, limits.max_triangles);
@@ -446,6 +446,13 @@ Status validateEncoded(const Encoded& e, const Limits& limits) {
   PDEANIM_RETURN_IF_ERROR(withContext(validateDetail(e.curves), "curves"));
   PDEANIM_RETURN_IF_ERROR(withContext(validateMotion(h, e.motion), "motion"));
   PDEANIM_RETURN_IF_ERROR(withContext(validateMetadata(e.metadata_json, limits), "metadata"));
+  if (!e.cuts.empty()) {  // spec §8.14: what decodeCuts accepts
+    if ((h.flags & kHeaderFlagFrameInterpolation) == 0) return corrupt("cuts without header flag bit 3 (frame interpolation)");
+    for (size_t i = 0; i < e.cuts.size(); ++i)
+      if (uint64_t(e.cuts[i]) + 1 >= h.frame_count || (i > 0 && e.cuts[i] <= e.cuts[i - 1]))
+        return corrupt("cut " + std::to_string(i) + " at frame " + std::to_string(e.cuts[i]) +
+                       ": cuts must increase and lie before the last frame");
+  }
   if (e.segments.size() != h.segment_count)
     return corrupt(std::to_string(e.segments.size()) + " segments, segment_count is " + std::to_string(h.segment_count));
   for (size_t i = 0; i < e.segments.size(); ++i) {

@@ -158,6 +158,11 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
     total_raw = motn.raw;
     file.insert(file.end(), motn.chunk.begin(), motn.chunk.end());
   }
+  if ((e.header.flags & kHeaderFlagFrameInterpolation) != 0) {  // spec §8.14: present iff the flag is set
+    payload.clear();
+    encodeCuts(e.cuts, &payload);
+    PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkCuts, payload, options, cctx.get(), &total_raw));
+  }
   if (!e.metadata_json.empty()) {
     payload.assign(e.metadata_json.begin(), e.metadata_json.end());
     PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkMeta, payload, options, cctx.get(), &total_raw));
@@ -207,14 +212,15 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSeek, payload, options, cctx.get(), &total_raw));
   appendFooter(&file, seek_offset, static_cast<uint32_t>(file.size() - seek_offset));
   // A file has the lowest minor version that defines what it holds (spec "Versions"):
-  // 2.2 with a header coding flag (neighbour-rank chains, chain-order parts), a method-1
+  // 2.3 with header flag bit 3 (frame interpolation; 'CUTS' needs it), else 2.2 with a header coding flag (neighbour-rank chains, chain-order parts), a method-1
   // 'TOPO', a range-coded 'MOTN', a 'SEGR' or a 2.2 time kind (HermiteJump, value-only
   // knots), else 2.1 if a 'SEGM' is range coded, else 2.0. ("Version_Minor" is outside
   // every checksum.)
   any_v22 = any_v22 || topo_meshopt || (head.flags & kHeaderCodingFlags) != 0;
   for (const Segment& s : e.segments)
     for (const Term& t : s.terms) any_v22 = any_v22 || timeKindMinVersionMinor(t.time) >= 2;
-  storeLE16(file.data() + 10, any_v22 ? 2 : (any_q_stream ? 1 : 0));
+  const bool v23 = (head.flags & kHeaderFlagFrameInterpolation) != 0;
+  storeLE16(file.data() + 10, v23 ? 3 : any_v22 ? 2 : (any_q_stream ? 1 : 0));
   *out = std::move(file);
   return Status();
 }

@@ -21,11 +21,11 @@ endfunction()
 pdeanim_test_program(pdeanim_format_tests safe LIBS pdeanim_runtime pdeanim_format SOURCES
   format/test_format_chains.cpp format/test_format_codec_agreement.cpp format/test_format_corruption.cpp
   format/test_format_cuts.cpp format/test_format_fuzz_replay.cpp format/test_format_golden.cpp
-  format/test_format_index.cpp format/test_format_inflate.cpp format/test_format_range_coder.cpp format/test_format_roundtrip.cpp
+  format/test_format_index.cpp format/test_format_inflate.cpp format/test_format_interpolation.cpp format/test_format_range_coder.cpp format/test_format_roundtrip.cpp
   format/test_format_status.cpp format/test_format_stream.cpp format/test_format_streams.cpp
   format/test_format_topo.cpp format/test_format_value.cpp)
 pdeanim_test_program(pdeanim_runtime_tests safe LIBS pdeanim_codec pdeanim_runtime pdeanim_format SOURCES
-  runtime/test_basis.cpp runtime/test_decode_compact.cpp runtime/test_decode_evaluator.cpp
+  runtime/test_basis.cpp runtime/test_frame_sampler.cpp runtime/test_decode_compact.cpp runtime/test_decode_evaluator.cpp
   runtime/test_decode_motion.cpp runtime/test_decode_packed_motion.cpp runtime/test_decode_stream.cpp
   runtime/test_decode_value_bounds.cpp runtime/test_decode_window.cpp)
 add_custom_target(pdeanim_safe_tests DEPENDS pdeanim_format_tests pdeanim_runtime_tests)
@@ -43,7 +43,7 @@ if(PDEANIM_BUILD_TOOLS)
   # The CLI with every command (bench, bench-decode and demo need PDEANIM_BUILD_BENCH).
   if(PDEANIM_BUILD_BENCH)
   pdeanim_test_program(pdeanim_cli_tests main LIBS pdeanim_bench pdeanim_tools pdeanim_c SOURCES
-    cli/test_bench.cpp cli/test_cli.cpp cli/test_compare.cpp cli/test_gltf.cpp cli/test_io.cpp cli/test_io_atomic.cpp
+    cli/test_bench.cpp cli/test_between_frames.cpp cli/test_cli.cpp cli/test_compare.cpp cli/test_gltf.cpp cli/test_io.cpp cli/test_io_atomic.cpp
     cli/test_gltf_clients.cpp cli/test_hostile.cpp cli/test_reliability.cpp cli/test_sim.cpp
     cli/test_sim_cloth.cpp cli/test_size_regression.cpp)
   endif()

@@ -220,6 +220,16 @@ inline Encoded cutsEncoded() {
   return e;
 }
 
+// Format 2.3: tinyEncoded() that interpolates between source frames (Header_Flags bit 3,
+// spec §12.13) with clip cuts after frames 5, 6 and 20 ('CUTS', §8.14): two adjacent
+// cuts, one alone, none near the ends.
+inline Encoded interpolationEncoded() {
+  Encoded e = tinyEncoded();
+  e.header.flags |= kHeaderFlagFrameInterpolation;
+  e.cuts = {5, 6, 20};
+  return e;
+}
+
 // (2.2) tinyEncoded with its Hermite chain moved to c2 z (after that slot's terms) and a
 // value-only (Catmull-Rom) chain on c2 y: ValueStart + 2 knots, then ValueCont + 2
 // knots, then ValueCont + 1 knot; so the q streams mix terms of 8 and of 4 values.
@@ -457,15 +467,17 @@ inline std::vector<uint8_t> joinFile(const std::vector<RawChunk>& chunks, bool f
   }
   appendFooter(&file, seek_offset, seek_size);
   ZSTD_freeCCtx(cctx);
-  // The lowest minor version for the content, as the writer does: 2.2 if the header
+  // The lowest minor version for the content, as the writer does: 2.3 if the header sets
+  // frame interpolation (flag bit 3), 2.2 if the header
   // sets a coding flag, 'TOPO' uses "Topology_Method" 1, there is a 'SEGR', a range-coded
   // 'MOTN' ("Motion_Coding" 3 after "Rot_Exps") or a HermiteJump, else 2.1 only if a
   // 'SEGM' holds a range-coded "Q_Stream".
   uint32_t curve_count = 0, part_count = 0;
-  bool any_q_stream = false, any_v22 = false, any_jump = false;
+  bool any_q_stream = false, any_v22 = false, any_jump = false, v23 = false;
   for (const RawChunk& c : chunks) {
     if (c.type == kChunkHead && c.payload.size() >= 16) {
       curve_count = loadLE32(c.payload.data() + 12);
+      v23 = (loadLE32(c.payload.data()) & kHeaderFlagFrameInterpolation) != 0;
       any_v22 = any_v22 || (loadLE32(c.payload.data()) & kHeaderCodingFlags) != 0;
     }
     if (c.type == kChunkTopo && !c.payload.empty() && c.payload[0] == kTopoMethodMeshopt) any_v22 = true;
@@ -481,7 +493,7 @@ inline std::vector<uint8_t> joinFile(const std::vector<RawChunk>& chunks, bool f
       for (const Term& t : s.terms) any_jump = any_jump || t.time == TimeKind::HermiteJump;
     }
   }
-  storeLE16(file.data() + 10, any_v22 || any_jump ? 2 : (any_q_stream ? 1 : 0));
+  storeLE16(file.data() + 10, v23 ? 3 : any_v22 || any_jump ? 2 : (any_q_stream ? 1 : 0));
   return file;
 }
 

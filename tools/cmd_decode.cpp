@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "codec/evaluate.h"
+#include "codec/frame_sampler.h"
 #include "format/pdeanim_format.h"
 #include "tools/cli_check.h"
 #include "tools/commands.h"
@@ -168,8 +169,8 @@ Status outputTimes(const DecodeArgs& args, const Header& h, std::vector<double>*
 // .glb / .gltf / .mdd: every frame is evaluated first (these formats are written in one
 // piece), then the file is staged and renamed.
 // file: the input's bytes (what --embed stores).
-int writeWholeAnimation(const DecodeArgs& args, const Encoded& enc, Evaluator& ev, const std::vector<double>& times,
-                        bool glb, bool gltf, const std::vector<uint8_t>& file) {
+int writeWholeAnimation(const DecodeArgs& args, const Encoded& enc, const Evaluator& ev, FrameSampler& sampler,
+                        const std::vector<double>& times, bool glb, bool gltf, const std::vector<uint8_t>& file) {
   if ((glb || gltf) && times.size() > kMaxGltfFrames)
     return fail("decode", Status(ErrorCode::LimitExceeded,
                                  "a glTF output holds at most " + std::to_string(kMaxGltfFrames) + " frames (one morph target each), "
@@ -189,7 +190,7 @@ int writeWholeAnimation(const DecodeArgs& args, const Encoded& enc, Evaluator& e
     return fail("decode", Status(ErrorCode::LimitExceeded, "the output would hold more than 2^28 coordinates: use a lower --fps"));
   anim.positions.resize(times.size() * per);
   for (size_t i = 0; i < times.size(); ++i) {
-    const Status st = ev.evaluate(times[i], anim.frame(static_cast<uint32_t>(i)));
+    const Status st = sampler.evaluate(times[i], anim.frame(static_cast<uint32_t>(i)));
     if (!st.ok()) return fail("decode", st);
   }
   std::vector<uint8_t> bytes;
@@ -288,6 +289,8 @@ int runDecode(const DecodeArgs& args) {
   std::vector<uint8_t> file;
   Status st = openEvaluator(args.input, &enc, &ev, args.loop ? TimePolicy::Loop : TimePolicy::Clamp,
                             args.embed ? &file : nullptr);  // --embed stores the bytes read
+  FrameSampler sampler;  // between source frames, spec §12.13
+  if (st.ok()) st = sampler.init(&ev, enc.header, enc.cuts);
   if (!st.ok()) return fail("decode", st);
   st = outputTimes(args, enc.header, &times);
   if (!st.ok()) return fail("decode", st);
@@ -325,7 +328,7 @@ int runDecode(const DecodeArgs& args) {
               args.output.c_str(), obj || glb || gltf ? "about " : "", bytesText(size).c_str());
   std::fflush(stdout);
 
-  if (glb || gltf || mdd) return writeWholeAnimation(args, enc, ev, times, glb, gltf, file);
+  if (glb || gltf || mdd) return writeWholeAnimation(args, enc, ev, sampler, times, glb, gltf, file);
 
   // Frames are evaluated and written one at a time (memory does not grow with the
   // frame count), each file to a temporary that is renamed only when all are written.
@@ -340,7 +343,7 @@ int runDecode(const DecodeArgs& args) {
     if (!st.ok()) return fail("decode", withPath(st, pc2_temp, args.output));
   }
   for (size_t i = 0; i < times.size(); ++i) {
-    st = ev.evaluate(times[i], pose.data());
+    st = sampler.evaluate(times[i], pose.data());
     if (!st.ok()) return fail("decode", st);
     if (obj) {
       std::string temp;
@@ -367,8 +370,9 @@ struct EvalArgs {
   bool loop = false;
 };
 
-// Random access: only the segment holding t (and its predecessor, whose last knot
-// values a continued Hermite chain starts from) is read and decoded.
+// Random access: only the segments holding the times t needs are read and decoded (t's
+// own, or between frames the up to four frames' of spec §12.13), each with its
+// predecessor when a continued chain starts from its last knot values.
 Status evaluateAt(const std::vector<uint8_t>& bytes, double t, TimePolicy policy, std::vector<float>* pose,
                   std::vector<uint32_t>* triangles) {
   RandomAccessReader index;
@@ -378,15 +382,22 @@ Status evaluateAt(const std::vector<uint8_t>& bytes, double t, TimePolicy policy
   eo.policy = policy;
   Evaluator ev;
   PDEANIM_RETURN_IF_ERROR(ev.initStatic(s, eo));
-  const size_t i = index.findSegment(ev.policyTime(t));
-  Segment seg, prev;
-  PDEANIM_RETURN_IF_ERROR(index.loadSegment(i, &seg));
-  const bool needs_prev = segmentContinues(seg);
-  if (needs_prev) PDEANIM_RETURN_IF_ERROR(index.loadSegment(i - 1, &prev));
-  PDEANIM_RETURN_IF_ERROR(ev.setSegment(static_cast<uint32_t>(i), seg, needs_prev ? &prev : nullptr));
+  FrameSampler sampler;
+  PDEANIM_RETURN_IF_ERROR(sampler.init(&ev, s.header, s.cuts));
+  double needed[4];
+  const int count = sampler.timesFor(t, needed);
+  for (int k = 0; k < count; ++k) {
+    const size_t i = index.findSegment(needed[k]);
+    if (ev.segmentLoaded(static_cast<uint32_t>(i))) continue;
+    Segment seg, prev;
+    PDEANIM_RETURN_IF_ERROR(index.loadSegment(i, &seg));
+    const bool needs_prev = segmentContinues(seg);
+    if (needs_prev) PDEANIM_RETURN_IF_ERROR(index.loadSegment(i - 1, &prev));
+    PDEANIM_RETURN_IF_ERROR(ev.setSegment(static_cast<uint32_t>(i), seg, needs_prev ? &prev : nullptr));
+  }
   pose->resize(static_cast<size_t>(ev.vertexCount()) * 3);
   *triangles = s.triangles;
-  return ev.evaluate(t, pose->data());
+  return sampler.evaluate(t, pose->data());
 }
 
 int runEval(const EvalArgs& args) {

@@ -79,6 +79,15 @@ void printText(const Summary& s, const std::string& path) {
               h.error_bound == 0.0f ? " (none)" : "", h.u_bits, paramName(h.param), hexFlags(h.flags).c_str());
   if (!s.encoded.motion.empty())
     std::printf("  motion frames: %u parts, %u knots\n", s.encoded.motion.part_count, s.encoded.motion.knot_count);
+  if (h.flags & kHeaderFlagFrameInterpolation) {
+    std::string cuts;
+    for (size_t i = 0; i < s.encoded.cuts.size() && i < 16; ++i) cuts += (i ? ", " : "") + std::to_string(s.encoded.cuts[i]);
+    if (s.encoded.cuts.size() > 16) cuts += ", ...";
+    std::printf("  between frames: Catmull-Rom of the frames (spec 12.13), %zu clip cuts%s%s%s\n", s.encoded.cuts.size(),
+                cuts.empty() ? "" : " (after frames ", cuts.c_str(), cuts.empty() ? "" : ")");
+  } else {
+    std::printf("  between frames: the closed form at t\n");
+  }
   std::printf("  %.3f bits per vertex per frame\n", bitsPerVertexFrame(s));
 
   std::printf("chunks\n  %3s  %-6s %10s %10s %10s  %s\n", "#", "type", "offset", "stored", "raw", "flags");
@@ -100,6 +109,7 @@ void printText(const Summary& s, const std::string& path) {
   row("parameters", b.parameters, "'PARM' quantized u");
   row("detail", b.detail, "'DETL' static offsets");
   row("motion", b.motion, "'PART' + 'MOTN' motion frames");
+  if (b.cuts > 0) row("cuts", b.cuts, "'CUTS' clip cuts");
   row("coefficients", b.coefficients, "'SEGM' terms");
   row("metadata", b.metadata, "'meta' JSON");
   row("seek", b.seek, "'SEEK' seek table");
@@ -146,6 +156,8 @@ void printJson(const Summary& s, const std::string& path) {
   j["space_bases"] = s.bases;
   j["curves_with_offsets"] = s.curves_with_offsets;
   j["bits_per_vertex_frame"] = bitsPerVertexFrame(s);
+  j["frame_interpolation"] = (h.flags & kHeaderFlagFrameInterpolation) != 0;
+  j["cuts"] = s.encoded.cuts;
   json chunks = json::array();
   for (const ChunkInfo& c : s.chunks)
     chunks.push_back({{"type", chunkTypeName(c.type)},
@@ -156,7 +168,7 @@ void printJson(const Summary& s, const std::string& path) {
   j["chunks"] = chunks;
   const FileBytes& b = s.bytes;
   j["bytes"] = {{"header", b.header},   {"topology", b.topology},         {"curves", b.curves},
-                {"parameters", b.parameters}, {"detail", b.detail}, {"motion", b.motion}, {"coefficients", b.coefficients},
+                {"parameters", b.parameters}, {"detail", b.detail}, {"motion", b.motion}, {"cuts", b.cuts}, {"coefficients", b.coefficients},
                 {"metadata", b.metadata}, {"seek", b.seek},             {"other", b.other},
                 {"total", b.total()}};
   json segments = json::array();

@@ -35,7 +35,20 @@ def main():
                 for fr, want in enumerate(frames):
                     got = ev.eval(f.t_start + fr / f.fps)
                     differ += sum(1 for v in range(f.V) for ax in range(3) if got[v][ax] != want[v][ax])
-                print('%s: %d frames x %d vertices, %d values differ' % (name, len(frames), f.V, differ))
+                between = 0
+                if f.flags & 8:  # 2.3 frame interpolation (§12.13): also between frames, near the ends and the cuts
+                    ks = sorted({k for k in [0, f.F // 3, f.F - 2] + [c + d for c in f.cuts for d in (-1, 0, 1)]
+                                 if 0 <= k <= f.F - 2})
+                    times = [f.t_start + (k + u) / f.fps for k in ks for u in (0.25, 0.5)]
+                    mid = os.path.join(tmp, name + '.mid.pc2')
+                    subprocess.run([a.pdeanim, 'decode', path, '--times', ','.join(repr(t) for t in times), '-o', mid],
+                                   check=True, stdout=subprocess.DEVNULL)
+                    for t, want in zip(times, specdec.read_pc2(mid)['frames']):
+                        got = ev.eval(t)
+                        differ += sum(1 for v in range(f.V) for ax in range(3) if got[v][ax] != want[v][ax])
+                    between = len(times)
+                print('%s: %d frames + %d times between frames x %d vertices, %d values differ' %
+                      (name, len(frames), between, f.V, differ))
                 failed += differ > 0
             except Exception as e:  # a decode error is a failure of the check
                 print('%s: FAILED: %s' % (name, e))

@@ -337,6 +337,7 @@ class File:
     def __init__(self, data):
         self.data = data
         self.chunks = []
+        self.cuts = []  # §8.14 (2.3)
         self.parse()
 
     # ---- container
@@ -348,8 +349,8 @@ class File:
         if len(d) < 16:
             raise DecodeError("Truncated")
         self.vmaj, self.vmin, res = struct.unpack_from('<HHI', d, 8)
-        if not ((self.vmaj == 2 and self.vmin <= 2) or (self.vmaj, self.vmin) == (1, 0)):
-            raise DecodeError("UnsupportedVersion", f"{self.vmaj}.{self.vmin}; reads 1.0, 2.0-2.2")
+        if not ((self.vmaj == 2 and self.vmin <= 3) or (self.vmaj, self.vmin) == (1, 0)):
+            raise DecodeError("UnsupportedVersion", f"{self.vmaj}.{self.vmin}; reads 1.0, 2.0-2.3")
         if res:
             raise DecodeError("ReservedBitSet")
         self.segs = []
@@ -373,7 +374,8 @@ class File:
             if xxh32(d[p:p + 16 + stored]) != ck:
                 raise DecodeError("ChecksumMismatch", typ)
             pay = d[p + 16:p + 16 + stored]
-            known = ('HEAD', 'TOPO', 'CRVS', 'PARM', 'DETL', 'PART', 'MOTN', 'meta', 'SEGM', 'SEGG', 'SEGR', 'CORR', 'SEEK')
+            known = ('HEAD', 'TOPO', 'CRVS', 'PARM', 'DETL', 'PART', 'MOTN', 'CUTS', 'meta', 'SEGM', 'SEGG', 'SEGR', 'CORR',
+                     'SEEK')
             if flags & 1 and typ[0].islower() and typ not in known:
                 pay = b''  # an unknown skippable chunk is skipped, never decompressed (spec §4)
             elif flags & 1:
@@ -406,7 +408,7 @@ class File:
     # ---- HEAD
     def c_HEAD(self, r, off, size):
         self.flags = r.u32()
-        allowed = 7 if (self.vmaj, self.vmin) >= (2, 2) else (1 if self.vmaj == 2 else 0)
+        allowed = 15 if (self.vmaj, self.vmin) >= (2, 3) else 7 if (self.vmaj, self.vmin) >= (2, 2) else (1 if self.vmaj == 2 else 0)
         if self.flags & ~allowed:
             raise DecodeError("ReservedBitSet", "Header_Flags")
         if self.flags & 4 and not self.flags & 1:
@@ -662,6 +664,25 @@ class File:
                 raise DecodeError("Corrupt", "knot value")
         sc = 2.0 ** e
         return [x * sc for x in q]
+
+    # ---- CUTS (2.3, §8.14)
+    def c_CUTS(self, r, off, size):
+        if (self.vmaj, self.vmin) < (2, 3) or not self.flags & 8:
+            raise DecodeError("Corrupt", "CUTS before 2.3 or without Header_Flags bit 3")
+        n = r.varint()
+        if n > self.F - 1:
+            raise DecodeError("Corrupt", "Cut_Count")
+        f = 0
+        cuts = []
+        for i in range(n):
+            d = r.varint()
+            if i > 0 and d < 1:
+                raise DecodeError("Corrupt", "cuts must increase")
+            f += d
+            if f + 1 >= self.F:
+                raise DecodeError("Corrupt", "cut after the last frame")
+            cuts.append(f)
+        self.cuts = cuts
 
     def c_meta(self, r, off, size):
         self.meta = bytes(r.rest())
@@ -1201,7 +1222,51 @@ class Evaluator:
         return mats
 
     def eval(self, t, tol=False):
-        """positions at t; with tol=True also the §12.9 tolerance per vertex and axis (without the 1e-5 D part)"""
+        """positions at t (§12.13 between frames when Header_Flags bit 3 is set); with tol=True also the
+        §12.9 tolerance per vertex and axis (without the 1e-5 D part), at source frames only"""
+        f = self.f
+        if not f.flags & 8:
+            return self.eval_closed(t, tol)
+        t = min(max(t, f.t_start), f.t_end)
+        F = f.F
+        s = (t - f.t_start) * f.fps
+        s = min(max(s, 0.0), float(F - 1))
+        r = float(round(s))
+        if abs(s - r) < 1e-9:
+            s = r
+        if s == int(s) or F == 1:
+            return self.eval_closed(f.t_start + int(s) / f.fps, tol)
+        k = int(math.floor(s))
+        u = s - k
+        u2 = u * u
+        u3 = u2 * u
+        c = [0.5 * (2.0 * u2 - u - u3), 0.5 * (2.0 - 5.0 * u2 + 3.0 * u3),
+             0.5 * (u + 4.0 * u2 - 3.0 * u3), 0.5 * (u3 - u2)]
+        cut = set(f.cuts)
+        if k in cut:
+            c = [0.0, 1.0 - u, u, 0.0]
+        else:
+            if k == 0 or (k - 1) in cut:
+                c[1] = c[1] + 2.0 * c[0]
+                c[2] = c[2] - c[0]
+                c[0] = 0.0
+            if k + 2 == F or (k + 1) in cut:
+                c[2] = c[2] + 2.0 * c[3]
+                c[1] = c[1] - c[3]
+                c[3] = 0.0
+        w = [f32(x) for x in c]
+        X = [self.eval_closed(f.t_start + (k - 1 + j) / f.fps) if c[j] != 0.0 else None for j in range(4)]
+        out = []
+        for v in range(f.V):
+            p = []
+            for a in range(3):
+                terms = [f32(w[j] * X[j][v][a]) if c[j] != 0.0 else 0.0 for j in range(4)]
+                p.append(f32(f32(f32(terms[0] + terms[1]) + terms[2]) + terms[3]))
+            out.append(p)
+        return out
+
+    def eval_closed(self, t, tol=False):
+        """§12.2-12.12: the closed form (or grid segment) at t"""
         f = self.f
         self.tol = [[0.0, 0.0, 0.0] for _ in range(f.V)] if tol else None
         F32 = f32 if self.f32mode else (lambda x: x)

@@ -117,7 +117,8 @@ TEST(ClipCuts, EncodeWithCutsMeetsTheBoundAtEveryFrame) {
       EXPECT_EQ(r.stats.cuts, (std::vector<uint32_t>{9, 31, 32, 46, 47}));
       Encoded e;
       ASSERT_TRUE(readEncoded(r.bytes.data(), r.bytes.size(), &e).ok());
-      EXPECT_EQ(r.bytes[10], 2) << "a file with HermiteJump terms is version 2.2";
+      EXPECT_EQ(r.bytes[10], 3) << "an encoded file interpolates between frames: version 2.3";
+      EXPECT_EQ(e.cuts, (std::vector<uint32_t>{9, 31, 32, 46, 47})) << "the source's cuts are the file's 'CUTS'";
       EXPECT_GT(countJumps(e), 0u);
       Evaluator ev;
       ASSERT_TRUE(ev.init(e).ok());
@@ -156,7 +157,17 @@ TEST(ClipCuts, RigidJumpsFollowedByMotionFramesNeedNoJumpKnot) {
   EXPECT_EQ(r.stats.source_cuts, 5u);
   EXPECT_GT(r.stats.parts, 0u);
   EXPECT_TRUE(r.stats.cuts.empty());
-  EXPECT_EQ(r.bytes, plain.bytes);
+  // The same file but for 'CUTS', which lists the source's cuts for the interpolation
+  // between frames (spec §8.14).
+  Encoded a, b;
+  ASSERT_TRUE(readEncoded(r.bytes.data(), r.bytes.size(), &a).ok());
+  ASSERT_TRUE(readEncoded(plain.bytes.data(), plain.bytes.size(), &b).ok());
+  EXPECT_EQ(a.cuts, (std::vector<uint32_t>{9, 31, 32, 46, 47}));  // a jump at frame f is the cut f - 1
+  EXPECT_TRUE(b.cuts.empty());
+  b.cuts = a.cuts;
+  std::vector<uint8_t> rewritten;
+  ASSERT_TRUE(writeEncoded(b, WriteOptions(), &rewritten).ok());
+  EXPECT_EQ(r.bytes, rewritten);
   EXPECT_LE(r.stats.errors.max, 1e-3 * diagonal(anim));
 }
 

@@ -288,7 +288,7 @@ TEST(EncodeValue, BoundHoldsOnEveryFrameAcrossSegments) {
         EXPECT_GT(k.value_cont, 0u);
         std::vector<uint8_t> bytes;
         ASSERT_TRUE(writeEncoded(enc, WriteOptions(), &bytes).ok());
-        EXPECT_EQ(bytes[10], 2u);  // version 2.2
+        EXPECT_EQ(bytes[10], 3u);  // version 2.3 (frame interpolation)
         Encoded back;
         ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &back).ok());
         const double bound = rel * frameBounds(anim, 0).diagonal();
@@ -309,7 +309,10 @@ TEST(EncodeValue, HermitePathStaysAvailable) {
   const Kinds k = countKinds(enc);
   EXPECT_EQ(k.value, 0u);
   EXPECT_GT(k.hermite, 0u);
-  // With the other 2.2 codings off, the Hermite file is a 2.1 / 2.0 file.
+  // With the other 2.2 codings off and without the 2.3 frame interpolation, the Hermite
+  // file is a 2.1 / 2.0 file.
+  enc.header.flags &= ~kHeaderFlagFrameInterpolation;
+  enc.cuts.clear();
   std::vector<uint8_t> bytes;
   WriteOptions wo;
   wo.chain_coding = ChainCoding::Deltas;

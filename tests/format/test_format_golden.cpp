@@ -1,5 +1,5 @@
 // Golden bytes: the bitstream pinned as a byte array (meshoptimizer's kVertexDataV1
-// style) and as files per version in tests/data/v1.0/, v2.0/, v2.1/ and v2.2/. A 2.2 decoder
+// style) and as files per version in tests/data/v1.0/, v2.0/, v2.1/, v2.2/ and v2.3/. A 2.3 decoder
 // reads the 1.0, 2.0 and 2.1 files unchanged (spec "Versions"); the writer's bytes are
 // pinned against the 2.1 files (content without 2.2 features) and the 2.2 ones.
 //
@@ -93,6 +93,7 @@ std::string dataPath(const std::string& name, const char* version = "v1.0") {
 std::string dataPath2(const std::string& name) { return dataPath(name, "v2.0"); }
 std::string dataPath21(const std::string& name) { return dataPath(name, "v2.1"); }
 std::string dataPath22(const std::string& name) { return dataPath(name, "v2.2"); }
+std::string dataPath23(const std::string& name) { return dataPath(name, "v2.3"); }
 
 std::vector<uint8_t> readOrEmpty(const std::string& path) {
   std::vector<uint8_t> bytes;
@@ -354,13 +355,26 @@ TEST(FormatGolden, ValueRawFileIsPinned) {
   EXPECT_TRUE(encodedEqual(back, fixtures::valueEncoded()));
 }
 
+TEST(FormatGolden, InterpolationRawFileIsPinned) {
+  // (2.3) Header_Flags bit 3 and 'CUTS', chunks raw; the rest is the 2.1 tinyEncoded.
+  const std::vector<uint8_t> golden = readOrEmpty(dataPath23("interpolation-raw.pdeanim"));
+  ASSERT_FALSE(golden.empty()) << dataPath23("interpolation-raw.pdeanim");
+  EXPECT_EQ(golden[10], 3u);
+  EXPECT_EQ(writeBytes(fixtures::interpolationEncoded(), 0), golden);
+  Encoded back;
+  ASSERT_TRUE(readEncoded(golden.data(), golden.size(), &back).ok());
+  EXPECT_TRUE(encodedEqual(back, fixtures::interpolationEncoded()));
+  EXPECT_EQ(back.cuts, (std::vector<uint32_t>{5, 6, 20}));
+  EXPECT_NE(back.header.flags & kHeaderFlagFrameInterpolation, 0u);
+}
+
 void writeOut(const std::string& path, const std::vector<uint8_t>& bytes) {
   ASSERT_TRUE(fixtures::writeFileForTest(path, bytes)) << path;
 }
 
 TEST(FormatGolden, DISABLED_RegenerateGoldenFiles) {
-  // Writes the current version's (2.2) files only; tests/data/v1.0/, v2.0/ and v2.1/ stay
-  // as those versions wrote them (the 2.1 files' bytes are still pinned above).
+  // Writes the 2.2 and 2.3 files; tests/data/v1.0/, v2.0/ and v2.1/ stay as those
+  // versions wrote them (the 2.1 files' bytes are still pinned above).
   writeOut(dataPath22("cuts-raw.pdeanim"), writeBytes(fixtures::cutsEncoded(), 0));
   writeOut(dataPath22("chains-raw.pdeanim"), writeBytes(tinyEncoded(), 0, QCodingChoice::Auto, ChainCoding::Neighbours));
   writeOut(dataPath22("parts-raw.pdeanim"), chainOrderPartsBytes());
@@ -369,6 +383,7 @@ TEST(FormatGolden, DISABLED_RegenerateGoldenFiles) {
   // fixtures: Version21FilesStillDecode).
   writeOut(dataPath22("topo-raw.pdeanim"), writeBytes(fixtures::topoEncoded(), 0));
   writeOut(dataPath22("value-raw.pdeanim"), writeBytes(fixtures::valueEncoded(), 0));
+  writeOut(dataPath23("interpolation-raw.pdeanim"), writeBytes(fixtures::interpolationEncoded(), 0));
   const std::vector<uint8_t> m = writeBytes(minimalEncoded(), 0);
   for (size_t i = 0; i < m.size(); ++i) std::printf("0x%02x,%s", m[i], i % 16 == 15 ? "\n" : " ");
   std::printf("\n");

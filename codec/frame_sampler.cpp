@@ -1,0 +1,173 @@
+#include "codec/frame_sampler.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pdeanim {
+
+Status FrameSampler::init(const Evaluator* evaluator, const Header& header, const std::vector<uint32_t>& cuts) {
+  if (!evaluator) return Status(ErrorCode::InvalidArgument, "FrameSampler: no evaluator");
+  if (!(header.fps > 0) || header.frame_count == 0)
+    return Status(ErrorCode::InvalidArgument, "FrameSampler: the header has no frames");
+  ev_ = evaluator;
+  t_start_ = header.t_start;
+  fps_ = header.fps;
+  frames_ = header.frame_count;
+  vertices_ = evaluator->vertexCount();
+  interpolate_ = (header.flags & kHeaderFlagFrameInterpolation) != 0;
+  cuts_ = cuts;
+  clear();
+  return Status();
+}
+
+void FrameSampler::clear() {
+  for (Held& h : held_) {
+    h.frame = -1;
+    h.used = 0;
+  }
+}
+
+size_t FrameSampler::memoryBytes() const {
+  size_t n = 0;
+  for (const Held& h : held_) n += h.p.size() * sizeof(float);
+  return n;
+}
+
+bool FrameSampler::cutAfter(int64_t frame) const {
+  return frame >= 0 && std::binary_search(cuts_.begin(), cuts_.end(), static_cast<uint32_t>(frame));
+}
+
+void FrameSampler::weights(double t, int64_t* first, float w[4], bool* exact) const {
+  // spec §12.13: the frame coordinate s of t, snapped to a frame within 1e-9 so that
+  // source frame times give exactly the verified frame positions.
+  const double last = static_cast<double>(frames_ - 1);
+  double s = (ev_->policyTime(t) - t_start_) * fps_;
+  if (!(s > 0)) s = 0;
+  if (s > last) s = last;
+  const double r = std::nearbyint(s);
+  if (std::fabs(s - r) < 1e-9) s = r;
+  if (s == r || frames_ == 1) {
+    *first = static_cast<int64_t>(r) - 1;
+    w[0] = 0.0f, w[1] = 1.0f, w[2] = 0.0f, w[3] = 0.0f;
+    *exact = true;
+    return;
+  }
+  int64_t k = static_cast<int64_t>(std::floor(s));
+  if (k > static_cast<int64_t>(frames_) - 2) k = static_cast<int64_t>(frames_) - 2;
+  const double u = s - static_cast<double>(k);
+  const double u2 = u * u, u3 = u2 * u;
+  double c0 = 0.5 * (2.0 * u2 - u - u3);
+  double c1 = 0.5 * (2.0 - 5.0 * u2 + 3.0 * u3);
+  double c2 = 0.5 * (u + 4.0 * u2 - 3.0 * u3);
+  double c3 = 0.5 * (u3 - u2);
+  if (cutAfter(k)) {
+    // The jump lies inside this interval, and no frame says where: a straight line.
+    c0 = 0.0, c1 = 1.0 - u, c2 = u, c3 = 0.0;
+  } else {
+    // One-sided at the file's ends and next to a cut: the missing neighbour is the
+    // reflection 2 X(end) - X(next), folded into the weights.
+    if (k == 0 || cutAfter(k - 1)) {
+      c1 += 2.0 * c0;
+      c2 -= c0;
+      c0 = 0.0;
+    }
+    if (k + 2 == static_cast<int64_t>(frames_) || cutAfter(k + 1)) {
+      c2 += 2.0 * c3;
+      c1 -= c3;
+      c3 = 0.0;
+    }
+  }
+  *first = k - 1;
+  w[0] = static_cast<float>(c0), w[1] = static_cast<float>(c1), w[2] = static_cast<float>(c2),
+  w[3] = static_cast<float>(c3);
+  *exact = false;
+}
+
+int FrameSampler::timesFor(double t, double times[4]) const {
+  if (!interpolate_) {
+    times[0] = ev_->policyTime(t);
+    return 1;
+  }
+  int64_t first = 0;
+  float w[4];
+  bool exact = false;
+  weights(t, &first, w, &exact);
+  int n = 0;
+  for (int i = 0; i < 4; ++i) {
+    if (w[i] == 0.0f) continue;
+    const int64_t f = std::max<int64_t>(0, std::min<int64_t>(first + i, static_cast<int64_t>(frames_) - 1));
+    times[n++] = t_start_ + static_cast<double>(f) / fps_;
+  }
+  return n;
+}
+
+Status FrameSampler::frame(int64_t f, const float** out) {
+  f = std::max<int64_t>(0, std::min<int64_t>(f, static_cast<int64_t>(frames_) - 1));
+  Held* victim = &held_[0];
+  for (Held& h : held_) {
+    if (h.frame == f) {
+      h.used = ++clock_;
+      *out = h.p.data();
+      return Status();
+    }
+    if (h.used < victim->used) victim = &h;
+  }
+  victim->p.resize(3 * static_cast<size_t>(vertices_));
+  victim->frame = -1;
+  const double t = t_start_ + static_cast<double>(f) / fps_;
+  PDEANIM_RETURN_IF_ERROR(ev_->evaluate(t, victim->p.data()));
+  victim->frame = f;
+  victim->used = ++clock_;
+  *out = victim->p.data();
+  return Status();
+}
+
+namespace {
+
+template <bool kOuterLeft, bool kOuterRight>
+void blend(const float* const p[4], const float w[4], size_t n, float* out) {
+  const float w0 = w[0], w1 = w[1], w2 = w[2], w3 = w[3];
+  const float* p0 = p[0];
+  const float* p1 = p[1];
+  const float* p2 = p[2];
+  const float* p3 = p[3];
+  for (size_t i = 0; i < n; ++i) {
+    const float a = kOuterLeft ? w0 * p0[i] : 0.0f;
+    const float d = kOuterRight ? w3 * p3[i] : 0.0f;
+    out[i] = ((a + w1 * p1[i]) + w2 * p2[i]) + d;
+  }
+}
+
+}  // namespace
+
+Status FrameSampler::evaluate(double t, float* positions, float* normals) {
+  if (!ev_) return Status(ErrorCode::InvalidArgument, "FrameSampler: not initialized");
+  if (!std::isfinite(t)) return Status(ErrorCode::BadInput, "FrameSampler: t is not finite");
+  if (!interpolate_) return ev_->evaluate(t, positions, normals);
+  int64_t first = 0;
+  float w[4];
+  bool exact = false;
+  weights(t, &first, w, &exact);
+  const size_t n = 3 * static_cast<size_t>(vertices_);
+  if (exact) {
+    // A source frame: the evaluator's own result (also with normals), bit for bit.
+    return ev_->evaluate(t_start_ + static_cast<double>(first + 1) / fps_, positions, normals);
+  }
+  const float* p[4] = {nullptr, nullptr, nullptr, nullptr};
+  for (int i = 0; i < 4; ++i)
+    if (w[i] != 0.0f) PDEANIM_RETURN_IF_ERROR(frame(first + i, &p[i]));
+  // spec §12.13 step 4: every product and sum rounded to binary32 in this order, no FMA;
+  // a tap of weight 0 (only the outer two can be) adds +0 and has no frame.
+  if (p[0] && p[3])
+    blend<true, true>(p, w, n, positions);
+  else if (p[0])
+    blend<true, false>(p, w, n, positions);
+  else if (p[3])
+    blend<false, true>(p, w, n, positions);
+  else
+    blend<false, false>(p, w, n, positions);
+  if (normals) PDEANIM_RETURN_IF_ERROR(ev_->normalsOf(positions, normals));
+  return Status();
+}
+
+}  // namespace pdeanim

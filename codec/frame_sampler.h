@@ -1,0 +1,72 @@
+// pdeanim runtime — positions between source frames (spec §12.13, files with header flag
+// bit 3): the Catmull-Rom interpolation of the positions at the four source frames around
+// t, whose taps do not cross a clip cut ('CUTS'); linear across the interval of a cut.
+//
+// At a source frame time the position is the Evaluator's (the one the encoder verified);
+// between two frames it is a fixed 4-tap blend of frame positions, so a file never
+// evaluates worse between frames than a cubic through its own verified frames, and the
+// per-vertex work of a t between held frames is a short loop over contiguous arrays.
+// The sampler holds the positions of the last few frames it evaluated (kHeldFrames), so
+// forward playback computes each source frame once however many times it is shown.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "codec/evaluate.h"
+#include "format/encoded.h"
+#include "format/status.h"
+
+namespace pdeanim {
+
+class FrameSampler {
+ public:
+  static constexpr int kHeldFrames = 4;
+
+  // `evaluator` (not owned) must outlive the sampler; header gives T_Start, Fps,
+  // Frame_Count and the flags, `cuts` the file's 'CUTS' (Encoded::cuts). The evaluator's
+  // time policy applies to t. Without header flag bit 3 (files before 2.3) the sampler
+  // evaluates the closed form at t, as those versions define.
+  Status init(const Evaluator* evaluator, const Header& header, const std::vector<uint32_t>& cuts);
+  bool interpolates() const { return interpolate_; }
+
+  // The Catmull-Rom weights of spec §12.13 for t (after the time policy): frames
+  // first .. first + 3 (indices clamped to the file's frames, see the spec) and their
+  // weights. *exact: t is a source frame time (within 1e-9 of a frame): frame `first + 1`
+  // with weight 1.
+  // Only with interpolates().
+  void weights(double t, int64_t* first, float w[4], bool* exact) const;
+
+  // The times the evaluator is asked for to evaluate t (after the time policy): t itself
+  // when the sampler does not interpolate, the frame time at a source frame, else the
+  // distinct frame times of the taps with a nonzero weight. Returns their count (1..4);
+  // a runtime that loads segments lazily loads the segments holding them.
+  int timesFor(double t, double times[4]) const;
+
+  // positions (and normals, if non-null): 3 * vertexCount() floats. NotAvailable if a
+  // frame it needs is in a segment the evaluator does not hold.
+  Status evaluate(double t, float* positions, float* normals = nullptr);
+
+  // Forget the held frames (after the evaluator's segments changed content: never
+  // needed for a file's own segments, whose frames do not change).
+  void clear();
+  size_t memoryBytes() const;
+
+ private:
+  Status frame(int64_t f, const float** out);
+  const Evaluator* ev_ = nullptr;
+  double t_start_ = 0, fps_ = 0;
+  uint32_t frames_ = 0, vertices_ = 0;
+  bool interpolate_ = false;
+  std::vector<uint32_t> cuts_;
+  bool cutAfter(int64_t frame) const;  // a cut between `frame` and `frame` + 1
+  struct Held {
+    int64_t frame = -1;
+    uint64_t used = 0;
+    std::vector<float> p;
+  };
+  Held held_[kHeldFrames];
+  uint64_t clock_ = 0;
+};
+
+}  // namespace pdeanim

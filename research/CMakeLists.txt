@@ -34,3 +34,6 @@ target_link_libraries(pdeanim_draco_study PRIVATE draco::draco)
 # q_study.cpp and streams_study.cpp measured the context variants of the 'SEGM' q values
 # and the 'MOTN' stream; the product keeps only the format's contexts, so they build
 # against the tree they were written for (README.md "Stream coding studies").
+# Coders of the 'SEGR' q values, independent pages and 'MOTN' blocks (README.md "Page and coder study").
+add_executable(pdeanim_page_study page_study.cpp)
+target_link_libraries(pdeanim_page_study PRIVATE pdeanim_format PkgConfig::ZSTD)

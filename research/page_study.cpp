@@ -874,7 +874,14 @@ inline uint32_t predictQ(int32_t q, int s_prev, int s) {  // as format/chunk_seg
 // mode 3: as mode 1, and every Hermite / Value term left without a predictor (a page's
 // first knot of a chain, a chain's first knot after a Cont start, a Start) is predicted
 // from the file's frame-0 value of its chain (RestRef), except those references themselves.
-QStream makeStream(const Segment& s, const std::vector<int>& page, int want, int mode, const RestRef* rest = nullptr) {
+// mode 4: as mode 3, but in a segment after the first, the terms outside its last page
+// are predicted from the chain's last coded knot in the previous segment (`prev`, which
+// lies in that segment's last page; fallback: frame 0), and the last page from frame 0:
+// a page then needs itself, the static part and the previous segment's last page, which
+// decodes alone (a Cont chain's evaluation needs that page anyway).
+using KnotMap = std::map<std::pair<size_t, int>, Term>;
+QStream makeStream(const Segment& s, const std::vector<int>& page, int want, int mode, const RestRef* rest = nullptr,
+                   const KnotMap* prev = nullptr) {
   std::vector<int64_t> pred = hermitePredictors(s);
   if (want >= 0 && mode != 0)
     for (size_t slot = 0; slot + 1 < s.term_offsets.size(); ++slot)
@@ -897,7 +904,9 @@ QStream makeStream(const Segment& s, const std::vector<int>& page, int want, int
   // Residuals computed on the full segment (predictors may sit in other pages when not
   // restarting), then taken for the page's terms.
   std::vector<int32_t> full = qResiduals(s, pred);
-  if (mode == 3 && rest) {
+  int last_page = 0;
+  for (int p : page) last_page = std::max(last_page, p);
+  if ((mode == 3 || mode == 4) && rest) {
     size_t nc = 0;
     for (const Term& t : s.terms) nc += timeKindHasCoefficients(t.time);
     size_t k = 0;
@@ -908,11 +917,19 @@ QStream makeStream(const Segment& s, const std::vector<int>& page, int want, int
         const size_t kk = k++;
         if (pred[i] >= 0 || t.time < TimeKind::HermiteStart) continue;
         if (&s == rest->seg0 && (t.time == TimeKind::HermiteStart || t.time == TimeKind::ValueStart)) continue;
-        const auto it = rest->start.find(std::make_pair(slot, int(t.basis)));
-        if (it == rest->start.end() || timeKindIsValue(it->second.time) != timeKindIsValue(t.time)) continue;
-        const Term& r = it->second;
+        const auto key = std::make_pair(slot, int(t.basis));
+        const Term* r = nullptr;
+        if (mode == 4 && prev && !page.empty() && page[i] != last_page) {
+          const auto pt = prev->find(key);
+          if (pt != prev->end() && timeKindIsValue(pt->second.time) == timeKindIsValue(t.time)) r = &pt->second;
+        }
+        if (!r) {
+          const auto it = rest->start.find(key);
+          if (it == rest->start.end() || timeKindIsValue(it->second.time) != timeKindIsValue(t.time)) continue;
+          r = &it->second;
+        }
         for (int j = 0; j < timeKindCoefficientCount(t.time); ++j)
-          full[j * nc + kk] = static_cast<int32_t>(static_cast<uint32_t>(full[j * nc + kk]) - predictQ(r.q[j], r.step_exp, t.step_exp));
+          full[j * nc + kk] = static_cast<int32_t>(static_cast<uint32_t>(full[j * nc + kk]) - predictQ(r->q[j], r->step_exp, t.step_exp));
       }
   }
   std::vector<QTermInfo> finfo = qTermInfo(s, pred);
@@ -1132,10 +1149,25 @@ CodeResult codeAll(const std::vector<QStream>& streams, const std::string& which
 // The q streams of every non-grid segment of e: whole segments (P = 0) or pages of P frames.
 std::vector<QStream> buildStreams(const Encoded& e, int P, int mode, const RestRef* rest) {
   std::vector<QStream> ps;
+  KnotMap prev;  // mode 4: the previous non-grid segment's last coded Hermite / Value term per chain
+  bool have_prev = false;
   for (const Segment& s : e.segments) {
-    if (s.grid) continue;
+    if (s.grid) {
+      have_prev = false;  // a grid segment between: no chain continues through it
+      prev.clear();
+      continue;
+    }
+    KnotMap last;
+    if (mode == 4)
+      for (size_t slot = 0; slot + 1 < s.term_offsets.size(); ++slot)
+        for (uint32_t i = s.term_offsets[slot]; i < s.term_offsets[slot + 1]; ++i)
+          if (s.terms[i].time >= TimeKind::HermiteStart && timeKindHasCoefficients(s.terms[i].time))
+            last[std::make_pair(slot, int(s.terms[i].basis))] = s.terms[i];
+    const KnotMap* pv = have_prev ? &prev : nullptr;
     if (P == 0) {
-      ps.push_back(makeStream(s, {}, -1, mode, rest));
+      ps.push_back(makeStream(s, {}, -1, mode, rest, pv));
+      prev.swap(last);
+      have_prev = true;
       continue;
     }
     const uint32_t n = s.frame_end - s.frame_begin;
@@ -1143,7 +1175,9 @@ std::vector<QStream> buildStreams(const Encoded& e, int P, int mode, const RestR
     const std::vector<int64_t> fr = termFrames(s);
     std::vector<int> page(s.terms.size());
     for (size_t i = 0; i < fr.size(); ++i) page[i] = std::min<int>(static_cast<int>(fr[i] / P), np - 1);
-    for (int p = 0; p < np; ++p) ps.push_back(makeStream(s, page, p, mode, rest));
+    for (int p = 0; p < np; ++p) ps.push_back(makeStream(s, page, p, mode, rest, pv));
+    prev.swap(last);
+    have_prev = true;
   }
   return ps;
 }
@@ -1203,7 +1237,10 @@ int main(int argc, char** argv) {
     file_counts[fi]["seg"] = countStatic(buildStreams(f.e, 0, 0, &rest));
     file_counts[fi]["seg-rest"] = countStatic(buildStreams(f.e, 0, 3, &rest));
     if (pages)
-      for (int P : g_pages) file_counts[fi][std::to_string(P) + "-rest"] = countStatic(buildStreams(f.e, P, 3, &rest));
+      for (int P : g_pages) {
+        file_counts[fi][std::to_string(P) + "-rest"] = countStatic(buildStreams(f.e, P, 3, &rest));
+        file_counts[fi][std::to_string(P) + "-prevseg"] = countStatic(buildStreams(f.e, P, 4, &rest));
+      }
     for (auto& kv : file_counts[fi]) addCounts(&total_counts[kv.first], kv.second, 1);
   }
   auto looTable = [&](size_t fi, const std::string& key) {
@@ -1303,28 +1340,28 @@ int main(int argc, char** argv) {
     // Question 2: pages of P frames.
     if (pages)
       for (int P : g_pages) {
-        for (int mode = 0; mode < 4; ++mode) {
+        for (int mode = 0; mode < 5; ++mode) {
           const std::vector<QStream> ps = buildStreams(f.e, P, mode, &rest);
-          const std::string suffix = mode == 1 ? "" : mode == 0 ? "-keeppred" : mode == 2 ? "-keyed" : "-rest";
+          const std::string suffix = mode == 1 ? "" : mode == 0 ? "-keeppred" : mode == 2 ? "-keyed" : mode == 3 ? "-rest" : "-prevseg";
           // The trained tables (stored once per file) from the streams they code: a page's
           // first term of a curve and axis has no neighbour, unlike in a whole segment.
           Trained pt;
           pt.st = trainStatic(ps);
           pt.fast = trainFast(ps, &pt.fast_bytes);
           pt.cinit = trainC(pt.st);
-          if (mode == 3) {  // leave-one-out tables
+          if (mode >= 3) {  // leave-one-out tables
             Trained lt;
-            lt.st = looTable(fi, std::to_string(P) + "-rest");
+            lt.st = looTable(fi, std::to_string(P) + (mode == 3 ? "-rest" : "-prevseg"));
             lt.cinit = trainC(lt.st);
             for (const char* c : {"d", "c2T"}) {
               const CodeResult r = codeAll(ps, c, &lt, timed);
-              row(f, "page", std::string(c) == "d" ? "dL-rest" : "c2L-rest", P, r.bytes, r.values, ps.size(), r.ns, 0,
+              row(f, "page", std::string(c) == "d" ? "dL" + suffix : "c2L" + suffix, P, r.bytes, r.values, ps.size(), r.ns, 0,
                   r.worst_us);
             }
           }
           for (const char* c : {"a", "bT", "c1", "c2", "c2T", "d"}) {
-            if (mode != 1 && std::string(c) != "a" && std::string(c) != "d" && !(mode == 3 && std::string(c) == "c2T")) continue;
-            const CodeResult r = codeAll(ps, c, &pt, timed && (mode == 1 || mode == 3));
+            if (mode != 1 && std::string(c) != "a" && std::string(c) != "d" && !(mode >= 3 && std::string(c) == "c2T")) continue;
+            const CodeResult r = codeAll(ps, c, &pt, timed && (mode == 1 || mode == 3));  // mode 4 decodes as 3
             const std::string cs = c;
             const uint64_t tb = cs == "bT" ? pt.fast_bytes : (cs == "c2T" || cs == "d") ? pt.st.bytes : 0;
             row(f, "page", cs + suffix, P, r.bytes, r.values, ps.size(), r.ns, tb, r.worst_us);

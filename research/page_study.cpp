@@ -44,6 +44,7 @@
 #include "format/pdeanim_format.h"
 #include "format/q_coding.h"
 #include "format/range_coder.h"
+#include "format/term_coding.h"
 #include "format/validate.h"
 
 using namespace pdeanim;
@@ -1146,6 +1147,37 @@ CodeResult codeAll(const std::vector<QStream>& streams, const std::string& which
 
 }  // namespace
 
+// The term fields' share of 'SEGR' ("Stream_Term_Counts" and the term fields, spec §8.13):
+// the Segment_Stream of s without its fixed part, minus a stream of its q values alone (one
+// range coder codes both, so the split is exact to a few bytes). With P > 0, the same for
+// each page of P frames as a segment of its own (the page's terms, the slots kept), summed.
+uint64_t fieldBytes(const Segment& s, int P) {
+  auto one = [](const Segment& t) -> uint64_t {
+    std::vector<uint8_t> all, q;
+    encodeSegmentStream(t, &all);
+    const std::vector<int64_t> pred = hermitePredictors(t);
+    encodeQStream(qResiduals(t, pred), qTermInfo(t, pred), &q);
+    return all.size() - kSegmentFixedSize - q.size();
+  };
+  if (P == 0) return one(s);
+  const uint32_t n = s.frame_end - s.frame_begin;
+  const int np = std::max<int>(1, static_cast<int>((n + P - 1) / P));
+  const std::vector<int64_t> fr = termFrames(s);
+  uint64_t sum = 0;
+  for (int p = 0; p < np; ++p) {
+    Segment t;
+    t.t0 = s.t0, t.t1 = s.t1, t.frame_begin = s.frame_begin, t.frame_end = s.frame_end;
+    t.term_offsets.push_back(0);
+    for (size_t slot = 0; slot + 1 < s.term_offsets.size(); ++slot) {
+      for (uint32_t i = s.term_offsets[slot]; i < s.term_offsets[slot + 1]; ++i)
+        if (std::min<int>(static_cast<int>(fr[i] / P), np - 1) == p) t.terms.push_back(s.terms[i]);
+      t.term_offsets.push_back(static_cast<uint32_t>(t.terms.size()));
+    }
+    sum += one(t);
+  }
+  return sum;
+}
+
 // The q streams of every non-grid segment of e: whole segments (P = 0) or pages of P frames.
 std::vector<QStream> buildStreams(const Encoded& e, int P, int mode, const RestRef* rest) {
   std::vector<QStream> ps;
@@ -1201,6 +1233,7 @@ int main(int argc, char** argv) {
   bool timed = false;
   bool pages = true, motn = true;
   bool speed = false;  // only: decode speeds, every coder timed in turn within each run
+  bool fields = false;  // only: the term fields' bytes, whole segments and pages
   std::vector<std::string> inputs;
   for (int a = 1; a < argc; ++a) {
     const std::string s = argv[a];
@@ -1217,6 +1250,7 @@ int main(int argc, char** argv) {
     }
     else if (s == "--no-motn") motn = false;
     else if (s == "--speed") speed = true;
+    else if (s == "--fields") fields = true;
     else inputs.push_back(s);
   }
   std::printf("family\tscene\tbound\tfile_bytes\tstudy\tvariant\tP\tbytes\tvalues\tstreams\tdecode_ns\ttable_bytes\tworst_stream_us\n");
@@ -1254,6 +1288,23 @@ int main(int argc, char** argv) {
     loadFile(in, &f);
     std::fprintf(stderr, "%s %s\n", f.scene.c_str(), f.bound.c_str());
 
+    if (fields) {
+      uint64_t terms = 0;
+      for (const Segment& s : f.e.segments) terms += s.terms.size();
+      std::vector<int> ps = {0};
+      ps.insert(ps.end(), g_pages.begin(), g_pages.end());
+      for (int P : ps) {
+        uint64_t b = 0, streams = 0;
+        for (const Segment& s : f.e.segments) {
+          if (s.grid) continue;
+          b += fieldBytes(s, P);
+          streams += P == 0 ? 1 : std::max<uint32_t>(1, (s.frame_end - s.frame_begin + P - 1) / P);
+        }
+        row(f, "fields", "fields", P, b, terms, streams, 0, 0, 0);
+      }
+      std::fflush(stdout);
+      continue;
+    }
     if (speed) {
       // Every configuration is decoded once per run, in turn, so that a change of the
       // machine's load hits them alike; the best of g_reps runs is kept.

@@ -15,11 +15,13 @@
 //         files' table (leave-one-out: a table built into the decoder, 0 bytes);
 //   page  the same split into pages of P frames, each its own stream (see makeStream for
 //         the predictor modes keeppred / independent / keyed / rest);
-//   motn  the 'MOTN' knot stream (spec §8.11) whole and in blocks of B knots.
+//   motn  the 'MOTN' knot stream (spec §8.11) whole and in blocks of B knots;
+//   fields (--fields only) the 'SEGR' term fields' bytes, whole segments and per page;
+//   speed  (--speed only) decode times, every configuration timed in turn within each run.
 // Every decoder is run and checked against the values it was given; decode times are the
 // best of --reps runs (the machine is shared: the minimum is the least disturbed).
 //
-//   page_study [--time] [--speed] [--reps N] [--pages 4,8,16,30] [--no-pages] [--no-motn]
+//   page_study [--time] [--speed] [--fields] [--reps N] [--pages 4,8,16,30] [--no-pages] [--no-motn]
 //              FAMILY:SCENE:BOUND:FILE ...   > rows.tsv
 //
 // All files of one bound go in one call (the leave-one-out tables are over them).

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <thread>
 
 #include "codec/evaluate.h"
 #include "codec/grid.h"
@@ -11,44 +12,96 @@
 namespace pdeanim {
 
 namespace {
-Status encodeOnce(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
-                  EncodeResult* result, Encoded* encoded);
 
-size_t sizeAt(const Encoded& e, int level) {
+// Whether `bytes` read back to exactly `encoded`, so the file evaluates to exactly what
+// the encoder measured.
+Status checkReadsBack(const std::vector<uint8_t>& bytes, const Encoded& encoded) {
+  Encoded decoded;
+  PDEANIM_RETURN_IF_ERROR(readEncoded(bytes.data(), bytes.size(), &decoded));
+  if (!encodedEqual(decoded, encoded))
+    return Status(ErrorCode::Internal, "the written file does not read back to what was encoded; no file written");
+  return Status();
+}
+
+// The total size of each segment's chunk ('SEGM', 'SEGR' or 'SEGG'), in segment order, of
+// `e` written at zstd `level`, and the file's size.
+Status segmentChunkSizes(const Encoded& e, int level, std::vector<uint64_t>* sizes, uint64_t* file_size) {
   WriteOptions w;
   w.zstd_level = level;
   std::vector<uint8_t> bytes;
-  return writeEncoded(e, w, &bytes).ok() ? bytes.size() : SIZE_MAX;
+  PDEANIM_RETURN_IF_ERROR(writeEncoded(e, w, &bytes));
+  std::vector<ChunkInfo> chunks;
+  PDEANIM_RETURN_IF_ERROR(listChunks(bytes.data(), bytes.size(), &chunks));
+  sizes->clear();
+  for (const ChunkInfo& c : chunks)
+    if (chunkIsSegment(c.type)) sizes->push_back(c.totalSize());
+  if (sizes->size() != e.segments.size()) return Status(ErrorCode::Internal, "segmentChunkSizes: segment count");
+  *file_size = bytes.size();
+  return Status();
 }
+
+// One candidate of the part-count search, compared at zstd level 3 (as the grid fallback
+// compares segments): `plain` as encode() made it and, if the grid fallback made it
+// smaller, `grid` with some segments stored as quantized positions.
+struct Candidate {
+  Status status;
+  EncodeStats stats;
+  Encoded plain, grid;
+  bool has_grid = false;
+  ErrorStats grid_errors;  // of `grid`, every source frame
+  uint64_t size3 = 0;      // bytes at level 3 of grid if has_grid, else of plain
+};
 
 // The plain fallback (spec "Grid segments"): from the last segment back, a segment
 // becomes a grid segment where that makes the file smaller (compared at zstd level 3)
 // and no later segment continues its chains; motion frames go if no segment uses them.
-// The result is verified like any encode. `e` is what result->bytes hold.
-Status applyGridFallback(const Animation& anim, const Encoded& e, EncodeResult* result) {
-  const double bound = result->stats.bound_abs;
+// Each segment is its own chunk, so a file's size changes by exactly the size change
+// of the one chunk replaced: the sizes of every segment's chunk as it is and as a grid
+// segment with each predictor come from one write each (the file as it is, and every
+// segment a grid segment), not one write per trial. The result is verified like any
+// encode and kept only if it holds the bound.
+Status applyGridFallback(const Animation& anim, const std::vector<uint64_t>& current, Candidate* c) {
+  const Encoded& e = c->plain;
+  const double bound = c->stats.bound_abs;
   if (!(bound > 0)) return Status();
   const double step = gridStepForBound(bound, detectSourceGrid(anim));
   if (!(step >= kGridMinStep && step <= kGridMaxStep)) return Status();
-  Encoded best = e;
-  size_t best_size = sizeAt(best, 3);
-  bool changed = false;
-  for (size_t i = e.segments.size(); i-- > 0;) {
-    if (i + 1 < best.segments.size() && !best.segments[i + 1].grid && segmentContinues(best.segments[i + 1])) continue;
-    const Segment& s = best.segments[i];
-    Segment grid;
-    if (!makeGridSegment(anim, s.frame_begin, s.frame_end, s.t0, s.t1, step, &grid).ok()) continue;
-    // The predictor whose file is smallest (what zstd makes of the residuals decides).
-    Encoded trial = best;
-    size_t trial_size = SIZE_MAX;
+  const size_t n = e.segments.size();
+  std::vector<Segment> grid(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Segment& s = e.segments[i];
+    // Cannot fail above the float32 floor encode() enforces (coordinates are then at
+    // most about 2^21 steps, kGridMaxQ is 2^30); if it does, no segment is replaced.
+    if (!makeGridSegment(anim, s.frame_begin, s.frame_end, s.t0, s.t1, step, &grid[i]).ok()) return Status();
+  }
+  // Per segment the predictor whose chunk is smallest (what zstd makes of the residuals
+  // decides; ties: the lower predictor).
+  std::vector<uint64_t> grid_size(n, UINT64_MAX);
+  std::vector<uint8_t> grid_predictor(n, 1);
+  {
+    Encoded probe = e;
+    std::vector<uint64_t> sizes;
+    uint64_t total = 0;
     for (uint8_t predictor = 1; predictor <= 4; ++predictor) {
-      Encoded t = best;
-      grid.grid_predictor = predictor;
-      t.segments[i] = grid;
-      const size_t n = sizeAt(t, 3);
-      if (n < trial_size) trial_size = n, trial = std::move(t);
+      for (size_t i = 0; i < n; ++i) {
+        probe.segments[i] = grid[i];
+        probe.segments[i].grid_predictor = predictor;
+      }
+      if (!segmentChunkSizes(probe, 3, &sizes, &total).ok()) continue;  // e.g. a residual over int32
+      for (size_t i = 0; i < n; ++i)
+        if (sizes[i] < grid_size[i]) grid_size[i] = sizes[i], grid_predictor[i] = predictor;
     }
-    if (trial_size < best_size) best = std::move(trial), best_size = trial_size, changed = true;
+  }
+  Encoded best = e;
+  bool changed = false;
+  uint64_t size3 = c->size3;
+  for (size_t i = n; i-- > 0;) {
+    if (i + 1 < n && !best.segments[i + 1].grid && segmentContinues(best.segments[i + 1])) continue;
+    if (grid_size[i] >= current[i]) continue;
+    best.segments[i] = std::move(grid[i]);
+    best.segments[i].grid_predictor = grid_predictor[i];
+    size3 = size3 - current[i] + grid_size[i];
+    changed = true;
   }
   if (!changed) return Status();
   bool any_curves = false;
@@ -56,6 +109,8 @@ Status applyGridFallback(const Animation& anim, const Encoded& e, EncodeResult* 
   if (!any_curves && !best.motion.empty()) {
     best.motion = Motion();
     best.header.flags &= ~kHeaderFlagMotion;
+    std::vector<uint64_t> sizes;
+    if (!segmentChunkSizes(best, 3, &sizes, &size3).ok()) return Status();
   }
   // Verify through the runtime path, then keep it only if it holds the bound.
   Evaluator ev;
@@ -64,48 +119,81 @@ Status applyGridFallback(const Animation& anim, const Encoded& e, EncodeResult* 
   PDEANIM_RETURN_IF_ERROR(measureError(ev, anim, &err));
   if (err.max > bound) return Status();
   best.header.max_error = static_cast<float>(err.max);
-  std::vector<uint8_t> bytes;
-  PDEANIM_RETURN_IF_ERROR(writeEncoded(best, WriteOptions(), &bytes));
-  if (bytes.size() >= result->bytes.size()) return Status();
-  result->bytes = std::move(bytes);
-  result->stats.errors = err;
-  result->stats.grid_segments = 0;
-  for (const Segment& s : best.segments) result->stats.grid_segments += s.grid ? 1 : 0;
-  if (best.motion.empty()) result->stats.parts = 0;
+  c->grid = std::move(best);
+  c->grid_errors = std::move(err);
+  c->has_grid = true;
+  c->size3 = size3;
   return Status();
+}
+
+// A candidate: encode() with `options` as given (its parts), the triangles in `triangles`
+// (if not empty), then the grid fallback.
+void encodeCandidate(const Animation& anim, const EncodeOptions& options, const std::vector<uint32_t>& triangles,
+                     const std::string& metadata_json, Candidate* c) {
+  c->status = encode(anim, options, &c->plain, &c->stats);
+  if (!c->status.ok()) return;
+  if (!triangles.empty()) c->plain.triangles = triangles;
+  c->plain.metadata_json = metadata_json;
+  std::vector<uint64_t> current;
+  c->status = segmentChunkSizes(c->plain, 3, &current, &c->size3);
+  if (c->status.ok() && options.grid_fallback) c->status = applyGridFallback(anim, current, c);
 }
 
 }  // namespace
 
 Status encodeFile(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
                   EncodeResult* result) {
-  if (options.parts >= 0) {
-    Encoded encoded;
-    PDEANIM_RETURN_IF_ERROR(encodeOnce(anim, options, metadata_json, result, &encoded));
-    return options.grid_fallback ? applyGridFallback(anim, encoded, result) : Status();
-  }
   // Automatic motion frames: encode with each candidate part count, each with its own grid
   // fallback (the candidate smallest without the fallback is not always smallest with it),
-  // and keep the smallest file.
+  // and keep the smallest file, compared at zstd level 3 like the grid fallback; only the
+  // one kept is written at the final level and read back. The triangle order depends on
+  // the triangles alone: it is chosen once. With threads, the candidates run at the same
+  // time (each with the threads given: they finish at different times).
   const auto start = std::chrono::steady_clock::now();
-  const std::vector<int> candidates = partCandidates(anim);
-  EncodeResult best;
-  bool have = false;
-  Status last;
-  for (size_t i = 0; i < candidates.size(); ++i) {
-    EncodeOptions o = options;
-    o.parts = candidates[i];
-    if (options.progress)
-      o.progress = [&, i](double x) { options.progress((i + x) / static_cast<double>(candidates.size())); };
-    EncodeResult r;
-    Encoded encoded;
-    last = encodeOnce(anim, o, metadata_json, &r, &encoded);
-    if (!last.ok()) continue;
-    if (options.grid_fallback) PDEANIM_RETURN_IF_ERROR(applyGridFallback(anim, encoded, &r));
-    if (!have || r.bytes.size() < best.bytes.size()) best = std::move(r), have = true;
+  const std::vector<int> parts = options.parts >= 0 ? std::vector<int>{options.parts} : partCandidates(anim);
+  std::vector<uint32_t> triangles;
+  if (!options.keep_triangle_order) triangles = smallestTriangleOrder(anim.triangles, anim.vertex_count);
+  const size_t n = parts.size();
+  std::vector<Candidate> candidates(n);
+  std::vector<EncodeOptions> o(n, options);
+  for (size_t i = 0; i < n; ++i) {
+    o[i].parts = parts[i];
+    if (n > 1) o[i].progress = nullptr;
   }
-  if (!have) return last;
-  *result = std::move(best);
+  // The first candidate on the calling thread reports the progress (EncodeOptions::progress).
+  if (options.progress && n > 1) o[0].progress = [&](double x) { options.progress(x); };
+  std::vector<std::thread> others;
+  const bool concurrent = options.threads > 1 && n > 1;
+  for (size_t i = 1; concurrent && i < n; ++i)
+    others.emplace_back([&, i] { encodeCandidate(anim, o[i], triangles, metadata_json, &candidates[i]); });
+  for (size_t i = 0; i < n; ++i)
+    if (i == 0 || !concurrent) encodeCandidate(anim, o[i], triangles, metadata_json, &candidates[i]);
+  for (std::thread& t : others) t.join();
+  size_t best = n;
+  for (size_t i = 0; i < n; ++i)
+    if (candidates[i].status.ok() && (best == n || candidates[i].size3 < candidates[best].size3)) best = i;
+  if (best == n) return candidates[n - 1].status;
+  Candidate& c = candidates[best];
+  *result = EncodeResult();
+  result->stats = c.stats;
+  PDEANIM_RETURN_IF_ERROR(writeEncoded(c.plain, WriteOptions(), &result->bytes));
+  const Encoded* kept = &c.plain;
+  if (c.has_grid) {
+    std::vector<uint8_t> bytes;
+    if (writeEncoded(c.grid, WriteOptions(), &bytes).ok() && bytes.size() < result->bytes.size()) {
+      result->bytes = std::move(bytes);
+      result->stats.errors = c.grid_errors;
+      result->stats.grid_segments = 0;
+      for (const Segment& s : c.grid.segments) result->stats.grid_segments += s.grid ? 1 : 0;
+      if (c.grid.motion.empty()) result->stats.parts = 0;
+      kept = &c.grid;
+    }
+  }
+  const Status back = checkReadsBack(result->bytes, *kept);
+  if (!back.ok()) {
+    result->bytes.clear();
+    return back;
+  }
   result->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return Status();
 }
@@ -113,29 +201,9 @@ Status encodeFile(const Animation& anim, const EncodeOptions& options, const std
 Status serializeVerified(Encoded* encoded, const std::string& metadata_json, EncodeResult* result) {
   encoded->metadata_json = metadata_json;
   PDEANIM_RETURN_IF_ERROR(writeEncoded(*encoded, WriteOptions(), &result->bytes));
-  Encoded decoded;
-  PDEANIM_RETURN_IF_ERROR(readEncoded(result->bytes.data(), result->bytes.size(), &decoded));
-  if (!encodedEqual(decoded, *encoded)) {
-    result->bytes.clear();
-    return Status(ErrorCode::Internal, "the written file does not read back to what was encoded; no file written");
-  }
-  return Status();
+  const Status back = checkReadsBack(result->bytes, *encoded);
+  if (!back.ok()) result->bytes.clear();
+  return back;
 }
-
-namespace {
-// One encode (which measured its result with the runtime Evaluator on every source
-// frame and guaranteed the bound), serialized and read back; *encoded is what the bytes hold.
-Status encodeOnce(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
-                  EncodeResult* result, Encoded* encoded) {
-  *result = EncodeResult();
-  const auto start = std::chrono::steady_clock::now();
-  PDEANIM_RETURN_IF_ERROR(encode(anim, options, encoded, &result->stats));
-  if (!options.keep_triangle_order)
-    encoded->triangles = smallestTriangleOrder(encoded->triangles, encoded->header.vertex_count);
-  PDEANIM_RETURN_IF_ERROR(serializeVerified(encoded, metadata_json, result));
-  result->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return Status();
-}
-}  // namespace
 
 }  // namespace pdeanim

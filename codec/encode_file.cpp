@@ -1,6 +1,7 @@
 #include "codec/encode_file.h"
 
 #include <chrono>
+#include <algorithm>
 #include <cstdint>
 #include <thread>
 
@@ -12,6 +13,14 @@
 namespace pdeanim {
 
 namespace {
+
+// The part-count estimate (encodeFile): every kEstimateFrameStep-th frame, on an
+// animation of at least kEstimateMinFrames frames; the candidates within kEstimateMargin
+// of the smallest estimate are encoded from every frame (the estimate's ranking misses
+// by up to 10 % on the benchmark scenes: research/README.md, "Encoder speed").
+constexpr uint32_t kEstimateFrameStep = 4;
+constexpr uint32_t kEstimateMinFrames = 64;
+constexpr double kEstimateMargin = 1.12;
 
 // Whether `bytes` read back to exactly `encoded`, so the file evaluates to exactly what
 // the encoder measured.
@@ -139,40 +148,82 @@ void encodeCandidate(const Animation& anim, const EncodeOptions& options, const 
   if (c->status.ok() && options.grid_fallback) c->status = applyGridFallback(anim, current, c);
 }
 
+// Every `step`-th frame of `anim` (from frame 0, at fps / step): the input of the
+// part-count estimate.
+Animation everyNthFrame(const Animation& anim, uint32_t step) {
+  Animation out;
+  out.vertex_count = anim.vertex_count;
+  out.frame_count = (anim.frame_count - 1) / step + 1;
+  out.fps = anim.fps / step;
+  out.triangles = anim.triangles;
+  const size_t per = 3 * static_cast<size_t>(anim.vertex_count);
+  out.positions.resize(per * out.frame_count);
+  for (uint32_t f = 0; f < out.frame_count; ++f) std::copy_n(anim.frame(f * step), per, out.frame(f));
+  return out;
+}
+
+// Encodes each of `parts` (candidate part counts) with `options` and returns the index
+// of the smallest at level 3 (ties: the first), or parts.size() if none encoded. With
+// threads, the candidates run at the same time (each with the threads given: they
+// finish at different times); the first, on the calling thread, reports the progress.
+size_t smallestCandidate(const Animation& anim, const EncodeOptions& options, const std::vector<int>& parts,
+                         const std::vector<uint32_t>& triangles, const std::string& metadata_json,
+                         std::vector<Candidate>* candidates) {
+  const size_t n = parts.size();
+  candidates->assign(n, Candidate());
+  std::vector<EncodeOptions> o(n, options);
+  for (size_t i = 0; i < n; ++i) {
+    o[i].parts = parts[i];
+    if (i > 0) o[i].progress = nullptr;
+  }
+  std::vector<std::thread> others;
+  const bool concurrent = options.threads > 1 && n > 1;
+  for (size_t i = 1; concurrent && i < n; ++i)
+    others.emplace_back([&, i] { encodeCandidate(anim, o[i], triangles, metadata_json, &(*candidates)[i]); });
+  for (size_t i = 0; i < n; ++i)
+    if (i == 0 || !concurrent) encodeCandidate(anim, o[i], triangles, metadata_json, &(*candidates)[i]);
+  for (std::thread& t : others) t.join();
+  size_t best = n;
+  for (size_t i = 0; i < n; ++i)
+    if ((*candidates)[i].status.ok() && (best == n || (*candidates)[i].size3 < (*candidates)[best].size3)) best = i;
+  return best;
+}
+
 }  // namespace
 
 Status encodeFile(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
                   EncodeResult* result) {
-  // Automatic motion frames: encode with each candidate part count, each with its own grid
-  // fallback (the candidate smallest without the fallback is not always smallest with it),
-  // and keep the smallest file, compared at zstd level 3 like the grid fallback; only the
-  // one kept is written at the final level and read back. The triangle order depends on
-  // the triangles alone: it is chosen once. With threads, the candidates run at the same
-  // time (each with the threads given: they finish at different times).
+  // Automatic motion frames: the candidate part counts are compared on every
+  // kEstimateFrameStep-th frame (each with its own grid fallback, at zstd level 3 like
+  // the grid fallback: the candidate smallest without the fallback is not always smallest
+  // with it), and only the smallest and those close to it are encoded from every frame
+  // and compared again; on an animation too short for that, every candidate is. The triangle order depends on the triangles
+  // alone: it is chosen once. The file kept is written at the final level and read back.
   const auto start = std::chrono::steady_clock::now();
-  const std::vector<int> parts = options.parts >= 0 ? std::vector<int>{options.parts} : partCandidates(anim);
+  std::vector<int> parts = options.parts >= 0 ? std::vector<int>{options.parts} : partCandidates(anim);
   std::vector<uint32_t> triangles;
   if (!options.keep_triangle_order) triangles = smallestTriangleOrder(anim.triangles, anim.vertex_count);
-  const size_t n = parts.size();
-  std::vector<Candidate> candidates(n);
-  std::vector<EncodeOptions> o(n, options);
-  for (size_t i = 0; i < n; ++i) {
-    o[i].parts = parts[i];
-    if (n > 1) o[i].progress = nullptr;
+  std::vector<Candidate> candidates;
+  if (parts.size() > 1 && anim.frame_count >= kEstimateMinFrames) {
+    EncodeOptions o = options;
+    o.max_segment_frames = std::max<uint32_t>(1, options.max_segment_frames / kEstimateFrameStep);
+    o.progress = nullptr;
+    const Animation sample = everyNthFrame(anim, kEstimateFrameStep);
+    const size_t pick = smallestCandidate(sample, o, parts, triangles, metadata_json, &candidates);
+    if (pick < parts.size()) {
+      // The estimate's smallest and every candidate within kEstimateMargin of it (those
+      // of exactly its size, typically every segment a grid segment, add nothing).
+      const uint64_t smallest = candidates[pick].size3;
+      std::vector<int> close;
+      for (size_t i = 0; i < parts.size(); ++i)
+        if (i == pick || (candidates[i].status.ok() && candidates[i].size3 > smallest &&
+                          static_cast<double>(candidates[i].size3) <= kEstimateMargin * static_cast<double>(smallest)))
+          close.push_back(parts[i]);
+      parts = std::move(close);
+    }
   }
-  // The first candidate on the calling thread reports the progress (EncodeOptions::progress).
-  if (options.progress && n > 1) o[0].progress = [&](double x) { options.progress(x); };
-  std::vector<std::thread> others;
-  const bool concurrent = options.threads > 1 && n > 1;
-  for (size_t i = 1; concurrent && i < n; ++i)
-    others.emplace_back([&, i] { encodeCandidate(anim, o[i], triangles, metadata_json, &candidates[i]); });
-  for (size_t i = 0; i < n; ++i)
-    if (i == 0 || !concurrent) encodeCandidate(anim, o[i], triangles, metadata_json, &candidates[i]);
-  for (std::thread& t : others) t.join();
-  size_t best = n;
-  for (size_t i = 0; i < n; ++i)
-    if (candidates[i].status.ok() && (best == n || candidates[i].size3 < candidates[best].size3)) best = i;
-  if (best == n) return candidates[n - 1].status;
+  const size_t best = smallestCandidate(anim, options, parts, triangles, metadata_json, &candidates);
+  if (best == parts.size()) return candidates.back().status;
   Candidate& c = candidates[best];
   *result = EncodeResult();
   result->stats = c.stats;

@@ -1,7 +1,9 @@
 // encodeFile's policy (codec/encode_file.h): the grid fallback's choice of segments and
-// predictors equals a comparison of whole files, and the threads do not change the file.
+// predictors equals a comparison of whole files, the part-count search keeps the
+// smallest candidate, and the threads do not change the file.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -9,6 +11,7 @@
 
 #include "codec/encode_file.h"
 #include "codec/grid.h"
+#include "codec/parts.h"
 #include "codec/triangle_order.h"
 #include "tests/encode_fixtures.h"
 
@@ -101,6 +104,29 @@ TEST(EncodeFile, ThreadsDoNotChangeTheFile) {
   EXPECT_EQ(one.bytes, two.bytes);
   EXPECT_EQ(one.stats.parts, two.stats.parts);
   EXPECT_EQ(one.stats.errors.max, two.stats.errors.max);
+}
+
+// The part-count search estimates on a subsample and encodes only the candidates close
+// to the estimate's smallest: its file is one candidate's, and within 1 % of the smallest.
+TEST(EncodeFile, AutomaticPartsKeepsTheSmallestCandidate) {
+  for (sim::Motion motion : {sim::Motion::Rigid, sim::Motion::Wave}) {
+    const Animation a = testing_fixtures::smallBar(motion, 96);
+    EncodeOptions o;
+    o.max_error = 1e-3;
+    EncodeResult automatic;
+    ASSERT_TRUE(encodeFile(a, o, "{}", &automatic).ok());
+    size_t smallest = SIZE_MAX;
+    bool one_of_them = false;
+    for (int parts : partCandidates(a)) {
+      o.parts = parts;
+      EncodeResult r;
+      ASSERT_TRUE(encodeFile(a, o, "{}", &r).ok());
+      smallest = std::min(smallest, r.bytes.size());
+      one_of_them = one_of_them || r.bytes == automatic.bytes;
+    }
+    EXPECT_TRUE(one_of_them) << static_cast<int>(motion);
+    EXPECT_LE(static_cast<double>(automatic.bytes.size()), 1.01 * static_cast<double>(smallest)) << static_cast<int>(motion);
+  }
 }
 
 }  // namespace

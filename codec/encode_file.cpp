@@ -88,7 +88,11 @@ Status applyGridFallback(const Animation& anim, const std::vector<uint64_t>& cur
   std::vector<uint64_t> grid_size(n, UINT64_MAX);
   std::vector<uint8_t> grid_predictor(n, 1);
   {
+    // Without motion frames (no segment of the probe uses them): only the segment
+    // chunks are wanted.
     Encoded probe = e;
+    probe.motion = Motion();
+    probe.header.flags &= ~kHeaderFlagMotion;
     std::vector<uint64_t> sizes;
     uint64_t total = 0;
     for (uint8_t predictor = 1; predictor <= 4; ++predictor) {

@@ -21,6 +21,9 @@ namespace {
 constexpr uint32_t kEstimateFrameStep = 4;
 constexpr uint32_t kEstimateMinFrames = 64;
 constexpr double kEstimateMargin = 1.12;
+// The grid fallback's result at most this fraction of the plain file at zstd level 3 is
+// kept without comparing the two at the final level.
+constexpr double kGridSure = 0.95;
 
 // Whether `bytes` read back to exactly `encoded`, so the file evaluates to exactly what
 // the encoder measured.
@@ -59,6 +62,7 @@ struct Candidate {
   bool has_grid = false;
   ErrorStats grid_errors;  // of `grid`, every source frame
   uint64_t size3 = 0;      // bytes at level 3 of grid if has_grid, else of plain
+  uint64_t plain_size3 = 0;  // bytes at level 3 of plain
 };
 
 // The plain fallback (spec "Grid segments"): from the last segment back, a segment
@@ -149,6 +153,7 @@ void encodeCandidate(const Animation& anim, const EncodeOptions& options, const 
   c->plain.metadata_json = metadata_json;
   std::vector<uint64_t> current;
   c->status = segmentChunkSizes(c->plain, 3, &current, &c->size3);
+  c->plain_size3 = c->size3;
   if (c->status.ok() && options.grid_fallback) c->status = applyGridFallback(anim, current, c);
 }
 
@@ -231,18 +236,27 @@ Status encodeFile(const Animation& anim, const EncodeOptions& options, const std
   Candidate& c = candidates[best];
   *result = EncodeResult();
   result->stats = c.stats;
-  PDEANIM_RETURN_IF_ERROR(writeEncoded(c.plain, WriteOptions(), &result->bytes));
+  // The grid fallback's result if it is smaller at the final level too; where it is at
+  // most kGridSure of the plain file at level 3, without writing that at the final level.
   const Encoded* kept = &c.plain;
-  if (c.has_grid) {
-    std::vector<uint8_t> bytes;
-    if (writeEncoded(c.grid, WriteOptions(), &bytes).ok() && bytes.size() < result->bytes.size()) {
-      result->bytes = std::move(bytes);
-      result->stats.errors = c.grid_errors;
-      result->stats.grid_segments = 0;
-      for (const Segment& s : c.grid.segments) result->stats.grid_segments += s.grid ? 1 : 0;
-      if (c.grid.motion.empty()) result->stats.parts = 0;
-      kept = &c.grid;
+  std::vector<uint8_t> grid_bytes;
+  bool use_grid = false;
+  if (c.has_grid && writeEncoded(c.grid, WriteOptions(), &grid_bytes).ok()) {
+    use_grid = static_cast<double>(c.size3) <= kGridSure * static_cast<double>(c.plain_size3);
+    if (!use_grid) {
+      PDEANIM_RETURN_IF_ERROR(writeEncoded(c.plain, WriteOptions(), &result->bytes));
+      use_grid = grid_bytes.size() < result->bytes.size();
     }
+  }
+  if (use_grid) {
+    result->bytes = std::move(grid_bytes);
+    result->stats.errors = c.grid_errors;
+    result->stats.grid_segments = 0;
+    for (const Segment& s : c.grid.segments) result->stats.grid_segments += s.grid ? 1 : 0;
+    if (c.grid.motion.empty()) result->stats.parts = 0;
+    kept = &c.grid;
+  } else if (result->bytes.empty()) {
+    PDEANIM_RETURN_IF_ERROR(writeEncoded(c.plain, WriteOptions(), &result->bytes));
   }
   const Status back = checkReadsBack(result->bytes, *kept);
   if (!back.ok()) {

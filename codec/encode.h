@@ -23,7 +23,7 @@ struct EncodeOptions {
   // its doubled coefficient count (see the encoder issue's notes).
   bool pde_space_basis = false;
   // Format 2.0 motion frames: -1 = automatic part count (partCandidates(anim)[1] in
-  // encode(); encodeFile tries every candidate), 0 = none (a 1.0-style
+  // encode(); encodeFile searches the candidates), 0 = none (a 1.0-style
   // model), N = at most N parts moving rigidly, the curves carrying the residual.
   int parts = -1;
   double motion_step = 0.5;     // knot quantization step, as a fraction of the bound (MotionFitOptions)

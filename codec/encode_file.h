@@ -22,8 +22,11 @@ struct EncodeResult {
 // Encodes `anim` and serializes it with `metadata_json` (spec §8.1 'META'). The bytes read
 // back to exactly the encoded data, whose errors encode() measured with the runtime
 // Evaluator on every source frame (stats.errors): never bytes that violate the bound.
-// options.parts < 0 (automatic motion frames): encodes with each of partCandidates()
-// (codec/parts.h), each with its grid fallback, and keeps the smallest file.
+// options.parts < 0 (automatic motion frames): each of partCandidates() (codec/parts.h) is
+// encoded, with its grid fallback, from every 4th frame (animations of 64 frames or more),
+// those within 12 % of the smallest of these from every frame, and the smallest file
+// (compared at zstd level 3) is kept (spec/rationale.md, "Part counts"). The file does not
+// depend on options.threads; with threads the candidates run at the same time.
 // options.grid_fallback: segments become quantized positions (spec "Grid segments")
 // where that is smaller. Unless options.keep_triangle_order, the triangles are stored in
 // the order of smallestTriangleOrder() (codec/triangle_order.h).

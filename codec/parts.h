@@ -28,8 +28,8 @@ struct MotionFitOptions {
 // The part counts worth trying for `anim` (EncodeOptions::parts = -1): 0 (no motion
 // frames: the curves alone) and counts that scale with the mesh, about one part per 16
 // vertices (at most 64), plus a finer max(2x that, 24) for meshes under 2048 vertices,
-// whose best count varies most (spec/rationale.md, "Part counts"). encodeFile encodes
-// with each and keeps the smallest file; encode() alone uses the second.
+// whose best count varies most (spec/rationale.md, "Part counts"). encodeFile estimates
+// each on every 4th frame and keeps the smallest file; encode() alone uses the second.
 std::vector<int> partCandidates(const Animation& anim);
 
 // Partitions the vertices (k-means on sampled trajectories, then reassignment to the

@@ -198,6 +198,16 @@ size_t smallestCandidate(const Animation& anim, const EncodeOptions& options, co
   return best;
 }
 
+// Whether the candidate's file has only grid segments.
+bool everySegmentGrid(const Candidate& c) {
+  if (!c.status.ok() || !c.has_grid) return false;
+  for (const Segment& s : c.grid.segments)
+    if (!s.grid) return false;
+  return true;
+}
+
+Status writeCandidate(Candidate& c, std::chrono::steady_clock::time_point start, EncodeResult* result);
+
 }  // namespace
 
 Status encodeFile(const Animation& anim, const EncodeOptions& options, const std::string& metadata_json,
@@ -206,8 +216,8 @@ Status encodeFile(const Animation& anim, const EncodeOptions& options, const std
   // kEstimateFrameStep-th frame (each with its own grid fallback, at zstd level 3 like
   // the grid fallback: the candidate smallest without the fallback is not always smallest
   // with it), and only the smallest and those close to it are encoded from every frame
-  // and compared again; on an animation too short for that, every candidate is. The triangle order depends on the triangles
-  // alone: it is chosen once. The file kept is written at the final level and read back.
+  // and compared again; on an animation too short for that, every candidate is. The
+  // triangle order depends on the triangles alone: it is chosen once.
   const auto start = std::chrono::steady_clock::now();
   std::vector<int> parts = options.parts >= 0 ? std::vector<int>{options.parts} : partCandidates(anim);
   std::vector<uint32_t> triangles;
@@ -220,20 +230,40 @@ Status encodeFile(const Animation& anim, const EncodeOptions& options, const std
     const Animation sample = everyNthFrame(anim, kEstimateFrameStep);
     const size_t pick = smallestCandidate(sample, o, parts, triangles, metadata_json, &candidates);
     if (pick < parts.size()) {
-      // The estimate's smallest and every candidate within kEstimateMargin of it (those
-      // of exactly its size, typically every segment a grid segment, add nothing).
+      // The estimate's smallest first, then every candidate within kEstimateMargin of it
+      // (those of exactly its size, typically every segment a grid segment, add nothing).
       const uint64_t smallest = candidates[pick].size3;
-      std::vector<int> close;
+      std::vector<int> close = {parts[pick]};
       for (size_t i = 0; i < parts.size(); ++i)
-        if (i == pick || (candidates[i].status.ok() && candidates[i].size3 > smallest &&
-                          static_cast<double>(candidates[i].size3) <= kEstimateMargin * static_cast<double>(smallest)))
+        if (i != pick && candidates[i].status.ok() && candidates[i].size3 > smallest &&
+            static_cast<double>(candidates[i].size3) <= kEstimateMargin * static_cast<double>(smallest))
           close.push_back(parts[i]);
-      parts = std::move(close);
+      // The estimate's smallest from every frame; if every segment of it is then a grid
+      // segment, another part count could only change its static part and the
+      // segments where curves win, which the estimate did not find: it is kept.
+      size_t best = smallestCandidate(anim, options, {close[0]}, triangles, metadata_json, &candidates);
+      if (close.size() > 1 && !(best == 0 && everySegmentGrid(candidates[0]))) {
+        std::vector<Candidate> more;
+        const std::vector<int> rest(close.begin() + 1, close.end());
+        const size_t b = smallestCandidate(anim, options, rest, triangles, metadata_json, &more);
+        if (b < rest.size() && (best != 0 || more[b].size3 < candidates[0].size3)) {
+          candidates = std::move(more);
+          best = b;
+        }
+      }
+      if (best >= candidates.size()) return candidates.back().status;
+      return writeCandidate(candidates[best], start, result);
     }
   }
   const size_t best = smallestCandidate(anim, options, parts, triangles, metadata_json, &candidates);
   if (best == parts.size()) return candidates.back().status;
-  Candidate& c = candidates[best];
+  return writeCandidate(candidates[best], start, result);
+}
+
+namespace {
+
+// The file of the candidate kept (EncodeResult), written at the final level and read back.
+Status writeCandidate(Candidate& c, std::chrono::steady_clock::time_point start, EncodeResult* result) {
   *result = EncodeResult();
   result->stats = c.stats;
   // The grid fallback's result if it is smaller at the final level too; where it is at
@@ -266,6 +296,8 @@ Status encodeFile(const Animation& anim, const EncodeOptions& options, const std
   result->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return Status();
 }
+
+}  // namespace
 
 Status serializeVerified(Encoded* encoded, const std::string& metadata_json, EncodeResult* result) {
   encoded->metadata_json = metadata_json;

@@ -82,7 +82,9 @@ TEST(EncodeFile, GridFallbackChoosesAsWholeFilesCompare) {
   ASSERT_EQ(got.segments.size(), best.segments.size());
   for (size_t i = 0; i < best.segments.size(); ++i) {
     EXPECT_EQ(got.segments[i].grid, best.segments[i].grid) << "segment " << i;
-    if (best.segments[i].grid) EXPECT_EQ(got.segments[i].grid_predictor, best.segments[i].grid_predictor) << "segment " << i;
+    if (best.segments[i].grid) {
+      EXPECT_EQ(got.segments[i].grid_predictor, best.segments[i].grid_predictor) << "segment " << i;
+    }
     grids += best.segments[i].grid;
   }
   // Both kinds, or the comparison shows nothing.

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <thread>
 
+#include "codec/encode_util.h"
 #include "codec/evaluate.h"
 #include "codec/grid.h"
 #include "codec/parts.h"
@@ -73,41 +74,51 @@ struct Candidate {
 // segment with each predictor come from one write each (the file as it is, and every
 // segment a grid segment), not one write per trial. The result is verified like any
 // encode and kept only if it holds the bound.
-Status applyGridFallback(const Animation& anim, const std::vector<uint64_t>& current, Candidate* c) {
+// c->size3 and c->plain_size3: of c->plain. `threads`: the writes run on up to this many.
+Status applyGridFallback(const Animation& anim, uint32_t threads, Candidate* c) {
   const Encoded& e = c->plain;
-  const double bound = c->stats.bound_abs;
-  if (!(bound > 0)) return Status();
-  const double step = gridStepForBound(bound, detectSourceGrid(anim));
-  if (!(step >= kGridMinStep && step <= kGridMaxStep)) return Status();
   const size_t n = e.segments.size();
-  std::vector<Segment> grid(n);
-  for (size_t i = 0; i < n; ++i) {
+  const double bound = c->stats.bound_abs;
+  const double step = bound > 0 ? gridStepForBound(bound, detectSourceGrid(anim)) : 0.0;
+  bool try_grid = step >= kGridMinStep && step <= kGridMaxStep;
+  std::vector<Segment> grid(try_grid ? n : 0);
+  for (size_t i = 0; i < n && try_grid; ++i) {
     const Segment& s = e.segments[i];
     // Cannot fail above the float32 floor encode() enforces (coordinates are then at
     // most about 2^21 steps, kGridMaxQ is 2^30); if it does, no segment is replaced.
-    if (!makeGridSegment(anim, s.frame_begin, s.frame_end, s.t0, s.t1, step, &grid[i]).ok()) return Status();
+    try_grid = makeGridSegment(anim, s.frame_begin, s.frame_end, s.t0, s.t1, step, &grid[i]).ok();
   }
-  // Per segment the predictor whose chunk is smallest (what zstd makes of the residuals
-  // decides; ties: the lower predictor).
-  std::vector<uint64_t> grid_size(n, UINT64_MAX);
-  std::vector<uint8_t> grid_predictor(n, 1);
-  {
-    // Without motion frames (no segment of the probe uses them): only the segment
-    // chunks are wanted.
+  // The writes: the file as it is (task 0) and, per predictor (tasks 1..4), every segment
+  // a grid segment, without motion frames (no segment of the probe uses them: only the
+  // segment chunks are wanted). Per segment the predictor whose chunk is smallest (what
+  // zstd makes of the residuals decides; ties: the lower predictor).
+  std::vector<std::vector<uint64_t>> sizes(5);
+  std::vector<uint64_t> totals(5, 0);
+  std::vector<Status> status(5);
+  parallelFor(try_grid ? 5 : 1, threads, [&](uint32_t task) {
+    if (task == 0) {
+      status[0] = segmentChunkSizes(e, 3, &sizes[0], &totals[0]);
+      return;
+    }
     Encoded probe = e;
     probe.motion = Motion();
     probe.header.flags &= ~kHeaderFlagMotion;
-    std::vector<uint64_t> sizes;
-    uint64_t total = 0;
-    for (uint8_t predictor = 1; predictor <= 4; ++predictor) {
-      for (size_t i = 0; i < n; ++i) {
-        probe.segments[i] = grid[i];
-        probe.segments[i].grid_predictor = predictor;
-      }
-      if (!segmentChunkSizes(probe, 3, &sizes, &total).ok()) continue;  // e.g. a residual over int32
-      for (size_t i = 0; i < n; ++i)
-        if (sizes[i] < grid_size[i]) grid_size[i] = sizes[i], grid_predictor[i] = predictor;
+    for (size_t i = 0; i < n; ++i) {
+      probe.segments[i] = grid[i];
+      probe.segments[i].grid_predictor = static_cast<uint8_t>(task);
     }
+    status[task] = segmentChunkSizes(probe, 3, &sizes[task], &totals[task]);
+  });
+  PDEANIM_RETURN_IF_ERROR(status[0]);
+  const std::vector<uint64_t>& current = sizes[0];
+  c->size3 = c->plain_size3 = totals[0];
+  if (!try_grid) return Status();
+  std::vector<uint64_t> grid_size(n, UINT64_MAX);
+  std::vector<uint8_t> grid_predictor(n, 1);
+  for (uint8_t predictor = 1; predictor <= 4; ++predictor) {
+    if (!status[predictor].ok()) continue;  // e.g. a residual over int32
+    for (size_t i = 0; i < n; ++i)
+      if (sizes[predictor][i] < grid_size[i]) grid_size[i] = sizes[predictor][i], grid_predictor[i] = predictor;
   }
   Encoded best = e;
   bool changed = false;
@@ -151,10 +162,13 @@ void encodeCandidate(const Animation& anim, const EncodeOptions& options, const 
   if (!c->status.ok()) return;
   if (!triangles.empty()) c->plain.triangles = triangles;
   c->plain.metadata_json = metadata_json;
-  std::vector<uint64_t> current;
-  c->status = segmentChunkSizes(c->plain, 3, &current, &c->size3);
-  c->plain_size3 = c->size3;
-  if (c->status.ok() && options.grid_fallback) c->status = applyGridFallback(anim, current, c);
+  if (options.grid_fallback) {
+    c->status = applyGridFallback(anim, options.threads, c);
+  } else {
+    std::vector<uint64_t> sizes;
+    c->status = segmentChunkSizes(c->plain, 3, &sizes, &c->size3);
+    c->plain_size3 = c->size3;
+  }
 }
 
 // Every `step`-th frame of `anim` (from frame 0, at fps / step): the input of the

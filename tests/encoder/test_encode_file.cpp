@@ -95,7 +95,13 @@ TEST(EncodeFile, GridFallbackChoosesAsWholeFilesCompare) {
 }
 
 TEST(EncodeFile, ThreadsDoNotChangeTheFile) {
-  const Animation a = jitteryBar();
+  // A rigidly moving bar that jitters more and more: motion frames and grid segments.
+  Animation a = testing_fixtures::smallBar(sim::Motion::Rigid, 96);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> step(-1.0f, 1.0f);
+  for (uint32_t f = 48; f < a.frame_count; ++f)
+    for (uint32_t i = 0; i < 3 * a.vertex_count; ++i) a.frame(f)[i] += 0.0005f * (f - 48) * step(rng);
+  for (float& x : a.positions) x = std::round(x * 256.0f) / 256.0f;
   EncodeOptions o;
   o.max_error = 1e-3;
   o.max_segment_frames = 16;
@@ -103,6 +109,8 @@ TEST(EncodeFile, ThreadsDoNotChangeTheFile) {
   ASSERT_TRUE(encodeFile(a, o, "{}", &one).ok());
   o.threads = 2;
   ASSERT_TRUE(encodeFile(a, o, "{}", &two).ok());
+  EXPECT_GT(one.stats.parts, 0u);
+  EXPECT_GT(one.stats.grid_segments, 0u);
   EXPECT_EQ(one.bytes, two.bytes);
   EXPECT_EQ(one.stats.parts, two.stats.parts);
   EXPECT_EQ(one.stats.errors.max, two.stats.errors.max);

@@ -1,7 +1,7 @@
 #include "codec/encode_file.h"
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <thread>
 
@@ -17,8 +17,9 @@ namespace {
 
 // The part-count estimate (encodeFile): every kEstimateFrameStep-th frame, on an
 // animation of at least kEstimateMinFrames frames; the candidates within kEstimateMargin
-// of the smallest estimate are encoded from every frame (the estimate's ranking misses
-// by up to 10 % on the benchmark scenes: research/README.md, "Encoder speed").
+// of the smallest estimate are encoded from every frame (where the estimate's pick
+// missed the smallest file on the benchmark scenes, its two best were within 10 %:
+// spec/rationale.md, "Part counts").
 constexpr uint32_t kEstimateFrameStep = 4;
 constexpr uint32_t kEstimateMinFrames = 64;
 constexpr double kEstimateMargin = 1.12;
@@ -62,7 +63,7 @@ struct Candidate {
   Encoded plain, grid;
   bool has_grid = false;
   ErrorStats grid_errors;  // of `grid`, every source frame
-  uint64_t size3 = 0;      // bytes at level 3 of grid if has_grid, else of plain
+  uint64_t size3 = 0;        // bytes at level 3 of grid if has_grid, else of plain
   uint64_t plain_size3 = 0;  // bytes at level 3 of plain
 };
 

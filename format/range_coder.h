@@ -29,16 +29,16 @@ constexpr int kProbShiftLimit = 5;                     // spec §8.7 (spec/ratio
 // One adaptive probability: P(bit = 0) = p / 4096, and how many bits it has seen
 // (capped). The adaptation rate starts fast and slows down: after a bit, p moves by
 // (target - p) >> shift, shift = min(1 + n, kProbShiftLimit), target 4096 or 0.
+// n is held capped at kProbShiftLimit - 1, where the shift stops growing (the same
+// probabilities as counting on).
 struct Prob {
   uint16_t p = kProbInit;
   uint8_t n = 0;
   void update(int bit) {
-    const int shift = 1 + n < kProbShiftLimit ? 1 + n : kProbShiftLimit;
-    if (n < 255) ++n;
-    if (bit == 0)
-      p = static_cast<uint16_t>(p + (((1u << kProbBits) - p) >> shift));
-    else
-      p = static_cast<uint16_t>(p - (p >> shift));
+    const uint32_t shift = 1u + n;
+    n = static_cast<uint8_t>(n + (n < kProbShiftLimit - 1));
+    const uint32_t up = p + (((1u << kProbBits) - p) >> shift), down = p - (p >> shift);
+    p = static_cast<uint16_t>(bit ? down : up);
   }
 };
 
@@ -68,16 +68,12 @@ class RangeDecoder {
   // Inline (called once per coded bit): `pdeanim info` of a 530 KB file (armadillo_collide
   // at 1e-3, all of it parsed) went from 166 to 149 ms.
   int bit(Prob* prob) {
+    // Branchless: the bit is data, so a branch on it mispredicts about as often as the
+    // probability is uncertain.
     const uint32_t bound = (range_ >> kProbBits) * prob->p;
-    int b;
-    if (code_ < bound) {
-      range_ = bound;
-      b = 0;
-    } else {
-      code_ -= bound;
-      range_ -= bound;
-      b = 1;
-    }
+    const int b = code_ >= bound;
+    code_ -= b ? bound : 0u;
+    range_ = b ? range_ - bound : bound;
     prob->update(b);
     normalize();
     return b;
@@ -86,11 +82,8 @@ class RangeDecoder {
     uint32_t v = 0;
     for (int i = 0; i < count; ++i) {
       range_ >>= 1;
-      uint32_t b = 0;
-      if (code_ >= range_) {
-        code_ -= range_;
-        b = 1;
-      }
+      const uint32_t b = code_ >= range_;
+      code_ -= b ? range_ : 0u;
       v = (v << 1) | b;
       normalize();
     }
@@ -141,13 +134,8 @@ inline int32_t decodeInt(RangeDecoder* rc, IntContext* ctx);
 
 // The magnitude class of a value, 0..32: 0 for 0, else 1 + floor(log2 |v|).
 inline int magnitudeClass(int32_t v) {
-  uint32_t m = v < 0 ? 0u - static_cast<uint32_t>(v) : static_cast<uint32_t>(v);
-  int c = 0;
-  while (m != 0) {
-    ++c;
-    m >>= 1;
-  }
-  return c;
+  const uint32_t m = v < 0 ? 0u - static_cast<uint32_t>(v) : static_cast<uint32_t>(v);
+  return m == 0 ? 0 : 32 - __builtin_clz(m);
 }
 
 inline int32_t RangeDecoder::decodeIntImpl(IntContext* ctx) {

@@ -115,7 +115,7 @@ Status FrameSampler::frame(int64_t f, const float** out) {
   victim->p.resize(3 * static_cast<size_t>(vertices_));
   victim->frame = -1;
   const double t = t_start_ + static_cast<double>(f) / fps_;
-  PDEANIM_RETURN_IF_ERROR(ev_->evaluate(t, victim->p.data()));
+  PDEANIM_RETURN_IF_ERROR(source_ ? source_(t, victim->p.data()) : ev_->evaluate(t, victim->p.data()));
   victim->frame = f;
   victim->used = ++clock_;
   *out = victim->p.data();
@@ -125,48 +125,98 @@ Status FrameSampler::frame(int64_t f, const float** out) {
 namespace {
 
 template <bool kOuterLeft, bool kOuterRight>
-void blend(const float* const p[4], const float w[4], size_t n, float* out) {
+void blend(const float* const p[4], const float w[4], size_t begin, size_t end, float* out) {
   const float w0 = w[0], w1 = w[1], w2 = w[2], w3 = w[3];
   const float* p0 = p[0];
   const float* p1 = p[1];
   const float* p2 = p[2];
   const float* p3 = p[3];
-  for (size_t i = 0; i < n; ++i) {
+  for (size_t i = begin; i < end; ++i) {
     const float a = kOuterLeft ? w0 * p0[i] : 0.0f;
     const float d = kOuterRight ? w3 * p3[i] : 0.0f;
     out[i] = ((a + w1 * p1[i]) + w2 * p2[i]) + d;
   }
 }
 
+// spec §12.13 step 4 over values [begin, end): every product and sum rounded to binary32
+// in this order, no FMA; a tap of weight 0 (only the outer two can be) adds +0.
+void blendValues(const float* const p[4], const float w[4], size_t begin, size_t end, float* out) {
+  if (p[0] && p[3])
+    blend<true, true>(p, w, begin, end, out);
+  else if (p[0])
+    blend<true, false>(p, w, begin, end, out);
+  else if (p[3])
+    blend<false, true>(p, w, begin, end, out);
+  else
+    blend<false, false>(p, w, begin, end, out);
+}
+
 }  // namespace
 
-Status FrameSampler::evaluate(double t, float* positions, float* normals) {
-  if (!ev_) return Status(ErrorCode::InvalidArgument, "FrameSampler: not initialized");
-  if (!std::isfinite(t)) return Status(ErrorCode::BadInput, "FrameSampler: t is not finite");
-  if (!interpolate_) return ev_->evaluate(t, positions, normals);
+bool FrameSampler::between(double t) const {
+  if (!interpolate_ || !std::isfinite(t)) return false;
   int64_t first = 0;
   float w[4];
   bool exact = false;
   weights(t, &first, w, &exact);
-  const size_t n = 3 * static_cast<size_t>(vertices_);
-  if (exact) {
-    // A source frame: the evaluator's own result (also with normals), bit for bit.
-    return ev_->evaluate(t_start_ + static_cast<double>(first + 1) / fps_, positions, normals);
-  }
+  return !exact;
+}
+
+const float* FrameSampler::held(int64_t f) const {
+  f = std::max<int64_t>(0, std::min<int64_t>(f, static_cast<int64_t>(frames_) - 1));
+  for (const Held& h : held_)
+    if (h.frame == f) return h.p.data();
+  return nullptr;
+}
+
+Status FrameSampler::evaluate(double t, float* positions, float* normals) {
+  if (!ev_) return Status(ErrorCode::InvalidArgument, "FrameSampler: not initialized");
+  if (!std::isfinite(t)) return Status(ErrorCode::BadInput, "FrameSampler: t is not finite");
+  auto at = [&](double time) {
+    if (!source_) return ev_->evaluate(time, positions, normals);
+    PDEANIM_RETURN_IF_ERROR(source_(time, positions));
+    return normals ? ev_->normalsOf(positions, normals) : Status();
+  };
+  if (!interpolate_) return at(t);
+  int64_t first = 0;
+  float w[4];
+  bool exact = false;
+  weights(t, &first, w, &exact);
+  // A source frame: the evaluator's own result (also with normals), bit for bit.
+  if (exact) return at(t_start_ + static_cast<double>(first + 1) / fps_);
   const float* p[4] = {nullptr, nullptr, nullptr, nullptr};
   for (int i = 0; i < 4; ++i)
     if (w[i] != 0.0f) PDEANIM_RETURN_IF_ERROR(frame(first + i, &p[i]));
-  // spec §12.13 step 4: every product and sum rounded to binary32 in this order, no FMA;
-  // a tap of weight 0 (only the outer two can be) adds +0 and has no frame.
-  if (p[0] && p[3])
-    blend<true, true>(p, w, n, positions);
-  else if (p[0])
-    blend<true, false>(p, w, n, positions);
-  else if (p[3])
-    blend<false, true>(p, w, n, positions);
-  else
-    blend<false, false>(p, w, n, positions);
+  blendValues(p, w, 0, 3 * static_cast<size_t>(vertices_), positions);
   if (normals) PDEANIM_RETURN_IF_ERROR(ev_->normalsOf(positions, normals));
+  return Status();
+}
+
+Status FrameSampler::prepare(double t) {
+  if (!between(t)) return Status();
+  int64_t first = 0;
+  float w[4];
+  bool exact = false;
+  weights(t, &first, w, &exact);
+  const float* p = nullptr;
+  for (int i = 0; i < 4; ++i)
+    if (w[i] != 0.0f) PDEANIM_RETURN_IF_ERROR(frame(first + i, &p));
+  return Status();
+}
+
+Status FrameSampler::evaluateRange(double t, uint32_t first_vertex, uint32_t count, float* positions) const {
+  if (!between(t)) return Status(ErrorCode::InvalidArgument, "FrameSampler::evaluateRange: t is not between frames");
+  if (uint64_t(first_vertex) + count > vertices_)
+    return Status(ErrorCode::InvalidArgument, "FrameSampler::evaluateRange: the range exceeds the vertex count");
+  int64_t first = 0;
+  float w[4];
+  bool exact = false;
+  weights(t, &first, w, &exact);
+  const float* p[4] = {nullptr, nullptr, nullptr, nullptr};
+  for (int i = 0; i < 4; ++i)
+    if (w[i] != 0.0f && !(p[i] = held(first + i)))
+      return Status(ErrorCode::NotAvailable, "FrameSampler::evaluateRange: the frames around t are not held (prepare)");
+  blendValues(p, w, 3 * size_t{first_vertex}, 3 * (size_t{first_vertex} + count), positions);
   return Status();
 }
 

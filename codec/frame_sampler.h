@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "codec/evaluate.h"
@@ -29,6 +30,14 @@ class FrameSampler {
   // evaluates the closed form at t, as those versions define.
   Status init(const Evaluator* evaluator, const Header& header, const std::vector<uint32_t>& cuts);
   bool interpolates() const { return interpolate_; }
+  // Where the positions at a source frame time come from: the evaluator by default; a
+  // runtime that loads segments lazily gives its own evaluation (it must give what the
+  // evaluator gives at that time).
+  using FrameSource = std::function<Status(double t, float* positions)>;
+  void setFrameSource(FrameSource source) { source_ = std::move(source); }
+  // t (after the time policy) lies between two source frames of a file that
+  // interpolates: evaluate() blends frames; else it is one evaluation at t.
+  bool between(double t) const;
 
   // The Catmull-Rom weights of spec §12.13 for t (after the time policy): frames
   // first .. first + 3 (indices clamped to the file's frames, see the spec) and their
@@ -47,6 +56,15 @@ class FrameSampler {
   // frame it needs is in a segment the evaluator does not hold.
   Status evaluate(double t, float* positions, float* normals = nullptr);
 
+  // Between frames: computes and holds the frames t needs, after which evaluateRange(t)
+  // only reads (several threads may call it at once). A no-op otherwise.
+  Status prepare(double t);
+  // Between frames, after prepare(t) (and no evaluation at another t since): the blend
+  // for vertices [first, first + count), written at their places in a 3 * vertexCount()
+  // buffer; bit for bit what evaluate(t) writes there. NotAvailable if the frames are not
+  // held.
+  Status evaluateRange(double t, uint32_t first, uint32_t count, float* positions) const;
+
   // Forget the held frames (after the evaluator's segments changed content: never
   // needed for a file's own segments, whose frames do not change).
   void clear();
@@ -54,6 +72,9 @@ class FrameSampler {
 
  private:
   Status frame(int64_t f, const float** out);
+  // The held frame f, or null.
+  const float* held(int64_t f) const;
+  FrameSource source_;
   const Evaluator* ev_ = nullptr;
   double t_start_ = 0, fps_ = 0;
   uint32_t frames_ = 0, vertices_ = 0;

@@ -142,6 +142,42 @@ TEST(FrameSampler, WithoutTheFlagItIsTheClosedForm) {
   }
 }
 
+TEST(FrameSampler, RangesAfterPrepareAreTheWholeBlend) {
+  Scene s;
+  const double t = s.frameTime(11) + 0.3 / s.e.header.fps;
+  ASSERT_TRUE(s.sampler.between(t));
+  EXPECT_FALSE(s.sampler.between(s.frameTime(11)));
+  std::vector<float> whole(s.n), parts(s.n, -1.0f);
+  ASSERT_TRUE(s.sampler.evaluate(t, whole.data()).ok());
+  FrameSampler fresh;
+  ASSERT_TRUE(fresh.init(&s.ev, s.e.header, s.e.cuts).ok());
+  EXPECT_EQ(fresh.evaluateRange(t, 0, 1, parts.data()).code(), ErrorCode::NotAvailable) << "frames not held yet";
+  ASSERT_TRUE(fresh.prepare(t).ok());
+  const uint32_t v = s.ev.vertexCount();
+  for (uint32_t first = 0; first < v; first += 3)
+    ASSERT_TRUE(fresh.evaluateRange(t, first, std::min(3u, v - first), parts.data()).ok());
+  EXPECT_EQ(std::memcmp(whole.data(), parts.data(), s.n * sizeof(float)), 0);
+  EXPECT_EQ(fresh.evaluateRange(t, v - 1, 2, parts.data()).code(), ErrorCode::InvalidArgument);
+}
+
+TEST(FrameSampler, AFrameSourceGivesTheFrames) {
+  // A runtime that loads segments itself supplies the frames; the blend is the same.
+  Scene s;
+  FrameSampler sampler;
+  ASSERT_TRUE(sampler.init(&s.ev, s.e.header, s.e.cuts).ok());
+  int calls = 0;
+  sampler.setFrameSource([&](double t, float* p) {
+    ++calls;
+    return s.ev.evaluate(t, p);
+  });
+  const double t = s.frameTime(14) + 0.5 / s.e.header.fps;
+  std::vector<float> a(s.n), b(s.n);
+  ASSERT_TRUE(sampler.evaluate(t, a.data()).ok());
+  ASSERT_TRUE(s.sampler.evaluate(t, b.data()).ok());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), s.n * sizeof(float)), 0);
+  EXPECT_EQ(calls, 4);
+}
+
 TEST(FrameSampler, MovingForwardEvaluatesEachFrameOnce) {
   // Forward playback at twice the source rate: each new interval needs one new frame.
   Scene s;

@@ -1,6 +1,6 @@
 // pdeanim codec — the in-memory animation the encoder takes (tools/io reads it from files):
 // a triangle mesh with frame_count poses, plus its validation and bounding boxes. The
-// encoder's entry point is codec/encode_file.h; the runtime's is tools/capi/pdeanim.h.
+// encoder's entry point is codec/encode_file.h; the runtime's is runtime/pdeanim.h.
 #pragma once
 
 #include <cstddef>

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "codec/curves.h"
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "codec/animation.h"
 
 namespace pdeanim {

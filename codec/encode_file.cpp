@@ -3,7 +3,7 @@
 #include <chrono>
 #include <cstdint>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "codec/grid.h"
 #include "codec/parts.h"
 #include "codec/triangle_order.h"

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "codec/animation.h"
-#include "codec/basis.h"
+#include "runtime/basis.h"
 #include "codec/curves.h"
 #include "codec/cuts.h"
 #include "codec/encode.h"

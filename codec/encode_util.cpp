@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <cstdio>
 
-#include "codec/basis.h"
+#include "runtime/basis.h"
 
 namespace pdeanim {
 

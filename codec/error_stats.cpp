@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "codec/encode.h"
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 
 namespace pdeanim {
 

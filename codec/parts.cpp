@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include "codec/motion.h"
+#include "runtime/motion.h"
 
 namespace pdeanim {
 namespace {

@@ -14,7 +14,7 @@
 #include <random>
 #include <vector>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/pdeanim_format.h"
 
 namespace {

@@ -34,7 +34,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "codec/basis.h"
+#include "runtime/basis.h"
 #include "codec/encode.h"
 #include "codec/parts.h"
 #include "codec/animation.h"

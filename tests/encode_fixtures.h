@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/pdeanim_format.h"
 #include "tools/sim/procedural.h"
 

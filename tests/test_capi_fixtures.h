@@ -7,8 +7,8 @@
 #include <thread>
 #include <vector>
 
-#include "codec/evaluate.h"
-#include "tools/capi/pdeanim.h"
+#include "runtime/evaluate.h"
+#include "runtime/pdeanim.h"
 
 namespace pdeanim::capi_fixtures {
 

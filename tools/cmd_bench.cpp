@@ -18,8 +18,8 @@
 
 #include <meshoptimizer.h>
 
-#include "codec/evaluate.h"
-#include "tools/capi/pdeanim.h"
+#include "runtime/evaluate.h"
+#include "runtime/pdeanim.h"
 #include "format/pdeanim_format.h"
 #include "tools/bench/bench_run.h"
 #include "tools/bench/draco_frames.h"

@@ -8,7 +8,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/pdeanim_format.h"
 #include "tools/cli_check.h"
 #include "tools/commands.h"

@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/pdeanim_format.h"
 #include "tools/bench/draco_frames.h"
 #include "tools/cli_check.h"

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "codec/encode.h"
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/pdeanim_format.h"
 #include "tools/commands.h"
 #include "tools/cli_check.h"

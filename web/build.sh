@@ -16,9 +16,9 @@ OBJ="${PDEANIM_WASM_OBJ:-build/web_obj}"
 mkdir -p "$OUT" "$OBJ"
 # xxhash: the header-only form of the system header (same version as the native build).
 mkdir -p "$OBJ/include" && cp /usr/include/xxhash.h "$OBJ/include/xxhash.h"
-# Optimization per part: the evaluation (codec/) runs per vertex and frame and is built for
-# speed; the rest runs once per file or segment and is built for size (web/README.md,
-# "Variants", measures the alternatives).
+# Optimization per part: the evaluation (runtime/ but the C API) runs per vertex and frame
+# and is built for speed; the rest runs once per file or segment and is built for size
+# (web/README.md, "Variants", measures the alternatives).
 # PDEANIM_WASM_HOT_OPT / _COLD_OPT / _LINK_OPT override them.
 HOT_OPT="${PDEANIM_WASM_HOT_OPT:--O3}"
 COLD_OPT="${PDEANIM_WASM_COLD_OPT:--Oz}"
@@ -26,14 +26,13 @@ LINK_OPT="${PDEANIM_WASM_LINK_OPT:--O3}"
 CFLAGS=(-ffp-contract=off -DNDEBUG -DXXH_INLINE_ALL ${PDEANIM_WASM_FLAGS:-})
 STAMP="$HOT_OPT $COLD_OPT ${CFLAGS[*]}"
 # Objects are rebuilt when the flags change or any header is newer than the last build.
-if [ "$(cat "$OBJ/flags" 2>/dev/null)" != "$STAMP" ] || [ -n "$(find format codec tools/capi -name '*.h' -newer "$OBJ/flags" | head -1)" ]; then
+if [ "$(cat "$OBJ/flags" 2>/dev/null)" != "$STAMP" ] || [ -n "$(find format runtime -name '*.h' -newer "$OBJ/flags" | head -1)" ]; then
   rm -f "$OBJ"/*.o
   echo "$STAMP" > "$OBJ/flags"
 fi
 INC=(-I. -I"$OBJ/include" -I"$SRC/zstd/lib" -I"$SRC/meshoptimizer/src")
-# The runtime's sources: format/ minus the writer, codec's runtime three, the C API.
-CXX_SRC=($(ls format/*.cpp | grep -v '^format/writer.cpp$')
-  codec/evaluate.cpp codec/basis.cpp codec/motion.cpp tools/capi/pdeanim_capi.cpp
+# The runtime's sources: format/ minus the writer, runtime/ (the Evaluator and the C API).
+CXX_SRC=($(ls format/*.cpp | grep -v '^format/writer.cpp$') $(ls runtime/*.cpp)
   "$SRC/meshoptimizer/src/indexcodec.cpp")
 # zstd: the decoder only (one-shot ZSTD_decompress; no dictionary builder, no legacy formats).
 Z="$SRC/zstd/lib"
@@ -45,7 +44,7 @@ ZFLAGS=(-DZSTD_DISABLE_ASM -DZSTD_LEGACY_SUPPORT=0 -DZSTD_NO_TRACE -DZSTD_STRIP_
 objs=()
 for f in "${CXX_SRC[@]}"; do
   o="$OBJ/$(echo "$f" | tr '/' '_').o"
-  case "$f" in codec/*) opt="$HOT_OPT" ;; *) opt="$COLD_OPT" ;; esac
+  case "$f" in runtime/pdeanim_capi.cpp) opt="$COLD_OPT" ;; runtime/*) opt="$HOT_OPT" ;; *) opt="$COLD_OPT" ;; esac
   [ "$o" -nt "$f" ] || em++ -std=c++17 $opt "${CFLAGS[@]}" "${INC[@]}" -c "$f" -o "$o"
   objs+=("$o")
 done

@@ -1,4 +1,4 @@
-# The pdeanim C API (tools/capi/pdeanim.h) through ctypes, from libpdeanim.so.
+# The pdeanim C API (runtime/pdeanim.h) through ctypes, from libpdeanim.so.
 #
 # No bpy in this module: the add-on, its tests and plain Python scripts share it.
 import ctypes

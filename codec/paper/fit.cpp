@@ -10,7 +10,7 @@
 #include <cmath>
 #include <limits>
 
-#include "codec/basis.h"
+#include "runtime/basis.h"
 #include "codec/lsq.h"
 
 namespace pdeanim {

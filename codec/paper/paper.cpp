@@ -6,9 +6,9 @@
 #include <chrono>
 #include <cmath>
 
-#include "codec/basis.h"
+#include "runtime/basis.h"
 #include "codec/encode_util.h"
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "codec/paper/fit.h"
 #include "codec/parameterization.h"
 

@@ -11,7 +11,7 @@
 #include "codec/encode.h"
 #include "codec/encode_util.h"
 #include "codec/lsq.h"
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "codec/animation.h"
 #include "format/pdeanim_format.h"
 #include "codec/encode_file.h"

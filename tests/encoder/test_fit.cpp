@@ -11,7 +11,7 @@
 #include <random>
 #include <vector>
 
-#include "codec/basis.h"
+#include "runtime/basis.h"
 #include "codec/lsq.h"
 #include "codec/paper/fit.h"
 

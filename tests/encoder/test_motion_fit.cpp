@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "codec/encode.h"
-#include "codec/motion.h"
+#include "runtime/motion.h"
 #include "codec/grid.h"
 #include "codec/parts.h"
 #include "format/pdeanim_format.h"

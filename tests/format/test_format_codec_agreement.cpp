@@ -3,7 +3,7 @@
 // ("Worked example") must evaluate to the numbers the spec prints.
 #include <gtest/gtest.h>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/pdeanim_format.h"
 #include "tests/test_format_fixtures.h"
 

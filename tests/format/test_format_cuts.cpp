@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/bytes.h"
 #include "format/pdeanim_format.h"
 #include "tests/test_format_fixtures.h"

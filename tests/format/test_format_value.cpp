@@ -8,7 +8,7 @@
 #include <random>
 #include <vector>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/payloads.h"
 #include "format/pdeanim_format.h"
 #include "tests/test_format_fixtures.h"

@@ -31,10 +31,9 @@ target_link_libraries(pdeanim_format_fuzz PRIVATE PkgConfig::ZSTD PkgConfig::XXH
 # them into the payload decoders. The replay test repairs checksums instead.
 target_compile_definitions(pdeanim_format_fuzz PRIVATE FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
 
-# The runtime Evaluator (codec/evaluate.cpp + basis.cpp + motion.cpp: no Eigen, no I/O), so that
+# The runtime Evaluator (runtime/'s PDEANIM_RUNTIME_SOURCES: no Eigen, no I/O), so that
 # accepted inputs are also evaluated and checked for finite output.
-add_library(pdeanim_eval_fuzz STATIC ${PROJECT_SOURCE_DIR}/codec/evaluate.cpp ${PROJECT_SOURCE_DIR}/codec/basis.cpp
-  ${PROJECT_SOURCE_DIR}/codec/motion.cpp)
+add_library(pdeanim_eval_fuzz STATIC ${PDEANIM_RUNTIME_SOURCES})
 target_include_directories(pdeanim_eval_fuzz PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(pdeanim_eval_fuzz PRIVATE ${PDEANIM_FUZZ_FLAGS})
 target_link_libraries(pdeanim_eval_fuzz PUBLIC pdeanim_format_fuzz Threads::Threads)

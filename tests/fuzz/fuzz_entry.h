@@ -22,7 +22,7 @@
 #define XXH_INLINE_ALL  // header-only use: no link dependency for the fuzz target or the tests
 #include <xxhash.h>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/grid_frame_reader.h"
 #include "format/pdeanim_format.h"
 
@@ -116,7 +116,7 @@ inline const char* fuzzEvaluateIndexed(const RandomAccessReader& index, const st
 
 // The C API's lazy path (RandomAccessReader + an Evaluator holding one segment, its motion knots,
 // grid segments as two decoded frames, triangles decoded when normals are asked for), as
-// tools/capi/pdeanim_capi.cpp drives it, every third time with a window around t (1 to 16
+// runtime/pdeanim_capi.cpp drives it, every third time with a window around t (1 to 16
 // frames: windowSegment, or a grid segment held forward only up to the window's end):
 // every successful evaluation is finite and, where the whole-file Evaluator `full` (if
 // given) evaluates t too, bit for bit the same.

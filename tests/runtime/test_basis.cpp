@@ -7,7 +7,7 @@
 #include <functional>
 #include <random>
 
-#include "codec/basis.h"
+#include "runtime/basis.h"
 
 namespace pdeanim {
 namespace {

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <random>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/pdeanim_format.h"
 #include "tests/test_capi_fixtures.h"
-#include "tools/capi/pdeanim.h"
+#include "runtime/pdeanim.h"
 #include "codec/encode_file.h"
 #include "tools/sim/procedural.h"
 

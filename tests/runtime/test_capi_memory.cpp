@@ -6,11 +6,11 @@
 #include <algorithm>
 #include <random>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/pdeanim_format.h"
 #include "tests/test_capi_fixtures.h"
 #include "tests/test_decode_window.h"
-#include "tools/capi/pdeanim.h"
+#include "runtime/pdeanim.h"
 
 namespace pdeanim {
 namespace {

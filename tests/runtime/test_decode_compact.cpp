@@ -12,8 +12,8 @@
 #include <cstring>
 #include <random>
 
-#include "codec/basis.h"
-#include "codec/evaluate.h"
+#include "runtime/basis.h"
+#include "runtime/evaluate.h"
 #include "tests/test_format_fixtures.h"
 
 namespace pdeanim {

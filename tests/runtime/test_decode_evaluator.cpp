@@ -8,7 +8,7 @@
 #include <random>
 #include <thread>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "tests/test_format_fixtures.h"
 
 namespace pdeanim {

@@ -4,8 +4,8 @@
 
 #include <cmath>
 
-#include "codec/evaluate.h"
-#include "codec/motion.h"
+#include "runtime/evaluate.h"
+#include "runtime/motion.h"
 #include "format/bytes.h"
 #include "format/pdeanim_format.h"
 #include "tests/test_format_fixtures.h"

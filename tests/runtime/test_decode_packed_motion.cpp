@@ -6,8 +6,8 @@
 #include <cstring>
 #include <random>
 
-#include "codec/evaluate.h"
-#include "codec/motion.h"
+#include "runtime/evaluate.h"
+#include "runtime/motion.h"
 #include "tests/test_format_fixtures.h"
 
 namespace pdeanim {

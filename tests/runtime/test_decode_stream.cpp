@@ -6,7 +6,7 @@
 #include <random>
 
 #include "codec/encode.h"
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/pdeanim_format.h"
 
 namespace pdeanim {

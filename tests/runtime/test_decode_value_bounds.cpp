@@ -7,7 +7,7 @@
 #include <cmath>
 #include <vector>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/pdeanim_format.h"
 #include "tests/test_format_fixtures.h"
 

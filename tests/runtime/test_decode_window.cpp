@@ -8,7 +8,7 @@
 #include <cstring>
 #include <random>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/grid_frame_reader.h"
 #include "format/pdeanim_format.h"
 #include "tests/test_decode_window.h"

@@ -9,12 +9,12 @@
 #include <random>
 
 #include "codec/encode.h"
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/pdeanim_format.h"
 #include "tests/encode_fixtures.h"
 #include "tests/test_decode_window.h"
 #include "tests/test_format_fixtures.h"
-#include "tools/capi/pdeanim.h"
+#include "runtime/pdeanim.h"
 
 namespace pdeanim {
 namespace {

@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "codec/encode.h"
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/pdeanim_format.h"
 #include "tools/bench/draco_frames.h"
 #include "tools/bench/pca.h"

@@ -1,4 +1,4 @@
-// Types of web/src/pdeanim.js: the pdeanim runtime (tools/capi/pdeanim.h) in WebAssembly.
+// Types of web/src/pdeanim.js: the pdeanim runtime (runtime/pdeanim.h) in WebAssembly.
 
 /** The C API's result names (pdeanim_result_string), indexed by result code. */
 export declare const RESULT_NAMES: readonly string[];

@@ -1,4 +1,4 @@
-// pdeanim in the browser: a small typed API over the runtime's C API (tools/capi/pdeanim.h)
+// pdeanim in the browser: a small typed API over the runtime's C API (runtime/pdeanim.h)
 // compiled to WebAssembly (web/build.sh). Types: pdeanim.d.ts.
 import createPdeanimModule from '../dist/pdeanim_wasm.js';
 

@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "tools/capi/pdeanim.h"
+#include "runtime/pdeanim.h"
 
 static unsigned fnv(const float* v, size_t n) {
   unsigned h = 2166136261u;

@@ -10,7 +10,7 @@
 #include <string.h>
 
 #include "tests/runtime/capi/check.h"
-#include "tools/capi/pdeanim.h"
+#include "runtime/pdeanim.h"
 
 
 /* Evaluates `path` at frame times and midpoints; returns a checksum of all positions. */

@@ -10,7 +10,7 @@
 #include <string.h>
 
 #include "tests/runtime/capi/check.h"
-#include "tools/capi/pdeanim.h"
+#include "runtime/pdeanim.h"
 
 
 static unsigned char* readAll(const char* path, size_t* size) {

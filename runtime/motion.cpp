@@ -1,4 +1,4 @@
-#include "codec/motion.h"
+#include "runtime/motion.h"
 
 #include <cmath>
 

@@ -1,5 +1,5 @@
 // The C API over format/ (reading, streaming) and codec/ (the Evaluator).
-#include "tools/capi/pdeanim.h"
+#include "runtime/pdeanim.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/grid_frame_reader.h"
 #include "format/pdeanim_format.h"
 

@@ -1,4 +1,4 @@
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 
 #include <algorithm>
 #include <climits>
@@ -7,7 +7,7 @@
 #include <string>
 #include <thread>
 
-#include "codec/basis.h"
+#include "runtime/basis.h"
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
 #define PDEANIM_EVAL_CLONES __attribute__((target_clones("avx2", "default")))

@@ -1,4 +1,4 @@
-#include "codec/basis.h"
+#include "runtime/basis.h"
 
 #include <cassert>
 #include <cmath>

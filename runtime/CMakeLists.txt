@@ -1,4 +1,23 @@
-# The runtime library with the C API: format/ + the Evaluator (pdeanim_runtime), nothing
+# runtime/: what a player links with format/ (spec §12): the closed-form model and the
+# Evaluator (evaluate, basis, motion), and the C API (pdeanim.h). No Eigen, no encoder, no I/O
+# but the C API's pdeanim_open_file.
+#   pdeanim_runtime  the Evaluator (C++; the encoder verifies its bound with it)
+#   pdeanim_c        the C API over it
+#   pdeanim_shared / pdeanim_static  the installable libpdeanim.so / .a (format + runtime + C API)
+# The Evaluator's sources, also compiled by tests/fuzz (with coverage) and web/build.sh.
+set(PDEANIM_RUNTIME_SOURCES evaluate.cpp basis.cpp motion.cpp)
+list(TRANSFORM PDEANIM_RUNTIME_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
+set(PDEANIM_RUNTIME_SOURCES ${PDEANIM_RUNTIME_SOURCES} PARENT_SCOPE)
+add_library(pdeanim_runtime STATIC ${PDEANIM_RUNTIME_SOURCES})
+target_include_directories(pdeanim_runtime PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(pdeanim_runtime PUBLIC pdeanim_format Threads::Threads)
+# The spec's binary32/binary64 expressions, evaluated as written: no fused multiply-add even
+# when the build targets a CPU that has one (-march=native), so every build gives the same bits.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(pdeanim_runtime PRIVATE -ffp-contract=off)
+endif()
+
+# The C API: format/ + the Evaluator (pdeanim_runtime), nothing
 # else (no encoder, no Eigen). scripts/test.sh builds it alone (PDEANIM_RUNTIME_ONLY).
 add_library(pdeanim_c STATIC pdeanim_capi.cpp)
 target_include_directories(pdeanim_c PUBLIC ${PROJECT_SOURCE_DIR})

@@ -28,7 +28,7 @@
 #include "format/grid_frame_reader.h"
 #include "format/pdeanim_format.h"
 #include "format/status.h"
-#include "codec/motion.h"
+#include "runtime/motion.h"
 
 namespace pdeanim {
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "runtime/evaluate.h"
+#include "runtime/evaluate_internal.h"
 #include "format/grid_frame_reader.h"
 #include "format/pdeanim_format.h"
 
@@ -97,22 +98,22 @@ Status syncMotionLocked(pdeanim_decoder* d) {
   for (const CachedSegment& c : d->cached) {
     if (d->index.segmentIsGrid(c.index)) continue;
     uint32_t a = 0, b = 0;
-    d->evaluator.motionKnotsFor(c.t0, c.t1, &a, &b);
+    d->evaluator.core().motionKnotsFor(c.t0, c.t1, &a, &b);
     if (a > b) continue;
     first = std::min(first, a);
     last = std::max(last, b);
   }
   uint32_t held_first = 0, held_last = 0;
-  const bool held = d->evaluator.motionKnotsHeld(&held_first, &held_last);
+  const bool held = d->evaluator.core().motionKnotsHeld(&held_first, &held_last);
   if (first > last) {  // no model segment loaded (or no motion frames)
-    if (held) d->evaluator.releaseMotionKnots();
+    if (held) d->evaluator.core().releaseMotionKnots();
     return Status();
   }
   if (held && held_first == first && held_last == last) return Status();
   pdeanim::Motion knots;
   PDEANIM_RETURN_IF_ERROR(d->index.loadMotionKnots(&knots));
   d->notePeak((knots.rot.size() + knots.trans.size()) * sizeof(int32_t));
-  return d->evaluator.setMotionKnots(knots, first, last);
+  return d->evaluator.core().setMotionKnots(knots, first, last);
 }
 
 // Installs segment i (and decodes i-1 for a continued Hermite chain) if it is not
@@ -124,8 +125,8 @@ Status ensureSegmentLocked(pdeanim_decoder* d, uint32_t i, double t) {
     if (d->cached[k].index == i) {
       const CachedSegment c = d->cached[k];
       d->cached.erase(d->cached.begin() + static_cast<long>(k));
-      if (!d->evaluator.segmentHolds(i, t)) {  // outside its window: load it again
-        d->evaluator.dropSegment(i);
+      if (!d->evaluator.core().segmentHolds(i, t)) {  // outside its window: load it again
+        d->evaluator.core().dropSegment(i);
         break;
       }
       d->cached.push_back(c);
@@ -143,7 +144,7 @@ Status ensureSegmentLocked(pdeanim_decoder* d, uint32_t i, double t) {
     PDEANIM_RETURN_IF_ERROR(
         d->index.loadGridSegment(i, &reader, window ? t + 0.75 * w : std::numeric_limits<double>::infinity()));
     d->notePeak(reader.loadBytes());  // the decompressed payload next to its packed residuals
-    PDEANIM_RETURN_IF_ERROR(d->evaluator.setGridSegment(i, std::move(reader), window));
+    PDEANIM_RETURN_IF_ERROR(d->evaluator.core().setGridSegment(i, std::move(reader), window));
   } else {
     pdeanim::Segment seg, prev;
     PDEANIM_RETURN_IF_ERROR(d->index.loadSegment(i, &seg));
@@ -154,12 +155,12 @@ Status ensureSegmentLocked(pdeanim_decoder* d, uint32_t i, double t) {
     if (window) {
       entry.t0 = std::max(e.t0, t - 0.25 * w);
       entry.t1 = std::min(e.t1, t + 0.75 * w);
-      PDEANIM_RETURN_IF_ERROR(d->evaluator.windowSegment(i, entry.t0, entry.t1));
+      PDEANIM_RETURN_IF_ERROR(d->evaluator.core().windowSegment(i, entry.t0, entry.t1));
     }
   }
   d->cached.push_back(entry);
   while (d->cached.size() > kCachedSegments) {
-    d->evaluator.dropSegment(d->cached.front().index);
+    d->evaluator.core().dropSegment(d->cached.front().index);
     d->cached.erase(d->cached.begin());
   }
   return syncMotionLocked(d);
@@ -167,11 +168,11 @@ Status ensureSegmentLocked(pdeanim_decoder* d, uint32_t i, double t) {
 
 // The triangles for normals, decoded from 'TOPO' the first time they are needed.
 Status ensureTrianglesLocked(pdeanim_decoder* d) {
-  if (d->evaluator.hasTriangles()) return Status();
+  if (d->evaluator.core().hasTriangles()) return Status();
   std::vector<uint32_t> triangles;
   PDEANIM_RETURN_IF_ERROR(d->index.loadTriangles(&triangles));
   d->notePeak(triangles.size() * sizeof(uint32_t));
-  return d->evaluator.setTriangles(triangles);
+  return d->evaluator.core().setTriangles(triangles);
 }
 
 int openBytes(const uint8_t* data, size_t size, pdeanim_decoder** out) {
@@ -197,7 +198,7 @@ int openBytes(const uint8_t* data, size_t size, pdeanim_decoder** out) {
   }
   if (s.ok()) s = d->evaluator.initStatic(d->index.staticPart(), lazy);
   if (s.ok()) {
-    if (kMotionKnotsPerSegment) d->evaluator.releaseMotionKnots();  // each segment's knots are decoded when it loads
+    if (kMotionKnotsPerSegment) d->evaluator.core().releaseMotionKnots();  // each segment's knots are decoded when it loads
     d->index.releaseStaticBulk();       // the evaluator holds the static part now
     d->peak_bytes = d->heldBytes();
   }
@@ -294,7 +295,7 @@ int pdeanim_triangles(const pdeanim_decoder* d, uint32_t* indices) {
   if (!d->ready) return PDEANIM_NOT_AVAILABLE;
   if (!d->streaming) {
     std::shared_lock<std::shared_mutex> lock(d->cache_mutex);
-    if (d->evaluator.hasTriangles()) {
+    if (d->evaluator.core().hasTriangles()) {
       d->evaluator.copyTriangles(indices);  // the index has released its copy
       return PDEANIM_OK;
     }
@@ -359,7 +360,7 @@ int pdeanim_evaluate(const pdeanim_decoder* d, double t, float* positions, float
   const uint32_t i = static_cast<uint32_t>(d->index.findSegment(d->evaluator.policyTime(t)));
   {
     std::shared_lock<std::shared_mutex> lock(d->cache_mutex);
-    if (d->evaluator.segmentLoaded(i) && (!normals || d->evaluator.hasTriangles())) {
+    if (d->evaluator.core().segmentLoaded(i) && (!normals || d->evaluator.core().hasTriangles())) {
       // NotAvailable here: the grid frames or motion knots around t are not held yet.
       const Status s = d->evaluator.evaluate(t, positions, normals);
       if (s.code() != ErrorCode::NotAvailable) return s.ok() ? PDEANIM_OK : evaluateFailed(s);
@@ -372,7 +373,7 @@ int pdeanim_evaluate(const pdeanim_decoder* d, double t, float* positions, float
   try {
     Status s = ensureSegmentLocked(m, i, d->evaluator.policyTime(t));
     if (s.ok() && normals) s = ensureTrianglesLocked(m);
-    if (s.ok()) s = m->evaluator.prepareGrid(t);
+    if (s.ok()) s = m->evaluator.core().prepareGrid(t);
     if (s.ok()) s = d->evaluator.evaluate(t, positions, normals);
     return s.ok() ? PDEANIM_OK : evaluateFailed(s);
   } catch (const std::bad_alloc&) {

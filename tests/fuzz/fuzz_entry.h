@@ -23,6 +23,7 @@
 #include <xxhash.h>
 
 #include "runtime/evaluate.h"
+#include "runtime/evaluate_internal.h"
 #include "format/grid_frame_reader.h"
 #include "format/pdeanim_format.h"
 
@@ -128,7 +129,7 @@ inline const char* fuzzEvaluateLazy(const RandomAccessReader& index, const std::
   lazy.curves = !all_grid;
   Evaluator ev;
   if (!ev.initStatic(index.staticPart(), lazy).ok()) return nullptr;
-  ev.releaseMotionKnots();
+  ev.core().releaseMotionKnots();
   std::vector<float> pos(3 * static_cast<size_t>(ev.vertexCount())), nrm(pos.size()), ref(pos.size()), ref_n(pos.size());
   for (size_t k = 0; k < times.size(); ++k) {
     const double t = times[k];
@@ -140,7 +141,7 @@ inline const char* fuzzEvaluateLazy(const RandomAccessReader& index, const std::
     if (index.segmentIsGrid(i)) {
       GridFrameReader reader;
       if (!index.loadGridSegment(i, &reader, window ? tp + 0.75 * w : std::numeric_limits<double>::infinity()).ok() ||
-          !ev.setGridSegment(static_cast<uint32_t>(i), std::move(reader), window).ok())
+          !ev.core().setGridSegment(static_cast<uint32_t>(i), std::move(reader), window).ok())
         continue;
     } else {
       if (!setModelSegment(index, i, &ev)) continue;
@@ -148,19 +149,19 @@ inline const char* fuzzEvaluateLazy(const RandomAccessReader& index, const std::
       if (window) {
         t0 = std::max(t0, tp - 0.25 * w);
         t1 = std::min(t1, tp + 0.75 * w);
-        if (!ev.windowSegment(static_cast<uint32_t>(i), t0, t1).ok()) continue;
+        if (!ev.core().windowSegment(static_cast<uint32_t>(i), t0, t1).ok()) continue;
       }
       uint32_t first = 0, last = 0;
-      ev.motionKnotsFor(t0, t1, &first, &last);
+      ev.core().motionKnotsFor(t0, t1, &first, &last);
       Motion knots;
-      if (first <= last && (!index.loadMotionKnots(&knots).ok() || !ev.setMotionKnots(knots, first, last).ok())) continue;
+      if (first <= last && (!index.loadMotionKnots(&knots).ok() || !ev.core().setMotionKnots(knots, first, last).ok())) continue;
     }
     const bool normals = k % 2 == 1;
-    if (normals && !ev.hasTriangles()) {
+    if (normals && !ev.core().hasTriangles()) {
       std::vector<uint32_t> triangles;
-      if (!index.loadTriangles(&triangles).ok() || !ev.setTriangles(triangles).ok()) continue;
+      if (!index.loadTriangles(&triangles).ok() || !ev.core().setTriangles(triangles).ok()) continue;
     }
-    if (!ev.prepareGrid(t).ok()) continue;
+    if (!ev.core().prepareGrid(t).ok()) continue;
     const Status st = ev.evaluate(t, pos.data(), normals ? nrm.data() : nullptr);
     if (st.ok()) {
       if (!allFinite(pos)) return "the lazy path returned a non-finite position";
@@ -170,7 +171,7 @@ inline const char* fuzzEvaluateLazy(const RandomAccessReader& index, const std::
            (normals && std::memcmp(nrm.data(), ref_n.data(), nrm.size() * sizeof(float)) != 0)))
         return "the lazy path and the whole-file Evaluator differ";
     }
-    ev.dropSegment(static_cast<uint32_t>(i));
+    ev.core().dropSegment(static_cast<uint32_t>(i));
   }
   return nullptr;
 }

@@ -14,6 +14,7 @@
 
 #include "runtime/basis.h"
 #include "runtime/evaluate.h"
+#include "runtime/evaluate_internal.h"
 #include "tests/test_format_fixtures.h"
 
 namespace pdeanim {
@@ -398,7 +399,7 @@ TEST(EvaluatorCompact, SetSegmentMatchesInit) {
       ASSERT_TRUE(lazy.evaluate(t, y.data()).ok());
       EXPECT_EQ(x, y) << s << " " << t;
     }
-    lazy.dropSegment(s);
+    lazy.core().dropSegment(s);
   }
 }
 

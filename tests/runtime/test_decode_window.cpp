@@ -9,6 +9,7 @@
 #include <random>
 
 #include "runtime/evaluate.h"
+#include "runtime/evaluate_internal.h"
 #include "format/grid_frame_reader.h"
 #include "format/pdeanim_format.h"
 #include "tests/test_decode_window.h"
@@ -71,7 +72,7 @@ TEST(DecodeWindow, SlicedKnotsGiveTheSameTransforms) {
     ASSERT_TRUE(ev.init(e).ok());
     for (size_t s = 0; s < e.segments.size(); ++s) {
       uint32_t first = 0, last = 0;
-      ev.motionKnotsFor(e.segments[s].t0, e.segments[s].t1, &first, &last);
+      ev.core().motionKnotsFor(e.segments[s].t0, e.segments[s].t1, &first, &last);
       PackedKnots rot, trans;
       rot.pack(e.motion.rot, e.motion.part_count, e.motion.knot_count, first, last - first + 1);
       trans.pack(e.motion.trans, e.motion.part_count, e.motion.knot_count, first, last - first + 1);
@@ -100,14 +101,14 @@ TEST(DecodeWindow, MotionKnotsPerSegmentGiveTheSamePoses) {
     ASSERT_TRUE(full.init(e).ok());
     ASSERT_TRUE(sliced.init(e).ok());
     uint32_t all_first = 0, all_last = 0;
-    ASSERT_TRUE(sliced.motionKnotsHeld(&all_first, &all_last));
+    ASSERT_TRUE(sliced.core().motionKnotsHeld(&all_first, &all_last));
     EXPECT_EQ(all_last - all_first + 1, e.motion.knot_count);
     const size_t all_bytes = sliced.memoryBreakdown().motion;
     for (size_t s = 0; s < e.segments.size(); ++s) {
       uint32_t first = 0, last = 0;
-      sliced.motionKnotsFor(e.segments[s].t0, e.segments[s].t1, &first, &last);
+      sliced.core().motionKnotsFor(e.segments[s].t0, e.segments[s].t1, &first, &last);
       ASSERT_LE(first, last);
-      ASSERT_TRUE(sliced.setMotionKnots(e.motion, first, last).ok());
+      ASSERT_TRUE(sliced.core().setMotionKnots(e.motion, first, last).ok());
       EXPECT_LT(sliced.memoryBreakdown().motion, all_bytes) << step << " " << s;
       for (double t : probeTimes(e, s)) EXPECT_EQ(pose(sliced, t), pose(full, t)) << "step " << step << " t " << t;
       // A segment two away needs knots this one does not hold.
@@ -116,15 +117,15 @@ TEST(DecodeWindow, MotionKnotsPerSegmentGiveTheSamePoses) {
       pose(sliced, 0.5 * (e.segments[far].t0 + e.segments[far].t1), &st);
       EXPECT_EQ(st.code(), ErrorCode::NotAvailable) << step << " " << s;
     }
-    sliced.releaseMotionKnots();
+    sliced.core().releaseMotionKnots();
     Status st;
     pose(sliced, e.segments[0].t0, &st);
     EXPECT_EQ(st.code(), ErrorCode::NotAvailable);
     // Knots that do not match the static part are refused.
     Motion other = e.motion;
     other.rot_exp[0] += 1;
-    EXPECT_EQ(sliced.setMotionKnots(other, 0, 3).code(), ErrorCode::InvalidArgument);
-    EXPECT_EQ(sliced.setMotionKnots(e.motion, 0, e.motion.knot_count).code(), ErrorCode::InvalidArgument);
+    EXPECT_EQ(sliced.core().setMotionKnots(other, 0, 3).code(), ErrorCode::InvalidArgument);
+    EXPECT_EQ(sliced.core().setMotionKnots(e.motion, 0, e.motion.knot_count).code(), ErrorCode::InvalidArgument);
   }
 }
 
@@ -158,7 +159,7 @@ TEST(DecodeWindow, TrianglesLater) {
   EvaluatorOptions o;
   o.triangles = false;
   ASSERT_TRUE(lazy.init(e, o).ok());
-  EXPECT_FALSE(lazy.hasTriangles());
+  EXPECT_FALSE(lazy.core().hasTriangles());
   EXPECT_EQ(lazy.memoryBreakdown().triangles, 0u);
   const size_t n = 3 * static_cast<size_t>(e.header.vertex_count);
   std::vector<float> p(n), q(n), np(n), nq(n);
@@ -167,12 +168,12 @@ TEST(DecodeWindow, TrianglesLater) {
   ASSERT_TRUE(lazy.evaluate(t, p.data()).ok());
   std::vector<uint32_t> bad = e.triangles;
   bad.pop_back();
-  EXPECT_EQ(lazy.setTriangles(bad).code(), ErrorCode::Corrupt);
+  EXPECT_EQ(lazy.core().setTriangles(bad).code(), ErrorCode::Corrupt);
   bad = e.triangles;
   bad[4] = e.header.vertex_count;
-  EXPECT_EQ(lazy.setTriangles(bad).code(), ErrorCode::Corrupt);
-  EXPECT_FALSE(lazy.hasTriangles());
-  ASSERT_TRUE(lazy.setTriangles(e.triangles).ok());
+  EXPECT_EQ(lazy.core().setTriangles(bad).code(), ErrorCode::Corrupt);
+  EXPECT_FALSE(lazy.core().hasTriangles());
+  ASSERT_TRUE(lazy.core().setTriangles(e.triangles).ok());
   ASSERT_TRUE(lazy.evaluate(t, p.data(), np.data()).ok());
   ASSERT_TRUE(full.evaluate(t, q.data(), nq.data()).ok());
   EXPECT_EQ(p, q);
@@ -235,7 +236,7 @@ TEST(DecodeWindow, GridWindowForwardBackwardRandom) {
       ASSERT_TRUE(index.loadGridSegment(s, &r).ok());
       const size_t residuals = r.heldBytes();
       const uint32_t frames = r.frameCount();
-      ASSERT_TRUE(win.setGridSegment(s, r).ok());
+      ASSERT_TRUE(win.core().setGridSegment(s, r).ok());
       const std::vector<double> times = probeTimes(e, s);
       // Not prepared: NotAvailable, nothing written.
       Status st;
@@ -247,7 +248,7 @@ TEST(DecodeWindow, GridWindowForwardBackwardRandom) {
       uint32_t decoded_total = 0;
       for (double t : forward) {
         uint32_t decoded = 0;
-        ASSERT_TRUE(win.prepareGrid(t, &decoded).ok());
+        ASSERT_TRUE(win.core().prepareGrid(t, &decoded).ok());
         decoded_total += decoded;
         EXPECT_EQ(pose(win, t), pose(full, t)) << int(predictor) << " " << level << " forward t " << t;
       }
@@ -256,19 +257,19 @@ TEST(DecodeWindow, GridWindowForwardBackwardRandom) {
       EXPECT_EQ(mb.grid, 2 * 3 * sizeof(int32_t) * e.header.vertex_count);
       EXPECT_EQ(mb.grid_stream, residuals);
       for (auto it = forward.rbegin(); it != forward.rend(); ++it) {
-        ASSERT_TRUE(win.prepareGrid(*it).ok());
+        ASSERT_TRUE(win.core().prepareGrid(*it).ok());
         EXPECT_EQ(pose(win, *it), pose(full, *it)) << "backward t " << *it;
       }
       std::mt19937 rng(predictor * 10 + level);
       std::uniform_real_distribution<double> u(e.segments[s].t0, e.segments[s].t1);
       for (int i = 0; i < 40; ++i) {
         const double t = i % 2 ? u(rng) : times[rng() % times.size()];
-        ASSERT_TRUE(win.prepareGrid(t).ok());
+        ASSERT_TRUE(win.core().prepareGrid(t).ok());
         EXPECT_EQ(pose(win, t), pose(full, t)) << "random t " << t;
       }
       EXPECT_EQ(win.memoryBreakdown().grid, mb.grid);  // bounded: still two frames
       // Another segment is not loaded: prepareGrid is NotAvailable there.
-      EXPECT_EQ(win.prepareGrid(e.segments[0].t0).code(), ErrorCode::NotAvailable);
+      EXPECT_EQ(win.core().prepareGrid(e.segments[0].t0).code(), ErrorCode::NotAvailable);
     }
 }
 
@@ -300,12 +301,12 @@ TEST(DecodeWindow, GridForwardOnlyHoldsTheFramesAhead) {
     EXPECT_GE(part.framesHeld(), 12u);  // frames 10 and 11 for t up to until
     EXPECT_LT(part.framesHeld(), 16u);
     EXPECT_LT(part.heldBytes(), all.heldBytes() / 2);
-    ASSERT_TRUE(win.setGridSegment(0, part, true).ok());
+    ASSERT_TRUE(win.core().setGridSegment(0, part, true).ok());
     size_t most = 0, first_held = 0;
     for (uint32_t f = 0; f <= 10; ++f) {
       const double t = t_start + (f + 0.5) / fps;
-      ASSERT_TRUE(win.segmentHolds(0, t)) << f;
-      ASSERT_TRUE(win.prepareGrid(t).ok()) << f;
+      ASSERT_TRUE(win.core().segmentHolds(0, t)) << f;
+      ASSERT_TRUE(win.core().prepareGrid(t).ok()) << f;
       EXPECT_EQ(pose(win, t), pose(full, t)) << int(predictor) << " frame " << f;
       const size_t held = win.memoryBreakdown().grid_stream;
       if (f == 0) first_held = held;
@@ -315,17 +316,17 @@ TEST(DecodeWindow, GridForwardOnlyHoldsTheFramesAhead) {
     EXPECT_LE(most, part.heldBytes());
     // Beyond `until`, and back before the frames held: not held, NotAvailable.
     const double beyond = t_start + 20.5 / fps, before = t_start + 2.5 / fps;
-    EXPECT_FALSE(win.segmentHolds(0, beyond));
-    EXPECT_EQ(win.prepareGrid(beyond).code(), ErrorCode::NotAvailable);
-    EXPECT_FALSE(win.segmentHolds(0, before));
-    EXPECT_EQ(win.prepareGrid(before).code(), ErrorCode::NotAvailable);
-    EXPECT_TRUE(win.segmentHolds(0, t_start + 10.5 / fps));  // still there
+    EXPECT_FALSE(win.core().segmentHolds(0, beyond));
+    EXPECT_EQ(win.core().prepareGrid(beyond).code(), ErrorCode::NotAvailable);
+    EXPECT_FALSE(win.core().segmentHolds(0, before));
+    EXPECT_EQ(win.core().prepareGrid(before).code(), ErrorCode::NotAvailable);
+    EXPECT_TRUE(win.core().segmentHolds(0, t_start + 10.5 / fps));  // still there
     // A new load from t = before with a later until plays on from there.
     GridFrameReader again;
     ASSERT_TRUE(index.loadGridSegment(0, &again, beyond).ok());
-    ASSERT_TRUE(win.setGridSegment(0, again, true).ok());
+    ASSERT_TRUE(win.core().setGridSegment(0, again, true).ok());
     for (double t : {before, t_start + 12.0 / fps, beyond}) {
-      ASSERT_TRUE(win.prepareGrid(t).ok());
+      ASSERT_TRUE(win.core().prepareGrid(t).ok());
       EXPECT_EQ(pose(win, t), pose(full, t)) << t;
     }
     EXPECT_GE(seg.frame_end, 21u);
@@ -385,10 +386,10 @@ TEST(DecodeWindow, GridWindowCorruptResidualsFailCleanly) {
     ASSERT_TRUE(index.loadGridSegment(0, &r).ok()) << damage;
     Evaluator win;
     ASSERT_TRUE(win.initStatic(index.staticPart()).ok());
-    ASSERT_TRUE(win.setGridSegment(0, r).ok());
+    ASSERT_TRUE(win.core().setGridSegment(0, r).ok());
     Status st;
     for (double t : probeTimes(e, 0)) {
-      st = win.prepareGrid(t);
+      st = win.core().prepareGrid(t);
       if (!st.ok()) break;
     }
     EXPECT_TRUE(st.code() == ErrorCode::Truncated || st.code() == ErrorCode::Corrupt) << damage << " " << st.toString();

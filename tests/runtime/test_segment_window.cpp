@@ -10,6 +10,7 @@
 
 #include "codec/encode.h"
 #include "runtime/evaluate.h"
+#include "runtime/evaluate_internal.h"
 #include "format/pdeanim_format.h"
 #include "tests/encode_fixtures.h"
 #include "tests/test_decode_window.h"
@@ -114,12 +115,12 @@ TEST(SegmentWindow, EvaluatorWindowsGiveTheWholeSegmentsPoses) {
         ASSERT_TRUE(w.initStatic(e).ok());
         ASSERT_TRUE(w.setSegment(s, seg, s > 0 ? &e.segments[s - 1] : nullptr).ok());
         const size_t whole = heldPieces(w);
-        ASSERT_TRUE(w.windowSegment(s, a, b).ok());
+        ASSERT_TRUE(w.core().windowSegment(s, a, b).ok());
         EXPECT_LE(heldPieces(w), whole);
         const double lo = std::max(a, seg.t0), hi = std::min(b, seg.t1);
         for (double t : timesIn(lo, hi, 40)) {
           if (t >= seg.t1 && s + 1 < e.segments.size()) continue;  // the next segment's
-          EXPECT_TRUE(w.segmentHolds(s, t)) << file << " s " << s << " t " << t;
+          EXPECT_TRUE(w.core().segmentHolds(s, t)) << file << " s " << s << " t " << t;
           Status sw, sf;
           const std::vector<float> pw = pose(w, t, &sw), pf = pose(full, t, &sf);
           ASSERT_TRUE(sf.ok());
@@ -129,7 +130,7 @@ TEST(SegmentWindow, EvaluatorWindowsGiveTheWholeSegmentsPoses) {
         // Well outside the window, in the segment: not held.
         for (double t : {lo - 0.2 * d, hi + 0.2 * d}) {
           if (t < seg.t0 || t >= seg.t1) continue;
-          EXPECT_FALSE(w.segmentHolds(s, t));
+          EXPECT_FALSE(w.core().segmentHolds(s, t));
           Status st;
           pose(w, t, &st);
           EXPECT_EQ(st.code(), ErrorCode::NotAvailable) << file << " s " << s << " t " << t;
@@ -147,19 +148,19 @@ TEST(SegmentWindow, ShortWindowsHoldLessAndMisuseIsRefused) {
   ASSERT_TRUE(w.setSegment(1, e.segments[1], &e.segments[0]).ok());
   const size_t whole = heldPieces(w), whole_pieces = w.memoryBreakdown().pieces;
   const Segment& seg = e.segments[1];
-  ASSERT_TRUE(w.windowSegment(1, seg.t0 + 0.4 * (seg.t1 - seg.t0), seg.t0 + 0.5 * (seg.t1 - seg.t0)).ok());
+  ASSERT_TRUE(w.core().windowSegment(1, seg.t0 + 0.4 * (seg.t1 - seg.t0), seg.t0 + 0.5 * (seg.t1 - seg.t0)).ok());
   // At 1e-4 its Value chains have a knot every few frames: a tenth of the segment keeps
   // the rows of its pieces and of their neighbours, under half of them.
   EXPECT_LT(w.memoryBreakdown().pieces, whole_pieces / 2) << whole_pieces;
   EXPECT_LT(heldPieces(w), whole);
   // Narrowed once only; a windowed segment cannot be the predecessor of a streamed one.
-  EXPECT_EQ(w.windowSegment(1, seg.t0, seg.t1).code(), ErrorCode::InvalidArgument);
-  EXPECT_EQ(w.windowSegment(2, seg.t0, seg.t1).code(), ErrorCode::InvalidArgument);  // not loaded
+  EXPECT_EQ(w.core().windowSegment(1, seg.t0, seg.t1).code(), ErrorCode::InvalidArgument);
+  EXPECT_EQ(w.core().windowSegment(2, seg.t0, seg.t1).code(), ErrorCode::InvalidArgument);  // not loaded
   Evaluator v;
   ASSERT_TRUE(v.initStatic(e).ok());
   ASSERT_TRUE(v.addSegment(e.segments[0]).ok());
-  EXPECT_EQ(v.windowSegment(0, std::nan(""), 1.0).code(), ErrorCode::InvalidArgument);
-  ASSERT_TRUE(v.windowSegment(0, e.segments[0].t0, e.segments[0].t0).ok());
+  EXPECT_EQ(v.core().windowSegment(0, std::nan(""), 1.0).code(), ErrorCode::InvalidArgument);
+  ASSERT_TRUE(v.core().windowSegment(0, e.segments[0].t0, e.segments[0].t0).ok());
   EXPECT_EQ(v.addSegment(e.segments[1]).code(), ErrorCode::InvalidArgument);
 }
 

@@ -6,7 +6,7 @@
 #   pdeanim_shared / pdeanim_static  the installable libpdeanim.so / .a (format + runtime + C API)
 # The Evaluator's sources, also compiled by tests/fuzz (with coverage) and web/build.sh.
 set(PDEANIM_RUNTIME_SOURCES evaluate.cpp evaluate_static.cpp evaluate_resolve.cpp evaluate_kernel.cpp evaluate_grid.cpp
-  evaluate_motion.cpp basis.cpp motion.cpp)
+  evaluate_motion.cpp basis.cpp motion.cpp decoder.cpp)
 list(TRANSFORM PDEANIM_RUNTIME_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 set(PDEANIM_RUNTIME_SOURCES ${PDEANIM_RUNTIME_SOURCES} PARENT_SCOPE)
 add_library(pdeanim_runtime STATIC ${PDEANIM_RUNTIME_SOURCES})

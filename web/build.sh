@@ -44,7 +44,7 @@ ZFLAGS=(-DZSTD_DISABLE_ASM -DZSTD_LEGACY_SUPPORT=0 -DZSTD_NO_TRACE -DZSTD_STRIP_
 objs=()
 for f in "${CXX_SRC[@]}"; do
   o="$OBJ/$(echo "$f" | tr '/' '_').o"
-  case "$f" in runtime/pdeanim_capi.cpp) opt="$COLD_OPT" ;; runtime/*) opt="$HOT_OPT" ;; *) opt="$COLD_OPT" ;; esac
+  case "$f" in runtime/pdeanim_capi.cpp | runtime/decoder.cpp) opt="$COLD_OPT" ;; runtime/*) opt="$HOT_OPT" ;; *) opt="$COLD_OPT" ;; esac
   [ "$o" -nt "$f" ] || em++ -std=c++17 $opt "${CFLAGS[@]}" "${INC[@]}" -c "$f" -o "$o"
   objs+=("$o")
 done

@@ -1,0 +1,247 @@
+#include "runtime/decoder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <string>
+
+#include "format/grid_frame_reader.h"
+#include "runtime/evaluate_internal.h"
+
+namespace pdeanim {
+
+namespace {
+
+// The segment being played (a Cont start needs only a stripped copy of its predecessor).
+constexpr size_t kCachedSegments = 1;
+// true: the motion knots are held only for the loaded segment, decoded again from 'MOTN'
+// whenever another segment loads; false: all of them stay packed from open, more memory
+// for faster loads (spec/rationale.md, "Runtime constants").
+constexpr bool kMotionKnotsPerSegment = true;
+
+// Bytes of a decoded Segment's arrays (a transient of loading it).
+size_t segmentBytes(const Segment& s) {
+  return s.terms.size() * sizeof(Term) + s.term_offsets.size() * sizeof(uint32_t) + s.grid_q.size() * sizeof(int32_t);
+}
+
+}  // namespace
+
+Status Decoder::open(const uint8_t* data, size_t size) {
+  // The whole file is checked once (checksums, structure, every segment), then only the
+  // static part is kept decoded.
+  {
+    Encoded whole;
+    PDEANIM_RETURN_IF_ERROR(readEncoded(data, size, &whole));
+  }
+  bytes_.assign(data, data + size);
+  PDEANIM_RETURN_IF_ERROR(index_.open(bytes_.data(), bytes_.size()));
+  EvaluatorOptions lazy = options_;
+  lazy.triangles = false;  // decoded from the file once normals are asked for
+  // A file of grid segments only needs no curve data.
+  bool all_grid = index_.segmentCount() > 0;
+  for (size_t i = 0; i < index_.segmentCount() && all_grid; ++i) all_grid = index_.segmentIsGrid(i);
+  lazy.curves = !all_grid;
+  PDEANIM_RETURN_IF_ERROR(evaluator_.initStatic(index_.staticPart(), lazy));
+  if (kMotionKnotsPerSegment) evaluator_.core().releaseMotionKnots();  // each segment's knots are decoded when it loads
+  index_.releaseStaticBulk();  // the evaluator holds the static part now
+  peak_bytes_ = heldBytes();
+  ready_ = true;
+  return Status();
+}
+
+Status Decoder::feed(const uint8_t* data, size_t size) {
+  PDEANIM_RETURN_IF_ERROR(stream_.feed(data, size));
+  return syncStream();
+}
+
+// Brings the evaluator up to date with what the stream has delivered.
+Status Decoder::syncStream() {
+  if (!ready_ && stream_.staticReady()) {
+    PDEANIM_RETURN_IF_ERROR(evaluator_.initStatic(stream_.encoded(), options_));
+    ready_ = true;
+  }
+  if (ready_) {
+    const Encoded& e = stream_.encoded();
+    while (segments_added_ < stream_.segmentsAvailable()) {
+      PDEANIM_RETURN_IF_ERROR(evaluator_.addSegment(e.segments[segments_added_]));
+      ++segments_added_;
+    }
+  }
+  return Status();
+}
+
+const Header* Decoder::header() const {
+  if (!ready_) return nullptr;
+  return streaming_ ? &stream_.encoded().header : &index_.staticPart().header;
+}
+
+Status Decoder::triangles(uint32_t* indices) const {
+  if (!ready_) return Status(ErrorCode::NotAvailable, "the static part has not arrived");
+  if (!streaming_) {
+    std::shared_lock<std::shared_mutex> lock(cache_mutex_);
+    if (evaluator_.core().hasTriangles()) {
+      evaluator_.copyTriangles(indices);  // the index has released its copy
+      return Status();
+    }
+    std::vector<uint32_t> t;  // not kept: positions-only use holds no triangles
+    PDEANIM_RETURN_IF_ERROR(index_.loadTriangles(&t));
+    std::copy(t.begin(), t.end(), indices);
+    return Status();
+  }
+  const std::vector<uint32_t>& t = stream_.encoded().triangles;
+  std::copy(t.begin(), t.end(), indices);
+  return Status();
+}
+
+Status Decoder::setTimePolicy(TimePolicy policy) {
+  options_.policy = policy;
+  if (!ready_) return Status();
+  if (!streaming_) {
+    std::unique_lock<std::shared_mutex> lock(cache_mutex_);
+    evaluator_.setTimePolicy(policy);  // nothing resolved depends on it
+    return Status();
+  }
+  // Rebuilt with the new policy (cheap next to decoding).
+  ready_ = false;
+  segments_added_ = 0;
+  return syncStream();
+}
+
+void Decoder::setWindowFrames(uint32_t frames) {
+  std::unique_lock<std::shared_mutex> lock(cache_mutex_);
+  window_frames_ = frames;
+}
+
+bool Decoder::available(double t) const {
+  if (!ready_) return false;
+  if (!streaming_) return std::isfinite(t);  // complete files: every t (lazily)
+  return evaluator_.available(t);
+}
+
+// Holds the motion knots of the loaded model segments (grid segments need none), decoded
+// again from 'MOTN' when that range changes.
+Status Decoder::syncMotionLocked() {
+  if (!kMotionKnotsPerSegment) return Status();
+  EvaluatorCore& core = evaluator_.core();
+  uint32_t first = UINT32_MAX, last = 0;
+  for (const CachedSegment& c : cached_) {
+    if (index_.segmentIsGrid(c.index)) continue;
+    uint32_t a = 0, b = 0;
+    core.motionKnotsFor(c.t0, c.t1, &a, &b);
+    if (a > b) continue;
+    first = std::min(first, a);
+    last = std::max(last, b);
+  }
+  uint32_t held_first = 0, held_last = 0;
+  const bool held = core.motionKnotsHeld(&held_first, &held_last);
+  if (first > last) {  // no model segment loaded (or no motion frames)
+    if (held) core.releaseMotionKnots();
+    return Status();
+  }
+  if (held && held_first == first && held_last == last) return Status();
+  Motion knots;
+  PDEANIM_RETURN_IF_ERROR(index_.loadMotionKnots(&knots));
+  notePeak((knots.rot.size() + knots.trans.size()) * sizeof(int32_t));
+  return core.setMotionKnots(knots, first, last);
+}
+
+// Installs segment i (and decodes i-1 for a continued Hermite chain) if it is not loaded,
+// or its window does not hold t (after the time policy), dropping the least recently used
+// one beyond kCachedSegments; a grid segment as a frame reader, a curve segment narrowed
+// to the window around t.
+Status Decoder::ensureSegmentLocked(uint32_t i, double t) {
+  EvaluatorCore& core = evaluator_.core();
+  for (size_t k = 0; k < cached_.size(); ++k)
+    if (cached_[k].index == i) {
+      const CachedSegment c = cached_[k];
+      cached_.erase(cached_.begin() + static_cast<long>(k));
+      if (!core.segmentHolds(i, t)) {  // outside its window: load it again
+        core.dropSegment(i);
+        break;
+      }
+      cached_.push_back(c);
+      return syncMotionLocked();  // a no-op unless an earlier load failed half way
+    }
+  const SeekEntry& e = index_.seekTable()[i];
+  CachedSegment entry{i, e.t0, e.t1};
+  const double fps = index_.staticPart().header.fps;
+  const bool window = window_frames_ > 0 && fps > 0;
+  const double w = window ? window_frames_ / fps : 0.0;
+  if (index_.segmentIsGrid(i)) {
+    // With a window: the residuals of the frames up to 3/4 of it ahead of t, and those of
+    // the frames decoded freed as playback moves on (a t before them loads it again).
+    GridFrameReader reader;
+    PDEANIM_RETURN_IF_ERROR(index_.loadGridSegment(i, &reader, window ? t + 0.75 * w : std::numeric_limits<double>::infinity()));
+    notePeak(reader.loadBytes());  // the decompressed payload next to its packed residuals
+    PDEANIM_RETURN_IF_ERROR(core.setGridSegment(i, std::move(reader), window));
+  } else {
+    Segment seg, prev;
+    PDEANIM_RETURN_IF_ERROR(index_.loadSegment(i, &seg));
+    const bool needs_prev = segmentContinues(seg);
+    if (needs_prev) PDEANIM_RETURN_IF_ERROR(index_.loadSegment(i - 1, &prev));
+    PDEANIM_RETURN_IF_ERROR(evaluator_.setSegment(i, seg, needs_prev ? &prev : nullptr));
+    notePeak(segmentBytes(seg) + segmentBytes(prev));
+    if (window) {
+      entry.t0 = std::max(e.t0, t - 0.25 * w);
+      entry.t1 = std::min(e.t1, t + 0.75 * w);
+      PDEANIM_RETURN_IF_ERROR(core.windowSegment(i, entry.t0, entry.t1));
+    }
+  }
+  cached_.push_back(entry);
+  while (cached_.size() > kCachedSegments) {
+    core.dropSegment(cached_.front().index);
+    cached_.erase(cached_.begin());
+  }
+  return syncMotionLocked();
+}
+
+// The triangles for normals, decoded from 'TOPO' the first time they are needed.
+Status Decoder::ensureTrianglesLocked() {
+  if (evaluator_.core().hasTriangles()) return Status();
+  std::vector<uint32_t> triangles;
+  PDEANIM_RETURN_IF_ERROR(index_.loadTriangles(&triangles));
+  notePeak(triangles.size() * sizeof(uint32_t));
+  return evaluator_.core().setTriangles(triangles);
+}
+
+Status Decoder::evaluate(double t, float* positions, float* normals) const {
+  if (!positions) return Status(ErrorCode::InvalidArgument, "null positions");
+  // A time that is not a number is the caller's mistake, never "not yet streamed in": an
+  // engine that waits for NotAvailable to clear would wait forever.
+  if (!std::isfinite(t))
+    return Status(ErrorCode::BadInput, std::string("t is ") + (std::isnan(t) ? "NaN" : (t > 0 ? "+Inf" : "-Inf")) +
+                                           "; it must be a finite number of seconds");
+  if (!ready_) return Status(ErrorCode::NotAvailable, "the static part has not arrived");
+  if (streaming_) return evaluator_.evaluate(t, positions, normals);
+  const uint32_t i = static_cast<uint32_t>(index_.findSegment(evaluator_.policyTime(t)));
+  {
+    std::shared_lock<std::shared_mutex> lock(cache_mutex_);
+    if (evaluator_.core().segmentLoaded(i) && (!normals || evaluator_.core().hasTriangles())) {
+      // NotAvailable here: the grid frames or motion knots around t are not held yet.
+      const Status s = evaluator_.evaluate(t, positions, normals);
+      if (s.code() != ErrorCode::NotAvailable) return s;
+    }
+  }
+  // Load what t needs and evaluate before any other thread can evict it. The cache is
+  // logically const: it changes what is resident, never a result.
+  Decoder* m = const_cast<Decoder*>(this);
+  std::unique_lock<std::shared_mutex> lock(m->cache_mutex_);
+  Status s = m->ensureSegmentLocked(i, evaluator_.policyTime(t));
+  if (s.ok() && normals) s = m->ensureTrianglesLocked();
+  if (s.ok()) s = m->evaluator_.core().prepareGrid(t);
+  if (s.ok()) s = evaluator_.evaluate(t, positions, normals);
+  return s;
+}
+
+size_t Decoder::memoryBytes() const {
+  std::shared_lock<std::shared_mutex> lock(cache_mutex_);
+  return heldBytes();
+}
+
+size_t Decoder::peakMemoryBytes() const {
+  std::shared_lock<std::shared_mutex> lock(cache_mutex_);
+  return std::max(peak_bytes_, heldBytes());
+}
+
+}  // namespace pdeanim

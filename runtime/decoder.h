@@ -1,0 +1,111 @@
+// pdeanim runtime — the Decoder: a .pdeanim file played with bounded memory (spec §6, §12).
+//
+// Two modes. A complete file (open) is held as its bytes and decoded lazily: the whole file
+// is verified once, then only its static part stays decoded (in the Evaluator), and each
+// segment is decoded when an evaluation needs it, keeping at most one resolved (the least
+// recently used is dropped). Three parts are held smaller still, decoded again from the
+// file bytes when needed: the motion knots only for the loaded segment's times ('MOTN'),
+// the triangles only once normals are asked for ('TOPO'), and a grid segment ('SEGG') as
+// two decoded frames around t (decoded forward as t moves on, from the segment's first
+// frame when it moves back) plus its residuals. setWindowFrames narrows what a loaded
+// segment holds to a window of time; an evaluation outside it loads the segment again.
+// A stream (startStream, feed) holds every segment as it arrives.
+//
+// Thread-safety: evaluate and the queries may run on several
+// threads at once (loading takes an exclusive lock; the rest a shared one); open, feed,
+// setTimePolicy (streams) and destruction must not run concurrently with anything else.
+// Never starts a thread. All input is untrusted: a bad file is a Status, never a crash.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <shared_mutex>
+#include <vector>
+
+#include "format/pdeanim_format.h"
+#include "format/status.h"
+#include "runtime/evaluate.h"
+
+namespace pdeanim {
+
+class Decoder {
+ public:
+  // Source frames a loaded segment holds around the time that loaded it; 0 holds whole
+  // segments (the C API's PDEANIM_DEFAULT_WINDOW_FRAMES).
+  static constexpr uint32_t kDefaultWindowFrames = 0;
+
+  Decoder() = default;
+  Decoder(const Decoder&) = delete;
+  Decoder& operator=(const Decoder&) = delete;
+
+  // A complete file (copied): verified once (checksums, structure, every segment), then
+  // decoded lazily. Once only, on a fresh Decoder.
+  Status open(const uint8_t* data, size_t size);
+  // Makes this a streaming decoder (on a fresh Decoder); then feed bytes as they arrive.
+  void startStream() { streaming_ = true; }
+  // The next `size` bytes of the file (any piece size); the first error is sticky.
+  Status feed(const uint8_t* data, size_t size);
+  bool streaming() const { return streaming_; }
+  // The whole stream arrived and checked out (false for a complete file).
+  bool streamDone() const { return streaming_ && stream_.done(); }
+  // The static part is decoded (always after a successful open; streams once it arrived).
+  bool ready() const { return ready_; }
+  // The header (null until ready()).
+  const Header* header() const;
+
+  // 3 * triangle_count vertex indices (a complete file decodes them from its bytes unless
+  // normals were asked for, which keeps them). NotAvailable before ready().
+  Status triangles(uint32_t* indices) const;
+  // t outside [t_start, t_end]: Clamp (default) or Loop. Not concurrently with evaluation.
+  Status setTimePolicy(TimePolicy policy);
+  // Complete files: a window of `frames` source frames (0: whole segments); the loaded
+  // windows stay until an evaluation leaves them. Streams ignore it.
+  void setWindowFrames(uint32_t frames);
+  // evaluate(t) can succeed now: a complete file for every finite t (lazily), a stream
+  // once t's segment arrived.
+  bool available(double t) const;
+
+  // Positions (and, if normals is not null, area-weighted unit normals) at t into
+  // 3 * vertex_count floats each, source vertex order; loads what t needs. BadInput for a
+  // non-finite t, NotAvailable for a segment not streamed in yet.
+  Status evaluate(double t, float* positions, float* normals) const;
+  // Bytes held now (file bytes, decoded static part, loaded segments), and the most held
+  // at once by a complete file since open, counting the buffers of each lazy decode
+  // while it runs (a segment, the motion knots, the triangles); open's one check of the
+  // whole file is not counted. For streams, both are the bytes held.
+  size_t memoryBytes() const;
+  size_t peakMemoryBytes() const;
+
+  const Evaluator& evaluator() const { return evaluator_; }
+
+ private:
+  // A loaded segment and the times it holds: all of it, or (a curve segment narrowed by
+  // windowSegment) its window.
+  struct CachedSegment {
+    uint32_t index = 0;
+    double t0 = 0, t1 = 0;
+  };
+  size_t heldBytes() const { return bytes_.size() + evaluator_.memoryBytes() + index_.heldBytes(); }
+  // Records held + `transient` (the buffers of a decode in progress) as a peak.
+  void notePeak(size_t transient) const { peak_bytes_ = std::max(peak_bytes_, heldBytes() + transient); }
+  Status syncStream();
+  // The caller holds cache_mutex_ exclusively.
+  Status syncMotionLocked();
+  Status ensureSegmentLocked(uint32_t i, double t);
+  Status ensureTrianglesLocked();
+
+  bool streaming_ = false;
+  std::vector<uint8_t> bytes_;               // complete files: the file itself
+  RandomAccessReader index_;                 // over bytes_
+  mutable std::shared_mutex cache_mutex_;    // evaluate: shared; loading a segment: exclusive
+  mutable std::vector<CachedSegment> cached_;  // loaded segments, most recently used last
+  uint32_t window_frames_ = kDefaultWindowFrames;
+  StreamDecoder stream_;                     // streams
+  Evaluator evaluator_;
+  EvaluatorOptions options_;
+  bool ready_ = false;                       // the evaluator's static part is built
+  size_t segments_added_ = 0;
+  mutable size_t peak_bytes_ = 0;            // most held + transient at once in a lazy decode (cache_mutex_)
+};
+
+}  // namespace pdeanim

@@ -18,6 +18,16 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(pdeanim_runtime PRIVATE -ffp-contract=off)
 endif()
 
+# pdeanim.h's PDEANIM_VERSION_MAJOR/MINOR/PATCH are the project's version (it is installed
+# as it is, not configured): a mismatch fails the configure step.
+foreach(part MAJOR MINOR PATCH)
+  file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/pdeanim.h line REGEX "^#define PDEANIM_VERSION_${part} ")
+  string(REGEX REPLACE "^#define PDEANIM_VERSION_${part} +([0-9]+).*" "\\1" value "${line}")
+  if(NOT value STREQUAL "${PROJECT_VERSION_${part}}")
+    message(FATAL_ERROR "runtime/pdeanim.h: PDEANIM_VERSION_${part} is '${value}', the project's version is ${PROJECT_VERSION}")
+  endif()
+endforeach()
+
 # The C API: format/ + the Evaluator (pdeanim_runtime), nothing
 # else (no encoder, no Eigen). scripts/test.sh builds it alone (PDEANIM_RUNTIME_ONLY).
 add_library(pdeanim_c STATIC pdeanim_capi.cpp)

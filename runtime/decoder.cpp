@@ -234,6 +234,29 @@ Status Decoder::evaluate(double t, float* positions, float* normals) const {
   return s;
 }
 
+Status Decoder::prepare(double t) {
+  if (!std::isfinite(t)) return Status(ErrorCode::BadInput, "t must be a finite number of seconds");
+  if (!ready_) return Status(ErrorCode::NotAvailable, "the static part has not arrived");
+  std::unique_lock<std::shared_mutex> lock(cache_mutex_);
+  if (!evaluator_.core().hasCurveSpans()) {
+    evaluator_.core().buildCurveSpans();
+    notePeak(0);
+  }
+  if (streaming_)
+    return evaluator_.available(t) ? Status() : Status(ErrorCode::NotAvailable, "t's segment has not arrived");
+  const double tp = evaluator_.policyTime(t);
+  PDEANIM_RETURN_IF_ERROR(ensureSegmentLocked(static_cast<uint32_t>(index_.findSegment(tp)), tp));
+  return evaluator_.core().prepareGrid(t);
+}
+
+Status Decoder::evaluateRange(double t, uint32_t first, uint32_t count, float* positions) const {
+  if (!positions) return Status(ErrorCode::InvalidArgument, "null positions");
+  if (!std::isfinite(t)) return Status(ErrorCode::BadInput, "t must be a finite number of seconds");
+  if (!ready_) return Status(ErrorCode::NotAvailable, "the static part has not arrived");
+  std::shared_lock<std::shared_mutex> lock(cache_mutex_);
+  return evaluator_.core().evaluateRange(t, first, count, positions);
+}
+
 size_t Decoder::memoryBytes() const {
   std::shared_lock<std::shared_mutex> lock(cache_mutex_);
   return heldBytes();

@@ -11,7 +11,7 @@
 // segment holds to a window of time; an evaluation outside it loads the segment again.
 // A stream (startStream, feed) holds every segment as it arrives.
 //
-// Thread-safety: evaluate and the queries may run on several
+// Thread-safety: evaluate, evaluateRange, prepare and the queries may run on several
 // threads at once (loading takes an exclusive lock; the rest a shared one); open, feed,
 // setTimePolicy (streams) and destruction must not run concurrently with anything else.
 // Never starts a thread. All input is untrusted: a bad file is a Status, never a crash.
@@ -69,6 +69,15 @@ class Decoder {
   // 3 * vertex_count floats each, source vertex order; loads what t needs. BadInput for a
   // non-finite t, NotAvailable for a segment not streamed in yet.
   Status evaluate(double t, float* positions, float* normals) const;
+  // Loads what evaluateRange(t, ...) needs (t's segment, its window, the motion knots and
+  // grid frames around t), so that concurrent evaluateRange calls at t only read.
+  Status prepare(double t);
+  // Positions of vertices [first, first + count) at t, written at their places in a
+  // 3 * vertex_count buffer (nothing else is written): bit for bit those of evaluate(t).
+  // Only reads: NotAvailable unless prepare(t) (or an evaluation at t) loaded what t
+  // needs and nothing was loaded since; InvalidArgument for a range beyond vertex_count.
+  Status evaluateRange(double t, uint32_t first, uint32_t count, float* positions) const;
+
   // Bytes held now (file bytes, decoded static part, loaded segments), and the most held
   // at once by a complete file since open, counting the buffers of each lazy decode
   // while it runs (a segment, the motion knots, the triangles); open's one check of the

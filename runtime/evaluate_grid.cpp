@@ -119,20 +119,21 @@ bool EvaluatorCore::gridFramesHeld(const SegmentData& seg, double t) const {
   return seg.windowFrame(first) && seg.windowFrame(last);
 }
 
-void EvaluatorCore::evaluateGrid(const SegmentData& seg, double t, float* positions) const {
+void EvaluatorCore::evaluateGrid(const SegmentData& seg, double t, float* positions, size_t lo, size_t hi) const {
   uint32_t k = 0;
   double w = 0;
   gridCoordinate(seg, t_start_, fps_, t, &k, &w);
   const size_t n = 3 * static_cast<size_t>(vertex_count_);
+  hi = std::min(hi, n);
   if (!seg.grid_off.empty()) {  // q = base + offset: the same integers as grid_q
     const int32_t* base = seg.grid_base.data();
     const uint16_t* oa = seg.grid_off.data() + k * n;
     if (w == 0.0 || seg.frames == 1) {
-      for (size_t i = 0; i < n; ++i) positions[i] = static_cast<float>((base[i] + static_cast<int32_t>(oa[i])) * seg.grid_step);
+      for (size_t i = lo; i < hi; ++i) positions[i] = static_cast<float>((base[i] + static_cast<int32_t>(oa[i])) * seg.grid_step);
       return;
     }
     const uint16_t* ob = oa + n;
-    for (size_t i = 0; i < n; ++i)
+    for (size_t i = lo; i < hi; ++i)
       positions[i] = static_cast<float>((1.0 - w) * ((base[i] + static_cast<int32_t>(oa[i])) * seg.grid_step) +
                                         w * ((base[i] + static_cast<int32_t>(ob[i])) * seg.grid_step));
     return;
@@ -141,12 +142,12 @@ void EvaluatorCore::evaluateGrid(const SegmentData& seg, double t, float* positi
   const int32_t* a = seg.windowed ? seg.windowFrame(k) : seg.grid_q.data() + k * n;
   if (!a) return;
   if (w == 0.0 || seg.frames == 1) {
-    for (size_t i = 0; i < n; ++i) positions[i] = static_cast<float>(a[i] * seg.grid_step);
+    for (size_t i = lo; i < hi; ++i) positions[i] = static_cast<float>(a[i] * seg.grid_step);
     return;
   }
   const int32_t* b = seg.windowed ? seg.windowFrame(k + 1) : a + n;
   if (!b) return;
-  for (size_t i = 0; i < n; ++i)
+  for (size_t i = lo; i < hi; ++i)
     positions[i] = static_cast<float>((1.0 - w) * (a[i] * seg.grid_step) + w * (b[i] * seg.grid_step));
 }
 

@@ -117,6 +117,15 @@ class EvaluatorCore {
   // Never writes a non-finite position: a segment whose coefficients could give one (a
   // file outside the spec's value bounds) is refused as Corrupt when it is added.
   Status evaluate(double t, float* positions, float* normals = nullptr) const;
+  // Positions of vertices [first, first + count) at t (source vertex order), written at their
+  // places in a vertexCount()*3 buffer and nothing else: bit for bit those of evaluate(t).
+  // Needs what evaluate(t) needs (NotAvailable otherwise); evaluates the curves that have a
+  // vertex in the range when buildCurveSpans() ran, else every curve. Never starts a thread.
+  Status evaluateRange(double t, uint32_t first, uint32_t count, float* positions) const;
+  // The smallest and largest vertex of each curve, for evaluateRange (8 bytes per curve,
+  // in memoryBreakdown().curve_table). Not concurrently with evaluate().
+  void buildCurveSpans();
+  bool hasCurveSpans() const { return !curve_span_.empty() || curves_.empty(); }
   // Evaluates the curves of segment `segment` at local time tau in [0,1], without the
   // motion frames: the local positions (the encoder's check of its curves).
   Status evaluateSegment(uint32_t segment, double tau, float* positions) const;
@@ -290,13 +299,16 @@ class EvaluatorCore {
   // Positions of curves [curve_begin, curve_end): the local positions, or with
   // `transforms` (one per motion part) x = M l + o of each vertex's part, fused into the
   // one write per vertex (the same binary32 operations as applyMotion).
+  // [v_lo, v_hi): only the vertices in it are written (evaluateRange).
   void evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
-                      const PartTransform* transforms, float* positions) const;
+                      const PartTransform* transforms, float* positions, uint32_t v_lo = 0,
+                      uint32_t v_hi = UINT32_MAX) const;
   // evaluateCurves over every curve, split over options_.threads.
   void evaluateAllCurves(const SegmentData& seg, double tau, const PartTransform* transforms,
                          float* positions) const;
   void computeNormals(const float* positions, float* normals) const;
-  void evaluateGrid(const SegmentData& seg, double t, float* positions) const;
+  // Values [lo, min(hi, 3 vertexCount())) only (evaluateRange).
+  void evaluateGrid(const SegmentData& seg, double t, float* positions, size_t lo = 0, size_t hi = SIZE_MAX) const;
   // The frame interval k (relative to frame_begin) and weight w of t in a grid segment (spec 12.12).
   static void gridCoordinate(const SegmentData& seg, double t_start, double fps, double t, uint32_t* k, double* w);
   // The frames evaluateGrid reads at t: [*first, *last] (relative).
@@ -319,6 +331,7 @@ class EvaluatorCore {
   std::vector<uint32_t> chain32_;
   std::vector<uint16_t> point_part_;  // with motion frames: the part of each point (same order)
   std::vector<CurveData> curves_;
+  std::vector<uint32_t> curve_span_;  // buildCurveSpans: per curve its smallest and largest vertex, or empty
   // Per basis block: for a Poly block (block_s0_ 0) the offset into u16_ / u32_ of its
   // points' quantized u, from which evaluate() computes S_1..S_3 (S_0 = 1: k_0 * 1 is k_0
   // exactly, so the float sum is the same without it); for any other kind the offset

@@ -243,11 +243,32 @@ namespace {
 // then y, then z): x = M l + o of each vertex's part (the same binary32 operations as
 // applyMotion), or l itself without motion frames. One write per vertex.
 // chain: the points' vertex indices; part: their motion parts (null without motion).
+// ranged: only the vertices v in [v_lo, v_hi) are written (the same operations for them).
 template <typename I>
 __attribute__((always_inline)) inline void writePoints(uint32_t n, const I* chain, const float* lx, const uint16_t* part,
-                                                       const PartTransform* transforms, float* positions) {
+                                                       const PartTransform* transforms, float* positions, bool ranged,
+                                                       uint32_t v_lo, uint32_t v_hi) {
   const float* ly = lx + n;
   const float* lz = ly + n;
+  if (ranged) {
+    for (uint32_t i = 0; i < n; ++i) {
+      const uint32_t v = chain[i];
+      if (v < v_lo || v >= v_hi) continue;
+      float* p = positions + 3 * static_cast<size_t>(v);
+      const float l0 = lx[i], l1 = ly[i], l2 = lz[i];
+      if (part) {
+        const PartTransform& x = transforms[part[i]];
+        p[0] = x.m[0] * l0 + x.m[1] * l1 + x.m[2] * l2 + x.o[0];
+        p[1] = x.m[3] * l0 + x.m[4] * l1 + x.m[5] * l2 + x.o[1];
+        p[2] = x.m[6] * l0 + x.m[7] * l1 + x.m[8] * l2 + x.o[2];
+      } else {
+        p[0] = l0;
+        p[1] = l1;
+        p[2] = l2;
+      }
+    }
+    return;
+  }
   if (part) {
     for (uint32_t i = 0; i < n; ++i) {
       const PartTransform& x = transforms[part[i]];
@@ -303,7 +324,10 @@ __attribute__((always_inline)) inline const float* EvaluatorCore::curveOffsets(c
 // the runtime is built with -ffp-contract=off), so the same bits.
 PDEANIM_EVAL_CLONES
 void EvaluatorCore::evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
-                               const PartTransform* transforms, float* positions) const {
+                               const PartTransform* transforms, float* positions, uint32_t v_lo,
+                               uint32_t v_hi) const {
+  const bool ranged = v_lo > 0 || v_hi < vertex_count_;
+  const bool skip = ranged && !curve_span_.empty();  // curves without a vertex in the range
   EvalScratch& scratch = evalScratch();
   std::vector<float>& local = scratch.local;
   if (local.size() < 3 * static_cast<size_t>(max_curve_points_)) local.resize(3 * static_cast<size_t>(max_curve_points_));
@@ -340,6 +364,7 @@ void EvaluatorCore::evaluateCurves(const SegmentData& seg, double tau, uint32_t 
   }
   const bool any_extras = !seg.extra_off.empty();
   for (uint32_t c = curve_begin; c < curve_end; ++c) {
+    if (skip && (curve_span_[2 * c + 1] < v_lo || curve_span_[2 * c] >= v_hi)) continue;
     const CurveData& cd = curves_[c];
     const uint32_t n = cd.count;
     const uint16_t* part = point_part ? point_part + cd.first_point : nullptr;
@@ -398,8 +423,8 @@ void EvaluatorCore::evaluateCurves(const SegmentData& seg, double tau, uint32_t 
           for (uint32_t i = 0; i < n; ++i) out[i] = 0.0f + (k0 + k1 * s1[i] + k2 * s2[i] + k3 * s3[i]);
         }
       }
-      if (!chain16_.empty()) writePoints(n, chain16_.data() + cd.first_point, lx, part, transforms, positions);
-      else writePoints(n, chain32_.data() + cd.first_point, lx, part, transforms, positions);
+      if (!chain16_.empty()) writePoints(n, chain16_.data() + cd.first_point, lx, part, transforms, positions, ranged, v_lo, v_hi);
+      else writePoints(n, chain32_.data() + cd.first_point, lx, part, transforms, positions, ranged, v_lo, v_hi);
       continue;
     }
     const float* curve_off = curveOffsets(cd, offs);
@@ -450,8 +475,8 @@ void EvaluatorCore::evaluateCurves(const SegmentData& seg, double tau, uint32_t 
         }
       }
     }
-    if (!chain16_.empty()) writePoints(n, chain16_.data() + cd.first_point, local.data(), part, transforms, positions);
-    else writePoints(n, chain32_.data() + cd.first_point, local.data(), part, transforms, positions);
+    if (!chain16_.empty()) writePoints(n, chain16_.data() + cd.first_point, local.data(), part, transforms, positions, ranged, v_lo, v_hi);
+    else writePoints(n, chain32_.data() + cd.first_point, local.data(), part, transforms, positions, ranged, v_lo, v_hi);
   }
 }
 
@@ -518,6 +543,40 @@ Status EvaluatorCore::evaluate(double t, float* positions, float* normals) const
     evaluateAllCurves(seg, tau, nullptr, positions);
   }
   if (normals) computeNormals(positions, normals);
+  return Status();
+}
+
+Status EvaluatorCore::evaluateRange(double t, uint32_t first, uint32_t count, float* positions) const {
+  if (std::isfinite(t)) t = policyTime(t);
+  const int s = segmentForPolicyTime(t);
+  if (s < 0) return Status(ErrorCode::NotAvailable, "no loaded segment holds t = " + std::to_string(t));
+  if (!positions) return Status(ErrorCode::InvalidArgument, "null output buffer");
+  if (first > vertex_count_ || count > vertex_count_ - first)
+    return Status(ErrorCode::InvalidArgument, "vertex range [" + std::to_string(first) + ", " + std::to_string(first) +
+                                                  " + " + std::to_string(count) + ") is beyond the " +
+                                                  std::to_string(vertex_count_) + " vertices");
+  const SegmentData& seg = segments_[s];
+  const double tau = segmentTau(seg, t);
+  if (!seg.holdsTau(tau))
+    return Status(ErrorCode::NotAvailable, "t = " + std::to_string(t) + " is outside the segment's window (windowSegment)");
+  const uint32_t end = first + count;
+  if (seg.grid) {
+    const double tg = seg.t0 + tau * (seg.t1 - seg.t0);
+    if (!gridFramesHeld(seg, tg))
+      return Status(ErrorCode::NotAvailable, "the grid frames around t = " + std::to_string(t) + " are not decoded (prepareGrid)");
+    if (count > 0) evaluateGrid(seg, tg, positions, 3 * static_cast<size_t>(first), 3 * static_cast<size_t>(end));
+  } else if (!motion_.empty()) {
+    if (!motionKnotsCover(t))
+      return Status(ErrorCode::NotAvailable, "the motion knots around t = " + std::to_string(t) + " are not held (setMotionKnots)");
+    std::vector<PartTransform>& transforms = evalScratch().transforms;
+    if (!rot_.empty())
+      motionAt(motion_, rot_, trans_, t_start_, fps_, t, &transforms);
+    else
+      motionAt(motion_, t_start_, fps_, t, &transforms);
+    if (count > 0) evaluateCurves(seg, tau, 0, curve_count_, transforms.data(), positions, first, end);
+  } else if (count > 0) {
+    evaluateCurves(seg, tau, 0, curve_count_, nullptr, positions, first, end);
+  }
   return Status();
 }
 

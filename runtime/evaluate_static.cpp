@@ -195,7 +195,8 @@ EvaluatorCore::MemoryBreakdown EvaluatorCore::memoryBreakdown() const {
   MemoryBreakdown m;
   m.space_blocks = s_.size() * sizeof(float) + u16_.size() * sizeof(uint16_t) + u32_.size() * sizeof(uint32_t);
   m.vertex_index = chain16_.size() * sizeof(uint16_t) + chain32_.size() * sizeof(uint32_t);
-  m.curve_table = block_start_.size() * sizeof(uint32_t) + block_s0_.size() + curves_.size() * sizeof(CurveData);
+  m.curve_table = block_start_.size() * sizeof(uint32_t) + block_s0_.size() + curves_.size() * sizeof(CurveData) +
+                  curve_span_.size() * sizeof(uint32_t);
   m.triangles = tri16_.size() * sizeof(uint16_t) + tri32_.size() * sizeof(uint32_t);
   m.offsets = offsets_.size() * sizeof(float) + off16_.size() * sizeof(int16_t);
   m.motion = point_part_.size() * sizeof(uint16_t) + (motion_.rot.size() + motion_.trans.size()) * sizeof(int32_t) +
@@ -215,5 +216,22 @@ EvaluatorCore::MemoryBreakdown EvaluatorCore::memoryBreakdown() const {
 }
 
 size_t EvaluatorCore::memoryBytes() const { return memoryBreakdown().total(); }
+
+void EvaluatorCore::buildCurveSpans() {
+  if (!curve_span_.empty()) return;
+  std::vector<uint32_t> span(2 * static_cast<size_t>(curves_.size()));
+  for (size_t c = 0; c < curves_.size(); ++c) {
+    const CurveData& cd = curves_[c];
+    uint32_t lo = UINT32_MAX, hi = 0;
+    for (uint32_t i = cd.first_point; i < cd.first_point + cd.count; ++i) {
+      const uint32_t v = chain16_.empty() ? chain32_[i] : chain16_[i];
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+    span[2 * c] = lo;
+    span[2 * c + 1] = hi;
+  }
+  curve_span_ = std::move(span);
+}
 
 }  // namespace pdeanim

@@ -20,7 +20,16 @@
 extern "C" {
 #endif
 
-/* Result codes: stable numbers, equal to pdeanim::ErrorCode. */
+/* The library's version: PDEANIM_VERSION_MAJOR * 10000 + MINOR * 100 + PATCH (the
+ * project's version; CMake checks these macros against it). pdeanim_version() is the
+ * version of the library linked, PDEANIM_VERSION that of this header. */
+#define PDEANIM_VERSION_MAJOR 0
+#define PDEANIM_VERSION_MINOR 1
+#define PDEANIM_VERSION_PATCH 0
+#define PDEANIM_VERSION (PDEANIM_VERSION_MAJOR * 10000 + PDEANIM_VERSION_MINOR * 100 + PDEANIM_VERSION_PATCH)
+
+/* Result codes: stable numbers, equal to pdeanim::ErrorCode. Functions that can fail
+ * return one (an enum is int-sized in C, so the ABI is that of int). */
 typedef enum pdeanim_result {
   PDEANIM_OK = 0,
   PDEANIM_INVALID_ARGUMENT = 1,
@@ -40,6 +49,10 @@ typedef enum pdeanim_result {
 
 typedef struct pdeanim_decoder pdeanim_decoder;
 
+/* The linked library's version, as PDEANIM_VERSION ("0.1.0" as a static string). */
+uint32_t pdeanim_version(void);
+const char* pdeanim_version_string(void);
+
 /* A static, human-readable name for a result code ("Truncated", ...). Never NULL. */
 const char* pdeanim_result_string(int result);
 
@@ -51,15 +64,15 @@ const char* pdeanim_result_string(int result);
  * and a grid segment as the two frames around t plus its residuals (decoded forward as
  * t moves on; a jump back decodes from the segment's first frame, so random t in a long
  * grid segment is slower than playing it forward). */
-int pdeanim_open_memory(const void* data, size_t size, pdeanim_decoder** out);
+pdeanim_result pdeanim_open_memory(const void* data, size_t size, pdeanim_decoder** out);
 /* Opens a complete file from disk. */
-int pdeanim_open_file(const char* path, pdeanim_decoder** out);
+pdeanim_result pdeanim_open_file(const char* path, pdeanim_decoder** out);
 /* A streaming handle: feed bytes as they arrive with pdeanim_stream_feed. Counts and
  * evaluation become available once the static part (and then each segment) arrived. */
-int pdeanim_stream_create(pdeanim_decoder** out);
+pdeanim_result pdeanim_stream_create(pdeanim_decoder** out);
 /* Feeds the next `size` bytes of the file (any piece size). The first error is
  * sticky: later calls return it too. */
-int pdeanim_stream_feed(pdeanim_decoder* decoder, const void* data, size_t size);
+pdeanim_result pdeanim_stream_feed(pdeanim_decoder* decoder, const void* data, size_t size);
 /* 1 once the whole file has arrived and checked out, else 0. */
 int pdeanim_stream_done(const pdeanim_decoder* decoder);
 
@@ -69,7 +82,7 @@ uint32_t pdeanim_triangle_count(const pdeanim_decoder* decoder);
 uint32_t pdeanim_segment_count(const pdeanim_decoder* decoder);
 /* Copies 3 * pdeanim_triangle_count() vertex indices into `indices` (a complete file
  * decodes them from its bytes unless normals were asked for, which keeps them). */
-int pdeanim_triangles(const pdeanim_decoder* decoder, uint32_t* indices);
+pdeanim_result pdeanim_triangles(const pdeanim_decoder* decoder, uint32_t* indices);
 /* The animation's time range in seconds and the source frame rate and frame count. */
 double pdeanim_time_start(const pdeanim_decoder* decoder);
 double pdeanim_time_end(const pdeanim_decoder* decoder);
@@ -78,7 +91,7 @@ uint32_t pdeanim_source_frames(const pdeanim_decoder* decoder);
 
 /* Time policy for t outside [start, end]: 0 = clamp (default), 1 = loop. Set before
  * evaluating (not concurrently with pdeanim_evaluate). */
-int pdeanim_set_time_policy(pdeanim_decoder* decoder, int policy);
+pdeanim_result pdeanim_set_time_policy(pdeanim_decoder* decoder, int policy);
 
 /* Complete files: a segment is held for a window of this many source frames around the
  * time that loaded it, and decoded again from the file bytes when an evaluation leaves
@@ -89,7 +102,7 @@ int pdeanim_set_time_policy(pdeanim_decoder* decoder, int policy);
  * random). The same positions either way. Default PDEANIM_DEFAULT_WINDOW_FRAMES. Not
  * concurrently with pdeanim_evaluate; streams ignore it (they hold every segment). */
 #define PDEANIM_DEFAULT_WINDOW_FRAMES 0u
-int pdeanim_set_window_frames(pdeanim_decoder* decoder, uint32_t frames);
+pdeanim_result pdeanim_set_window_frames(pdeanim_decoder* decoder, uint32_t frames);
 
 /* 1 if pdeanim_evaluate(t) can succeed now (its segment has arrived), else 0. */
 int pdeanim_available(const pdeanim_decoder* decoder, double t);
@@ -104,11 +117,30 @@ int pdeanim_available(const pdeanim_decoder* decoder, double t);
  * or positions; PDEANIM_CORRUPT if the file's values would give a non-finite position
  * (no position is ever NaN or Inf on PDEANIM_OK). On failure the message is
  * pdeanim_evaluate_error(). */
-int pdeanim_evaluate(const pdeanim_decoder* decoder, double t, float* positions, float* normals);
+pdeanim_result pdeanim_evaluate(const pdeanim_decoder* decoder, double t, float* positions, float* normals);
 
-/* The message of the calling thread's last failed pdeanim_evaluate ("" if none). Per
- * thread (pdeanim_evaluate may run on several threads at once): valid until that
- * thread's next pdeanim_evaluate call. */
+/* Evaluation on the engine's own workers (the library never starts a thread): one
+ * pdeanim_prepare(t) loads what t needs (its segment, window, motion knots, grid frames;
+ * like pdeanim_evaluate, it may decode), then any number of pdeanim_evaluate_range calls at
+ * that t, on any threads at once, each writing the positions of vertices [first_vertex,
+ * first_vertex + vertex_count) at their places in a buffer of 3 * pdeanim_vertex_count()
+ * floats (in the source vertex order; nothing outside the range is written), bit for bit
+ * those of pdeanim_evaluate(t). pdeanim_evaluate_range only reads: it never loads, and
+ * returns PDEANIM_NOT_AVAILABLE when t needs what is not loaded (no pdeanim_prepare(t), or
+ * a later prepare or evaluation at another t replaced it): prepare again. Its cost is the
+ * curves with a vertex in the range. Normals need the triangles around each vertex and
+ * are not offered over a range: normals must be NULL (PDEANIM_INVALID_ARGUMENT otherwise;
+ * use pdeanim_evaluate). Other results as pdeanim_evaluate, plus PDEANIM_INVALID_ARGUMENT
+ * for a range beyond the vertices; the message of a failure of either call is
+ * pdeanim_evaluate_error(). A stream's pdeanim_prepare loads nothing: PDEANIM_OK once t's
+ * segment has arrived. */
+pdeanim_result pdeanim_prepare(pdeanim_decoder* decoder, double t);
+pdeanim_result pdeanim_evaluate_range(const pdeanim_decoder* decoder, double t, uint32_t first_vertex,
+                                      uint32_t vertex_count, float* positions, float* normals);
+
+/* The message of the calling thread's last failed pdeanim_evaluate, pdeanim_prepare or
+ * pdeanim_evaluate_range ("" if none). Per thread (they may run on several threads at
+ * once): valid until that thread's next such call. */
 const char* pdeanim_evaluate_error(void);
 
 /* Bytes this handle holds (file bytes, decoded static part, cached segments). */

@@ -16,9 +16,9 @@ struct pdeanim_decoder {
   pdeanim::Decoder decoder;
   std::string error;  // the last failure on this handle (pdeanim_last_error)
 
-  int fail(const Status& s) {
+  pdeanim_result fail(const Status& s) {
     error = s.toString();
-    return static_cast<int>(s.code());
+    return static_cast<pdeanim_result>(s.code());
   }
 };
 
@@ -27,18 +27,20 @@ namespace {
 // pdeanim_evaluate is read-only on its handle (callable from several threads at once),
 // so its message goes to a per-thread string rather than the handle.
 thread_local std::string t_evaluate_error;
-int evaluateFailed(const Status& s) {
+pdeanim_result evaluateFailed(const Status& s) {
   t_evaluate_error = s.toString();
-  return static_cast<int>(s.code());
+  return static_cast<pdeanim_result>(s.code());
 }
 
-int openBytes(const uint8_t* data, size_t size, pdeanim_decoder** out) {
+pdeanim_result resultOf(const Status& s) { return static_cast<pdeanim_result>(s.code()); }
+
+pdeanim_result openBytes(const uint8_t* data, size_t size, pdeanim_decoder** out) {
   pdeanim_decoder* d = new (std::nothrow) pdeanim_decoder();
   if (!d) return PDEANIM_LIMIT_EXCEEDED;
   const Status s = d->decoder.open(data, size);
   if (!s.ok()) {
     delete d;
-    return static_cast<int>(s.code());
+    return resultOf(s);
   }
   *out = d;
   return PDEANIM_OK;
@@ -50,12 +52,21 @@ const pdeanim::Header* headerOf(const pdeanim_decoder* d) { return d ? d->decode
 
 extern "C" {
 
+uint32_t pdeanim_version(void) { return PDEANIM_VERSION; }
+const char* pdeanim_version_string(void) {
+#define PDEANIM_STR2(x) #x
+#define PDEANIM_STR(x) PDEANIM_STR2(x)
+  return PDEANIM_STR(PDEANIM_VERSION_MAJOR) "." PDEANIM_STR(PDEANIM_VERSION_MINOR) "." PDEANIM_STR(PDEANIM_VERSION_PATCH);
+#undef PDEANIM_STR
+#undef PDEANIM_STR2
+}
+
 const char* pdeanim_result_string(int result) {
   if (result < 0 || result > static_cast<int>(ErrorCode::Internal)) return "Unknown";
   return pdeanim::errorCodeName(static_cast<ErrorCode>(result));
 }
 
-int pdeanim_open_memory(const void* data, size_t size, pdeanim_decoder** out) {
+pdeanim_result pdeanim_open_memory(const void* data, size_t size, pdeanim_decoder** out) {
   if (!out || (!data && size)) return PDEANIM_INVALID_ARGUMENT;
   *out = nullptr;
   try {
@@ -65,20 +76,20 @@ int pdeanim_open_memory(const void* data, size_t size, pdeanim_decoder** out) {
   }
 }
 
-int pdeanim_open_file(const char* path, pdeanim_decoder** out) {
+pdeanim_result pdeanim_open_file(const char* path, pdeanim_decoder** out) {
   if (!out || !path) return PDEANIM_INVALID_ARGUMENT;
   *out = nullptr;
   try {
     std::vector<uint8_t> bytes;
     const Status s = pdeanim::readFile(path, &bytes);
-    if (!s.ok()) return static_cast<int>(s.code());
+    if (!s.ok()) return resultOf(s);
     return openBytes(bytes.data(), bytes.size(), out);
   } catch (const std::bad_alloc&) {
     return PDEANIM_LIMIT_EXCEEDED;
   }
 }
 
-int pdeanim_stream_create(pdeanim_decoder** out) {
+pdeanim_result pdeanim_stream_create(pdeanim_decoder** out) {
   if (!out) return PDEANIM_INVALID_ARGUMENT;
   *out = new (std::nothrow) pdeanim_decoder();
   if (!*out) return PDEANIM_LIMIT_EXCEEDED;
@@ -86,7 +97,7 @@ int pdeanim_stream_create(pdeanim_decoder** out) {
   return PDEANIM_OK;
 }
 
-int pdeanim_stream_feed(pdeanim_decoder* d, const void* data, size_t size) {
+pdeanim_result pdeanim_stream_feed(pdeanim_decoder* d, const void* data, size_t size) {
   if (!d || !d->decoder.streaming() || (!data && size)) return PDEANIM_INVALID_ARGUMENT;
   try {
     const Status s = d->decoder.feed(static_cast<const uint8_t*>(data), size);
@@ -106,16 +117,16 @@ double pdeanim_time_end(const pdeanim_decoder* d) { return headerOf(d) ? headerO
 double pdeanim_source_fps(const pdeanim_decoder* d) { return headerOf(d) ? headerOf(d)->fps : 0.0; }
 uint32_t pdeanim_source_frames(const pdeanim_decoder* d) { return headerOf(d) ? headerOf(d)->frame_count : 0; }
 
-int pdeanim_triangles(const pdeanim_decoder* d, uint32_t* indices) {
+pdeanim_result pdeanim_triangles(const pdeanim_decoder* d, uint32_t* indices) {
   if (!d || !indices) return PDEANIM_INVALID_ARGUMENT;
   try {
-    return static_cast<int>(d->decoder.triangles(indices).code());
+    return resultOf(d->decoder.triangles(indices));
   } catch (const std::bad_alloc&) {
     return PDEANIM_LIMIT_EXCEEDED;
   }
 }
 
-int pdeanim_set_time_policy(pdeanim_decoder* d, int policy) {
+pdeanim_result pdeanim_set_time_policy(pdeanim_decoder* d, int policy) {
   if (!d || (policy != 0 && policy != 1)) return PDEANIM_INVALID_ARGUMENT;
   try {
     const Status s = d->decoder.setTimePolicy(policy ? pdeanim::TimePolicy::Loop : pdeanim::TimePolicy::Clamp);
@@ -125,7 +136,7 @@ int pdeanim_set_time_policy(pdeanim_decoder* d, int policy) {
   }
 }
 
-int pdeanim_set_window_frames(pdeanim_decoder* d, uint32_t frames) {
+pdeanim_result pdeanim_set_window_frames(pdeanim_decoder* d, uint32_t frames) {
   if (!d) return PDEANIM_INVALID_ARGUMENT;
   d->decoder.setWindowFrames(frames);
   return PDEANIM_OK;  // loaded windows stay until an evaluation leaves them
@@ -133,7 +144,7 @@ int pdeanim_set_window_frames(pdeanim_decoder* d, uint32_t frames) {
 
 int pdeanim_available(const pdeanim_decoder* d, double t) { return d && d->decoder.available(t) ? 1 : 0; }
 
-int pdeanim_evaluate(const pdeanim_decoder* d, double t, float* positions, float* normals) {
+pdeanim_result pdeanim_evaluate(const pdeanim_decoder* d, double t, float* positions, float* normals) {
   if (!d || !positions) return evaluateFailed(Status(ErrorCode::InvalidArgument, "pdeanim_evaluate: null decoder or positions"));
   if (!std::isfinite(t))
     return evaluateFailed(Status(ErrorCode::BadInput, std::string("pdeanim_evaluate: t is ") +
@@ -146,6 +157,31 @@ int pdeanim_evaluate(const pdeanim_decoder* d, double t, float* positions, float
     return s.ok() ? PDEANIM_OK : evaluateFailed(s);
   } catch (const std::bad_alloc&) {
     return evaluateFailed(Status(ErrorCode::LimitExceeded, "pdeanim_evaluate: out of memory decoding a segment"));
+  }
+}
+
+pdeanim_result pdeanim_prepare(pdeanim_decoder* d, double t) {
+  if (!d) return evaluateFailed(Status(ErrorCode::InvalidArgument, "pdeanim_prepare: null decoder"));
+  try {
+    const Status s = d->decoder.prepare(t);
+    return s.ok() ? PDEANIM_OK : evaluateFailed(s);
+  } catch (const std::bad_alloc&) {
+    return evaluateFailed(Status(ErrorCode::LimitExceeded, "pdeanim_prepare: out of memory decoding a segment"));
+  }
+}
+
+pdeanim_result pdeanim_evaluate_range(const pdeanim_decoder* d, double t, uint32_t first_vertex, uint32_t vertex_count,
+                                      float* positions, float* normals) {
+  if (!d || !positions)
+    return evaluateFailed(Status(ErrorCode::InvalidArgument, "pdeanim_evaluate_range: null decoder or positions"));
+  if (normals)
+    return evaluateFailed(Status(ErrorCode::InvalidArgument,
+                                 "pdeanim_evaluate_range: normals are not offered over a range (pass NULL)"));
+  try {
+    const Status s = d->decoder.evaluateRange(t, first_vertex, vertex_count, positions);
+    return s.ok() ? PDEANIM_OK : evaluateFailed(s);
+  } catch (const std::bad_alloc&) {
+    return evaluateFailed(Status(ErrorCode::LimitExceeded, "pdeanim_evaluate_range: out of memory"));
   }
 }
 

@@ -119,6 +119,26 @@ int main(int argc, char** argv) {
     CHECK(pdeanim_set_window_frames(d, 0) == PDEANIM_OK);
     CHECK(pdeanim_set_window_frames(NULL, 0) == PDEANIM_INVALID_ARGUMENT);
   }
+  /* The engine-scheduled path: pdeanim_prepare, then three vertex ranges give every third
+   * source frame of the decoded PC2, bit for bit; and the library's version. */
+  CHECK(pdeanim_version() == PDEANIM_VERSION);
+  CHECK(pdeanim_version_string()[0] != 0);
+  {
+    float* r = (float*)malloc(sizeof(float) * 3 * v);
+    int same = r != NULL;
+    uint32_t k;
+    for (f = 0; same && f < frames; f += 3) {
+      if (pdeanim_prepare(d, f / fps) != PDEANIM_OK) same = 0;
+      for (k = 0; k < 3; ++k) {
+        const uint32_t b = (uint32_t)((uint64_t)v * k / 3), e = (uint32_t)((uint64_t)v * (k + 1) / 3);
+        if (pdeanim_evaluate_range(d, f / fps, b, e - b, r, NULL) != PDEANIM_OK) same = 0;
+      }
+      if (same && memcmp(r, pc2 + 32 + (size_t)f * v * 12, (size_t)v * 12) != 0) same = 0; /* little-endian host */
+    }
+    CHECK(same);
+    if (r) CHECK(pdeanim_evaluate_range(d, 0.0, 0, v, r, r) == PDEANIM_INVALID_ARGUMENT);
+    free(r);
+  }
   /* Normals: unit length where defined; between frames works too. */
   CHECK(pdeanim_evaluate(d, 0.5 * (pdeanim_time_start(d) + pdeanim_time_end(d)) + 0.001, pos, normals) == PDEANIM_OK);
   {

@@ -1,14 +1,16 @@
 /* pdeanim — the C API for runtimes (game engines, web players, bindings).
  *
- * Compiles as C99 and C++. Links against pdeanim_c = format/ + the runtime Evaluator
- * (pdeanim_runtime) + zstd + xxhash: no encoder, no Eigen, no Draco, no tinygltf
- * (configure with -DPDEANIM_RUNTIME_ONLY=ON to build just these).
+ * Compiles as C99 and C++. Links against pdeanim_c = format/ + the runtime (the
+ * Evaluator and pdeanim::Decoder, pdeanim_runtime) + zstd + xxhash: no encoder, no Eigen,
+ * no Draco, no tinygltf (configure with -DPDEANIM_RUNTIME_ONLY=ON to build just these).
  *
  * Thread-safety: separate handles may be used from separate threads freely. On one
- * handle, pdeanim_evaluate and the query functions are read-only and may be called
- * from several threads at once, as long as no pdeanim_stream_feed or pdeanim_close
- * runs at the same time on that handle. All inputs are treated as untrusted: a
- * corrupt or truncated file is an error code, never a crash.
+ * handle, pdeanim_evaluate, pdeanim_prepare, pdeanim_evaluate_range and the query
+ * functions may be called from several threads at once, as long as no
+ * pdeanim_stream_feed or pdeanim_close runs at the same time on that handle. The library
+ * never starts a thread (pdeanim_evaluate_range lets an engine spread a pose over its own
+ * workers). All inputs are treated as untrusted: a corrupt or truncated file is an error
+ * code, never a crash.
  */
 #ifndef PDEANIM_H
 #define PDEANIM_H
@@ -128,7 +130,8 @@ pdeanim_result pdeanim_evaluate(const pdeanim_decoder* decoder, double t, float*
  * those of pdeanim_evaluate(t). pdeanim_evaluate_range only reads: it never loads, and
  * returns PDEANIM_NOT_AVAILABLE when t needs what is not loaded (no pdeanim_prepare(t), or
  * a later prepare or evaluation at another t replaced it): prepare again. Its cost is the
- * curves with a vertex in the range. Normals need the triangles around each vertex and
+ * curves with a vertex in the range (the first pdeanim_prepare builds the table that finds
+ * them: 8 bytes per curve, counted by pdeanim_memory_bytes). Normals need the triangles around each vertex and
  * are not offered over a range: normals must be NULL (PDEANIM_INVALID_ARGUMENT otherwise;
  * use pdeanim_evaluate). Other results as pdeanim_evaluate, plus PDEANIM_INVALID_ARGUMENT
  * for a range beyond the vertices; the message of a failure of either call is

@@ -343,7 +343,12 @@ void EvaluatorCore::evaluateCurves(const SegmentData& seg, double tau, uint32_t 
   const uint32_t group_begin = seg.groupAt(curve_begin), group_end = seg.groupAt(curve_end);
   std::vector<GroupPiece>& pieces = scratch.pieces;
   if (pieces.size() < group_end - group_begin) pieces.resize(group_end - group_begin);
+  // A range skips the curves without a vertex in it; in a regular segment (group c and
+  // chains 3c..3c+2 are curve c's) their pieces and prefetches too.
+  auto outside = [&](uint32_t c) { return curve_span_[2 * c + 1] < v_lo || curve_span_[2 * c] >= v_hi; };
+  const bool skip_groups = skip && seg.regular;
   for (uint32_t g = group_begin; g < group_end; ++g) {
+    if (skip_groups && outside(g)) continue;
     const KnotGroup& kg = seg.groups[g];
     const float* knots = seg.knots.data() + kg.knot_begin;
     const uint32_t shift = kg.shift();  // a window searches its pieces lo..hi (all unless windowed)
@@ -352,6 +357,7 @@ void EvaluatorCore::evaluateCurves(const SegmentData& seg, double tau, uint32_t 
   }
   const GroupPiece* gps = pieces.data() - group_begin;
   for (uint32_t ch = seg.chainAt(3 * curve_begin); ch < seg.chainAt(3 * curve_end); ++ch) {
+    if (skip_groups && outside(ch / 3)) continue;
     const ChainData& c = seg.chains[ch];
     const uint32_t n = (c.flags & kValue) ? 4 : 8;
     const size_t first = c.row + static_cast<size_t>(n) * (gps[c.group].r - 1) - ((c.flags & kValue) && gps[c.group].p > 1 ? 4 : 0);
@@ -364,7 +370,7 @@ void EvaluatorCore::evaluateCurves(const SegmentData& seg, double tau, uint32_t 
   }
   const bool any_extras = !seg.extra_off.empty();
   for (uint32_t c = curve_begin; c < curve_end; ++c) {
-    if (skip && (curve_span_[2 * c + 1] < v_lo || curve_span_[2 * c] >= v_hi)) continue;
+    if (skip && outside(c)) continue;
     const CurveData& cd = curves_[c];
     const uint32_t n = cd.count;
     const uint16_t* part = point_part ? point_part + cd.first_point : nullptr;

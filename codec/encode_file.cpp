@@ -6,7 +6,7 @@
 #include <thread>
 
 #include "codec/encode_util.h"
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "codec/grid.h"
 #include "codec/parts.h"
 #include "codec/triangle_order.h"

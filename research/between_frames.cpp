@@ -24,7 +24,7 @@
 
 #include "codec/cuts.h"
 #include "codec/encode_file.h"
-#include "codec/frame_sampler.h"
+#include "runtime/frame_sampler.h"
 #include "format/pdeanim_format.h"
 #include "tools/io/animation_io.h"
 

@@ -8,8 +8,9 @@
 #include <unordered_map>
 #include <vector>
 
-#include "codec/evaluate.h"
-#include "codec/frame_sampler.h"
+#include "runtime/decoder.h"
+#include "runtime/evaluate.h"
+#include "runtime/frame_sampler.h"
 #include "format/pdeanim_format.h"
 #include "tools/cli_check.h"
 #include "tools/commands.h"
@@ -370,34 +371,19 @@ struct EvalArgs {
   bool loop = false;
 };
 
-// Random access: only the segments holding the times t needs are read and decoded (t's
-// own, or between frames the up to four frames' of spec §12.13), each with its
-// predecessor when a continued chain starts from its last knot values.
+// Random access through the runtime's Decoder: only the segments holding the times t
+// needs are decoded (t's own, or between frames those of the up to four frames of spec
+// §12.13), each with its predecessor when a continued chain starts from its last knots.
 Status evaluateAt(const std::vector<uint8_t>& bytes, double t, TimePolicy policy, std::vector<float>* pose,
                   std::vector<uint32_t>* triangles) {
-  RandomAccessReader index;
-  PDEANIM_RETURN_IF_ERROR(index.open(bytes.data(), bytes.size()));
-  const Encoded& s = index.staticPart();
-  EvaluatorOptions eo;
-  eo.policy = policy;
-  Evaluator ev;
-  PDEANIM_RETURN_IF_ERROR(ev.initStatic(s, eo));
-  FrameSampler sampler;
-  PDEANIM_RETURN_IF_ERROR(sampler.init(&ev, s.header, s.cuts));
-  double needed[4];
-  const int count = sampler.timesFor(t, needed);
-  for (int k = 0; k < count; ++k) {
-    const size_t i = index.findSegment(needed[k]);
-    if (ev.segmentLoaded(static_cast<uint32_t>(i))) continue;
-    Segment seg, prev;
-    PDEANIM_RETURN_IF_ERROR(index.loadSegment(i, &seg));
-    const bool needs_prev = segmentContinues(seg);
-    if (needs_prev) PDEANIM_RETURN_IF_ERROR(index.loadSegment(i - 1, &prev));
-    PDEANIM_RETURN_IF_ERROR(ev.setSegment(static_cast<uint32_t>(i), seg, needs_prev ? &prev : nullptr));
-  }
-  pose->resize(static_cast<size_t>(ev.vertexCount()) * 3);
-  *triangles = s.triangles;
-  return sampler.evaluate(t, pose->data());
+  Decoder decoder;
+  PDEANIM_RETURN_IF_ERROR(decoder.open(bytes.data(), bytes.size()));
+  PDEANIM_RETURN_IF_ERROR(decoder.setTimePolicy(policy));
+  const Header& h = *decoder.header();
+  pose->resize(static_cast<size_t>(h.vertex_count) * 3);
+  triangles->resize(static_cast<size_t>(h.triangle_count) * 3);
+  PDEANIM_RETURN_IF_ERROR(decoder.triangles(triangles->data()));
+  return decoder.evaluate(t, pose->data(), nullptr);
 }
 
 int runEval(const EvalArgs& args) {

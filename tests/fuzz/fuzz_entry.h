@@ -22,7 +22,9 @@
 #define XXH_INLINE_ALL  // header-only use: no link dependency for the fuzz target or the tests
 #include <xxhash.h>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
+#include "runtime/evaluate_internal.h"
+#include "runtime/decoder.h"
 #include "format/grid_frame_reader.h"
 #include "format/pdeanim_format.h"
 
@@ -116,7 +118,7 @@ inline const char* fuzzEvaluateIndexed(const RandomAccessReader& index, const st
 
 // The C API's lazy path (RandomAccessReader + an Evaluator holding one segment, its motion knots,
 // grid segments as two decoded frames, triangles decoded when normals are asked for), as
-// tools/capi/pdeanim_capi.cpp drives it, every third time with a window around t (1 to 16
+// runtime/pdeanim_capi.cpp drives it, every third time with a window around t (1 to 16
 // frames: windowSegment, or a grid segment held forward only up to the window's end):
 // every successful evaluation is finite and, where the whole-file Evaluator `full` (if
 // given) evaluates t too, bit for bit the same.
@@ -128,7 +130,7 @@ inline const char* fuzzEvaluateLazy(const RandomAccessReader& index, const std::
   lazy.curves = !all_grid;
   Evaluator ev;
   if (!ev.initStatic(index.staticPart(), lazy).ok()) return nullptr;
-  ev.releaseMotionKnots();
+  ev.core().releaseMotionKnots();
   std::vector<float> pos(3 * static_cast<size_t>(ev.vertexCount())), nrm(pos.size()), ref(pos.size()), ref_n(pos.size());
   for (size_t k = 0; k < times.size(); ++k) {
     const double t = times[k];
@@ -140,7 +142,7 @@ inline const char* fuzzEvaluateLazy(const RandomAccessReader& index, const std::
     if (index.segmentIsGrid(i)) {
       GridFrameReader reader;
       if (!index.loadGridSegment(i, &reader, window ? tp + 0.75 * w : std::numeric_limits<double>::infinity()).ok() ||
-          !ev.setGridSegment(static_cast<uint32_t>(i), std::move(reader), window).ok())
+          !ev.core().setGridSegment(static_cast<uint32_t>(i), std::move(reader), window).ok())
         continue;
     } else {
       if (!setModelSegment(index, i, &ev)) continue;
@@ -148,19 +150,19 @@ inline const char* fuzzEvaluateLazy(const RandomAccessReader& index, const std::
       if (window) {
         t0 = std::max(t0, tp - 0.25 * w);
         t1 = std::min(t1, tp + 0.75 * w);
-        if (!ev.windowSegment(static_cast<uint32_t>(i), t0, t1).ok()) continue;
+        if (!ev.core().windowSegment(static_cast<uint32_t>(i), t0, t1).ok()) continue;
       }
       uint32_t first = 0, last = 0;
-      ev.motionKnotsFor(t0, t1, &first, &last);
+      ev.core().motionKnotsFor(t0, t1, &first, &last);
       Motion knots;
-      if (first <= last && (!index.loadMotionKnots(&knots).ok() || !ev.setMotionKnots(knots, first, last).ok())) continue;
+      if (first <= last && (!index.loadMotionKnots(&knots).ok() || !ev.core().setMotionKnots(knots, first, last).ok())) continue;
     }
     const bool normals = k % 2 == 1;
-    if (normals && !ev.hasTriangles()) {
+    if (normals && !ev.core().hasTriangles()) {
       std::vector<uint32_t> triangles;
-      if (!index.loadTriangles(&triangles).ok() || !ev.setTriangles(triangles).ok()) continue;
+      if (!index.loadTriangles(&triangles).ok() || !ev.core().setTriangles(triangles).ok()) continue;
     }
-    if (!ev.prepareGrid(t).ok()) continue;
+    if (!ev.core().prepareGrid(t).ok()) continue;
     const Status st = ev.evaluate(t, pos.data(), normals ? nrm.data() : nullptr);
     if (st.ok()) {
       if (!allFinite(pos)) return "the lazy path returned a non-finite position";
@@ -170,7 +172,32 @@ inline const char* fuzzEvaluateLazy(const RandomAccessReader& index, const std::
            (normals && std::memcmp(nrm.data(), ref_n.data(), nrm.size() * sizeof(float)) != 0)))
         return "the lazy path and the whole-file Evaluator differ";
     }
-    ev.dropSegment(static_cast<uint32_t>(i));
+    ev.core().dropSegment(static_cast<uint32_t>(i));
+  }
+  return nullptr;
+}
+
+// The Decoder under the C API, as an engine with its own workers drives it: after
+// prepare(t), vertex ranges (three) are evaluate(t)'s positions bit for bit, and the two
+// succeed or fail together; every other time with a window of 1 to 8 frames.
+inline const char* fuzzDecoderRanges(const uint8_t* data, size_t size, const std::vector<double>& times) {
+  Decoder d;
+  if (!d.open(data, size).ok()) return nullptr;
+  const uint32_t n = d.header()->vertex_count;
+  std::vector<float> a(3 * static_cast<size_t>(n)), b(a.size());
+  for (size_t k = 0; k < times.size(); ++k) {
+    const double t = times[k];
+    d.setWindowFrames(k % 2 ? static_cast<uint32_t>(1 + k % 8) : 0u);
+    if (!d.prepare(t).ok()) continue;
+    Status ranged;
+    for (uint32_t r = 0; r < 3 && ranged.ok(); ++r) {
+      const uint32_t first = static_cast<uint32_t>(uint64_t{n} * r / 3), end = static_cast<uint32_t>(uint64_t{n} * (r + 1) / 3);
+      ranged = d.evaluateRange(t, first, end - first, a.data());
+    }
+    const Status whole = d.evaluate(t, b.data(), nullptr);
+    if (ranged.ok() != whole.ok()) return "Decoder::evaluateRange and evaluate disagree after prepare";
+    if (whole.ok() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) != 0)
+      return "Decoder::evaluateRange differs from evaluate";
   }
   return nullptr;
 }
@@ -246,6 +273,7 @@ inline const char* fuzzReaderOne(const uint8_t* data, size_t size) {
   if (read.ok()) {
     if (!validateEncoded(whole, limits).ok()) return "readEncoded returned an invalid Encoded";
     if (const char* failure = fuzzEvaluate(whole)) return failure;
+    if (const char* failure = fuzzDecoderRanges(data, size, probeTimes(whole))) return failure;
     std::vector<uint8_t> again;
     WriteOptions o;
     o.zstd_level = 0;  // fast; compression is exercised by the seed corpus

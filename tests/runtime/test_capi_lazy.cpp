@@ -5,10 +5,11 @@
 #include <cmath>
 #include <random>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/pdeanim_format.h"
+#include "tests/reference_poses.h"
 #include "tests/test_capi_fixtures.h"
-#include "tools/capi/pdeanim.h"
+#include "runtime/pdeanim.h"
 #include "codec/encode_file.h"
 #include "tools/sim/procedural.h"
 
@@ -37,7 +38,7 @@ TEST(CapiLazy, RandomOrderMatchesTheFullDecoderWithBoundedMemory) {
   Encoded whole;
   ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &whole).ok());
   ASSERT_GT(whole.segments.size(), 5u);
-  Evaluator full;
+  ReferencePoses full;
   ASSERT_TRUE(full.init(whole).ok());
 
   pdeanim_decoder* d = nullptr;
@@ -80,7 +81,9 @@ TEST(CapiLazy, HoldsOneSegmentAtATime) {
   for (const Segment& s : whole.segments) {
     pdeanim_decoder* d = nullptr;
     ASSERT_EQ(pdeanim_open_memory(bytes.data(), bytes.size(), &d), PDEANIM_OK);
-    ASSERT_EQ(pdeanim_evaluate(d, 0.5 * (s.t0 + s.t1), a.data(), nullptr), PDEANIM_OK);
+    // Between two frames near the segment's middle: the frames around it are held too
+    // (spec §12.13), as after a random evaluation.
+    ASSERT_EQ(pdeanim_evaluate(d, 0.5 * (s.t0 + s.t1) + 0.3 / whole.header.fps, a.data(), nullptr), PDEANIM_OK);
     single_most = std::max(single_most, pdeanim_memory_bytes(d));
     pdeanim_close(d);
   }
@@ -112,7 +115,7 @@ TEST(CapiLazy, ConcurrentEvaluationsAgree) {
   const std::vector<uint8_t> bytes = manySegmentFile(&anim);
   Encoded whole;
   ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &whole).ok());
-  Evaluator full;
+  ReferencePoses full;
   ASSERT_TRUE(full.init(whole).ok());
   pdeanim_decoder* d = nullptr;
   ASSERT_EQ(pdeanim_open_memory(bytes.data(), bytes.size(), &d), PDEANIM_OK);

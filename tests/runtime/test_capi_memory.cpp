@@ -6,11 +6,12 @@
 #include <algorithm>
 #include <random>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/pdeanim_format.h"
+#include "tests/reference_poses.h"
 #include "tests/test_capi_fixtures.h"
 #include "tests/test_decode_window.h"
-#include "tools/capi/pdeanim.h"
+#include "runtime/pdeanim.h"
 
 namespace pdeanim {
 namespace {
@@ -30,7 +31,7 @@ struct Handle {
 
 // Static bytes of an Evaluator with everything resolved, as the handle held them before:
 // all motion knots and the triangles.
-size_t oldStaticBytes(const Evaluator& full) {
+size_t oldStaticBytes(const ReferencePoses& full) {
   const Evaluator::MemoryBreakdown m = full.memoryBreakdown();
   return m.space_blocks + m.vertex_index + m.curve_table + m.triangles + m.offsets + m.motion;
 }
@@ -44,7 +45,7 @@ TEST(CapiMemory, MotionKnotsPerSegmentSamePosesLessMemory) {
     const Encoded e = windowEncoded(w);
     const std::vector<uint8_t> bytes = windowBytes(e, 19);
     ASSERT_FALSE(bytes.empty());
-    Evaluator full;
+    ReferencePoses full;
     ASSERT_TRUE(full.init(e).ok());
     const size_t n = 3 * static_cast<size_t>(e.header.vertex_count);
     std::vector<float> a(n), b(n);
@@ -85,7 +86,7 @@ TEST(CapiMemory, MotionKnotsPerSegmentSamePosesLessMemory) {
 TEST(CapiMemory, TrianglesOnlyOnceNormalsAreAskedFor) {
   const Encoded e = windowEncoded(WindowFile{});
   const std::vector<uint8_t> bytes = windowBytes(e, 19);
-  Evaluator full;
+  ReferencePoses full;
   ASSERT_TRUE(full.init(e).ok());
   const size_t n = 3 * static_cast<size_t>(e.header.vertex_count);
   std::vector<float> a(n), b(n), na(n), nb(n);
@@ -122,7 +123,7 @@ TEST(CapiMemory, GridSegmentsAsTwoFrames) {
     w.predictor = 4;
     const Encoded e = windowEncoded(w);
     const std::vector<uint8_t> bytes = windowBytes(e, level);
-    Evaluator full;
+    ReferencePoses full;
     ASSERT_TRUE(full.init(e).ok());
     const size_t n = 3 * static_cast<size_t>(e.header.vertex_count);
     std::vector<float> a(n), b(n);
@@ -171,7 +172,7 @@ TEST(CapiMemory, GridConcurrentEvaluationsAgree) {
   w.motion = false;
   const Encoded e = windowEncoded(w);
   const std::vector<uint8_t> bytes = windowBytes(e, 19);
-  Evaluator full;
+  ReferencePoses full;
   ASSERT_TRUE(full.init(e).ok());
   Handle h(bytes);
   EXPECT_EQ(capi_fixtures::concurrentMismatches(h.d, full, 150), 0);

@@ -7,8 +7,8 @@
 #include <cstring>
 #include <vector>
 
-#include "codec/evaluate.h"
-#include "codec/frame_sampler.h"
+#include "runtime/evaluate.h"
+#include "runtime/frame_sampler.h"
 #include "tests/test_format_fixtures.h"
 
 namespace pdeanim {

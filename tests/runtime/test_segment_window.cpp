@@ -9,12 +9,14 @@
 #include <random>
 
 #include "codec/encode.h"
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
+#include "runtime/evaluate_internal.h"
 #include "format/pdeanim_format.h"
+#include "tests/reference_poses.h"
 #include "tests/encode_fixtures.h"
 #include "tests/test_decode_window.h"
 #include "tests/test_format_fixtures.h"
-#include "tools/capi/pdeanim.h"
+#include "runtime/pdeanim.h"
 
 namespace pdeanim {
 namespace {
@@ -62,7 +64,7 @@ std::vector<double> playTimes(const Header& h, double between, uint32_t seed, in
 
 // Opens `bytes` with a window of `frames` and evaluates at `times`: the poses that differ
 // from `full`'s (every evaluation must succeed). The handle stays open in *out.
-size_t capiMismatches(const std::vector<uint8_t>& bytes, uint32_t frames, const Evaluator& full,
+size_t capiMismatches(const std::vector<uint8_t>& bytes, uint32_t frames, const ReferencePoses& full,
                       const std::vector<double>& times, pdeanim_decoder** out) {
   EXPECT_EQ(pdeanim_open_memory(bytes.data(), bytes.size(), out), PDEANIM_OK);
   EXPECT_EQ(pdeanim_set_window_frames(*out, frames), PDEANIM_OK);
@@ -93,7 +95,7 @@ TEST(SegmentWindow, EvaluatorWindowsGiveTheWholeSegmentsPoses) {
   for (const Encoded& e : windowFiles()) {
     ++file;
     ASSERT_TRUE(validateEncoded(e).ok()) << file;
-    Evaluator full;
+    Evaluator full;  // the windows of the closed form itself (spec §12.2-12.12)
     ASSERT_TRUE(full.init(e).ok());
     std::mt19937 rng(file);
     for (uint32_t s = 0; s < e.segments.size(); ++s) {
@@ -114,12 +116,12 @@ TEST(SegmentWindow, EvaluatorWindowsGiveTheWholeSegmentsPoses) {
         ASSERT_TRUE(w.initStatic(e).ok());
         ASSERT_TRUE(w.setSegment(s, seg, s > 0 ? &e.segments[s - 1] : nullptr).ok());
         const size_t whole = heldPieces(w);
-        ASSERT_TRUE(w.windowSegment(s, a, b).ok());
+        ASSERT_TRUE(w.core().windowSegment(s, a, b).ok());
         EXPECT_LE(heldPieces(w), whole);
         const double lo = std::max(a, seg.t0), hi = std::min(b, seg.t1);
         for (double t : timesIn(lo, hi, 40)) {
           if (t >= seg.t1 && s + 1 < e.segments.size()) continue;  // the next segment's
-          EXPECT_TRUE(w.segmentHolds(s, t)) << file << " s " << s << " t " << t;
+          EXPECT_TRUE(w.core().segmentHolds(s, t)) << file << " s " << s << " t " << t;
           Status sw, sf;
           const std::vector<float> pw = pose(w, t, &sw), pf = pose(full, t, &sf);
           ASSERT_TRUE(sf.ok());
@@ -129,7 +131,7 @@ TEST(SegmentWindow, EvaluatorWindowsGiveTheWholeSegmentsPoses) {
         // Well outside the window, in the segment: not held.
         for (double t : {lo - 0.2 * d, hi + 0.2 * d}) {
           if (t < seg.t0 || t >= seg.t1) continue;
-          EXPECT_FALSE(w.segmentHolds(s, t));
+          EXPECT_FALSE(w.core().segmentHolds(s, t));
           Status st;
           pose(w, t, &st);
           EXPECT_EQ(st.code(), ErrorCode::NotAvailable) << file << " s " << s << " t " << t;
@@ -147,19 +149,19 @@ TEST(SegmentWindow, ShortWindowsHoldLessAndMisuseIsRefused) {
   ASSERT_TRUE(w.setSegment(1, e.segments[1], &e.segments[0]).ok());
   const size_t whole = heldPieces(w), whole_pieces = w.memoryBreakdown().pieces;
   const Segment& seg = e.segments[1];
-  ASSERT_TRUE(w.windowSegment(1, seg.t0 + 0.4 * (seg.t1 - seg.t0), seg.t0 + 0.5 * (seg.t1 - seg.t0)).ok());
+  ASSERT_TRUE(w.core().windowSegment(1, seg.t0 + 0.4 * (seg.t1 - seg.t0), seg.t0 + 0.5 * (seg.t1 - seg.t0)).ok());
   // At 1e-4 its Value chains have a knot every few frames: a tenth of the segment keeps
   // the rows of its pieces and of their neighbours, under half of them.
   EXPECT_LT(w.memoryBreakdown().pieces, whole_pieces / 2) << whole_pieces;
   EXPECT_LT(heldPieces(w), whole);
   // Narrowed once only; a windowed segment cannot be the predecessor of a streamed one.
-  EXPECT_EQ(w.windowSegment(1, seg.t0, seg.t1).code(), ErrorCode::InvalidArgument);
-  EXPECT_EQ(w.windowSegment(2, seg.t0, seg.t1).code(), ErrorCode::InvalidArgument);  // not loaded
+  EXPECT_EQ(w.core().windowSegment(1, seg.t0, seg.t1).code(), ErrorCode::InvalidArgument);
+  EXPECT_EQ(w.core().windowSegment(2, seg.t0, seg.t1).code(), ErrorCode::InvalidArgument);  // not loaded
   Evaluator v;
   ASSERT_TRUE(v.initStatic(e).ok());
   ASSERT_TRUE(v.addSegment(e.segments[0]).ok());
-  EXPECT_EQ(v.windowSegment(0, std::nan(""), 1.0).code(), ErrorCode::InvalidArgument);
-  ASSERT_TRUE(v.windowSegment(0, e.segments[0].t0, e.segments[0].t0).ok());
+  EXPECT_EQ(v.core().windowSegment(0, std::nan(""), 1.0).code(), ErrorCode::InvalidArgument);
+  ASSERT_TRUE(v.core().windowSegment(0, e.segments[0].t0, e.segments[0].t0).ok());
   EXPECT_EQ(v.addSegment(e.segments[1]).code(), ErrorCode::InvalidArgument);
 }
 
@@ -173,7 +175,7 @@ TEST(SegmentWindow, CapiWindowsPlayForwardBackwardAndRandom) {
     ASSERT_TRUE(writeEncoded(e, WriteOptions(), &bytes).ok());
     Encoded back;
     ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &back).ok());
-    Evaluator full;
+    ReferencePoses full;
     ASSERT_TRUE(full.init(back).ok());
     const Header& h = e.header;
     const std::vector<double> times = playTimes(h, 0.5, 7 + parts, 150);
@@ -213,7 +215,7 @@ TEST(SegmentWindow, CapiGridWindows) {
   const Encoded e = window_fixtures::windowEncoded(wf);
   const std::vector<uint8_t> bytes = window_fixtures::windowBytes(e, 19);
   ASSERT_FALSE(bytes.empty());
-  Evaluator full;
+  ReferencePoses full;
   ASSERT_TRUE(full.init(e).ok());
   const Header& h = e.header;
   const std::vector<double> times = playTimes(h, 0.25, 3, 100);

@@ -1,34 +1,27 @@
-// pdeanim codec — the runtime Evaluator: positions (and normals) at any time t.
-//
-// Built once from a decoded file's static part (curves, u, space bases): S_b(u_n) is
-// precomputed per curve, axis, basis and point. At each t the evaluator finds the
-// segment, computes per curve and axis the four factors k_b = sum_a c_ab T_a(tau)
-// (double), then per point w = sum_basis sum_b k_b S_b(u_n) (float multiply-adds over
-// contiguous arrays, which the compiler vectorises). The encoder verifies its bound
-// with this same class: there is one evaluation path.
-//
-// Memory: a segment is held close to its quantized form. Each chain keeps its values on
-// one exponent in the narrowest exact form (a byte over a per-column base, int16, int32,
-// or doubles); Value chains keep only their knot values and compute the Catmull-Rom
-// slopes at evaluation in the spec's double expressions; the chains of a curve share
-// their knots (one piece search per knot group). Motion knots are packed per block of
-// knots. Every value is the double (or integer) the spec defines, so the output is bit
-// for bit that of resolving everything to doubles first.
-//
-// Thread-safety: a const Evaluator may be used by any number of threads at once
-// (evaluate() only reads shared state; its scratch memory is per thread). addSegment() and
-// setSegment() must not run concurrently with anything else on the same object.
+// The Evaluator's state and every call on it (runtime/evaluate.h is the public face):
+// the resolved segments, knot groups and chains, the static per-point data, and the
+// bookkeeping a decoder with bounded memory needs (dropping and windowing segments, grid
+// segments held two frames at a time, motion knots held for a window of time, triangles
+// on demand). runtime/decoder.cpp drives that bookkeeping; tests reach it through
+// Evaluator::core(). The implementation is split along its seams:
+//   evaluate_static.cpp   the static part: curves, S_b(u_n), offsets, triangles, memory
+//   evaluate_resolve.cpp  a segment's terms resolved into chains and knot groups, windows
+//   evaluate_kernel.cpp   the per-point kernel at one t (factors, positions, motion, normals)
+//   evaluate_grid.cpp     grid segments
+//   evaluate_motion.cpp   motion frames and the knots held
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "format/encoded.h"
 #include "format/grid_frame_reader.h"
 #include "format/pdeanim_format.h"
 #include "format/status.h"
-#include "codec/motion.h"
+#include "runtime/evaluate.h"
+#include "runtime/motion.h"
 
 namespace pdeanim {
 
@@ -44,23 +37,7 @@ struct Pow2Table {
 };
 inline constexpr Pow2Table kPow2Table{};
 
-enum class TimePolicy : uint8_t {
-  Clamp = 0,  // t outside [t_start, t_end] evaluates at the nearest end (default)
-  Loop = 1,   // t wraps around modulo (t_end - t_start)
-};
-
-struct EvaluatorOptions {
-  TimePolicy policy = TimePolicy::Clamp;
-  uint32_t threads = 1;  // > 1: curves are split over this many threads per evaluate()
-  // false: initStatic keeps no triangles (evaluate() with normals is NotAvailable until
-  // setTriangles); a runtime that is asked only for positions holds none.
-  bool triangles = true;
-  // false: initStatic builds no per-point curve data (S_b(u_n), chains, offsets); only
-  // grid segments can then be added (for a file whose segments are all grid segments).
-  bool curves = true;
-};
-
-class Evaluator {
+class EvaluatorCore {
  public:
   // Static part of a file (RandomAccessReader::staticPart(), StreamDecoder::encoded(), or a
   // whole Encoded, whose segments are ignored): header, curves (u, bases), triangles
@@ -143,6 +120,15 @@ class Evaluator {
   // The area-weighted unit vertex normals of `positions` (as evaluate() computes them);
   // NotAvailable without triangles.
   Status normalsOf(const float* positions, float* normals) const;
+  // Positions of vertices [first, first + count) at t (source vertex order), written at their
+  // places in a vertexCount()*3 buffer and nothing else: bit for bit those of evaluate(t).
+  // Needs what evaluate(t) needs (NotAvailable otherwise); evaluates the curves that have a
+  // vertex in the range when buildCurveSpans() ran, else every curve. Never starts a thread.
+  Status evaluateRange(double t, uint32_t first, uint32_t count, float* positions) const;
+  // The smallest and largest vertex of each curve, for evaluateRange (8 bytes per curve,
+  // in memoryBreakdown().curve_table). Not concurrently with evaluate().
+  void buildCurveSpans();
+  bool hasCurveSpans() const { return !curve_span_.empty() || curves_.empty(); }
   // Evaluates the curves of segment `segment` at local time tau in [0,1], without the
   // motion frames: the local positions (the encoder's check of its curves).
   Status evaluateSegment(uint32_t segment, double tau, float* positions) const;
@@ -157,22 +143,9 @@ class Evaluator {
   // Bytes held: static per-point data + per-segment resolved terms.
   size_t memoryBytes() const;
 
- struct GroupPiece;  // internal (evaluate.cpp): a knot group at one tau
+  struct GroupPiece;  // evaluate_kernel.cpp: a knot group at one tau
 
-  // memoryBytes() by what holds them (the vectors' sizes, not their capacities).
-  struct MemoryBreakdown {
-    // Static (initStatic): S_b(u_n) blocks, vertex index per point, per-curve table and
-    // block starts, triangles (for normals), static offsets, motion frames.
-    size_t space_blocks = 0, vertex_index = 0, curve_table = 0, triangles = 0, offsets = 0, motion = 0;
-    // Resolved segments: per curve-axis ranges, chains, knot groups (knots shared by the
-    // chains of a curve), piece values (quantized), other terms, grid frames (every frame,
-    // or the two held of a setGridSegment), and a setGridSegment's decompressed residuals.
-    size_t axes = 0, chains = 0, knots = 0, pieces = 0, extras = 0, grid = 0, grid_stream = 0;
-    size_t total() const {
-      return space_blocks + vertex_index + curve_table + triangles + offsets + motion + axes + chains + knots + pieces +
-             extras + grid + grid_stream;
-    }
-  };
+  using MemoryBreakdown = Evaluator::MemoryBreakdown;
   MemoryBreakdown memoryBreakdown() const;
 
  private:
@@ -329,13 +302,16 @@ class Evaluator {
   // Positions of curves [curve_begin, curve_end): the local positions, or with
   // `transforms` (one per motion part) x = M l + o of each vertex's part, fused into the
   // one write per vertex (the same binary32 operations as applyMotion).
+  // [v_lo, v_hi): only the vertices in it are written (evaluateRange).
   void evaluateCurves(const SegmentData& seg, double tau, uint32_t curve_begin, uint32_t curve_end,
-                      const PartTransform* transforms, float* positions) const;
+                      const PartTransform* transforms, float* positions, uint32_t v_lo = 0,
+                      uint32_t v_hi = UINT32_MAX) const;
   // evaluateCurves over every curve, split over options_.threads.
   void evaluateAllCurves(const SegmentData& seg, double tau, const PartTransform* transforms,
                          float* positions) const;
   void computeNormals(const float* positions, float* normals) const;
-  void evaluateGrid(const SegmentData& seg, double t, float* positions) const;
+  // Values [lo, min(hi, 3 vertexCount())) only (evaluateRange).
+  void evaluateGrid(const SegmentData& seg, double t, float* positions, size_t lo = 0, size_t hi = SIZE_MAX) const;
   // The frame interval k (relative to frame_begin) and weight w of t in a grid segment (spec 12.12).
   static void gridCoordinate(const SegmentData& seg, double t_start, double fps, double t, uint32_t* k, double* w);
   // The frames evaluateGrid reads at t: [*first, *last] (relative).
@@ -358,6 +334,7 @@ class Evaluator {
   std::vector<uint32_t> chain32_;
   std::vector<uint16_t> point_part_;  // with motion frames: the part of each point (same order)
   std::vector<CurveData> curves_;
+  std::vector<uint32_t> curve_span_;  // buildCurveSpans: per curve its smallest and largest vertex, or empty
   // Per basis block: for a Poly block (block_s0_ 0) the offset into u16_ / u32_ of its
   // points' quantized u, from which evaluate() computes S_1..S_3 (S_0 = 1: k_0 * 1 is k_0
   // exactly, so the float sum is the same without it); for any other kind the offset
@@ -386,5 +363,58 @@ class Evaluator {
   uint32_t added_ = 0;                // segments appended by addSegment
   uint32_t max_curve_points_ = 0;
 };
+
+// Helpers the evaluate_*.cpp files share.
+namespace evaluate_detail {
+
+constexpr uint32_t kMaxBasesPerAxis = 8;  // note: also a decoder limit in the spec
+constexpr uint32_t kMaxTermsPerAxis = 1024;  // as format Limits::max_terms_per_curve_axis
+
+inline Status corrupt(const std::string& what) { return Status(ErrorCode::Corrupt, what); }
+
+// Never a non-finite position (spec §9 "Value bounds"). |w| <= |offset| + sum over <= 8 bases of
+// sum_b |kappa_b| |S_b| with |S_b| <= 1, so positions are finite in binary32 if every
+// factor kappa is at most 2^100 for every tau (offsets are at most 2^64, the spec's
+// value bound). Files within the spec's value bounds (|c| <= 2^64) stay far below that;
+// only a hostile file gets there (Hermite slopes rescaled across extreme knot spacings,
+// or values beyond the bounds handed to the Evaluator without the reader's checks).
+constexpr double kMaxFactor = 1.2676506002282294e30;  // 2^100
+constexpr double kMaxOffset = 1.8446744073709552e19;  // 2^64
+
+// k_i of a group's knots (k_0 = 0): the binary64 of the f32 M; `shift` knots k_1.. are
+// not held (a window: KnotGroup::shift()).
+inline double knotAt(const float* knots, uint32_t i, uint32_t shift = 0) {
+  return i == 0 ? 0.0 : static_cast<double>(knots[i - 1 - shift]);
+}
+
+// The piece holding tau: the first whose upper knot is above tau, or the last (which
+// also holds tau = 1). Knots strictly increase (resolveSegment checks it), so that index
+// is the number of knots below the last that are <= tau: found by a binary search whose
+// steps depend only on the piece count (no branch on the data, so a random tau
+// mispredicts none), the index std::upper_bound gives.
+inline uint32_t findPiece(const float* knots, uint32_t pieces, double tau) {
+  uint32_t len = pieces - 1;  // knots searched
+  if (len == 0) return 1;
+  const float* base = knots;
+  while (len > 1) {
+    const uint32_t half = len / 2;
+    base = static_cast<double>(base[half]) <= tau ? base + half : base;
+    len -= half;
+  }
+  return 1 + static_cast<uint32_t>(base - knots) + (static_cast<double>(*base) <= tau ? 1u : 0u);
+}
+
+// tau of t in a segment, as evaluate() computes it.
+template <typename S>
+inline double segmentTau(const S& seg, double t) {
+  return seg.t1 > seg.t0 ? (t - seg.t0) / (seg.t1 - seg.t0) : 0.0;
+}
+// The time evaluate() hands evaluateGrid for t in `seg` (through tau).
+template <typename S>
+inline double gridTime(const S& seg, double t) {
+  return seg.t0 + segmentTau(seg, t) * (seg.t1 - seg.t0);
+}
+
+}  // namespace evaluate_detail
 
 }  // namespace pdeanim

@@ -14,7 +14,7 @@
 #include <functional>
 #include <vector>
 
-#include "codec/evaluate.h"
+#include "runtime/evaluate.h"
 #include "format/encoded.h"
 #include "format/status.h"
 

@@ -1,4 +1,4 @@
-#include "codec/frame_sampler.h"
+#include "runtime/frame_sampler.h"
 
 #include <algorithm>
 #include <cmath>

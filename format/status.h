@@ -7,7 +7,7 @@
 
 namespace pdeanim {
 
-// Stable numeric codes: they are part of the C API (tools/capi) and never renumbered.
+// Stable numeric codes: they are part of the C API (runtime/pdeanim.h) and never renumbered.
 enum class ErrorCode : int {
   Ok = 0,
   InvalidArgument = 1,    // a caller passed something that makes no sense

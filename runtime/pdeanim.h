@@ -106,13 +106,18 @@ pdeanim_result pdeanim_set_time_policy(pdeanim_decoder* decoder, int policy);
 #define PDEANIM_DEFAULT_WINDOW_FRAMES 0u
 pdeanim_result pdeanim_set_window_frames(pdeanim_decoder* decoder, uint32_t frames);
 
-/* 1 if pdeanim_evaluate(t) can succeed now (its segment has arrived), else 0. */
+/* 1 if pdeanim_evaluate(t) can succeed now (its segment, and between source frames of a
+ * 2.3 file the segments of the frames around t, have arrived), else 0. */
 int pdeanim_available(const pdeanim_decoder* decoder, double t);
 
 /* Evaluates the pose at time t (seconds) into caller-owned buffers of
  * 3 * pdeanim_vertex_count() floats each, in the source vertex order. normals may be
  * NULL; if given, it receives area-weighted unit vertex normals. Thread-safe on one
- * handle (a complete file's segments are decoded on demand under a lock).
+ * handle (a complete file's segments are decoded on demand under a lock). At a source
+ * frame time the pose is the file's closed form; between source frames of a 2.3 file
+ * (spec §12.13) it is the blend of the poses at the (up to four) frames around t, which
+ * the handle evaluates once and holds (up to 4 poses, in pdeanim_memory_bytes); such
+ * evaluations on one handle run one at a time.
  * Results: PDEANIM_OK; PDEANIM_NOT_AVAILABLE if t's segment has not been streamed in
  * yet (retry once more bytes arrived); PDEANIM_BAD_INPUT if t is NaN or +-Inf (never
  * NOT_AVAILABLE: waiting would not help); PDEANIM_INVALID_ARGUMENT for a NULL decoder

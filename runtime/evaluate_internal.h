@@ -325,6 +325,7 @@ class EvaluatorCore {
   uint32_t motionInterval(double t) const;
   // evaluate(t) (t after the policy) reads only motion knots that are held.
   bool motionKnotsCover(double t) const;
+  Status partTransformsAt(double t, const PartTransform** out) const;
 
   EvaluatorOptions options_;
   uint32_t vertex_count_ = 0, curve_count_ = 0, segment_count_ = 0;

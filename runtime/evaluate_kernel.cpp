@@ -520,6 +520,19 @@ Status EvaluatorCore::evaluateSegment(uint32_t segment, double tau, float* posit
   return Status();
 }
 
+// The parts' transforms at t (spec §12.11), in this thread's scratch.
+Status EvaluatorCore::partTransformsAt(double t, const PartTransform** out) const {
+  if (!motionKnotsCover(t))
+    return Status(ErrorCode::NotAvailable, "the motion knots around t = " + std::to_string(t) + " are not held (setMotionKnots)");
+  std::vector<PartTransform>& transforms = evalScratch().transforms;
+  if (!rot_.empty())
+    motionAt(motion_, rot_, trans_, t_start_, fps_, t, &transforms);
+  else
+    motionAt(motion_, t_start_, fps_, t, &transforms);
+  *out = transforms.data();
+  return Status();
+}
+
 Status EvaluatorCore::evaluate(double t, float* positions, float* normals) const {
   if (std::isfinite(t)) t = policyTime(t);
   const int s = segmentForPolicyTime(t);
@@ -537,14 +550,9 @@ Status EvaluatorCore::evaluate(double t, float* positions, float* normals) const
       return Status(ErrorCode::NotAvailable, "the grid frames around t = " + std::to_string(t) + " are not decoded (prepareGrid)");
     evaluateGrid(seg, tg, positions);
   } else if (!motion_.empty()) {
-    if (!motionKnotsCover(t))
-      return Status(ErrorCode::NotAvailable, "the motion knots around t = " + std::to_string(t) + " are not held (setMotionKnots)");
-    std::vector<PartTransform>& transforms = evalScratch().transforms;
-    if (!rot_.empty())
-      motionAt(motion_, rot_, trans_, t_start_, fps_, t, &transforms);
-    else
-      motionAt(motion_, t_start_, fps_, t, &transforms);
-    evaluateAllCurves(seg, tau, transforms.data(), positions);
+    const PartTransform* transforms = nullptr;
+    PDEANIM_RETURN_IF_ERROR(partTransformsAt(t, &transforms));
+    evaluateAllCurves(seg, tau, transforms, positions);
   } else {
     evaluateAllCurves(seg, tau, nullptr, positions);
   }
@@ -572,14 +580,9 @@ Status EvaluatorCore::evaluateRange(double t, uint32_t first, uint32_t count, fl
       return Status(ErrorCode::NotAvailable, "the grid frames around t = " + std::to_string(t) + " are not decoded (prepareGrid)");
     if (count > 0) evaluateGrid(seg, tg, positions, 3 * static_cast<size_t>(first), 3 * static_cast<size_t>(end));
   } else if (!motion_.empty()) {
-    if (!motionKnotsCover(t))
-      return Status(ErrorCode::NotAvailable, "the motion knots around t = " + std::to_string(t) + " are not held (setMotionKnots)");
-    std::vector<PartTransform>& transforms = evalScratch().transforms;
-    if (!rot_.empty())
-      motionAt(motion_, rot_, trans_, t_start_, fps_, t, &transforms);
-    else
-      motionAt(motion_, t_start_, fps_, t, &transforms);
-    if (count > 0) evaluateCurves(seg, tau, 0, curve_count_, transforms.data(), positions, first, end);
+    const PartTransform* transforms = nullptr;
+    PDEANIM_RETURN_IF_ERROR(partTransformsAt(t, &transforms));
+    if (count > 0) evaluateCurves(seg, tau, 0, curve_count_, transforms, positions, first, end);
   } else if (count > 0) {
     evaluateCurves(seg, tau, 0, curve_count_, nullptr, positions, first, end);
   }

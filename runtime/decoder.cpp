@@ -76,6 +76,9 @@ Status Decoder::syncStream() {
 void Decoder::initSampler(const Header& header, const std::vector<uint32_t>& cuts) {
   sampler_.init(&evaluator_, header, cuts);  // header was validated: frames >= 1, fps > 0
   sampler_.setFrameSource([this](double t, float* positions) { return evaluateClosed(t, positions, nullptr); });
+  // Memory first: an evaluation between frames evaluates its frames again rather than
+  // holding four poses (48 bytes per vertex); prepare() holds them for evaluateRange.
+  sampler_.setHoldFrames(false);
   sampler_bytes_ = 0;
 }
 

@@ -70,13 +70,13 @@ class Decoder {
   // Positions (and, if normals is not null, area-weighted unit normals) at t into
   // 3 * vertex_count floats each, source vertex order; loads what t needs. BadInput for a
   // non-finite t, NotAvailable for a segment not streamed in yet. Between source frames
-  // of a 2.3 file (spec §12.13) that is the frames around t, evaluated once and held (up
-  // to FrameSampler::kHeldFrames whole poses, counted in memoryBytes()); such
-  // evaluations run one at a time on a handle.
+  // of a 2.3 file (spec §12.13) that is the (up to four) frames around t, each evaluated
+  // for the call (none is held); such evaluations run one at a time on a handle.
   Status evaluate(double t, float* positions, float* normals) const;
   // Loads what evaluateRange(t, ...) needs (t's segment, its window, the motion knots and
-  // grid frames around t; between source frames of a 2.3 file, the frames around t), so
-  // that concurrent evaluateRange calls at t only read.
+  // grid frames around t; between source frames of a 2.3 file, the frames around t, held
+  // as whole poses until a prepare at other frames), so that concurrent evaluateRange
+  // calls at t only read.
   Status prepare(double t);
   // Positions of vertices [first, first + count) at t, written at their places in a
   // 3 * vertex_count buffer (nothing else is written): bit for bit those of evaluate(t).

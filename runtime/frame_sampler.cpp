@@ -184,10 +184,31 @@ Status FrameSampler::evaluate(double t, float* positions, float* normals) {
   weights(t, &first, w, &exact);
   // A source frame: the evaluator's own result (also with normals), bit for bit.
   if (exact) return at(t_start_ + static_cast<double>(first + 1) / fps_);
-  const float* p[4] = {nullptr, nullptr, nullptr, nullptr};
-  for (int i = 0; i < 4; ++i)
-    if (w[i] != 0.0f) PDEANIM_RETURN_IF_ERROR(frame(first + i, &p[i]));
-  blendValues(p, w, 0, 3 * static_cast<size_t>(vertices_), positions);
+  const size_t n = 3 * static_cast<size_t>(vertices_);
+  if (hold_frames_) {
+    const float* p[4] = {nullptr, nullptr, nullptr, nullptr};
+    for (int i = 0; i < 4; ++i)
+      if (w[i] != 0.0f) PDEANIM_RETURN_IF_ERROR(frame(first + i, &p[i]));
+    blendValues(p, w, 0, n, positions);
+  } else {
+    // The same sum, accumulated in `positions` tap by tap in the spec's order (a tap of
+    // weight 0 adds +0), through one transient frame instead of four held ones.
+    std::vector<float> x(n);
+    for (int j = 0; j < 4; ++j) {
+      if (w[j] != 0.0f) {
+        const int64_t f = std::max<int64_t>(0, std::min<int64_t>(first + j, static_cast<int64_t>(frames_) - 1));
+        const double tf = t_start_ + static_cast<double>(f) / fps_;
+        PDEANIM_RETURN_IF_ERROR(source_ ? source_(tf, x.data()) : ev_->evaluate(tf, x.data()));
+      }
+      const float wj = w[j];
+      if (j == 0)
+        for (size_t i = 0; i < n; ++i) positions[i] = wj != 0.0f ? wj * x[i] : 0.0f;
+      else if (wj != 0.0f)
+        for (size_t i = 0; i < n; ++i) positions[i] = positions[i] + wj * x[i];
+      else
+        for (size_t i = 0; i < n; ++i) positions[i] = positions[i] + 0.0f;
+    }
+  }
   if (normals) PDEANIM_RETURN_IF_ERROR(ev_->normalsOf(positions, normals));
   return Status();
 }

@@ -52,6 +52,12 @@ class FrameSampler {
   // a runtime that loads segments lazily loads the segments holding them.
   int timesFor(double t, double times[4]) const;
 
+  // true (default): evaluate() holds the frames it evaluated (up to kHeldFrames poses),
+  // so that times between the same frames cost only the blend; false: it evaluates the
+  // frames t needs every time, through one transient pose, and holds none (prepare()
+  // still holds them, for evaluateRange). The same positions either way.
+  void setHoldFrames(bool hold) { hold_frames_ = hold; }
+
   // positions (and normals, if non-null): 3 * vertexCount() floats. NotAvailable if a
   // frame it needs is in a segment the evaluator does not hold.
   Status evaluate(double t, float* positions, float* normals = nullptr);
@@ -79,6 +85,7 @@ class FrameSampler {
   double t_start_ = 0, fps_ = 0;
   uint32_t frames_ = 0, vertices_ = 0;
   bool interpolate_ = false;
+  bool hold_frames_ = true;
   std::vector<uint32_t> cuts_;
   bool cutAfter(int64_t frame) const;  // a cut between `frame` and `frame` + 1
   struct Held {

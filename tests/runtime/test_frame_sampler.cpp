@@ -178,6 +178,23 @@ TEST(FrameSampler, AFrameSourceGivesTheFrames) {
   EXPECT_EQ(calls, 4);
 }
 
+TEST(FrameSampler, HoldingNoFramesGivesTheSameBits) {
+  Scene s;
+  FrameSampler lean;
+  ASSERT_TRUE(lean.init(&s.ev, s.e.header, s.e.cuts).ok());
+  lean.setHoldFrames(false);
+  std::vector<float> a(s.n), b(s.n), na(s.n), nb(s.n);
+  for (int64_t k = 0; k + 1 < s.e.header.frame_count; ++k)
+    for (double u : {0.2, 0.7}) {
+      const double t = s.frameTime(k) + u / s.e.header.fps;
+      ASSERT_TRUE(lean.evaluate(t, a.data(), na.data()).ok());
+      ASSERT_TRUE(s.sampler.evaluate(t, b.data(), nb.data()).ok());
+      ASSERT_EQ(std::memcmp(a.data(), b.data(), s.n * sizeof(float)), 0) << "k " << k << " u " << u;
+      ASSERT_EQ(std::memcmp(na.data(), nb.data(), s.n * sizeof(float)), 0) << "k " << k << " u " << u;
+    }
+  EXPECT_EQ(lean.memoryBytes(), 0u);
+}
+
 TEST(FrameSampler, MovingForwardEvaluatesEachFrameOnce) {
   // Forward playback at twice the source rate: each new interval needs one new frame.
   Scene s;

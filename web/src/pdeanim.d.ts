@@ -25,6 +25,8 @@ export interface LoadOptions {
 }
 
 export interface PdeanimRuntime {
+  /** The runtime's version, "major.minor.patch" (the C API's pdeanim_version_string()). */
+  readonly version: string;
   /**
    * Opens a complete .pdeanim file (the bytes are copied). Segments are decoded when an
    * evaluation needs them, one held; `decodeAll` decodes and holds all of them now (more

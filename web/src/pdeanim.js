@@ -41,6 +41,9 @@ class PdeanimRuntime {
     this._handleSlot = m._malloc(4);
   }
 
+  /** The runtime's version, "major.minor.patch" (pdeanim_version_string). */
+  get version() { return this._m.UTF8ToString(this._m._pdeanim_version_string()); }
+
   _error(code, handle) {
     const m = this._m;
     const name = m.UTF8ToString(m._pdeanim_result_string(code));

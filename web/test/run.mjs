@@ -124,6 +124,12 @@ try {
     else ok(`${name}: ${r.samples.length} times bit for bit (bytes, stream, decodeAll), ${r.vertices} vertices`);
   }
 
+  // The version the wasm reports is the project's (CMakeLists.txt).
+  const projectVersion = /project\(pdeanim VERSION ([0-9.]+)/.exec(fs.readFileSync(path.join(REPO_ROOT, 'CMakeLists.txt'), 'utf8'))[1];
+  const wasmVersion = await call(() => window.pdeanimTests.version());
+  if (wasmVersion !== projectVersion) fail(`version: wasm ${wasmVersion}, project ${projectVersion}`);
+  else ok(`version: ${wasmVersion}`);
+
   // 2. Damaged files: errors with the C API's result names, never anything else.
   const t = await call((urls) => window.pdeanimTests.damaged(urls), [...golden.slice(0, 4), ...encoded].map(urlOf));
   if (t.problems.length) for (const p of t.problems.slice(0, 10)) fail(`damaged: ${p}`);

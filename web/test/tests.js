@@ -9,6 +9,11 @@ async function bytesOf(url) {
   return new Uint8Array(await r.arrayBuffer());
 }
 
+// The runtime's version string.
+export async function version() {
+  return (await loadPdeanim()).version;
+}
+
 // Counts, time range and the sample hashes of every file, opened from bytes and fed as a
 // stream in pieces of `piece` bytes.
 export async function wasmHashes(urls, piece = 97) {

@@ -8,7 +8,6 @@
 #include <unordered_map>
 #include <vector>
 
-#include "runtime/decoder.h"
 #include "runtime/evaluate.h"
 #include "runtime/frame_sampler.h"
 #include "format/pdeanim_format.h"
@@ -371,19 +370,34 @@ struct EvalArgs {
   bool loop = false;
 };
 
-// Random access through the runtime's Decoder: only the segments holding the times t
-// needs are decoded (t's own, or between frames those of the up to four frames of spec
-// §12.13), each with its predecessor when a continued chain starts from its last knots.
+// Random access: only the segments holding the times t needs are read and decoded (t's
+// own, or between frames those of the up to four frames of spec §12.13), each with its
+// predecessor when a continued chain starts from its last knot values.
 Status evaluateAt(const std::vector<uint8_t>& bytes, double t, TimePolicy policy, std::vector<float>* pose,
                   std::vector<uint32_t>* triangles) {
-  Decoder decoder;
-  PDEANIM_RETURN_IF_ERROR(decoder.open(bytes.data(), bytes.size()));
-  PDEANIM_RETURN_IF_ERROR(decoder.setTimePolicy(policy));
-  const Header& h = *decoder.header();
-  pose->resize(static_cast<size_t>(h.vertex_count) * 3);
-  triangles->resize(static_cast<size_t>(h.triangle_count) * 3);
-  PDEANIM_RETURN_IF_ERROR(decoder.triangles(triangles->data()));
-  return decoder.evaluate(t, pose->data(), nullptr);
+  RandomAccessReader index;
+  PDEANIM_RETURN_IF_ERROR(index.open(bytes.data(), bytes.size()));
+  const Encoded& s = index.staticPart();
+  EvaluatorOptions eo;
+  eo.policy = policy;
+  Evaluator ev;
+  PDEANIM_RETURN_IF_ERROR(ev.initStatic(s, eo));
+  FrameSampler sampler;
+  PDEANIM_RETURN_IF_ERROR(sampler.init(&ev, s.header, s.cuts));
+  sampler.setFrameSource([&](double time, float* positions) {
+    if (!ev.available(time)) {
+      const size_t i = index.findSegment(ev.policyTime(time));
+      Segment seg, prev;
+      PDEANIM_RETURN_IF_ERROR(index.loadSegment(i, &seg));
+      const bool needs_prev = segmentContinues(seg);
+      if (needs_prev) PDEANIM_RETURN_IF_ERROR(index.loadSegment(i - 1, &prev));
+      PDEANIM_RETURN_IF_ERROR(ev.setSegment(static_cast<uint32_t>(i), seg, needs_prev ? &prev : nullptr));
+    }
+    return ev.evaluate(time, positions);
+  });
+  pose->resize(static_cast<size_t>(ev.vertexCount()) * 3);
+  *triangles = s.triangles;
+  return sampler.evaluate(t, pose->data());
 }
 
 int runEval(const EvalArgs& args) {

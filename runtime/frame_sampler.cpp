@@ -33,6 +33,8 @@ size_t FrameSampler::memoryBytes() const {
   return n;
 }
 
+double FrameSampler::frameTime(int64_t f) const { return t_start_ + static_cast<double>(f) / fps_; }
+
 bool FrameSampler::cutAfter(int64_t frame) const {
   return frame >= 0 && std::binary_search(cuts_.begin(), cuts_.end(), static_cast<uint32_t>(frame));
 }
@@ -93,16 +95,12 @@ int FrameSampler::timesFor(double t, double times[4]) const {
   bool exact = false;
   weights(t, &first, w, &exact);
   int n = 0;
-  for (int i = 0; i < 4; ++i) {
-    if (w[i] == 0.0f) continue;
-    const int64_t f = std::max<int64_t>(0, std::min<int64_t>(first + i, static_cast<int64_t>(frames_) - 1));
-    times[n++] = t_start_ + static_cast<double>(f) / fps_;
-  }
+  for (int i = 0; i < 4; ++i)
+    if (w[i] != 0.0f) times[n++] = frameTime(first + i);
   return n;
 }
 
 Status FrameSampler::frame(int64_t f, const float** out) {
-  f = std::max<int64_t>(0, std::min<int64_t>(f, static_cast<int64_t>(frames_) - 1));
   Held* victim = &held_[0];
   for (Held& h : held_) {
     if (h.frame == f) {
@@ -114,8 +112,7 @@ Status FrameSampler::frame(int64_t f, const float** out) {
   }
   victim->p.resize(3 * static_cast<size_t>(vertices_));
   victim->frame = -1;
-  const double t = t_start_ + static_cast<double>(f) / fps_;
-  PDEANIM_RETURN_IF_ERROR(source_ ? source_(t, victim->p.data()) : ev_->evaluate(t, victim->p.data()));
+  PDEANIM_RETURN_IF_ERROR(evaluateFrame(f, victim->p.data()));
   victim->frame = f;
   victim->used = ++clock_;
   *out = victim->p.data();
@@ -162,8 +159,12 @@ bool FrameSampler::between(double t) const {
   return !exact;
 }
 
+Status FrameSampler::evaluateFrame(int64_t f, float* positions) const {
+  const double t = frameTime(f);
+  return source_ ? source_(t, positions) : ev_->evaluate(t, positions);
+}
+
 const float* FrameSampler::held(int64_t f) const {
-  f = std::max<int64_t>(0, std::min<int64_t>(f, static_cast<int64_t>(frames_) - 1));
   for (const Held& h : held_)
     if (h.frame == f) return h.p.data();
   return nullptr;
@@ -183,7 +184,7 @@ Status FrameSampler::evaluate(double t, float* positions, float* normals) {
   bool exact = false;
   weights(t, &first, w, &exact);
   // A source frame: the evaluator's own result (also with normals), bit for bit.
-  if (exact) return at(t_start_ + static_cast<double>(first + 1) / fps_);
+  if (exact) return at(frameTime(first + 1));
   const size_t n = 3 * static_cast<size_t>(vertices_);
   if (hold_frames_) {
     const float* p[4] = {nullptr, nullptr, nullptr, nullptr};
@@ -195,11 +196,7 @@ Status FrameSampler::evaluate(double t, float* positions, float* normals) {
     // weight 0 adds +0), through one transient frame instead of four held ones.
     std::vector<float> x(n);
     for (int j = 0; j < 4; ++j) {
-      if (w[j] != 0.0f) {
-        const int64_t f = std::max<int64_t>(0, std::min<int64_t>(first + j, static_cast<int64_t>(frames_) - 1));
-        const double tf = t_start_ + static_cast<double>(f) / fps_;
-        PDEANIM_RETURN_IF_ERROR(source_ ? source_(tf, x.data()) : ev_->evaluate(tf, x.data()));
-      }
+      if (w[j] != 0.0f) PDEANIM_RETURN_IF_ERROR(evaluateFrame(first + j, x.data()));
       const float wj = w[j];
       if (j == 0)
         for (size_t i = 0; i < n; ++i) positions[i] = wj != 0.0f ? wj * x[i] : 0.0f;

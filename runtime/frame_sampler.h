@@ -77,7 +77,11 @@ class FrameSampler {
   size_t memoryBytes() const;
 
  private:
+  // Frames are only ever asked for with a nonzero weight, which spec §12.13 keeps in
+  // 0 .. Frame_Count - 1.
   Status frame(int64_t f, const float** out);
+  Status evaluateFrame(int64_t f, float* positions) const;  // through the source or the evaluator
+  double frameTime(int64_t f) const;
   // The held frame f, or null.
   const float* held(int64_t f) const;
   FrameSource source_;

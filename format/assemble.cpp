@@ -156,6 +156,7 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       if (stage_ != Stage::AfterStatic || meta_seen_ || cuts_seen_)
         return corruptAt(where, "'CUTS' must come once, after 'DETL' (and 'MOTN'), before 'meta' and the first segment");
       PDEANIM_RETURN_IF_ERROR(withContext(decodeCuts(payload, size, h, &encoded_.cuts), where));
+      PDEANIM_RETURN_IF_ERROR(withContext(validateCuts(h, encoded_.cuts), where));
       cuts_seen_ = true;
       return Status();
 

@@ -1,5 +1,7 @@
 // pdeanim format — the payload of 'CUTS' (spec §8.14, 2.3): the source frame intervals
 // where the animation jumps, which the interpolation between frames does not cross (§12.13).
+#include <algorithm>
+#include <cstdint>
 #include <string>
 
 #include "format/bytes.h"
@@ -33,12 +35,9 @@ Status decodeCuts(const uint8_t* p, size_t size, const Header& h, std::vector<ui
   for (uint32_t i = 0; i < n; ++i) {
     uint32_t d = 0;
     if (!r.varint(&d)) return r.status();  // "Cut_Deltas"
-    if (i > 0 && d == 0) return Status(ErrorCode::Corrupt, "cut " + std::to_string(i) + ": delta 0 (cuts must increase)");
     f += d;
-    if (f + 1 >= h.frame_count)
-      return Status(ErrorCode::Corrupt, "cut " + std::to_string(i) + " after frame " + std::to_string(f) +
-                                            ": the last frame is " + std::to_string(intervals));
-    (*out)[i] = static_cast<uint32_t>(f);
+    // A running sum past 2^32 can only be a cut after the last frame (validateCuts).
+    (*out)[i] = static_cast<uint32_t>(std::min<uint64_t>(f, UINT32_MAX));
   }
   return finishReader(r);
 }

@@ -87,8 +87,8 @@ Status decodeMotion(const uint8_t* p, size_t size, const Header& header, Motion*
                     bool motion_stream_allowed = false, bool* used_motion_stream = nullptr,
                     const Limits& limits = Limits());
 
-// Clip cuts ('CUTS', 2.3): strictly increasing frames f < Frame_Count - 1, each a jump
-// between source frames f and f + 1 (none is a valid list).
+// Clip cuts ('CUTS', 2.3): frames f, each a jump between source frames f and f + 1 (none
+// is a valid list); that they increase and lie before the last frame is validateCuts'.
 void encodeCuts(const std::vector<uint32_t>& cuts, std::vector<uint8_t>* out);
 Status decodeCuts(const uint8_t* p, size_t size, const Header& header, std::vector<uint32_t>* out);
 

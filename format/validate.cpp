@@ -437,6 +437,20 @@ Status validateMotion(const Header& h, const Motion& m) {
   return Status();
 }
 
+Status validateCuts(const Header& h, const std::vector<uint32_t>& cuts) {
+  if (!cuts.empty() && (h.flags & kHeaderFlagFrameInterpolation) == 0)
+    return corrupt("cuts without header flag bit 3 (frame interpolation)");
+  for (size_t i = 0; i < cuts.size(); ++i) {
+    if (i > 0 && cuts[i] <= cuts[i - 1])
+      return corrupt("cut " + std::to_string(i) + " after frame " + std::to_string(cuts[i]) +
+                     ": cuts must increase strictly");
+    if (uint64_t(cuts[i]) + 1 >= h.frame_count)
+      return corrupt("cut " + std::to_string(i) + " after frame " + std::to_string(cuts[i]) + ": the last frame is " +
+                     std::to_string(h.frame_count > 0 ? h.frame_count - 1 : 0));
+  }
+  return Status();
+}
+
 Status validateEncoded(const Encoded& e, const Limits& limits) {
   const Header& h = e.header;
   PDEANIM_RETURN_IF_ERROR(withContext(validateHeader(h, limits), "header"));
@@ -446,13 +460,7 @@ Status validateEncoded(const Encoded& e, const Limits& limits) {
   PDEANIM_RETURN_IF_ERROR(withContext(validateDetail(e.curves), "curves"));
   PDEANIM_RETURN_IF_ERROR(withContext(validateMotion(h, e.motion), "motion"));
   PDEANIM_RETURN_IF_ERROR(withContext(validateMetadata(e.metadata_json, limits), "metadata"));
-  if (!e.cuts.empty()) {  // spec §8.14: what decodeCuts accepts
-    if ((h.flags & kHeaderFlagFrameInterpolation) == 0) return corrupt("cuts without header flag bit 3 (frame interpolation)");
-    for (size_t i = 0; i < e.cuts.size(); ++i)
-      if (uint64_t(e.cuts[i]) + 1 >= h.frame_count || (i > 0 && e.cuts[i] <= e.cuts[i - 1]))
-        return corrupt("cut " + std::to_string(i) + " at frame " + std::to_string(e.cuts[i]) +
-                       ": cuts must increase and lie before the last frame");
-  }
+  PDEANIM_RETURN_IF_ERROR(withContext(validateCuts(h, e.cuts), "cuts"));
   if (e.segments.size() != h.segment_count)
     return corrupt(std::to_string(e.segments.size()) + " segments, segment_count is " + std::to_string(h.segment_count));
   for (size_t i = 0; i < e.segments.size(); ++i) {

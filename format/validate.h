@@ -43,6 +43,9 @@ Status validateDetail(const std::vector<Curve>& curves);
 // With these bounds every decoded position is finite (spec "Motion frames").
 Status validateMotion(const Header& header, const Motion& motion);
 // Valid UTF-8, size <= max_metadata_bytes.
+// (2.3) Clip cuts (spec §8.14): only with Header_Flags bit 3; strictly increasing frames
+// f with f + 1 < Frame_Count.
+Status validateCuts(const Header& header, const std::vector<uint32_t>& cuts);
 Status validateMetadata(const std::string& json, const Limits& limits);
 // One segment against the static part (curves, header): term_offsets shape, term counts
 // <= limits, basis indices, time kinds, M, Hermite chains; t0 <= t1 finite; frames <

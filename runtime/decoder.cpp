@@ -228,7 +228,7 @@ Status Decoder::evaluate(double t, float* positions, float* normals) const {
     return Status(ErrorCode::BadInput, std::string("t is ") + (std::isnan(t) ? "NaN" : (t > 0 ? "+Inf" : "-Inf")) +
                                            "; it must be a finite number of seconds");
   if (!ready_) return Status(ErrorCode::NotAvailable, "the static part has not arrived");
-  if (!sampler_.between(t)) return evaluateClosed(t, positions, normals);
+  if (!sampler_.between(t)) return evaluateClosed(sampler_.closedTime(t), positions, normals);
   if (normals && !streaming_) {
     Decoder* m = const_cast<Decoder*>(this);
     std::unique_lock<std::shared_mutex> lock(m->cache_mutex_);
@@ -276,11 +276,12 @@ Status Decoder::prepare(double t) {
     evaluator_.core().buildCurveSpans();
     notePeak(0);
   }
+  const double tc = sampler_.closedTime(t);
   if (streaming_)
-    return evaluator_.available(t) ? Status() : Status(ErrorCode::NotAvailable, "t's segment has not arrived");
-  const double tp = evaluator_.policyTime(t);
+    return evaluator_.available(tc) ? Status() : Status(ErrorCode::NotAvailable, "t's segment has not arrived");
+  const double tp = evaluator_.policyTime(tc);
   PDEANIM_RETURN_IF_ERROR(ensureSegmentLocked(static_cast<uint32_t>(index_.findSegment(tp)), tp));
-  return evaluator_.core().prepareGrid(t);
+  return evaluator_.core().prepareGrid(tc);
 }
 
 Status Decoder::evaluateRange(double t, uint32_t first, uint32_t count, float* positions) const {
@@ -292,7 +293,7 @@ Status Decoder::evaluateRange(double t, uint32_t first, uint32_t count, float* p
     return sampler_.evaluateRange(t, first, count, positions);
   }
   std::shared_lock<std::shared_mutex> lock(cache_mutex_);
-  return evaluator_.core().evaluateRange(t, first, count, positions);
+  return evaluator_.core().evaluateRange(sampler_.closedTime(t), first, count, positions);
 }
 
 size_t Decoder::memoryBytes() const {

@@ -164,6 +164,15 @@ Status FrameSampler::evaluateFrame(int64_t f, float* positions) const {
   return source_ ? source_(t, positions) : ev_->evaluate(t, positions);
 }
 
+double FrameSampler::closedTime(double t) const {
+  if (!interpolate_ || !std::isfinite(t)) return t;
+  int64_t first = 0;
+  float w[4];
+  bool exact = false;
+  weights(t, &first, w, &exact);
+  return exact ? frameTime(first + 1) : t;
+}
+
 const float* FrameSampler::held(int64_t f) const {
   for (const Held& h : held_)
     if (h.frame == f) return h.p.data();

@@ -38,6 +38,10 @@ class FrameSampler {
   // t (after the time policy) lies between two source frames of a file that
   // interpolates: evaluate() blends frames; else it is one evaluation at t.
   bool between(double t) const;
+  // When t is not between frames: the time at which the closed form gives its position,
+  // the source frame's time in a file that interpolates (t snapped to it, or clamped to the
+  // last frame, spec §12.13 steps 1-2), t itself otherwise.
+  double closedTime(double t) const;
 
   // The Catmull-Rom weights of spec §12.13 for t (after the time policy): frames
   // first .. first + 3 (indices clamped to the file's frames, see the spec) and their

@@ -11,6 +11,7 @@
 #include "format/pdeanim_format.h"
 #include "runtime/decoder.h"
 #include "tests/reference_poses.h"
+#include "tests/test_format_fixtures.h"
 #include "runtime/evaluate.h"
 #include "runtime/pdeanim.h"
 #include "tools/sim/procedural.h"
@@ -139,6 +140,33 @@ TEST(Decoder, BadBytesAreAStatus) {
   const Status first = s.feed(bytes.data(), bytes.size());
   EXPECT_FALSE(first.ok());
   EXPECT_EQ(s.feed(bytes.data(), 1).code(), first.code());  // sticky
+}
+
+// A 2.3 file gives, at a time snapped to a source frame or past the last frame (its range
+// ends less than a frame after it), the position at that frame (spec §12.13 steps 1-2),
+// not the closed form at t: complete files, ranges after prepare, and streams.
+TEST(Decoder, TimesAtAndAfterTheLastFrameAreThatFrame) {
+  const Encoded e = fixtures::interpolationEncoded();  // 38 frames at 30 fps, t_end 1.25
+  const std::vector<uint8_t> bytes = fixtures::writeBytes(e, 0);
+  ReferencePoses full;
+  ASSERT_TRUE(full.init(e).ok());
+  Decoder lazy, stream;
+  ASSERT_TRUE(lazy.open(bytes.data(), bytes.size()).ok());
+  stream.startStream();
+  ASSERT_TRUE(stream.feed(bytes.data(), bytes.size()).ok());
+  const size_t n = 3 * static_cast<size_t>(e.header.vertex_count);
+  std::vector<float> want(n), got(n), ranged(n);
+  const double last = 37.0 / e.header.fps;
+  for (double t : {e.header.t_end, 0.5 * (last + e.header.t_end), 7.0 / e.header.fps + 1e-12}) {
+    ASSERT_TRUE(full.evaluate(t, want.data()).ok());
+    for (Decoder* d : {&lazy, &stream}) {
+      ASSERT_TRUE(d->evaluate(t, got.data(), nullptr).ok()) << t;
+      EXPECT_EQ(got, want) << "t " << t << (d == &stream ? " stream" : "");
+      ASSERT_TRUE(d->prepare(t).ok());
+      ASSERT_TRUE(d->evaluateRange(t, 0, e.header.vertex_count, ranged.data()).ok());
+      EXPECT_EQ(ranged, want) << "range, t " << t;
+    }
+  }
 }
 
 }  // namespace

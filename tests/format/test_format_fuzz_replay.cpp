@@ -91,6 +91,8 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
   put("valid-motion-raw", writeBytes(motionEncoded(), 0));
   put("valid-motion-zstd", writeBytes(motionEncoded(), 19));
   put("valid-grid-raw", writeBytes(gridEncoded(), 0));
+  // 2.3: frame interpolation and 'CUTS', raw (the golden v2.3 file's bytes).
+  put("valid-interpolation-raw", writeBytes(interpolationEncoded(), 0));
   // 2.1: every 'SEGM' range coded ("Q_Stream"), raw so mutations reach the range decoder.
   put("valid-tiny-coded-raw", writeBytes(tinyEncoded(), 0, QCodingChoice::Coded));
   put("valid-motion-coded-raw", writeBytes(motionEncoded(), 0, QCodingChoice::Coded));

@@ -25,6 +25,7 @@
 #include "runtime/evaluate.h"
 #include "runtime/evaluate_internal.h"
 #include "runtime/decoder.h"
+#include "runtime/frame_sampler.h"
 #include "format/grid_frame_reader.h"
 #include "format/pdeanim_format.h"
 
@@ -179,12 +180,18 @@ inline const char* fuzzEvaluateLazy(const RandomAccessReader& index, const std::
 
 // The Decoder under the C API, as an engine with its own workers drives it: after
 // prepare(t), vertex ranges (three) are evaluate(t)'s positions bit for bit, and the two
-// succeed or fail together; every other time with a window of 1 to 8 frames.
-inline const char* fuzzDecoderRanges(const uint8_t* data, size_t size, const std::vector<double>& times) {
+// succeed or fail together; every other time with a window of 1 to 8 frames. Where the
+// whole file `whole` evaluates t too (the whole-file Evaluator, with spec §12.13 between
+// frames), evaluate(t) is its positions bit for bit.
+inline const char* fuzzDecoderRanges(const uint8_t* data, size_t size, const Encoded& whole,
+                                     const std::vector<double>& times) {
   Decoder d;
   if (!d.open(data, size).ok()) return nullptr;
   const uint32_t n = d.header()->vertex_count;
-  std::vector<float> a(3 * static_cast<size_t>(n)), b(a.size());
+  std::vector<float> a(3 * static_cast<size_t>(n)), b(a.size()), ref(a.size());
+  Evaluator full;
+  FrameSampler reference;
+  const bool reference_ok = full.init(whole).ok() && reference.init(&full, whole.header, whole.cuts).ok();
   for (size_t k = 0; k < times.size(); ++k) {
     const double t = times[k];
     d.setWindowFrames(k % 2 ? static_cast<uint32_t>(1 + k % 8) : 0u);
@@ -194,10 +201,13 @@ inline const char* fuzzDecoderRanges(const uint8_t* data, size_t size, const std
       const uint32_t first = static_cast<uint32_t>(uint64_t{n} * r / 3), end = static_cast<uint32_t>(uint64_t{n} * (r + 1) / 3);
       ranged = d.evaluateRange(t, first, end - first, a.data());
     }
-    const Status whole = d.evaluate(t, b.data(), nullptr);
-    if (ranged.ok() != whole.ok()) return "Decoder::evaluateRange and evaluate disagree after prepare";
-    if (whole.ok() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) != 0)
+    const Status evaluated = d.evaluate(t, b.data(), nullptr);
+    if (ranged.ok() != evaluated.ok()) return "Decoder::evaluateRange and evaluate disagree after prepare";
+    if (evaluated.ok() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) != 0)
       return "Decoder::evaluateRange differs from evaluate";
+    if (evaluated.ok() && reference_ok && reference.evaluate(t, ref.data()).ok() &&
+        std::memcmp(b.data(), ref.data(), b.size() * sizeof(float)) != 0)
+      return "the Decoder and the whole-file Evaluator differ";
   }
   return nullptr;
 }
@@ -273,7 +283,7 @@ inline const char* fuzzReaderOne(const uint8_t* data, size_t size) {
   if (read.ok()) {
     if (!validateEncoded(whole, limits).ok()) return "readEncoded returned an invalid Encoded";
     if (const char* failure = fuzzEvaluate(whole)) return failure;
-    if (const char* failure = fuzzDecoderRanges(data, size, probeTimes(whole))) return failure;
+    if (const char* failure = fuzzDecoderRanges(data, size, whole, probeTimes(whole))) return failure;
     std::vector<uint8_t> again;
     WriteOptions o;
     o.zstd_level = 0;  // fast; compression is exercised by the seed corpus

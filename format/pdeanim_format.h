@@ -165,6 +165,10 @@ Status writeEncoded(const Encoded& encoded, const WriteOptions& options, std::ve
 // header and checksum included), so that an encoder can compare triangle orders.
 Status topologyChunkBytes(const std::vector<uint32_t>& triangles, const WriteOptions& options, uint64_t* bytes);
 
+// The bytes of the chunk writeEncoded would write for this segment ('SEGM', 'SEGR' or
+// 'SEGG', header and checksum included; the segment is not validated), so that an
+// encoder can compare ways of storing one segment without writing the file.
+Status segmentChunkBytes(const Segment& segment, const WriteOptions& options, uint64_t* bytes);
 // The same triangles, each rotated (orientation kept) the way meshoptimizer's index codec
 // ('TOPO' "Topology_Method" 1, spec §8.2) gives it back, so that writeEncoded can store
 // them with method 1: the codec starts a triangle at the corner its FIFOs predict. A few

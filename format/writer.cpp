@@ -71,6 +71,40 @@ Status topoChunk(const std::vector<uint32_t>& triangles, const WriteOptions& opt
 
 }  // namespace
 
+// One segment's chunk appended to *file: a 'SEGG', or for a term segment byte planes
+// (+ zstd) or the range-coded stream (2.1), whichever chunk is smaller (ties: byte
+// planes), so a file is never bigger than with byte planes alone; then (2.2) 'SEGR', where
+// it is smaller still (ties: 'SEGM') and a decoder accepts it. *kept: 0 planes or grid,
+// 1 coded 'SEGM', 2 'SEGR'.
+Status segmentChunk(const Segment& s, const WriteOptions& options, ZSTD_CCtx* cctx, uint64_t* total_raw,
+                    std::vector<uint8_t>* file, int* kept) {
+  std::vector<uint8_t> payload;
+  *kept = 0;
+  if (s.grid) {
+    encodeGridSegment(s, &payload);
+    return emit(file, kChunkSegg, payload, options, cctx, total_raw);
+  }
+  ChunkChoice seg;
+  encodeSegment(s, QCoding::Planes, &payload);
+  PDEANIM_RETURN_IF_ERROR(seg.offer(0, kChunkSegm, payload, false, options, cctx, *total_raw));
+  std::vector<uint8_t> coded, segr;
+  if (options.segm_q_coding != QCodingChoice::Planes) {
+    encodeSegment(s, QCoding::Coded, &coded);
+    PDEANIM_RETURN_IF_ERROR(
+        seg.offer(1, kChunkSegm, coded, options.segm_q_coding == QCodingChoice::Coded, options, cctx, *total_raw));
+  }
+  if (options.segr_coding != SegrCoding::Never) {
+    encodeSegmentStream(s, &segr);
+    if (segmentStreamFits(s, segr))
+      PDEANIM_RETURN_IF_ERROR(
+          seg.offer(2, kChunkSegr, segr, options.segr_coding == SegrCoding::Always, options, cctx, *total_raw));
+  }
+  *kept = seg.kept;
+  *total_raw = seg.raw;
+  file->insert(file->end(), seg.chunk.begin(), seg.chunk.end());
+  return Status();
+}
+
 Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<uint8_t>* out) {
   if (options.zstd_level < 0 || options.zstd_level > ZSTD_maxCLevel())
     return Status(ErrorCode::InvalidArgument, "writeEncoded: zstd_level " + std::to_string(options.zstd_level) +
@@ -175,34 +209,10 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
     entry.t0 = s.t0;
     entry.t1 = s.t1;
     entry.offset = file.size();
-    payload.clear();
-    if (s.grid) {
-      encodeGridSegment(s, &payload);
-      PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSegg, payload, options, cctx.get(), &total_raw));
-    } else {
-      // Byte planes (+ zstd) or the range-coded stream (2.1), whichever chunk is smaller
-      // (ties: byte planes), so a file is never bigger than with byte planes alone; then
-      // (2.2) 'SEGR', where it is smaller still (ties: 'SEGM') and a decoder accepts it.
-      ChunkChoice seg;
-      encodeSegment(s, QCoding::Planes, &payload);
-      PDEANIM_RETURN_IF_ERROR(seg.offer(0, kChunkSegm, payload, false, options, cctx.get(), total_raw));
-      std::vector<uint8_t> coded, segr;
-      if (options.segm_q_coding != QCodingChoice::Planes) {
-        encodeSegment(s, QCoding::Coded, &coded);
-        PDEANIM_RETURN_IF_ERROR(seg.offer(1, kChunkSegm, coded, options.segm_q_coding == QCodingChoice::Coded, options,
-                                          cctx.get(), total_raw));
-      }
-      if (options.segr_coding != SegrCoding::Never) {
-        encodeSegmentStream(s, &segr);
-        if (segmentStreamFits(s, segr))
-          PDEANIM_RETURN_IF_ERROR(seg.offer(2, kChunkSegr, segr, options.segr_coding == SegrCoding::Always, options,
-                                            cctx.get(), total_raw));
-      }
-      any_q_stream = any_q_stream || seg.kept == 1;
-      any_v22 = any_v22 || seg.kept == 2;
-      total_raw = seg.raw;
-      file.insert(file.end(), seg.chunk.begin(), seg.chunk.end());
-    }
+    int kept = 0;
+    PDEANIM_RETURN_IF_ERROR(segmentChunk(s, options, cctx.get(), &total_raw, &file, &kept));
+    any_q_stream = any_q_stream || kept == 1;
+    any_v22 = any_v22 || kept == 2;
     entry.size = static_cast<uint32_t>(file.size() - entry.offset);
     seek.push_back(entry);
   }
@@ -235,6 +245,20 @@ Status topologyChunkBytes(const std::vector<uint32_t>& triangles, const WriteOpt
   std::vector<uint8_t> chunk;
   bool meshopt = false;
   PDEANIM_RETURN_IF_ERROR(topoChunk(triangles, options, cctx.get(), &total_raw, &chunk, &meshopt));
+  *bytes = chunk.size();
+  return Status();
+}
+
+Status segmentChunkBytes(const Segment& segment, const WriteOptions& options, uint64_t* bytes) {
+  if (options.zstd_level < 0 || options.zstd_level > ZSTD_maxCLevel())
+    return Status(ErrorCode::InvalidArgument, "segmentChunkBytes: zstd_level " + std::to_string(options.zstd_level) +
+                                                  " is not in 0.." + std::to_string(ZSTD_maxCLevel()));
+  std::unique_ptr<ZSTD_CCtx, CctxDeleter> cctx(ZSTD_createCCtx());
+  if (!cctx) return Status(ErrorCode::Internal, "segmentChunkBytes: cannot create a zstd context");
+  uint64_t total_raw = 0;
+  std::vector<uint8_t> chunk;
+  int kept = 0;
+  PDEANIM_RETURN_IF_ERROR(segmentChunk(segment, options, cctx.get(), &total_raw, &chunk, &kept));
   *bytes = chunk.size();
   return Status();
 }

@@ -5,7 +5,8 @@
 #   pdeanim_paper    the paper's reproduction (codec/paper/: variable-projection fit,
 #                    Bezier/B-spline baselines, paper mode), used by `compare` and the bench.
 add_library(pdeanim_codec STATIC animation.cpp curves.cpp cuts.cpp encode.cpp encode_file.cpp encode_hermite.cpp encode_space.cpp
-  encode_util.cpp encode_value.cpp error_stats.cpp grid.cpp lsq.cpp parameterization.cpp parts.cpp triangle_order.cpp)
+  encode_util.cpp encode_value.cpp error_stats.cpp frame_source.cpp grid.cpp lsq.cpp parameterization.cpp parts.cpp plan.cpp
+  triangle_order.cpp)
 target_include_directories(pdeanim_codec PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pdeanim_codec PUBLIC pdeanim_runtime pdeanim_format Threads::Threads PRIVATE Eigen3::Eigen meshoptimizer::meshoptimizer)
 

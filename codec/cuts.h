@@ -41,4 +41,23 @@ struct CutInfo {
 // never cuts. Deterministic; O(frames x vertices).
 std::vector<CutInfo> detectCuts(const Animation& anim, double reference_length, const CutOptions& options = {});
 
+// detectCuts over frames given one at a time (the same cuts): holds four frames and two
+// numbers per frame, for an animation that is not held whole (codec/plan.h).
+class CutDetector {
+ public:
+  CutDetector(uint32_t vertex_count, double reference_length, const CutOptions& options = {});
+  void addFrame(const float* positions);  // vertex_count * 3 floats, frames in order
+  std::vector<CutInfo> finish();          // once, after the last frame
+
+ private:
+  void step(bool last);
+  uint32_t nv_;
+  double reference_length_;
+  CutOptions options_;
+  uint32_t frames_ = 0;
+  std::vector<float> ring_;             // the last four frames, frame f at f % 4
+  std::vector<double> accel_, score_;   // per interval f as in detectCuts, f < frames - 2 so far
+  std::vector<double> tmp_, jmp_;
+};
+
 }  // namespace pdeanim

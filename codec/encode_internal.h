@@ -98,6 +98,21 @@ double encodeCurveChainChoosingCuts(const Animation& anim, const std::vector<std
                                     const std::vector<uint8_t>& cut, double target, CurveWork* cw);
 
 // Value chains (encode_value.cpp), the same contract.
+// One curve's per-frame space coefficients (the time fit's right-hand sides), coef[a][f * 4 nb + j].
+void frameCoefficients(const Animation& anim, const CurveWork& cw, std::vector<double> coef[3]);
+// Where a curve's Value chains end after a segment: what the next segment continues (ValueCont).
+struct ValueChainState {
+  bool can_continue = false;  // false: the next segment starts its chains (ValueStart)
+  double end_v[3][16] = {}, end_e[3][16] = {};
+  double end_seconds = 0.0;
+};
+// One segment [f0, f1] (source frames) of one curve's Value chains, from `anim`, whose
+// frame 0 is source frame frame_base, and coef = frameCoefficients(anim); continues
+// *state (and updates it). Appends the terms to *out. Returns the fitted error, < 0 if
+// the segment could not meet the target.
+double encodeCurveValueSegment(const Animation& anim, uint32_t frame_base, const std::vector<double> coef[3],
+                               uint32_t f0, uint32_t f1, double target, bool fast_refit, ValueChainState* state,
+                               CurveWork* cw, std::array<std::vector<Term>, 3>* out);
 double encodeCurveValueChain(const Animation& anim, const std::vector<std::pair<uint32_t, uint32_t>>& segments,
                              double target, bool fast_refit, CurveWork* cw);
 

@@ -58,6 +58,9 @@ struct ValueFitter {
   uint32_t f0, f1;
   std::vector<uint32_t> knots;  // frames, front() == f0, back() == f1
   bool free_start;              // ValueStart (else ValueCont with start value and s-slope below)
+  // Source frame of anim's frame 0 and of coef's first row (a window of the source: the
+  // streaming encoder); frames f0, f1 and the knots are source frames.
+  uint32_t frame_base = 0;
   double start_v[3][16] = {}, start_e[3][16] = {};
   // Search shortcuts: the coarsest step to try (a knot removal starts one step coarser
   // than the fit it modifies; kNoStep: from the bound), and whether the unquantized
@@ -105,7 +108,7 @@ struct ValueFitter {
       if (per)
         while (p + 1 < K() && f >= knots[p + 1]) ++p;
       traj(j, t);
-      const float* pos = anim->frame(f);
+      const float* pos = anim->frame(f - frame_base);
       double fw = 0.0;
       for (int i = 0; i < n; ++i) {
         double d2 = 0.0;
@@ -151,7 +154,7 @@ struct ValueFitter {
     auto rhs = [&](int a, auto&& add) {
       for (int j = 0; j < frames; ++j) {
         const ValueRow& row = rows[j];
-        const double* y = &coef[a][static_cast<size_t>(f0 + j) * m];
+        const double* y = &coef[a][static_cast<size_t>(f0 - frame_base + j) * m];
         double yr[16];
         for (int jj = 0; jj < m; ++jj)
           yr[jj] = free_start ? y[jj] : y[jj] - (row.sv * start_v[a][jj] + row.se * start_e[a][jj]);
@@ -272,110 +275,117 @@ struct ValueFitter {
 // built").
 constexpr bool kCheapSearch = false;
 
+double encodeCurveValueSegment(const Animation& anim, uint32_t frame_base, const std::vector<double> coef[3],
+                               uint32_t f0, uint32_t f1, double target, bool fast_refit, ValueChainState* state,
+                               CurveWork* cw, std::array<std::vector<Term>, 3>* out_terms) {
+  const int m = 4 * cw->nb;
+  const double d = f1 / anim.fps - f0 / anim.fps;  // as the Evaluator: t1 - t0
+  ValueFitter base{&anim, cw, coef, target, f0, f1, {f0, f1}, !state->can_continue};
+  base.frame_base = frame_base;
+  base.banded = fast_refit;
+  auto fitWith = [&](const std::vector<uint32_t>& kn, int coarsest, bool intervals) {
+    ValueFitter F = base;
+    F.knots = kn;
+    F.coarsest_step = coarsest;
+    F.intervals = intervals;
+    if (!F.free_start) {
+      const double k1 = F.kt(1);
+      const double ratio = state->end_seconds > 0 ? k1 * d / state->end_seconds : 0.0;
+      for (int a = 0; a < 3; ++a)
+        for (int jj = 0; jj < m; ++jj) {
+          F.start_v[a][jj] = state->end_v[a][jj];
+          F.start_e[a][jj] = state->end_e[a][jj] * ratio;
+        }
+    }
+    return F.fit();
+  };
+  std::vector<uint32_t> knots = {f0, f1};
+  ValueFit best = fitWith(knots, ValueFitter::kNoStep, true);
+  for (int round = 0; round < 64 && !best.ok; ++round) {  // bisect the failing intervals
+    std::vector<uint32_t> next = {knots[0]};
+    bool changed = false;
+    const double worst_interval = best.raw_interval.empty() ? 0.0
+                                      : *std::max_element(best.raw_interval.begin(), best.raw_interval.end());
+    for (size_t i = 0; i + 1 < knots.size(); ++i) {
+      const double e = i < best.raw_interval.size() ? best.raw_interval[i] : 0.0;
+      const bool split = e > 0.9 * target || e == worst_interval;
+      if (split && knots[i + 1] - knots[i] >= 2) {
+        next.push_back((knots[i] + knots[i + 1]) / 2);
+        changed = true;
+      }
+      next.push_back(knots[i + 1]);
+    }
+    if (!changed) break;
+    knots = std::move(next);
+    best = fitWith(knots, ValueFitter::kNoStep, true);
+  }
+  if (best.ok)  // remove knots greedily while the fit holds
+    for (size_t i = 1; i + 1 < knots.size();) {
+      std::vector<uint32_t> fewer = knots;
+      fewer.erase(fewer.begin() + static_cast<long>(i));
+      // Pass/fail is all a removal needs of the unquantized fit (its per-interval errors
+      // only guide the bisection above), so it may stop at the first frame over the target.
+      ValueFit trial = fitWith(fewer, kCheapSearch ? best.step_exp + 1 : ValueFitter::kNoStep, false);
+      if (trial.ok) {
+        knots = std::move(fewer);
+        best = std::move(trial);
+      } else {
+        ++i;
+      }
+    }
+  // Emit: per axis, one chain per basis.
+  ValueFitter F = base;
+  F.knots = knots;
+  const int Kn = F.K();
+  for (int a = 0; a < 3; ++a)  // a failed fit may hold no values: zeros (the curve is refit)
+    if (best.q[a].size() != static_cast<size_t>(F.freeCount()) * m) best.q[a].assign(static_cast<size_t>(F.freeCount()) * m, 0);
+  for (int a = 0; a < 3; ++a) {
+    std::vector<Term>& out = (*out_terms)[a];
+    for (int beta = 0; beta < cw->nb; ++beta) {
+      int32_t q[8] = {};
+      size_t c = 0;
+      auto values = [&](size_t row) {
+        for (int b = 0; b < 4; ++b) q[b] = best.q[a][row * m + 4 * beta + b];
+      };
+      if (F.free_start) {
+        values(c++);
+        out.push_back(makeTerm(TimeKind::ValueStart, best.step_exp, q));
+      } else {
+        out.push_back(makeTerm(TimeKind::ValueCont, 0, nullptr));
+      }
+      out.back().basis = static_cast<uint8_t>(beta);
+      for (int i = 1; i <= Kn; ++i) {
+        values(c++);
+        out.push_back(makeTerm(TimeKind::ValueKnot, best.step_exp, q, static_cast<float>(F.kt(i))));
+        out.back().basis = static_cast<uint8_t>(beta);
+      }
+    }
+  }
+  for (int a = 0; a < 3; ++a)
+    for (int jj = 0; jj < m; ++jj) {
+      state->end_v[a][jj] = best.end_v[a][jj];
+      state->end_e[a][jj] = best.end_e[a][jj];
+    }
+  state->end_seconds = (F.kt(Kn) - F.kt(Kn - 1)) * d;
+  // ValueCont needs the last piece's two values stored in this segment (spec 12.6).
+  state->can_continue = best.ok && (Kn >= 2 || F.free_start);
+  return best.ok ? best.max_error : -1.0;
+}
+
 // Encodes one curve's Value chains over the segments. Returns the largest fitted error,
 // or a negative value if some segment could not meet the target.
 double encodeCurveValueChain(const Animation& anim, const std::vector<std::pair<uint32_t, uint32_t>>& segments,
                              double target, bool fast_refit, CurveWork* cw) {
   std::vector<double> coef[3];
   frameCoefficients(anim, *cw, coef);
-  const int m = 4 * cw->nb;
   double worst = 0.0;
   cw->terms.assign(segments.size(), {});
-  bool can_continue = false;  // the previous segment's chain may be continued (ValueCont)
-  double end_v[3][16] = {}, end_e[3][16] = {}, end_seconds = 0.0;
+  ValueChainState state;
   for (size_t g = 0; g < segments.size(); ++g) {
-    const uint32_t f0 = segments[g].first, f1 = segments[g].second;
-    const double d = f1 / anim.fps - f0 / anim.fps;  // as the Evaluator: t1 - t0
-    ValueFitter base{&anim, cw, coef, target, f0, f1, {f0, f1}, !can_continue};
-    base.banded = fast_refit;
-    auto fitWith = [&](const std::vector<uint32_t>& kn, int coarsest, bool intervals) {
-      ValueFitter F = base;
-      F.knots = kn;
-      F.coarsest_step = coarsest;
-      F.intervals = intervals;
-      if (!F.free_start) {
-        const double k1 = F.kt(1);
-        const double ratio = end_seconds > 0 ? k1 * d / end_seconds : 0.0;
-        for (int a = 0; a < 3; ++a)
-          for (int jj = 0; jj < m; ++jj) {
-            F.start_v[a][jj] = end_v[a][jj];
-            F.start_e[a][jj] = end_e[a][jj] * ratio;
-          }
-      }
-      return F.fit();
-    };
-    std::vector<uint32_t> knots = {f0, f1};
-    ValueFit best = fitWith(knots, ValueFitter::kNoStep, true);
-    for (int round = 0; round < 64 && !best.ok; ++round) {  // bisect the failing intervals
-      std::vector<uint32_t> next = {knots[0]};
-      bool changed = false;
-      const double worst_interval = best.raw_interval.empty() ? 0.0
-                                        : *std::max_element(best.raw_interval.begin(), best.raw_interval.end());
-      for (size_t i = 0; i + 1 < knots.size(); ++i) {
-        const double e = i < best.raw_interval.size() ? best.raw_interval[i] : 0.0;
-        const bool split = e > 0.9 * target || e == worst_interval;
-        if (split && knots[i + 1] - knots[i] >= 2) {
-          next.push_back((knots[i] + knots[i + 1]) / 2);
-          changed = true;
-        }
-        next.push_back(knots[i + 1]);
-      }
-      if (!changed) break;
-      knots = std::move(next);
-      best = fitWith(knots, ValueFitter::kNoStep, true);
-    }
-    if (best.ok)  // remove knots greedily while the fit holds
-      for (size_t i = 1; i + 1 < knots.size();) {
-        std::vector<uint32_t> fewer = knots;
-        fewer.erase(fewer.begin() + static_cast<long>(i));
-        // Pass/fail is all a removal needs of the unquantized fit (its per-interval errors
-        // only guide the bisection above), so it may stop at the first frame over the target.
-        ValueFit trial = fitWith(fewer, kCheapSearch ? best.step_exp + 1 : ValueFitter::kNoStep, false);
-        if (trial.ok) {
-          knots = std::move(fewer);
-          best = std::move(trial);
-        } else {
-          ++i;
-        }
-      }
-    if (!best.ok) worst = -1.0;
-    if (worst >= 0) worst = std::max(worst, best.max_error);
-    // Emit: per axis, one chain per basis.
-    ValueFitter F = base;
-    F.knots = knots;
-    const int Kn = F.K();
-    for (int a = 0; a < 3; ++a)  // a failed fit may hold no values: zeros (the curve is refit)
-      if (best.q[a].size() != static_cast<size_t>(F.freeCount()) * m) best.q[a].assign(static_cast<size_t>(F.freeCount()) * m, 0);
-    for (int a = 0; a < 3; ++a) {
-      std::vector<Term>& out = cw->terms[g][a];
-      for (int beta = 0; beta < cw->nb; ++beta) {
-        int32_t q[8] = {};
-        size_t c = 0;
-        auto values = [&](size_t row) {
-          for (int b = 0; b < 4; ++b) q[b] = best.q[a][row * m + 4 * beta + b];
-        };
-        if (F.free_start) {
-          values(c++);
-          out.push_back(makeTerm(TimeKind::ValueStart, best.step_exp, q));
-        } else {
-          out.push_back(makeTerm(TimeKind::ValueCont, 0, nullptr));
-        }
-        out.back().basis = static_cast<uint8_t>(beta);
-        for (int i = 1; i <= Kn; ++i) {
-          values(c++);
-          out.push_back(makeTerm(TimeKind::ValueKnot, best.step_exp, q, static_cast<float>(F.kt(i))));
-          out.back().basis = static_cast<uint8_t>(beta);
-        }
-      }
-    }
-    for (int a = 0; a < 3; ++a)
-      for (int jj = 0; jj < m; ++jj) {
-        end_v[a][jj] = best.end_v[a][jj];
-        end_e[a][jj] = best.end_e[a][jj];
-      }
-    end_seconds = (F.kt(Kn) - F.kt(Kn - 1)) * d;
-    // ValueCont needs the last piece's two values stored in this segment (spec 12.6).
-    can_continue = best.ok && (Kn >= 2 || F.free_start);
+    const double e = encodeCurveValueSegment(anim, 0, coef, segments[g].first, segments[g].second, target, fast_refit,
+                                             &state, cw, &cw->terms[g]);
+    if (e < 0) worst = -1.0;
+    if (worst >= 0) worst = std::max(worst, e);
   }
   return worst;
 }

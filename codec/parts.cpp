@@ -213,21 +213,16 @@ std::vector<uint32_t> partitionVertices(const Animation& a, const MotionFitOptio
   return part;
 }
 
-Status fitMotion(const Animation& a, const std::vector<uint32_t>& vertex_part, const MotionFitOptions& o, Motion* m,
-                 Animation* local) {
-  if (!(o.bound > 0) || !std::isfinite(o.bound))
-    return Status(ErrorCode::InvalidArgument, "fitMotion: the bound must be positive and finite");
-  if (vertex_part.size() != a.vertex_count) return Status(ErrorCode::InvalidArgument, "fitMotion: partition size");
-  *m = Motion();
-  m->vertex_part = vertex_part;
-  m->part_count = compact(&m->vertex_part);
-  const uint32_t parts = m->part_count, nk = a.frame_count;
-  std::vector<uint32_t> frames(nk);
-  for (uint32_t f = 0; f < nk; ++f) frames[f] = f;
-  std::vector<Vector3d> c;
-  std::vector<Rigid> rig;
-  fitRigid(a, m->vertex_part, parts, frames, &c, &rig);
+namespace {
 
+// The motion of partition m->vertex_part (compacted, m->part_count parts) from the
+// per-frame rigid fits rig[p * nk + f] of nk frames and the parts' rest centroids c:
+// quantization steps, knot spacing and knots. Needs the first frame alone (frame0,
+// vertex-major xyz); the frames' rigid fits carry the rest.
+void motionFromFits(const float* frame0, uint32_t nv, double fps, uint32_t nk, const std::vector<Vector3d>& c,
+                    const std::vector<Rigid>& rig, const MotionFitOptions& o, Motion* m) {
+  const uint32_t parts = m->part_count;
+  auto x0At = [&](uint32_t v) { return Vector3d(frame0[3 * v], frame0[3 * v + 1], frame0[3 * v + 2]); };
   // Steps: translation step_fraction * bound; rotation the same at the part's radius.
   auto floorExp = [](double step) {
     return static_cast<int8_t>(std::max(kMotionMinExp, std::min(kMotionMaxExp, int(std::floor(std::log2(step))))));
@@ -237,10 +232,10 @@ Status fitMotion(const Animation& a, const std::vector<uint32_t>& vertex_part, c
   m->pivot.resize(parts);
   for (uint32_t p = 0; p < parts; ++p)
     for (int k = 0; k < 3; ++k) m->pivot[p][k] = static_cast<float>(c[p][k]);
-  for (uint32_t v = 0; v < a.vertex_count; ++v) {
+  for (uint32_t v = 0; v < nv; ++v) {
     const uint32_t p = m->vertex_part[v];
     const Vector3d cp(m->pivot[p][0], m->pivot[p][1], m->pivot[p][2]);
-    radius[p] = std::max(radius[p], (pos(a, 0, v) - cp).norm());
+    radius[p] = std::max(radius[p], (x0At(v) - cp).norm());
   }
   m->rot_exp.resize(parts);
   for (uint32_t p = 0; p < parts; ++p) m->rot_exp[p] = floorExp(o.step_fraction * o.bound / std::max(radius[p], o.bound));
@@ -260,11 +255,11 @@ Status fitMotion(const Animation& a, const std::vector<uint32_t>& vertex_part, c
     if (st == 1 || steps.size() == 1) break;
     double dev = 0;
     for (uint32_t f = 0; f < nk && dev <= o.knot_tolerance * o.bound; ++f) {
-      motionAt(*m, 0.0, a.fps, a.frameTime(f), &tr);
-      for (uint32_t v = 0; v < a.vertex_count; ++v) {
+      motionAt(*m, 0.0, fps, f / fps, &tr);
+      for (uint32_t v = 0; v < nv; ++v) {
         const uint32_t p = m->vertex_part[v];
         const Rigid& r = rig[static_cast<size_t>(p) * nk + f];
-        const Vector3d x0 = pos(a, 0, v);
+        const Vector3d x0 = x0At(v);
         const Vector3d fit = r.r * (x0 - c[p]) + c[p] + r.t;
         const PartTransform& x = tr[p];
         for (int i = 0; i < 3; ++i) {
@@ -275,22 +270,73 @@ Status fitMotion(const Animation& a, const std::vector<uint32_t>& vertex_part, c
     }
     if (dev <= o.knot_tolerance * o.bound) break;
   }
+}
 
+Status checkMotionOptions(const MotionFitOptions& o, size_t partition_size, uint32_t vertex_count) {
+  if (!(o.bound > 0) || !std::isfinite(o.bound))
+    return Status(ErrorCode::InvalidArgument, "fitMotion: the bound must be positive and finite");
+  if (partition_size != vertex_count) return Status(ErrorCode::InvalidArgument, "fitMotion: partition size");
+  return Status();
+}
+
+}  // namespace
+
+Status fitMotion(const Animation& a, const std::vector<uint32_t>& vertex_part, const MotionFitOptions& o, Motion* m,
+                 Animation* local) {
+  PDEANIM_RETURN_IF_ERROR(checkMotionOptions(o, vertex_part.size(), a.vertex_count));
+  *m = Motion();
+  m->vertex_part = vertex_part;
+  m->part_count = compact(&m->vertex_part);
+  const uint32_t nk = a.frame_count;
+  std::vector<uint32_t> frames(nk);
+  for (uint32_t f = 0; f < nk; ++f) frames[f] = f;
+  std::vector<Vector3d> c;
+  std::vector<Rigid> rig;
+  fitRigid(a, m->vertex_part, m->part_count, frames, &c, &rig);
+  motionFromFits(a.frame(0), a.vertex_count, a.fps, nk, c, rig, o, m);
   // The local animation, with the transforms exactly as the runtime evaluates them.
   *local = a;
-  for (uint32_t f = 0; f < nk; ++f) {
-    motionAt(*m, 0.0, a.fps, a.frameTime(f), &tr);
-    float* out = local->frame(f);
-    const float* src = a.frame(f);
-    for (uint32_t v = 0; v < a.vertex_count; ++v) {
-      const PartTransform& x = tr[m->vertex_part[v]];
-      double d[3];
-      for (int i = 0; i < 3; ++i) d[i] = static_cast<double>(src[3 * v + i]) - x.o[i];
-      for (int j = 0; j < 3; ++j)  // l = M^T d (M orthonormal to float precision)
-        out[3 * v + j] = static_cast<float>(x.m[j] * d[0] + x.m[3 + j] * d[1] + x.m[6 + j] * d[2]);
-    }
-  }
+  for (uint32_t f = 0; f < nk; ++f) localFrame(*m, a.fps, f, a.vertex_count, a.frame(f), local->frame(f));
   return Status();
+}
+
+Status fitMotionFrames(FrameSource* source, const std::vector<uint32_t>& vertex_part, const MotionFitOptions& o,
+                       Motion* m) {
+  const uint32_t nv = source->vertexCount(), nk = source->frameCount();
+  PDEANIM_RETURN_IF_ERROR(checkMotionOptions(o, vertex_part.size(), nv));
+  *m = Motion();
+  m->vertex_part = vertex_part;
+  m->part_count = compact(&m->vertex_part);
+  const uint32_t parts = m->part_count;
+  // A two-frame animation (the first frame, frame f) per frame: the fits of fitRigid's
+  // frame list, one frame at a time.
+  Animation pair;
+  pair.vertex_count = nv;
+  pair.frame_count = 2;
+  pair.fps = source->fps();
+  pair.positions.resize(6ull * nv);
+  PDEANIM_RETURN_IF_ERROR(source->readFrames(0, 1, pair.frame(0)));
+  std::vector<Vector3d> c;
+  std::vector<Rigid> rig(static_cast<size_t>(parts) * nk), one;
+  for (uint32_t f = 0; f < nk; ++f) {
+    PDEANIM_RETURN_IF_ERROR(source->readFrames(f, 1, pair.frame(1)));
+    fitRigid(pair, m->vertex_part, parts, {1u}, &c, &one);
+    for (uint32_t p = 0; p < parts; ++p) rig[static_cast<size_t>(p) * nk + f] = one[p];
+  }
+  motionFromFits(pair.frame(0), nv, pair.fps, nk, c, rig, o, m);
+  return Status();
+}
+
+void localFrame(const Motion& m, double fps, uint32_t f, uint32_t vertex_count, const float* src, float* out) {
+  std::vector<PartTransform> tr;
+  motionAt(m, 0.0, fps, f / fps, &tr);
+  for (uint32_t v = 0; v < vertex_count; ++v) {
+    const PartTransform& x = tr[m.vertex_part[v]];
+    double d[3];
+    for (int i = 0; i < 3; ++i) d[i] = static_cast<double>(src[3 * v + i]) - x.o[i];
+    for (int j = 0; j < 3; ++j)  // l = M^T d (M orthonormal to float precision)
+      out[3 * v + j] = static_cast<float>(x.m[j] * d[0] + x.m[3 + j] * d[1] + x.m[6 + j] * d[2]);
+  }
 }
 
 }  // namespace pdeanim

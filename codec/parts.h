@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "codec/animation.h"
+#include "codec/frame_source.h"
 
 namespace pdeanim {
 
@@ -41,5 +42,14 @@ std::vector<uint32_t> partitionVertices(const Animation& anim, const MotionFitOp
 // runtime evaluates them (codec/motion.h), so that |x' - x| = |l' - l| for any l'.
 Status fitMotion(const Animation& anim, const std::vector<uint32_t>& vertex_part, const MotionFitOptions& options,
                  Motion* motion, Animation* local);
+
+// fitMotion's motion (the same knots) from frames read one at a time: what the plan
+// (codec/plan.h) uses on an animation it does not hold.
+Status fitMotionFrames(FrameSource* source, const std::vector<uint32_t>& vertex_part, const MotionFitOptions& options,
+                       Motion* motion);
+
+// Source frame f (src, vertex-major xyz) in its parts' local frames l = M^-1 (x - o), with
+// the quantized transforms exactly as the runtime evaluates them (fitMotion's `local`).
+void localFrame(const Motion& motion, double fps, uint32_t f, uint32_t vertex_count, const float* src, float* out);
 
 }  // namespace pdeanim

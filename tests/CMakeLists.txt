@@ -41,7 +41,7 @@ if(PDEANIM_BUILD_TOOLS)
   pdeanim_test_program(pdeanim_encoder_tests main LIBS pdeanim_tools pdeanim_paper Eigen3::Eigen SOURCES
     encoder/test_baselines.cpp encoder/test_curves.cpp encoder/test_cuts.cpp encoder/test_encode.cpp
     encoder/test_encode_file.cpp encoder/test_encode_value.cpp encoder/test_fit.cpp encoder/test_motion_fit.cpp
-    encoder/test_parameterization.cpp)
+    encoder/test_parameterization.cpp encoder/test_plan.cpp)
   # The CLI with every command (bench, bench-decode and demo need PDEANIM_BUILD_BENCH).
   if(PDEANIM_BUILD_BENCH)
   pdeanim_test_program(pdeanim_cli_tests main LIBS pdeanim_bench pdeanim_tools pdeanim_c SOURCES

@@ -1,0 +1,394 @@
+// The plan, the range encoder and the join (codec/plan.h).
+#include "codec/plan.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <string>
+
+#include "codec/encode_internal.h"
+#include "codec/grid.h"
+#include "codec/parts.h"
+#include "runtime/evaluate.h"
+
+namespace pdeanim {
+
+using namespace encoder;
+
+namespace {
+
+// Retries of a segment whose float evaluation misses the bound, each with the internal
+// target 0.8 times the last (encode() tightens its whole fit the same way); after them the
+// segment is a grid segment.
+constexpr int kSegmentAttempts = 2;
+
+// The segments of max_segment_frames source frames each (the last may be shorter), as
+// encode() places them, every one a placeholder.
+void placeholderSegments(uint32_t frame_count, double fps, uint32_t segment_frames, uint32_t curve_count,
+                         std::vector<Segment>* out) {
+  out->clear();
+  const uint32_t last = frame_count - 1, len = std::max<uint32_t>(1, segment_frames);
+  std::vector<std::pair<uint32_t, uint32_t>> spans;
+  if (last == 0) spans.push_back({0, 0});
+  for (uint32_t f = 0; f < last; f += len) spans.push_back({f, std::min(last, f + len)});
+  for (const auto& sp : spans) {
+    Segment s;
+    s.frame_begin = sp.first;
+    s.frame_end = sp.second;
+    s.t0 = sp.first / fps;
+    s.t1 = sp.second / fps;
+    s.term_offsets.assign(3ull * curve_count + 1, 0);
+    out->push_back(std::move(s));
+  }
+}
+
+// A curve of the plan as the fitter's work record (its u, bases and offsets as stored).
+CurveWork curveWork(const Curve& c, uint32_t u_bits) {
+  CurveWork cw;
+  cw.chain = c.vertices;
+  cw.param = c.param;
+  cw.uq = c.uq;
+  cw.nb = static_cast<int>(c.bases[0].size());
+  cw.k = cw.nb > 1 ? c.bases[0][1].k : 0.0f;
+  buildBasisValues(&cw, u_bits);
+  cw.offset_exp = c.offset_exp;
+  cw.offsets = c.offsets;
+  const size_t n = c.vertices.size();
+  if (!c.offsets.empty())
+    for (int a = 0; a < 3; ++a)
+      for (size_t i = 0; i < n; ++i) cw.off[a][i] = std::ldexp(static_cast<double>(c.offsets[a * n + i]), c.offset_exp);
+  return cw;
+}
+
+// Whether two Encodeds are of one plan: everything but the segments' contents and max_error.
+bool samePlan(const Encoded& a, const Encoded& b) {
+  Encoded x = a, y = b;
+  x.header.max_error = y.header.max_error = 0.0f;
+  for (Encoded* e : {&x, &y}) {
+    for (Segment& s : e->segments) {
+      const Segment keep = s;
+      s = Segment();
+      s.t0 = keep.t0;
+      s.t1 = keep.t1;
+      s.frame_begin = keep.frame_begin;
+      s.frame_end = keep.frame_end;
+    }
+  }
+  return encodedEqual(x, y);
+}
+
+std::string frames(const Segment& s) {
+  return "frames " + std::to_string(s.frame_begin) + ".." + std::to_string(s.frame_end);
+}
+
+}  // namespace
+
+bool segmentIsPlaceholder(const Segment& s) { return !s.grid && s.terms.empty(); }
+
+Status makePlan(FrameSource* source, const EncodeOptions& options, const PlanOptions& plan_options,
+                const std::string& metadata_json, Encoded* plan, PlanStats* stats) {
+  PlanStats local_stats;
+  if (!stats) stats = &local_stats;
+  const uint32_t nv = source->vertexCount(), nf = source->frameCount();
+  if (nv == 0 || nf == 0) return Status(ErrorCode::BadInput, "the animation has no vertices or no frames");
+  if (!options.value_knots)
+    return Status(ErrorCode::InvalidArgument, "a plan's ranges use value-only knots: Hermite knots are not supported");
+  uint32_t step = plan_options.sample_step;
+  if (step == 0) {
+    const uint64_t total = static_cast<uint64_t>(nv) * nf;
+    const uint64_t cap = std::max<uint64_t>(plan_options.sample_vertex_frames, nv);
+    step = static_cast<uint32_t>(std::min<uint64_t>(nf, (total + cap - 1) / cap));
+  }
+  step = std::max<uint32_t>(1, step);
+  Animation sample;
+  PDEANIM_RETURN_IF_ERROR(readSample(source, step, &sample));
+  stats->sample_step = step;
+  stats->sample_frames = sample.frame_count;
+  // The static part: encodeFile's choices on the sample (part count, curves, triangle
+  // order), its segments scaled to the sample's frame rate.
+  EncodeOptions o = options;
+  o.max_segment_frames = std::max<uint32_t>(1, options.max_segment_frames / step);
+  o.progress = nullptr;
+  EncodeResult sampled;
+  PDEANIM_RETURN_IF_ERROR(encodeFile(sample, o, std::string(), &sampled));
+  stats->sample = sampled.stats;
+  Encoded s;
+  PDEANIM_RETURN_IF_ERROR(readEncoded(sampled.bytes.data(), sampled.bytes.size(), &s));
+  sampled.bytes.clear();
+  sample = Animation();
+  const double bound = sampled.stats.bound_abs;
+  if (options.progress) options.progress(0.4);
+
+  Encoded p;
+  p.header = s.header;
+  p.triangles = std::move(s.triangles);
+  p.curves = std::move(s.curves);
+  p.metadata_json = metadata_json;
+  p.header.frame_count = nf;
+  p.header.fps = source->fps();
+  p.header.t_start = 0.0;
+  p.header.t_end = (nf - 1) / source->fps();
+  p.header.max_error = 0.0f;
+  p.header.flags = kHeaderFlagFrameInterpolation;
+  // The motion knots from every frame, for the sample's parts.
+  if (!s.motion.empty()) {
+    MotionFitOptions mo;
+    mo.parts = s.motion.part_count;
+    mo.bound = bound;
+    mo.step_fraction = options.motion_step;
+    mo.knot_step = options.motion_knot_step;
+    mo.knot_tolerance = options.motion_knot_tolerance;
+    PDEANIM_RETURN_IF_ERROR(fitMotionFrames(source, s.motion.vertex_part, mo, &p.motion));
+    p.header.flags |= kHeaderFlagMotion;
+  }
+  if (options.progress) options.progress(0.8);
+  // The clip cuts of every frame (spec §8.14), with encode()'s reference length.
+  if (options.clip_cuts) {
+    CutDetector cuts(nv, sampled.stats.reference_length);
+    std::vector<float> frame(3ull * nv);
+    for (uint32_t f = 0; f < nf; ++f) {
+      PDEANIM_RETURN_IF_ERROR(source->readFrames(f, 1, frame.data()));
+      cuts.addFrame(frame.data());
+    }
+    for (const CutInfo& c : cuts.finish()) p.cuts.push_back(c.frame);
+  }
+  placeholderSegments(nf, source->fps(), options.max_segment_frames, static_cast<uint32_t>(p.curves.size()),
+                      &p.segments);
+  p.header.segment_count = static_cast<uint32_t>(p.segments.size());
+  PDEANIM_RETURN_IF_ERROR(validateEncoded(p));
+  *plan = std::move(p);
+  if (options.progress) options.progress(1.0);
+  return Status();
+}
+
+Status encodeRange(FrameSource* source, const Encoded& plan, uint32_t frame_a, uint32_t frame_b,
+                   const EncodeOptions& options, Encoded* partial, EncodeStats* stats) {
+  EncodeStats local_stats;
+  if (!stats) stats = &local_stats;
+  *stats = EncodeStats();
+  const Header& h = plan.header;
+  const uint32_t nv = h.vertex_count;
+  if (source->vertexCount() != nv || source->frameCount() != h.frame_count || source->fps() != h.fps)
+    return Status(ErrorCode::InvalidArgument,
+                  "the source (" + std::to_string(source->vertexCount()) + " vertices, " +
+                      std::to_string(source->frameCount()) + " frames) is not the plan's (" + std::to_string(nv) +
+                      " vertices, " + std::to_string(h.frame_count) + " frames at the same fps)");
+  size_t first = plan.segments.size(), last = plan.segments.size();
+  for (size_t g = 0; g < plan.segments.size(); ++g) {
+    if (plan.segments[g].frame_begin == frame_a && first == plan.segments.size()) first = g;
+    if (plan.segments[g].frame_end == frame_b) last = g;
+  }
+  if (first == plan.segments.size() || last == plan.segments.size() || last < first) {
+    std::string starts;
+    for (const Segment& s : plan.segments) starts += (starts.empty() ? "" : ", ") + std::to_string(s.frame_begin);
+    return Status(ErrorCode::InvalidArgument, "frames " + std::to_string(frame_a) + ":" + std::to_string(frame_b) +
+                                                  " are not whole segments of the plan (segments start at frames " +
+                                                  starts + "; the last ends at " +
+                                                  std::to_string(plan.segments.back().frame_end) + ")");
+  }
+  for (size_t g = first; g <= last; ++g)
+    if (!segmentIsPlaceholder(plan.segments[g]))
+      return Status(ErrorCode::InvalidArgument, "segment " + std::to_string(g) + " (" + frames(plan.segments[g]) +
+                                                    ") is already encoded: a range needs a plan");
+  const double bound = h.error_bound;
+  if (!(bound > 0)) return Status(ErrorCode::InvalidArgument, "the plan has no error bound");
+  stats->bound_abs = bound;
+  stats->parts = plan.motion.part_count;
+  const uint32_t threads = std::max<uint32_t>(1, options.threads);
+  std::vector<CurveWork> work(plan.curves.size());
+  parallelFor(static_cast<uint32_t>(work.size()), threads,
+              [&](uint32_t c) { work[c] = curveWork(plan.curves[c], h.u_bits); });
+  Evaluator ev;
+  EvaluatorOptions eo;
+  eo.triangles = false;
+  PDEANIM_RETURN_IF_ERROR(ev.initStatic(plan, eo));
+  Encoded out = plan;
+  std::vector<ValueChainState> state(work.size());
+  std::vector<float> window, decoded(3ull * nv), frame(3ull * nv);
+  ErrorAccumulator all;
+  const size_t curve_count = work.size();
+  for (size_t g = first; g <= last; ++g) {
+    const uint32_t f0 = plan.segments[g].frame_begin, f1 = plan.segments[g].frame_end, n = f1 - f0 + 1;
+    const double t0 = plan.segments[g].t0, t1 = plan.segments[g].t1;
+    // The frames this segment decides: the next segment's first frame is its own.
+    const uint32_t decided_end = g + 1 == plan.segments.size() ? f1 : f1 - 1;
+    // The segment's frames in the parts' local frames: what the curves carry.
+    Animation win;
+    win.vertex_count = nv;
+    win.frame_count = n;
+    win.fps = h.fps;
+    win.positions.resize(3ull * nv * n);
+    PDEANIM_RETURN_IF_ERROR(source->readFrames(f0, n, win.positions.data()));
+    if (!plan.motion.empty())
+      for (uint32_t j = 0; j < n; ++j) localFrame(plan.motion, h.fps, f0 + j, nv, win.frame(j), win.frame(j));
+    // Verifies `seg` (installed as segment g) on the frames it decides, read again.
+    auto verify = [&](const Segment& seg, const Segment* previous, ErrorAccumulator* acc) -> Status {
+      PDEANIM_RETURN_IF_ERROR(ev.setSegment(static_cast<uint32_t>(g), seg, previous));
+      for (uint32_t f = f0; f <= decided_end; ++f) {
+        PDEANIM_RETURN_IF_ERROR(source->readFrames(f, 1, frame.data()));
+        PDEANIM_RETURN_IF_ERROR(ev.evaluate(f / h.fps, decoded.data()));
+        acc->addFrame(frame.data(), decoded.data(), nv);
+      }
+      return Status();
+    };
+    const std::vector<ValueChainState> saved = state;
+    const Segment* previous = g > first ? &out.segments[g - 1] : nullptr;
+    Segment seg;
+    ErrorAccumulator seg_errors;
+    bool fitted = false;
+    double target = bound * kTargetFraction;
+    for (int attempt = 0; attempt < kSegmentAttempts && !fitted; ++attempt, target *= 0.8) {
+      state = saved;
+      std::vector<std::array<std::vector<Term>, 3>> terms(curve_count);
+      std::vector<double> errors(curve_count);
+      parallelFor(static_cast<uint32_t>(curve_count), threads, [&](uint32_t c) {
+        std::vector<double> coef[3];
+        frameCoefficients(win, work[c], coef);
+        errors[c] = encodeCurveValueSegment(win, f0, coef, f0, f1, target, options.value_fast_refit, &state[c],
+                                            &work[c], &terms[c]);
+      });
+      if (std::any_of(errors.begin(), errors.end(), [](double e) { return e < 0; })) break;
+      seg = Segment();
+      seg.frame_begin = f0;
+      seg.frame_end = f1;
+      seg.t0 = t0;
+      seg.t1 = t1;
+      seg.term_offsets.push_back(0);
+      for (size_t c = 0; c < curve_count; ++c)
+        for (int a = 0; a < 3; ++a) {
+          seg.terms.insert(seg.terms.end(), terms[c][a].begin(), terms[c][a].end());
+          seg.term_offsets.push_back(static_cast<uint32_t>(seg.terms.size()));
+        }
+      seg_errors = ErrorAccumulator();
+      PDEANIM_RETURN_IF_ERROR(verify(seg, previous, &seg_errors));
+      fitted = seg_errors.finish().max <= bound;
+    }
+    // The grid segment (spec "Grid segments") where the curves miss the bound or it is
+    // smaller at zstd level 3 (as encodeFile's fallback compares), from the source frames.
+    bool use_grid = !fitted;
+    Segment grid;
+    if (options.grid_fallback || !fitted) {
+      PDEANIM_RETURN_IF_ERROR(source->readFrames(f0, n, win.positions.data()));
+      const double step = gridStepForBound(bound, detectSourceGrid(win));
+      Status made = step >= kGridMinStep && step <= kGridMaxStep
+                        ? makeGridSegment(win, 0, n - 1, t0, t1, step, &grid)
+                        : Status(ErrorCode::InvalidArgument, "no grid step for the bound");
+      if (!made.ok() && !fitted)
+        return Status(ErrorCode::BadInput, "segment " + std::to_string(g) + " (" + frames(plan.segments[g]) +
+                                               ") cannot meet the bound: " + made.message());
+      if (made.ok()) {
+        grid.frame_begin = f0;
+        grid.frame_end = f1;
+        WriteOptions w;
+        w.zstd_level = 3;
+        uint64_t best = UINT64_MAX;
+        uint8_t best_predictor = 1;
+        for (uint8_t predictor = 1; predictor <= 4; ++predictor) {
+          grid.grid_predictor = predictor;
+          uint64_t bytes = 0;
+          if (segmentChunkBytes(grid, w, &bytes).ok() && bytes < best) best = bytes, best_predictor = predictor;
+        }
+        grid.grid_predictor = best_predictor;
+        uint64_t plain = UINT64_MAX;
+        if (fitted) PDEANIM_RETURN_IF_ERROR(segmentChunkBytes(seg, w, &plain));
+        use_grid = best < plain;
+      }
+    }
+    if (use_grid) {
+      seg = std::move(grid);
+      seg_errors = ErrorAccumulator();
+      PDEANIM_RETURN_IF_ERROR(verify(seg, nullptr, &seg_errors));
+      if (seg_errors.finish().max > bound)
+        return Status(ErrorCode::Internal, "segment " + std::to_string(g) + " (" + frames(plan.segments[g]) +
+                                               "): the grid segment misses the bound");
+      for (ValueChainState& s : state) s.can_continue = false;  // the next segment starts its chains
+      ++stats->grid_segments;
+    }
+    // The accepted segment's errors, frame by frame, into the range's.
+    for (uint32_t f = f0; f <= decided_end; ++f) {
+      PDEANIM_RETURN_IF_ERROR(source->readFrames(f, 1, frame.data()));
+      PDEANIM_RETURN_IF_ERROR(ev.evaluate(f / h.fps, decoded.data()));
+      all.addFrame(frame.data(), decoded.data(), nv);
+    }
+    out.segments[g] = std::move(seg);
+    if (options.progress) options.progress(static_cast<double>(g - first + 1) / static_cast<double>(last - first + 1));
+  }
+  stats->errors = all.finish();
+  out.header.max_error = static_cast<float>(stats->errors.max);
+  stats->curves = static_cast<uint32_t>(curve_count);
+  stats->segments = static_cast<uint32_t>(last - first + 1);
+  stats->source_cuts = static_cast<uint32_t>(plan.cuts.size());
+  for (size_t g = first; g <= last; ++g) stats->terms += static_cast<uint32_t>(out.segments[g].terms.size());
+  PDEANIM_RETURN_IF_ERROR(validateEncoded(out));
+  *partial = std::move(out);
+  return Status();
+}
+
+Status joinPartials(const std::vector<Encoded>& partials, Encoded* out) {
+  if (partials.empty()) return Status(ErrorCode::InvalidArgument, "join: no partial files");
+  const Encoded& base = partials[0];
+  for (size_t i = 1; i < partials.size(); ++i)
+    if (!samePlan(base, partials[i]))
+      return Status(ErrorCode::InvalidArgument, "join: partial " + std::to_string(i + 1) +
+                                                    " is not of the same plan as partial 1");
+  Encoded joined = base;
+  std::vector<size_t> owner(base.segments.size(), partials.size());
+  float max_error = 0.0f;
+  for (size_t i = 0; i < partials.size(); ++i) {
+    bool any = false;
+    for (size_t g = 0; g < base.segments.size(); ++g) {
+      const Segment& s = partials[i].segments[g];
+      if (segmentIsPlaceholder(s)) continue;
+      any = true;
+      if (owner[g] != partials.size())
+        return Status(ErrorCode::InvalidArgument, "join: segment " + std::to_string(g) + " (" + frames(s) +
+                                                      ") is in partials " + std::to_string(owner[g] + 1) + " and " +
+                                                      std::to_string(i + 1));
+      owner[g] = i;
+      joined.segments[g] = s;
+    }
+    if (!any) return Status(ErrorCode::InvalidArgument, "join: partial " + std::to_string(i + 1) + " encodes no segment");
+    max_error = std::max(max_error, partials[i].header.max_error);
+  }
+  for (size_t g = 0; g < base.segments.size(); ++g) {
+    if (owner[g] == partials.size())
+      return Status(ErrorCode::InvalidArgument, "join: segment " + std::to_string(g) + " (" +
+                                                    frames(base.segments[g]) + ") is in no partial");
+    // A segment that continues its chains needs the one before from the same range.
+    if (segmentContinues(joined.segments[g]) && (g == 0 || owner[g - 1] != owner[g]))
+      return Status(ErrorCode::InvalidArgument, "join: segment " + std::to_string(g) +
+                                                    " continues a segment of another partial");
+  }
+  joined.header.max_error = max_error;
+  PDEANIM_RETURN_IF_ERROR(validateEncoded(joined));
+  *out = std::move(joined);
+  return Status();
+}
+
+Status encodeStreaming(FrameSource* source, const EncodeOptions& options, const PlanOptions& plan_options,
+                       const std::string& metadata_json, EncodeResult* result) {
+  const auto start = std::chrono::steady_clock::now();
+  EncodeOptions o = options;
+  auto progress = options.progress;
+  o.progress = progress ? [&](double x) { progress(0.3 * x); } : std::function<void(double)>();
+  Encoded plan;
+  PlanStats plan_stats;
+  PDEANIM_RETURN_IF_ERROR(makePlan(source, o, plan_options, metadata_json, &plan, &plan_stats));
+  o.progress = progress ? [&](double x) { progress(0.3 + 0.7 * x); } : std::function<void(double)>();
+  Encoded file;
+  EncodeStats stats;
+  PDEANIM_RETURN_IF_ERROR(
+      encodeRange(source, plan, 0, plan.header.frame_count - 1, o, &file, &stats));
+  plan = Encoded();
+  stats.bbox_diagonal = plan_stats.sample.bbox_diagonal;
+  stats.reference = plan_stats.sample.reference;
+  stats.reference_length = plan_stats.sample.reference_length;
+  stats.parts = file.motion.part_count;
+  *result = EncodeResult();
+  PDEANIM_RETURN_IF_ERROR(serializeVerified(&file, metadata_json, result));
+  result->stats = stats;
+  result->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return Status();
+}
+
+}  // namespace pdeanim

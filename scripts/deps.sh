@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Installs the Debian packages pdeanim needs, only if some are missing (blender and
-# python3-numpy, which its glTF exporter imports, for the add-on tests in blender/).
+# python3-numpy, which its glTF exporter imports, for the add-on tests in blender/; Debian's
+# python3-distributed for the Dask run of scripts/dask_encode.py).
 set -euo pipefail
 PKGS="cmake g++ make pkg-config libeigen3-dev libzstd-dev libxxhash-dev libdraco-dev libtinygltf-dev libmeshoptimizer-dev
       libgtest-dev libcli11-dev nlohmann-json3-dev clang libclang-rt-14-dev gltfpack nodejs
-      blender python3-numpy emscripten node-acorn chromium"
+      blender python3-numpy emscripten node-acorn chromium python3-distributed"
 missing=""
 for p in $PKGS; do
   dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"

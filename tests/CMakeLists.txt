@@ -47,7 +47,7 @@ if(PDEANIM_BUILD_TOOLS)
   pdeanim_test_program(pdeanim_cli_tests main LIBS pdeanim_bench pdeanim_tools pdeanim_c SOURCES
     cli/test_bench.cpp cli/test_between_frames.cpp cli/test_cli.cpp cli/test_compare.cpp cli/test_gltf.cpp cli/test_io.cpp cli/test_io_atomic.cpp
     cli/test_gltf_clients.cpp cli/test_hostile.cpp cli/test_reliability.cpp cli/test_sim.cpp
-    cli/test_sim_cloth.cpp cli/test_size_regression.cpp)
+    cli/test_plan_cli.cpp cli/test_sim_cloth.cpp cli/test_size_regression.cpp)
   endif()
 endif()
 
@@ -81,6 +81,13 @@ if(PDEANIM_BUILD_TOOLS)
              --pdeanim $<TARGET_FILE:pdeanim> ${PDEANIM_GOLDEN_FILES} ${CAPI_DIR}/bar.pdeanim)
     set_tests_properties(spec_decoder_agrees PROPERTIES FIXTURES_REQUIRED capi_file LABELS main TIMEOUT 300)
   endif()
+endif()
+
+# The plan / range / join pipeline run by Dask (scripts/dask_encode.py) on a LocalCluster.
+if(PDEANIM_BUILD_TOOLS)
+  add_test(NAME dask_encode COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/dask_encode_test.sh $<TARGET_FILE:pdeanim>
+           ${CMAKE_CURRENT_BINARY_DIR}/dask_encode)
+  set_tests_properties(dask_encode PROPERTIES LABELS main TIMEOUT 300 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
 endif()
 
 # cmake --install gives a usable library: a C consumer builds against the installed tree

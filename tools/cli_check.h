@@ -115,6 +115,19 @@ inline bool parseFramePair(const std::string& text, int* a, int* b) {
   return one(text.substr(0, comma), a) && one(text.substr(comma + 1), b);
 }
 
+// "A:B": two whole numbers from 0 to 10^8 with A <= B (a range of source frames).
+inline bool parseFrameRange(const std::string& text, uint32_t* a, uint32_t* b) {
+  std::string pair = text;
+  const size_t colon = pair.find(':');
+  if (colon == std::string::npos || pair.find(',') != std::string::npos) return false;
+  pair[colon] = ',';
+  int x = 0, y = 0;
+  if (!parseFramePair(pair, &x, &y) || x > y) return false;
+  *a = static_cast<uint32_t>(x);
+  *b = static_cast<uint32_t>(y);
+  return true;
+}
+
 // Shared ranges, so that every subcommand states the same limits.
 constexpr double kMinFps = 0.001;      // frames per second
 constexpr double kMaxFps = 10000.0;

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -14,9 +15,12 @@
 #include "tools/commands.h"
 #include "codec/encode_file.h"
 #include "codec/paper/paper.h"
+#include "codec/plan.h"
 #include "tools/io/animation_io.h"
+#include "tools/io/frame_sources.h"
 #include "tools/io/gltf.h"
 #include "tools/io/output_files.h"
+#include "tools/plan_file.h"
 
 namespace pdeanim::cli {
 namespace {
@@ -36,6 +40,12 @@ struct EncodeArgs {
   uint32_t knot_step = 0;
   bool quiet = false, pde_basis = false, no_grid = false, no_clip_cuts = false, keep_triangle_order = false,
        no_value_knots = false, allow_external_uris = false;
+  // The plan / range / join pipeline and the streaming encoder (codec/plan.h).
+  bool make_plan = false;   // `pdeanim plan`
+  bool stream = false;      // --stream
+  std::string plan, frames; // --plan P --frames A:B
+  uint32_t sample_step = 0;
+  double plan_fps = 0.0;    // the plan's frame rate (range encodes read the source at it)
 };
 
 class ProgressBar {
@@ -99,6 +109,49 @@ std::string metadataJson(const EncodeArgs& args, const EncodeOptions& o) {
   return j.dump();
 }
 
+// A plan's metadata: the file's own (metadataJson) and, under "plan", the encoder
+// options its ranges must use; join removes "plan" (tools/cmd_join.cpp).
+std::string planMetadataJson(const EncodeArgs& args, const EncodeOptions& o) {
+  nlohmann::json j = nlohmann::json::parse(metadataJson(args, o));
+  j["plan"] = {{"version", 1}, {"grid_fallback", o.grid_fallback}, {"value_fast_refit", o.value_fast_refit}};
+  return j.dump();
+}
+
+// The frame rate of a PC2 without --fps: the "fps" of a meta.json beside it (what
+// `simulate` and the benchmark scenes write). True if known (given or from there).
+bool pc2FpsFromMeta(EncodeArgs* args, std::vector<std::string>* read) {
+  if (args->fps_given) return true;
+  const size_t slash = args->cache.find_last_of('/');
+  const std::string meta = (slash == std::string::npos ? std::string() : args->cache.substr(0, slash + 1)) + "meta.json";
+  std::ifstream f(meta);
+  if (!f) return false;
+  const nlohmann::json j = nlohmann::json::parse(f, nullptr, false);
+  if (!(j.is_object() && j.contains("fps") && j["fps"].is_number())) return false;
+  const double fps = j["fps"].get<double>();
+  if (!(fps >= kMinFps && fps <= kMaxFps)) return false;
+  args->fps = fps;
+  read->push_back(meta);
+  return true;
+}
+
+// A PC2 stores its samples' spacing in frames (sampleRate) and the first frame's
+// number, never the frame rate: samples per second = fps / sampleRate. Without a known
+// frame rate one is assumed, with a warning. Returns the samples' rate.
+double pc2Rate(EncodeArgs* args, bool fps_known, float sample_rate, float start_frame, std::string* warning) {
+  const bool spaced = std::isfinite(sample_rate) && sample_rate > 0 && sample_rate != 1.0f &&
+                      args->fps / sample_rate <= kMaxFps && args->fps / sample_rate >= kMinFps;
+  const double rate = spaced ? args->fps / sample_rate : args->fps;
+  if (!fps_known) {
+    std::string w = "'" + args->cache + "' (PC2) has no frame rate: assumed " + humanNumber(args->fps) + " fps";
+    if (spaced) w += ", one sample every " + humanNumber(sample_rate) + " frames (" + humanNumber(rate) + " per second)";
+    w += "; --fps sets it";
+    *warning += (warning->empty() ? "" : "\n") + w;
+  }
+  args->pc2_start_frame = start_frame;
+  args->fps = rate;
+  return rate;
+}
+
 // Reads the source named by the options (exactly one of them; checked by the caller).
 // *read gets the input files found while reading (an OBJ sequence's frames, a .gltf's
 // buffers), which the outputs must not be either.
@@ -135,49 +188,61 @@ Status loadSource(EncodeArgs* args, Animation* anim, std::string* warning, std::
     args->fps = anim->fps;
     return Status();
   }
-  // The frame rate of a PC2 without --fps: the "fps" of a meta.json beside it (what
-  // `simulate` and the benchmark scenes write), else assumed, with a warning.
-  bool fps_known = args->fps_given;
-  if (!fps_known) {
-    const size_t slash = args->cache.find_last_of('/');
-    const std::string meta = (slash == std::string::npos ? std::string() : args->cache.substr(0, slash + 1)) + "meta.json";
-    std::ifstream f(meta);
-    if (f) {
-      const nlohmann::json j = nlohmann::json::parse(f, nullptr, false);
-      if (j.is_object() && j.contains("fps") && j["fps"].is_number()) {
-        const double fps = j["fps"].get<double>();
-        if (fps >= kMinFps && fps <= kMaxFps) {
-          args->fps = fps;
-          fps_known = true;
-          read->push_back(meta);
-        }
-      }
-    }
-  }
+  const bool fps_known = pc2FpsFromMeta(args, read);
   io::PointCache pc2;
   PDEANIM_RETURN_IF_ERROR(io::loadAnimation(args->mesh, args->cache, args->fps, anim, warning, &pc2));
-  // A PC2 stores its samples' spacing in frames (sampleRate) and the first frame's
-  // number, never the frame rate: samples per second = fps / sampleRate.
-  const bool spaced = std::isfinite(pc2.sample_rate) && pc2.sample_rate > 0 && pc2.sample_rate != 1.0f &&
-                      args->fps / pc2.sample_rate <= kMaxFps && args->fps / pc2.sample_rate >= kMinFps;
-  if (spaced) anim->fps = args->fps / pc2.sample_rate;
-  if (!fps_known) {
-    std::string w = "'" + args->cache + "' (PC2) has no frame rate: assumed " + humanNumber(args->fps) + " fps";
-    if (spaced) w += ", one sample every " + humanNumber(pc2.sample_rate) + " frames (" + humanNumber(anim->fps) + " per second)";
-    w += "; --fps sets it";
-    *warning += (warning->empty() ? "" : "\n") + w;
-  }
-  args->pc2_start_frame = pc2.start_frame;
-  args->fps = anim->fps;
+  anim->fps = pc2Rate(args, fps_known, pc2.sample_rate, pc2.start_frame, warning);
   return Status();
 }
 
+// Opens the source named by the options to be read a few frames at a time (PC2, MDD and
+// OBJ sequences; a glTF is read whole into *held). Warnings and *read as loadSource's.
+// A range encode (args->plan_fps > 0) reads it at the plan's frame rate.
+Status openSource(EncodeArgs* args, Animation* held, std::unique_ptr<FrameSource>* out, std::string* warning,
+                  std::vector<std::string>* read) {
+  if (args->plan_fps > 0) {
+    args->fps = args->plan_fps;
+    args->fps_given = true;
+  }
+  if (!args->gltf.empty()) {
+    PDEANIM_RETURN_IF_ERROR(loadSource(args, held, warning, read));
+    *out = std::make_unique<AnimationFrameSource>(*held);
+    return Status();
+  }
+  if (!args->obj_sequence.empty()) {
+    PDEANIM_RETURN_IF_ERROR(io::openObjSequenceSource(args->obj_sequence, args->fps, out, read));
+    if (!args->fps_given) *warning = "an OBJ sequence has no frame rate: assumed " + humanNumber(args->fps) + " fps (--fps sets it)";
+    return Status();
+  }
+  if (!args->mdd.empty()) {
+    PDEANIM_RETURN_IF_ERROR(io::openMddSource(args->mesh, args->mdd, args->fps_given ? args->fps : 0.0, out));
+    args->fps = (*out)->fps();
+    return Status();
+  }
+  const bool fps_known = pc2FpsFromMeta(args, read);
+  return io::openPc2Source(
+      args->mesh, args->cache,
+      [&](const io::CacheHeader& h) {
+        return args->plan_fps > 0 ? args->plan_fps : pc2Rate(args, fps_known, h.sample_rate, h.start_frame, warning);
+      },
+      out);
+}
+
 int runEncode(EncodeArgs args) {
+  const char* name = args.make_plan ? "plan" : "encode";
   const int sources = !args.gltf.empty() + !args.obj_sequence.empty() + (!args.mesh.empty() || !args.cache.empty() || !args.mdd.empty());
   if (sources != 1 || (!args.mesh.empty() && args.cache.empty() && args.mdd.empty()) ||
       (args.mesh.empty() && (!args.cache.empty() || !args.mdd.empty())) || (!args.cache.empty() && !args.mdd.empty())) {
     std::fprintf(stderr, "pdeanim encode: give one source: --mesh M.obj --cache A.pc2, --mesh M.obj --mdd A.mdd, "
                          "--gltf IN.glb|IN.gltf, or --obj-sequence 'f_%%04d.obj'\n");
+    return 2;
+  }
+  if ((args.make_plan || args.stream || !args.plan.empty()) && args.mode != "auto") {
+    std::fprintf(stderr, "pdeanim %s: plans, ranges and --stream are auto mode only\n", name);
+    return 2;
+  }
+  if (args.stream && !args.plan.empty()) {
+    std::fprintf(stderr, "pdeanim encode: --stream and --plan are two ways to encode: give one\n");
     return 2;
   }
   if (!args.mesh_name.empty() && args.gltf.empty()) {
@@ -198,22 +263,44 @@ int runEncode(EncodeArgs args) {
   Status st = io::checkOutputs({args.mesh, args.cache, args.mdd, args.gltf, args.curves_file},
                                {args.output, args.json_path == "-" ? std::string() : args.json_path});
   if (!st.ok()) {
-    std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
+    std::fprintf(stderr, "pdeanim %s: %s\n", name, st.toString().c_str());
     return 1;
   }
+  // The plan of a range encode: its options and frame rate are the plan's.
+  const bool streaming = args.make_plan || args.stream || !args.plan.empty();
+  Encoded plan;
+  nlohmann::json plan_settings;
+  uint32_t range_a = 0, range_b = 0;
+  if (!args.plan.empty()) {
+    st = readPlanFile(args.plan, &plan, &plan_settings);
+    if (!st.ok()) {
+      std::fprintf(stderr, "pdeanim %s: %s\n", name, st.toString().c_str());
+      return 1;
+    }
+    args.plan_fps = plan.header.fps;
+    range_b = plan.header.frame_count - 1;
+    if (!args.frames.empty() && !parseFrameRange(args.frames, &range_a, &range_b)) {
+      std::fprintf(stderr, "pdeanim encode: --frames takes A:B, the first and last source frame of whole segments\n");
+      return 2;
+    }
+  } else if (!args.frames.empty()) {
+    std::fprintf(stderr, "pdeanim encode: --frames needs --plan\n");
+    return 2;
+  }
   Animation anim;
+  std::unique_ptr<FrameSource> source;
   std::string warning;
   std::vector<std::string> read;
-  st = loadSource(&args, &anim, &warning, &read);
+  st = streaming ? openSource(&args, &anim, &source, &warning, &read) : loadSource(&args, &anim, &warning, &read);
   if (st.ok() && !read.empty())
     st = io::checkOutputs(read, {args.output, args.json_path == "-" ? std::string() : args.json_path});
   if (!st.ok()) {
-    std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
+    std::fprintf(stderr, "pdeanim %s: %s\n", name, st.toString().c_str());
     return 1;
   }
   for (size_t a = 0, b = 0; !warning.empty() && a <= warning.size(); a = b + 1) {
     b = std::min(warning.find('\n', a), warning.size());
-    std::fprintf(stderr, "pdeanim encode: warning: %s\n", warning.substr(a, b - a).c_str());
+    std::fprintf(stderr, "pdeanim %s: warning: %s\n", name, warning.substr(a, b - a).c_str());
   }
   EncodeOptions o;
   o.max_error = args.max_error * (1.0 - args.reserve);
@@ -241,10 +328,16 @@ int runEncode(EncodeArgs args) {
       return 2;
     }
   }
+  const uint32_t vertex_count = streaming ? source->vertexCount() : anim.vertex_count;
+  const uint32_t frame_count = streaming ? source->frameCount() : anim.frame_count;
+  if (!args.plan.empty()) {  // the encoder's choices are the plan's
+    o.grid_fallback = plan_settings.value("grid_fallback", true);
+    o.value_fast_refit = plan_settings.value("value_fast_refit", true);
+  }
   if (!args.curves_file.empty()) {
-    st = io::readCurvesFile(args.curves_file, anim.vertex_count, &o.curves);
+    st = io::readCurvesFile(args.curves_file, vertex_count, &o.curves);
     if (!st.ok()) {
-      std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
+      std::fprintf(stderr, "pdeanim %s: %s\n", name, st.toString().c_str());
       return 1;
     }
   }
@@ -252,11 +345,35 @@ int runEncode(EncodeArgs args) {
   o.progress = [&bar](double x) { bar.update(x); };
   EncodeResult r;
   po.curves = o.curves;
-  st = args.mode == "paper" ? encodePaperFile(anim, po, metadataJson(args, o), &r)
-                            : encodeFile(anim, o, metadataJson(args, o), &r);
+  const auto started = std::chrono::steady_clock::now();
+  PlanStats plan_stats;
+  PlanOptions plan_options;
+  plan_options.sample_step = args.sample_step;
+  if (args.make_plan) {
+    Encoded made;
+    st = makePlan(source.get(), o, plan_options, planMetadataJson(args, o), &made, &plan_stats);
+    if (st.ok()) st = serializeVerified(&made, made.metadata_json, &r);
+    r.stats = plan_stats.sample;
+    r.stats.segments = made.header.segment_count;
+    r.stats.parts = made.motion.part_count;
+    r.stats.curves = made.header.curve_count;
+    r.stats.source_cuts = static_cast<uint32_t>(made.cuts.size());
+  }
+ else if (!args.plan.empty()) {
+    Encoded partial;
+    st = encodeRange(source.get(), plan, range_a, range_b, o, &partial, &r.stats);
+    if (st.ok()) st = serializeVerified(&partial, plan.metadata_json, &r);
+  } else if (args.stream) {
+    st = encodeStreaming(source.get(), o, plan_options, metadataJson(args, o), &r);
+  } else {
+    st = args.mode == "paper" ? encodePaperFile(anim, po, metadataJson(args, o), &r)
+                              : encodeFile(anim, o, metadataJson(args, o), &r);
+  }
+  if (args.make_plan || !args.plan.empty())
+    r.encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   bar.finish();
   if (!st.ok()) {
-    std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
+    std::fprintf(stderr, "pdeanim %s: %s\n", name, st.toString().c_str());
     // A request that cannot be met (a bound below the float32 precision of the input,
     // curves that do not cover the mesh) is bad usage, not a failure of the encoder.
     return st.code() == ErrorCode::InvalidArgument ? 2 : 1;
@@ -266,21 +383,29 @@ int runEncode(EncodeArgs args) {
   io::OutputFiles outputs;
   st = outputs.stageBytes(args.output, r.bytes.data(), r.bytes.size());
   if (!st.ok()) {
-    std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
+    std::fprintf(stderr, "pdeanim %s: %s\n", name, st.toString().c_str());
     return 1;
   }
   FileBytes kinds;
   measureFile(r.bytes.data(), r.bytes.size(), &kinds);
   // The length a relative bound and relative errors refer to (spec "Reference length").
   const double diag = r.stats.reference_length > 0 ? r.stats.reference_length : 1.0;
-  const double vf = static_cast<double>(anim.vertex_count) * anim.frame_count;
+  const double vf = static_cast<double>(vertex_count) * frame_count;
   const double bpvf = 8.0 * r.bytes.size() / vf;
   const double raw = vf * 12.0;
   nlohmann::json j;
   j["output"] = args.output;
   j["mode"] = args.mode;
-  j["vertices"] = anim.vertex_count;
-  j["frames"] = anim.frame_count;
+  j["vertices"] = vertex_count;
+  j["frames"] = frame_count;
+  if (args.make_plan) {
+    j["kind"] = "plan";
+    j["sample_step"] = plan_stats.sample_step;
+    j["sample_frames"] = plan_stats.sample_frames;
+  } else if (!args.plan.empty()) {
+    j["kind"] = "partial";
+    j["range"] = {range_a, range_b};
+  }
   j["bytes"] = r.bytes.size();
   j["bpvf"] = bpvf;
   j["ratio_to_float32"] = raw / r.bytes.size();
@@ -316,17 +441,24 @@ int runEncode(EncodeArgs args) {
   if (!args.json_path.empty() && args.json_path != "-") {
     st = outputs.stageBytes(args.json_path, report.data(), report.size());
     if (!st.ok()) {
-      std::fprintf(stderr, "pdeanim encode: report: %s; no file written\n", st.toString().c_str());
+      std::fprintf(stderr, "pdeanim %s: report: %s; no file written\n", name, st.toString().c_str());
       return 1;
     }
   }
   st = outputs.commit();
   if (!st.ok()) {
-    std::fprintf(stderr, "pdeanim encode: %s\n", st.toString().c_str());
+    std::fprintf(stderr, "pdeanim %s: %s\n", name, st.toString().c_str());
     return 1;
   }
   if (args.json_path == "-") std::fputs(report.c_str(), stdout);
-  if (!args.quiet && args.json_path != "-") {
+  if (args.make_plan && !args.quiet && args.json_path != "-") {
+    std::printf("%s: a plan of %u vertices x %u frames in %u segments: %u parts, %u curves, %u clip cuts, bound %.4g "
+                "scene units; static part from every %u%s frame (%u frames), %.2f s\n",
+                args.output.c_str(), vertex_count, frame_count, r.stats.segments, r.stats.parts, r.stats.curves,
+                r.stats.source_cuts, r.stats.bound_abs, plan_stats.sample_step,
+                plan_stats.sample_step == 1 ? "st" : plan_stats.sample_step == 2 ? "nd" : plan_stats.sample_step == 3 ? "rd" : "th",
+                plan_stats.sample_frames, r.encode_seconds);
+  } else if (!args.quiet && args.json_path != "-") {
     std::printf("%s: %zu bytes, %.3f bpvf, %.1fx smaller than float32\n", args.output.c_str(), r.bytes.size(), bpvf,
                 raw / r.bytes.size());
     char bound[32] = "none (paper mode)";
@@ -349,9 +481,36 @@ int runEncode(EncodeArgs args) {
 
 }  // namespace
 
-void addEncodeCommand(CLI::App& app, int* exit_code) {
+namespace {
+
+// `encode` and `plan` take the same source and encoder options; `plan` makes the plan
+// of a range encode (codec/plan.h) instead of the file.
+void addEncodeOrPlan(CLI::App& app, bool make_plan, int* exit_code) {
   auto args = std::make_shared<EncodeArgs>();
-  CLI::App* sub = app.add_subcommand("encode", "Encode an animation (OBJ + PC2/MDD, OBJ sequence, glTF) to .pdeanim (verified bound)");
+  args->make_plan = make_plan;
+  CLI::App* sub =
+      make_plan ? app.add_subcommand("plan", "Plan the encoding of a large animation in ranges of segments (encode "
+                                             "--plan P --frames A:B, then join): the static part and motion knots")
+                : app.add_subcommand("encode", "Encode an animation (OBJ + PC2/MDD, OBJ sequence, glTF) to .pdeanim (verified bound)");
+  if (make_plan) {
+    sub->add_option("--sample-step", args->sample_step,
+                    "Decide the static part (parts, curves) from every N-th frame; 0 = automatic (at most 2^25 "
+                    "vertex-frames, every frame below that)")
+        ->capture_default_str()->check(wholeIn(0, 1000000, "frames, 0 = automatic"));
+  } else {
+    sub->add_option("--plan", args->plan,
+                    "Encode whole segments of this plan (pdeanim plan) from the same source: a partial file for "
+                    "pdeanim join; the bound and the encoder options are the plan's")
+        ->check(CLI::ExistingFile);
+    sub->add_option("--frames", args->frames,
+                    "With --plan: A:B, the first frame of a segment and the last frame of a segment (default: all)");
+    sub->add_flag("--stream", args->stream,
+                  "Read the source a segment at a time (PC2, MDD, OBJ sequences): memory independent of the frame "
+                  "count; the static part is decided from a sample of the frames (as pdeanim plan)");
+    sub->add_option("--sample-step", args->sample_step,
+                    "--stream: decide the static part from every N-th frame; 0 = automatic")
+        ->capture_default_str()->check(wholeIn(0, 1000000, "frames, 0 = automatic"));
+  }
   sub->add_option("--mesh", args->mesh, "Mesh (OBJ), frame 0 / topology (with --cache or --mdd)")->check(CLI::ExistingFile);
   sub->add_option("--cache", args->cache, "Point cache (PC2), vertex order of the mesh")->check(CLI::ExistingFile);
   sub->add_option("--mdd", args->mdd, "Point cache (MDD, big-endian; its times give the fps), vertex order of the mesh")
@@ -438,6 +597,13 @@ void addEncodeCommand(CLI::App& app, int* exit_code) {
     args->fps_given = fps->count() > 0;
     *exit_code = runEncode(*args);
   });
+}
+
+}  // namespace
+
+void addEncodeCommand(CLI::App& app, int* exit_code) {
+  addEncodeOrPlan(app, false, exit_code);
+  addEncodeOrPlan(app, true, exit_code);
 }
 
 }  // namespace pdeanim::cli

@@ -7,7 +7,8 @@
 namespace pdeanim::cli {
 
 void addCompareCommand(CLI::App& app, int* exit_code);      // tools/cmd_compare.cpp
-void addEncodeCommand(CLI::App& app, int* exit_code);       // tools/cmd_encode.cpp
+void addEncodeCommand(CLI::App& app, int* exit_code);       // tools/cmd_encode.cpp: encode, plan
+void addJoinCommand(CLI::App& app, int* exit_code);         // tools/cmd_join.cpp
 void addDecodeCommands(CLI::App& app, int* exit_code);      // tools/cmd_decode.cpp: decode, eval
 void addInfoCommand(CLI::App& app, int* exit_code);         // tools/cmd_info.cpp
 void addDiffCommand(CLI::App& app, int* exit_code);         // tools/cmd_diff.cpp

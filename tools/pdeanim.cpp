@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   int exit_code = 0;
   pdeanim::cli::addEncodeCommand(app, &exit_code);
+  pdeanim::cli::addJoinCommand(app, &exit_code);
   pdeanim::cli::addDecodeCommands(app, &exit_code);
   pdeanim::cli::addInfoCommand(app, &exit_code);
   pdeanim::cli::addCompareCommand(app, &exit_code);

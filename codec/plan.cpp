@@ -21,6 +21,10 @@ namespace {
 // target 0.8 times the last (encode() tightens its whole fit the same way); after them the
 // segment is a grid segment.
 constexpr int kSegmentAttempts = 2;
+// The grid fallback's probe: a grid of this many frames, scaled to the segment, within
+// kGridProbeMargin of the curves' chunk before the segment's whole grid is built.
+constexpr uint32_t kGridProbeFrames = 16;
+constexpr double kGridProbeMargin = 1.25;
 
 // The segments of max_segment_frames source frames each (the last may be shorter), as
 // encode() places them, every one a placeholder.
@@ -270,27 +274,44 @@ Status encodeRange(FrameSource* source, const Encoded& plan, uint32_t frame_a, u
     if (options.grid_fallback || !fitted) {
       PDEANIM_RETURN_IF_ERROR(source->readFrames(f0, n, win.positions.data()));
       const double step = gridStepForBound(bound, detectSourceGrid(win));
-      Status made = step >= kGridMinStep && step <= kGridMaxStep
-                        ? makeGridSegment(win, 0, n - 1, t0, t1, step, &grid)
-                        : Status(ErrorCode::InvalidArgument, "no grid step for the bound");
+      const bool steps = step >= kGridMinStep && step <= kGridMaxStep;
+      WriteOptions w;
+      w.zstd_level = 3;
+      // The smallest chunk of the grid segment of frames [0, last] of the window over the
+      // four predictors (the predictor kept in *out).
+      auto bestGrid = [&](uint32_t last, Segment* out, uint64_t* best) -> Status {
+        PDEANIM_RETURN_IF_ERROR(makeGridSegment(win, 0, last, t0, t1, step, out));
+        *best = UINT64_MAX;
+        uint8_t best_predictor = 1;
+        for (uint8_t predictor = 1; predictor <= 4; ++predictor) {
+          out->grid_predictor = predictor;
+          uint64_t bytes = 0;
+          if (segmentChunkBytes(*out, w, &bytes).ok() && bytes < *best) *best = bytes, best_predictor = predictor;
+        }
+        out->grid_predictor = best_predictor;
+        return Status();
+      };
+      uint64_t plain = UINT64_MAX;
+      if (fitted) PDEANIM_RETURN_IF_ERROR(segmentChunkBytes(seg, w, &plain));
+      // A grid of the segment's first kGridProbeFrames frames first: the whole grid (as
+      // large as the frames) is built only where that, scaled to the segment, comes near
+      // the curves' chunk.
+      bool worth = steps && (!fitted || n <= kGridProbeFrames);
+      if (steps && !worth) {
+        Segment probe;
+        uint64_t probe_bytes = 0;
+        worth = bestGrid(kGridProbeFrames - 1, &probe, &probe_bytes).ok() &&
+                static_cast<double>(probe_bytes) * n / kGridProbeFrames < kGridProbeMargin * static_cast<double>(plain);
+      }
+      Status made = worth ? Status() : Status(ErrorCode::InvalidArgument, "no grid step for the bound");
+      uint64_t best = UINT64_MAX;
+      if (worth) made = bestGrid(n - 1, &grid, &best);
       if (!made.ok() && !fitted)
         return Status(ErrorCode::BadInput, "segment " + std::to_string(g) + " (" + frames(plan.segments[g]) +
                                                ") cannot meet the bound: " + made.message());
       if (made.ok()) {
         grid.frame_begin = f0;
         grid.frame_end = f1;
-        WriteOptions w;
-        w.zstd_level = 3;
-        uint64_t best = UINT64_MAX;
-        uint8_t best_predictor = 1;
-        for (uint8_t predictor = 1; predictor <= 4; ++predictor) {
-          grid.grid_predictor = predictor;
-          uint64_t bytes = 0;
-          if (segmentChunkBytes(grid, w, &bytes).ok() && bytes < best) best = bytes, best_predictor = predictor;
-        }
-        grid.grid_predictor = best_predictor;
-        uint64_t plain = UINT64_MAX;
-        if (fitted) PDEANIM_RETURN_IF_ERROR(segmentChunkBytes(seg, w, &plain));
         use_grid = best < plain;
       }
     }

@@ -40,3 +40,7 @@ target_link_libraries(pdeanim_draco_study PRIVATE draco::draco)
 # Coders of the 'SEGR' q values, independent pages and 'MOTN' blocks (README.md "Page and coder study").
 add_executable(pdeanim_page_study page_study.cpp)
 target_link_libraries(pdeanim_page_study PRIVATE pdeanim_format PkgConfig::ZSTD)
+
+# The scale benchmark's large inputs, written frame by frame (scripts/bench_scale.sh -g).
+add_executable(pdeanim_scale_source scale_source.cpp)
+target_link_libraries(pdeanim_scale_source PRIVATE pdeanim_tools pdeanim_codec)

@@ -4,7 +4,9 @@
 #pragma once
 
 #include <cstdint>
+#include <random>
 #include <string>
+#include <vector>
 
 #include "codec/animation.h"
 
@@ -40,6 +42,25 @@ struct BarOptions {
 
 // A closed tube (with caps: a closed surface) deforming with the given motion.
 Animation makeBar(const BarOptions& options);
+
+// makeBar's frames one at a time, in order (for inputs too large to hold: the scale
+// benchmark's), the same values.
+class BarFrames {
+ public:
+  explicit BarFrames(const BarOptions& options);
+  uint32_t vertexCount() const { return vertex_count_; }
+  uint32_t frameCount() const { return frame_count_; }
+  const std::vector<uint32_t>& triangles() const { return triangles_; }
+  void next(float* out);  // the next frame: vertexCount() * 3 floats
+
+ private:
+  BarOptions o_;
+  uint32_t vertex_count_ = 0, frame_count_ = 0, next_ = 0;
+  std::vector<double> rest_;
+  std::vector<uint32_t> triangles_;
+  std::mt19937 rng_;
+  std::normal_distribution<double> gauss_{0.0, 1.0};
+};
 
 // Parses a motion name: rigid, bend, twist, noise, wave.
 bool parseMotion(const std::string& name, Motion* motion);

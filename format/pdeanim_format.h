@@ -165,10 +165,31 @@ Status writeEncoded(const Encoded& encoded, const WriteOptions& options, std::ve
 // header and checksum included), so that an encoder can compare triangle orders.
 Status topologyChunkBytes(const std::vector<uint32_t>& triangles, const WriteOptions& options, uint64_t* bytes);
 
+// writeEncoded a segment at a time, for a writer that does not hold every segment (the
+// streaming encoder, codec/plan.h): begin() checks `static_part` as writeEncoded checks an
+// Encoded (its segments are placeholders giving the segment times) and writes the file
+// header and the static chunks; addSegment() encodes each segment in time order, with the
+// times of the static part's; finish() writes the seek table and the footer, with
+// Max_Error in 'HEAD' set to max_error. The bytes are writeEncoded's for the same content
+// (writeEncoded is this writer). The segments are not validated here: read the file back.
+class SegmentedWriter {
+ public:
+  SegmentedWriter();
+  ~SegmentedWriter();
+  Status begin(const Encoded& static_part, const WriteOptions& options);
+  Status addSegment(const Segment& segment);
+  Status finish(float max_error, std::vector<uint8_t>* out);
+
+ private:
+  struct State;
+  std::unique_ptr<State> st_;
+};
 // The bytes of the chunk writeEncoded would write for this segment ('SEGM', 'SEGR' or
 // 'SEGG', header and checksum included; the segment is not validated), so that an
-// encoder can compare ways of storing one segment without writing the file.
-Status segmentChunkBytes(const Segment& segment, const WriteOptions& options, uint64_t* bytes);
+// encoder can compare ways of storing one segment without writing the file. chunk (if
+// given) gets the chunk itself.
+Status segmentChunkBytes(const Segment& segment, const WriteOptions& options, uint64_t* bytes,
+                         std::vector<uint8_t>* chunk = nullptr);
 // The same triangles, each rotated (orientation kept) the way meshoptimizer's index codec
 // ('TOPO' "Topology_Method" 1, spec §8.2) gives it back, so that writeEncoded can store
 // them with method 1: the codec starts a triangle at the corner its FIFOs predict. A few

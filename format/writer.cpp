@@ -1,6 +1,8 @@
 // writeEncoded and topologyChunkBytes.
 #include <zstd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
 
 #include "format/bytes.h"
@@ -69,7 +71,6 @@ Status topoChunk(const std::vector<uint32_t>& triangles, const WriteOptions& opt
   return Status();
 }
 
-}  // namespace
 
 // One segment's chunk appended to *file: a 'SEGG', or for a term segment byte planes
 // (+ zstd) or the range-coded stream (2.1), whichever chunk is smaller (ties: byte
@@ -105,7 +106,25 @@ Status segmentChunk(const Segment& s, const WriteOptions& options, ZSTD_CCtx* cc
   return Status();
 }
 
-Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<uint8_t>* out) {
+}  // namespace
+
+struct SegmentedWriter::State {
+  WriteOptions options;
+  std::unique_ptr<ZSTD_CCtx, CctxDeleter> cctx;
+  std::vector<uint8_t> file;
+  uint64_t total_raw = 0;
+  bool any_v22 = false, any_q_stream = false;
+  Header head;                 // as written in 'HEAD' (with the coding flags)
+  uint64_t head_offset = 0;    // of the 'HEAD' chunk
+  std::vector<SeekEntry> seek;
+  std::vector<std::pair<double, double>> spans;  // the static part's segment times
+};
+
+SegmentedWriter::SegmentedWriter() = default;
+SegmentedWriter::~SegmentedWriter() = default;
+
+Status SegmentedWriter::begin(const Encoded& e, const WriteOptions& options) {
+  st_.reset();
   if (options.zstd_level < 0 || options.zstd_level > ZSTD_maxCLevel())
     return Status(ErrorCode::InvalidArgument, "writeEncoded: zstd_level " + std::to_string(options.zstd_level) +
                                                   " is not in 0.." + std::to_string(ZSTD_maxCLevel()));
@@ -113,13 +132,17 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   if (!valid.ok())
     return Status(valid.code() == ErrorCode::LimitExceeded ? ErrorCode::LimitExceeded : ErrorCode::InvalidArgument,
                   "writeEncoded: invalid Encoded: " + valid.message());
-  std::unique_ptr<ZSTD_CCtx, CctxDeleter> cctx(ZSTD_createCCtx());
-  if (!cctx) return Status(ErrorCode::Internal, "writeEncoded: cannot create a zstd context");
-
-  std::vector<uint8_t> file, payload;
-  uint64_t total_raw = 0;
-  bool any_v22 = false;  // something only 2.2 defines: a "Motion_Stream", ...
+  auto state = std::make_unique<State>();
+  state->options = options;
+  state->cctx.reset(ZSTD_createCCtx());
+  if (!state->cctx) return Status(ErrorCode::Internal, "writeEncoded: cannot create a zstd context");
+  ZSTD_CCtx* ctx = state->cctx.get();
+  std::vector<uint8_t>& file = state->file;
+  std::vector<uint8_t> payload;
+  uint64_t& total_raw = state->total_raw;
+  bool& any_v22 = state->any_v22;  // something only 2.2 defines: a "Motion_Stream", ...
   appendFileHeader(&file);
+
   // 'CRVS' first, as the header announces its coding: vertex deltas or (2.2) neighbour
   // ranks, whichever chunk is smaller (ties: deltas).
   ChunkChoice crvs;
@@ -127,12 +150,12 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
     std::vector<uint8_t> deltas, ranks;
     if (options.chain_coding != ChainCoding::Neighbours) {
       encodeCurves(e.curves, &deltas);
-      PDEANIM_RETURN_IF_ERROR(crvs.offer(0, kChunkCrvs, deltas, false, options, cctx.get(), 0));
+      PDEANIM_RETURN_IF_ERROR(crvs.offer(0, kChunkCrvs, deltas, false, options, ctx, 0));
     }
     if (options.chain_coding != ChainCoding::Deltas) {
       encodeCurves(e.curves, &e.triangles, e.header.vertex_count, &ranks);
       PDEANIM_RETURN_IF_ERROR(crvs.offer(1, kChunkCrvs, ranks, options.chain_coding == ChainCoding::Neighbours,
-                                         options, cctx.get(), 0));
+                                         options, ctx, 0));
     }
   }
   const bool neighbour_chains = crvs.kept == 1;
@@ -141,11 +164,11 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   if (!e.motion.empty()) {
     std::vector<uint8_t> by_vertex, by_chain;
     encodeParts(e.motion, &by_vertex);
-    PDEANIM_RETURN_IF_ERROR(part.offer(0, kChunkPart, by_vertex, false, options, cctx.get(), 0));
+    PDEANIM_RETURN_IF_ERROR(part.offer(0, kChunkPart, by_vertex, false, options, ctx, 0));
     if (options.part_order != PartOrder::Vertices) {
       encodeParts(e.motion, &e.curves, &by_chain);
       PDEANIM_RETURN_IF_ERROR(
-          part.offer(1, kChunkPart, by_chain, options.part_order == PartOrder::Chains, options, cctx.get(), 0));
+          part.offer(1, kChunkPart, by_chain, options.part_order == PartOrder::Chains, options, ctx, 0));
     }
   }
   const bool chain_order_parts = part.kept == 1;
@@ -155,11 +178,14 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   if (neighbour_chains) head.flags |= kHeaderFlagNeighbourChains;
   if (chain_order_parts) head.flags |= kHeaderFlagChainOrderParts;
   encodeHead(head, &payload);
-  PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkHead, payload, options, cctx.get(), &total_raw));
+  state->head = head;
+  state->head_offset = file.size();
+  PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkHead, payload, options, ctx, &total_raw));
   bool topo_meshopt = false;
   {
     std::vector<uint8_t> chunk;
-    PDEANIM_RETURN_IF_ERROR(topoChunk(e.triangles, options, cctx.get(), &total_raw, &chunk, &topo_meshopt));
+    PDEANIM_RETURN_IF_ERROR(topoChunk(e.triangles, options, ctx, &total_raw, &chunk, &topo_meshopt));
+    any_v22 = any_v22 || topo_meshopt;
     file.insert(file.end(), chunk.begin(), chunk.end());
   }
   total_raw += crvs.raw;
@@ -168,10 +194,10 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   file.insert(file.end(), crvs.chunk.begin(), crvs.chunk.end());
   payload.clear();
   encodeParams(e.curves, &payload);
-  PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkParm, payload, options, cctx.get(), &total_raw));
+  PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkParm, payload, options, ctx, &total_raw));
   payload.clear();
   encodeDetail(e.curves, &payload);
-  PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkDetl, payload, options, cctx.get(), &total_raw));
+  PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkDetl, payload, options, ctx, &total_raw));
   if (!e.motion.empty()) {  // 2.0 motion frames: 'PART' then 'MOTN'
     total_raw += part.raw;
     file.insert(file.end(), part.chunk.begin(), part.chunk.end());
@@ -181,12 +207,12 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
     std::vector<uint8_t> varints, coded;
     if (options.motn_coding != MotionCodingChoice::Stream) {
       encodeMotion(e.motion, MotionCoding::Varints, &varints);
-      PDEANIM_RETURN_IF_ERROR(motn.offer(0, kChunkMotn, varints, false, options, cctx.get(), total_raw));
+      PDEANIM_RETURN_IF_ERROR(motn.offer(0, kChunkMotn, varints, false, options, ctx, total_raw));
     }
     if (options.motn_coding != MotionCodingChoice::Varints) {
       encodeMotion(e.motion, MotionCoding::Stream, &coded);
       PDEANIM_RETURN_IF_ERROR(motn.offer(1, kChunkMotn, coded, options.motn_coding == MotionCodingChoice::Stream,
-                                         options, cctx.get(), total_raw));
+                                         options, ctx, total_raw));
     }
     any_v22 = any_v22 || motn.kept == 1;
     total_raw = motn.raw;
@@ -195,44 +221,77 @@ Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<u
   if ((e.header.flags & kHeaderFlagFrameInterpolation) != 0) {  // spec §8.14: present iff the flag is set
     payload.clear();
     encodeCuts(e.cuts, &payload);
-    PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkCuts, payload, options, cctx.get(), &total_raw));
+    PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkCuts, payload, options, ctx, &total_raw));
   }
   if (!e.metadata_json.empty()) {
     payload.assign(e.metadata_json.begin(), e.metadata_json.end());
-    PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkMeta, payload, options, cctx.get(), &total_raw));
+    PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkMeta, payload, options, ctx, &total_raw));
   }
-  std::vector<SeekEntry> seek;
-  seek.reserve(e.segments.size());
-  bool any_q_stream = false;
-  for (const Segment& s : e.segments) {
-    SeekEntry entry;
-    entry.t0 = s.t0;
-    entry.t1 = s.t1;
-    entry.offset = file.size();
-    int kept = 0;
-    PDEANIM_RETURN_IF_ERROR(segmentChunk(s, options, cctx.get(), &total_raw, &file, &kept));
-    any_q_stream = any_q_stream || kept == 1;
-    any_v22 = any_v22 || kept == 2;
-    entry.size = static_cast<uint32_t>(file.size() - entry.offset);
-    seek.push_back(entry);
+  for (const Segment& s : e.segments) state->spans.push_back({s.t0, s.t1});
+  st_ = std::move(state);
+  return Status();
+}
+
+Status SegmentedWriter::addSegment(const Segment& s) {
+  if (!st_) return Status(ErrorCode::InvalidArgument, "SegmentedWriter: addSegment before begin");
+  State& st = *st_;
+  const size_t i = st.seek.size();
+  if (i >= st.spans.size() || st.spans[i].first != s.t0 || st.spans[i].second != s.t1)
+    return Status(ErrorCode::InvalidArgument, "SegmentedWriter: segment " + std::to_string(i) +
+                                                  " is not the static part's next segment");
+  SeekEntry entry;
+  entry.t0 = s.t0;
+  entry.t1 = s.t1;
+  entry.offset = st.file.size();
+  int kept = 0;
+  PDEANIM_RETURN_IF_ERROR(segmentChunk(s, st.options, st.cctx.get(), &st.total_raw, &st.file, &kept));
+  st.any_q_stream = st.any_q_stream || kept == 1;
+  st.any_v22 = st.any_v22 || kept == 2;
+  for (const Term& t : s.terms) st.any_v22 = st.any_v22 || timeKindMinVersionMinor(t.time) >= 2;
+  entry.size = static_cast<uint32_t>(st.file.size() - entry.offset);
+  st.seek.push_back(entry);
+  return Status();
+}
+
+Status SegmentedWriter::finish(float max_error, std::vector<uint8_t>* out) {
+  if (!st_) return Status(ErrorCode::InvalidArgument, "SegmentedWriter: finish before begin");
+  State& st = *st_;
+  if (st.seek.size() != st.spans.size())
+    return Status(ErrorCode::InvalidArgument, "SegmentedWriter: " + std::to_string(st.seek.size()) + " of " +
+                                                  std::to_string(st.spans.size()) + " segments added");
+  if (!(std::isfinite(max_error) && max_error >= 0))
+    return Status(ErrorCode::InvalidArgument, "SegmentedWriter: max_error must be finite and >= 0");
+  std::vector<uint8_t>& file = st.file;
+  if (max_error != st.head.max_error) {  // 'HEAD' is raw and of fixed size: rewritten in place
+    st.head.max_error = max_error;
+    std::vector<uint8_t> payload, chunk;
+    encodeHead(st.head, &payload);
+    PDEANIM_RETURN_IF_ERROR(appendChunk(&chunk, kChunkHead, payload, 0, st.cctx.get()));
+    std::copy(chunk.begin(), chunk.end(), file.begin() + static_cast<std::ptrdiff_t>(st.head_offset));
   }
   const uint64_t seek_offset = file.size();
-  payload.clear();
-  encodeSeek(seek, &payload);
-  PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSeek, payload, options, cctx.get(), &total_raw));
+  std::vector<uint8_t> payload;
+  encodeSeek(st.seek, &payload);
+  PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSeek, payload, st.options, st.cctx.get(), &st.total_raw));
   appendFooter(&file, seek_offset, static_cast<uint32_t>(file.size() - seek_offset));
   // A file has the lowest minor version that defines what it holds (spec "Versions"):
   // 2.3 with header flag bit 3 (frame interpolation; 'CUTS' needs it), else 2.2 with a header coding flag (neighbour-rank chains, chain-order parts), a method-1
   // 'TOPO', a range-coded 'MOTN', a 'SEGR' or a 2.2 time kind (HermiteJump, value-only
   // knots), else 2.1 if a 'SEGM' is range coded, else 2.0. ("Version_Minor" is outside
   // every checksum.)
-  any_v22 = any_v22 || topo_meshopt || (head.flags & kHeaderCodingFlags) != 0;
-  for (const Segment& s : e.segments)
-    for (const Term& t : s.terms) any_v22 = any_v22 || timeKindMinVersionMinor(t.time) >= 2;
-  const bool v23 = (head.flags & kHeaderFlagFrameInterpolation) != 0;
-  storeLE16(file.data() + 10, v23 ? 3 : any_v22 ? 2 : (any_q_stream ? 1 : 0));
+  const bool any_v22 = st.any_v22 || (st.head.flags & kHeaderCodingFlags) != 0;
+  const bool v23 = (st.head.flags & kHeaderFlagFrameInterpolation) != 0;
+  storeLE16(file.data() + 10, v23 ? 3 : any_v22 ? 2 : (st.any_q_stream ? 1 : 0));
   *out = std::move(file);
+  st_.reset();
   return Status();
+}
+
+Status writeEncoded(const Encoded& e, const WriteOptions& options, std::vector<uint8_t>* out) {
+  SegmentedWriter w;
+  PDEANIM_RETURN_IF_ERROR(w.begin(e, options));
+  for (const Segment& s : e.segments) PDEANIM_RETURN_IF_ERROR(w.addSegment(s));
+  return w.finish(e.header.max_error, out);
 }
 
 Status topologyChunkBytes(const std::vector<uint32_t>& triangles, const WriteOptions& options, uint64_t* bytes) {
@@ -249,7 +308,8 @@ Status topologyChunkBytes(const std::vector<uint32_t>& triangles, const WriteOpt
   return Status();
 }
 
-Status segmentChunkBytes(const Segment& segment, const WriteOptions& options, uint64_t* bytes) {
+Status segmentChunkBytes(const Segment& segment, const WriteOptions& options, uint64_t* bytes,
+                         std::vector<uint8_t>* out) {
   if (options.zstd_level < 0 || options.zstd_level > ZSTD_maxCLevel())
     return Status(ErrorCode::InvalidArgument, "segmentChunkBytes: zstd_level " + std::to_string(options.zstd_level) +
                                                   " is not in 0.." + std::to_string(ZSTD_maxCLevel()));
@@ -260,6 +320,7 @@ Status segmentChunkBytes(const Segment& segment, const WriteOptions& options, ui
   int kept = 0;
   PDEANIM_RETURN_IF_ERROR(segmentChunk(segment, options, cctx.get(), &total_raw, &chunk, &kept));
   *bytes = chunk.size();
+  if (out) *out = std::move(chunk);
   return Status();
 }
 

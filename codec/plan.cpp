@@ -10,6 +10,7 @@
 #include "codec/grid.h"
 #include "codec/parts.h"
 #include "runtime/evaluate.h"
+#include "runtime/evaluate_internal.h"
 
 namespace pdeanim {
 
@@ -165,8 +166,14 @@ Status makePlan(FrameSource* source, const EncodeOptions& options, const PlanOpt
   return Status();
 }
 
-Status encodeRange(FrameSource* source, const Encoded& plan, uint32_t frame_a, uint32_t frame_b,
-                   const EncodeOptions& options, Encoded* partial, EncodeStats* stats) {
+namespace {
+
+// Where encodeRange puts each finished segment: in the partial, or (the streaming
+// encoder) handed to `sink` so that no segment is held after the next one is verified.
+using SegmentSink = std::function<Status(const Segment&)>;
+
+Status encodeRangeTo(FrameSource* source, const Encoded& plan, uint32_t frame_a, uint32_t frame_b,
+                     const EncodeOptions& options, const SegmentSink& sink, Encoded* partial, EncodeStats* stats) {
   EncodeStats local_stats;
   if (!stats) stats = &local_stats;
   *stats = EncodeStats();
@@ -198,6 +205,16 @@ Status encodeRange(FrameSource* source, const Encoded& plan, uint32_t frame_a, u
   if (!(bound > 0)) return Status(ErrorCode::InvalidArgument, "the plan has no error bound");
   stats->bound_abs = bound;
   stats->parts = plan.motion.part_count;
+  // The reference length of relative errors: the first frame's bbox diagonal (the
+  // header's bbox), as encode() chooses it when that is not 0.
+  double d2 = 0;
+  for (int a = 0; a < 3; ++a) d2 += std::pow(static_cast<double>(h.bbox_max[a]) - h.bbox_min[a], 2.0);
+  stats->bbox_diagonal = std::sqrt(d2);
+  stats->reference_length = stats->bbox_diagonal > 0 ? stats->bbox_diagonal : 1.0;  // display only
+  for (const Curve& c : plan.curves) {
+    (c.param == ParamKind::Chord ? stats->chord_curves : stats->per_axis_curves)++;
+    stats->offset_curves += !c.offsets.empty();
+  }
   const uint32_t threads = std::max<uint32_t>(1, options.threads);
   std::vector<CurveWork> work(plan.curves.size());
   parallelFor(static_cast<uint32_t>(work.size()), threads,
@@ -208,6 +225,7 @@ Status encodeRange(FrameSource* source, const Encoded& plan, uint32_t frame_a, u
   PDEANIM_RETURN_IF_ERROR(ev.initStatic(plan, eo));
   Encoded out = plan;
   std::vector<ValueChainState> state(work.size());
+  Segment last_segment;  // the segment before g (its chains are what g continues)
   std::vector<float> window, decoded(3ull * nv), frame(3ull * nv);
   ErrorAccumulator all;
   const size_t curve_count = work.size();
@@ -236,7 +254,7 @@ Status encodeRange(FrameSource* source, const Encoded& plan, uint32_t frame_a, u
       return Status();
     };
     const std::vector<ValueChainState> saved = state;
-    const Segment* previous = g > first ? &out.segments[g - 1] : nullptr;
+    const Segment* previous = g > first ? &last_segment : nullptr;
     Segment seg;
     ErrorAccumulator seg_errors;
     bool fitted = false;
@@ -331,7 +349,15 @@ Status encodeRange(FrameSource* source, const Encoded& plan, uint32_t frame_a, u
       PDEANIM_RETURN_IF_ERROR(ev.evaluate(f / h.fps, decoded.data()));
       all.addFrame(frame.data(), decoded.data(), nv);
     }
-    out.segments[g] = std::move(seg);
+    // The segment before this one is no longer needed: nothing continues it.
+    if (g > first) ev.core().dropSegment(static_cast<uint32_t>(g - 1));
+    if (sink) {
+      PDEANIM_RETURN_IF_ERROR(sink(seg));
+      last_segment = std::move(seg);
+    } else {
+      last_segment = seg;
+      out.segments[g] = std::move(seg);
+    }
     if (options.progress) options.progress(static_cast<double>(g - first + 1) / static_cast<double>(last - first + 1));
   }
   stats->errors = all.finish();
@@ -339,10 +365,19 @@ Status encodeRange(FrameSource* source, const Encoded& plan, uint32_t frame_a, u
   stats->curves = static_cast<uint32_t>(curve_count);
   stats->segments = static_cast<uint32_t>(last - first + 1);
   stats->source_cuts = static_cast<uint32_t>(plan.cuts.size());
-  for (size_t g = first; g <= last; ++g) stats->terms += static_cast<uint32_t>(out.segments[g].terms.size());
-  PDEANIM_RETURN_IF_ERROR(validateEncoded(out));
+  if (!sink) {
+    for (size_t g = first; g <= last; ++g) stats->terms += static_cast<uint32_t>(out.segments[g].terms.size());
+    PDEANIM_RETURN_IF_ERROR(validateEncoded(out));
+  }
   *partial = std::move(out);
   return Status();
+}
+
+}  // namespace
+
+Status encodeRange(FrameSource* source, const Encoded& plan, uint32_t frame_a, uint32_t frame_b,
+                   const EncodeOptions& options, Encoded* partial, EncodeStats* stats) {
+  return encodeRangeTo(source, plan, frame_a, frame_b, options, SegmentSink(), partial, stats);
 }
 
 Status joinPartials(const std::vector<Encoded>& partials, Encoded* out) {
@@ -396,17 +431,51 @@ Status encodeStreaming(FrameSource* source, const EncodeOptions& options, const 
   PlanStats plan_stats;
   PDEANIM_RETURN_IF_ERROR(makePlan(source, o, plan_options, metadata_json, &plan, &plan_stats));
   o.progress = progress ? [&](double x) { progress(0.3 + 0.7 * x); } : std::function<void(double)>();
-  Encoded file;
+  // Each segment is written as soon as it is verified (SegmentedWriter), so the coded
+  // segments are held as the file's bytes only.
+  SegmentedWriter writer;
+  PDEANIM_RETURN_IF_ERROR(writer.begin(plan, WriteOptions()));
+  uint32_t terms = 0;
+  auto sink = [&](const Segment& s) {
+    terms += static_cast<uint32_t>(s.terms.size());
+    return writer.addSegment(s);
+  };
+  Encoded rest;
   EncodeStats stats;
-  PDEANIM_RETURN_IF_ERROR(
-      encodeRange(source, plan, 0, plan.header.frame_count - 1, o, &file, &stats));
-  plan = Encoded();
-  stats.bbox_diagonal = plan_stats.sample.bbox_diagonal;
+  PDEANIM_RETURN_IF_ERROR(encodeRangeTo(source, plan, 0, plan.header.frame_count - 1, o, sink, &rest, &stats));
+  rest = Encoded();
+  *result = EncodeResult();
+  PDEANIM_RETURN_IF_ERROR(writer.finish(static_cast<float>(stats.errors.max), &result->bytes));
+  // The read-back check, a segment at a time: the file's static part is the plan's, and
+  // every segment chunk decodes to a segment that encodes to that same chunk.
+  RandomAccessReader reader;
+  Status back = reader.open(result->bytes.data(), result->bytes.size());
+  Encoded stored = reader.staticPart();
+  Encoded expected = plan;
+  expected.header.max_error = static_cast<float>(stats.errors.max);
+  expected.segments.clear();
+  stored.segments.clear();
+  if (back.ok() && !encodedEqual(stored, expected))
+    back = Status(ErrorCode::Internal, "the written file's static part is not the plan's; no file written");
+  for (size_t g = 0; back.ok() && g < reader.segmentCount(); ++g) {
+    Segment s;
+    back = reader.loadSegment(g, &s);
+    uint64_t bytes = 0;
+    std::vector<uint8_t> chunk;
+    if (back.ok()) back = segmentChunkBytes(s, WriteOptions(), &bytes, &chunk);
+    const SeekEntry& at = reader.seekTable()[g];
+    if (back.ok() && (bytes != at.size || !std::equal(chunk.begin(), chunk.end(), result->bytes.begin() +
+                                                                                       static_cast<std::ptrdiff_t>(at.offset))))
+      back = Status(ErrorCode::Internal, "segment " + std::to_string(g) + " does not read back; no file written");
+  }
+  if (!back.ok()) {
+    result->bytes.clear();
+    return back;
+  }
   stats.reference = plan_stats.sample.reference;
   stats.reference_length = plan_stats.sample.reference_length;
-  stats.parts = file.motion.part_count;
-  *result = EncodeResult();
-  PDEANIM_RETURN_IF_ERROR(serializeVerified(&file, metadata_json, result));
+  stats.parts = plan.motion.part_count;
+  stats.terms = terms;
   result->stats = stats;
   result->encode_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return Status();

@@ -8,6 +8,7 @@
 
 #include "codec/encode_internal.h"
 #include "codec/grid.h"
+#include "codec/parameterization.h"
 #include "codec/parts.h"
 #include "runtime/evaluate.h"
 #include "runtime/evaluate_internal.h"
@@ -86,6 +87,97 @@ std::string frames(const Segment& s) {
   return "frames " + std::to_string(s.frame_begin) + ".." + std::to_string(s.frame_end);
 }
 
+// Curves described on a sample may not follow the shape of frames outside it, and a
+// segment where a curve misses the bound becomes a grid segment. So every curve's shape
+// error (the best cubic in u, spec §12.4) is measured on every frame, kCheckFrames at a
+// time in the parts' local frames; a curve over the shape share of the bound is split in
+// halves (chord u, offsets from the first frame), which are measured again, down to 4
+// points (a cubic through them is exact).
+constexpr uint32_t kCheckFrames = 32;
+constexpr int kCheckRounds = 8;
+
+Status checkCurvesOnEveryFrame(FrameSource* source, const Motion& motion, double bound, uint32_t u_bits,
+                               uint32_t threads, uint32_t segment_frames, std::vector<Curve>* curves,
+                               uint32_t* splits) {
+  const uint32_t chunk = std::max<uint32_t>(1, std::min(kCheckFrames, segment_frames + 1));  // never more than a segment
+  const uint32_t nv = source->vertexCount(), nf = source->frameCount();
+  const double spatial_target = kSpatialFraction * kTargetFraction * bound;
+  Animation first;  // the first frame, local: where offsets and chord u are taken
+  PDEANIM_RETURN_IF_ERROR(readWindow(source, 0, 1, &first));
+  if (!motion.empty()) localFrame(motion, source->fps(), 0, nv, first.frame(0), first.frame(0));
+  std::vector<CurveWork> work(curves->size());
+  parallelFor(static_cast<uint32_t>(work.size()), threads, [&](uint32_t c) { work[c] = curveWork((*curves)[c], u_bits); });
+  std::vector<uint8_t> check(work.size(), 1);  // curves measured this round
+  *splits = 0;
+  Animation win;
+  for (int round = 0; round < kCheckRounds; ++round) {
+    std::vector<double> error(work.size(), 0.0);
+    for (uint32_t f0 = 0; f0 < nf; f0 += chunk) {
+      const uint32_t n = std::min(chunk, nf - f0);
+      PDEANIM_RETURN_IF_ERROR(readWindow(source, f0, n, &win));
+      if (!motion.empty())
+        for (uint32_t j = 0; j < n; ++j) localFrame(motion, source->fps(), f0 + j, nv, win.frame(j), win.frame(j));
+      parallelFor(static_cast<uint32_t>(work.size()), threads, [&](uint32_t c) {
+        if (check[c] && work[c].chain.size() > 4 && error[c] <= spatial_target)
+          error[c] = std::max(error[c], spatialError(win, work[c]));
+      });
+    }
+    std::vector<CurveWork> next;
+    std::vector<uint8_t> next_check;
+    bool any = false;
+    for (size_t c = 0; c < work.size(); ++c) {
+      if (!(check[c] && error[c] > spatial_target)) {
+        next.push_back(std::move(work[c]));
+        next_check.push_back(0);
+        continue;
+      }
+      any = true;
+      ++*splits;
+      for (Chain& half : splitChain(work[c].chain, 2)) {
+        CurveWork cw;
+        cw.chain = std::move(half);
+        cw.param = ParamKind::Chord;
+        quantizeU(chordParam(cw.chain, first.frame(0)), u_bits, &cw.uq);
+        buildBasisValues(&cw, u_bits);
+        makeOffsets(first, &cw, kTargetFraction * bound);
+        next.push_back(std::move(cw));
+        next_check.push_back(1);
+      }
+    }
+    work = std::move(next);
+    check = std::move(next_check);
+    if (!any) break;
+  }
+  if (*splits == 0) return Status();
+  std::sort(work.begin(), work.end(), [](const CurveWork& a, const CurveWork& b) { return a.chain[0] < b.chain[0]; });
+  curves->assign(work.size(), Curve());
+  for (size_t c = 0; c < work.size(); ++c) {
+    Curve& curve = (*curves)[c];
+    CurveWork& w = work[c];
+    curve.vertices = std::move(w.chain);
+    curve.param = w.param;
+    curve.uq = std::move(w.uq);
+    curve.offset_exp = static_cast<int8_t>(w.offsets.empty() ? 0 : w.offset_exp);
+    curve.offsets = std::move(w.offsets);
+    for (int a = 0; a < 3; ++a) {
+      curve.bases[a] = {SpaceBasis{SpaceKind::Poly, 0.0f}};
+      if (w.nb > 1) curve.bases[a].push_back(SpaceBasis{SpaceKind::ExpTrig, w.k});
+    }
+  }
+  return Status();
+}
+
+// The plan's sample step (PlanOptions::sample_step; 0: automatic).
+uint32_t sampleStep(FrameSource* source, const PlanOptions& o) {
+  uint32_t step = o.sample_step;
+  if (step == 0) {
+    const uint64_t nv = source->vertexCount(), nf = source->frameCount();
+    const uint64_t cap = std::max<uint64_t>(o.sample_vertex_frames, std::max<uint64_t>(nv, 1));
+    step = static_cast<uint32_t>(std::min<uint64_t>(std::max<uint64_t>(nf, 1), (nv * nf + cap - 1) / cap));
+  }
+  return std::max<uint32_t>(1, step);
+}
+
 }  // namespace
 
 bool segmentIsPlaceholder(const Segment& s) { return !s.grid && s.terms.empty(); }
@@ -98,13 +190,7 @@ Status makePlan(FrameSource* source, const EncodeOptions& options, const PlanOpt
   if (nv == 0 || nf == 0) return Status(ErrorCode::BadInput, "the animation has no vertices or no frames");
   if (!options.value_knots)
     return Status(ErrorCode::InvalidArgument, "a plan's ranges use value-only knots: Hermite knots are not supported");
-  uint32_t step = plan_options.sample_step;
-  if (step == 0) {
-    const uint64_t total = static_cast<uint64_t>(nv) * nf;
-    const uint64_t cap = std::max<uint64_t>(plan_options.sample_vertex_frames, nv);
-    step = static_cast<uint32_t>(std::min<uint64_t>(nf, (total + cap - 1) / cap));
-  }
-  step = std::max<uint32_t>(1, step);
+  const uint32_t step = sampleStep(source, plan_options);
   Animation sample;
   PDEANIM_RETURN_IF_ERROR(readSample(source, step, &sample));
   stats->sample_step = step;
@@ -145,6 +231,16 @@ Status makePlan(FrameSource* source, const EncodeOptions& options, const PlanOpt
     mo.knot_tolerance = options.motion_knot_tolerance;
     PDEANIM_RETURN_IF_ERROR(fitMotionFrames(source, s.motion.vertex_part, mo, &p.motion));
     p.header.flags |= kHeaderFlagMotion;
+  }
+  if (step > 1) {
+    PDEANIM_RETURN_IF_ERROR(checkCurvesOnEveryFrame(source, p.motion, bound, p.header.u_bits,
+                                                    std::max<uint32_t>(1, options.threads), options.max_segment_frames,
+                                                    &p.curves,
+                                                    &stats->curve_splits));
+    p.header.curve_count = static_cast<uint32_t>(p.curves.size());
+    bool chord = false, per_axis = false;
+    for (const Curve& c : p.curves) (c.param == ParamKind::Chord ? chord : per_axis) = true;
+    p.header.param = chord && per_axis ? 2 : (per_axis ? 1 : 0);
   }
   if (options.progress) options.progress(0.8);
   // The clip cuts of every frame (spec §8.14), with encode()'s reference length.
@@ -427,6 +523,13 @@ Status encodeStreaming(FrameSource* source, const EncodeOptions& options, const 
   EncodeOptions o = options;
   auto progress = options.progress;
   o.progress = progress ? [&](double x) { progress(0.3 * x); } : std::function<void(double)>();
+  // A sample of every frame is the animation itself: then encodeFile's file is the
+  // answer (a plan and one range of it give the same bytes: research/results/plan_ranges_*.tsv).
+  if (sampleStep(source, plan_options) == 1) {
+    Animation whole;
+    PDEANIM_RETURN_IF_ERROR(readSample(source, 1, &whole));
+    return encodeFile(whole, options, metadata_json, result);
+  }
   Encoded plan;
   PlanStats plan_stats;
   PDEANIM_RETURN_IF_ERROR(makePlan(source, o, plan_options, metadata_json, &plan, &plan_stats));

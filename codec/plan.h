@@ -3,7 +3,8 @@
 //
 // The plan holds what spans the whole animation (spec/rationale.md, "Plans and ranges"):
 // the static part (triangle order, curves with their u and offsets, the parts of the
-// motion frames and u_bits), chosen by encodeFile on a sample of the frames; the motion
+// motion frames and u_bits), chosen by encodeFile on a sample of the frames (its curves
+// then checked on every frame and split where their shape misses); the motion
 // knots, fitted from every frame read one at a time; the clip cuts; the bound; and the
 // segment boundaries. It is an Encoded whose segments are placeholders (no terms), so it
 // is stored as a .pdeanim. A range encode fits whole segments of the plan from their
@@ -32,6 +33,7 @@ struct PlanOptions {
 
 struct PlanStats {
   uint32_t sample_step = 1, sample_frames = 0;
+  uint32_t curve_splits = 0;  // curves of the sample's static part split on frames outside the sample
   EncodeStats sample;  // of encodeFile on the sample
 };
 
@@ -60,8 +62,10 @@ Status encodeRange(FrameSource* source, const Encoded& plan, uint32_t frame_a, u
 Status joinPartials(const std::vector<Encoded>& partials, Encoded* out);
 
 // The streaming encoder: makePlan, then encodeRange over every frame (the chains continue
-// across all segments), read back as encodeFile's result is. Memory: the sample, the
-// static part, one segment's frames and the coded segments.
+// across all segments), each segment written when it is verified and the file read back a
+// segment at a time. Memory: the sample's encode, the static part, one segment's frames
+// and the file's bytes. When the sample is every frame (the automatic step below
+// sample_vertex_frames), it is encodeFile of the animation: the same file, sooner.
 Status encodeStreaming(FrameSource* source, const EncodeOptions& options, const PlanOptions& plan_options,
                        const std::string& metadata_json, EncodeResult* result);
 

@@ -402,6 +402,7 @@ int runEncode(EncodeArgs args) {
     j["kind"] = "plan";
     j["sample_step"] = plan_stats.sample_step;
     j["sample_frames"] = plan_stats.sample_frames;
+    j["curve_splits"] = plan_stats.curve_splits;
   } else if (!args.plan.empty()) {
     j["kind"] = "partial";
     j["range"] = {range_a, range_b};

@@ -38,19 +38,28 @@ EncodeOptions options(uint32_t segment_frames = 30) {
   return o;
 }
 
-TEST(Plan, StreamingEncodeOfEveryFrameIsTheSingleEncode) {
-  // With the static part decided from every frame, the streaming encoder makes the same
-  // decisions as encodeFile and continues its chains across segments: the same file.
+TEST(Plan, APlanOfEveryFrameAndOneRangeAreTheSingleEncode) {
+  // With the static part decided from every frame, a plan and one range over every frame
+  // make encodeFile's decisions and continue the chains across segments: the same file.
   const Animation anim = smallBar(sim::Motion::Wave, 97);
-  EncodeResult single, streamed;
+  EncodeResult single;
   ASSERT_TRUE(encodeFile(anim, options(), "{}", &single).ok());
   CountingSource source(anim);
   PlanOptions po;
   po.sample_step = 1;
+  Encoded plan, whole;
+  ASSERT_TRUE(makePlan(&source, options(), po, "{}", &plan).ok());
+  CountingSource ranged(anim);
+  ASSERT_TRUE(encodeRange(&ranged, plan, 0, anim.frame_count - 1, options(), &whole).ok());
+  std::vector<uint8_t> bytes;
+  ASSERT_TRUE(writeEncoded(whole, WriteOptions(), &bytes).ok());
+  EXPECT_EQ(bytes, single.bytes);
+  // A segment at a time: 30-frame segments share their end frames.
+  EXPECT_LE(ranged.largest_, 31u);
+  // The streaming encoder gives that file.
+  EncodeResult streamed;
   ASSERT_TRUE(encodeStreaming(&source, options(), po, "{}", &streamed).ok());
   EXPECT_EQ(streamed.bytes, single.bytes);
-  // A segment at a time: 30-frame segments share their end frames.
-  EXPECT_LE(source.largest_, 31u);
 }
 
 TEST(Plan, StreamingEncodeOfASampleHoldsTheBoundReadingASegmentAtATime) {
@@ -65,6 +74,37 @@ TEST(Plan, StreamingEncodeOfASampleHoldsTheBoundReadingASegmentAtATime) {
   const double bound = 1e-3 * frameBounds(anim, 0).diagonal();
   EXPECT_LE(decodedMaxError(r.bytes, anim), bound);
   EXPECT_LE(r.stats.errors.max, bound);
+  // The curves of the sample are checked on every frame: no segment falls back to a
+  // grid, and the file stays near encodeFile's.
+  EXPECT_EQ(r.stats.grid_segments, 0u);
+  EncodeResult single;
+  ASSERT_TRUE(encodeFile(anim, options(), "{}", &single).ok());
+  EXPECT_LE(static_cast<double>(r.bytes.size()), 1.1 * static_cast<double>(single.bytes.size()));
+}
+
+TEST(Plan, CurvesOfASampleAreSplitWhereOtherFramesMissTheirShape) {
+  // A bar whose frames outside every 8th bend it in a shape no cubic per curve follows:
+  // the sample sees a straight bar, the check on every frame splits its curves.
+  Animation anim = smallBar(sim::Motion::Rigid, 33);
+  for (uint32_t f = 0; f < anim.frame_count; ++f) {
+    if (f % 8 == 0) continue;
+    float* p = anim.frame(f);
+    for (uint32_t v = 0; v < anim.vertex_count; ++v) p[3 * v + 1] += 0.3f * std::sin(6.0f * p[3 * v]);
+  }
+  AnimationFrameSource source(anim);
+  PlanOptions po;
+  po.sample_step = 8;
+  EncodeOptions o = options();
+  o.parts = 0;
+  Encoded plan;
+  PlanStats stats;
+  ASSERT_TRUE(makePlan(&source, o, po, "{}", &plan, &stats).ok());
+  EXPECT_GT(stats.curve_splits, 0u);
+  EXPECT_GT(plan.curves.size(), stats.sample.curves);
+  Encoded whole;
+  EncodeStats range_stats;
+  ASSERT_TRUE(encodeRange(&source, plan, 0, anim.frame_count - 1, o, &whole, &range_stats).ok());
+  EXPECT_LE(maxError(whole, anim), plan.header.error_bound);
 }
 
 TEST(Plan, FrameByFrameMotionFitIsTheWholeFit) {

@@ -292,6 +292,40 @@ __attribute__((always_inline)) inline void writePoints(uint32_t n, const I* chai
 
 namespace {
 
+// fusedPoints serves curves of fewer points than this: S_0 of a Poly block (1) and a
+// missing offset (0) as arrays of that many.
+constexpr uint32_t kFusedPoints = 8;
+alignas(32) constexpr float kOnes[kFusedPoints] = {1, 1, 1, 1, 1, 1, 1, 1};
+alignas(32) constexpr float kZeros[kFusedPoints] = {};
+
+// The positions of a curve's n < kFusedPoints points in one pass: per point and axis
+// l = o + (k_0 S_0 + k_1 S_1 + k_2 S_2 + k_3 S_3), then x = M l + o of its part (or l).
+// The same binary32 operations as the per-axis passes and writePoints: a Poly block's
+// S_0 is 1 there and k_0 * 1 = k_0 exactly; no offset is 0 there, and 0 + w is the sum
+// the passes compute.
+template <typename I>
+__attribute__((always_inline)) inline void fusedPoints(uint32_t n, const I* chain, const float* const s[3][4],
+                                                       const float* const o[3], const float k[3][4],
+                                                       const uint16_t* part, const PartTransform* transforms,
+                                                       float* positions) {
+  for (uint32_t i = 0; i < n; ++i) {
+    float l[3];
+    for (int a = 0; a < 3; ++a)
+      l[a] = o[a][i] + (k[a][0] * s[a][0][i] + k[a][1] * s[a][1][i] + k[a][2] * s[a][2][i] + k[a][3] * s[a][3][i]);
+    float* p = positions + 3 * static_cast<size_t>(chain[i]);
+    if (part) {
+      const PartTransform& x = transforms[part[i]];
+      p[0] = x.m[0] * l[0] + x.m[1] * l[1] + x.m[2] * l[2] + x.o[0];
+      p[1] = x.m[3] * l[0] + x.m[4] * l[1] + x.m[5] * l[2] + x.o[1];
+      p[2] = x.m[6] * l[0] + x.m[7] * l[1] + x.m[8] * l[2] + x.o[2];
+    } else {
+      p[0] = l[0];
+      p[1] = l[1];
+      p[2] = l[2];
+    }
+  }
+}
+
 template <typename U>
 __attribute__((always_inline)) inline void polyFunctions(const U* __restrict uq, uint32_t n, double u_scale,
                                                          float* __restrict s) {
@@ -347,27 +381,33 @@ void EvaluatorCore::evaluateCurves(const SegmentData& seg, double tau, uint32_t 
   // chains 3c..3c+2 are curve c's) their pieces and prefetches too.
   auto outside = [&](uint32_t c) { return curve_span_[2 * c + 1] < v_lo || curve_span_[2 * c] >= v_hi; };
   const bool skip_groups = skip && seg.regular;
-  for (uint32_t g = group_begin; g < group_end; ++g) {
-    if (skip_groups && outside(g)) continue;
-    const KnotGroup& kg = seg.groups[g];
-    const float* knots = seg.knots.data() + kg.knot_begin;
-    const uint32_t shift = kg.shift();  // a window searches its pieces lo..hi (all unless windowed)
-    const uint32_t p = (kg.lo - 1u) + findPiece(knots + (kg.lo - 1u - shift), kg.hi - kg.lo + 1u, tau);
-    groupPiece(knots, shift, kg.first, kg.pieces, p, tau, kg.prev_lo, kg.start_ratio, &pieces[g - group_begin]);
-  }
-  const GroupPiece* gps = pieces.data() - group_begin;
-  for (uint32_t ch = seg.chainAt(3 * curve_begin); ch < seg.chainAt(3 * curve_end); ++ch) {
-    if (skip_groups && outside(ch / 3)) continue;
-    const ChainData& c = seg.chains[ch];
+  // Chain ch's rows at its group's piece, for the cache (two lines: a Value piece reads up
+  // to 4 rows, a Hermite piece 2).
+  auto prefetchRows = [&seg](const ChainData& c, const GroupPiece& gp) {
     const uint32_t n = (c.flags & kValue) ? 4 : 8;
-    const size_t first = c.row + static_cast<size_t>(n) * (gps[c.group].r - 1) - ((c.flags & kValue) && gps[c.group].p > 1 ? 4 : 0);
+    const size_t first = c.row + static_cast<size_t>(n) * (gp.r - 1) - ((c.flags & kValue) && gp.p > 1 ? 4 : 0);
     const char* at = c.width == Width::I16   ? reinterpret_cast<const char*>(seg.q16.data() + first)
                      : c.width == Width::I32 ? reinterpret_cast<const char*>(seg.q32.data() + first)
                      : c.width >= Width::U8  ? reinterpret_cast<const char*>(seg.q8.data() + first)
                                              : reinterpret_cast<const char*>(seg.qd.data() + first);
     __builtin_prefetch(at);
     __builtin_prefetch(at + (c.width >= Width::U8 ? 15 : c.width == Width::I16 ? 31 : 63));
+  };
+  for (uint32_t g = group_begin; g < group_end; ++g) {
+    if (skip_groups && outside(g)) continue;
+    const KnotGroup& kg = seg.groups[g];
+    const float* knots = seg.knots.data() + kg.knot_begin;
+    const uint32_t shift = kg.shift();  // a window searches its pieces lo..hi (all unless windowed)
+    const uint32_t p = (kg.lo - 1u) + findPiece(knots + (kg.lo - 1u - shift), kg.hi - kg.lo + 1u, tau);
+    GroupPiece& gp = pieces[g - group_begin];
+    groupPiece(knots, shift, kg.first, kg.pieces, p, tau, kg.prev_lo, kg.start_ratio, &gp);
+    if (seg.regular)  // group g is curve g's, its chains 3g .. 3g+2: prefetched while the next groups are found
+      for (uint32_t ch = 3 * g; ch < 3 * g + 3; ++ch) prefetchRows(seg.chains[ch], gp);
   }
+  const GroupPiece* gps = pieces.data() - group_begin;
+  if (!seg.regular)
+    for (uint32_t ch = seg.chainAt(3 * curve_begin); ch < seg.chainAt(3 * curve_end); ++ch)
+      prefetchRows(seg.chains[ch], gps[seg.chains[ch].group]);
   const bool any_extras = !seg.extra_off.empty();
   for (uint32_t c = curve_begin; c < curve_end; ++c) {
     if (skip && outside(c)) continue;
@@ -407,6 +447,18 @@ void EvaluatorCore::evaluateCurves(const SegmentData& seg, double tau, uint32_t 
         s[a][3] = s[a][2] + n;
       }
       const float* off = curveOffsets(cd, offs);
+      // Curves too short for the per-axis passes below to vectorise: the three axes and
+      // the write in one pass (fusedPoints).
+      if (n < kFusedPoints && !ranged) {
+        const float* o[3];
+        for (uint32_t a = 0; a < 3; ++a) {
+          o[a] = off ? off + static_cast<size_t>(a) * n : kZeros;
+          if (!s[a][0]) s[a][0] = kOnes;
+        }
+        if (!chain16_.empty()) fusedPoints(n, chain16_.data() + cd.first_point, s, o, k, part, transforms, positions);
+        else fusedPoints(n, chain32_.data() + cd.first_point, s, o, k, part, transforms, positions);
+        continue;
+      }
       // Per axis l = offset (or 0) + w over the curve's contiguous arrays (vectorised),
       // then one write per vertex, rather than one pass over the points that does both
       // (research/README.md, "Evaluator speed").

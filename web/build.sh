@@ -57,7 +57,7 @@ EXPORTS='["_malloc","_free","_pdeanim_result_string","_pdeanim_open_memory","_pd
 "_pdeanim_stream_feed","_pdeanim_stream_done","_pdeanim_vertex_count","_pdeanim_triangle_count",
 "_pdeanim_segment_count","_pdeanim_triangles","_pdeanim_time_start","_pdeanim_time_end","_pdeanim_source_fps",
 "_pdeanim_source_frames","_pdeanim_set_time_policy","_pdeanim_set_window_frames","_pdeanim_available",
-"_pdeanim_evaluate","_pdeanim_evaluate_error","_pdeanim_memory_bytes","_pdeanim_last_error","_pdeanim_close",
+"_pdeanim_evaluate","_pdeanim_prepare","_pdeanim_evaluate_range","_pdeanim_evaluate_error","_pdeanim_memory_bytes","_pdeanim_last_error","_pdeanim_close",
 "_pdeanim_version_string"]'
 em++ $LINK_OPT "${CFLAGS[@]}" "${objs[@]}" -o "$OUT/pdeanim_wasm.js" \
   -sMODULARIZE=1 -sEXPORT_ES6=1 -sEXPORT_NAME=createPdeanimModule -sENVIRONMENT=web,worker \

@@ -67,6 +67,15 @@ export interface PdeanimDecoder {
    * Throws PdeanimError: NotAvailable, BadInput (t not finite), Corrupt, InvalidArgument.
    */
   evaluate(t: number, positions: Float32Array, normals?: Float32Array): void;
+  /** Loads what evaluateRange(t, ...) needs (pdeanim_prepare; it may decode). */
+  prepare(t: number): void;
+  /**
+   * After prepare(t): the positions of vertices [firstVertex, firstVertex + vertexCount)
+   * at their places in `positions` (3 * this.vertexCount floats), nothing else written;
+   * bit for bit those of evaluate(t). Throws NotAvailable when t is not prepared,
+   * InvalidArgument for a range beyond the vertices.
+   */
+  evaluateRange(t: number, firstVertex: number, vertexCount: number, positions: Float32Array): void;
   /** Frees the decoder; later calls throw InvalidArgument. */
   close(): void;
 }

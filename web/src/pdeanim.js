@@ -198,22 +198,69 @@ class PdeanimDecoder {
       throw new PdeanimError(1, RESULT_NAMES[1], `normals must be a Float32Array of ${n} floats`);
     this._rt._call(() => {
       const m = this._m;
-      const need = normals ? 2 * n : n;
-      if (this._scratchFloats < need) {
-        if (this._scratch) m._free(this._scratch);
-        this._scratch = m._malloc(4 * need);
-        this._scratchFloats = this._scratch ? need : 0;
-        if (!this._scratch) throw new PdeanimError(8, RESULT_NAMES[8], 'out of memory for the pose');
-      }
-      const p = this._scratch, q = normals ? p + 4 * n : 0;
+      const p = this._pose(n, normals ? n : 0), q = normals ? p + 4 * n : 0;
       const r = m._pdeanim_evaluate(h, t, p, q);
-      if (r !== 0) {
-        const detail = m.UTF8ToString(m._pdeanim_evaluate_error());
-        throw new PdeanimError(r, m.UTF8ToString(m._pdeanim_result_string(r)), detail);
-      }
+      if (r !== 0) throw this._evalError(r);
       const heap = m.HEAPF32;
       positions.set(heap.subarray(p >> 2, (p >> 2) + n));
       if (normals) normals.set(heap.subarray(q >> 2, (q >> 2) + n));
+    });
+  }
+
+  // The wasm heap buffer of the pose (n floats, then `extra` for normals), kept between calls.
+  _pose(n, extra) {
+    const m = this._m;
+    const need = n + extra;
+    if (this._scratchFloats < need) {
+      if (this._scratch) m._free(this._scratch);
+      this._scratch = m._malloc(4 * need);
+      this._scratchFloats = this._scratch ? need : 0;
+      if (!this._scratch) throw new PdeanimError(8, RESULT_NAMES[8], 'out of memory for the pose');
+    }
+    return this._scratch;
+  }
+
+  // The PdeanimError of a failed evaluate, prepare or evaluateRange (its message is
+  // pdeanim_evaluate_error's).
+  _evalError(r) {
+    const m = this._m;
+    return new PdeanimError(r, m.UTF8ToString(m._pdeanim_result_string(r)), m.UTF8ToString(m._pdeanim_evaluate_error()));
+  }
+
+  /**
+   * Loads what evaluateRange(t, ...) needs (pdeanim_prepare: t's segment, window, motion
+   * knots; it may decode). Throws a PdeanimError on failure.
+   */
+  prepare(t) {
+    const h = this._live();
+    this._rt._call(() => {
+      const r = this._m._pdeanim_prepare(h, t);
+      if (r !== 0) throw this._evalError(r);
+    });
+  }
+
+  /**
+   * The positions of vertices [firstVertex, firstVertex + vertexCount) at t, after
+   * prepare(t), written at their places in `positions` (3 floats per vertex of the whole
+   * pose, source order) and nothing else (pdeanim_evaluate_range): bit for bit those of
+   * evaluate(t). Throws "NotAvailable" when t is not prepared, "InvalidArgument" for a
+   * range beyond the vertices.
+   */
+  evaluateRange(t, firstVertex, vertexCount, positions) {
+    const h = this._live();
+    const n = 3 * this.vertexCount;
+    if (!(positions instanceof Float32Array) || positions.length < n)
+      throw new PdeanimError(1, RESULT_NAMES[1], `positions must be a Float32Array of ${n} floats`);
+    const first = firstVertex >>> 0, count = vertexCount >>> 0;
+    if (first !== firstVertex || count !== vertexCount)
+      throw new PdeanimError(1, RESULT_NAMES[1], `vertex range ${firstVertex}, ${vertexCount} is not two counts`);
+    this._rt._call(() => {
+      const m = this._m;
+      const p = this._pose(n, 0);
+      const r = m._pdeanim_evaluate_range(h, t, first, count, p, 0);
+      if (r !== 0) throw this._evalError(r);
+      const at = (p >> 2) + 3 * first;
+      positions.set(m.HEAPF32.subarray(at, at + 3 * count), 3 * first);
     });
   }
 

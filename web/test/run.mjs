@@ -130,6 +130,13 @@ try {
   if (wasmVersion !== projectVersion) fail(`version: wasm ${wasmVersion}, project ${projectVersion}`);
   else ok(`version: ${wasmVersion}`);
 
+  // Engine-scheduled evaluation: prepare(t) + evaluateRange over vertex ranges is evaluate(t).
+  const rg = await call((urls) => window.pdeanimTests.ranges(urls), files.map(urlOf));
+  if (rg.problems.length) for (const p of rg.problems.slice(0, 10)) fail(`ranges: ${p}`);
+  else if (rg.files !== files.length || rg.beyond !== 'InvalidArgument' || (rg.unprepared !== null && rg.unprepared !== 'NotAvailable'))
+    fail(`ranges: ${rg.files}/${files.length} files, beyond the vertices ${rg.beyond}, unprepared t ${rg.unprepared}`);
+  else ok(`ranges: ${rg.poses} poses of ${rg.files} files by 1, 3 and 7 ranges = evaluate byte for byte; beyond: ${rg.beyond}, unprepared: ${rg.unprepared}`);
+
   // 2. Damaged files: errors with the C API's result names, never anything else.
   const t = await call((urls) => window.pdeanimTests.damaged(urls), [...golden.slice(0, 4), ...encoded].map(urlOf));
   if (t.problems.length) for (const p of t.problems.slice(0, 10)) fail(`damaged: ${p}`);

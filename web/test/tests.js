@@ -44,6 +44,59 @@ export async function wasmHashes(urls, piece = 97) {
   return out;
 }
 
+// prepare(t) + evaluateRange over 1, 3 and 7 ranges against evaluate(t), byte for byte, at
+// frame times and between them; bytes outside a range must stay as they were. Also the
+// failures: a range beyond the vertices, a t that is not prepared (its segment not loaded).
+export async function ranges(urls) {
+  const rt = await loadPdeanim();
+  const out = { files: 0, poses: 0, problems: [], beyond: null, unprepared: null };
+  for (const url of urls) {
+    const d = rt.open(await bytesOf(url));
+    try {
+      const v = d.vertexCount, n = 3 * v, whole = new Float32Array(n), got = new Float32Array(n);
+      const wholeBytes = new Uint8Array(whole.buffer), gotBytes = new Uint8Array(got.buffer);
+      const span = d.timeEnd - d.timeStart;
+      for (const f of [0, 0.13, 0.5, 0.77, 1]) {
+        const t = d.timeStart + f * span;
+        d.evaluate(t, whole);
+        for (const parts of [1, 3, 7]) {
+          d.prepare(t);
+          new Uint32Array(got.buffer).fill(0xa5a5a5a5);
+          for (let r = 0; r < parts; ++r) {
+            const b = Math.floor((v * r) / parts), e = Math.floor((v * (r + 1)) / parts);
+            const before = gotBytes.slice();
+            d.evaluateRange(t, b, e - b, got);
+            for (let k = 0; k < gotBytes.length; ++k) {
+              const vertex = Math.floor(k / 12);
+              if ((vertex < b || vertex >= e) && gotBytes[k] !== before[k]) {
+                out.problems.push(`${url} t ${t}: byte ${k} outside [${b}, ${e}) written`);
+                break;
+              }
+            }
+          }
+          const diff = wholeBytes.findIndex((x, k) => x !== gotBytes[k]);
+          if (diff >= 0) out.problems.push(`${url} t ${t}, ${parts} ranges: byte ${diff} differs from evaluate`);
+          out.poses++;
+        }
+      }
+      out.files++;
+      if (out.beyond === null) {
+        try { d.evaluateRange(d.timeStart, v, 1, got); out.beyond = 'no error'; } catch (e) { out.beyond = e.result; }
+      }
+      if (out.unprepared === null && d.segmentCount > 1) {
+        // The handle holds the segment of the last t prepared (the end): the start's is not loaded.
+        d.prepare(d.timeEnd);
+        try { d.evaluateRange(d.timeStart, 0, v, got); out.unprepared = 'no error'; } catch (e) { out.unprepared = e.result; }
+      }
+    } catch (e) {
+      out.problems.push(`${url}: ${e instanceof PdeanimError ? `${e.result} ${e.message}` : e}`);
+    } finally {
+      d.close();
+    }
+  }
+  return out;
+}
+
 // A small deterministic generator, so that the damaged files are the same on every run.
 function lcg(seed) {
   let s = seed >>> 0;

@@ -49,6 +49,10 @@ struct EvaluatorOptions {
   // false: initStatic builds no per-point curve data (S_b(u_n), chains, offsets); only
   // grid segments can then be added (for a file whose segments are all grid segments).
   bool curves = true;
+  // true: a segment whose knots take at most 256 distinct values (every segment of the
+  // reference encoder: its knots lie on source frames) holds them a byte each, into a
+  // table of those values; false: as binary32 (3 bytes a knot more). The same positions.
+  bool packed_knots = true;
 };
 
 class EvaluatorCore;  // runtime/evaluate_internal.h

@@ -234,7 +234,16 @@ class EvaluatorCore {
     uint32_t groupAt(size_t c) const { return regular ? static_cast<uint32_t>(c) : group_off[c]; }
     std::vector<ChainData> chains;
     std::vector<KnotGroup> groups;
+    // The held knots, KnotGroup::knot_begin indexing them: as binary32 in `knots`, or
+    // (packKnots, every segment the reference encoder writes: its knots lie on its few
+    // source frames) a byte each in knot_idx, into knot_values, the segment's distinct
+    // knots in increasing order (so k <= tau exactly when its byte is below the number
+    // of knot_values <= tau).
     std::vector<float> knots;
+    std::vector<uint8_t> knot_idx;
+    std::vector<float> knot_values;
+    bool knotsPacked() const { return !knot_values.empty(); }
+    float knotValue(size_t j) const { return knotsPacked() ? knot_values[knot_idx[j]] : knots[j]; }
     std::vector<uint8_t> q8;
     std::vector<int16_t> q16;
     std::vector<int32_t> q32;
@@ -280,6 +289,10 @@ class EvaluatorCore {
   Status setMotion(const Motion& motion);
   Status storeTriangles(const std::vector<uint32_t>& triangles);  // indices checked, not the count
   Status resolveSegment(const Segment& segment, const SegmentData* previous, SegmentData* out) const;
+  // The held knots into knot_idx / knot_values when they have at most 256 distinct values
+  // (else left as binary32), and back (unpackKnots: every knot in `knots`).
+  static void packKnots(SegmentData* seg);
+  static void unpackKnots(SegmentData* seg);
   // The start A and end E of the piece gp.p of chain `ch` (spec 12.6, 12.6.1), from its
   // rows Q (row 0 at `row0`), in the spec's double expressions.
   template <typename Q, bool kBase>
@@ -384,8 +397,36 @@ constexpr double kMaxOffset = 1.8446744073709552e19;  // 2^64
 
 // k_i of a group's knots (k_0 = 0): the binary64 of the f32 M; `shift` knots k_1.. are
 // not held (a window: KnotGroup::shift()).
-inline double knotAt(const float* knots, uint32_t i, uint32_t shift = 0) {
+// knots: a float pointer or a PackedKnots.
+template <typename K>
+inline double knotAt(const K& knots, uint32_t i, uint32_t shift = 0) {
   return i == 0 ? 0.0 : static_cast<double>(knots[i - 1 - shift]);
+}
+
+// A group's packed knots (SegmentData::knot_idx from its knot_begin, and knot_values).
+struct PackedKnotRef {
+  const uint8_t* idx;
+  const float* values;
+  float operator[](size_t j) const { return values[idx[j]]; }
+};
+
+// findPiece over packed knots: `below` is the number of the segment's knot_values <= tau,
+// so a knot is <= tau exactly when its byte is below it; few are counted (independent
+// byte compares, vectorised), more bisected.
+inline uint32_t findPiecePacked(const uint8_t* idx, uint32_t pieces, uint32_t below) {
+  uint32_t len = pieces - 1;  // knots searched
+  if (len <= 64) {
+    uint32_t n = 0;
+    for (uint32_t i = 0; i < len; ++i) n += idx[i] < below ? 1u : 0u;
+    return 1 + n;
+  }
+  const uint8_t* base = idx;
+  while (len > 1) {
+    const uint32_t half = len / 2;
+    base = base[half] < below ? base + half : base;
+    len -= half;
+  }
+  return 1 + static_cast<uint32_t>(base - idx) + (*base < below ? 1u : 0u);
 }
 
 // The piece holding tau: the first whose upper knot is above tau, or the last (which

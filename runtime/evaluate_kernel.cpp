@@ -39,9 +39,10 @@ namespace {
 
 // Piece p of a group at tau. knots: the group's held knots (k_i at i - 1 - shift); first:
 // the first row held (the rows' indices are relative to it).
-inline void groupPiece(const float* knots, uint32_t shift, uint32_t first, uint32_t K, uint32_t p, double tau,
+template <typename Knots>
+inline void groupPiece(const Knots& knots, uint32_t shift, uint32_t first, uint32_t K, uint32_t p, double tau,
                        float prev_lo, double start_ratio, EvaluatorCore::GroupPiece* g) {
-  auto k = [knots, shift](uint32_t i) { return knotAt(knots, i, shift); };
+  auto k = [&knots, shift](uint32_t i) { return knotAt(knots, i, shift); };
   g->p = p;
   g->start_ratio = start_ratio;
   const double hi = k(p), lo = k(p - 1);
@@ -393,14 +394,28 @@ void EvaluatorCore::evaluateCurves(const SegmentData& seg, double tau, uint32_t 
     __builtin_prefetch(at);
     __builtin_prefetch(at + (c.width >= Width::U8 ? 15 : c.width == Width::I16 ? 31 : 63));
   };
+  const bool packed = seg.knotsPacked();
+  // Packed knots: the number of the segment's knot values <= tau, once (none for a NaN
+  // tau, as findPiece's compares).
+  const uint32_t below =
+      packed ? static_cast<uint32_t>(std::partition_point(seg.knot_values.begin(), seg.knot_values.end(),
+                                                          [tau](float k) { return static_cast<double>(k) <= tau; }) -
+                                     seg.knot_values.begin())
+             : 0u;
   for (uint32_t g = group_begin; g < group_end; ++g) {
     if (skip_groups && outside(g)) continue;
     const KnotGroup& kg = seg.groups[g];
-    const float* knots = seg.knots.data() + kg.knot_begin;
     const uint32_t shift = kg.shift();  // a window searches its pieces lo..hi (all unless windowed)
-    const uint32_t p = (kg.lo - 1u) + findPiece(knots + (kg.lo - 1u - shift), kg.hi - kg.lo + 1u, tau);
     GroupPiece& gp = pieces[g - group_begin];
-    groupPiece(knots, shift, kg.first, kg.pieces, p, tau, kg.prev_lo, kg.start_ratio, &gp);
+    if (packed) {
+      const PackedKnotRef knots{seg.knot_idx.data() + kg.knot_begin, seg.knot_values.data()};
+      const uint32_t p = (kg.lo - 1u) + findPiecePacked(knots.idx + (kg.lo - 1u - shift), kg.hi - kg.lo + 1u, below);
+      groupPiece(knots, shift, kg.first, kg.pieces, p, tau, kg.prev_lo, kg.start_ratio, &gp);
+    } else {
+      const float* knots = seg.knots.data() + kg.knot_begin;
+      const uint32_t p = (kg.lo - 1u) + findPiece(knots + (kg.lo - 1u - shift), kg.hi - kg.lo + 1u, tau);
+      groupPiece(knots, shift, kg.first, kg.pieces, p, tau, kg.prev_lo, kg.start_ratio, &gp);
+    }
     if (seg.regular)  // group g is curve g's, its chains 3g .. 3g+2: prefetched while the next groups are found
       for (uint32_t ch = 3 * g; ch < 3 * g + 3; ++ch) prefetchRows(seg.chains[ch], gp);
   }

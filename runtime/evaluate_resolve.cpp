@@ -185,10 +185,10 @@ Status EvaluatorCore::resolveSegment(const Segment& segment, const SegmentData* 
             return corrupt("ValueCont after a chain whose last piece is not stored in its segment");
           const KnotGroup& pg = previous->groups[pc->group];
           const uint32_t last = pg.pieces;  // K'
-          const float* pk = previous->knots.data() + pg.knot_begin;
-          const double prev_len = (pk[last - 1] - knotAt(pk, last - 1)) * d_prev;
+          auto pk = [previous, &pg](uint32_t j) { return previous->knotValue(pg.knot_begin + j); };  // k'_{j+1}
+          const double prev_len = (pk(last - 1) - (last >= 2 ? static_cast<double>(pk(last - 2)) : 0.0)) * d_prev;
           ratio = prev_len > 0 ? static_cast<double>(chain_ends[0]->m) * d / prev_len : 0.0;
-          prev_lo = last >= 2 ? pk[last - 2] : 0.0f;
+          prev_lo = last >= 2 ? pk(last - 2) : 0.0f;
           if (value)  // V'_{K'-1}, then V_0 = V'_{K'}
             for (int64_t i : {int64_t(last) - 1, int64_t(last)})
               for (int b = 0; b < 4; ++b) rows.push_back(previous->value(*pc, i, b));
@@ -276,11 +276,35 @@ Status EvaluatorCore::resolveSegment(const Segment& segment, const SegmentData* 
   out->q16.shrink_to_fit();
   out->q32.shrink_to_fit();
   out->qd.shrink_to_fit();
-  out->knots.shrink_to_fit();
+  if (options_.packed_knots) packKnots(out);
+  else out->knots.shrink_to_fit();
   out->chains.shrink_to_fit();
   out->groups.shrink_to_fit();
   out->loaded = true;
   return Status();
+}
+
+void EvaluatorCore::packKnots(SegmentData* seg) {
+  std::vector<float> values = seg->knots;
+  std::sort(values.begin(), values.end());
+  values.erase(std::unique(values.begin(), values.end()), values.end());  // knots are finite (checked)
+  if (values.empty() || values.size() > 256) {
+    seg->knots.shrink_to_fit();
+    return;
+  }
+  seg->knot_idx.resize(seg->knots.size());
+  for (size_t j = 0; j < seg->knots.size(); ++j)
+    seg->knot_idx[j] = static_cast<uint8_t>(std::lower_bound(values.begin(), values.end(), seg->knots[j]) - values.begin());
+  seg->knot_values = std::move(values);
+  seg->knots = std::vector<float>();
+}
+
+void EvaluatorCore::unpackKnots(SegmentData* seg) {
+  if (!seg->knotsPacked()) return;
+  seg->knots.resize(seg->knot_idx.size());
+  for (size_t j = 0; j < seg->knot_idx.size(); ++j) seg->knots[j] = seg->knot_values[seg->knot_idx[j]];
+  seg->knot_idx = std::vector<uint8_t>();
+  seg->knot_values = std::vector<float>();
 }
 
 double EvaluatorCore::SegmentData::value(const ChainData& c, int64_t i, int j) const {
@@ -416,6 +440,7 @@ Status EvaluatorCore::windowSegment(uint32_t index, double t_lo, double t_hi) {
   // has its tau in [tau_lo, tau_hi], and its piece between those of the two ends.
   const double tau_lo = std::min(1.0, std::max(0.0, segmentTau(seg, t_lo)));
   const double tau_hi = std::min(1.0, std::max(0.0, segmentTau(seg, t_hi)));
+  unpackKnots(&seg);
   std::vector<float> knots;
   for (KnotGroup& g : seg.groups) {
     const float* all = seg.knots.data() + g.knot_begin;
@@ -459,6 +484,7 @@ Status EvaluatorCore::windowSegment(uint32_t index, double t_lo, double t_hi) {
     storeRows(q, n, before, &c, &q8, &q16, &q32);
   }
   seg.knots = std::move(knots);
+  if (options_.packed_knots) packKnots(&seg);
   seg.q8 = std::move(q8);
   seg.q16 = std::move(q16);
   seg.q32 = std::move(q32);

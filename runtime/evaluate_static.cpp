@@ -207,7 +207,8 @@ EvaluatorCore::MemoryBreakdown EvaluatorCore::memoryBreakdown() const {
     m.grid_stream += s.reader.heldBytes();
     m.axes += (s.chain_off.size() + s.extra_off.size() + s.group_off.size()) * sizeof(uint32_t);
     m.chains += s.chains.size() * sizeof(ChainData);
-    m.knots += s.groups.size() * sizeof(KnotGroup) + s.knots.size() * sizeof(float);
+    m.knots += s.groups.size() * sizeof(KnotGroup) + s.knots.size() * sizeof(float) + s.knot_idx.size() +
+               s.knot_values.size() * sizeof(float);
     m.pieces += s.q8.size() + s.q16.size() * sizeof(int16_t) + s.q32.size() * sizeof(int32_t) + s.qd.size() * sizeof(double) +
                 s.jump_keys.size() * sizeof(uint64_t) + s.jump_rows.size() * sizeof(double);
     m.extras += s.extras.size() * sizeof(Resolved);

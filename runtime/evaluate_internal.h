@@ -411,15 +411,10 @@ struct PackedKnotRef {
 };
 
 // findPiece over packed knots: `below` is the number of the segment's knot_values <= tau,
-// so a knot is <= tau exactly when its byte is below it; few are counted (independent
-// byte compares, vectorised), more bisected.
+// so a knot is <= tau exactly when its byte is below it; the same branch-free bisection.
 inline uint32_t findPiecePacked(const uint8_t* idx, uint32_t pieces, uint32_t below) {
   uint32_t len = pieces - 1;  // knots searched
-  if (len <= 64) {
-    uint32_t n = 0;
-    for (uint32_t i = 0; i < len; ++i) n += idx[i] < below ? 1u : 0u;
-    return 1 + n;
-  }
+  if (len == 0) return 1;
   const uint8_t* base = idx;
   while (len > 1) {
     const uint32_t half = len / 2;

@@ -285,16 +285,43 @@ Status EvaluatorCore::resolveSegment(const Segment& segment, const SegmentData* 
 }
 
 void EvaluatorCore::packKnots(SegmentData* seg) {
-  std::vector<float> values = seg->knots;
+  // The distinct knots through a small open-addressed table on their bits (a segment's
+  // load pays this per knot: no sort of them all), given up beyond 256.
+  constexpr uint32_t kSlots = 1024, kEmpty = 0xFFFFFFFFu;  // knots are > 0: never these bits
+  uint32_t bits[kSlots], slot_index[kSlots];
+  std::fill(bits, bits + kSlots, kEmpty);
+  std::vector<float> values;
+  auto slotOf = [&bits](uint32_t b) {
+    uint32_t h = (b * 2654435761u) >> 22;  // 10 bits
+    while (bits[h] != kEmpty && bits[h] != b) h = (h + 1) & (kSlots - 1);
+    return h;
+  };
+  for (float k : seg->knots) {
+    uint32_t b;
+    std::memcpy(&b, &k, sizeof b);
+    const uint32_t h = slotOf(b);
+    if (bits[h] == kEmpty) {
+      if (values.size() == 256) {
+        seg->knots.shrink_to_fit();
+        return;
+      }
+      bits[h] = b;
+      values.push_back(k);
+    }
+  }
+  if (values.empty()) return;
   std::sort(values.begin(), values.end());
-  values.erase(std::unique(values.begin(), values.end()), values.end());  // knots are finite (checked)
-  if (values.empty() || values.size() > 256) {
-    seg->knots.shrink_to_fit();
-    return;
+  for (uint32_t i = 0; i < values.size(); ++i) {
+    uint32_t b;
+    std::memcpy(&b, &values[i], sizeof b);
+    slot_index[slotOf(b)] = i;
   }
   seg->knot_idx.resize(seg->knots.size());
-  for (size_t j = 0; j < seg->knots.size(); ++j)
-    seg->knot_idx[j] = static_cast<uint8_t>(std::lower_bound(values.begin(), values.end(), seg->knots[j]) - values.begin());
+  for (size_t j = 0; j < seg->knots.size(); ++j) {
+    uint32_t b;
+    std::memcpy(&b, &seg->knots[j], sizeof b);
+    seg->knot_idx[j] = static_cast<uint8_t>(slot_index[slotOf(b)]);
+  }
   seg->knot_values = std::move(values);
   seg->knots = std::vector<float>();
 }

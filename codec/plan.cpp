@@ -523,16 +523,22 @@ Status encodeStreaming(FrameSource* source, const EncodeOptions& options, const 
   EncodeOptions o = options;
   auto progress = options.progress;
   o.progress = progress ? [&](double x) { progress(0.3 * x); } : std::function<void(double)>();
+  PlanOptions po = plan_options;
+  if (po.stream_sample_segments > 0) {
+    const double segment = static_cast<double>(source->vertexCount()) * (std::max<uint32_t>(1, options.max_segment_frames) + 1);
+    po.sample_vertex_frames = std::min<uint64_t>(po.sample_vertex_frames,
+                                                 static_cast<uint64_t>(po.stream_sample_segments * segment));
+  }
   // A sample of every frame is the animation itself: then encodeFile's file is the
   // answer (a plan and one range of it give the same bytes: research/results/plan_ranges_*.tsv).
-  if (sampleStep(source, plan_options) == 1) {
+  if (sampleStep(source, po) == 1) {
     Animation whole;
     PDEANIM_RETURN_IF_ERROR(readSample(source, 1, &whole));
     return encodeFile(whole, options, metadata_json, result);
   }
   Encoded plan;
   PlanStats plan_stats;
-  PDEANIM_RETURN_IF_ERROR(makePlan(source, o, plan_options, metadata_json, &plan, &plan_stats));
+  PDEANIM_RETURN_IF_ERROR(makePlan(source, o, po, metadata_json, &plan, &plan_stats));
   o.progress = progress ? [&](double x) { progress(0.3 + 0.7 * x); } : std::function<void(double)>();
   // Each segment is written as soon as it is verified (SegmentedWriter), so the coded
   // segments are held as the file's bytes only.

@@ -29,6 +29,10 @@ struct PlanOptions {
   // sample holds at most sample_vertex_frames vertex-frames; 1: every frame).
   uint32_t sample_step = 0;
   uint64_t sample_vertex_frames = 1ull << 25;
+  // encodeStreaming: the automatic sample also holds at most this fraction of one
+  // segment's frames (0: no such limit), so that encoding the sample needs no more memory
+  // than the segments do (spec/rationale.md, "Plans and ranges").
+  double stream_sample_segments = 1.0 / 3.0;
 };
 
 struct PlanStats {
@@ -63,9 +67,9 @@ Status joinPartials(const std::vector<Encoded>& partials, Encoded* out);
 
 // The streaming encoder: makePlan, then encodeRange over every frame (the chains continue
 // across all segments), each segment written when it is verified and the file read back a
-// segment at a time. Memory: the sample's encode, the static part, one segment's frames
-// and the file's bytes. When the sample is every frame (the automatic step below
-// sample_vertex_frames), it is encodeFile of the animation: the same file, sooner.
+// segment at a time. Memory: the sample's encode (its automatic sample at most
+// stream_sample_segments of a segment), the static part, one segment's frames and the
+// file's bytes. When the sample is every frame, it is encodeFile of the animation.
 Status encodeStreaming(FrameSource* source, const EncodeOptions& options, const PlanOptions& plan_options,
                        const std::string& metadata_json, EncodeResult* result);
 

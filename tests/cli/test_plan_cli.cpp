@@ -56,17 +56,17 @@ TEST_F(PlanCli, FourRangesJoinWithinTheBound) {
 
 TEST_F(PlanCli, StreamingEncodeIsTheEncodeOnEverySource) {
   ASSERT_EQ(run("encode " + src() + " -o " + in("one.pdeanim") + " --quiet").code, 0);
-  ASSERT_EQ(run("encode --stream " + src() + " -o " + in("stream.pdeanim") + " --quiet").code, 0);
+  ASSERT_EQ(run("encode --stream --sample-step 1 " + src() + " -o " + in("stream.pdeanim") + " --quiet").code, 0);
   EXPECT_EQ(slurp(in("one.pdeanim")), slurp(in("stream.pdeanim")));
   // MDD and OBJ sequences are read a frame at a time too.
   ASSERT_EQ(run("decode " + in("one.pdeanim") + " -o " + in("d.mdd")).code, 0);
   ASSERT_EQ(run("encode --mesh " + in("mesh.obj") + " --mdd " + in("d.mdd") + " -o " + in("m1.pdeanim") + " --quiet").code, 0);
-  ASSERT_EQ(run("encode --stream --mesh " + in("mesh.obj") + " --mdd " + in("d.mdd") + " -o " + in("m2.pdeanim") + " --quiet").code, 0);
+  ASSERT_EQ(run("encode --stream --sample-step 1 --mesh " + in("mesh.obj") + " --mdd " + in("d.mdd") + " -o " + in("m2.pdeanim") + " --quiet").code, 0);
   EXPECT_EQ(slurp(in("m1.pdeanim")), slurp(in("m2.pdeanim")));
   ASSERT_EQ(run("decode " + in("one.pdeanim") + " -o " + in("f_%04d.obj")).code, 0);
   const std::string seq = " --obj-sequence '" + in("f_%04d.obj") + "' --fps 60";
   ASSERT_EQ(run("encode" + seq + " -o " + in("o1.pdeanim") + " --quiet").code, 0);
-  ASSERT_EQ(run("encode --stream" + seq + " -o " + in("o2.pdeanim") + " --quiet").code, 0);
+  ASSERT_EQ(run("encode --stream --sample-step 1" + seq + " -o " + in("o2.pdeanim") + " --quiet").code, 0);
   EXPECT_EQ(slurp(in("o1.pdeanim")), slurp(in("o2.pdeanim")));
 }
 

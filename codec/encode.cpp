@@ -128,10 +128,7 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
   // 2. Time: fixed segments of max_segment_frames (the unit of streaming and seeking);
   //    inside them every curve places its own knots (longest pieces that meet the target).
   const uint32_t last_frame = anim.frame_count - 1;
-  std::vector<std::pair<uint32_t, uint32_t>> spans;
-  const uint32_t seg_len = std::max<uint32_t>(1, options.max_segment_frames);
-  if (last_frame == 0) spans.push_back({0, 0});
-  for (uint32_t f = 0; f < last_frame; f += seg_len) spans.push_back({f, std::min(last_frame, f + seg_len)});
+  const std::vector<std::pair<uint32_t, uint32_t>> spans = segmentSpans(anim.frame_count, options.max_segment_frames);
   std::vector<double> curve_error(work.size(), 0.0);
   auto encodeChain = [&](CurveWork* cw) {
     // Value chains have no jump knots: clip cuts apply to Hermite chains only.
@@ -184,18 +181,10 @@ Status encodeAuto(const Animation& anim, const EncodeOptions& options, double bo
   out->header.u_bits = static_cast<uint8_t>(u_bits);
   out->curves.resize(curve_count);
   for (uint32_t c = 0; c < curve_count; ++c) {
-    Curve& curve = out->curves[c];
-    curve.vertices = std::move(work[c].chain);
-    curve.param = work[c].param;
-    curve.uq = std::move(work[c].uq);
-    curve.offset_exp = static_cast<int8_t>(work[c].offsets.empty() ? 0 : work[c].offset_exp);
-    curve.offsets = std::move(work[c].offsets);
-    if (!curve.offsets.empty()) ++stats->offset_curves;
-    for (int a = 0; a < 3; ++a) {
-      curve.bases[a] = {SpaceBasis{SpaceKind::Poly, 0.0f}};
-      if (work[c].nb > 1) curve.bases[a].push_back(SpaceBasis{SpaceKind::ExpTrig, work[c].k});
-    }
     if (work[c].nb > 1) ++stats->pde_curves;
+    Curve& curve = out->curves[c];
+    curve = curveOf(std::move(work[c]));
+    if (!curve.offsets.empty()) ++stats->offset_curves;
     (curve.param == ParamKind::Chord ? stats->chord_curves : stats->per_axis_curves)++;
   }
   out->header.t_start = 0.0;

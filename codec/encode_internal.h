@@ -89,6 +89,11 @@ uint32_t chooseUBits(double bound, double extent);
 void buildBasisValues(CurveWork* cw, uint32_t u_bits);
 void makeOffsets(const Animation& anim, CurveWork* cw, double target);
 double spatialError(const Animation& anim, const CurveWork& cw);
+// A curve as the file stores it (chain, u, offsets, bases) from its work record, and back:
+// the record of a stored curve, its space functions and offsets dequantized as the
+// Evaluator does (what the range encoder fits a plan's curves with).
+Curve curveOf(CurveWork&& cw);
+CurveWork curveWork(const Curve& curve, uint32_t u_bits);
 
 // Hermite chains (encode_hermite.cpp). The time fit of one curve over the segments
 // (source frame ranges), with a jump at the cuts where that makes the chain cheaper;

@@ -94,4 +94,35 @@ double spatialError(const Animation& anim, const CurveWork& cw) {
 // Finite-difference velocity of vertex v, axis a at frame f, per frame; one-sided next to
 // a clip cut (cut[f] != 0: a jump between f and f + 1), so it never differences across one.
 
+Curve curveOf(CurveWork&& cw) {
+  Curve curve;
+  curve.vertices = std::move(cw.chain);
+  curve.param = cw.param;
+  curve.uq = std::move(cw.uq);
+  curve.offset_exp = static_cast<int8_t>(cw.offsets.empty() ? 0 : cw.offset_exp);
+  curve.offsets = std::move(cw.offsets);
+  for (int a = 0; a < 3; ++a) {
+    curve.bases[a] = {SpaceBasis{SpaceKind::Poly, 0.0f}};
+    if (cw.nb > 1) curve.bases[a].push_back(SpaceBasis{SpaceKind::ExpTrig, cw.k});
+  }
+  return curve;
+}
+
+CurveWork curveWork(const Curve& c, uint32_t u_bits) {
+  CurveWork cw;
+  cw.chain = c.vertices;
+  cw.param = c.param;
+  cw.uq = c.uq;
+  cw.nb = static_cast<int>(c.bases[0].size());
+  cw.k = cw.nb > 1 ? c.bases[0][1].k : 0.0f;
+  buildBasisValues(&cw, u_bits);
+  cw.offset_exp = c.offset_exp;
+  cw.offsets = c.offsets;
+  const size_t n = c.vertices.size();
+  if (!c.offsets.empty())
+    for (int a = 0; a < 3; ++a)
+      for (size_t i = 0; i < n; ++i) cw.off[a][i] = std::ldexp(static_cast<double>(c.offsets[a * n + i]), c.offset_exp);
+  return cw;
+}
+
 }  // namespace pdeanim::encoder

@@ -88,11 +88,23 @@ Status finishHeader(const Animation& anim, const Bounds& bounds, double bound_ab
   }
   h.max_error = static_cast<float>(fit_error);
   h.error_bound = static_cast<float>(bound_abs);
-  bool any_chord = false, any_axis = false;
-  for (const Curve& c : out->curves) (c.param == ParamKind::Chord ? any_chord : any_axis) = true;
-  h.param = any_chord && any_axis ? 2 : (any_axis ? 1 : 0);
+  h.param = headerParam(out->curves);
   out->triangles = anim.triangles;
   return Status();
+}
+
+std::vector<std::pair<uint32_t, uint32_t>> segmentSpans(uint32_t frame_count, uint32_t segment_frames) {
+  const uint32_t last = frame_count - 1, len = std::max<uint32_t>(1, segment_frames);
+  std::vector<std::pair<uint32_t, uint32_t>> spans;
+  if (last == 0) spans.push_back({0, 0});
+  for (uint32_t f = 0; f < last; f += len) spans.push_back({f, std::min(last, f + len)});
+  return spans;
+}
+
+uint8_t headerParam(const std::vector<Curve>& curves) {
+  bool any_chord = false, any_axis = false;
+  for (const Curve& c : curves) (c.param == ParamKind::Chord ? any_chord : any_axis) = true;
+  return any_chord && any_axis ? 2 : (any_axis ? 1 : 0);
 }
 
 Status prepareCurves(const Animation& anim, const std::vector<Chain>& given, uint32_t curve_length,

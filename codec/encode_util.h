@@ -62,6 +62,14 @@ bool quantize(double c, int e, int32_t* q);
 // u in [0,1] to u_bits-bit integers (clamped), as the Evaluator dequantizes them.
 void quantizeU(const std::vector<double>& u, uint32_t u_bits, std::vector<uint32_t>* uq);
 
+// The time segments of an animation of frame_count frames: [f, f + segment_frames] from
+// frame 0 on (the last may be shorter; neighbours share their end frame), or [0, 0] for a
+// single frame. Every encoder places its segments so.
+std::vector<std::pair<uint32_t, uint32_t>> segmentSpans(uint32_t frame_count, uint32_t segment_frames);
+
+// Header "Param": 0 if every curve is Chord, 1 if every one is PerAxis, 2 if mixed.
+uint8_t headerParam(const std::vector<Curve>& curves);
+
 // The header fields every encoder fills the same way (counts, fps, bbox, errors, param).
 Status finishHeader(const Animation& anim, const Bounds& bounds, double bound_abs, double fit_error, Encoded* out);
 

@@ -301,7 +301,7 @@ Status fitMotion(const Animation& a, const std::vector<uint32_t>& vertex_part, c
 }
 
 Status fitMotionFrames(FrameSource* source, const std::vector<uint32_t>& vertex_part, const MotionFitOptions& o,
-                       Motion* m) {
+                       Motion* m, const std::function<void(const float*)>& each_frame) {
   const uint32_t nv = source->vertexCount(), nk = source->frameCount();
   PDEANIM_RETURN_IF_ERROR(checkMotionOptions(o, vertex_part.size(), nv));
   *m = Motion();
@@ -320,6 +320,7 @@ Status fitMotionFrames(FrameSource* source, const std::vector<uint32_t>& vertex_
   std::vector<Rigid> rig(static_cast<size_t>(parts) * nk), one;
   for (uint32_t f = 0; f < nk; ++f) {
     PDEANIM_RETURN_IF_ERROR(source->readFrames(f, 1, pair.frame(1)));
+    if (each_frame) each_frame(pair.frame(1));
     fitRigid(pair, m->vertex_part, parts, {1u}, &c, &one);
     for (uint32_t p = 0; p < parts; ++p) rig[static_cast<size_t>(p) * nk + f] = one[p];
   }

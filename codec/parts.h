@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "codec/animation.h"
@@ -44,9 +45,10 @@ Status fitMotion(const Animation& anim, const std::vector<uint32_t>& vertex_part
                  Motion* motion, Animation* local);
 
 // fitMotion's motion (the same knots) from frames read one at a time: what the plan
-// (codec/plan.h) uses on an animation it does not hold.
+// (codec/plan.h) uses on an animation it does not hold. each_frame (if given) sees every
+// frame as it is read, in order, so that another pass over the frames can share the read.
 Status fitMotionFrames(FrameSource* source, const std::vector<uint32_t>& vertex_part, const MotionFitOptions& options,
-                       Motion* motion);
+                       Motion* motion, const std::function<void(const float*)>& each_frame = {});
 
 // Source frame f (src, vertex-major xyz) in its parts' local frames l = M^-1 (x - o), with
 // the quantized transforms exactly as the runtime evaluates them (fitMotion's `local`).

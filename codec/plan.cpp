@@ -28,16 +28,12 @@ constexpr int kSegmentAttempts = 2;
 constexpr uint32_t kGridProbeFrames = 16;
 constexpr double kGridProbeMargin = 1.25;
 
-// The segments of max_segment_frames source frames each (the last may be shorter), as
-// encode() places them, every one a placeholder.
+// The segments of max_segment_frames source frames each, where encode() places them,
+// every one a placeholder.
 void placeholderSegments(uint32_t frame_count, double fps, uint32_t segment_frames, uint32_t curve_count,
                          std::vector<Segment>* out) {
   out->clear();
-  const uint32_t last = frame_count - 1, len = std::max<uint32_t>(1, segment_frames);
-  std::vector<std::pair<uint32_t, uint32_t>> spans;
-  if (last == 0) spans.push_back({0, 0});
-  for (uint32_t f = 0; f < last; f += len) spans.push_back({f, std::min(last, f + len)});
-  for (const auto& sp : spans) {
+  for (const auto& sp : segmentSpans(frame_count, segment_frames)) {
     Segment s;
     s.frame_begin = sp.first;
     s.frame_end = sp.second;
@@ -48,39 +44,27 @@ void placeholderSegments(uint32_t frame_count, double fps, uint32_t segment_fram
   }
 }
 
-// A curve of the plan as the fitter's work record (its u, bases and offsets as stored).
-CurveWork curveWork(const Curve& c, uint32_t u_bits) {
-  CurveWork cw;
-  cw.chain = c.vertices;
-  cw.param = c.param;
-  cw.uq = c.uq;
-  cw.nb = static_cast<int>(c.bases[0].size());
-  cw.k = cw.nb > 1 ? c.bases[0][1].k : 0.0f;
-  buildBasisValues(&cw, u_bits);
-  cw.offset_exp = c.offset_exp;
-  cw.offsets = c.offsets;
-  const size_t n = c.vertices.size();
-  if (!c.offsets.empty())
-    for (int a = 0; a < 3; ++a)
-      for (size_t i = 0; i < n; ++i) cw.off[a][i] = std::ldexp(static_cast<double>(c.offsets[a * n + i]), c.offset_exp);
-  return cw;
+// Everything of `e` but its segments and max_error (what a plan fixes), copied.
+Encoded staticCopy(const Encoded& e) {
+  Encoded s;
+  s.header = e.header;
+  s.header.max_error = 0.0f;
+  s.triangles = e.triangles;
+  s.curves = e.curves;
+  s.motion = e.motion;
+  s.cuts = e.cuts;
+  s.metadata_json = e.metadata_json;
+  return s;
 }
 
-// Whether two Encodeds are of one plan: everything but the segments' contents and max_error.
+// Whether two Encodeds are of one plan: the same static part and segment times.
 bool samePlan(const Encoded& a, const Encoded& b) {
-  Encoded x = a, y = b;
-  x.header.max_error = y.header.max_error = 0.0f;
-  for (Encoded* e : {&x, &y}) {
-    for (Segment& s : e->segments) {
-      const Segment keep = s;
-      s = Segment();
-      s.t0 = keep.t0;
-      s.t1 = keep.t1;
-      s.frame_begin = keep.frame_begin;
-      s.frame_end = keep.frame_end;
-    }
+  if (a.segments.size() != b.segments.size()) return false;
+  for (size_t g = 0; g < a.segments.size(); ++g) {
+    const Segment &x = a.segments[g], &y = b.segments[g];
+    if (x.t0 != y.t0 || x.t1 != y.t1 || x.frame_begin != y.frame_begin || x.frame_end != y.frame_end) return false;
   }
-  return encodedEqual(x, y);
+  return encodedEqual(staticCopy(a), staticCopy(b));
 }
 
 std::string frames(const Segment& s) {
@@ -150,20 +134,8 @@ Status checkCurvesOnEveryFrame(FrameSource* source, const Motion& motion, double
   }
   if (*splits == 0) return Status();
   std::sort(work.begin(), work.end(), [](const CurveWork& a, const CurveWork& b) { return a.chain[0] < b.chain[0]; });
-  curves->assign(work.size(), Curve());
-  for (size_t c = 0; c < work.size(); ++c) {
-    Curve& curve = (*curves)[c];
-    CurveWork& w = work[c];
-    curve.vertices = std::move(w.chain);
-    curve.param = w.param;
-    curve.uq = std::move(w.uq);
-    curve.offset_exp = static_cast<int8_t>(w.offsets.empty() ? 0 : w.offset_exp);
-    curve.offsets = std::move(w.offsets);
-    for (int a = 0; a < 3; ++a) {
-      curve.bases[a] = {SpaceBasis{SpaceKind::Poly, 0.0f}};
-      if (w.nb > 1) curve.bases[a].push_back(SpaceBasis{SpaceKind::ExpTrig, w.k});
-    }
-  }
+  curves->clear();
+  for (CurveWork& w : work) curves->push_back(curveOf(std::move(w)));
   return Status();
 }
 
@@ -221,7 +193,12 @@ Status makePlan(FrameSource* source, const EncodeOptions& options, const PlanOpt
   p.header.t_end = (nf - 1) / source->fps();
   p.header.max_error = 0.0f;
   p.header.flags = kHeaderFlagFrameInterpolation;
-  // The motion knots from every frame, for the sample's parts.
+  // The motion knots and the clip cuts (spec §8.14, with encode()'s reference length),
+  // from one read of every frame.
+  CutDetector cuts(nv, sampled.stats.reference_length);
+  auto cutFrame = [&](const float* frame) {
+    if (options.clip_cuts) cuts.addFrame(frame);
+  };
   if (!s.motion.empty()) {
     MotionFitOptions mo;
     mo.parts = s.motion.part_count;
@@ -229,30 +206,26 @@ Status makePlan(FrameSource* source, const EncodeOptions& options, const PlanOpt
     mo.step_fraction = options.motion_step;
     mo.knot_step = options.motion_knot_step;
     mo.knot_tolerance = options.motion_knot_tolerance;
-    PDEANIM_RETURN_IF_ERROR(fitMotionFrames(source, s.motion.vertex_part, mo, &p.motion));
+    PDEANIM_RETURN_IF_ERROR(fitMotionFrames(source, s.motion.vertex_part, mo, &p.motion, cutFrame));
     p.header.flags |= kHeaderFlagMotion;
+  } else if (options.clip_cuts) {
+    std::vector<float> frame(3ull * nv);
+    for (uint32_t f = 0; f < nf; ++f) {
+      PDEANIM_RETURN_IF_ERROR(source->readFrames(f, 1, frame.data()));
+      cutFrame(frame.data());
+    }
   }
+  if (options.clip_cuts)
+    for (const CutInfo& c : cuts.finish()) p.cuts.push_back(c.frame);
   if (step > 1) {
     PDEANIM_RETURN_IF_ERROR(checkCurvesOnEveryFrame(source, p.motion, bound, p.header.u_bits,
                                                     std::max<uint32_t>(1, options.threads), options.max_segment_frames,
                                                     &p.curves,
                                                     &stats->curve_splits));
     p.header.curve_count = static_cast<uint32_t>(p.curves.size());
-    bool chord = false, per_axis = false;
-    for (const Curve& c : p.curves) (c.param == ParamKind::Chord ? chord : per_axis) = true;
-    p.header.param = chord && per_axis ? 2 : (per_axis ? 1 : 0);
+    p.header.param = headerParam(p.curves);
   }
   if (options.progress) options.progress(0.8);
-  // The clip cuts of every frame (spec §8.14), with encode()'s reference length.
-  if (options.clip_cuts) {
-    CutDetector cuts(nv, sampled.stats.reference_length);
-    std::vector<float> frame(3ull * nv);
-    for (uint32_t f = 0; f < nf; ++f) {
-      PDEANIM_RETURN_IF_ERROR(source->readFrames(f, 1, frame.data()));
-      cuts.addFrame(frame.data());
-    }
-    for (const CutInfo& c : cuts.finish()) p.cuts.push_back(c.frame);
-  }
   placeholderSegments(nf, source->fps(), options.max_segment_frames, static_cast<uint32_t>(p.curves.size()),
                       &p.segments);
   p.header.segment_count = static_cast<uint32_t>(p.segments.size());
@@ -322,7 +295,7 @@ Status encodeRangeTo(FrameSource* source, const Encoded& plan, uint32_t frame_a,
   Encoded out = plan;
   std::vector<ValueChainState> state(work.size());
   Segment last_segment;  // the segment before g (its chains are what g continues)
-  std::vector<float> window, decoded(3ull * nv), frame(3ull * nv);
+  std::vector<float> decoded(3ull * nv), frame(3ull * nv);
   ErrorAccumulator all;
   const size_t curve_count = work.size();
   for (size_t g = first; g <= last; ++g) {
@@ -339,9 +312,12 @@ Status encodeRangeTo(FrameSource* source, const Encoded& plan, uint32_t frame_a,
     PDEANIM_RETURN_IF_ERROR(source->readFrames(f0, n, win.positions.data()));
     if (!plan.motion.empty())
       for (uint32_t j = 0; j < n; ++j) localFrame(plan.motion, h.fps, f0 + j, nv, win.frame(j), win.frame(j));
-    // Verifies `seg` (installed as segment g) on the frames it decides, read again.
+    // Verifies `seg` (installed as segment g) on the frames it decides, read again: *acc
+    // gets the range's errors with this segment's. Every earlier segment is within the
+    // bound, so the range's maximum is within it exactly when this segment's is.
     auto verify = [&](const Segment& seg, const Segment* previous, ErrorAccumulator* acc) -> Status {
       PDEANIM_RETURN_IF_ERROR(ev.setSegment(static_cast<uint32_t>(g), seg, previous));
+      *acc = all;
       for (uint32_t f = f0; f <= decided_end; ++f) {
         PDEANIM_RETURN_IF_ERROR(source->readFrames(f, 1, frame.data()));
         PDEANIM_RETURN_IF_ERROR(ev.evaluate(f / h.fps, decoded.data()));
@@ -377,7 +353,6 @@ Status encodeRangeTo(FrameSource* source, const Encoded& plan, uint32_t frame_a,
           seg.terms.insert(seg.terms.end(), terms[c][a].begin(), terms[c][a].end());
           seg.term_offsets.push_back(static_cast<uint32_t>(seg.terms.size()));
         }
-      seg_errors = ErrorAccumulator();
       PDEANIM_RETURN_IF_ERROR(verify(seg, previous, &seg_errors));
       fitted = seg_errors.finish().max <= bound;
     }
@@ -431,7 +406,6 @@ Status encodeRangeTo(FrameSource* source, const Encoded& plan, uint32_t frame_a,
     }
     if (use_grid) {
       seg = std::move(grid);
-      seg_errors = ErrorAccumulator();
       PDEANIM_RETURN_IF_ERROR(verify(seg, nullptr, &seg_errors));
       if (seg_errors.finish().max > bound)
         return Status(ErrorCode::Internal, "segment " + std::to_string(g) + " (" + frames(plan.segments[g]) +
@@ -439,12 +413,7 @@ Status encodeRangeTo(FrameSource* source, const Encoded& plan, uint32_t frame_a,
       for (ValueChainState& s : state) s.can_continue = false;  // the next segment starts its chains
       ++stats->grid_segments;
     }
-    // The accepted segment's errors, frame by frame, into the range's.
-    for (uint32_t f = f0; f <= decided_end; ++f) {
-      PDEANIM_RETURN_IF_ERROR(source->readFrames(f, 1, frame.data()));
-      PDEANIM_RETURN_IF_ERROR(ev.evaluate(f / h.fps, decoded.data()));
-      all.addFrame(frame.data(), decoded.data(), nv);
-    }
+    all = std::move(seg_errors);  // the range's errors with the accepted segment's
     // The segment before this one is no longer needed: nothing continues it.
     if (g > first) ev.core().dropSegment(static_cast<uint32_t>(g - 1));
     if (sink) {
@@ -559,12 +528,7 @@ Status encodeStreaming(FrameSource* source, const EncodeOptions& options, const 
   // every segment chunk decodes to a segment that encodes to that same chunk.
   RandomAccessReader reader;
   Status back = reader.open(result->bytes.data(), result->bytes.size());
-  Encoded stored = reader.staticPart();
-  Encoded expected = plan;
-  expected.header.max_error = static_cast<float>(stats.errors.max);
-  expected.segments.clear();
-  stored.segments.clear();
-  if (back.ok() && !encodedEqual(stored, expected))
+  if (back.ok() && !encodedEqual(staticCopy(reader.staticPart()), staticCopy(plan)))
     back = Status(ErrorCode::Internal, "the written file's static part is not the plan's; no file written");
   for (size_t g = 0; back.ok() && g < reader.segmentCount(); ++g) {
     Segment s;

@@ -1,5 +1,7 @@
 #include "tools/io/frame_sources.h"
 
+#include "tools/io/io_util.h"
+
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -93,7 +95,6 @@ Status meshTopology(const std::string& mesh_path, uint32_t points, const std::st
   return Status();
 }
 
-uint32_t le32(const unsigned char* p) { return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24; }
 uint32_t be32(const unsigned char* p) { return uint32_t(p[0]) << 24 | uint32_t(p[1]) << 16 | uint32_t(p[2]) << 8 | p[3]; }
 
 }  // namespace
@@ -103,27 +104,16 @@ Status openPc2Source(const std::string& mesh_path, const std::string& cache_path
                      CacheHeader* header) {
   auto s = std::make_unique<CacheFileSource>();
   PDEANIM_RETURN_IF_ERROR(s->open(cache_path));
-  unsigned char h[32];
-  if (s->size_ < sizeof h) return Status(ErrorCode::BadInput, cache_path + ": truncated PC2 header");
-  PDEANIM_RETURN_IF_ERROR(s->readAt(0, sizeof h, h));
-  if (std::memcmp(h, "POINTCACHE2\0", 12) != 0)
-    return Status(ErrorCode::BadInput, cache_path + ": not a PC2 file (signature is not \"POINTCACHE2\\0\")");
-  const int32_t version = static_cast<int32_t>(le32(h + 12)), points = static_cast<int32_t>(le32(h + 16));
-  const int32_t samples = static_cast<int32_t>(le32(h + 28));
-  if (version != 1) return Status(ErrorCode::BadInput, cache_path + ": unsupported PC2 fileVersion " + std::to_string(version));
-  if (points <= 0 || samples <= 0)
-    return Status(ErrorCode::BadInput, cache_path + ": PC2 numPoints/numSamples must be > 0");
-  const uint64_t want = 32 + 12ull * static_cast<uint64_t>(points) * static_cast<uint64_t>(samples);
-  if (want != s->size_)
-    return Status(ErrorCode::BadInput, cache_path + ": header declares " + std::to_string(points) + " points x " +
-                                           std::to_string(samples) + " samples = " + std::to_string(want) +
-                                           " bytes, file is " + std::to_string(s->size_) + " bytes");
-  s->points_ = static_cast<uint32_t>(points);
-  s->frames_ = static_cast<uint32_t>(samples);
-  s->data_offset_ = 32;
+  unsigned char h[kPc2HeaderBytes] = {};
+  if (s->size_ >= sizeof h) PDEANIM_RETURN_IF_ERROR(s->readAt(0, sizeof h, h));
+  Pc2Header header_fields;
+  PDEANIM_RETURN_IF_ERROR(parsePc2Header(cache_path, h, s->size_, &header_fields));
+  s->points_ = header_fields.points;
+  s->frames_ = header_fields.samples;
+  s->data_offset_ = kPc2HeaderBytes;
   CacheHeader fields;
-  fields.start_frame = fromBits(le32(h + 20));
-  fields.sample_rate = fromBits(le32(h + 24));
+  fields.start_frame = header_fields.start_frame;
+  fields.sample_rate = header_fields.sample_rate;
   s->fps_ = rate(fields);
   if (header) *header = fields;
   PDEANIM_RETURN_IF_ERROR(meshTopology(mesh_path, s->points_, cache_path, &s->triangles_));
@@ -156,16 +146,8 @@ Status openMddSource(const std::string& mesh_path, const std::string& mdd_path, 
     PDEANIM_RETURN_IF_ERROR(s->readAt(8, t.size(), t.data()));
     std::vector<float> times(frames);
     for (int32_t f = 0; f < frames; ++f) times[f] = fromBits(be32(t.data() + 4 * f));
-    double rate = 60.0;
-    if (frames > 1) {
-      const double dt = (static_cast<double>(times.back()) - times.front()) / (frames - 1);
-      bool uniform = dt > 0;
-      for (int32_t k = 0; uniform && k < frames; ++k)
-        uniform = std::fabs(times[k] - (times.front() + k * dt)) <= 1e-3 * dt + 1e-6 * std::fabs(times[k]);
-      if (!uniform)
-        return Status(ErrorCode::BadInput, mdd_path + ": the MDD's frame times are not uniform (--fps sets a rate)");
-      rate = 1.0 / dt;
-    }
+    double rate = 0.0;
+    PDEANIM_RETURN_IF_ERROR(mddFrameRate(mdd_path, times, &rate));
     s->fps_ = rate;
   }
   PDEANIM_RETURN_IF_ERROR(meshTopology(mesh_path, s->points_, mdd_path, &s->triangles_));

@@ -1,6 +1,7 @@
 #include "tools/io/io_util.h"
 
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 
 namespace pdeanim::io {
@@ -22,6 +23,29 @@ Status readWholeFile(const std::string& path, std::string* data) {
 
 Status lineError(const std::string& path, size_t line, const std::string& what) {
   return Status(ErrorCode::BadInput, path + ":" + std::to_string(line) + ": " + what);
+}
+
+namespace {
+
+// The rate of uniform times, or 0 if they are not uniform (within 0.1 % of the interval).
+double uniformRate(const std::vector<float>& t) {
+  if (t.size() < 2) return 60.0;
+  const double dt = (static_cast<double>(t.back()) - t.front()) / (t.size() - 1);
+  if (!(dt > 0)) return 0.0;
+  for (size_t k = 0; k < t.size(); ++k)
+    if (!(std::fabs(t[k] - (t.front() + k * dt)) <= 1e-3 * dt + 1e-6 * std::fabs(t[k]))) return 0.0;  // NaN: not uniform
+  return 1.0 / dt;
+}
+
+}  // namespace
+
+Status mddFrameRate(const std::string& path, const std::vector<float>& times, double* fps) {
+  const double rate = uniformRate(times);
+  if (!(rate > 0) || !std::isfinite(rate) || rate > 10000)
+    return Status(ErrorCode::BadInput, path + ": the MDD frame times are not uniform (or not increasing); "
+                                              "give the frame rate with --fps");
+  *fps = rate;
+  return Status();
 }
 
 }  // namespace pdeanim::io

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "format/status.h"
 
@@ -49,6 +50,21 @@ inline std::string_view nextToken(std::string_view* rest) {
   rest->remove_prefix(j);
   return token;
 }
+
+// The frame rate of an MDD's frame times: uniform within 0.1 % of the interval, increasing
+// and at most 10000 fps (one frame: 60), else BadInput naming `path` and --fps.
+Status mddFrameRate(const std::string& path, const std::vector<float>& times, double* fps);
+
+// The 32-byte header of a PC2 ("POINTCACHE2\0", version 1, points, startFrame, sampleRate,
+// samples), checked against the file's size before anything is allocated: counts > 0,
+// finite timing fields, header + points x samples x 12 bytes == file_size. BadInput
+// naming `path` otherwise.
+struct Pc2Header {
+  uint32_t points = 0, samples = 0;
+  float start_frame = 0.0f, sample_rate = 1.0f;
+};
+constexpr uint64_t kPc2HeaderBytes = 32;
+Status parsePc2Header(const std::string& path, const unsigned char* header, uint64_t file_size, Pc2Header* out);
 
 // Owns a FILE* so every early return closes it.
 class FileCloser {

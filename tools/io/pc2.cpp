@@ -24,7 +24,6 @@ namespace {
 
 constexpr char kPc2Magic[12] = {'P', 'O', 'I', 'N', 'T', 'C', 'A', 'C', 'H', 'E', '2', '\0'};
 constexpr int32_t kPc2Version = 1;
-constexpr uint64_t kPc2HeaderBytes = 32;
 constexpr uint64_t kPc2BytesPerPoint = 12;  // 3 x float32
 
 uint32_t readLE32(const unsigned char* p) {
@@ -69,45 +68,20 @@ Status readPc2Impl(const std::string& path, PointCache* cache) {
   if (!file.get()) return Status(ErrorCode::Io, path + ": cannot open: " + std::strerror(errno));
   uint64_t actual_size = 0;
   if (!fileSize(file.get(), &actual_size)) return Status(ErrorCode::Io, path + ": cannot determine file size");
-  if (actual_size < kPc2HeaderBytes)
-    return bad(path, "truncated PC2 header: file is " + std::to_string(actual_size) + " bytes, header needs " +
-                         std::to_string(kPc2HeaderBytes));
-
-  unsigned char header[kPc2HeaderBytes];
-  if (std::fread(header, 1, sizeof(header), file.get()) != sizeof(header))
+  unsigned char header[kPc2HeaderBytes] = {};
+  if (actual_size >= kPc2HeaderBytes && std::fread(header, 1, sizeof(header), file.get()) != sizeof(header))
     return Status(ErrorCode::Io, path + ": read error in header");
-  if (std::memcmp(header, kPc2Magic, sizeof(kPc2Magic)) != 0)
-    return bad(path, "not a PC2 file (signature is not \"POINTCACHE2\\0\")");
-  const int32_t version = readLEInt32(header + 12);
-  const int32_t num_points = readLEInt32(header + 16);
-  const float start_frame = readLEFloat(header + 20);
-  const float sample_rate = readLEFloat(header + 24);
-  const int32_t num_samples = readLEInt32(header + 28);
-  if (version != kPc2Version)
-    return bad(path, "unsupported PC2 fileVersion " + std::to_string(version) + " (only 1 is read)");
-  if (num_points <= 0) return bad(path, "PC2 numPoints is " + std::to_string(num_points) + " (must be > 0)");
-  if (num_samples <= 0) return bad(path, "PC2 numSamples is " + std::to_string(num_samples) + " (must be > 0)");
-  if (!std::isfinite(start_frame) || !std::isfinite(sample_rate))
-    return bad(path, "PC2 startFrame/sampleRate is not finite");
-
-  // The size check comes before any allocation: a 40-byte file claiming 2^31 points must
-  // fail here, not in operator new. points * 12 < 2^35 and samples < 2^31, so the product
-  // fits in 64 bits.
-  const uint64_t bytes_per_sample = static_cast<uint64_t>(num_points) * kPc2BytesPerPoint;
-  const uint64_t expected_size = kPc2HeaderBytes + bytes_per_sample * static_cast<uint64_t>(num_samples);
-  if (actual_size != expected_size)
-    return bad(path, std::string(actual_size < expected_size ? "truncated PC2" : "PC2 has trailing bytes") +
-                         ": header declares " + std::to_string(num_points) + " points x " +
-                         std::to_string(num_samples) + " samples = " + std::to_string(expected_size) +
-                         " bytes, file is " + std::to_string(actual_size) + " bytes");
-  const uint64_t float_count = bytes_per_sample / 4 * static_cast<uint64_t>(num_samples);
+  Pc2Header h;
+  PDEANIM_RETURN_IF_ERROR(parsePc2Header(path, header, actual_size, &h));
+  const uint64_t bytes_per_sample = static_cast<uint64_t>(h.points) * kPc2BytesPerPoint;
+  const uint64_t float_count = bytes_per_sample / 4 * static_cast<uint64_t>(h.samples);
   if (float_count > SIZE_MAX / sizeof(float)) return Status(ErrorCode::LimitExceeded, path + ": too large");
 
   PointCache result;
-  result.point_count = static_cast<uint32_t>(num_points);
-  result.sample_count = static_cast<uint32_t>(num_samples);
-  result.start_frame = start_frame;
-  result.sample_rate = sample_rate;
+  result.point_count = h.points;
+  result.sample_count = h.samples;
+  result.start_frame = h.start_frame;
+  result.sample_rate = h.sample_rate;
   result.positions.resize(static_cast<size_t>(float_count));
 
   // Decoded in blocks so the byte buffer stays small next to the float array.
@@ -134,6 +108,37 @@ Status readPc2Impl(const std::string& path, PointCache* cache) {
 }
 
 }  // namespace
+
+Status parsePc2Header(const std::string& path, const unsigned char* header, uint64_t file_size, Pc2Header* out) {
+  auto bad = [&](const std::string& what) { return Status(ErrorCode::BadInput, path + ": " + what); };
+  if (file_size < kPc2HeaderBytes)
+    return bad("truncated PC2 header: file is " + std::to_string(file_size) + " bytes, header needs " +
+               std::to_string(kPc2HeaderBytes));
+  if (std::memcmp(header, kPc2Magic, sizeof(kPc2Magic)) != 0) return bad("not a PC2 file (signature is not \"POINTCACHE2\\0\")");
+  const int32_t version = readLEInt32(header + 12);
+  const int32_t num_points = readLEInt32(header + 16);
+  const float start_frame = readLEFloat(header + 20);
+  const float sample_rate = readLEFloat(header + 24);
+  const int32_t num_samples = readLEInt32(header + 28);
+  if (version != kPc2Version) return bad("unsupported PC2 fileVersion " + std::to_string(version) + " (only 1 is read)");
+  if (num_points <= 0) return bad("PC2 numPoints is " + std::to_string(num_points) + " (must be > 0)");
+  if (num_samples <= 0) return bad("PC2 numSamples is " + std::to_string(num_samples) + " (must be > 0)");
+  if (!std::isfinite(start_frame) || !std::isfinite(sample_rate)) return bad("PC2 startFrame/sampleRate is not finite");
+  // points * 12 < 2^35 and samples < 2^31, so the product fits in 64 bits.
+  const uint64_t bytes_per_sample = static_cast<uint64_t>(num_points) * kPc2BytesPerPoint;
+  const uint64_t expected_size = kPc2HeaderBytes + bytes_per_sample * static_cast<uint64_t>(num_samples);
+  if (file_size != expected_size)
+    return bad(std::string(file_size < expected_size ? "truncated PC2" : "PC2 has trailing bytes") +
+               ": header declares " + std::to_string(num_points) + " points x " + std::to_string(num_samples) +
+               " samples = " + std::to_string(expected_size) + " bytes, file is " + std::to_string(file_size) +
+               " bytes");
+  out->points = static_cast<uint32_t>(num_points);
+  out->samples = static_cast<uint32_t>(num_samples);
+  out->start_frame = start_frame;
+  out->sample_rate = sample_rate;
+  return Status();
+}
+
 
 Status readPc2(const std::string& path, PointCache* cache) {
   try {

@@ -14,6 +14,7 @@
 
 #include "format/pdeanim_format.h"
 #include "tools/io/animation_io.h"
+#include "tools/io/io_util.h"
 #include "tools/io/output_files.h"
 
 namespace pdeanim::io {
@@ -40,16 +41,6 @@ void putBEFloat(std::vector<uint8_t>* out, float v) {
 bool fileExists(const std::string& path) {
   struct stat st;
   return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
-}
-
-// The rate of uniform times, or 0 if they are not uniform (within 0.1 % of the interval).
-double uniformRate(const std::vector<float>& t) {
-  if (t.size() < 2) return 60.0;
-  const double dt = (static_cast<double>(t.back()) - t.front()) / (t.size() - 1);
-  if (!(dt > 0)) return 0.0;
-  for (size_t k = 0; k < t.size(); ++k)
-    if (!(std::fabs(t[k] - (t.front() + k * dt)) <= 1e-3 * dt + 1e-6 * std::fabs(t[k]))) return 0.0;  // NaN: not uniform
-  return 1.0 / dt;
 }
 
 }  // namespace
@@ -113,10 +104,7 @@ Status loadMddAnimation(const std::string& mesh_path, const std::string& mdd_pat
     MddCache cache;
     PDEANIM_RETURN_IF_ERROR(readMdd(mdd_path, &cache));
     if (fps <= 0 && cache.point_count == mesh.positions.size() / 3) {
-      fps = uniformRate(cache.times);
-      if (!(fps > 0) || !std::isfinite(fps) || fps > 10000)
-        return Status(ErrorCode::BadInput, mdd_path + ": the MDD frame times are not uniform (or not increasing); "
-                                                      "give the frame rate with --fps");
+      PDEANIM_RETURN_IF_ERROR(mddFrameRate(mdd_path, cache.times, &fps));
     }
     return animationFromMeshAndCache(mesh_path, mdd_path, std::move(mesh), cache.point_count, cache.frame_count,
                                      std::move(cache.positions), fps, anim, warning);

@@ -260,7 +260,7 @@ int runEncode(EncodeArgs args) {
   }
   // No output may be an input (or another output): checked on the files themselves
   // before anything is read or written.
-  Status st = io::checkOutputs({args.mesh, args.cache, args.mdd, args.gltf, args.curves_file},
+  Status st = io::checkOutputs({args.mesh, args.cache, args.mdd, args.gltf, args.curves_file, args.plan},
                                {args.output, args.json_path == "-" ? std::string() : args.json_path});
   if (!st.ok()) {
     std::fprintf(stderr, "pdeanim %s: %s\n", name, st.toString().c_str());

@@ -95,6 +95,12 @@ TEST_F(PlanCli, BadRangesAndPartialsAreOneLineAndWriteNothing) {
   r = run("join " + in("p0.pdeanim") + " " + in("plan.pdeanim") + " -o " + in("bad.pdeanim"));
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("encodes no segment"), std::string::npos) << r.err;
+  // The plan is an input: a range may not overwrite it.
+  const std::string plan_bytes = slurp(in("plan.pdeanim"));
+  r = run("encode --plan " + in("plan.pdeanim") + " " + src() + " --frames 0:20 -o " + in("plan.pdeanim"));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.lines(), 1u) << r.err;
+  EXPECT_EQ(slurp(in("plan.pdeanim")), plan_bytes);
   r = run("encode --plan " + in("plan.pdeanim") + " --stream " + src() + " -o " + in("bad.pdeanim"));
   EXPECT_EQ(r.code, 2);
   EXPECT_FALSE(exists(in("bad.pdeanim")));

@@ -1,6 +1,6 @@
-// Shared fixtures of the encoder tests (test_encode, test_encode_value, test_cuts): a
-// small procedural bar and the largest error of a decoded file against its source,
-// computed from scratch with the runtime Evaluator (not with the encoder's own check).
+// Shared fixtures of the encoder tests (test_encode, test_encode_value, test_cuts, test_plan) and of
+// the runtime tests that need encoder output: a small procedural bar, one encoded, and the largest
+// error of a decoded file against its source, computed from scratch with the runtime Evaluator.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "codec/encode_file.h"
 #include "runtime/evaluate.h"
 #include "format/pdeanim_format.h"
 #include "tools/sim/procedural.h"
@@ -27,6 +28,28 @@ inline Animation smallBar(sim::Motion motion, uint32_t frames = 40, double noise
   o.noise = noise;
   o.fps = fps;
   return sim::makeBar(o);
+}
+
+// A rings x 8 tube of `frames` frames in the given motion (noise 2e-3 for Motion::Noise)
+// through encodeFile with `parts` and segments of segment_frames, read back.
+inline Encoded encodedBar(sim::Motion motion, int parts, double max_error, uint32_t rings, uint32_t frames,
+                          uint32_t segment_frames) {
+  sim::BarOptions b;
+  b.rings = rings;
+  b.sides = 8;
+  b.frames = frames;
+  b.motion = motion;
+  b.noise = motion == sim::Motion::Noise ? 2e-3 : 0.0;
+  const Animation anim = sim::makeBar(b);
+  EncodeOptions o;
+  o.max_error = max_error;
+  o.max_segment_frames = segment_frames;
+  o.parts = parts;
+  EncodeResult r;
+  EXPECT_TRUE(encodeFile(anim, o, "{}", &r).ok());
+  Encoded e;
+  EXPECT_TRUE(readEncoded(r.bytes.data(), r.bytes.size(), &e).ok());
+  return e;
 }
 
 // Largest Euclidean vertex error of source frame f (evaluated at t = f / fps).

@@ -13,28 +13,14 @@
 #include "format/pdeanim_format.h"
 #include "runtime/evaluate.h"
 #include "runtime/evaluate_internal.h"
+#include "tests/encode_fixtures.h"
 #include "tools/sim/procedural.h"
 
 namespace pdeanim {
 namespace {
 
-Encoded barEncoded(sim::Motion motion, int parts, double max_error) {
-  sim::BarOptions b;
-  b.rings = 15;
-  b.sides = 8;
-  b.frames = 72;
-  b.motion = motion;
-  b.noise = motion == sim::Motion::Noise ? 2e-3 : 0.0;
-  const Animation anim = sim::makeBar(b);
-  EncodeOptions o;
-  o.max_error = max_error;
-  o.max_segment_frames = 24;  // three segments: continued chains
-  o.parts = parts;
-  EncodeResult r;
-  EXPECT_TRUE(encodeFile(anim, o, "{}", &r).ok());
-  Encoded e;
-  EXPECT_TRUE(readEncoded(r.bytes.data(), r.bytes.size(), &e).ok());
-  return e;
+Encoded barEncoded(sim::Motion motion, int parts, double max_error) {  // three segments: continued chains
+  return testing_fixtures::encodedBar(motion, parts, max_error, 15, 72, 24);
 }
 
 std::vector<double> times(const Evaluator& ev) {

@@ -410,35 +410,32 @@ struct PackedKnotRef {
   float operator[](size_t j) const { return values[idx[j]]; }
 };
 
-// findPiece over packed knots: `below` is the number of the segment's knot_values <= tau,
-// so a knot is <= tau exactly when its byte is below it; the same branch-free bisection.
-inline uint32_t findPiecePacked(const uint8_t* idx, uint32_t pieces, uint32_t below) {
-  uint32_t len = pieces - 1;  // knots searched
-  if (len == 0) return 1;
-  const uint8_t* base = idx;
-  while (len > 1) {
-    const uint32_t half = len / 2;
-    base = base[half] < below ? base + half : base;
-    len -= half;
-  }
-  return 1 + static_cast<uint32_t>(base - idx) + (*base < below ? 1u : 0u);
-}
-
 // The piece holding tau: the first whose upper knot is above tau, or the last (which
 // also holds tau = 1). Knots strictly increase (resolveSegment checks it), so that index
-// is the number of knots below the last that are <= tau: found by a binary search whose
-// steps depend only on the piece count (no branch on the data, so a random tau
-// mispredicts none), the index std::upper_bound gives.
-inline uint32_t findPiece(const float* knots, uint32_t pieces, double tau) {
+// is the number of knots below the last that are at or below tau (`at_or_below(knot)`):
+// found by a binary search whose steps depend only on the piece count (no branch on the
+// data, so a random tau mispredicts none), the index std::upper_bound gives.
+template <typename K, typename AtOrBelow>
+inline uint32_t bisectPieces(const K* knots, uint32_t pieces, AtOrBelow at_or_below) {
   uint32_t len = pieces - 1;  // knots searched
   if (len == 0) return 1;
-  const float* base = knots;
+  const K* base = knots;
   while (len > 1) {
     const uint32_t half = len / 2;
-    base = static_cast<double>(base[half]) <= tau ? base + half : base;
+    base = at_or_below(base[half]) ? base + half : base;
     len -= half;
   }
-  return 1 + static_cast<uint32_t>(base - knots) + (static_cast<double>(*base) <= tau ? 1u : 0u);
+  return 1 + static_cast<uint32_t>(base - knots) + (at_or_below(*base) ? 1u : 0u);
+}
+
+inline uint32_t findPiece(const float* knots, uint32_t pieces, double tau) {
+  return bisectPieces(knots, pieces, [tau](float k) { return static_cast<double>(k) <= tau; });
+}
+
+// findPiece over packed knots: `below` is the number of the segment's knot_values <= tau,
+// so a knot is <= tau exactly when its byte is below it.
+inline uint32_t findPiecePacked(const uint8_t* idx, uint32_t pieces, uint32_t below) {
+  return bisectPieces(idx, pieces, [below](uint8_t b) { return b < below; });
 }
 
 // tau of t in a segment, as evaluate() computes it.

@@ -109,6 +109,11 @@ std::string metadataJson(const EncodeArgs& args, const EncodeOptions& o) {
   return j.dump();
 }
 
+// An OBJ sequence has no frame rate: without --fps one is assumed, with a warning.
+void objSequenceRate(const EncodeArgs& args, std::string* warning) {
+  if (!args.fps_given) *warning = "an OBJ sequence has no frame rate: assumed " + humanNumber(args.fps) + " fps (--fps sets it)";
+}
+
 // A plan's metadata: the file's own (metadataJson) and, under "plan", the encoder
 // options its ranges must use; join removes "plan" (tools/cmd_join.cpp).
 std::string planMetadataJson(const EncodeArgs& args, const EncodeOptions& o) {
@@ -180,7 +185,7 @@ Status loadSource(EncodeArgs* args, Animation* anim, std::string* warning, std::
   }
   if (!args->obj_sequence.empty()) {
     PDEANIM_RETURN_IF_ERROR(io::loadObjSequence(args->obj_sequence, args->fps, anim, read));
-    if (!args->fps_given) *warning = "an OBJ sequence has no frame rate: assumed " + humanNumber(args->fps) + " fps (--fps sets it)";
+    objSequenceRate(*args, warning);
     return Status();
   }
   if (!args->mdd.empty()) {
@@ -211,7 +216,7 @@ Status openSource(EncodeArgs* args, Animation* held, std::unique_ptr<FrameSource
   }
   if (!args->obj_sequence.empty()) {
     PDEANIM_RETURN_IF_ERROR(io::openObjSequenceSource(args->obj_sequence, args->fps, out, read));
-    if (!args->fps_given) *warning = "an OBJ sequence has no frame rate: assumed " + humanNumber(args->fps) + " fps (--fps sets it)";
+    objSequenceRate(*args, warning);
     return Status();
   }
   if (!args->mdd.empty()) {

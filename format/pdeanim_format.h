@@ -303,6 +303,11 @@ class RandomAccessReader {
   void releaseStaticBulk();
   // Bytes the index holds (its vectors' sizes; the file is the caller's).
   size_t heldBytes() const;
+  // The caller has checked these very bytes with readEncoded (which validates every
+  // segment as loadSegment does) and they cannot change while the index lives (its own
+  // copy): loadSegment then decodes without validating again. The decoding itself keeps
+  // every check it makes on any input.
+  void setVerified() { verified_ = true; }
 
  private:
   const uint8_t* data_ = nullptr;
@@ -314,6 +319,7 @@ class RandomAccessReader {
   std::vector<SeekEntry> seek_;
   uint64_t topo_offset_ = 0, motn_offset_ = 0;  // file offsets of 'TOPO' and 'MOTN' (0: none)
   bool open_ = false;
+  bool verified_ = false;
 };
 
 // --- Streaming -----------------------------------------------------------------------

@@ -234,7 +234,7 @@ size_t segmentForTime(const std::vector<Segment>& s, double t) {
 // --- RandomAccessReader -------------------------------------------------------------------------
 
 Status RandomAccessReader::open(const uint8_t* data, size_t size, const Limits& limits) {
-  open_ = false;
+  open_ = verified_ = false;
   static_ = Encoded();
   basis_counts_.clear();
   seek_.clear();
@@ -351,7 +351,8 @@ Status RandomAccessReader::loadSegment(size_t index, Segment* out) const {
     PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, h.raw_size, static_.header.curve_count, limits_, version_minor_, &s), where));
   // The previous segment is not read (random access touches one chunk), so the
   // HermiteCont checks that need it are left to readEncoded / StreamDecoder.
-  PDEANIM_RETURN_IF_ERROR(withContext(validateSegment(static_.header, basis_counts_, s, index, nullptr, limits_), where));
+  if (!verified_)
+    PDEANIM_RETURN_IF_ERROR(withContext(validateSegment(static_.header, basis_counts_, s, index, nullptr, limits_), where));
   if (doubleBits(s.t0) != doubleBits(e.t0) || doubleBits(s.t1) != doubleBits(e.t1))
     return Status(ErrorCode::Corrupt, where + ": t0, t1 differ from the seek table");
   *out = std::move(s);

@@ -29,13 +29,19 @@ size_t segmentBytes(const Segment& s) {
 
 Status Decoder::open(const uint8_t* data, size_t size) {
   // The whole file is checked once (checksums, structure, every segment), then only the
-  // static part is kept decoded.
+  // static part is kept decoded. The copy is what is checked, so the segments decoded
+  // from it later need no second validation.
+  bytes_.assign(data, data + size);
   {
     Encoded whole;
-    PDEANIM_RETURN_IF_ERROR(readEncoded(data, size, &whole));
+    const Status s = readEncoded(bytes_.data(), bytes_.size(), &whole);
+    if (!s.ok()) {
+      std::vector<uint8_t>().swap(bytes_);
+      return s;
+    }
   }
-  bytes_.assign(data, data + size);
   PDEANIM_RETURN_IF_ERROR(index_.open(bytes_.data(), bytes_.size()));
+  index_.setVerified();
   EvaluatorOptions lazy = options_;
   lazy.triangles = false;  // decoded from the file once normals are asked for
   // A file of grid segments only needs no curve data.
@@ -188,14 +194,23 @@ Status Decoder::ensureSegmentLocked(uint32_t i, double t) {
     // the frames decoded freed as playback moves on (a t before them loads it again).
     GridFrameReader reader;
     PDEANIM_RETURN_IF_ERROR(index_.loadGridSegment(i, &reader, window ? t + 0.75 * w : std::numeric_limits<double>::infinity()));
+    ++chunk_decodes_;
     notePeak(reader.loadBytes());  // the decompressed payload next to its packed residuals
     PDEANIM_RETURN_IF_ERROR(core.setGridSegment(i, std::move(reader), window));
   } else {
     Segment seg, prev;
     PDEANIM_RETURN_IF_ERROR(index_.loadSegment(i, &seg));
+    ++chunk_decodes_;
     const bool needs_prev = segmentContinues(seg);
-    if (needs_prev) PDEANIM_RETURN_IF_ERROR(index_.loadSegment(i - 1, &prev));
-    PDEANIM_RETURN_IF_ERROR(evaluator_.setSegment(i, seg, needs_prev ? &prev : nullptr));
+    if (needs_prev && core.canContinueLoaded(i)) {  // forward playback: i-1 is the segment loaded
+      PDEANIM_RETURN_IF_ERROR(core.setSegmentAfterLoaded(i, seg));
+    } else {
+      if (needs_prev) {
+        PDEANIM_RETURN_IF_ERROR(index_.loadSegment(i - 1, &prev));
+        ++chunk_decodes_;
+      }
+      PDEANIM_RETURN_IF_ERROR(evaluator_.setSegment(i, seg, needs_prev ? &prev : nullptr));
+    }
     notePeak(segmentBytes(seg) + segmentBytes(prev));
     if (window) {
       entry.t0 = std::max(e.t0, t - 0.25 * w);

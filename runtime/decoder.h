@@ -90,6 +90,9 @@ class Decoder {
   // whole file is not counted. For streams, both are the bytes held.
   size_t memoryBytes() const;
   size_t peakMemoryBytes() const;
+  // Segment chunks decoded since open (complete files): a load of a continued segment
+  // decodes its predecessor too unless that one is the segment loaded.
+  uint64_t segmentChunkDecodes() const { return chunk_decodes_.load(std::memory_order_relaxed); }
 
   const Evaluator& evaluator() const { return evaluator_; }
 
@@ -126,6 +129,7 @@ class Decoder {
   EvaluatorOptions options_;
   bool ready_ = false;                       // the evaluator's static part is built
   size_t segments_added_ = 0;
+  mutable std::atomic<uint64_t> chunk_decodes_{0};
   mutable size_t peak_bytes_ = 0;            // most held + transient at once in a lazy decode (cache_mutex_)
   // Between source frames (spec §12.13): the frames around the last t, evaluated through
   // evaluateClosed. sampler_mutex_: evaluate and prepare exclusive, evaluateRange shared;

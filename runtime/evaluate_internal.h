@@ -53,6 +53,15 @@ class EvaluatorCore {
   // Random access: installs segment `index` (of header.segment_count) out of order;
   // `previous` must be segment index-1 when the segment has HermiteCont terms.
   Status setSegment(uint32_t index, const Segment& segment, const Segment* previous);
+  // setSegment with segment index-1 as the loaded one (whole, not windowed): a continued
+  // chain reads only its last pieces, which resolve the same from it as from the decoded
+  // segment, so the positions are setSegment's bit for bit. InvalidArgument unless
+  // canContinueLoaded(index).
+  Status setSegmentAfterLoaded(uint32_t index, const Segment& segment);
+  bool canContinueLoaded(uint32_t index) const {
+    return index > 0 && index < segment_count_ && segments_[index - 1].loaded && !segments_[index - 1].curves_windowed &&
+           !segments_[index - 1].windowed;
+  }
 
   // Random access with bounded memory: frees segment `index` (it evaluates as not
   // available until set again). Not concurrently with evaluate().

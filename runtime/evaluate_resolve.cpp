@@ -442,6 +442,11 @@ Status EvaluatorCore::setSegment(uint32_t index, const Segment& segment, const S
   return resolveSegment(segment, previous ? &prev : nullptr, &segments_[index]);
 }
 
+Status EvaluatorCore::setSegmentAfterLoaded(uint32_t index, const Segment& segment) {
+  if (!canContinueLoaded(index)) return Status(ErrorCode::InvalidArgument, "segment index-1 is not loaded whole");
+  return resolveSegment(segment, &segments_[index - 1], &segments_[index]);
+}
+
 double EvaluatorCore::policyTime(double t) const {
   const double dur = t_end_ - t_start_;
   if (options_.policy == TimePolicy::Loop && dur > 0) {

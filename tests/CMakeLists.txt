@@ -37,7 +37,8 @@ if(PDEANIM_BUILD_TOOLS)
   # The C API over encoder-written files (these make their inputs with tools/sim).
   pdeanim_test_program(pdeanim_capi_tests main LIBS pdeanim_tools pdeanim_c SOURCES
     runtime/test_capi_lazy.cpp runtime/test_capi_memory.cpp runtime/test_capi_range.cpp runtime/test_decoder.cpp
-    runtime/test_eval_kernel_paths.cpp runtime/test_packed_knots.cpp runtime/test_segment_window.cpp)
+    runtime/test_decoder_loads.cpp runtime/test_eval_kernel_paths.cpp runtime/test_packed_knots.cpp
+    runtime/test_segment_window.cpp)
   pdeanim_test_program(pdeanim_encoder_tests main LIBS pdeanim_tools pdeanim_paper Eigen3::Eigen SOURCES
     encoder/test_baselines.cpp encoder/test_curves.cpp encoder/test_cuts.cpp encoder/test_encode.cpp
     encoder/test_encode_file.cpp encoder/test_encode_value.cpp encoder/test_fit.cpp encoder/test_motion_fit.cpp

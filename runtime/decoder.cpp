@@ -142,7 +142,7 @@ bool Decoder::available(double t) const {
 
 // Holds the motion knots of the loaded model segments (grid segments need none), decoded
 // again from 'MOTN' when that range changes.
-Status Decoder::syncMotionLocked() {
+Status Decoder::syncMotionLocked(const Motion* decoded) {
   if (!kMotionKnotsPerSegment) return Status();
   EvaluatorCore& core = evaluator_.core();
   uint32_t first = UINT32_MAX, last = 0;
@@ -161,6 +161,7 @@ Status Decoder::syncMotionLocked() {
     return Status();
   }
   if (held && held_first == first && held_last == last) return Status();
+  if (decoded) return core.setMotionKnots(*decoded, first, last);
   Motion knots;
   PDEANIM_RETURN_IF_ERROR(index_.loadMotionKnots(&knots));
   notePeak((knots.rot.size() + knots.trans.size()) * sizeof(int32_t));
@@ -189,41 +190,86 @@ Status Decoder::ensureSegmentLocked(uint32_t i, double t) {
   const double fps = index_.staticPart().header.fps;
   const bool window = window_frames_ > 0 && fps > 0;
   const double w = window ? window_frames_ / fps : 0.0;
-  if (index_.segmentIsGrid(i)) {
-    // With a window: the residuals of the frames up to 3/4 of it ahead of t, and those of
-    // the frames decoded freed as playback moves on (a t before them loads it again).
-    GridFrameReader reader;
-    PDEANIM_RETURN_IF_ERROR(index_.loadGridSegment(i, &reader, window ? t + 0.75 * w : std::numeric_limits<double>::infinity()));
-    ++chunk_decodes_;
-    notePeak(reader.loadBytes());  // the decompressed payload next to its packed residuals
-    PDEANIM_RETURN_IF_ERROR(core.setGridSegment(i, std::move(reader), window));
-  } else {
-    Segment seg, prev;
-    PDEANIM_RETURN_IF_ERROR(index_.loadSegment(i, &seg));
-    ++chunk_decodes_;
-    const bool needs_prev = segmentContinues(seg);
-    if (needs_prev && core.canContinueLoaded(i)) {  // forward playback: i-1 is the segment loaded
-      PDEANIM_RETURN_IF_ERROR(core.setSegmentAfterLoaded(i, seg));
-    } else {
-      if (needs_prev) {
-        PDEANIM_RETURN_IF_ERROR(index_.loadSegment(i - 1, &prev));
-        ++chunk_decodes_;
-      }
-      PDEANIM_RETURN_IF_ERROR(evaluator_.setSegment(i, seg, needs_prev ? &prev : nullptr));
-    }
-    notePeak(segmentBytes(seg) + segmentBytes(prev));
-    if (window) {
-      entry.t0 = std::max(e.t0, t - 0.25 * w);
-      entry.t1 = std::min(e.t1, t + 0.75 * w);
-      PDEANIM_RETURN_IF_ERROR(core.windowSegment(i, entry.t0, entry.t1));
-    }
+  const bool grid = index_.segmentIsGrid(i);
+  // Made ready by prefetch() for this window, holding t.
+  const bool taken = prefetched_.seg.index == i && prefetched_.window_frames == window_frames_ && t <= prefetched_.until;
+  Prefetched pre;
+  if (taken) pre = std::move(prefetched_);
+  else PDEANIM_RETURN_IF_ERROR(prepareSegmentLocked(i, t, &pre));
+  core.installSegment(&pre.seg);
+  if (!grid && window) {
+    entry.t0 = std::max(e.t0, t - 0.25 * w);
+    entry.t1 = std::min(e.t1, t + 0.75 * w);
+    PDEANIM_RETURN_IF_ERROR(core.windowSegment(i, entry.t0, entry.t1));
   }
   cached_.push_back(entry);
   while (cached_.size() > kCachedSegments) {
     core.dropSegment(cached_.front().index);
     cached_.erase(cached_.begin());
   }
-  return syncMotionLocked();
+  return syncMotionLocked(pre.has_knots ? &pre.knots : nullptr);
+}
+
+Status Decoder::prepareSegmentLocked(uint32_t i, double t, Prefetched* pre) const {
+  const EvaluatorCore& core = evaluator_.core();
+  const double fps = index_.staticPart().header.fps;
+  const bool window = window_frames_ > 0 && fps > 0;
+  const double w = window ? window_frames_ / fps : 0.0;
+  EvaluatorCore::PreparedSegment* out = &pre->seg;
+  pre->window_frames = window_frames_;
+  pre->until = std::numeric_limits<double>::infinity();
+  if (index_.segmentIsGrid(i)) {
+    // With a window: the residuals of the frames up to 3/4 of it ahead of t, and those of
+    // the frames decoded freed as playback moves on (a t before them loads it again).
+    GridFrameReader reader;
+    if (window) pre->until = t + 0.75 * w;
+    PDEANIM_RETURN_IF_ERROR(index_.loadGridSegment(i, &reader, pre->until));
+    ++chunk_decodes_;
+    notePeak(reader.loadBytes());  // the decompressed payload next to its packed residuals
+    return core.prepareGridSegment(i, std::move(reader), window, out);
+  }
+  Segment seg, prev;
+  PDEANIM_RETURN_IF_ERROR(index_.loadSegment(i, &seg));
+  ++chunk_decodes_;
+  // Forward playback: a continued segment resolves against i-1, the segment loaded.
+  const bool needs_prev = segmentContinues(seg) && !core.canContinueLoaded(i);
+  if (needs_prev) {
+    PDEANIM_RETURN_IF_ERROR(index_.loadSegment(i - 1, &prev));
+    ++chunk_decodes_;
+  }
+  PDEANIM_RETURN_IF_ERROR(core.prepareSegment(i, seg, needs_prev ? &prev : nullptr, out));
+  notePeak(segmentBytes(seg) + segmentBytes(prev) + out->bytes());
+  return Status();
+}
+
+Status Decoder::prefetch(double t) {
+  if (!std::isfinite(t)) return Status(ErrorCode::BadInput, "t must be a finite number of seconds");
+  if (!ready_) return Status(ErrorCode::NotAvailable, "the static part has not arrived");
+  if (streaming_) return Status();  // a stream holds every segment as it arrives
+  double times[4];
+  const int n = sampler_.timesFor(evaluator_.policyTime(t), times);
+  const double tp = evaluator_.policyTime(times[n - 1]);
+  const uint32_t i = static_cast<uint32_t>(index_.findSegment(tp));
+  std::lock_guard<std::mutex> one(prefetch_mutex_);
+  Prefetched pre;
+  {
+    // Shared: evaluations go on meanwhile; a load they need waits for this one.
+    std::shared_lock<std::shared_mutex> lock(cache_mutex_);
+    const EvaluatorCore& core = evaluator_.core();
+    if ((core.segmentLoaded(i) && core.segmentHolds(i, tp)) || prefetched_.seg.index == i) return Status();
+    PDEANIM_RETURN_IF_ERROR(prepareSegmentLocked(i, tp, &pre));
+    const SeekEntry& e = index_.seekTable()[i];
+    uint32_t first = 0, last = 0;
+    core.motionKnotsFor(e.t0, e.t1, &first, &last);
+    if (kMotionKnotsPerSegment && !index_.segmentIsGrid(i) && first <= last) {
+      PDEANIM_RETURN_IF_ERROR(index_.loadMotionKnots(&pre.knots));
+      pre.has_knots = true;
+    }
+  }
+  std::unique_lock<std::shared_mutex> lock(cache_mutex_);
+  prefetched_ = std::move(pre);
+  notePeak(0);
+  return Status();
 }
 
 // The triangles for normals, decoded from 'TOPO' the first time they are needed.
@@ -318,7 +364,7 @@ size_t Decoder::memoryBytes() const {
 
 size_t Decoder::peakMemoryBytes() const {
   std::shared_lock<std::shared_mutex> lock(cache_mutex_);
-  return std::max(peak_bytes_, heldBytes());
+  return std::max(peak_bytes_.load(std::memory_order_relaxed), heldBytes());
 }
 
 }  // namespace pdeanim

@@ -20,12 +20,14 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <mutex>
 #include <shared_mutex>
 #include <vector>
 
 #include "format/pdeanim_format.h"
 #include "format/status.h"
 #include "runtime/evaluate.h"
+#include "runtime/evaluate_internal.h"
 #include "runtime/frame_sampler.h"
 
 namespace pdeanim {
@@ -78,6 +80,13 @@ class Decoder {
   // as whole poses until a prepare at other frames), so that concurrent evaluateRange
   // calls at t only read.
   Status prepare(double t);
+  // Loads what evaluate(t) will need of a complete file (the segment of the last source
+  // time t reads, and its motion knots) into a spare slot while other threads evaluate:
+  // for an engine's worker, ahead of playback. The evaluation that first needs it takes
+  // it over without decoding. Holds one prefetched segment (a later prefetch replaces
+  // it); a no-op for a stream and when t's segment is loaded or prefetched. May run
+  // concurrently with evaluate, evaluateRange, prepare and the queries.
+  Status prefetch(double t);
   // Positions of vertices [first, first + count) at t, written at their places in a
   // 3 * vertex_count buffer (nothing else is written): bit for bit those of evaluate(t).
   // Only reads: NotAvailable unless prepare(t) (or an evaluation at t) loaded what t
@@ -103,18 +112,37 @@ class Decoder {
     uint32_t index = 0;
     double t0 = 0, t1 = 0;
   };
+  // A segment prefetch() made ready, with the motion knots its evaluation reads.
+  struct Prefetched {
+    EvaluatorCore::PreparedSegment seg;
+    uint32_t window_frames = 0;  // the window it was made for
+    double until = 0;            // a windowed grid segment holds the frames up to this time
+    bool has_knots = false;
+    Motion knots;
+    size_t bytes() const { return seg.bytes() + (knots.rot.size() + knots.trans.size()) * sizeof(int32_t); }
+  };
   size_t heldBytes() const {
-    return bytes_.size() + evaluator_.memoryBytes() + index_.heldBytes() + sampler_bytes_.load(std::memory_order_relaxed);
+    return bytes_.size() + evaluator_.memoryBytes() + index_.heldBytes() + sampler_bytes_.load(std::memory_order_relaxed) +
+           prefetched_.bytes();
   }
   // Records held + `transient` (the buffers of a decode in progress) as a peak.
-  void notePeak(size_t transient) const { peak_bytes_ = std::max(peak_bytes_, heldBytes() + transient); }
+  void notePeak(size_t transient) const {
+    const size_t now = heldBytes() + transient;
+    size_t was = peak_bytes_.load(std::memory_order_relaxed);
+    while (was < now && !peak_bytes_.compare_exchange_weak(was, now, std::memory_order_relaxed)) {
+    }
+  }
   Status syncStream();
   // The closed form (or grid frame) at t, loading what t needs: the position of spec
   // §12.2-12.12, which between frames of a 2.3 file is only the frames' source.
   Status evaluateClosed(double t, float* positions, float* normals) const;
   void initSampler(const Header& header, const std::vector<uint32_t>& cuts);
-  // The caller holds cache_mutex_ exclusively.
-  Status syncMotionLocked();
+  // Segment i made ready for t (a grid segment's reader, or its resolved terms) without
+  // touching what is loaded; the caller holds cache_mutex_ (shared is enough).
+  Status prepareSegmentLocked(uint32_t i, double t, Prefetched* out) const;
+  // The caller holds cache_mutex_ exclusively. `decoded`: the file's motion knots, when
+  // already decoded (else they are decoded from 'MOTN' if needed).
+  Status syncMotionLocked(const Motion* decoded = nullptr);
   Status ensureSegmentLocked(uint32_t i, double t);
   Status ensureTrianglesLocked();
 
@@ -130,7 +158,9 @@ class Decoder {
   bool ready_ = false;                       // the evaluator's static part is built
   size_t segments_added_ = 0;
   mutable std::atomic<uint64_t> chunk_decodes_{0};
-  mutable size_t peak_bytes_ = 0;            // most held + transient at once in a lazy decode (cache_mutex_)
+  std::mutex prefetch_mutex_;                // one prefetch at a time
+  mutable Prefetched prefetched_;            // written with cache_mutex_ exclusive
+  mutable std::atomic<size_t> peak_bytes_{0};  // most held + transient at once in a lazy decode
   // Between source frames (spec §12.13): the frames around the last t, evaluated through
   // evaluateClosed. sampler_mutex_: evaluate and prepare exclusive, evaluateRange shared;
   // always taken before cache_mutex_, never while holding it.

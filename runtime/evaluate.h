@@ -76,7 +76,8 @@ class Evaluator {
   // against the previously added segment.
   Status addSegment(const Segment& segment);
   // Random access: installs segment `index` (of header.segment_count) out of order;
-  // `previous` must be segment index-1 when the segment has HermiteCont terms.
+  // `previous` must be segment index-1 when the segment has HermiteCont terms, or null
+  // when that one is loaded whole.
   Status setSegment(uint32_t index, const Segment& segment, const Segment* previous);
 
   uint32_t vertexCount() const;

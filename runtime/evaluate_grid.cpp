@@ -13,6 +13,14 @@ namespace pdeanim {
 using namespace evaluate_detail;
 
 Status EvaluatorCore::setGridSegment(uint32_t index, GridFrameReader reader, bool forward_only) {
+  PreparedSegment p;
+  PDEANIM_RETURN_IF_ERROR(prepareGridSegment(index, std::move(reader), forward_only, &p));
+  installSegment(&p);
+  return Status();
+}
+
+Status EvaluatorCore::prepareGridSegment(uint32_t index, GridFrameReader reader, bool forward_only,
+                                         PreparedSegment* out) const {
   if (index >= segment_count_) return Status(ErrorCode::InvalidArgument, "segment index out of range");
   const Segment& f = reader.segment();
   if (!f.grid || f.frame_end < f.frame_begin || reader.valuesPerFrame() != 3ull * vertex_count_ ||
@@ -33,7 +41,8 @@ Status EvaluatorCore::setGridSegment(uint32_t index, GridFrameReader reader, boo
   if (sd.reader.nextFrame() != 0 && !sd.reader.rewind())
     return Status(ErrorCode::InvalidArgument, "setGridSegment: the reader has dropped its first frames");
   sd.loaded = true;
-  segments_[index] = std::move(sd);
+  out->index = index;
+  out->data = std::make_unique<SegmentData>(std::move(sd));
   return Status();
 }
 

@@ -13,6 +13,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -51,17 +52,41 @@ class EvaluatorCore {
   // against the previously added segment.
   Status addSegment(const Segment& segment);
   // Random access: installs segment `index` (of header.segment_count) out of order;
-  // `previous` must be segment index-1 when the segment has HermiteCont terms.
+  // `previous` must be segment index-1 when the segment has HermiteCont terms, or null
+  // when that one is loaded (canContinueLoaded).
   Status setSegment(uint32_t index, const Segment& segment, const Segment* previous);
-  // setSegment with segment index-1 as the loaded one (whole, not windowed): a continued
-  // chain reads only its last pieces, which resolve the same from it as from the decoded
-  // segment, so the positions are setSegment's bit for bit. InvalidArgument unless
-  // canContinueLoaded(index).
-  Status setSegmentAfterLoaded(uint32_t index, const Segment& segment);
+  // Segment index-1 is loaded whole (not windowed), so a continued segment index can
+  // resolve against it (prepareSegment with no previous): a continued chain reads only
+  // its last pieces, which resolve the same from it as from the decoded segment.
   bool canContinueLoaded(uint32_t index) const {
     return index > 0 && index < segment_count_ && segments_[index - 1].loaded && !segments_[index - 1].curves_windowed &&
            !segments_[index - 1].windowed;
   }
+
+  // A segment made ready apart from the evaluator, so that a thread can load one while
+  // others evaluate: prepareSegment / prepareGridSegment only read the evaluator (run them
+  // under the lock evaluations share), installSegment then takes a move (under the lock
+  // that excludes them). setSegment and setGridSegment are the two in one.
+ private:
+  struct SegmentData;
+
+ public:
+  struct PreparedSegment {
+    uint32_t index = UINT32_MAX;
+    std::unique_ptr<SegmentData> data;
+    PreparedSegment();
+    PreparedSegment(PreparedSegment&&) noexcept;
+    PreparedSegment& operator=(PreparedSegment&&) noexcept;
+    ~PreparedSegment();
+    bool empty() const { return !data; }
+    size_t bytes() const;  // what it holds, as memoryBytes() counts it once installed
+  };
+  // `previous`: segment index-1 when `segment` continues a chain, or null to resolve
+  // against the loaded one (canContinueLoaded(index); NotAvailable otherwise).
+  Status prepareSegment(uint32_t index, const Segment& segment, const Segment* previous, PreparedSegment* out) const;
+  Status prepareGridSegment(uint32_t index, GridFrameReader reader, bool forward_only, PreparedSegment* out) const;
+  // Installs *p as segment p->index (replacing what was there) and empties *p.
+  void installSegment(PreparedSegment* p);
 
   // Random access with bounded memory: frees segment `index` (it evaluates as not
   // available until set again). Not concurrently with evaluate().
@@ -228,6 +253,8 @@ class EvaluatorCore {
   // there are none).
   struct SegmentData {
     bool loaded = false;
+    // Bytes held, by memoryBreakdown's kinds.
+    void addMemory(MemoryBreakdown* m) const;
     double t0 = 0, t1 = 0;
     // windowSegment: only tau in [tau_lo, tau_hi] is held (every group's pieces [lo, hi]).
     bool curves_windowed = false;

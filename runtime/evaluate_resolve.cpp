@@ -416,12 +416,24 @@ Status EvaluatorCore::addSegment(const Segment& segment) {
 }
 
 Status EvaluatorCore::setSegment(uint32_t index, const Segment& segment, const Segment* previous) {
+  PreparedSegment p;
+  PDEANIM_RETURN_IF_ERROR(prepareSegment(index, segment, previous, &p));
+  installSegment(&p);
+  return Status();
+}
+
+Status EvaluatorCore::prepareSegment(uint32_t index, const Segment& segment, const Segment* previous,
+                                     PreparedSegment* out) const {
   if (index >= segment_count_) return Status(ErrorCode::InvalidArgument, "segment index out of range");
-  SegmentData prev;
-  if (previous) {
+  auto data = std::make_unique<SegmentData>();
+  if (!previous && segmentContinues(segment)) {
+    if (!canContinueLoaded(index)) return Status(ErrorCode::NotAvailable, "a continued segment needs the previous segment");
+    PDEANIM_RETURN_IF_ERROR(resolveSegment(segment, &segments_[index - 1], data.get()));
+  } else if (previous) {
     if (index == 0) return Status(ErrorCode::InvalidArgument, "segment 0 has no previous segment");
     // Only the previous segment's last pieces are read (their stored values and the last
     // knot interval), so resolve it without its own predecessor.
+    SegmentData prev;
     Segment stripped = *previous;
     for (Term& t : stripped.terms)
       if (t.time == TimeKind::HermiteCont) t.time = TimeKind::HermiteStart;  // q = 0: start unused
@@ -438,13 +450,13 @@ Status EvaluatorCore::setSegment(uint32_t index, const Segment& segment, const S
             if (previous->terms[i].time == TimeKind::ValueCont && previous->terms[i].basis == cd.basis)
               cd.flags = static_cast<uint8_t>(cd.flags & ~kLastStored);
         }
+    PDEANIM_RETURN_IF_ERROR(resolveSegment(segment, &prev, data.get()));
+  } else {
+    PDEANIM_RETURN_IF_ERROR(resolveSegment(segment, nullptr, data.get()));
   }
-  return resolveSegment(segment, previous ? &prev : nullptr, &segments_[index]);
-}
-
-Status EvaluatorCore::setSegmentAfterLoaded(uint32_t index, const Segment& segment) {
-  if (!canContinueLoaded(index)) return Status(ErrorCode::InvalidArgument, "segment index-1 is not loaded whole");
-  return resolveSegment(segment, &segments_[index - 1], &segments_[index]);
+  out->index = index;
+  out->data = std::move(data);
+  return Status();
 }
 
 double EvaluatorCore::policyTime(double t) const {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <string>
+#include <utility>
 
 #include "runtime/basis.h"
 
@@ -202,18 +203,44 @@ EvaluatorCore::MemoryBreakdown EvaluatorCore::memoryBreakdown() const {
   m.motion = point_part_.size() * sizeof(uint16_t) + (motion_.rot.size() + motion_.trans.size()) * sizeof(int32_t) +
              rot_.bytes() + trans_.bytes() +
              motion_.pivot.size() * sizeof(motion_.pivot[0]) + motion_.rot_exp.size();
-  for (const SegmentData& s : segments_) {
-    m.grid += s.grid_q.size() * sizeof(int32_t) + s.grid_base.size() * sizeof(int32_t) + s.grid_off.size() * sizeof(uint16_t);
-    m.grid_stream += s.reader.heldBytes();
-    m.axes += (s.chain_off.size() + s.extra_off.size() + s.group_off.size()) * sizeof(uint32_t);
-    m.chains += s.chains.size() * sizeof(ChainData);
-    m.knots += s.groups.size() * sizeof(KnotGroup) + s.knots.size() * sizeof(float) + s.knot_idx.size() +
-               s.knot_values.size() * sizeof(float);
-    m.pieces += s.q8.size() + s.q16.size() * sizeof(int16_t) + s.q32.size() * sizeof(int32_t) + s.qd.size() * sizeof(double) +
-                s.jump_keys.size() * sizeof(uint64_t) + s.jump_rows.size() * sizeof(double);
-    m.extras += s.extras.size() * sizeof(Resolved);
-  }
+  for (const SegmentData& s : segments_) s.addMemory(&m);
   return m;
+}
+
+void EvaluatorCore::SegmentData::addMemory(MemoryBreakdown* m) const {
+  m->grid += grid_q.size() * sizeof(int32_t) + grid_base.size() * sizeof(int32_t) + grid_off.size() * sizeof(uint16_t);
+  m->grid_stream += reader.heldBytes();
+  m->axes += (chain_off.size() + extra_off.size() + group_off.size()) * sizeof(uint32_t);
+  m->chains += chains.size() * sizeof(ChainData);
+  m->knots += groups.size() * sizeof(KnotGroup) + knots.size() * sizeof(float) + knot_idx.size() +
+              knot_values.size() * sizeof(float);
+  m->pieces += q8.size() + q16.size() * sizeof(int16_t) + q32.size() * sizeof(int32_t) + qd.size() * sizeof(double) +
+               jump_keys.size() * sizeof(uint64_t) + jump_rows.size() * sizeof(double);
+  m->extras += extras.size() * sizeof(Resolved);
+}
+
+EvaluatorCore::PreparedSegment::PreparedSegment() = default;
+// A moved-from PreparedSegment is empty, index included.
+EvaluatorCore::PreparedSegment::PreparedSegment(PreparedSegment&& o) noexcept
+    : index(std::exchange(o.index, UINT32_MAX)), data(std::move(o.data)) {}
+EvaluatorCore::PreparedSegment& EvaluatorCore::PreparedSegment::operator=(PreparedSegment&& o) noexcept {
+  index = std::exchange(o.index, UINT32_MAX);
+  data = std::move(o.data);
+  return *this;
+}
+EvaluatorCore::PreparedSegment::~PreparedSegment() = default;
+
+size_t EvaluatorCore::PreparedSegment::bytes() const {
+  if (!data) return 0;
+  MemoryBreakdown m;
+  data->addMemory(&m);
+  return m.total();
+}
+
+void EvaluatorCore::installSegment(PreparedSegment* p) {
+  if (p->data && p->index < segment_count_) segments_[p->index] = std::move(*p->data);
+  p->data.reset();
+  p->index = UINT32_MAX;
 }
 
 size_t EvaluatorCore::memoryBytes() const { return memoryBreakdown().total(); }

@@ -5,8 +5,8 @@
  * no Draco, no tinygltf (configure with -DPDEANIM_RUNTIME_ONLY=ON to build just these).
  *
  * Thread-safety: separate handles may be used from separate threads freely. On one
- * handle, pdeanim_evaluate, pdeanim_prepare, pdeanim_evaluate_range and the query
- * functions may be called from several threads at once, as long as no
+ * handle, pdeanim_evaluate, pdeanim_prepare, pdeanim_prefetch, pdeanim_evaluate_range and
+ * the query functions may be called from several threads at once, as long as no
  * pdeanim_stream_feed or pdeanim_close runs at the same time on that handle. The library
  * never starts a thread (pdeanim_evaluate_range lets an engine spread a pose over its own
  * workers). All inputs are treated as untrusted: a corrupt or truncated file is an error
@@ -26,7 +26,7 @@ extern "C" {
  * project's version; CMake checks these macros against it). pdeanim_version() is the
  * version of the library linked, PDEANIM_VERSION that of this header. */
 #define PDEANIM_VERSION_MAJOR 0
-#define PDEANIM_VERSION_MINOR 1
+#define PDEANIM_VERSION_MINOR 2
 #define PDEANIM_VERSION_PATCH 0
 #define PDEANIM_VERSION (PDEANIM_VERSION_MAJOR * 10000 + PDEANIM_VERSION_MINOR * 100 + PDEANIM_VERSION_PATCH)
 
@@ -51,7 +51,7 @@ typedef enum pdeanim_result {
 
 typedef struct pdeanim_decoder pdeanim_decoder;
 
-/* The linked library's version, as PDEANIM_VERSION ("0.1.0" as a static string). */
+/* The linked library's version, as PDEANIM_VERSION ("0.2.0" as a static string). */
 uint32_t pdeanim_version(void);
 const char* pdeanim_version_string(void);
 
@@ -146,8 +146,22 @@ pdeanim_result pdeanim_prepare(pdeanim_decoder* decoder, double t);
 pdeanim_result pdeanim_evaluate_range(const pdeanim_decoder* decoder, double t, uint32_t first_vertex,
                                       uint32_t vertex_count, float* positions, float* normals);
 
-/* The message of the calling thread's last failed pdeanim_evaluate, pdeanim_prepare or
- * pdeanim_evaluate_range ("" if none). Per thread (they may run on several threads at
+/* Decoding ahead on the engine's own worker (the library never starts a thread):
+ * pdeanim_prefetch(t) decodes what an evaluation at t will need (the segment holding t's
+ * last source frame, its motion knots) into a spare slot of the handle while other
+ * threads go on evaluating what is loaded; the first pdeanim_evaluate or pdeanim_prepare
+ * that needs it takes it over without decoding. Call it with a t ahead of playback (one
+ * segment ahead, (end - start) / pdeanim_segment_count, is far enough) so that playback
+ * never waits for a decode. One prefetched segment is held (counted by pdeanim_memory_bytes); a
+ * later prefetch at another segment replaces it. PDEANIM_OK also when t's segment is
+ * already loaded or prefetched, and for a stream (it holds every segment as it arrives).
+ * May run concurrently with pdeanim_evaluate, pdeanim_prepare, pdeanim_evaluate_range and
+ * the queries; not with pdeanim_stream_feed or pdeanim_close. Results as pdeanim_prepare;
+ * the message of a failure is pdeanim_evaluate_error(). */
+pdeanim_result pdeanim_prefetch(pdeanim_decoder* decoder, double t);
+
+/* The message of the calling thread's last failed pdeanim_evaluate, pdeanim_prepare,
+ * pdeanim_prefetch or pdeanim_evaluate_range ("" if none). Per thread (they may run on several threads at
  * once): valid until that thread's next such call. */
 const char* pdeanim_evaluate_error(void);
 

@@ -170,6 +170,16 @@ pdeanim_result pdeanim_prepare(pdeanim_decoder* d, double t) {
   }
 }
 
+pdeanim_result pdeanim_prefetch(pdeanim_decoder* d, double t) {
+  if (!d) return evaluateFailed(Status(ErrorCode::InvalidArgument, "pdeanim_prefetch: null decoder"));
+  try {
+    const Status s = d->decoder.prefetch(t);
+    return s.ok() ? PDEANIM_OK : evaluateFailed(s);
+  } catch (const std::bad_alloc&) {
+    return evaluateFailed(Status(ErrorCode::LimitExceeded, "pdeanim_prefetch: out of memory decoding a segment"));
+  }
+}
+
 pdeanim_result pdeanim_evaluate_range(const pdeanim_decoder* d, double t, uint32_t first_vertex, uint32_t vertex_count,
                                       float* positions, float* normals) {
   if (!d || !positions)

@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -210,6 +211,7 @@ struct DecodeBenchArgs {
   double seconds = 0.5;
   bool json = false;
   uint32_t window_frames = 16;  // the second C API handle's pdeanim_set_window_frames
+  bool prefetch = false;        // also play in real time with pdeanim_prefetch on a worker
 };
 
 // Runs body repeatedly for about `budget` seconds; returns calls per second.
@@ -412,6 +414,41 @@ int runBenchDecode(const DecodeBenchArgs& args) {
     }
     pdeanim_close(h);
   }
+  // As an engine plays with a worker: the first segment prefetched before playback starts
+  // (untimed), then the calls paced at 1/60 s of real time, a second thread calling
+  // pdeanim_prefetch one segment ahead of the last call's t.
+  CallTimes paced;
+  if (args.prefetch) {
+    pdeanim_decoder* h = nullptr;
+    if (pdeanim_open_memory(bytes.data(), bytes.size(), &h) == PDEANIM_OK) {
+      const double ahead = duration / std::max<uint32_t>(1, enc.header.segment_count);
+      std::atomic<double> now{enc.header.t_start};
+      std::atomic<bool> done{false};
+      (void)pdeanim_prefetch(h, enc.header.t_start);
+      std::thread worker([&] {
+        while (!done.load()) {
+          (void)pdeanim_prefetch(h, now.load() + ahead);
+          std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        }
+      });
+      std::vector<double> us;
+      us.reserve(playback_calls);
+      const auto start = Clock::now();
+      for (uint64_t i = 0; i < playback_calls; ++i) {
+        std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(
+                                                  std::chrono::duration<double>(static_cast<double>(i) / 60.0)));
+        const double t = std::min(enc.header.t_end, enc.header.t_start + static_cast<double>(i) / 60.0);
+        now = t;
+        const auto c0 = Clock::now();
+        (void)pdeanim_evaluate(h, t, out.data(), nullptr);
+        us.push_back(seconds(c0) * 1e6);
+      }
+      done = true;
+      worker.join();
+      paced = summarize(std::move(us));
+    }
+    pdeanim_close(h);
+  }
   const double playback_vps = playback.total_s > 0 ? playback.calls * static_cast<double>(V) / playback.total_s : 0.0;
   auto overFile = [&](size_t held) { return (static_cast<double>(held) - static_cast<double>(bytes.size())) / V; };
   // What the evaluator with every segment resolved holds, per vertex, by kind.
@@ -461,6 +498,11 @@ int runBenchDecode(const DecodeBenchArgs& args) {
                         {"evaluator_bytes", single.memoryBytes()},
                         {"evaluator_bytes_per_vertex_by_kind", breakdown},
                         {"evaluator_bytes_per_vertex", static_cast<double>(single.memoryBytes()) / V}};
+    if (args.prefetch)
+      j["playback_60fps_prefetch"] = {{"calls", paced.calls},
+                                      {"median_us", paced.median_us},
+                                      {"p99_us", paced.p99_us},
+                                      {"worst_us", paced.worst_us}};
     std::printf("%s\n", j.dump(2).c_str());
   } else {
     std::printf("%s: %u vertices, evaluator holds %zu bytes (%.1f per vertex)\n", args.input.c_str(), V,
@@ -539,6 +581,8 @@ void addBenchCommands(CLI::App& app, int* exit_code) {
   dec->add_option("--seconds", d->seconds, "Time per measurement")->capture_default_str()
       ->check(numberIn(0.0, 3600.0, "seconds per measurement", true));
   dec->add_flag("--json", d->json, "Print a JSON object");
+  dec->add_flag("--prefetch", d->prefetch,
+                "Also play in real time at 60 fps with pdeanim_prefetch one segment ahead on a second thread");
   dec->add_option("--window-frames", d->window_frames,
                   "Window of the second C API handle measured (pdeanim_set_window_frames; 0 = whole segments)")
       ->capture_default_str()

@@ -73,7 +73,7 @@ TEST_F(Cli, EncodeInfoDecodeEval) {
   ASSERT_TRUE(io::readObj(dir_ + "/pose.obj", &pose).ok());
   EXPECT_EQ(pose.positions.size(), 3u * src_cache.point_count);
 
-  r = run("bench-decode " + dir_ + "/a.pdeanim --seconds 0.05 --json");
+  r = run("bench-decode " + dir_ + "/a.pdeanim --seconds 0.05 --json --prefetch");
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json bd = nlohmann::json::parse(r.out);
   for (const char* key : {"vertices_per_s", "ratio_to_memcpy", "ratio_to_draco"}) EXPECT_GT(bd[key].get<double>(), 0.0) << key;
@@ -81,7 +81,9 @@ TEST_F(Cli, EncodeInfoDecodeEval) {
   const double duration = info["header"]["t_end"].get<double>() - info["header"]["t_start"].get<double>();
   const nlohmann::json& pb = bd["playback_60fps"];
   EXPECT_EQ(pb["calls"].get<uint64_t>(), static_cast<uint64_t>(std::floor(duration * 60.0 + 1e-9)) + 1);
-  for (const nlohmann::json* c : {&pb, &bd["seeks"]}) {
+  // --prefetch: the same calls in real time, a worker prefetching ahead.
+  EXPECT_EQ(bd["playback_60fps_prefetch"]["calls"].get<uint64_t>(), pb["calls"].get<uint64_t>());
+  for (const nlohmann::json* c : {&pb, &bd["seeks"], &bd["playback_60fps_prefetch"]}) {
     EXPECT_GT((*c)["calls"].get<uint64_t>(), 0u);
     EXPECT_GT((*c)["median_us"].get<double>(), 0.0);
     EXPECT_LE((*c)["median_us"].get<double>(), (*c)["p99_us"].get<double>());

@@ -180,7 +180,8 @@ inline const char* fuzzEvaluateLazy(const RandomAccessReader& index, const std::
 
 // The Decoder under the C API, as an engine with its own workers drives it: after
 // prepare(t), vertex ranges (three) are evaluate(t)'s positions bit for bit, and the two
-// succeed or fail together; every other time with a window of 1 to 8 frames. Where the
+// succeed or fail together; every other time with a window of 1 to 8 frames, every third
+// time with the next time prefetched (which the next prepare takes over). Where the
 // whole file `whole` evaluates t too (the whole-file Evaluator, with spec §12.13 between
 // frames), evaluate(t) is its positions bit for bit.
 inline const char* fuzzDecoderRanges(const uint8_t* data, size_t size, const Encoded& whole,
@@ -195,6 +196,7 @@ inline const char* fuzzDecoderRanges(const uint8_t* data, size_t size, const Enc
   for (size_t k = 0; k < times.size(); ++k) {
     const double t = times[k];
     d.setWindowFrames(k % 2 ? static_cast<uint32_t>(1 + k % 8) : 0u);
+    if (k % 3 == 2) (void)d.prefetch(times[(k + 1) % times.size()]);
     if (!d.prepare(t).ok()) continue;
     Status ranged;
     for (uint32_t r = 0; r < 3 && ranged.ok(); ++r) {

@@ -19,6 +19,7 @@
 
 #include <meshoptimizer.h>
 
+#include "runtime/decoder.h"
 #include "runtime/evaluate.h"
 #include "runtime/pdeanim.h"
 #include "format/pdeanim_format.h"
@@ -368,6 +369,22 @@ int runBenchDecode(const DecodeBenchArgs& args) {
     return r;
   };
   const CapiRun capi = capiRun(PDEANIM_DEFAULT_WINDOW_FRAMES), windowed = capiRun(args.window_frames);
+  // What the default handle holds beyond the file, by kind, after the same evaluations
+  // (the Decoder under the C API).
+  nlohmann::json held_by_kind;
+  {
+    Decoder d;
+    if (d.open(bytes.data(), bytes.size()).ok()) {
+      for (uint32_t i = 0; i < probes; ++i) (void)d.evaluate(times[i], out.data(), nullptr);
+      const Evaluator::MemoryBreakdown m = d.evaluator().memoryBreakdown();
+      const size_t evaluator = m.total(), held = d.memoryBytes();
+      held_by_kind = {{"static", (m.space_blocks + m.vertex_index + m.curve_table + m.offsets + m.triangles) / double(V)},
+                      {"motion", m.motion / double(V)},
+                      {"segment", (m.axes + m.chains + m.knots + m.pieces + m.extras) / double(V)},
+                      {"grid", (m.grid + m.grid_stream) / double(V)},
+                      {"other", (static_cast<double>(held) - static_cast<double>(bytes.size()) - evaluator) / V}};
+    }
+  }
   // What a player sees, on one fresh default handle and one thread: every call timed.
   // Forward playback at 60 fps from the start to the end of the file (segment loads
   // included, at most kMaxPlaybackCalls calls), then random seeks.
@@ -475,6 +492,7 @@ int runBenchDecode(const DecodeBenchArgs& args) {
                         {"capi_evaluations_per_s_random", capi.random},
                         {"capi_evaluations_per_s_forward", capi.forward},
                         {"memory_bytes_over_file_per_vertex", overFile(capi.bytes)},
+                        {"memory_over_file_per_vertex_by_kind", held_by_kind},
                         {"windowed",
                          {{"window_frames", args.window_frames},
                           {"memory_bytes", windowed.bytes},

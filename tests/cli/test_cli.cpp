@@ -90,6 +90,12 @@ TEST_F(Cli, EncodeInfoDecodeEval) {
     EXPECT_LE((*c)["p99_us"].get<double>(), (*c)["worst_us"].get<double>());
   }
   EXPECT_GT(pb["ratio_to_meshopt"].get<double>(), 0.0);
+  // What the default handle holds beyond the file, by kind, adds up to it.
+  double kinds = 0;
+  for (const char* k : {"static", "motion", "segment", "grid", "other"})
+    kinds += bd["memory_over_file_per_vertex_by_kind"][k].get<double>();
+  EXPECT_GT(bd["memory_over_file_per_vertex_by_kind"]["segment"].get<double>(), 0.0);
+  EXPECT_NEAR(kinds, bd["memory_bytes_over_file_per_vertex"].get<double>(), 1e-6);
 }
 
 // Each triangle rotated to start at its smallest index (orientation kept), sorted.

@@ -17,6 +17,11 @@ namespace {
 // The narrowest exact form of a chain's values (all finite): one exponent e with every
 // v = q 2^e for an integer q, q in int16 (width 0) or int32 (width 1); else width 2
 // (the doubles themselves, e = 0). Exact either way: q 2^e is v bit for bit.
+// q * 2^e exactly (std::ldexp's value): a product with an exact power of two is exact while
+// the result stays normal, which |q| < 2^31 and |e| <= 128 guarantee.
+inline double scaled(double q, int e) { return e >= -128 && e <= 127 ? q * kPow2Table.v[e + 128] : std::ldexp(q, e); }
+inline double coefOf(const Term& t, int j) { return scaled(static_cast<double>(t.q[j]), t.stepExp(j)); }
+
 void choosePacking(const std::vector<double>& v, int* width, int* exp) {
   int lo = INT_MAX, hi = INT_MIN;
   for (double x : v) {
@@ -100,6 +105,8 @@ Status EvaluatorCore::resolveSegment(const Segment& segment, const SegmentData* 
   std::vector<double> rows;    // the chain being built: its values, exactly
   std::vector<int64_t> q;      // as integers (q 2^exp)
   std::vector<float> knots;    // and its knots
+  std::vector<const Term*> ends[kMaxBasesPerAxis];   // per basis of a curve-axis: its knots (knot = Term::m)
+  std::vector<const Term*> jumps[kMaxBasesPerAxis];  // per end: the HermiteJump before it, or null
   for (uint32_t c = 0; c < curve_count_; ++c) {
     const uint32_t curve_groups = static_cast<uint32_t>(out->groups.size());
     out->group_off[c] = curve_groups;
@@ -112,8 +119,7 @@ Status EvaluatorCore::resolveSegment(const Segment& segment, const SegmentData* 
       extra_off[ca] = static_cast<uint32_t>(out->extras.size());
       // Chain terms form one chain per basis, in order: a start, then its knots.
       const Term* starts[kMaxBasesPerAxis] = {};
-      std::vector<const Term*> ends[kMaxBasesPerAxis];  // knot = Term::m
-      std::vector<const Term*> jumps[kMaxBasesPerAxis];  // per end: the HermiteJump before it, or null
+      for (uint32_t b = 0; b < kMaxBasesPerAxis; ++b) ends[b].clear(), jumps[b].clear();
       const Term* pending_jump[kMaxBasesPerAxis] = {};
       for (uint32_t i = begin; i < end; ++i) {
         const Term& t = segment.terms[i];
@@ -150,7 +156,7 @@ Status EvaluatorCore::resolveSegment(const Segment& segment, const SegmentData* 
             r.basis = t.basis;
             r.time = t.time;
             r.m = t.m;
-            for (int j = 0; j < 8; ++j) r.c[j] = t.coef(j);
+            for (int j = 0; j < 8; ++j) r.c[j] = coefOf(t, j);
             out->extras.push_back(r);
             break;
           }
@@ -195,17 +201,17 @@ Status EvaluatorCore::resolveSegment(const Segment& segment, const SegmentData* 
           else  // the previous chain's last end (its slopes rescaled at evaluation)
             for (int j = 0; j < 8; ++j) rows.push_back(previous->value(*pc, last, j));
         } else {
-          for (size_t j = 0; j < n; ++j) rows.push_back(starts[basis]->coef(static_cast<int>(j)));
+          for (size_t j = 0; j < n; ++j) rows.push_back(coefOf(*starts[basis], static_cast<int>(j)));
         }
         knots.clear();
         for (uint32_t e = 0; e < K; ++e) {
           const Term* t = chain_ends[e];
           knots.push_back(t->m);
-          for (size_t j = 0; j < n; ++j) rows.push_back(t->coef(static_cast<int>(j)));
+          for (size_t j = 0; j < n; ++j) rows.push_back(coefOf(*t, static_cast<int>(j)));
           if (!value && jumps[basis][e]) {  // piece e+1 starts from the jump's coefficients
             cd.flags |= kJumps;
             out->jump_keys.push_back(static_cast<uint64_t>(chain_index) << 32 | (e + 1));
-            for (int j = 0; j < 8; ++j) out->jump_rows.push_back(jumps[basis][e]->coef(j));
+            for (int j = 0; j < 8; ++j) out->jump_rows.push_back(coefOf(*jumps[basis][e], j));
           }
         }
         if (value && (K >= 2 || start_kind == TimeKind::ValueStart)) cd.flags |= kLastStored;
@@ -247,7 +253,7 @@ Status EvaluatorCore::resolveSegment(const Segment& segment, const SegmentData* 
           // Most chains' values span little: per column a base and a byte a value, when
           // that is smaller.
           q.clear();
-          for (double v : rows) q.push_back(static_cast<int64_t>(std::ldexp(v, -exp)));
+          for (double v : rows) q.push_back(static_cast<int64_t>(scaled(v, -exp)));
           storeRows(q, n, skip, &cd, &out->q8, &out->q16, &out->q32);
         }
         out->chains.push_back(cd);
@@ -367,9 +373,10 @@ void EvaluatorCore::storeRows(const std::vector<int64_t>& q, size_t n, size_t be
   int64_t lo[8], hi[8];
   for (size_t j = 0; j < n; ++j) lo[j] = INT64_MAX, hi[j] = INT64_MIN;
   bool fits16 = true, fits8 = true, bases16 = true;
+  const size_t col = n - 1;  // n is 4 or 8: i % n
   for (size_t i = 0; i < q.size(); ++i) {
-    lo[i % n] = std::min(lo[i % n], q[i]);
-    hi[i % n] = std::max(hi[i % n], q[i]);
+    lo[i & col] = std::min(lo[i & col], q[i]);
+    hi[i & col] = std::max(hi[i & col], q[i]);
     fits16 &= q[i] >= INT16_MIN && q[i] <= INT16_MAX;
   }
   for (size_t j = 0; j < n && !q.empty(); ++j) {
@@ -388,7 +395,7 @@ void EvaluatorCore::storeRows(const std::vector<int64_t>& q, size_t n, size_t be
       q8->insert(q8->end(), b, b + (bases16 ? 2 : 4));
     }
     c->row = static_cast<uint32_t>(q8->size() + before);
-    for (size_t i = 0; i < q.size(); ++i) q8->push_back(static_cast<uint8_t>(q[i] - lo[i % n]));
+    for (size_t i = 0; i < q.size(); ++i) q8->push_back(static_cast<uint8_t>(q[i] - lo[i & col]));
   } else if (fits16) {
     c->width = Width::I16;
     c->row = static_cast<uint32_t>(q16->size() + before);

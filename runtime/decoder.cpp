@@ -142,7 +142,7 @@ bool Decoder::available(double t) const {
 
 // Holds the motion knots of the loaded model segments (grid segments need none), decoded
 // again from 'MOTN' when that range changes.
-Status Decoder::syncMotionLocked(const Motion* decoded) {
+Status Decoder::syncMotionLocked(Prefetched* pre) {
   if (!kMotionKnotsPerSegment) return Status();
   EvaluatorCore& core = evaluator_.core();
   uint32_t first = UINT32_MAX, last = 0;
@@ -160,8 +160,12 @@ Status Decoder::syncMotionLocked(const Motion* decoded) {
     if (held) core.releaseMotionKnots();
     return Status();
   }
-  if (held && held_first == first && held_last == last) return Status();
-  if (decoded) return core.setMotionKnots(*decoded, first, last);
+  if (held && held_first <= first && held_last >= last) return Status();  // a prefetch packs a superset
+  if (pre && pre->has_knots && pre->knots_first <= first && pre->knots_last >= last) {
+    core.installMotionKnots(&pre->rot, &pre->trans);  // packed by prefetch(), a superset
+    pre->has_knots = false;
+    return Status();
+  }
   Motion knots;
   PDEANIM_RETURN_IF_ERROR(index_.loadMotionKnots(&knots));
   notePeak((knots.rot.size() + knots.trans.size()) * sizeof(int32_t));
@@ -195,7 +199,11 @@ Status Decoder::ensureSegmentLocked(uint32_t i, double t) {
   const bool taken = prefetched_.seg.index == i && prefetched_.window_frames == window_frames_ && t <= prefetched_.until;
   Prefetched pre;
   if (taken) pre = std::move(prefetched_);
-  else PDEANIM_RETURN_IF_ERROR(prepareSegmentLocked(i, t, &pre));
+  else {
+    size_t transient = 0;
+    PDEANIM_RETURN_IF_ERROR(prepareSegment(i, t, true, &pre, &transient));
+    notePeak(transient + pre.bytes());
+  }
   core.installSegment(&pre.seg);
   if (!grid && window) {
     entry.t0 = std::max(e.t0, t - 0.25 * w);
@@ -204,13 +212,16 @@ Status Decoder::ensureSegmentLocked(uint32_t i, double t) {
   }
   cached_.push_back(entry);
   while (cached_.size() > kCachedSegments) {
-    core.dropSegment(cached_.front().index);
+    // With a worker prefetching, it frees the evicted segment (a large free can take
+    // milliseconds) off the evaluating thread.
+    if (prefetching_) retired_.push_back(core.takeSegment(cached_.front().index));
+    else core.dropSegment(cached_.front().index);
     cached_.erase(cached_.begin());
   }
-  return syncMotionLocked(pre.has_knots ? &pre.knots : nullptr);
+  return syncMotionLocked(&pre);
 }
 
-Status Decoder::prepareSegmentLocked(uint32_t i, double t, Prefetched* pre) const {
+Status Decoder::prepareSegment(uint32_t i, double t, bool use_loaded, Prefetched* pre, size_t* transient) const {
   const EvaluatorCore& core = evaluator_.core();
   const double fps = index_.staticPart().header.fps;
   const bool window = window_frames_ > 0 && fps > 0;
@@ -225,20 +236,20 @@ Status Decoder::prepareSegmentLocked(uint32_t i, double t, Prefetched* pre) cons
     if (window) pre->until = t + 0.75 * w;
     PDEANIM_RETURN_IF_ERROR(index_.loadGridSegment(i, &reader, pre->until));
     ++chunk_decodes_;
-    notePeak(reader.loadBytes());  // the decompressed payload next to its packed residuals
+    *transient = reader.loadBytes();  // the decompressed payload next to its packed residuals
     return core.prepareGridSegment(i, std::move(reader), window, out);
   }
   Segment seg, prev;
   PDEANIM_RETURN_IF_ERROR(index_.loadSegment(i, &seg));
   ++chunk_decodes_;
   // Forward playback: a continued segment resolves against i-1, the segment loaded.
-  const bool needs_prev = segmentContinues(seg) && !core.canContinueLoaded(i);
+  const bool needs_prev = segmentContinues(seg) && !(use_loaded && core.canContinueLoaded(i));
   if (needs_prev) {
     PDEANIM_RETURN_IF_ERROR(index_.loadSegment(i - 1, &prev));
     ++chunk_decodes_;
   }
   PDEANIM_RETURN_IF_ERROR(core.prepareSegment(i, seg, needs_prev ? &prev : nullptr, out));
-  notePeak(segmentBytes(seg) + segmentBytes(prev) + out->bytes());
+  *transient = segmentBytes(seg) + segmentBytes(prev);
   return Status();
 }
 
@@ -251,24 +262,43 @@ Status Decoder::prefetch(double t) {
   const double tp = evaluator_.policyTime(times[n - 1]);
   const uint32_t i = static_cast<uint32_t>(index_.findSegment(tp));
   std::lock_guard<std::mutex> one(prefetch_mutex_);
-  Prefetched pre;
+  bool done = false, retire = false;
   {
-    // Shared: evaluations go on meanwhile; a load they need waits for this one.
     std::shared_lock<std::shared_mutex> lock(cache_mutex_);
-    const EvaluatorCore& core = evaluator_.core();
-    if ((core.segmentLoaded(i) && core.segmentHolds(i, tp)) || prefetched_.seg.index == i) return Status();
-    PDEANIM_RETURN_IF_ERROR(prepareSegmentLocked(i, tp, &pre));
-    const SeekEntry& e = index_.seekTable()[i];
-    uint32_t first = 0, last = 0;
-    core.motionKnotsFor(e.t0, e.t1, &first, &last);
-    if (kMotionKnotsPerSegment && !index_.segmentIsGrid(i) && first <= last) {
-      PDEANIM_RETURN_IF_ERROR(index_.loadMotionKnots(&pre.knots));
-      pre.has_knots = true;
+    done = (evaluator_.core().segmentLoaded(i) && evaluator_.core().segmentHolds(i, tp)) || prefetched_.seg.index == i;
+    retire = !prefetching_ || !retired_.empty();
+  }
+  if (retire) {
+    std::vector<EvaluatorCore::PreparedSegment> retired;
+    {
+      std::unique_lock<std::shared_mutex> lock(cache_mutex_);
+      prefetching_ = true;
+      retired.swap(retired_);
     }
+    retired.clear();  // freed here, without the lock
+  }
+  if (done) return Status();
+  // No lock while decoding: the file's bytes and the evaluator's static part do not change,
+  // and a continued segment decodes its predecessor rather than read the loaded one, so an
+  // evaluation that needs the lock exclusively (a load, a grid frame) never waits for this.
+  Prefetched pre;
+  size_t transient = 0;
+  PDEANIM_RETURN_IF_ERROR(prepareSegment(i, tp, false, &pre, &transient));
+  const SeekEntry& e = index_.seekTable()[i];
+  uint32_t first = 0, last = 0;
+  evaluator_.core().motionKnotsFor(e.t0, e.t1, &first, &last);
+  if (kMotionKnotsPerSegment && !index_.segmentIsGrid(i) && first <= last) {
+    Motion knots;
+    PDEANIM_RETURN_IF_ERROR(index_.loadMotionKnots(&knots));
+    transient += (knots.rot.size() + knots.trans.size()) * sizeof(int32_t);
+    PDEANIM_RETURN_IF_ERROR(evaluator_.core().packMotionKnots(knots, first, last, &pre.rot, &pre.trans));
+    pre.knots_first = first;
+    pre.knots_last = last;
+    pre.has_knots = true;
   }
   std::unique_lock<std::shared_mutex> lock(cache_mutex_);
+  notePeak(transient + pre.bytes());
   prefetched_ = std::move(pre);
-  notePeak(0);
   return Status();
 }
 

@@ -117,13 +117,16 @@ class Decoder {
     EvaluatorCore::PreparedSegment seg;
     uint32_t window_frames = 0;  // the window it was made for
     double until = 0;            // a windowed grid segment holds the frames up to this time
-    bool has_knots = false;
-    Motion knots;
-    size_t bytes() const { return seg.bytes() + (knots.rot.size() + knots.trans.size()) * sizeof(int32_t); }
+    bool has_knots = false;             // the motion knots [knots_first, knots_last], packed
+    uint32_t knots_first = 1, knots_last = 0;
+    PackedKnots rot, trans;
+    size_t bytes() const { return seg.bytes() + rot.bytes() + trans.bytes(); }
   };
   size_t heldBytes() const {
+    size_t retired = 0;
+    for (const EvaluatorCore::PreparedSegment& r : retired_) retired += r.bytes();
     return bytes_.size() + evaluator_.memoryBytes() + index_.heldBytes() + sampler_bytes_.load(std::memory_order_relaxed) +
-           prefetched_.bytes();
+           prefetched_.bytes() + retired;
   }
   // Records held + `transient` (the buffers of a decode in progress) as a peak.
   void notePeak(size_t transient) const {
@@ -138,11 +141,14 @@ class Decoder {
   Status evaluateClosed(double t, float* positions, float* normals) const;
   void initSampler(const Header& header, const std::vector<uint32_t>& cuts);
   // Segment i made ready for t (a grid segment's reader, or its resolved terms) without
-  // touching what is loaded; the caller holds cache_mutex_ (shared is enough).
-  Status prepareSegmentLocked(uint32_t i, double t, Prefetched* out) const;
-  // The caller holds cache_mutex_ exclusively. `decoded`: the file's motion knots, when
-  // already decoded (else they are decoded from 'MOTN' if needed).
-  Status syncMotionLocked(const Motion* decoded = nullptr);
+  // touching what is loaded; *transient: the bytes its decode held meanwhile. use_loaded:
+  // a continued segment resolves against segment i-1 when that one is loaded (the caller
+  // holds cache_mutex_), else it decodes it (no lock needed).
+  Status prepareSegment(uint32_t i, double t, bool use_loaded, Prefetched* out, size_t* transient) const;
+  // The caller holds cache_mutex_ exclusively. `pre`: a prefetched segment whose packed
+  // knots are taken when they cover what the loaded segments need (else they are decoded
+  // from 'MOTN' if needed).
+  Status syncMotionLocked(Prefetched* pre = nullptr);
   Status ensureSegmentLocked(uint32_t i, double t);
   Status ensureTrianglesLocked();
 
@@ -160,6 +166,8 @@ class Decoder {
   mutable std::atomic<uint64_t> chunk_decodes_{0};
   std::mutex prefetch_mutex_;                // one prefetch at a time
   mutable Prefetched prefetched_;            // written with cache_mutex_ exclusive
+  bool prefetching_ = false;                 // prefetch() has run: it frees evicted segments
+  std::vector<EvaluatorCore::PreparedSegment> retired_;  // evicted, for the next prefetch to free
   mutable std::atomic<size_t> peak_bytes_{0};  // most held + transient at once in a lazy decode
   // Between source frames (spec §12.13): the frames around the last t, evaluated through
   // evaluateClosed. sampler_mutex_: evaluate and prepare exclusive, evaluateRange shared;

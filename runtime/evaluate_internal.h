@@ -87,6 +87,8 @@ class EvaluatorCore {
   Status prepareGridSegment(uint32_t index, GridFrameReader reader, bool forward_only, PreparedSegment* out) const;
   // Installs *p as segment p->index (replacing what was there) and empties *p.
   void installSegment(PreparedSegment* p);
+  // dropSegment, handing what the segment held to the caller (to free it elsewhere).
+  PreparedSegment takeSegment(uint32_t index);
 
   // Random access with bounded memory: frees segment `index` (it evaluates as not
   // available until set again). Not concurrently with evaluate().
@@ -126,6 +128,10 @@ class EvaluatorCore {
   // none when first > last. evaluate(t) needing a knot outside them is NotAvailable.
   // The same knot values, so the same transforms bit for bit. Not concurrently with evaluate().
   Status setMotionKnots(const Motion& knots, uint32_t first, uint32_t last);
+  // setMotionKnots in two: packMotionKnots only reads the evaluator (any thread, under the
+  // lock evaluations share or none), installMotionKnots takes the packed knots over.
+  Status packMotionKnots(const Motion& knots, uint32_t first, uint32_t last, PackedKnots* rot, PackedKnots* trans) const;
+  void installMotionKnots(PackedKnots* rot, PackedKnots* trans);
   void releaseMotionKnots();
   // The knots held ([first, last]; first > last when none): all of them after initStatic.
   bool motionKnotsHeld(uint32_t* first, uint32_t* last) const;

@@ -88,6 +88,23 @@ bool EvaluatorCore::motionKnotsHeld(uint32_t* first, uint32_t* last) const {
 }
 
 Status EvaluatorCore::setMotionKnots(const Motion& knots, uint32_t first, uint32_t last) {
+  PackedKnots rot, trans;
+  PDEANIM_RETURN_IF_ERROR(packMotionKnots(knots, first, last, &rot, &trans));
+  installMotionKnots(&rot, &trans);
+  return Status();
+}
+
+void EvaluatorCore::installMotionKnots(PackedKnots* rot, PackedKnots* trans) {
+  std::vector<int32_t>().swap(motion_.rot);
+  std::vector<int32_t>().swap(motion_.trans);
+  rot_ = std::move(*rot);
+  trans_ = std::move(*trans);
+  *rot = PackedKnots();
+  *trans = PackedKnots();
+}
+
+Status EvaluatorCore::packMotionKnots(const Motion& knots, uint32_t first, uint32_t last, PackedKnots* rot,
+                                      PackedKnots* trans) const {
   if (motion_.empty()) return Status(ErrorCode::InvalidArgument, "setMotionKnots: the file has no motion frames");
   const uint32_t n = motion_.knot_count;
   if (knots.part_count != motion_.part_count || knots.knot_count != n || knots.knot_step != motion_.knot_step ||
@@ -97,13 +114,11 @@ Status EvaluatorCore::setMotionKnots(const Motion& knots, uint32_t first, uint32
   if (!motionKnotsInRange(knots)) return corrupt("a motion knot value exceeds 2^24 in magnitude");
   if (first <= last && (last >= n || 3ull * knots.part_count * (last - first + 1) >= PackedKnots::kMaxValues))
     return Status(ErrorCode::InvalidArgument, "setMotionKnots: knot range out of bounds");
-  std::vector<int32_t>().swap(motion_.rot);
-  std::vector<int32_t>().swap(motion_.trans);
-  rot_ = PackedKnots();
-  trans_ = PackedKnots();
+  *rot = PackedKnots();
+  *trans = PackedKnots();
   if (first <= last) {
-    rot_.pack(knots.rot, knots.part_count, n, first, last - first + 1);
-    trans_.pack(knots.trans, knots.part_count, n, first, last - first + 1);
+    rot->pack(knots.rot, knots.part_count, n, first, last - first + 1);
+    trans->pack(knots.trans, knots.part_count, n, first, last - first + 1);
   }
   return Status();
 }

@@ -237,6 +237,16 @@ size_t EvaluatorCore::PreparedSegment::bytes() const {
   return m.total();
 }
 
+EvaluatorCore::PreparedSegment EvaluatorCore::takeSegment(uint32_t index) {
+  PreparedSegment p;
+  if (index < segment_count_ && segments_[index].loaded) {
+    p.index = index;
+    p.data = std::make_unique<SegmentData>(std::move(segments_[index]));
+  }
+  if (index < segment_count_) segments_[index] = SegmentData();
+  return p;
+}
+
 void EvaluatorCore::installSegment(PreparedSegment* p) {
   if (p->data && p->index < segment_count_) segments_[p->index] = std::move(*p->data);
   p->data.reset();

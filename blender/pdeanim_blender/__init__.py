@@ -89,7 +89,12 @@ def _frame_change(scene, *_):
         if obj.type != "MESH" or "pdeanim_path" not in obj or not obj.get("pdeanim_live", False):
             continue
         try:
-            set_positions(obj.data, decoder(obj["pdeanim_path"]).evaluate(time_at(obj, scene, frame)))
+            d = decoder(obj["pdeanim_path"])
+            t = time_at(obj, scene, frame)
+            set_positions(obj.data, d.evaluate(t))
+            # The next segment decoded on a worker while playback goes on, so that
+            # reaching it does not stall the frame.
+            d.prefetch_ahead(t + d.segment_seconds())
         except (OSError, ValueError) as e:
             print("pdeanim: %s: %s" % (obj.name, e))
 

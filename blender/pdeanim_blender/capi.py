@@ -3,6 +3,7 @@
 # No bpy in this module: the add-on, its tests and plain Python scripts share it.
 import ctypes
 import os
+import threading
 
 _lib = None
 _lib_path = None
@@ -44,7 +45,7 @@ def load(preferred=""):
     lib.pdeanim_result_string.argtypes = [ctypes.c_int]
     lib.pdeanim_open_file.restype = ctypes.c_int
     lib.pdeanim_open_file.argtypes = [ctypes.c_char_p, ctypes.POINTER(P)]
-    for name in ("pdeanim_vertex_count", "pdeanim_triangle_count", "pdeanim_source_frames"):
+    for name in ("pdeanim_vertex_count", "pdeanim_triangle_count", "pdeanim_source_frames", "pdeanim_segment_count"):
         getattr(lib, name).restype = ctypes.c_uint32
         getattr(lib, name).argtypes = [P]
     for name in ("pdeanim_time_start", "pdeanim_time_end", "pdeanim_source_fps"):
@@ -54,6 +55,8 @@ def load(preferred=""):
     lib.pdeanim_triangles.argtypes = [P, ctypes.POINTER(ctypes.c_uint32)]
     lib.pdeanim_evaluate.restype = ctypes.c_int
     lib.pdeanim_evaluate.argtypes = [P, ctypes.c_double, ctypes.POINTER(ctypes.c_float), ctypes.POINTER(ctypes.c_float)]
+    lib.pdeanim_prefetch.restype = ctypes.c_int
+    lib.pdeanim_prefetch.argtypes = [P, ctypes.c_double]
     lib.pdeanim_evaluate_error.restype = ctypes.c_char_p
     lib.pdeanim_evaluate_error.argtypes = []
     lib.pdeanim_last_error.restype = ctypes.c_char_p
@@ -80,7 +83,14 @@ class Decoder:
         self.t_end = self.lib.pdeanim_time_end(self.handle)
         self.fps = self.lib.pdeanim_source_fps(self.handle)
         self.frames = self.lib.pdeanim_source_frames(self.handle)
+        self.segments = self.lib.pdeanim_segment_count(self.handle)
         self._buf = (ctypes.c_float * (3 * self.vertex_count))()
+        # prefetch_ahead: one worker thread, started on first use, decoding the latest t asked.
+        self._ahead = None
+        self._ahead_cv = threading.Condition()
+        self._ahead_t = None
+        self._ahead_stop = False
+        self.prefetches = 0
 
     def triangles(self):
         """The triangles as a flat list of 3 * triangle_count vertex indices."""
@@ -98,7 +108,43 @@ class Decoder:
             raise ValueError("%s: t = %g: %s" % (self.path, t, self.lib.pdeanim_evaluate_error().decode()))
         return self._buf
 
+    def segment_seconds(self):
+        """The length of one segment, the distance to prefetch ahead of playback."""
+        return (self.t_end - self.t_start) / max(1, self.segments)
+
+    def prefetch(self, t):
+        """Decodes what an evaluation at t will need into the handle's spare slot
+        (pdeanim_prefetch); may run on another thread than evaluate."""
+        self.prefetches += 1
+        return self.lib.pdeanim_prefetch(self.handle, float(t))
+
+    def prefetch_ahead(self, t):
+        """prefetch(t) on the decoder's worker thread, so that the caller does not wait:
+        ctypes releases the GIL for the call. Only the latest t is kept."""
+        with self._ahead_cv:
+            self._ahead_t = float(t)
+            if self._ahead is None:
+                self._ahead = threading.Thread(target=self._ahead_loop, name="pdeanim prefetch", daemon=True)
+                self._ahead.start()
+            self._ahead_cv.notify()
+
+    def _ahead_loop(self):
+        while True:
+            with self._ahead_cv:
+                while self._ahead_t is None and not self._ahead_stop:
+                    self._ahead_cv.wait()
+                if self._ahead_stop:
+                    return
+                t, self._ahead_t = self._ahead_t, None
+            self.prefetch(t)
+
     def close(self):
+        if self._ahead is not None:  # no prefetch may run during pdeanim_close
+            with self._ahead_cv:
+                self._ahead_stop = True
+                self._ahead_cv.notify()
+            self._ahead.join()
+            self._ahead = None
         if self.handle:
             self.lib.pdeanim_close(self.handle)
             self.handle = ctypes.c_void_p()

@@ -4,8 +4,8 @@
 # at the frames, and sets the scene's fps and range.
 import math
 import os
-
 import sys
+import time
 
 import bpy
 
@@ -45,6 +45,11 @@ for frame, sub in [(1, 0.0), (2, 0.0), (4, 0.5), (7, 0.25), (10, 0.75), (13, 0.0
     ev = common.mesh_positions(obj, ctx, evaluated=True)
     worst_capi = max(worst_capi, common.max_distance(ev, got))
     checks += 1
+# Each frame change asked the decoder's worker to prefetch the next segment.
+deadline = time.time() + 10
+while d.prefetches == 0 and time.time() < deadline:
+    time.sleep(0.01)
+assert d.prefetches > 0, "live playback did not prefetch ahead"
 # The same evaluation to float32 rounding (eval decodes one segment for random access).
 assert worst_eval <= 1e-6, "live import differs from pdeanim eval by %g" % worst_eval
 assert worst_capi == 0.0, worst_capi

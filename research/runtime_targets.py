@@ -3,7 +3,8 @@
 --json` outputs: forward playback at 60 fps (worst call <= 2 ms, p99 <= 0.5 ms), random seeks
 (worst <= 5 ms), warm evaluation x meshoptimizer's decode (geomean, target >= 1), forward playback
 including loads x meshoptimizer (geomean, target >= 0.5), memory (default handle <= file + 64 B per
-vertex), as counts of files that meet them and the worst values.
+vertex), as counts of files that meet them and the worst values; and, for outputs of
+`bench-decode --prefetch`, the playback targets with a worker prefetching ahead.
 
     python3 research/runtime_targets.py OUT.json...   (files named <scene>.pdeanim.1e-0X.pdeanim.json)
 """
@@ -33,13 +34,34 @@ def main():
           'largest worst playback call | largest worst seek | warm × meshopt | playback with loads × meshopt | '
           'memory ≤ file + 64 B/v |')
     print('|---|---|---|---|---|---|---|---|---|---|---|')
+    table(groups, lambda d: d['playback_60fps'])
+    # bench-decode --prefetch: the same playback in real time, a worker prefetching ahead.
+    if all('playback_60fps_prefetch' in d for rows in groups.values() for _, d in rows):
+        print()
+        print('With `--prefetch` (real-time 60 fps, pdeanim_prefetch one segment ahead on a second thread):')
+        print()
+        print('| family | bound | files | playback worst ≤ 2 ms | playback p99 ≤ 0.5 ms | largest worst playback call |')
+        print('|---|---|---|---|---|---|')
+        for family in ('PBD', 'articulated'):
+            for bound in ('1e-02', '1e-03', '1e-04'):
+                rows = groups.get((family, bound))
+                if not rows:
+                    continue
+                pw = [d['playback_60fps_prefetch']['worst_us'] / 1e3 for _, d in rows]
+                pp = [d['playback_60fps_prefetch']['p99_us'] / 1e3 for _, d in rows]
+                w = max(range(len(rows)), key=lambda i: pw[i])
+                print('| %s | %s | %d | %d | %d | %.2f ms (%s) |' % (family, bound, len(rows), sum(v <= 2 for v in pw),
+                                                                   sum(v <= 0.5 for v in pp), pw[w], rows[w][0]))
+
+
+def table(groups, playback):
     for family in ('PBD', 'articulated'):
         for bound in ('1e-02', '1e-03', '1e-04'):
             rows = groups.get((family, bound))
             if not rows:
                 continue
-            pw = [d['playback_60fps']['worst_us'] / 1e3 for _, d in rows]
-            pp = [d['playback_60fps']['p99_us'] / 1e3 for _, d in rows]
+            pw = [playback(d)['worst_us'] / 1e3 for _, d in rows]
+            pp = [playback(d)['p99_us'] / 1e3 for _, d in rows]
             sw = [d['seeks']['worst_us'] / 1e3 for _, d in rows]
             worst_p = max(range(len(rows)), key=lambda i: pw[i])
             worst_s = max(range(len(rows)), key=lambda i: sw[i])

@@ -29,8 +29,8 @@ target_link_libraries(pdeanim_time_study PRIVATE pdeanim_tools pdeanim_codec Eig
 add_executable(pdeanim_eval_bench eval_bench.cpp)
 target_link_libraries(pdeanim_eval_bench PRIVATE pdeanim_runtime)
 
-add_executable(pdeanim_load_bench load_bench.cpp)
-target_link_libraries(pdeanim_load_bench PRIVATE pdeanim_runtime)
+add_executable(pdeanim_decoder_load_bench decoder_load_bench.cpp)
+target_link_libraries(pdeanim_decoder_load_bench PRIVATE pdeanim_runtime)
 # Positions between source frames: closed form vs frame samples vs linear (README.md "Between frames").
 add_executable(pdeanim_between_frames between_frames.cpp)
 target_link_libraries(pdeanim_between_frames PRIVATE pdeanim_tools pdeanim_codec)

@@ -4,7 +4,7 @@
 // times. Prints per file the median and the worst load in µs and the chunks decoded per
 // load. Fixed work, so that `perf stat -e instructions:u` compares two builds where the
 // machine is too busy for times.
-//   build-research/bin/pdeanim_load_bench [--reps N] FILE...
+//   build-research/bin/pdeanim_decoder_load_bench [--reps N] FILE...
 #include <algorithm>
 #include <chrono>
 #include <cstdio>

@@ -138,7 +138,8 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
     {
       bool coded = false;  // (2.2) a "Motion_Stream"
       PDEANIM_RETURN_IF_ERROR(
-          withContext(decodeMotion(payload, size, h, &encoded_.motion, version_minor_ >= 2, &coded, limits_), where));
+          withContext(decodeMotion(payload, size, h, &encoded_.motion, version_minor_ >= 2, &coded, limits_, &buffers_),
+                      where));
       any_v22_ = any_v22_ || coded;
     }
       PDEANIM_RETURN_IF_ERROR(withContext(validateMotion(h, encoded_.motion), where));
@@ -191,10 +192,11 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
         PDEANIM_RETURN_IF_ERROR(withContext(decodeGridSegment(payload, size, h, &s), where));
       } else if (type == kChunkSegr) {
         PDEANIM_RETURN_IF_ERROR(
-            withContext(decodeSegrChecked(payload, size, h.curve_count, limits_, version_minor_, &s), where));
+            withContext(decodeSegrChecked(payload, size, h.curve_count, limits_, version_minor_, &s, &buffers_), where));
         any_v22_ = true;
       } else
-        PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, size, h.curve_count, limits_, version_minor_, &s, &coded), where));
+        PDEANIM_RETURN_IF_ERROR(withContext(
+            decodeSegment(payload, size, h.curve_count, limits_, version_minor_, &s, &coded, &buffers_), where));
       any_q_stream_ = any_q_stream_ || coded;
       // A 2.2 time kind (HermiteJump, the value kinds) makes this a 2.2 file's content.
       for (const Term& t : s.terms) any_v22_ = any_v22_ || timeKindMinVersionMinor(t.time) >= 2;

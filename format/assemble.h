@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "format/pdeanim_format.h"
+#include "format/range_coder.h"
 
 namespace pdeanim::detail {
 
@@ -48,6 +49,7 @@ class Assembler {
   bool part_seen_ = false, motn_seen_ = false;  // 2.0 motion frames
   bool cuts_seen_ = false;                      // 2.3 'CUTS'
   Encoded encoded_;
+  DecodeBuffers buffers_;  // the range decoders', reused from chunk to chunk
   std::vector<SeekEntry> actual_;  // where each 'SEGM' chunk really was
 };
 

@@ -120,7 +120,7 @@ void encodeMotion(const Motion& m, MotionCoding coding, std::vector<uint8_t>* ou
 }
 
 Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m, bool motion_stream_allowed,
-                    bool* used_motion_stream, const Limits& limits) {
+                    bool* used_motion_stream, const Limits& limits, DecodeBuffers* buffers) {
   if (used_motion_stream) *used_motion_stream = false;
   ByteReader r(p, size);
   r.le32(&m->knot_count);
@@ -160,7 +160,7 @@ Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m, b
     m->trans.assign(values, 0);
     const uint8_t* stream = nullptr;
     r.bytes(stream_size, &stream);
-    return withContext(decodeMotionStream(stream, stream_size, m), "Motion_Stream");
+    return withContext(decodeMotionStream(stream, stream_size, m, buffers), "Motion_Stream");
   }
   if (!r.need(6ull * m->part_count + 2 * values, "motion knots")) return r.status();
   m->rot.assign(values, 0);

@@ -9,6 +9,7 @@
 #include "format/motion_coding.h"
 #include "format/payload_util.h"
 #include "format/q_coding.h"
+#include "format/range_coder.h"
 #include "format/validate.h"
 
 namespace pdeanim {
@@ -181,7 +182,7 @@ void encodeSegment(const Segment& s, QCoding coding, std::vector<uint8_t>* out) 
 }
 
 Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, uint16_t version_minor,
-                     Segment* s, bool* used_q_stream) {
+                     Segment* s, bool* used_q_stream, DecodeBuffers* buffers) {
   const bool q_stream_allowed = version_minor >= 1;
   if (used_q_stream) *used_q_stream = false;
   ByteReader r(p, size);
@@ -225,12 +226,14 @@ Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const 
   const std::vector<int64_t> pred = hermitePredictors(*s);
   if (planes == kQBytesCoded) {  // "Q_Stream": the rest of the payload
     if (used_q_stream) *used_q_stream = true;
-    std::vector<int32_t> res;
+    DecodeBuffers local;
+    DecodeBuffers* b = buffers ? buffers : &local;
     const uint8_t* stream = nullptr;
     const size_t stream_size = r.remaining();
     r.bytes(stream_size, &stream);
-    PDEANIM_RETURN_IF_ERROR(withContext(decodeQStream(stream, stream_size, qTermInfo(*s, pred), &res), "Q_Stream"));
-    setQFromResiduals(res, pred, s);
+    PDEANIM_RETURN_IF_ERROR(
+        withContext(decodeQStream(stream, stream_size, qTermInfo(*s, pred), b, &b->values), "Q_Stream"));
+    setQFromResiduals(b->values, pred, s);
     return finishReader(r);
   } else {
     const uint64_t values = q_values;

@@ -1,6 +1,7 @@
 #include "format/motion_coding.h"
 
 #include <string>
+#include <utility>
 
 #include "format/range_coder.h"
 
@@ -92,34 +93,43 @@ void encodeMotionStream(const Motion& m, std::vector<uint8_t>* out) {
   rc.finish(out);
 }
 
-Status decodeMotionStream(const uint8_t* data, size_t size, Motion* m) {
+Status decodeMotionStream(const uint8_t* data, size_t size, Motion* m, DecodeBuffers* buffers) {
+  DecodeBuffers local;
+  DecodeBuffers* bf = buffers ? buffers : &local;
   const uint32_t K = m->knot_count;
-  std::vector<IntContext> ctx(kMotionContexts);
-  IntContext pred_ctx[2];
-  std::vector<int32_t> cur(6 * static_cast<size_t>(K)), prev(6 * static_cast<size_t>(K));
-  RangeDecoder rc(data, size);
+  // The residual contexts, then the two "Motion_Predictor" contexts.
+  bf->resetContexts(kMotionContexts + 2);
+  // The capped classes of the residuals of the current and the previous part, [channel][knot]
+  // (what motionContext() reads, kept instead of the residuals).
+  const size_t part = 6 * static_cast<size_t>(K);
+  bf->cls.assign(2 * part, 0);
+  uint8_t* cur = bf->cls.data();
+  uint8_t* prev = cur + part;
+  PaddedRangeDecoder rc(padRangeStream(data, size, &bf->bytes), size);
   for (uint32_t p = 0; p < m->part_count && !rc.overrun(); ++p) {
     for (int c = 0; c < 6 && !rc.overrun(); ++c) {
       int32_t* q = channelOf(*m, p, c);
-      const int32_t order = decodeInt(&rc, &pred_ctx[c < 3 ? 0 : 1]);
+      const int32_t order = rc.decodeInt(bf->context(kMotionContexts + (c < 3 ? 0 : 1)));
       if (order < 0 || order >= kMotionStreamPredictors)
         return Status(ErrorCode::Corrupt, "part " + std::to_string(p) + " channel " + std::to_string(c) +
                                               ": predictor " + std::to_string(order) + " is not 0..3");
+      uint8_t* row = cur + c * K;
+      const uint8_t* same_kind = c % 3 != 0 ? cur + (c - 1) * K : nullptr;
+      const uint8_t* before = p > 0 ? prev + c * K : nullptr;
       for (uint32_t k = 0; k < K && !rc.overrun(); ++k) {  // an overrun stops early: work bounded by size
-        const int a = k > 0 ? capClass(cur[c * K + k - 1]) : kClassNone;
-        const int b = c % 3 != 0 ? capClass(cur[(c - 1) * K + k]) : kClassNone;
-        const int n = p > 0 ? capClass(prev[c * K + k]) : kClassNone;
-        const int32_t d =
-            decodeInt(&rc, &ctx[static_cast<size_t>(motionContext(c, order, a, b, n))]);
+        const int a = k > 0 ? row[k - 1] : kClassNone;
+        const int b = same_kind ? same_kind[k] : kClassNone;
+        const int n = before ? before[k] : kClassNone;
+        const int32_t d = rc.decodeInt(bf->context(static_cast<size_t>(motionContext(c, order, a, b, n))));
         const int64_t v = predictStreamKnot(q, k, order) + d;
         if (v > kMotionMaxQ || v < -kMotionMaxQ)
           return Status(ErrorCode::Corrupt, "part " + std::to_string(p) + " knot " + std::to_string(k) +
                                                 ": quantized value " + std::to_string(v) + " exceeds 2^24");
         q[3 * k] = static_cast<int32_t>(v);
-        cur[c * K + k] = d;
+        row[k] = static_cast<uint8_t>(capClass(d));
       }
     }
-    cur.swap(prev);
+    std::swap(cur, prev);
   }
   return rc.finish();
 }

@@ -32,6 +32,8 @@ void encodeMotionStream(const Motion& m, std::vector<uint8_t>* out);
 // Decodes exactly `size` bytes into m->rot, m->trans (m holds part_count, knot_count,
 // and rot/trans already sized 3 P K). Corrupt on a stream that is not exactly the coding
 // of that many values, on a predictor > 3 and on a knot value beyond +-2^24.
-Status decodeMotionStream(const uint8_t* p, size_t size, Motion* m);
+// buffers: reused from one call to the next (range_coder.h DecodeBuffers), or null.
+struct DecodeBuffers;
+Status decodeMotionStream(const uint8_t* p, size_t size, Motion* m, DecodeBuffers* buffers = nullptr);
 
 }  // namespace pdeanim

@@ -83,9 +83,12 @@ void encodeMotion(const Motion& motion, std::vector<uint8_t>* out);
 void encodeMotion(const Motion& motion, MotionCoding coding, std::vector<uint8_t>* out);
 // motion_stream_allowed: the file is 2.2 or later ("Motion_Coding" 3 is Corrupt before).
 // *used_motion_stream (if given): whether the chunk held a "Motion_Stream".
+// buffers (range_coder.h DecodeBuffers): what a "Motion_Stream" decode reuses from one
+// call to the next, or null.
+struct DecodeBuffers;
 Status decodeMotion(const uint8_t* p, size_t size, const Header& header, Motion* motion,
                     bool motion_stream_allowed = false, bool* used_motion_stream = nullptr,
-                    const Limits& limits = Limits());
+                    const Limits& limits = Limits(), DecodeBuffers* buffers = nullptr);
 
 // Clip cuts ('CUTS', 2.3): frames f, each a jump between source frames f and f + 1 (none
 // is a valid list); that they increase and lie before the last frame is validateCuts'.
@@ -105,9 +108,9 @@ bool gridResidualsFit(const Segment& segment, uint32_t vertex_count);
 Status decodeGridSegment(const uint8_t* p, size_t size, const Header& header, Segment* out);
 // version_minor: the file's minor version (versionMinor(); 0 for 1.0): "Q_Bytes" 5 is
 // Corrupt before 2.1, time kind HermiteJump before 2.2.
-// *used_q_stream (if given): whether the chunk held a "Q_Stream".
+// *used_q_stream (if given): whether the chunk held a "Q_Stream". buffers: as decodeMotion's.
 Status decodeSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, uint16_t version_minor,
-                     Segment* out, bool* used_q_stream = nullptr);
+                     Segment* out, bool* used_q_stream = nullptr, DecodeBuffers* buffers = nullptr);
 
 // Shared by the 'SEGM' and (2.2) 'SEGR' codings: "Q_Prediction" (per term the index of
 // the term it is predicted from, or -1), the stored residuals (coefficient-major), the

@@ -267,6 +267,27 @@ class GridFrameReader;
 // header, the footer, the 'SEEK' chunk and the static chunks before the first 'SEGM';
 // loadSegment() then reads, verifies and decodes exactly one 'SEGM' chunk. The span
 // passed to open() is not copied and must outlive the index.
+// What RandomAccessReader::loadSegment and loadMotionKnots decode with (the range
+// decoders' zero-padded copy of the stream, their contexts, the decoded residuals;
+// format/range_coder.h), kept from one call to the next by a caller that loads
+// repeatedly: re-initialised per call, not re-allocated. One scratch serves one call at a
+// time; the overloads without one use their own, and so may run on several threads at once.
+struct DecodeBuffers;
+class DecodeScratch {
+ public:
+  DecodeScratch();
+  ~DecodeScratch();
+  DecodeScratch(DecodeScratch&&) noexcept;
+  DecodeScratch& operator=(DecodeScratch&&) noexcept;
+  // Bytes its buffers hold (their capacity), and their release.
+  size_t heldBytes() const;
+  void release();
+  DecodeBuffers* buffers() { return buffers_.get(); }
+
+ private:
+  std::unique_ptr<DecodeBuffers> buffers_;
+};
+
 class RandomAccessReader {
  public:
   Status open(const uint8_t* data, size_t size, const Limits& limits = Limits());
@@ -281,6 +302,7 @@ class RandomAccessReader {
   // (Whether a HermiteCont chain continues a chain of segment index-1 is not checked:
   // that needs the previous segment, which readEncoded and StreamDecoder check.)
   Status loadSegment(size_t index, Segment* out) const;
+  Status loadSegment(size_t index, Segment* out, DecodeScratch* scratch) const;
   // True if segment i is stored as a grid segment ('SEGG').
   bool segmentIsGrid(size_t index) const;
   // Segment i, a 'SEGG', as a frame-by-frame reader (its fields validated as by
@@ -295,6 +317,7 @@ class RandomAccessReader {
   // released them (releaseStaticBulk) and wants them back, or only a part of them.
   Status loadTriangles(std::vector<uint32_t>* out) const;
   Status loadMotionKnots(Motion* out) const;
+  Status loadMotionKnots(Motion* out, DecodeScratch* scratch) const;
   // Frees what loadSegment does not need of the static part (triangles, curves, motion
   // frames), keeping the header, the number of space bases per curve and axis and the
   // seek table: for a caller that has taken the static part over (the C API's lazy

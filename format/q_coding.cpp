@@ -52,6 +52,54 @@ void decodeQValues(RangeDecoder* rc, const std::vector<QTermInfo>& info, std::ve
             decodeInt(rc, &ctx[static_cast<size_t>(qContext(*residuals, info, n, j, k))]);
 }
 
+void decodeQValues(PaddedRangeDecoder* rc, const std::vector<QTermInfo>& info, DecodeBuffers* sc,
+                   std::vector<int32_t>* residuals) {
+  // qContext() from the classes of the values decoded so far (kept in a byte per value,
+  // not recomputed); a context is initialised when it is first used (most of the 512
+  // are not, in a short stream).
+  const size_t n = info.size();
+  residuals->assign(8 * n, 0);
+  sc->cls.assign(8 * n, 0);
+  sc->resetContexts(kQContexts);
+  int32_t* res = residuals->data();
+  uint8_t* cls = sc->cls.data();
+  const QTermInfo* in = info.data();
+  // A local copy of the decoder, so that its state stays in registers (through rc, every
+  // byte it reads, a char, could alias it: the compiler would store and reload it).
+  PaddedRangeDecoder d = *rc;
+  for (int j = 0; j < 8; ++j) {
+    const uint8_t* row = cls + j * n;
+    const uint8_t* above = j > 0 ? cls + (j - 1) * n : nullptr;
+    for (size_t k = 0; k < n; ++k) {
+      if (j >= in[k].count) continue;
+      if (d.overrun()) break;  // stops early: the work stays bounded by the size
+      int qa = 7, qb = 7;
+      if (above) qa = above[k] > 6 ? 6 : above[k];
+      const int64_t nb = in[k].neighbour;
+      if (nb >= 0) {
+        const int c = row[nb];
+        if (c == 0) {
+          qb = 0;
+        } else {
+          const int shifted = c + in[nb].step - in[k].step;
+          qb = shifted < 1 ? 1 : (shifted > 6 ? 6 : shifted);
+        }
+      }
+      const int32_t v = d.decodeInt(sc->context(static_cast<size_t>((j * 8 + qa) * 8 + qb)));
+      res[j * n + k] = v;
+      cls[j * n + k] = static_cast<uint8_t>(magnitudeClass(v));
+    }
+  }
+  *rc = d;
+}
+
+Status decodeQStream(const uint8_t* p, size_t size, const std::vector<QTermInfo>& info, DecodeBuffers* scratch,
+                     std::vector<int32_t>* residuals) {
+  PaddedRangeDecoder rc(padRangeStream(p, size, &scratch->bytes), size);
+  decodeQValues(&rc, info, scratch, residuals);
+  return rc.finish();
+}
+
 void encodeQStream(const std::vector<int32_t>& residuals, const std::vector<QTermInfo>& info,
                    std::vector<uint8_t>* out) {
   RangeEncoder rc;

@@ -39,4 +39,13 @@ void decodeQValues(RangeDecoder* rc, const std::vector<QTermInfo>& info, std::ve
 Status decodeQStream(const uint8_t* p, size_t size, const std::vector<QTermInfo>& info,
                      std::vector<int32_t>* residuals);
 
+// The fast path (range_coder.h PaddedRangeDecoder): the same values and Status as the
+// functions above, with the buffers kept in *buffers from one stream to the next.
+class PaddedRangeDecoder;
+struct DecodeBuffers;
+void decodeQValues(PaddedRangeDecoder* rc, const std::vector<QTermInfo>& info, DecodeBuffers* buffers,
+                   std::vector<int32_t>* residuals);
+Status decodeQStream(const uint8_t* p, size_t size, const std::vector<QTermInfo>& info, DecodeBuffers* buffers,
+                     std::vector<int32_t>* residuals);
+
 }  // namespace pdeanim

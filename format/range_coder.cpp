@@ -1,8 +1,22 @@
 #include "format/range_coder.h"
 
+#include <cstring>
 #include <string>
 
 namespace pdeanim {
+
+namespace {
+
+Status finishRange(bool invalid, size_t pos, size_t size, uint32_t code, uint32_t range) {
+  if (invalid) return Status(ErrorCode::Corrupt, "range-coded stream: +2^31 is not a coded value (INT32_MIN has sign 1)");
+  if (pos > size) return Status(ErrorCode::Corrupt, "range-coded stream: reads past its " + std::to_string(size) + " bytes");
+  if (pos < size)
+    return Status(ErrorCode::Corrupt, "range-coded stream: " + std::to_string(size - pos) + " bytes left after the last value");
+  if (code >= range) return Status(ErrorCode::Corrupt, "range-coded stream: final state is not one an encoder ends in");
+  return Status();
+}
+
+}  // namespace
 
 static_assert(kProbBits == 12 && kProbShiftLimit == 5, "the probability model is part of the format");
 
@@ -65,13 +79,19 @@ RangeDecoder::RangeDecoder(const uint8_t* data, size_t size) : data_(data), size
   for (int i = 0; i < 4; ++i) code_ = (code_ << 8) | next();
 }
 
-Status RangeDecoder::finish() const {
-  if (invalid_) return Status(ErrorCode::Corrupt, "range-coded stream: +2^31 is not a coded value (INT32_MIN has sign 1)");
-  if (pos_ > size_) return Status(ErrorCode::Corrupt, "range-coded stream: reads past its " + std::to_string(size_) + " bytes");
-  if (pos_ < size_)
-    return Status(ErrorCode::Corrupt, "range-coded stream: " + std::to_string(size_ - pos_) + " bytes left after the last value");
-  if (code_ >= range_) return Status(ErrorCode::Corrupt, "range-coded stream: final state is not one an encoder ends in");
-  return Status();
+Status RangeDecoder::finish() const { return finishRange(invalid_, pos_, size_, code_, range_); }
+
+// --- The fast path ------------------------------------------------------------------
+
+const uint8_t* padRangeStream(const uint8_t* data, size_t size, std::vector<uint8_t>* buffer) {
+  buffer->resize(size + kRangePadding);
+  if (size) std::memcpy(buffer->data(), data, size);
+  std::memset(buffer->data() + size, 0, kRangePadding);
+  return buffer->data();
+}
+
+Status PaddedRangeDecoder::finish() const {
+  return finishRange(invalid_, static_cast<size_t>(p_ - base_), size_, code_, range_);
 }
 
 // --- Signed integers --------------------------------------------------------------

@@ -158,4 +158,154 @@ inline int32_t RangeDecoder::decodeIntImpl(IntContext* ctx) {
 
 inline int32_t decodeInt(RangeDecoder* rc, IntContext* ctx) { return rc->decodeIntImpl(ctx); }
 
+// --- The decoders' fast path: the same bits, the same values, the same Status ----------
+//
+// What loads a segment or the motion knots decodes with (format/q_coding.cpp,
+// term_coding.cpp, motion_coding.cpp); RangeDecoder above is the reference it is tested
+// against. It reads the stream from a copy followed by kRangePadding zero bytes
+// (padRangeStream), so the hot loop has no bounds check: a byte past the stream reads 0
+// as RangeDecoder's next() does, and overrun() / finish() compare the position with the
+// stream's size as RangeDecoder does (finish() gives the same Status).
+//
+// Reads stay inside the padded copy whatever the bytes are: p stays in 1..4095 (spec §8.7
+// "Probabilities"), so after a context bit range >= 2^24 / 4096 = 2^12 and normalizing
+// reads at most 2 bytes; after a direct bit range >= 2^23 and it reads at most 1. One
+// value is at most 35 context bits and 29 direct bits: <= kMaxValueBytes. decodeInt
+// decodes nothing once the position is within kMaxValueBytes of the copy's end (a stream
+// that far overrun is Corrupt whatever else is decoded), so reads never pass it; callers
+// stop at overrun() every few values (at most kMaxValuesBetweenChecks values apart) so
+// that limit is never reached on the way to the reference's Status.
+constexpr size_t kMaxValueBytes = 2 * 35 + 29;
+constexpr size_t kMaxValuesBetweenChecks = 8;
+constexpr size_t kRangePadding = 4 + (kMaxValuesBetweenChecks + 1) * kMaxValueBytes;
+
+// The stream as the fast decoder reads it: `size` bytes then kRangePadding zero bytes in
+// *buffer (reused from call to call: its capacity is kept). Returns the copy.
+const uint8_t* padRangeStream(const uint8_t* data, size_t size, std::vector<uint8_t>* buffer);
+
+// One adaptive probability as the fast decoder holds it: Prob's p | n << 12 (n <= 4).
+using PackedProb = uint16_t;
+// IntContext with PackedProb: 258 bytes instead of 516.
+struct PackedIntContext {
+  PackedProb zero, sign, exp[31], mant[32][3];
+};
+inline void initContext(PackedIntContext* c) {
+  PackedProb* p = &c->zero;
+  for (size_t i = 0; i < sizeof(PackedIntContext) / sizeof(PackedProb); ++i) p[i] = kProbInit;
+}
+static_assert(sizeof(PackedIntContext) == 129 * sizeof(PackedProb), "PackedIntContext is an array of PackedProb");
+
+// What a fast decode keeps from one stream to the next (its capacity; one call at a time).
+struct DecodeBuffers {
+  std::vector<uint8_t> bytes;         // the padded copy of the stream (padRangeStream)
+  std::vector<PackedIntContext> ctx;  // the stream's contexts, each initialised when first used
+  std::vector<uint8_t> ready;         // per context: initialised in this stream
+  std::vector<uint8_t> cls;           // magnitude classes of the values decoded so far
+  std::vector<int32_t> values;        // the decoded values of a stream (q residuals)
+  // `count` fresh contexts for a new stream: a short stream uses few of them, so each is
+  // initialised at its first use (context()).
+  void resetContexts(size_t count) {
+    ctx.resize(count);
+    ready.assign(count, 0);
+  }
+  PackedIntContext* context(size_t i) {
+    if (!ready[i]) {
+      initContext(&ctx[i]);
+      ready[i] = 1;
+    }
+    return &ctx[i];
+  }
+  size_t heldBytes() const {
+    return bytes.capacity() + ctx.capacity() * sizeof(PackedIntContext) + ready.capacity() + cls.capacity() +
+           values.capacity() * sizeof(int32_t);
+  }
+};
+
+class PaddedRangeDecoder {
+ public:
+  // `data` holds `size` stream bytes followed by kRangePadding zero bytes (padRangeStream).
+  PaddedRangeDecoder(const uint8_t* data, size_t size)
+      : base_(data), p_(data), size_(size), stop_(data + size + kRangePadding - kMaxValueBytes) {
+    for (int i = 0; i < 4; ++i) code_ = (code_ << 8) | *p_++;
+  }
+  int bit(PackedProb* st) {
+    const uint32_t s = *st, p = s & 0xFFFu, n = s >> 12;
+    const uint32_t bound = (range_ >> kProbBits) * p;
+    const int b = code_ >= bound;
+    // Branchless (the bit is data): both updates computed, one selected; Prob::update's.
+    const uint32_t shift = 1u + n, next_n = n + (n < kProbShiftLimit - 1);
+    const uint32_t up = p + (((1u << kProbBits) - p) >> shift), down = p - (p >> shift);
+    code_ -= b ? bound : 0u;
+    range_ = b ? range_ - bound : bound;
+    *st = static_cast<PackedProb>((b ? down : up) | (next_n << 12));
+    normalize2();
+    return b;
+  }
+  int bit(Prob* prob) {
+    const uint32_t bound = (range_ >> kProbBits) * prob->p;
+    const int b = code_ >= bound;
+    code_ -= b ? bound : 0u;
+    range_ = b ? range_ - bound : bound;
+    prob->update(b);
+    normalize2();
+    return b;
+  }
+  uint32_t direct(int count) {
+    uint32_t v = 0;
+    for (int i = 0; i < count; ++i) {
+      range_ >>= 1;
+      const uint32_t b = code_ >= range_;
+      code_ -= b ? range_ : 0u;
+      v = (v << 1) | b;
+      if (range_ < (1u << 24)) {  // range >= 2^23: one byte
+        range_ <<= 8;
+        code_ = (code_ << 8) | *p_++;
+      }
+    }
+    return v;
+  }
+  // decodeInt's binarization with either kind of context.
+  template <class Context>
+  int32_t decodeInt(Context* ctx) {
+    if (p_ >= stop_) return 0;  // far past the stream (see above): nothing more is read
+    if (!bit(&ctx->zero)) return 0;
+    int e = 0;
+    while (e < 31 && bit(&ctx->exp[e])) ++e;
+    const int negative = bit(&ctx->sign);
+    uint32_t m = 1;
+    if (e >= 1) {
+      const int b1 = bit(&ctx->mant[e][0]);
+      m = (m << 1) | static_cast<uint32_t>(b1);
+      if (e >= 2) {
+        m = (m << 1) | static_cast<uint32_t>(bit(&ctx->mant[e][1 + b1]));
+        if (e > 2) m = (m << (e - 2)) | direct(e - 2);
+      }
+    }
+    if (e == 31 && !negative) invalid_ = true;
+    return static_cast<int32_t>(negative ? 0u - m : m);
+  }
+  bool overrun() const { return static_cast<size_t>(p_ - base_) > size_; }
+  // As RangeDecoder::finish().
+  Status finish() const;
+
+ private:
+  void normalize2() {  // after a context bit range >= 2^12: at most two bytes
+    if (range_ < (1u << 24)) {
+      range_ <<= 8;
+      code_ = (code_ << 8) | *p_++;
+      if (range_ < (1u << 24)) {
+        range_ <<= 8;
+        code_ = (code_ << 8) | *p_++;
+      }
+    }
+  }
+  const uint8_t* base_;
+  const uint8_t* p_;
+  size_t size_;
+  const uint8_t* stop_;
+  uint32_t range_ = 0xFFFFFFFFu;
+  uint32_t code_ = 0;
+  bool invalid_ = false;
+};
+
 }  // namespace pdeanim

@@ -325,7 +325,19 @@ size_t RandomAccessReader::findSegment(double t) const {
   return findByTime(seek_.size(), t, [&](size_t i) { return seek_[i].t0; }, [&](size_t i) { return seek_[i].t1; });
 }
 
+DecodeScratch::DecodeScratch() : buffers_(new DecodeBuffers()) {}
+DecodeScratch::~DecodeScratch() = default;
+DecodeScratch::DecodeScratch(DecodeScratch&&) noexcept = default;
+DecodeScratch& DecodeScratch::operator=(DecodeScratch&&) noexcept = default;
+size_t DecodeScratch::heldBytes() const { return buffers_ ? buffers_->heldBytes() : 0; }
+void DecodeScratch::release() { buffers_.reset(new DecodeBuffers()); }
+
 Status RandomAccessReader::loadSegment(size_t index, Segment* out) const {
+  DecodeScratch scratch;
+  return loadSegment(index, out, &scratch);
+}
+
+Status RandomAccessReader::loadSegment(size_t index, Segment* out, DecodeScratch* scratch) const {
   if (!open_) return Status(ErrorCode::InvalidArgument, "RandomAccessReader::loadSegment: index is not open");
   if (index >= seek_.size())
     return Status(ErrorCode::InvalidArgument, "RandomAccessReader::loadSegment: segment " + std::to_string(index) + " of " +
@@ -346,9 +358,10 @@ Status RandomAccessReader::loadSegment(size_t index, Segment* out) const {
     PDEANIM_RETURN_IF_ERROR(withContext(decodeGridSegment(payload, h.raw_size, static_.header, &s), where));
   else if (h.type == kChunkSegr)
     PDEANIM_RETURN_IF_ERROR(withContext(decodeSegrChecked(payload, h.raw_size, static_.header.curve_count, limits_,
-                                                          version_minor_, &s), where));
+                                                          version_minor_, &s, scratch->buffers()), where));
   else
-    PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, h.raw_size, static_.header.curve_count, limits_, version_minor_, &s), where));
+    PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, h.raw_size, static_.header.curve_count, limits_, version_minor_,
+                                                      &s, nullptr, scratch->buffers()), where));
   // The previous segment is not read (random access touches one chunk), so the
   // HermiteCont checks that need it are left to readEncoded / StreamDecoder.
   PDEANIM_RETURN_IF_ERROR(withContext(validateSegment(static_.header, basis_counts_, s, index, nullptr, limits_), where));
@@ -572,6 +585,11 @@ Status RandomAccessReader::loadTriangles(std::vector<uint32_t>* out) const {
 }
 
 Status RandomAccessReader::loadMotionKnots(Motion* out) const {
+  DecodeScratch scratch;
+  return loadMotionKnots(out, &scratch);
+}
+
+Status RandomAccessReader::loadMotionKnots(Motion* out, DecodeScratch* scratch) const {
   if (!open_) return Status(ErrorCode::InvalidArgument, "RandomAccessReader::loadMotionKnots: index is not open");
   if (motn_offset_ == 0) return Status(ErrorCode::NotAvailable, "the file has no motion frames");
   const std::string where = chunkContext(kChunkMotn, motn_offset_);
@@ -582,7 +600,8 @@ Status RandomAccessReader::loadMotionKnots(Motion* out) const {
   Motion m;
   m.part_count = static_.motion.part_count;
   PDEANIM_RETURN_IF_ERROR(
-      withContext(decodeMotion(payload, h.raw_size, static_.header, &m, version_minor_ >= 2, nullptr, limits_), where));
+      withContext(decodeMotion(payload, h.raw_size, static_.header, &m, version_minor_ >= 2, nullptr, limits_,
+                               scratch->buffers()), where));
   // The knots as open() validated them (validateMotion): same counts and exponents, |q| <= 2^24.
   const Motion& s = static_.motion;
   if (m.knot_count != s.knot_count || m.knot_step != s.knot_step || m.trans_exp != s.trans_exp || m.rot_exp != s.rot_exp ||

@@ -92,7 +92,7 @@ inline int32_t basisPrediction(const Term* ref, const Term* prev) {
 // the decoder decodes the residual and returns pred + residual (both 32-bit wrapping).
 struct FieldCoder {
   RangeEncoder* enc = nullptr;
-  RangeDecoder* dec = nullptr;
+  PaddedRangeDecoder* dec = nullptr;
   int only = -1;  // measurements (segmentStreamFieldBytes): the encoder codes only this field
   uint32_t code(IntContext* ctx, uint32_t value, uint32_t pred, int field) {
     if (enc) {
@@ -100,7 +100,7 @@ struct FieldCoder {
       encodeInt(enc, ctx, static_cast<int32_t>(value - pred));
       return value;
     }
-    return pred + static_cast<uint32_t>(decodeInt(dec, ctx));
+    return pred + static_cast<uint32_t>(dec->decodeInt(ctx));
   }
 };
 
@@ -118,7 +118,9 @@ Status codeFields(FieldCoder* fc, Segment* s) {
     st.reset();
     const uint32_t begin = s->term_offsets[slot], end = s->term_offsets[slot + 1];
     for (uint32_t i = begin; i < end; ++i) {
-      if (fc->dec && fc->dec->overrun()) return Status();  // finish() reports it; work stays bounded
+      // finish() reports it; the work stays bounded (and within kMaxValuesBetweenChecks: a
+      // term codes at most 5 values).
+      if (fc->dec && fc->dec->overrun()) return Status();
       Term& t = s->terms[i];
       const Term* ref = referenceTerm(*s, slot, i - begin);
       const int pk = st.prev ? kindClass(st.prev->time) : 16;
@@ -239,7 +241,10 @@ bool segmentStreamFits(const Segment& s, const std::vector<uint8_t>& payload) {
          s.terms.size() <= kMaxCodedTermsPerByte * (payload.size() - kSegmentFixedSize);
 }
 
-Status decodeSegmentStream(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* s) {
+Status decodeSegmentStream(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* s,
+                           DecodeBuffers* buffers) {
+  DecodeBuffers local;
+  DecodeBuffers* b = buffers ? buffers : &local;
   ByteReader r(p, size);
   r.f64(&s->t0);            // "T0"
   r.f64(&s->t1);            // "T1"
@@ -249,7 +254,7 @@ Status decodeSegmentStream(const uint8_t* p, size_t size, uint32_t curve_count, 
   const size_t stream_size = r.remaining();
   const uint8_t* stream = nullptr;
   r.bytes(stream_size, &stream);
-  RangeDecoder rc(stream, stream_size);
+  PaddedRangeDecoder rc(padRangeStream(stream, stream_size, &b->bytes), stream_size);
   // "Stream_Term_Counts": 3C + 1 offsets (C was checked against the file's 'CRVS'); the
   // running total against the stream's size before any term is allocated.
   const uint64_t slots = 3ull * curve_count;
@@ -257,7 +262,7 @@ Status decodeSegmentStream(const uint8_t* p, size_t size, uint32_t curve_count, 
   IntContext count_ctx[2];
   for (uint64_t i = 0; i < slots && !rc.overrun(); ++i) {
     const uint32_t pred = i >= 3 || i % 3 != 0 ? countPrediction(s->term_offsets, i) : 0;
-    const int64_t n = int64_t(pred) + decodeInt(&rc, &count_ctx[i % 3 == 0 ? 0 : 1]);
+    const int64_t n = int64_t(pred) + rc.decodeInt(&count_ctx[i % 3 == 0 ? 0 : 1]);
     if (n < 0 || n > limits.max_terms_per_curve_axis)
       return Status(n < 0 ? ErrorCode::Corrupt : ErrorCode::LimitExceeded,
                     "Segment_Stream: curve " + std::to_string(i / 3) + " axis " + std::to_string(i % 3) +
@@ -277,19 +282,18 @@ Status decodeSegmentStream(const uint8_t* p, size_t size, uint32_t curve_count, 
   fc.dec = &rc;
   PDEANIM_RETURN_IF_ERROR(withContext(codeFields(&fc, s), "Segment_Stream"));
   const std::vector<int64_t> pred = hermitePredictors(*s);
-  std::vector<int32_t> res;
-  decodeQValues(&rc, qTermInfo(*s, pred), &res);
+  decodeQValues(&rc, qTermInfo(*s, pred), b, &b->values);
   PDEANIM_RETURN_IF_ERROR(withContext(rc.finish(), "Segment_Stream"));
-  setQFromResiduals(res, pred, s);
+  setQFromResiduals(b->values, pred, s);
   return Status();
 }
 
 Status decodeSegrChecked(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits,
-                         uint16_t version_minor, Segment* out) {
+                         uint16_t version_minor, Segment* out, DecodeBuffers* buffers) {
   if (version_minor < 2)
     return Status(ErrorCode::Corrupt, "'SEGR' is defined from version 2.2; this file is version 2." +
                                           std::to_string(version_minor) + " or 1.0");
-  return decodeSegmentStream(p, size, curve_count, limits, out);
+  return decodeSegmentStream(p, size, curve_count, limits, out, buffers);
 }
 
 }  // namespace pdeanim

@@ -30,9 +30,12 @@ void encodeSegmentStream(const Segment& segment, std::vector<uint8_t>* out);
 size_t segmentStreamFieldBytes(const Segment& segment, int only);
 // Whether a decoder accepts the term count of this payload (kMaxCodedTermsPerByte).
 bool segmentStreamFits(const Segment& segment, const std::vector<uint8_t>& payload);
-Status decodeSegmentStream(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* out);
+// buffers: reused from one call to the next (range_coder.h DecodeBuffers), or null.
+struct DecodeBuffers;
+Status decodeSegmentStream(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* out,
+                           DecodeBuffers* buffers = nullptr);
 // decodeSegmentStream in a file of this "Version_Minor": 'SEGR' before 2.2 is Corrupt.
 Status decodeSegrChecked(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits,
-                         uint16_t version_minor, Segment* out);
+                         uint16_t version_minor, Segment* out, DecodeBuffers* buffers = nullptr);
 
 }  // namespace pdeanim

@@ -44,3 +44,6 @@ target_link_libraries(pdeanim_page_study PRIVATE pdeanim_format PkgConfig::ZSTD)
 # The scale benchmark's large inputs, written frame by frame (scripts/bench_scale.sh -g).
 add_executable(pdeanim_scale_source scale_source.cpp)
 target_link_libraries(pdeanim_scale_source PRIVATE pdeanim_tools pdeanim_codec)
+# Segment and 'MOTN' load speed A/B between builds (README.md "Segment load speed"). Links only the format.
+add_executable(pdeanim_load_bench load_bench.cpp)
+target_link_libraries(pdeanim_load_bench PRIVATE pdeanim_format)

@@ -20,7 +20,7 @@ endfunction()
 
 pdeanim_test_program(pdeanim_format_tests safe LIBS pdeanim_runtime pdeanim_format SOURCES
   format/test_format_chains.cpp format/test_format_codec_agreement.cpp format/test_format_corruption.cpp
-  format/test_format_cuts.cpp format/test_format_fuzz_replay.cpp format/test_format_golden.cpp
+  format/test_format_cuts.cpp format/test_format_fast_decode.cpp format/test_format_fuzz_replay.cpp format/test_format_golden.cpp
   format/test_format_index.cpp format/test_format_inflate.cpp format/test_format_interpolation.cpp format/test_format_range_coder.cpp format/test_format_roundtrip.cpp
   format/test_format_status.cpp format/test_format_stream.cpp format/test_format_streams.cpp
   format/test_format_topo.cpp format/test_format_value.cpp)

@@ -198,26 +198,28 @@ static_assert(sizeof(PackedIntContext) == 129 * sizeof(PackedProb), "PackedIntCo
 // What a fast decode keeps from one stream to the next (its capacity; one call at a time).
 struct DecodeBuffers {
   std::vector<uint8_t> bytes;         // the padded copy of the stream (padRangeStream)
-  std::vector<PackedIntContext> ctx;  // the stream's contexts, each initialised when first used
-  std::vector<uint8_t> ready;         // per context: initialised in this stream
+  std::vector<PackedIntContext> ctx;  // the contexts this stream has used, in order of first use
+  std::vector<uint16_t> slot;         // per context: its place in ctx + 1, 0 before its first use
   std::vector<uint8_t> cls;           // magnitude classes of the values decoded so far
   std::vector<int32_t> values;        // the decoded values of a stream (q residuals)
-  // `count` fresh contexts for a new stream: a short stream uses few of them, so each is
-  // initialised at its first use (context()).
+  // `count` (<= 65535) fresh contexts for a new stream. A short stream uses few of them,
+  // so each is made and initialised at its first use (context()): the memory and the
+  // work follow the contexts used, not the 512 or 802 a stream may use.
   void resetContexts(size_t count) {
-    ctx.resize(count);
-    ready.assign(count, 0);
+    ctx.clear();
+    slot.assign(count, 0);
   }
   PackedIntContext* context(size_t i) {
-    if (!ready[i]) {
-      initContext(&ctx[i]);
-      ready[i] = 1;
+    if (slot[i] == 0) {
+      ctx.emplace_back();
+      initContext(&ctx.back());
+      slot[i] = static_cast<uint16_t>(ctx.size());
     }
-    return &ctx[i];
+    return &ctx[slot[i] - 1u];
   }
   size_t heldBytes() const {
-    return bytes.capacity() + ctx.capacity() * sizeof(PackedIntContext) + ready.capacity() + cls.capacity() +
-           values.capacity() * sizeof(int32_t);
+    return bytes.capacity() + ctx.capacity() * sizeof(PackedIntContext) + slot.capacity() * sizeof(uint16_t) +
+           cls.capacity() + values.capacity() * sizeof(int32_t);
   }
 };
 

@@ -207,6 +207,7 @@ struct DecodeBuffers {
   // work follow the contexts used, not the 512 or 802 a stream may use.
   void resetContexts(size_t count) {
     ctx.clear();
+    ctx.reserve(count);  // no reallocation while decoding (the pages are touched only when used)
     slot.assign(count, 0);
   }
   PackedIntContext* context(size_t i) {

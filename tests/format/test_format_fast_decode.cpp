@@ -210,7 +210,9 @@ TEST(FormatFastDecode, QStreamsAsTheReference) {
       const Status sr = decodeQStream(v.data(), v.size(), c.info, &ref);
       const Status sf = decodeQStream(v.data(), v.size(), c.info, &buffers, &fast);
       EXPECT_EQ(sf.toString(), sr.toString()) << v.size() << " of " << bytes.size() << " bytes";
-      if (sr.ok()) EXPECT_EQ(fast, ref);
+      if (sr.ok()) {
+        EXPECT_EQ(fast, ref);
+      }
     }
   }
 }
@@ -363,7 +365,9 @@ TEST(FormatFastDecode, SegmentStreamsWithReusedBuffersAsWithFreshOnes) {
         const Status sf = decodeSegmentStream(bad.data(), bad.size(), curves, Limits(), &fresh);
         const Status sr = decodeSegmentStream(bad.data(), bad.size(), curves, Limits(), &reused, &buffers);
         EXPECT_EQ(sr.toString(), sf.toString());
-        if (sf.ok()) EXPECT_TRUE(sameSegment(reused, fresh));
+        if (sf.ok()) {
+          EXPECT_TRUE(sameSegment(reused, fresh));
+        }
         reused = Segment();
         ASSERT_TRUE(decodeSegmentStream(payload.data(), payload.size(), curves, Limits(), &reused, &buffers).ok());
         EXPECT_TRUE(sameSegment(reused, seg));

@@ -32,8 +32,9 @@ inline Animation smallBar(sim::Motion motion, uint32_t frames = 40, double noise
 
 // A rings x 8 tube of `frames` frames in the given motion (noise 2e-3 for Motion::Noise)
 // through encodeFile with `parts` and segments of segment_frames, read back.
-inline Encoded encodedBar(sim::Motion motion, int parts, double max_error, uint32_t rings, uint32_t frames,
-                          uint32_t segment_frames) {
+// The file encodedBar reads back.
+inline std::vector<uint8_t> encodedBarBytes(sim::Motion motion, int parts, double max_error, uint32_t rings,
+                                           uint32_t frames, uint32_t segment_frames) {
   sim::BarOptions b;
   b.rings = rings;
   b.sides = 8;
@@ -47,8 +48,14 @@ inline Encoded encodedBar(sim::Motion motion, int parts, double max_error, uint3
   o.parts = parts;
   EncodeResult r;
   EXPECT_TRUE(encodeFile(anim, o, "{}", &r).ok());
+  return r.bytes;
+}
+
+inline Encoded encodedBar(sim::Motion motion, int parts, double max_error, uint32_t rings, uint32_t frames,
+                          uint32_t segment_frames) {
+  const std::vector<uint8_t> bytes = encodedBarBytes(motion, parts, max_error, rings, frames, segment_frames);
   Encoded e;
-  EXPECT_TRUE(readEncoded(r.bytes.data(), r.bytes.size(), &e).ok());
+  EXPECT_TRUE(readEncoded(bytes.data(), bytes.size(), &e).ok());
   return e;
 }
 

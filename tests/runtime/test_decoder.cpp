@@ -10,6 +10,7 @@
 #include "codec/encode_file.h"
 #include "format/pdeanim_format.h"
 #include "runtime/decoder.h"
+#include "tests/encode_fixtures.h"
 #include "tests/reference_poses.h"
 #include "tests/test_format_fixtures.h"
 #include "runtime/evaluate.h"
@@ -19,18 +20,9 @@
 namespace pdeanim {
 namespace {
 
+// A 21 x 8 bar in a wave, 90 frames in segments of 10 that continue their chains.
 std::vector<uint8_t> waveFile() {
-  sim::BarOptions b;
-  b.rings = 21;
-  b.sides = 8;
-  b.frames = 90;
-  b.motion = sim::Motion::Wave;
-  EncodeOptions o;
-  o.max_error = 1e-3;
-  o.max_segment_frames = 10;
-  EncodeResult r;
-  EXPECT_TRUE(encodeFile(sim::makeBar(b), o, "{}", &r).ok());
-  return r.bytes;
+  return testing_fixtures::encodedBarBytes(sim::Motion::Wave, -1, 1e-3, 21, 90, 10);
 }
 
 TEST(Decoder, CompleteFileAndStreamMatchTheWholeFileEvaluator) {

@@ -9,10 +9,10 @@
 #include <thread>
 #include <vector>
 
-#include "codec/encode_file.h"
 #include "format/pdeanim_format.h"
 #include "runtime/decoder.h"
 #include "runtime/pdeanim.h"
+#include "tests/encode_fixtures.h"
 #include "tests/reference_poses.h"
 #include "tests/test_decode_window.h"
 #include "tools/sim/procedural.h"
@@ -20,18 +20,21 @@
 namespace pdeanim {
 namespace {
 
+// A 21 x 8 bar in a wave, 90 frames in segments of 10 that continue their chains.
 std::vector<uint8_t> continuedWave() {
-  sim::BarOptions b;
-  b.rings = 21;
-  b.sides = 8;
-  b.frames = 90;
-  b.motion = sim::Motion::Wave;
-  EncodeOptions o;
-  o.max_error = 1e-3;
-  o.max_segment_frames = 10;
-  EncodeResult r;
-  EXPECT_TRUE(encodeFile(sim::makeBar(b), o, "{}", &r).ok());
-  return r.bytes;
+  return testing_fixtures::encodedBarBytes(sim::Motion::Wave, -1, 1e-3, 21, 90, 10);
+}
+
+// A file, read whole, its whole-file poses, and a Decoder of it.
+struct Opened {
+  Encoded whole;
+  ReferencePoses full;
+  Decoder d;
+};
+void open(const std::vector<uint8_t>& bytes, Opened* o) {
+  ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &o->whole).ok());
+  ASSERT_TRUE(o->full.init(o->whole).ok());
+  ASSERT_TRUE(o->d.open(bytes.data(), bytes.size()).ok());
 }
 
 TEST(DecoderLoads, ForwardPlaybackDecodesEachSegmentOnce) {
@@ -71,13 +74,11 @@ TEST(DecoderLoads, ForwardPlaybackDecodesEachSegmentOnce) {
 
 
 TEST(DecoderLoads, APrefetchedSegmentIsTakenOverWithoutDecoding) {
-  const std::vector<uint8_t> bytes = continuedWave();
-  Encoded whole;
-  ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &whole).ok());
-  ReferencePoses full;
-  ASSERT_TRUE(full.init(whole).ok());
-  Decoder d;
-  ASSERT_TRUE(d.open(bytes.data(), bytes.size()).ok());
+  Opened o;
+  ASSERT_NO_FATAL_FAILURE(open(continuedWave(), &o));
+  const Encoded& whole = o.whole;
+  const ReferencePoses& full = o.full;
+  Decoder& d = o.d;
   const size_t n = 3 * static_cast<size_t>(full.vertexCount());
   std::vector<float> want(n), got(n);
   for (size_t k = 0; k + 1 < whole.segments.size(); ++k) {
@@ -109,12 +110,11 @@ TEST(DecoderLoads, PrefetchOnAnotherThreadDuringPlayback) {
   w.grid = {false, true, false, false, true, false};
   const Encoded file = window_fixtures::windowEncoded(w);
   for (const std::vector<uint8_t>& bytes : {continuedWave(), window_fixtures::windowBytes(file, 0)}) {
-    Encoded whole;
-    ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &whole).ok());
-    ReferencePoses full;
-    ASSERT_TRUE(full.init(whole).ok());
-    Decoder d;
-    ASSERT_TRUE(d.open(bytes.data(), bytes.size()).ok());
+    Opened o;
+    ASSERT_NO_FATAL_FAILURE(open(bytes, &o));
+    const Encoded& whole = o.whole;
+    const ReferencePoses& full = o.full;
+    Decoder& d = o.d;
     const double seg = (whole.header.t_end - whole.header.t_start) / whole.segments.size();
     std::atomic<double> now{whole.header.t_start};
     std::atomic<bool> done{false}, failed{false};

@@ -47,3 +47,6 @@ target_link_libraries(pdeanim_scale_source PRIVATE pdeanim_tools pdeanim_codec)
 # Segment and 'MOTN' load speed A/B between builds (README.md "Segment load speed"). Links only the format.
 add_executable(pdeanim_load_bench load_bench.cpp)
 target_link_libraries(pdeanim_load_bench PRIVATE pdeanim_format)
+# The q values alone: the reference range decoder against the fast path (README.md "Segment load speed").
+add_executable(pdeanim_q_decode_ab q_decode_ab.cpp)
+target_link_libraries(pdeanim_q_decode_ab PRIVATE pdeanim_format)

@@ -255,8 +255,8 @@ Status Decoder::prepareSegment(uint32_t i, double t, bool use_loaded, Prefetched
 
 Status Decoder::prefetch(double t) {
   if (!std::isfinite(t)) return Status(ErrorCode::BadInput, "t must be a finite number of seconds");
-  if (!ready_) return Status(ErrorCode::NotAvailable, "the static part has not arrived");
   if (streaming_) return Status();  // a stream holds every segment as it arrives
+  if (!ready_) return Status(ErrorCode::NotAvailable, "the static part has not arrived");
   double times[4];
   const int n = sampler_.timesFor(evaluator_.policyTime(t), times);
   const double tp = evaluator_.policyTime(times[n - 1]);

@@ -170,6 +170,10 @@ TEST(DecoderLoads, APrefetchThatDoesNotHoldTIsNotTaken) {
 TEST(DecoderLoads, CApiPrefetch) {
   const std::vector<uint8_t> bytes = continuedWave();
   EXPECT_EQ(pdeanim_prefetch(nullptr, 0.0), PDEANIM_INVALID_ARGUMENT);
+  pdeanim_decoder* s = nullptr;  // a stream holds what arrives: nothing to prefetch, even before its static part
+  ASSERT_EQ(pdeanim_stream_create(&s), PDEANIM_OK);
+  EXPECT_EQ(pdeanim_prefetch(s, 0.0), PDEANIM_OK);
+  pdeanim_close(s);
   pdeanim_decoder* d = nullptr;
   ASSERT_EQ(pdeanim_open_memory(bytes.data(), bytes.size(), &d), PDEANIM_OK);
   EXPECT_EQ(pdeanim_prefetch(d, INFINITY), PDEANIM_BAD_INPUT);

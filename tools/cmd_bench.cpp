@@ -434,11 +434,15 @@ int runBenchDecode(const DecodeBenchArgs& args) {
   // As an engine plays with a worker: the first segment prefetched before playback starts
   // (untimed), then the calls paced at 1/60 s of real time, a second thread calling
   // pdeanim_prefetch one segment ahead of the last call's t.
-  CallTimes paced;
-  if (args.prefetch) {
+  struct PacedRun {
+    CallTimes calls;
+    size_t max_held = 0;  // the most pdeanim_memory_bytes after a call
+  };
+  auto pacedRun = [&](uint32_t window_frames, double ahead) {
+    PacedRun r;
     pdeanim_decoder* h = nullptr;
-    if (pdeanim_open_memory(bytes.data(), bytes.size(), &h) == PDEANIM_OK) {
-      const double ahead = duration / std::max<uint32_t>(1, enc.header.segment_count);
+    if (pdeanim_open_memory(bytes.data(), bytes.size(), &h) == PDEANIM_OK &&
+        pdeanim_set_window_frames(h, window_frames) == PDEANIM_OK) {
       std::atomic<double> now{enc.header.t_start};
       std::atomic<bool> done{false};
       (void)pdeanim_prefetch(h, enc.header.t_start);
@@ -459,13 +463,18 @@ int runBenchDecode(const DecodeBenchArgs& args) {
         const auto c0 = Clock::now();
         (void)pdeanim_evaluate(h, t, out.data(), nullptr);
         us.push_back(seconds(c0) * 1e6);
+        r.max_held = std::max(r.max_held, pdeanim_memory_bytes(h));
       }
       done = true;
       worker.join();
-      paced = summarize(std::move(us));
+      r.calls = summarize(std::move(us));
     }
     pdeanim_close(h);
-  }
+    return r;
+  };
+  PacedRun paced;  // the default handle, prefetching one segment ahead
+  if (args.prefetch)
+    paced = pacedRun(PDEANIM_DEFAULT_WINDOW_FRAMES, duration / std::max<uint32_t>(1, enc.header.segment_count));
   const double playback_vps = playback.total_s > 0 ? playback.calls * static_cast<double>(V) / playback.total_s : 0.0;
   auto overFile = [&](size_t held) { return (static_cast<double>(held) - static_cast<double>(bytes.size())) / V; };
   // What the evaluator with every segment resolved holds, per vertex, by kind.
@@ -516,11 +525,14 @@ int runBenchDecode(const DecodeBenchArgs& args) {
                         {"evaluator_bytes", single.memoryBytes()},
                         {"evaluator_bytes_per_vertex_by_kind", breakdown},
                         {"evaluator_bytes_per_vertex", static_cast<double>(single.memoryBytes()) / V}};
-    if (args.prefetch)
-      j["playback_60fps_prefetch"] = {{"calls", paced.calls},
-                                      {"median_us", paced.median_us},
-                                      {"p99_us", paced.p99_us},
-                                      {"worst_us", paced.worst_us}};
+    auto pacedJson = [&](const PacedRun& r) {
+      return nlohmann::json{{"calls", r.calls.calls},
+                            {"median_us", r.calls.median_us},
+                            {"p99_us", r.calls.p99_us},
+                            {"worst_us", r.calls.worst_us},
+                            {"max_memory_bytes_over_file_per_vertex", overFile(r.max_held)}};
+    };
+    if (args.prefetch) j["playback_60fps_prefetch"] = pacedJson(paced);
     std::printf("%s\n", j.dump(2).c_str());
   } else {
     std::printf("%s: %u vertices, evaluator holds %zu bytes (%.1f per vertex)\n", args.input.c_str(), V,

@@ -83,6 +83,9 @@ TEST_F(Cli, EncodeInfoDecodeEval) {
   EXPECT_EQ(pb["calls"].get<uint64_t>(), static_cast<uint64_t>(std::floor(duration * 60.0 + 1e-9)) + 1);
   // --prefetch: the same calls in real time, a worker prefetching ahead.
   EXPECT_EQ(bd["playback_60fps_prefetch"]["calls"].get<uint64_t>(), pb["calls"].get<uint64_t>());
+  // Prefetching holds the next segment beside the loaded one: at least what the handle without it holds.
+  EXPECT_GE(bd["playback_60fps_prefetch"]["max_memory_bytes_over_file_per_vertex"].get<double>(),
+            bd["memory_bytes_over_file_per_vertex"].get<double>());
   for (const nlohmann::json* c : {&pb, &bd["seeks"], &bd["playback_60fps_prefetch"]}) {
     EXPECT_GT((*c)["calls"].get<uint64_t>(), 0u);
     EXPECT_GT((*c)["median_us"].get<double>(), 0.0);

@@ -19,6 +19,7 @@
 #include "format/encoded.h"
 #include "format/payloads.h"
 #include "format/pdeanim_format.h"
+#include "format/range_coder.h"
 
 namespace pdeanim::fixtures {
 
@@ -28,6 +29,16 @@ inline bool writeFileForTest(const std::string& path, const std::vector<uint8_t>
   std::ofstream f(path, std::ios::binary | std::ios::trunc);
   f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   return static_cast<bool>(f.flush());
+}
+
+// Codes `values` with the range coder's binarization, context i % 3 for value i.
+inline std::vector<uint8_t> encodeValues(const std::vector<int32_t>& values) {
+  std::vector<IntContext> ctx(3);
+  RangeEncoder rc;
+  for (size_t i = 0; i < values.size(); ++i) encodeInt(&rc, &ctx[i % 3], values[i]);
+  std::vector<uint8_t> out;
+  rc.finish(&out);
+  return out;
 }
 
 inline Term makeTerm(uint8_t basis, TimeKind time, float m, int8_t step_exp, std::array<int32_t, 8> q) {

@@ -24,14 +24,7 @@ namespace {
 
 // --- Plain values ---------------------------------------------------------------------
 
-std::vector<uint8_t> encodeValues(const std::vector<int32_t>& values) {
-  std::vector<IntContext> ctx(3);
-  RangeEncoder rc;
-  for (size_t i = 0; i < values.size(); ++i) encodeInt(&rc, &ctx[i % 3], values[i]);
-  std::vector<uint8_t> out;
-  rc.finish(&out);
-  return out;
-}
+using fixtures::encodeValues;
 
 struct Decoded {
   std::vector<int32_t> values;

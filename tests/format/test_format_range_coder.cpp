@@ -16,15 +16,7 @@
 namespace pdeanim {
 namespace {
 
-// Codes `values` with the binarization, context i % 3 for value i.
-std::vector<uint8_t> encodeValues(const std::vector<int32_t>& values) {
-  std::vector<IntContext> ctx(3);
-  RangeEncoder rc;
-  for (size_t i = 0; i < values.size(); ++i) encodeInt(&rc, &ctx[i % 3], values[i]);
-  std::vector<uint8_t> out;
-  rc.finish(&out);
-  return out;
-}
+using fixtures::encodeValues;
 
 Status decodeValues(const std::vector<uint8_t>& bytes, size_t count, std::vector<int32_t>* out) {
   std::vector<IntContext> ctx(3);

@@ -191,9 +191,7 @@ Status Decoder::ensureSegmentLocked(uint32_t i, double t) {
     }
   const SeekEntry& e = index_.seekTable()[i];
   CachedSegment entry{i, e.t0, e.t1};
-  const double fps = index_.staticPart().header.fps;
-  const bool window = window_frames_ > 0 && fps > 0;
-  const double w = window ? window_frames_ / fps : 0.0;
+  const double w = windowSeconds();
   const bool grid = index_.segmentIsGrid(i);
   // Made ready by prefetch() for this window, holding t.
   const bool taken = prefetched_.seg.index == i && prefetched_.window_frames == window_frames_ && t <= prefetched_.until;
@@ -205,7 +203,7 @@ Status Decoder::ensureSegmentLocked(uint32_t i, double t) {
     notePeak(transient + pre.bytes());
   }
   core.installSegment(&pre.seg);
-  if (!grid && window) {
+  if (!grid && w > 0) {
     entry.t0 = std::max(e.t0, t - 0.25 * w);
     entry.t1 = std::min(e.t1, t + 0.75 * w);
     PDEANIM_RETURN_IF_ERROR(core.windowSegment(i, entry.t0, entry.t1));
@@ -223,9 +221,7 @@ Status Decoder::ensureSegmentLocked(uint32_t i, double t) {
 
 Status Decoder::prepareSegment(uint32_t i, double t, bool use_loaded, Prefetched* pre, size_t* transient) const {
   const EvaluatorCore& core = evaluator_.core();
-  const double fps = index_.staticPart().header.fps;
-  const bool window = window_frames_ > 0 && fps > 0;
-  const double w = window ? window_frames_ / fps : 0.0;
+  const double w = windowSeconds();
   EvaluatorCore::PreparedSegment* out = &pre->seg;
   pre->window_frames = window_frames_;
   pre->until = std::numeric_limits<double>::infinity();
@@ -233,11 +229,11 @@ Status Decoder::prepareSegment(uint32_t i, double t, bool use_loaded, Prefetched
     // With a window: the residuals of the frames up to 3/4 of it ahead of t, and those of
     // the frames decoded freed as playback moves on (a t before them loads it again).
     GridFrameReader reader;
-    if (window) pre->until = t + 0.75 * w;
+    if (w > 0) pre->until = t + 0.75 * w;
     PDEANIM_RETURN_IF_ERROR(index_.loadGridSegment(i, &reader, pre->until));
     ++chunk_decodes_;
     *transient = reader.loadBytes();  // the decompressed payload next to its packed residuals
-    return core.prepareGridSegment(i, std::move(reader), window, out);
+    return core.prepareGridSegment(i, std::move(reader), w > 0, out);
   }
   Segment seg, prev;
   PDEANIM_RETURN_IF_ERROR(index_.loadSegment(i, &seg));

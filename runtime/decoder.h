@@ -135,6 +135,11 @@ class Decoder {
     while (was < now && !peak_bytes_.compare_exchange_weak(was, now, std::memory_order_relaxed)) {
     }
   }
+  // The window's length in seconds (setWindowFrames), 0 for whole segments.
+  double windowSeconds() const {
+    const double fps = index_.staticPart().header.fps;
+    return window_frames_ > 0 && fps > 0 ? window_frames_ / fps : 0.0;
+  }
   Status syncStream();
   // The closed form (or grid frame) at t, loading what t needs: the position of spec
   // §12.2-12.12, which between frames of a 2.3 file is only the frames' source.

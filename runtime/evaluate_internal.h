@@ -78,7 +78,6 @@ class EvaluatorCore {
     PreparedSegment(PreparedSegment&&) noexcept;
     PreparedSegment& operator=(PreparedSegment&&) noexcept;
     ~PreparedSegment();
-    bool empty() const { return !data; }
     size_t bytes() const;  // what it holds, as memoryBytes() counts it once installed
   };
   // `previous`: segment index-1 when `segment` continues a chain, or null to resolve

@@ -408,6 +408,10 @@ int runBenchDecode(const DecodeBenchArgs& args) {
   const uint64_t playback_calls =
       std::min<uint64_t>(kMaxPlaybackCalls, static_cast<uint64_t>(std::floor(duration * 60.0 + 1e-9)) + 1);
   const uint32_t seek_calls = static_cast<uint32_t>(std::min(1024.0, std::max(16.0, std::ceil(args.seconds * 1000.0))));
+  // The t of forward playback's call i: 60 calls a second from the start, the last at the end.
+  auto playbackTime = [&](uint64_t i) {
+    return std::min(enc.header.t_end, enc.header.t_start + static_cast<double>(i) / 60.0);
+  };
   CallTimes playback, seeks;
   {
     pdeanim_decoder* h = nullptr;
@@ -415,7 +419,7 @@ int runBenchDecode(const DecodeBenchArgs& args) {
       std::vector<double> us;
       us.reserve(playback_calls);
       for (uint64_t i = 0; i < playback_calls; ++i) {
-        const double t = std::min(enc.header.t_end, enc.header.t_start + static_cast<double>(i) / 60.0);
+        const double t = playbackTime(i);
         const auto c0 = Clock::now();
         (void)pdeanim_evaluate(h, t, out.data(), nullptr);
         us.push_back(seconds(c0) * 1e6);
@@ -438,11 +442,11 @@ int runBenchDecode(const DecodeBenchArgs& args) {
     CallTimes calls;
     size_t max_held = 0;  // the most pdeanim_memory_bytes after a call
   };
-  auto pacedRun = [&](uint32_t window_frames, double ahead) {
-    PacedRun r;
+  PacedRun paced;  // the default handle, prefetching one segment ahead
+  if (args.prefetch) {
     pdeanim_decoder* h = nullptr;
-    if (pdeanim_open_memory(bytes.data(), bytes.size(), &h) == PDEANIM_OK &&
-        pdeanim_set_window_frames(h, window_frames) == PDEANIM_OK) {
+    if (pdeanim_open_memory(bytes.data(), bytes.size(), &h) == PDEANIM_OK) {
+      const double ahead = duration / std::max<uint32_t>(1, enc.header.segment_count);
       std::atomic<double> now{enc.header.t_start};
       std::atomic<bool> done{false};
       (void)pdeanim_prefetch(h, enc.header.t_start);
@@ -458,23 +462,19 @@ int runBenchDecode(const DecodeBenchArgs& args) {
       for (uint64_t i = 0; i < playback_calls; ++i) {
         std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(
                                                   std::chrono::duration<double>(static_cast<double>(i) / 60.0)));
-        const double t = std::min(enc.header.t_end, enc.header.t_start + static_cast<double>(i) / 60.0);
+        const double t = playbackTime(i);
         now = t;
         const auto c0 = Clock::now();
         (void)pdeanim_evaluate(h, t, out.data(), nullptr);
         us.push_back(seconds(c0) * 1e6);
-        r.max_held = std::max(r.max_held, pdeanim_memory_bytes(h));
+        paced.max_held = std::max(paced.max_held, pdeanim_memory_bytes(h));
       }
       done = true;
       worker.join();
-      r.calls = summarize(std::move(us));
+      paced.calls = summarize(std::move(us));
     }
     pdeanim_close(h);
-    return r;
-  };
-  PacedRun paced;  // the default handle, prefetching one segment ahead
-  if (args.prefetch)
-    paced = pacedRun(PDEANIM_DEFAULT_WINDOW_FRAMES, duration / std::max<uint32_t>(1, enc.header.segment_count));
+  }
   const double playback_vps = playback.total_s > 0 ? playback.calls * static_cast<double>(V) / playback.total_s : 0.0;
   auto overFile = [&](size_t held) { return (static_cast<double>(held) - static_cast<double>(bytes.size())) / V; };
   // What the evaluator with every segment resolved holds, per vertex, by kind.

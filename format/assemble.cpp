@@ -19,7 +19,7 @@ bool isKnown(uint32_t type) {
   switch (type) {
     case kChunkHead: case kChunkTopo: case kChunkCrvs: case kChunkParm: case kChunkDetl:
     case kChunkMeta: case kChunkSegm: case kChunkSeek: case kChunkCorr: case kChunkPart: case kChunkMotn: case kChunkSegg:
-    case kChunkSegr: case kChunkCuts:
+    case kChunkSegr: case kChunkSegq: case kChunkCuts:
       return true;
   }
   return false;
@@ -180,7 +180,8 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
 
     case kChunkSegm:
     case kChunkSegg:
-    case kChunkSegr: {
+    case kChunkSegr:
+    case kChunkSegq: {
       if (stage_ != Stage::AfterStatic && stage_ != Stage::Segments) return outOfOrder(where);
       if (!staticReady()) return corruptAt(where, staticMissing());
       const size_t index = encoded_.segments.size();
@@ -194,6 +195,10 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
         PDEANIM_RETURN_IF_ERROR(
             withContext(decodeSegrChecked(payload, size, h.curve_count, limits_, version_minor_, &s, &buffers_), where));
         any_v22_ = true;
+      } else if (type == kChunkSegq) {
+        PDEANIM_RETURN_IF_ERROR(
+            withContext(decodeSegqChecked(payload, size, h.curve_count, limits_, version_minor_, &s, &buffers_), where));
+        any_v24_ = true;
       } else
         PDEANIM_RETURN_IF_ERROR(withContext(
             decodeSegment(payload, size, h.curve_count, limits_, version_minor_, &s, &coded, &buffers_), where));
@@ -224,7 +229,9 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       // spec "Versions": a file carries the lowest minor version that defines what it holds.
       if (version_minor_ == 1 && !any_q_stream_)
         return corruptAt(where, "a version 2.1 file without a range-coded 'SEGM' (\"Q_Bytes\" 5) must be version 2.0");
-      if (version_minor_ >= 3 && (h.flags & kHeaderFlagFrameInterpolation) == 0)
+      if (version_minor_ == 4 && !any_v24_)
+        return corruptAt(where, "a version 2.4 file without a 'SEGQ' must be version 2.3 or earlier");
+      if (version_minor_ == 3 && (h.flags & kHeaderFlagFrameInterpolation) == 0)
         return corruptAt(where, "a version 2.3 file without header flag bit 3 (frame interpolation) must be version "
                                 "2.2 or earlier");
       if (version_minor_ == 2 && !any_v22_)

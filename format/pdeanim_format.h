@@ -46,7 +46,10 @@ constexpr uint32_t kChunkMeta = chunkTypeFromChars('m', 'e', 't', 'a');  // UTF-
 constexpr uint32_t kChunkSegm = chunkTypeFromChars('S', 'E', 'G', 'M');  // one time segment
 constexpr uint32_t kChunkSegg = chunkTypeFromChars('S', 'E', 'G', 'G');  // 2.0: one grid segment
 constexpr uint32_t kChunkSegr = chunkTypeFromChars('S', 'E', 'G', 'R');  // 2.2: one segment, range coded
-inline bool chunkIsSegment(uint32_t type) { return type == kChunkSegm || type == kChunkSegg || type == kChunkSegr; }
+constexpr uint32_t kChunkSegq = chunkTypeFromChars('S', 'E', 'G', 'Q');  // 2.4: 'SEGR' with rANS q values
+inline bool chunkIsSegment(uint32_t type) {
+  return type == kChunkSegm || type == kChunkSegg || type == kChunkSegr || type == kChunkSegq;
+}
 constexpr uint32_t kChunkCorr = chunkTypeFromChars('C', 'O', 'R', 'R');  // reserved for v1.x corrections
 constexpr uint32_t kChunkSeek = chunkTypeFromChars('S', 'E', 'E', 'K');  // seek table
 
@@ -128,6 +131,10 @@ enum class MotionCodingChoice : uint8_t { Auto, Varints, Stream };
 // Never, Always (where a decoder accepts it, kMaxCodedTermsPerByte) force one way.
 enum class SegrCoding : uint8_t { Auto, Never, Always };
 
+// Which chunk that is (2.4): Auto writes 'SEGQ' (its q values rANS coded, spec §8.15),
+// Never the 2.2 'SEGR'.
+enum class SegqCoding : uint8_t { Auto, Never };
+
 // How 'TOPO' stores the triangles (2.2): Auto writes "Topology_Method" 0 and, when
 // meshoptimizer's codec reproduces the triangles exactly, 1, and keeps the smaller chunk;
 // Delta forces method 0; Meshopt forces 1 where it reproduces them.
@@ -142,6 +149,7 @@ struct WriteOptions {
   PartOrder part_order = PartOrder::Auto;  // Auto: the smaller 'PART' chunk (ties: vertex order)
   MotionCodingChoice motn_coding = MotionCodingChoice::Auto;
   SegrCoding segr_coding = SegrCoding::Auto;
+  SegqCoding segq_coding = SegqCoding::Auto;
   TopoCoding topo_coding = TopoCoding::Auto;
 };
 

@@ -7,6 +7,7 @@
 // kQContexts contexts chosen from what a decoder already holds (qContext()).
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -47,5 +48,28 @@ void decodeQValues(PaddedRangeDecoder* rc, const std::vector<QTermInfo>& info, D
                    std::vector<int32_t>* residuals);
 Status decodeQStream(const uint8_t* p, size_t size, const std::vector<QTermInfo>& info, DecodeBuffers* buffers,
                      std::vector<int32_t>* residuals);
+
+// --- "Q_Rans" (2.4, 'SEGQ', spec §8.15) ---------------------------------------------
+//
+// The same residuals in the same order and "Q_Context"s; each value's magnitude class
+// (0..14, 15 an escape followed by 5 raw bits) is a symbol of a static rANS coder with
+// the format's fixed frequencies per context, its sign and the bits below its leading one
+// raw bits. A decode is a table read and a multiply per value: no adaptation.
+constexpr int kQContextCount = 8 * 64;
+constexpr int kQClassSymbols = 16;
+constexpr int kQRansProbBits = 12;
+// Appends Rans_Size, the rANS words and the raw bits of `residuals` (as encodeQStream).
+void encodeQRans(const std::vector<int32_t>& residuals, const std::vector<QTermInfo>& info,
+                 std::vector<uint8_t>* out);
+// Decodes exactly `size` bytes into 8 * info.size() residuals; Corrupt on bytes that are
+// not exactly the coding of that many values.
+Status decodeQRans(const uint8_t* p, size_t size, const std::vector<QTermInfo>& info, DecodeBuffers* buffers,
+                   std::vector<int32_t>* residuals);
+// The class symbols of `residuals` counted per context, added to *counts (resized to
+// kQContextCount): what the format's frequencies were trained from (research/).
+void countQClasses(const std::vector<int32_t>& residuals, const std::vector<QTermInfo>& info,
+                   std::vector<std::array<uint64_t, kQClassSymbols>>* counts);
+// The format's 16 frequencies of one context (spec/q_class_frequencies.inc).
+const uint16_t* qClassFrequencies(int context);
 
 }  // namespace pdeanim

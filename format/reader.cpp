@@ -181,7 +181,7 @@ Status measureFile(const uint8_t* data, size_t size, FileBytes* out, const Limit
       case kChunkDetl: out->detail += n; break;
       case kChunkPart: case kChunkMotn: out->motion += n; break;
       case kChunkCuts: out->cuts += n; break;
-      case kChunkSegm: case kChunkSegg: case kChunkSegr: out->coefficients += n; break;
+      case kChunkSegm: case kChunkSegg: case kChunkSegr: case kChunkSegq: out->coefficients += n; break;
       case kChunkMeta: out->metadata += n; break;
       case kChunkSeek: out->seek += n; break;
       default: out->other += n; break;
@@ -345,10 +345,10 @@ Status RandomAccessReader::loadSegment(size_t index, Segment* out, DecodeScratch
   const SeekEntry& e = seek_[index];
   ChunkHeader h;
   PDEANIM_RETURN_IF_ERROR(readChunkAt(data_, size_, e.offset, limits_, &h));
-  // Named by its real type ('SEGM', 'SEGG' or 'SEGR'), as readEncoded names it.
+  // Named by its real type ('SEGM', 'SEGG', 'SEGR' or 'SEGQ'), as readEncoded names it.
   const std::string where = chunkContext(h.type, e.offset, static_cast<long>(index));
   if (!chunkIsSegment(h.type) || h.totalSize() != e.size)
-    return Status(ErrorCode::Corrupt, where + ": the seek table entry does not point at a 'SEGM', 'SEGG' or 'SEGR' chunk of " +
+    return Status(ErrorCode::Corrupt, where + ": the seek table entry does not point at a 'SEGM', 'SEGG', 'SEGR' or 'SEGQ' chunk of " +
                                           std::to_string(e.size) + " bytes");
   std::vector<uint8_t> storage;
   const uint8_t* payload = nullptr;
@@ -358,6 +358,9 @@ Status RandomAccessReader::loadSegment(size_t index, Segment* out, DecodeScratch
     PDEANIM_RETURN_IF_ERROR(withContext(decodeGridSegment(payload, h.raw_size, static_.header, &s), where));
   else if (h.type == kChunkSegr)
     PDEANIM_RETURN_IF_ERROR(withContext(decodeSegrChecked(payload, h.raw_size, static_.header.curve_count, limits_,
+                                                          version_minor_, &s, scratch->buffers()), where));
+  else if (h.type == kChunkSegq)
+    PDEANIM_RETURN_IF_ERROR(withContext(decodeSegqChecked(payload, h.raw_size, static_.header.curve_count, limits_,
                                                           version_minor_, &s, scratch->buffers()), where));
   else
     PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, h.raw_size, static_.header.curve_count, limits_, version_minor_,

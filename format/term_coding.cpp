@@ -188,28 +188,49 @@ Status codeFields(FieldCoder* fc, Segment* s) {
   return Status();
 }
 
-}  // namespace
-
-void encodeSegmentStream(const Segment& s, std::vector<uint8_t>* out) {
-  putF64(out, s.t0);
-  putF64(out, s.t1);
-  putLE32(out, s.frame_begin);
-  putLE32(out, s.frame_end);
-  RangeEncoder rc;
-  // "Stream_Term_Counts": x from the previous curve's x, y from x, z from y.
+// "Stream_Term_Counts" and the term fields (§8.13 items 1 and 2), into a coder the caller owns.
+void encodeCountsAndFields(const Segment& s, RangeEncoder* rc) {
+  // x from the previous curve's x, y from x, z from y.
   IntContext count_ctx[2];
   for (size_t i = 0; i + 1 < s.term_offsets.size(); ++i) {
     const uint32_t n = s.term_offsets[i + 1] - s.term_offsets[i];
     const uint32_t pred = i >= 3 || i % 3 != 0 ? countPrediction(s.term_offsets, i) : 0;
-    encodeInt(&rc, &count_ctx[i % 3 == 0 ? 0 : 1], static_cast<int32_t>(n - pred));
+    encodeInt(rc, &count_ctx[i % 3 == 0 ? 0 : 1], static_cast<int32_t>(n - pred));
   }
   FieldCoder fc;
-  fc.enc = &rc;
+  fc.enc = rc;
   Segment copy = s;  // codeFields writes back what it codes (the same values)
   codeFields(&fc, &copy);
+}
+
+void putFixedPart(const Segment& s, std::vector<uint8_t>* out) {
+  putF64(out, s.t0);
+  putF64(out, s.t1);
+  putLE32(out, s.frame_begin);
+  putLE32(out, s.frame_end);
+}
+
+}  // namespace
+
+void encodeSegmentStream(const Segment& s, std::vector<uint8_t>* out) {
+  putFixedPart(s, out);
+  RangeEncoder rc;
+  encodeCountsAndFields(s, &rc);
   const std::vector<int64_t> pred = hermitePredictors(s);
   encodeQValues(&rc, qResiduals(s, pred), qTermInfo(s, pred));
   rc.finish(out);
+}
+
+void encodeSegmentRans(const Segment& s, std::vector<uint8_t>* out) {
+  putFixedPart(s, out);
+  RangeEncoder rc;
+  encodeCountsAndFields(s, &rc);
+  std::vector<uint8_t> fields;
+  rc.finish(&fields);
+  putVarint(out, static_cast<uint32_t>(fields.size()));
+  out->insert(out->end(), fields.begin(), fields.end());
+  const std::vector<int64_t> pred = hermitePredictors(s);
+  encodeQRans(qResiduals(s, pred), qTermInfo(s, pred), out);
 }
 
 size_t segmentStreamFieldBytes(const Segment& s, int only) {
@@ -241,22 +262,36 @@ bool segmentStreamFits(const Segment& s, const std::vector<uint8_t>& payload) {
          s.terms.size() <= kMaxCodedTermsPerByte * (payload.size() - kSegmentFixedSize);
 }
 
-Status decodeSegmentStream(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* s,
-                           DecodeBuffers* buffers) {
+namespace {
+
+// 'SEGR' (rans = false) or 'SEGQ' (rans = true).
+Status decodeTermSegment(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, bool rans,
+                         Segment* s, DecodeBuffers* buffers) {
   DecodeBuffers local;
   DecodeBuffers* b = buffers ? buffers : &local;
+  const char* what = rans ? "Field_Stream" : "Segment_Stream";
   ByteReader r(p, size);
   r.f64(&s->t0);            // "T0"
   r.f64(&s->t1);            // "T1"
   r.le32(&s->frame_begin);  // "Frame_Begin"
   r.le32(&s->frame_end);    // "Frame_End"
   if (!r.ok()) return r.status();
-  const size_t stream_size = r.remaining();
+  // The term-count bound is against every byte after the fixed part (§8.13, §8.15).
+  const size_t budget = r.remaining();
+  size_t stream_size = budget;
+  if (rans) {
+    uint32_t field_size = 0;
+    if (!r.varint(&field_size)) return withContext(r.status(), "SEGQ: Field_Size");
+    if (field_size > r.remaining())
+      return Status(ErrorCode::Corrupt, "SEGQ: Field_Size " + std::to_string(field_size) + " exceeds the " +
+                                            std::to_string(r.remaining()) + " bytes left");
+    stream_size = field_size;
+  }
   const uint8_t* stream = nullptr;
   r.bytes(stream_size, &stream);
   PaddedRangeDecoder rc(padRangeStream(stream, stream_size, &b->bytes), stream_size);
   // "Stream_Term_Counts": 3C + 1 offsets (C was checked against the file's 'CRVS'); the
-  // running total against the stream's size before any term is allocated.
+  // running total against the payload's size before any term is allocated.
   const uint64_t slots = 3ull * curve_count;
   s->term_offsets.assign(slots + 1, 0);
   IntContext count_ctx[2];
@@ -265,27 +300,47 @@ Status decodeSegmentStream(const uint8_t* p, size_t size, uint32_t curve_count, 
     const int64_t n = int64_t(pred) + rc.decodeInt(&count_ctx[i % 3 == 0 ? 0 : 1]);
     if (n < 0 || n > limits.max_terms_per_curve_axis)
       return Status(n < 0 ? ErrorCode::Corrupt : ErrorCode::LimitExceeded,
-                    "Segment_Stream: curve " + std::to_string(i / 3) + " axis " + std::to_string(i % 3) +
+                    std::string(what) + ": curve " + std::to_string(i / 3) + " axis " + std::to_string(i % 3) +
                         ": term count " + std::to_string(n) + (n < 0 ? " is negative" : " exceeds the limit of " +
                         std::to_string(limits.max_terms_per_curve_axis)));
     const uint64_t total = uint64_t(s->term_offsets[i]) + uint64_t(n);
-    if (total > kMaxCodedTermsPerByte * stream_size)
-      return Status(ErrorCode::Corrupt, "Segment_Stream of " + std::to_string(stream_size) + " bytes cannot hold " +
-                                            std::to_string(total) + " terms (at most " +
+    if (total > kMaxCodedTermsPerByte * budget)
+      return Status(ErrorCode::Corrupt, std::string(what) + ": a payload of " + std::to_string(budget) +
+                                            " bytes cannot hold " + std::to_string(total) + " terms (at most " +
                                             std::to_string(kMaxCodedTermsPerByte) + " a byte)");
     s->term_offsets[i + 1] = static_cast<uint32_t>(total);
   }
-  if (rc.overrun()) return withContext(rc.finish(), "Segment_Stream");
+  if (rc.overrun()) return withContext(rc.finish(), what);
   s->grid = false;
   s->terms.assign(s->term_offsets.back(), Term());
   FieldCoder fc;
   fc.dec = &rc;
-  PDEANIM_RETURN_IF_ERROR(withContext(codeFields(&fc, s), "Segment_Stream"));
+  PDEANIM_RETURN_IF_ERROR(withContext(codeFields(&fc, s), what));
   const std::vector<int64_t> pred = hermitePredictors(*s);
-  decodeQValues(&rc, qTermInfo(*s, pred), b, &b->values);
-  PDEANIM_RETURN_IF_ERROR(withContext(rc.finish(), "Segment_Stream"));
+  if (rans) {
+    PDEANIM_RETURN_IF_ERROR(withContext(rc.finish(), what));
+    const uint8_t* q = nullptr;
+    const size_t q_size = r.remaining();
+    r.bytes(q_size, &q);
+    PDEANIM_RETURN_IF_ERROR(withContext(decodeQRans(q, q_size, qTermInfo(*s, pred), b, &b->values), "SEGQ"));
+  } else {
+    decodeQValues(&rc, qTermInfo(*s, pred), b, &b->values);
+    PDEANIM_RETURN_IF_ERROR(withContext(rc.finish(), what));
+  }
   setQFromResiduals(b->values, pred, s);
   return Status();
+}
+
+}  // namespace
+
+Status decodeSegmentStream(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* s,
+                           DecodeBuffers* buffers) {
+  return decodeTermSegment(p, size, curve_count, limits, false, s, buffers);
+}
+
+Status decodeSegmentRans(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* s,
+                         DecodeBuffers* buffers) {
+  return decodeTermSegment(p, size, curve_count, limits, true, s, buffers);
 }
 
 Status decodeSegrChecked(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits,
@@ -294,6 +349,14 @@ Status decodeSegrChecked(const uint8_t* p, size_t size, uint32_t curve_count, co
     return Status(ErrorCode::Corrupt, "'SEGR' is defined from version 2.2; this file is version 2." +
                                           std::to_string(version_minor) + " or 1.0");
   return decodeSegmentStream(p, size, curve_count, limits, out, buffers);
+}
+
+Status decodeSegqChecked(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits,
+                         uint16_t version_minor, Segment* out, DecodeBuffers* buffers) {
+  if (version_minor < 4)
+    return Status(ErrorCode::Corrupt, "'SEGQ' is defined from version 2.4; this file is version 2." +
+                                          std::to_string(version_minor) + " or 1.0");
+  return decodeSegmentRans(p, size, curve_count, limits, out, buffers);
 }
 
 }  // namespace pdeanim

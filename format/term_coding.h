@@ -25,6 +25,9 @@ constexpr uint64_t kMaxCodedTermsPerByte = 64;
 
 // The whole 'SEGR' payload of a valid non-grid segment.
 void encodeSegmentStream(const Segment& segment, std::vector<uint8_t>* out);
+// The whole 'SEGQ' payload (2.4, §8.15): the same fixed part, counts and fields, the
+// fields' range-coded stream closed and sized, then the q values as "Q_Rans".
+void encodeSegmentRans(const Segment& segment, std::vector<uint8_t>* out);
 // Measurements (research/streams_study.cpp): the bytes of a stream that codes only field
 // `only` of the term fields (0 basis, 1 time, 2-6 M by path, 7 step), 8 the counts, 9 the q values.
 size_t segmentStreamFieldBytes(const Segment& segment, int only);
@@ -34,6 +37,11 @@ bool segmentStreamFits(const Segment& segment, const std::vector<uint8_t>& paylo
 struct DecodeBuffers;
 Status decodeSegmentStream(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* out,
                            DecodeBuffers* buffers = nullptr);
+Status decodeSegmentRans(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* out,
+                         DecodeBuffers* buffers = nullptr);
+// decodeSegmentRans in a file of this "Version_Minor": 'SEGQ' before 2.4 is Corrupt.
+Status decodeSegqChecked(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits,
+                         uint16_t version_minor, Segment* out, DecodeBuffers* buffers = nullptr);
 // decodeSegmentStream in a file of this "Version_Minor": 'SEGR' before 2.2 is Corrupt.
 Status decodeSegrChecked(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits,
                          uint16_t version_minor, Segment* out, DecodeBuffers* buffers = nullptr);

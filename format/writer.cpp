@@ -75,8 +75,9 @@ Status topoChunk(const std::vector<uint32_t>& triangles, const WriteOptions& opt
 // One segment's chunk appended to *file: a 'SEGG', or for a term segment byte planes
 // (+ zstd) or the range-coded stream (2.1), whichever chunk is smaller (ties: byte
 // planes), so a file is never bigger than with byte planes alone; then (2.2) 'SEGR', where
-// it is smaller still (ties: 'SEGM') and a decoder accepts it. *kept: 0 planes or grid,
-// 1 coded 'SEGM', 2 'SEGR'.
+// it is smaller still (ties: 'SEGM') and a decoder accepts it; (2.4) a 'SEGQ' in its place
+// unless options.segq_coding is Never. *kept: 0 planes or grid, 1 coded 'SEGM', 2 'SEGR',
+// 3 'SEGQ'.
 Status segmentChunk(const Segment& s, const WriteOptions& options, ZSTD_CCtx* cctx, uint64_t* total_raw,
                     std::vector<uint8_t>* file, int* kept) {
   std::vector<uint8_t> payload;
@@ -95,10 +96,14 @@ Status segmentChunk(const Segment& s, const WriteOptions& options, ZSTD_CCtx* cc
         seg.offer(1, kChunkSegm, coded, options.segm_q_coding == QCodingChoice::Coded, options, cctx, *total_raw));
   }
   if (options.segr_coding != SegrCoding::Never) {
-    encodeSegmentStream(s, &segr);
+    const bool rans = options.segq_coding != SegqCoding::Never;
+    if (rans)
+      encodeSegmentRans(s, &segr);
+    else
+      encodeSegmentStream(s, &segr);
     if (segmentStreamFits(s, segr))
-      PDEANIM_RETURN_IF_ERROR(
-          seg.offer(2, kChunkSegr, segr, options.segr_coding == SegrCoding::Always, options, cctx, *total_raw));
+      PDEANIM_RETURN_IF_ERROR(seg.offer(rans ? 3 : 2, rans ? kChunkSegq : kChunkSegr, segr,
+                                        options.segr_coding == SegrCoding::Always, options, cctx, *total_raw));
   }
   *kept = seg.kept;
   *total_raw = seg.raw;
@@ -113,7 +118,7 @@ struct SegmentedWriter::State {
   std::unique_ptr<ZSTD_CCtx, CctxDeleter> cctx;
   std::vector<uint8_t> file;
   uint64_t total_raw = 0;
-  bool any_v22 = false, any_q_stream = false;
+  bool any_v22 = false, any_q_stream = false, any_v24 = false;
   Header head;                 // as written in 'HEAD' (with the coding flags)
   uint64_t head_offset = 0;    // of the 'HEAD' chunk
   std::vector<SeekEntry> seek;
@@ -247,6 +252,7 @@ Status SegmentedWriter::addSegment(const Segment& s) {
   PDEANIM_RETURN_IF_ERROR(segmentChunk(s, st.options, st.cctx.get(), &st.total_raw, &st.file, &kept));
   st.any_q_stream = st.any_q_stream || kept == 1;
   st.any_v22 = st.any_v22 || kept == 2;
+  st.any_v24 = st.any_v24 || kept == 3;
   for (const Term& t : s.terms) st.any_v22 = st.any_v22 || timeKindMinVersionMinor(t.time) >= 2;
   entry.size = static_cast<uint32_t>(st.file.size() - entry.offset);
   st.seek.push_back(entry);
@@ -275,13 +281,13 @@ Status SegmentedWriter::finish(float max_error, std::vector<uint8_t>* out) {
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSeek, payload, st.options, st.cctx.get(), &st.total_raw));
   appendFooter(&file, seek_offset, static_cast<uint32_t>(file.size() - seek_offset));
   // A file has the lowest minor version that defines what it holds (spec "Versions"):
-  // 2.3 with header flag bit 3 (frame interpolation; 'CUTS' needs it), else 2.2 with a header coding flag (neighbour-rank chains, chain-order parts), a method-1
+  // 2.4 with a 'SEGQ', else 2.3 with header flag bit 3 (frame interpolation; 'CUTS' needs it), else 2.2 with a header coding flag (neighbour-rank chains, chain-order parts), a method-1
   // 'TOPO', a range-coded 'MOTN', a 'SEGR' or a 2.2 time kind (HermiteJump, value-only
   // knots), else 2.1 if a 'SEGM' is range coded, else 2.0. ("Version_Minor" is outside
   // every checksum.)
   const bool any_v22 = st.any_v22 || (st.head.flags & kHeaderCodingFlags) != 0;
   const bool v23 = (st.head.flags & kHeaderFlagFrameInterpolation) != 0;
-  storeLE16(file.data() + 10, v23 ? 3 : any_v22 ? 2 : (st.any_q_stream ? 1 : 0));
+  storeLE16(file.data() + 10, st.any_v24 ? 4 : v23 ? 3 : any_v22 ? 2 : (st.any_q_stream ? 1 : 0));
   *out = std::move(file);
   st_.reset();
   return Status();

@@ -22,7 +22,7 @@ pdeanim_test_program(pdeanim_format_tests safe LIBS pdeanim_runtime pdeanim_form
   format/test_format_chains.cpp format/test_format_codec_agreement.cpp format/test_format_corruption.cpp
   format/test_format_cuts.cpp format/test_format_fast_decode.cpp format/test_format_fuzz_replay.cpp format/test_format_golden.cpp
   format/test_format_index.cpp format/test_format_inflate.cpp format/test_format_interpolation.cpp format/test_format_range_coder.cpp format/test_format_roundtrip.cpp
-  format/test_format_status.cpp format/test_format_stream.cpp format/test_format_streams.cpp
+  format/test_format_rans.cpp format/test_format_status.cpp format/test_format_stream.cpp format/test_format_streams.cpp
   format/test_format_topo.cpp format/test_format_value.cpp)
 pdeanim_test_program(pdeanim_runtime_tests safe LIBS pdeanim_codec pdeanim_runtime pdeanim_format SOURCES
   runtime/test_basis.cpp runtime/test_frame_sampler.cpp runtime/test_decode_compact.cpp runtime/test_decode_evaluator.cpp

@@ -463,7 +463,7 @@ inline std::vector<uint8_t> joinFile(const std::vector<RawChunk>& chunks, bool f
       encodeSeek(seek, &payload);
     }
     appendChunk(&file, c.type, payload, zstd_level, cctx);
-    if (chunkIsSegment(c.type) && c.payload.size() >= 16) {  // 'SEGM', 'SEGG', 'SEGR' all start with t0, t1
+    if (chunkIsSegment(c.type) && c.payload.size() >= 16) {  // every segment chunk starts with t0, t1
       SeekEntry e;
       e.t0 = bitsDouble(loadLE64(c.payload.data()));
       e.t1 = bitsDouble(loadLE64(c.payload.data() + 8));
@@ -478,13 +478,14 @@ inline std::vector<uint8_t> joinFile(const std::vector<RawChunk>& chunks, bool f
   }
   appendFooter(&file, seek_offset, seek_size);
   ZSTD_freeCCtx(cctx);
-  // The lowest minor version for the content, as the writer does: 2.3 if the header sets
+  // The lowest minor version for the content, as the writer does: 2.4 if there is a
+  // 'SEGQ', 2.3 if the header sets
   // frame interpolation (flag bit 3), 2.2 if the header
   // sets a coding flag, 'TOPO' uses "Topology_Method" 1, there is a 'SEGR', a range-coded
   // 'MOTN' ("Motion_Coding" 3 after "Rot_Exps") or a HermiteJump, else 2.1 only if a
   // 'SEGM' holds a range-coded "Q_Stream".
   uint32_t curve_count = 0, part_count = 0;
-  bool any_q_stream = false, any_v22 = false, any_jump = false, v23 = false;
+  bool any_q_stream = false, any_v22 = false, any_jump = false, v23 = false, v24 = false;
   for (const RawChunk& c : chunks) {
     if (c.type == kChunkHead && c.payload.size() >= 16) {
       curve_count = loadLE32(c.payload.data() + 12);
@@ -494,6 +495,7 @@ inline std::vector<uint8_t> joinFile(const std::vector<RawChunk>& chunks, bool f
     if (c.type == kChunkTopo && !c.payload.empty() && c.payload[0] == kTopoMethodMeshopt) any_v22 = true;
     if (c.type == kChunkPart && c.payload.size() >= 4) part_count = loadLE32(c.payload.data());
     if (c.type == kChunkSegr) any_v22 = true;
+    if (c.type == kChunkSegq) v24 = true;
     if (c.type == kChunkMotn && c.payload.size() > 9 + size_t(part_count) && c.payload[9 + part_count] == 3)
       any_v22 = true;
     if (c.type != kChunkSegm) continue;
@@ -504,7 +506,7 @@ inline std::vector<uint8_t> joinFile(const std::vector<RawChunk>& chunks, bool f
       for (const Term& t : s.terms) any_jump = any_jump || t.time == TimeKind::HermiteJump;
     }
   }
-  storeLE16(file.data() + 10, v23 ? 3 : any_v22 || any_jump ? 2 : (any_q_stream ? 1 : 0));
+  storeLE16(file.data() + 10, v24 ? 4 : v23 ? 3 : any_v22 || any_jump ? 2 : (any_q_stream ? 1 : 0));
   return file;
 }
 

@@ -205,6 +205,22 @@ class RangeDecoder:
             raise DecodeError("Corrupt", f"range stream end: read {self.i} of {len(self.d)}, code<range={self.code < self.range}")
 
 
+def _load_q_freq():
+    # spec/q_class_frequencies.inc (§8.15): 512 rows of 16 frequencies
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'spec', 'q_class_frequencies.inc')
+    rows = []
+    with open(path) as f:
+        for line in f:
+            line = line.strip()
+            if line.startswith('{'):
+                rows.append([int(x) for x in line.strip('{},').split(',')])
+    assert len(rows) == 512 and all(len(r) == 16 and sum(r) == 4096 and min(r) >= 1 for r in rows)
+    return rows
+
+
+Q_FREQ = _load_q_freq()
+
+
 def mclass(v):
     if v == 0:
         return 0
@@ -349,8 +365,8 @@ class File:
         if len(d) < 16:
             raise DecodeError("Truncated")
         self.vmaj, self.vmin, res = struct.unpack_from('<HHI', d, 8)
-        if not ((self.vmaj == 2 and self.vmin <= 3) or (self.vmaj, self.vmin) == (1, 0)):
-            raise DecodeError("UnsupportedVersion", f"{self.vmaj}.{self.vmin}; reads 1.0, 2.0-2.3")
+        if not ((self.vmaj == 2 and self.vmin <= 4) or (self.vmaj, self.vmin) == (1, 0)):
+            raise DecodeError("UnsupportedVersion", f"{self.vmaj}.{self.vmin}; reads 1.0, 2.0-2.4")
         if res:
             raise DecodeError("ReservedBitSet")
         self.segs = []
@@ -374,7 +390,7 @@ class File:
             if xxh32(d[p:p + 16 + stored]) != ck:
                 raise DecodeError("ChecksumMismatch", typ)
             pay = d[p + 16:p + 16 + stored]
-            known = ('HEAD', 'TOPO', 'CRVS', 'PARM', 'DETL', 'PART', 'MOTN', 'CUTS', 'meta', 'SEGM', 'SEGG', 'SEGR', 'CORR',
+            known = ('HEAD', 'TOPO', 'CRVS', 'PARM', 'DETL', 'PART', 'MOTN', 'CUTS', 'meta', 'SEGM', 'SEGG', 'SEGR', 'SEGQ', 'CORR',
                      'SEEK')
             if flags & 1 and typ[0].islower() and typ not in known:
                 pay = b''  # an unknown skippable chunk is skipped, never decompressed (spec §4)
@@ -794,6 +810,72 @@ class File:
         if finish:
             rd.finish()
 
+    def _qrans(self, data, terms):
+        # §8.15 Q_Rans: the q values in _qstream's order and contexts; the class by static rANS
+        ct, order = self._coef_layout(terms)
+        r = R(data)
+        rsize = r.varint()
+        if rsize < 4 or rsize % 2 or rsize > len(data) - r.p:
+            raise DecodeError("Corrupt", "Rans_Size")
+        words = data[r.p:r.p + rsize]
+        raw = data[r.p + rsize:]
+        x = struct.unpack_from('<I', words, 0)[0]
+        if x < 1 << 16:
+            raise DecodeError("Corrupt", "rANS initial state")
+        wi = 4
+        bitpos = [0]
+
+        def bits(n):
+            v = 0
+            for _ in range(n):
+                i = bitpos[0]
+                if i >= 8 * len(raw):
+                    raise DecodeError("Corrupt", "raw bits end")
+                v = (v << 1) | ((raw[i >> 3] >> (7 - (i & 7))) & 1)
+                bitpos[0] += 1
+            return v
+        prevc = {}
+        nbr = {}
+        for t in ct:
+            nbr[id(t)] = prevc.get(t['slot'])
+            prevc[t['slot']] = t
+        for t in ct:
+            t['sv'] = [None] * 8
+        for (t, j) in order:
+            A = 7 if j == 0 else min(mclass(t['sv'][j - 1]), 6)
+            nb = nbr[id(t)]
+            if nb is None:
+                B = 7
+            else:
+                nv = nb['sv'][j] if j < J_of(nb['kind']) else 0
+                B = 0 if nv == 0 else min(max(1, mclass(nv) + nb['s'] - t['s']), 6)
+            f = Q_FREQ[(j * 8 + A) * 8 + B]
+            slot = x & 4095
+            sym, start = 0, 0
+            while start + f[sym] <= slot:
+                start += f[sym]; sym += 1
+            x = f[sym] * (x >> 12) + slot - start
+            if x < 1 << 16:
+                if wi + 2 > len(words):
+                    raise DecodeError("Corrupt", "rANS words end")
+                x = (x << 16) | struct.unpack_from('<H', words, wi)[0]; wi += 2
+            cl = sym + (bits(5) if sym == 15 else 0)
+            if cl > 32:
+                raise DecodeError("Corrupt", "class")
+            v = 0
+            if cl:
+                neg = bits(1)
+                mag = (1 << (cl - 1)) | bits(cl - 1)
+                if neg == 0 and mag == 1 << 31:
+                    raise DecodeError("Corrupt", "+2^31")
+                v = -mag if neg else mag
+            t['sv'][j] = v
+            t['q'][j] = v
+        if wi != len(words) or x != 1 << 16:
+            raise DecodeError("Corrupt", "rANS end")
+        if (bitpos[0] + 7) // 8 != len(raw) or (bitpos[0] % 8 and raw[-1] & ((1 << (8 - bitpos[0] % 8)) - 1)):
+            raise DecodeError("Corrupt", "raw bits end")
+
     def _finish_seg(self, s, terms, counts):
         # undo Q_Prediction
         C = self.C
@@ -834,10 +916,23 @@ class File:
         s.nterms = len(terms)
         self.segs.append(s)
 
-    def c_SEGR(self, r, off, size):
+    def c_SEGQ(self, r, off, size):
+        # §8.15: SEGR's fixed part, counts and fields in a sized range-coded stream, then Q_Rans
+        if (self.vmaj, self.vmin) < (2, 4):
+            raise DecodeError("Corrupt", "SEGQ before 2.4")
+        self.c_SEGR(r, off, size, segq=True)
+
+    def c_SEGR(self, r, off, size, segq=False):
         s = self._seg_fixed(r)
         C = self.C
-        stream = r.rest()
+        budget = len(r.b) - r.p  # the term-count bound: every byte after the fixed part
+        if segq:
+            fsize = r.varint()
+            if fsize > len(r.b) - r.p:
+                raise DecodeError("Corrupt", "Field_Size")
+            stream = r.b[r.p:r.p + fsize]; r.p += fsize
+        else:
+            stream = r.rest()
         rd = RangeDecoder(stream)
         ctx = {}
 
@@ -861,7 +956,7 @@ class File:
             if v > 1024:
                 raise DecodeError("LimitExceeded", "terms")
             total += v
-            if total > 64 * len(stream):
+            if total > 64 * budget:
                 raise DecodeError("Corrupt", "terms per byte")
             counts.append(v)
         n = s.fe - s.fb
@@ -945,7 +1040,11 @@ class File:
                 if kind not in NO_COEF:
                     PC = t
             slots.append(sl)
-        self._qstream(rd, terms, True)
+        if segq:
+            rd.finish()
+            self._qrans(r.rest(), terms)
+        else:
+            self._qstream(rd, terms, True)
         self._finish_seg(s, terms, counts)
 
     def c_SEGG(self, r, off, size):

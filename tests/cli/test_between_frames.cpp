@@ -24,7 +24,7 @@ TEST_F(Cli, EvalAndDecodeAgreeBetweenFramesAcrossSegments) {
   r = run("info " + dir_ + "/a.pdeanim --json");
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json info = nlohmann::json::parse(r.out);
-  EXPECT_EQ(info["version"].get<std::string>(), "2.3");
+  EXPECT_EQ(info["version"].get<std::string>(), "2.4");  // 'SEGQ' segments, frame interpolation
   EXPECT_TRUE(info["frame_interpolation"].get<bool>());
   ASSERT_GE(info["header"]["segment_count"].get<int>(), 4);
   const double fps = info["header"]["fps"].get<double>();

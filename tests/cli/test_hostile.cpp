@@ -299,25 +299,30 @@ TEST_F(Hostile, ANanMddFrameTimeIsRefused) {
 
 // --- 7. Smaller things ---------------------------------------------------------------
 
-// A damaged 'SEGR' (its t0 differs from the seek table; checksums valid): every command
-// names the chunk 'SEGR'.
+// A damaged 'SEGR' or 'SEGQ' (its t0 differs from the seek table; checksums valid): every
+// command names the chunk by its type.
 TEST_F(Hostile, ReaderErrorsNameTheRealChunkType) {
-  WriteOptions o;
-  o.zstd_level = 0;
-  o.segr_coding = SegrCoding::Always;
-  std::vector<uint8_t> f;
-  ASSERT_TRUE(writeEncoded(fixtures::streamsEncoded(), o, &f).ok());
-  const size_t at = fixtures::chunkOffset(f, kChunkSegr);
-  ASSERT_GT(at, 0u);
-  f[at + kChunkHeaderSize] ^= 1;  // the lowest mantissa bit of t0
-  fixtures::fixChecksum(&f, at);
-  spit(dir_ + "/r.pdeanim", f);
-  for (const std::string& cmd : {"eval " + dir_ + "/r.pdeanim --t 0.1 -o " + dir_ + "/r.obj",
-                                "decode " + dir_ + "/r.pdeanim -o " + dir_ + "/r.pc2", "info " + dir_ + "/r.pdeanim"}) {
-    const CmdResult r = run(cmd);
-    EXPECT_EQ(r.code, 1) << cmd;
-    EXPECT_NE(r.err.find("'SEGR'"), std::string::npos) << cmd << ": " << r.err;
-    EXPECT_EQ(r.err.find("'SEGM'"), std::string::npos) << cmd << ": " << r.err;
+  for (const SegqCoding q : {SegqCoding::Never, SegqCoding::Auto}) {
+    const uint32_t type = q == SegqCoding::Never ? kChunkSegr : kChunkSegq;
+    const std::string name = q == SegqCoding::Never ? "'SEGR'" : "'SEGQ'";
+    WriteOptions o;
+    o.zstd_level = 0;
+    o.segr_coding = SegrCoding::Always;
+    o.segq_coding = q;
+    std::vector<uint8_t> f;
+    ASSERT_TRUE(writeEncoded(fixtures::streamsEncoded(), o, &f).ok());
+    const size_t at = fixtures::chunkOffset(f, type);
+    ASSERT_GT(at, 0u) << name;
+    f[at + kChunkHeaderSize] ^= 1;  // the lowest mantissa bit of t0
+    fixtures::fixChecksum(&f, at);
+    spit(dir_ + "/r.pdeanim", f);
+    for (const std::string& cmd : {"eval " + dir_ + "/r.pdeanim --t 0.1 -o " + dir_ + "/r.obj",
+                                  "decode " + dir_ + "/r.pdeanim -o " + dir_ + "/r.pc2", "info " + dir_ + "/r.pdeanim"}) {
+      const CmdResult r = run(cmd);
+      EXPECT_EQ(r.code, 1) << cmd;
+      EXPECT_NE(r.err.find(name), std::string::npos) << cmd << ": " << r.err;
+      EXPECT_EQ(r.err.find("'SEGM'"), std::string::npos) << cmd << ": " << r.err;
+    }
   }
 }
 

@@ -124,10 +124,10 @@ TEST(FormatCorruption, UnsupportedVersions) {
   bytes[8] = 0;  // major 0
   expectRejected(bytes, ErrorCode::UnsupportedVersion, "major 0");
   bytes = writeBytes(tinyEncoded(), 0);
-  bytes[10] = 4;  // minor 4 (newer than this decoder)
-  expectRejected(bytes, ErrorCode::UnsupportedVersion, "minor 4");
+  bytes[10] = 5;  // minor 5 (newer than this decoder)
+  expectRejected(bytes, ErrorCode::UnsupportedVersion, "minor 5");
   EXPECT_EQ(readStatus(bytes).message(),
-            "file header at offset 0: format version 2.4, this decoder reads 1.0 and 2.0 to 2.3");
+            "file header at offset 0: format version 2.5, this decoder reads 1.0 and 2.0 to 2.4");
   // A 2.2 file must hold a 2.2 feature ('TOPO' "Topology_Method" 1): the lowest minor
   // version that defines the content (spec "Versions").
   bytes = writeBytes(tinyEncoded(), 0);

@@ -68,8 +68,8 @@ TEST(FormatCuts, OlderVersionCannotHoldAJump) {
     Segment seg;
     EXPECT_EQ(index.loadSegment(0, &seg).code(), ErrorCode::Corrupt);
   }
-  // A 2.4 file is beyond this decoder.
-  const std::vector<uint8_t> newer = relabel(bytes, 4);
+  // A 2.5 file is beyond this decoder.
+  const std::vector<uint8_t> newer = relabel(bytes, 5);
   Encoded back;
   EXPECT_EQ(readEncoded(newer.data(), newer.size(), &back).code(), ErrorCode::UnsupportedVersion);
 }

@@ -30,6 +30,7 @@ std::vector<uint8_t> write22(const Encoded& e, int zstd_level, MotionCodingChoic
   o.zstd_level = zstd_level;
   o.motn_coding = motn;
   o.segr_coding = segr;
+  o.segq_coding = SegqCoding::Never;  // the 2.2 'SEGR'
   std::vector<uint8_t> out;
   if (!writeEncoded(e, o, &out).ok()) out.clear();
   return out;

@@ -781,9 +781,10 @@ class File:
             t['q'][j] = v
         return vals
 
-    def _qstream(self, rd, terms, finish):
+    def _q_order(self, terms):
+        """The q values' order (§8.7) and, for each (term, j), a function giving its Q_Context
+        from the values decoded before it (kept in each term's 'sv')."""
         ct, order = self._coef_layout(terms)
-        ctxs = [ValueCtx() for _ in range(512)]
         # neighbour: previous term with coefficients in same slot
         prevc = {}
         nbr = {}
@@ -792,19 +793,23 @@ class File:
             prevc[t['slot']] = t
         for t in ct:
             t['sv'] = [None] * 8
-        for (t, j) in order:
+
+        def context(t, j):
             A = 7 if j == 0 else min(mclass(t['sv'][j - 1]), 6)
             nb = nbr[id(t)]
             if nb is None:
                 B = 7
             else:
                 nv = nb['sv'][j] if j < J_of(nb['kind']) else 0
-                if nv == 0:
-                    B = 0
-                else:
-                    B = max(1, mclass(nv) + nb['s'] - t['s'])
-                B = min(B, 6)
-            v = rd.value(ctxs[(j * 8 + A) * 8 + B])
+                B = 0 if nv == 0 else min(max(1, mclass(nv) + nb['s'] - t['s']), 6)
+            return (j * 8 + A) * 8 + B
+        return order, context
+
+    def _qstream(self, rd, terms, finish):
+        order, context = self._q_order(terms)
+        ctxs = [ValueCtx() for _ in range(512)]
+        for (t, j) in order:
+            v = rd.value(ctxs[context(t, j)])
             t['sv'][j] = v
             t['q'][j] = v
         if finish:
@@ -812,7 +817,7 @@ class File:
 
     def _qrans(self, data, terms):
         # §8.15 Q_Rans: the q values in _qstream's order and contexts; the class by static rANS
-        ct, order = self._coef_layout(terms)
+        order, context = self._q_order(terms)
         r = R(data)
         rsize = r.varint()
         if rsize < 4 or rsize % 2 or rsize > len(data) - r.p:
@@ -834,22 +839,8 @@ class File:
                 v = (v << 1) | ((raw[i >> 3] >> (7 - (i & 7))) & 1)
                 bitpos[0] += 1
             return v
-        prevc = {}
-        nbr = {}
-        for t in ct:
-            nbr[id(t)] = prevc.get(t['slot'])
-            prevc[t['slot']] = t
-        for t in ct:
-            t['sv'] = [None] * 8
         for (t, j) in order:
-            A = 7 if j == 0 else min(mclass(t['sv'][j - 1]), 6)
-            nb = nbr[id(t)]
-            if nb is None:
-                B = 7
-            else:
-                nv = nb['sv'][j] if j < J_of(nb['kind']) else 0
-                B = 0 if nv == 0 else min(max(1, mclass(nv) + nb['s'] - t['s']), 6)
-            f = Q_FREQ[(j * 8 + A) * 8 + B]
+            f = Q_FREQ[context(t, j)]
             slot = x & 4095
             sym, start = 0, 0
             while start + f[sym] <= slot:

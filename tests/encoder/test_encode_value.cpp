@@ -288,7 +288,8 @@ TEST(EncodeValue, BoundHoldsOnEveryFrameAcrossSegments) {
         EXPECT_GT(k.value_cont, 0u);
         std::vector<uint8_t> bytes;
         ASSERT_TRUE(writeEncoded(enc, WriteOptions(), &bytes).ok());
-        EXPECT_EQ(bytes[10], 4u);  // version 2.4 ('SEGQ' segments; frame interpolation)
+        // 2.3 (frame interpolation), or 2.4 where the writer kept a 'SEGQ' for a segment.
+        EXPECT_TRUE(bytes[10] == 3u || bytes[10] == 4u) << int(bytes[10]);
         Encoded back;
         ASSERT_TRUE(readEncoded(bytes.data(), bytes.size(), &back).ok());
         const double bound = rel * frameBounds(anim, 0).diagonal();

@@ -136,11 +136,12 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       if (stage_ != Stage::AfterStatic || !part_seen_ || motn_seen_)
         return corruptAt(where, "'MOTN' must follow 'PART' (once), before 'meta' and the first 'SEGM'");
     {
-      bool coded = false;  // (2.2) a "Motion_Stream"
-      PDEANIM_RETURN_IF_ERROR(
-          withContext(decodeMotion(payload, size, h, &encoded_.motion, version_minor_ >= 2, &coded, limits_, &buffers_),
-                      where));
+      bool coded = false, rans = false;  // (2.2) a "Motion_Stream", (2.4) a "Motion_Rans"
+      PDEANIM_RETURN_IF_ERROR(withContext(decodeMotion(payload, size, h, &encoded_.motion, version_minor_ >= 2, &coded,
+                                                       limits_, &buffers_, version_minor_ >= 4, &rans),
+                                          where));
       any_v22_ = any_v22_ || coded;
+      any_v24_ = any_v24_ || rans;
     }
       PDEANIM_RETURN_IF_ERROR(withContext(validateMotion(h, encoded_.motion), where));
       motn_seen_ = true;
@@ -230,7 +231,8 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       if (version_minor_ == 1 && !any_q_stream_)
         return corruptAt(where, "a version 2.1 file without a range-coded 'SEGM' (\"Q_Bytes\" 5) must be version 2.0");
       if (version_minor_ == 4 && !any_v24_)
-        return corruptAt(where, "a version 2.4 file without a 'SEGQ' must be version 2.3 or earlier");
+        return corruptAt(where, "a version 2.4 file without a 'SEGQ' or a \"Motion_Coding\" 4 'MOTN' must be version "
+                                "2.3 or earlier");
       if (version_minor_ == 3 && (h.flags & kHeaderFlagFrameInterpolation) == 0)
         return corruptAt(where, "a version 2.3 file without header flag bit 3 (frame interpolation) must be version "
                                 "2.2 or earlier");

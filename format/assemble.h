@@ -45,7 +45,7 @@ class Assembler {
   uint16_t version_minor_ = 0;
   bool any_q_stream_ = false;  // a 2.1 file must hold one (it would be 2.0 otherwise)
   bool any_v22_ = false;  // a 2.2 file must hold something 2.2 defines (a "Motion_Stream", ...)
-  bool any_v24_ = false;  // a 2.4 file must hold a 'SEGQ'
+  bool any_v24_ = false;  // a 2.4 file must hold a 'SEGQ' or a "Motion_Rans"
   uint32_t coding_flags_ = 0;  // (2.2) the header's coding flags (consumed)
   bool part_seen_ = false, motn_seen_ = false;  // 2.0 motion frames
   bool cuts_seen_ = false;                      // 2.3 'CUTS'

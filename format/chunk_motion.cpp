@@ -100,6 +100,11 @@ void encodeMotion(const Motion& m, MotionCoding coding, std::vector<uint8_t>* ou
     encodeMotionStream(m, out);
     return;
   }
+  if (coding == MotionCoding::Rans) {  // (2.4) "Motion_Coding" 4, then "Motion_Rans"
+    putU8(out, kMotionCodingRans);
+    encodeMotionRans(m, out);
+    return;
+  }
   for (uint32_t p = 0; p < m.part_count; ++p) {
     for (int c = 0; c < 6; ++c) {
       const int32_t* q = channel(m, p, c);
@@ -120,8 +125,10 @@ void encodeMotion(const Motion& m, MotionCoding coding, std::vector<uint8_t>* ou
 }
 
 Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m, bool motion_stream_allowed,
-                    bool* used_motion_stream, const Limits& limits, DecodeBuffers* buffers) {
+                    bool* used_motion_stream, const Limits& limits, DecodeBuffers* buffers, bool motion_rans_allowed,
+                    bool* used_motion_rans) {
   if (used_motion_stream) *used_motion_stream = false;
+  if (used_motion_rans) *used_motion_rans = false;
   ByteReader r(p, size);
   r.le32(&m->knot_count);
   r.le32(&m->knot_step);
@@ -145,7 +152,11 @@ Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m, b
   }
   if (p[r.position()] == kMotionCodingStream && !motion_stream_allowed)
     return Status(ErrorCode::Corrupt, "part 0: predictor 3 (\"Motion_Coding\" 3) is defined from version 2.2");
-  if (p[r.position()] == kMotionCodingStream) {  // (2.2) "Motion_Stream"
+  if (p[r.position()] == kMotionCodingRans && !motion_rans_allowed)
+    return Status(ErrorCode::Corrupt, "part 0: \"Motion_Coding\" 4 is defined from version 2.4");
+  if (p[r.position()] == kMotionCodingStream || p[r.position()] == kMotionCodingRans) {
+    // (2.2) "Motion_Stream", (2.4) "Motion_Rans"
+    const bool rans = p[r.position()] == kMotionCodingRans;
     r.u8(&e);
     const size_t stream_size = r.remaining();
     // Bounded before allocating: the values' bytes as a raw chunk would be, and the
@@ -153,13 +164,16 @@ Status decodeMotion(const uint8_t* p, size_t size, const Header& h, Motion* m, b
     if (8 * values > limits.max_chunk_size)
       return Status(ErrorCode::LimitExceeded, std::to_string(values) + " knot values per channel kind exceed the chunk size limit");
     if (2 * values > kMaxCodedValuesPerByte * stream_size)
-      return Status(ErrorCode::Corrupt, "Motion_Stream of " + std::to_string(stream_size) + " bytes cannot hold " +
+      return Status(ErrorCode::Corrupt, std::string(rans ? "Motion_Rans" : "Motion_Stream") + " of " +
+                                            std::to_string(stream_size) + " bytes cannot hold " +
                                             std::to_string(2 * values) + " knot values");
-    if (used_motion_stream) *used_motion_stream = true;
+    if (used_motion_stream && !rans) *used_motion_stream = true;
+    if (used_motion_rans && rans) *used_motion_rans = true;
     m->rot.assign(values, 0);
     m->trans.assign(values, 0);
     const uint8_t* stream = nullptr;
     r.bytes(stream_size, &stream);
+    if (rans) return withContext(decodeMotionRans(stream, stream_size, m, buffers), "Motion_Rans");
     return withContext(decodeMotionStream(stream, stream_size, m, buffers), "Motion_Stream");
   }
   if (!r.need(6ull * m->part_count + 2 * values, "motion knots")) return r.status();

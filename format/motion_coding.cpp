@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "format/range_coder.h"
+#include "format/rans.h"
 
 namespace pdeanim {
 namespace {
@@ -25,7 +26,7 @@ inline int capClass(int32_t v) {
 }
 
 // Residual contexts: 2 kinds x 4 predictors x 10 x 10.
-constexpr int kMotionContexts = 2 * kMotionStreamPredictors * 10 * 10;
+constexpr int kMotionContexts = kMotionContextCount;
 
 // "Motion_Context" of residual k of channel c: from the residuals coded before it.
 // a: this channel's residual k-1; b: residual k of the previous channel of the same kind
@@ -60,6 +61,15 @@ int choosePredictor(const int32_t* q, uint32_t knots) {
   return best;
 }
 
+// "Motion_Rans" frequencies per Motion_Context (spec §8.11, 2.4).
+constexpr uint16_t kMotionFrequencies[kMotionContexts][kRansSymbols] = {
+#include "spec/motion_class_frequencies.inc"
+};
+const RansTable& motionTable() {
+  static const RansTable t(kMotionFrequencies, kMotionContexts);
+  return t;
+}
+
 template <class M>
 inline auto channelOf(M& m, uint32_t p, int c) -> decltype(m.rot.data()) {
   return (c < 3 ? m.rot.data() : m.trans.data()) + m.at(p, 0) + (c % 3);
@@ -91,6 +101,92 @@ void encodeMotionStream(const Motion& m, std::vector<uint8_t>* out) {
     cur.swap(prev);
   }
   rc.finish(out);
+}
+
+void encodeMotionRans(const Motion& m, std::vector<uint8_t>* out) {
+  const uint32_t K = m.knot_count;
+  const RansTable& t = motionTable();
+  std::vector<int32_t> cur(6 * static_cast<size_t>(K)), prev(6 * static_cast<size_t>(K));
+  RansValueWriter w;
+  for (uint32_t p = 0; p < m.part_count; ++p) {
+    for (int c = 0; c < 6; ++c) {
+      const int32_t* q = channelOf(m, p, c);
+      const int order = choosePredictor(q, K);
+      w.raw(static_cast<uint32_t>(order), 2);  // "Motion_Predictor"
+      for (uint32_t k = 0; k < K; ++k) {
+        const int32_t d = static_cast<int32_t>(q[3 * k] - predictStreamKnot(q, k, order));
+        const int a = k > 0 ? capClass(cur[c * K + k - 1]) : kClassNone;
+        const int b = c % 3 != 0 ? capClass(cur[(c - 1) * K + k]) : kClassNone;
+        const int n = p > 0 ? capClass(prev[c * K + k]) : kClassNone;
+        w.put(t.row(motionContext(c, order, a, b, n)), d);
+        cur[c * K + k] = d;
+      }
+    }
+    cur.swap(prev);
+  }
+  w.finish(out);
+}
+
+Status decodeMotionRans(const uint8_t* data, size_t size, Motion* m, DecodeBuffers* buffers) {
+  DecodeBuffers local;
+  DecodeBuffers* bf = buffers ? buffers : &local;
+  RansValueReader rd;
+  PDEANIM_RETURN_IF_ERROR(rd.open(data, size));
+  const RansTable& t = motionTable();
+  const uint32_t K = m->knot_count;
+  const size_t part = 6 * static_cast<size_t>(K);
+  bf->cls.assign(2 * part, 0);  // capped classes of the current and the previous part's residuals
+  uint8_t* cur = bf->cls.data();
+  uint8_t* prev = cur + part;
+  for (uint32_t p = 0; p < m->part_count && !rd.overrun(); ++p) {
+    for (int c = 0; c < 6 && !rd.overrun(); ++c) {
+      int32_t* q = channelOf(*m, p, c);
+      const int order = static_cast<int>(rd.raw(2));
+      uint8_t* row = cur + c * K;
+      const uint8_t* same_kind = c % 3 != 0 ? cur + (c - 1) * K : nullptr;
+      const uint8_t* before = p > 0 ? prev + c * K : nullptr;
+      for (uint32_t k = 0; k < K && !rd.overrun(); ++k) {  // an overrun stops early: work bounded by size
+        const int a = k > 0 ? row[k - 1] : kClassNone;
+        const int b = same_kind ? same_kind[k] : kClassNone;
+        const int n = before ? before[k] : kClassNone;
+        int32_t d;
+        if (!rd.value(t.row(motionContext(c, order, a, b, n)), &d))
+          return Status(ErrorCode::Corrupt, "part " + std::to_string(p) + " knot " + std::to_string(k) +
+                                                ": a class above 32 or the value +2^31");
+        const int64_t v = predictStreamKnot(q, k, order) + d;
+        if (v > kMotionMaxQ || v < -kMotionMaxQ)
+          return Status(ErrorCode::Corrupt, "part " + std::to_string(p) + " knot " + std::to_string(k) +
+                                                ": quantized value " + std::to_string(v) + " exceeds 2^24");
+        q[3 * k] = static_cast<int32_t>(v);
+        row[k] = static_cast<uint8_t>(capClass(d));
+      }
+    }
+    std::swap(cur, prev);
+  }
+  return rd.finish();
+}
+
+void countMotionClasses(const Motion& m, std::vector<std::array<uint64_t, 16>>* counts, uint64_t* raw_bits) {
+  const uint32_t K = m.knot_count;
+  if (counts->size() != static_cast<size_t>(kMotionContexts)) counts->assign(kMotionContexts, {});
+  std::vector<int32_t> cur(6 * static_cast<size_t>(K)), prev(6 * static_cast<size_t>(K));
+  for (uint32_t p = 0; p < m.part_count; ++p) {
+    for (int c = 0; c < 6; ++c) {
+      const int32_t* q = channelOf(m, p, c);
+      const int order = choosePredictor(q, K);
+      for (uint32_t k = 0; k < K; ++k) {
+        const int32_t d = static_cast<int32_t>(q[3 * k] - predictStreamKnot(q, k, order));
+        const int a = k > 0 ? capClass(cur[c * K + k - 1]) : kClassNone;
+        const int b = c % 3 != 0 ? capClass(cur[(c - 1) * K + k]) : kClassNone;
+        const int n = p > 0 ? capClass(prev[c * K + k]) : kClassNone;
+        const int cl = magnitudeClass(d);
+        ++(*counts)[static_cast<size_t>(motionContext(c, order, a, b, n))][cl < 15 ? cl : 15];
+        *raw_bits += (cl >= 15 ? 5 : 0) + static_cast<uint64_t>(cl);
+        cur[c * K + k] = d;
+      }
+    }
+    cur.swap(prev);
+  }
 }
 
 Status decodeMotionStream(const uint8_t* data, size_t size, Motion* m, DecodeBuffers* buffers) {

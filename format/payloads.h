@@ -78,7 +78,8 @@ Status decodeParts(const uint8_t* p, size_t size, const Header& header, Motion* 
 Status decodeParts(const uint8_t* p, size_t size, const Header& header, const std::vector<Curve>* curves, Motion* out);
 // 'MOTN' with varint residuals (the 2.0 layout) or (2.2) range coded ("Motion_Coding" 3,
 // motion_coding.h). The writer stores whichever chunk is smaller.
-enum class MotionCoding : uint8_t { Varints, Stream };
+// (2.4) Rans: "Motion_Coding" 4, "Motion_Rans".
+enum class MotionCoding : uint8_t { Varints, Stream, Rans };
 void encodeMotion(const Motion& motion, std::vector<uint8_t>* out);
 void encodeMotion(const Motion& motion, MotionCoding coding, std::vector<uint8_t>* out);
 // motion_stream_allowed: the file is 2.2 or later ("Motion_Coding" 3 is Corrupt before).
@@ -86,9 +87,12 @@ void encodeMotion(const Motion& motion, MotionCoding coding, std::vector<uint8_t
 // buffers (range_coder.h DecodeBuffers): what a "Motion_Stream" decode reuses from one
 // call to the next, or null.
 struct DecodeBuffers;
+// motion_rans_allowed: the file is 2.4 or later ("Motion_Coding" 4 is Corrupt before);
+// *used_motion_rans (if given): whether the chunk held a "Motion_Rans".
 Status decodeMotion(const uint8_t* p, size_t size, const Header& header, Motion* motion,
                     bool motion_stream_allowed = false, bool* used_motion_stream = nullptr,
-                    const Limits& limits = Limits(), DecodeBuffers* buffers = nullptr);
+                    const Limits& limits = Limits(), DecodeBuffers* buffers = nullptr,
+                    bool motion_rans_allowed = false, bool* used_motion_rans = nullptr);
 
 // Clip cuts ('CUTS', 2.3): frames f, each a jump between source frames f and f + 1 (none
 // is a valid list); that they increase and lie before the last frame is validateCuts'.

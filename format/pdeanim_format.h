@@ -131,9 +131,10 @@ enum class MotionCodingChoice : uint8_t { Auto, Varints, Stream };
 // Never, Always (where a decoder accepts it, kMaxCodedTermsPerByte) force one way.
 enum class SegrCoding : uint8_t { Auto, Never, Always };
 
-// Which chunk that is (2.4): Auto writes 'SEGQ' (its q values rANS coded, spec §8.15),
-// Never the 2.2 'SEGR'.
-enum class SegqCoding : uint8_t { Auto, Never };
+// The 2.4 codings: Auto writes a 'SEGQ' (its q values rANS coded, spec §8.15) where
+// segr_coding would write a 'SEGR', and a "Motion_Coding" 4 'MOTN' ("Motion_Rans",
+// §8.11) where motn_coding would write a range-coded one; Never writes those as 2.2 did.
+enum class RansCoding : uint8_t { Auto, Never };
 
 // How 'TOPO' stores the triangles (2.2): Auto writes "Topology_Method" 0 and, when
 // meshoptimizer's codec reproduces the triangles exactly, 1, and keeps the smaller chunk;
@@ -149,7 +150,7 @@ struct WriteOptions {
   PartOrder part_order = PartOrder::Auto;  // Auto: the smaller 'PART' chunk (ties: vertex order)
   MotionCodingChoice motn_coding = MotionCodingChoice::Auto;
   SegrCoding segr_coding = SegrCoding::Auto;
-  SegqCoding segq_coding = SegqCoding::Auto;
+  RansCoding rans_coding = RansCoding::Auto;  // (2.4)
   TopoCoding topo_coding = TopoCoding::Auto;
 };
 

@@ -605,7 +605,7 @@ Status RandomAccessReader::loadMotionKnots(Motion* out, DecodeScratch* scratch) 
   m.part_count = static_.motion.part_count;
   PDEANIM_RETURN_IF_ERROR(
       withContext(decodeMotion(payload, h.raw_size, static_.header, &m, version_minor_ >= 2, nullptr, limits_,
-                               scratch->buffers()), where));
+                               scratch->buffers(), version_minor_ >= 4), where));
   // The knots as open() validated them (validateMotion): same counts and exponents, |q| <= 2^24.
   const Motion& s = static_.motion;
   if (m.knot_count != s.knot_count || m.knot_step != s.knot_step || m.trans_exp != s.trans_exp || m.rot_exp != s.rot_exp ||

@@ -76,7 +76,7 @@ Status topoChunk(const std::vector<uint32_t>& triangles, const WriteOptions& opt
 // (+ zstd) or the range-coded stream (2.1), whichever chunk is smaller (ties: byte
 // planes), so a file is never bigger than with byte planes alone; then (2.2) 'SEGR', where
 // it is smaller still (ties: 'SEGM') and a decoder accepts it; (2.4) a 'SEGQ' in its place
-// unless options.segq_coding is Never. *kept: 0 planes or grid, 1 coded 'SEGM', 2 'SEGR',
+// unless options.rans_coding is Never. *kept: 0 planes or grid, 1 coded 'SEGM', 2 'SEGR',
 // 3 'SEGQ'.
 Status segmentChunk(const Segment& s, const WriteOptions& options, ZSTD_CCtx* cctx, uint64_t* total_raw,
                     std::vector<uint8_t>* file, int* kept) {
@@ -96,7 +96,7 @@ Status segmentChunk(const Segment& s, const WriteOptions& options, ZSTD_CCtx* cc
         seg.offer(1, kChunkSegm, coded, options.segm_q_coding == QCodingChoice::Coded, options, cctx, *total_raw));
   }
   if (options.segr_coding != SegrCoding::Never) {
-    const bool rans = options.segq_coding != SegqCoding::Never;
+    const bool rans = options.rans_coding != RansCoding::Never;
     if (rans)
       encodeSegmentRans(s, &segr);
     else
@@ -206,7 +206,7 @@ Status SegmentedWriter::begin(const Encoded& e, const WriteOptions& options) {
   if (!e.motion.empty()) {  // 2.0 motion frames: 'PART' then 'MOTN'
     total_raw += part.raw;
     file.insert(file.end(), part.chunk.begin(), part.chunk.end());
-    // Varint residuals (+ zstd) or the range-coded stream (2.2), whichever chunk is
+    // Varint residuals (+ zstd) or the range-coded stream (2.2; 2.4 rANS), whichever chunk is
     // smaller (ties: varints).
     ChunkChoice motn;
     std::vector<uint8_t> varints, coded;
@@ -215,11 +215,14 @@ Status SegmentedWriter::begin(const Encoded& e, const WriteOptions& options) {
       PDEANIM_RETURN_IF_ERROR(motn.offer(0, kChunkMotn, varints, false, options, ctx, total_raw));
     }
     if (options.motn_coding != MotionCodingChoice::Varints) {
-      encodeMotion(e.motion, MotionCoding::Stream, &coded);
-      PDEANIM_RETURN_IF_ERROR(motn.offer(1, kChunkMotn, coded, options.motn_coding == MotionCodingChoice::Stream,
-                                         options, ctx, total_raw));
+      // (2.4) "Motion_Rans" in the range-coded stream's place unless options.rans_coding is Never.
+      const bool rans = options.rans_coding != RansCoding::Never;
+      encodeMotion(e.motion, rans ? MotionCoding::Rans : MotionCoding::Stream, &coded);
+      PDEANIM_RETURN_IF_ERROR(motn.offer(rans ? 2 : 1, kChunkMotn, coded,
+                                         options.motn_coding == MotionCodingChoice::Stream, options, ctx, total_raw));
     }
     any_v22 = any_v22 || motn.kept == 1;
+    state->any_v24 = state->any_v24 || motn.kept == 2;
     total_raw = motn.raw;
     file.insert(file.end(), motn.chunk.begin(), motn.chunk.end());
   }

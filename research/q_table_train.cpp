@@ -1,12 +1,16 @@
-// The format's "Q_Rans" class frequencies (spec §8.15, spec/q_class_frequencies.inc), trained
-// from finished files: every term segment's q residuals and contexts as the writer codes them
-// (format/payloads.h), counted per context and class symbol (countQClasses), smoothed towards
-// the context's (A, B) pair over all j and then towards the whole count, normalised to 4096
-// with every symbol >= 1.
-//   build-research/bin/pdeanim_q_table_train [--out FILE.inc] [--alpha A] FILE.pdeanim...
+// The format's "Q_Rans" and "Motion_Rans" class frequencies (spec §8.15, §8.11:
+// spec/q_class_frequencies.inc, spec/motion_class_frequencies.inc), trained from finished
+// files: every term segment's q residuals (or, --motion, the 'MOTN' residuals) with their
+// contexts as the writer codes them, counted per context and class symbol (countQClasses,
+// countMotionClasses), smoothed towards the context's parent (q: the pair (A, B) over all
+// j; motion: the classes (A, D) over kind and predictor) and then towards the whole count,
+// normalised to 4096 with every symbol >= 1.
+//   build-research/bin/pdeanim_q_table_train [--motion] [--out FILE.inc] [--alpha A] FILE.pdeanim...
 // Prints per input file the ideal bits of its class symbols under the table from all files
 // and under the table from the files of all *other* scenes (leave-one-scene-out: what a
-// scene the table was not trained on pays; a scene is the name up to its last '_'), and their ratio.
+// scene the table was not trained on pays; a scene is the name up to its last '_'), and
+// their ratio; with --motion also the raw bits, the leave-one-scene-out estimate of the
+// stream's bytes and the bytes of the range-coded "Motion_Stream" of the same knots.
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "format/motion_coding.h"
 #include "format/payloads.h"
 #include "format/pdeanim_format.h"
 #include "format/q_coding.h"
@@ -27,14 +32,17 @@ using Table = std::vector<std::array<uint16_t, kQClassSymbols>>;
 
 namespace {
 
-Table tableFrom(const Counts& cnt, double alpha) {
-  // parents: the pair (A, B) = c % 64 over all j, then everything
-  std::vector<std::array<double, kQClassSymbols>> pair(64);
+// parent: contexts c and c' share a parent when c % parent == c' % parent (q: the pair
+// (A, B) over all j, 64; motion: the classes (a, d) over kind and predictor, 100).
+Table tableFrom(const Counts& cnt, double alpha, int parent = 64) {
+  const int contexts = static_cast<int>(cnt.size());
+  // parents, then everything
+  std::vector<std::array<double, kQClassSymbols>> pair(parent);
   std::array<double, kQClassSymbols> all{};
   for (auto& p : pair) p.fill(0);
-  for (int c = 0; c < kQContextCount; ++c)
+  for (int c = 0; c < contexts; ++c)
     for (int s = 0; s < kQClassSymbols; ++s) {
-      pair[c % 64][s] += static_cast<double>(cnt[c][s]);
+      pair[c % parent][s] += static_cast<double>(cnt[c][s]);
       all[s] += static_cast<double>(cnt[c][s]);
     }
   auto dist = [](const std::array<double, kQClassSymbols>& a) {
@@ -45,9 +53,9 @@ Table tableFrom(const Counts& cnt, double alpha) {
     return d;
   };
   const auto all_d = dist(all);
-  Table t(kQContextCount);
-  for (int c = 0; c < kQContextCount; ++c) {
-    std::array<double, kQClassSymbols> pp = pair[c % 64];
+  Table t(contexts);
+  for (int c = 0; c < contexts; ++c) {
+    std::array<double, kQClassSymbols> pp = pair[c % parent];
     for (int s = 0; s < kQClassSymbols; ++s) pp[s] += alpha * all_d[s];
     const auto pd = dist(pp);
     std::array<double, kQClassSymbols> w{};
@@ -78,7 +86,7 @@ std::string scene(const char* path) {
 
 double idealBits(const Counts& cnt, const Table& t) {
   double b = 0;
-  for (int c = 0; c < kQContextCount; ++c)
+  for (size_t c = 0; c < cnt.size(); ++c)
     for (int s = 0; s < kQClassSymbols; ++s)
       if (cnt[c][s]) b += static_cast<double>(cnt[c][s]) * -std::log2(t[c][s] / 4096.0);
   return b;
@@ -89,16 +97,21 @@ double idealBits(const Counts& cnt, const Table& t) {
 int main(int argc, char** argv) {
   const char* out_path = nullptr;
   double alpha = 8;
+  bool motion = false;
   std::vector<const char*> files;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out_path = argv[++i];
     else if (!std::strcmp(argv[i], "--alpha") && i + 1 < argc) alpha = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--motion")) motion = true;
     else files.push_back(argv[i]);
   }
+  const int contexts = motion ? kMotionContextCount : kQContextCount, parent = motion ? 100 : 64;
   std::vector<Counts> per_file;
-  Counts total(kQContextCount);
+  std::vector<uint64_t> raw_bits(files.size(), 0), coded_bytes(files.size(), 0);
+  Counts total(contexts);
   for (auto& a : total) a.fill(0);
-  for (const char* path : files) {
+  for (size_t f = 0; f < files.size(); ++f) {
+    const char* path = files[f];
     std::ifstream in(path, std::ios::binary);
     const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     Encoded e;
@@ -107,19 +120,29 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s: %s\n", path, st.message().c_str());
       return 1;
     }
-    Counts c(kQContextCount);
+    Counts c(contexts);
     for (auto& a : c) a.fill(0);
-    for (const Segment& s : e.segments) {
-      if (s.grid) continue;
-      const std::vector<int64_t> pred = hermitePredictors(s);
-      countQClasses(qResiduals(s, pred), qTermInfo(s, pred), &c);
+    if (motion) {
+      if (!e.motion.empty()) {
+        countMotionClasses(e.motion, &c, &raw_bits[f]);
+        std::vector<uint8_t> stream;
+        encodeMotionStream(e.motion, &stream);
+        coded_bytes[f] = stream.size();
+      }
+    } else {
+      for (const Segment& s : e.segments) {
+        if (s.grid) continue;
+        const std::vector<int64_t> pred = hermitePredictors(s);
+        countQClasses(qResiduals(s, pred), qTermInfo(s, pred), &c);
+      }
     }
-    for (int k = 0; k < kQContextCount; ++k)
+    for (int k = 0; k < contexts; ++k)
       for (int s = 0; s < kQClassSymbols; ++s) total[k][s] += c[k][s];
     per_file.push_back(std::move(c));
   }
-  const Table pooled = tableFrom(total, alpha);
-  std::printf("file\tvalues\tbits_pooled\tbits_loo\tloo_over_pooled\n");
+  const Table pooled = tableFrom(total, alpha, parent);
+  std::printf("file\tvalues\tbits_pooled\tbits_loo\tloo_over_pooled%s\n",
+              motion ? "\traw_bits\tstatic_loo_bytes\tmotion_stream_bytes\tstatic_over_stream" : "");
   double sum_p = 0, sum_l = 0;
   for (size_t f = 0; f < files.size(); ++f) {
     // leave the scene out: every input whose name up to its last '_' is this one's
@@ -127,26 +150,37 @@ int main(int argc, char** argv) {
     uint64_t values = 0;
     for (size_t g = 0; g < files.size(); ++g) {
       if (scene(files[g]) != scene(files[f])) continue;
-      for (int k = 0; k < kQContextCount; ++k)
+      for (int k = 0; k < contexts; ++k)
         for (int s = 0; s < kQClassSymbols; ++s) {
           rest[k][s] -= per_file[g][k][s];
           if (g == f) values += per_file[f][k][s];
         }
     }
-    const double bp = idealBits(per_file[f], pooled), bl = idealBits(per_file[f], tableFrom(rest, alpha));
+    const double bp = idealBits(per_file[f], pooled), bl = idealBits(per_file[f], tableFrom(rest, alpha, parent));
     sum_p += bp;
     sum_l += bl;
-    std::printf("%s\t%llu\t%.0f\t%.0f\t%.4f\n", files[f], static_cast<unsigned long long>(values), bp, bl,
+    std::printf("%s\t%llu\t%.0f\t%.0f\t%.4f", files[f], static_cast<unsigned long long>(values), bp, bl,
                 bp > 0 ? bl / bp : 1.0);
+    if (motion) {
+      const double est = (bl + static_cast<double>(raw_bits[f])) / 8;
+      std::printf("\t%llu\t%.0f\t%llu\t%.4f", static_cast<unsigned long long>(raw_bits[f]), est,
+                  static_cast<unsigned long long>(coded_bytes[f]), coded_bytes[f] ? est / coded_bytes[f] : 1.0);
+    }
+    std::printf("\n");
   }
   std::printf("all\t-\t%.0f\t%.0f\t%.4f\n", sum_p, sum_l, sum_p > 0 ? sum_l / sum_p : 1.0);
   if (out_path) {
     std::FILE* o = std::fopen(out_path, "w");
     if (!o) return 1;
-    std::fprintf(o,
-                 "// \"Q_Rans\" class frequencies (spec/pdeanim-format.md §8.15): one row per Q_Context 0..511,\n"
-                 "// the frequencies of class symbols 0..15, each >= 1, summing to 4096. Normative.\n");
-    for (int c = 0; c < kQContextCount; ++c) {
+    if (motion)
+      std::fprintf(o,
+                   "// \"Motion_Rans\" class frequencies (spec/pdeanim-format.md §8.11): one row per Motion_Context\n"
+                   "// 0..799, the frequencies of class symbols 0..15, each >= 1, summing to 4096. Normative.\n");
+    else
+      std::fprintf(o,
+                   "// \"Q_Rans\" class frequencies (spec/pdeanim-format.md §8.15): one row per Q_Context 0..511,\n"
+                   "// the frequencies of class symbols 0..15, each >= 1, summing to 4096. Normative.\n");
+    for (int c = 0; c < contexts; ++c) {
       std::fprintf(o, "{");
       for (int s = 0; s < kQClassSymbols; ++s) std::fprintf(o, "%s%u", s ? ", " : "", pooled[c][s]);
       std::fprintf(o, "},\n");

@@ -205,20 +205,76 @@ class RangeDecoder:
             raise DecodeError("Corrupt", f"range stream end: read {self.i} of {len(self.d)}, code<range={self.code < self.range}")
 
 
-def _load_q_freq():
-    # spec/q_class_frequencies.inc (§8.15): 512 rows of 16 frequencies
-    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'spec', 'q_class_frequencies.inc')
+def _load_freq(name, contexts):
+    # spec/<name> (§8.15, §8.11): rows of 16 frequencies, each >= 1, summing to 4096
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'spec', name)
     rows = []
     with open(path) as f:
         for line in f:
             line = line.strip()
             if line.startswith('{'):
                 rows.append([int(x) for x in line.strip('{},').split(',')])
-    assert len(rows) == 512 and all(len(r) == 16 and sum(r) == 4096 and min(r) >= 1 for r in rows)
+    assert len(rows) == contexts and all(len(r) == 16 and sum(r) == 4096 and min(r) >= 1 for r in rows)
     return rows
 
 
-Q_FREQ = _load_q_freq()
+Q_FREQ = _load_freq('q_class_frequencies.inc', 512)
+M_FREQ = _load_freq('motion_class_frequencies.inc', 800)
+
+
+class RansReader:
+    """§8.15 Rans_Size, Rans_Words, Q_Raw: values by class symbol, raw bits."""
+
+    def __init__(self, data):
+        r = R(data)
+        rsize = r.varint()
+        if rsize < 4 or rsize % 2 or rsize > len(data) - r.p:
+            raise DecodeError("Corrupt", "Rans_Size")
+        self.words = data[r.p:r.p + rsize]
+        self.rawb = data[r.p + rsize:]
+        self.x = struct.unpack_from('<I', self.words, 0)[0]
+        if self.x < 1 << 16:
+            raise DecodeError("Corrupt", "rANS initial state")
+        self.wi = 4
+        self.bitpos = 0
+
+    def raw(self, n):
+        v = 0
+        for _ in range(n):
+            i = self.bitpos
+            if i >= 8 * len(self.rawb):
+                raise DecodeError("Corrupt", "raw bits end")
+            v = (v << 1) | ((self.rawb[i >> 3] >> (7 - (i & 7))) & 1)
+            self.bitpos += 1
+        return v
+
+    def value(self, f):
+        slot = self.x & 4095
+        sym, start = 0, 0
+        while start + f[sym] <= slot:
+            start += f[sym]; sym += 1
+        self.x = f[sym] * (self.x >> 12) + slot - start
+        if self.x < 1 << 16:
+            if self.wi + 2 > len(self.words):
+                raise DecodeError("Corrupt", "rANS words end")
+            self.x = (self.x << 16) | struct.unpack_from('<H', self.words, self.wi)[0]; self.wi += 2
+        cl = sym + (self.raw(5) if sym == 15 else 0)
+        if cl > 32:
+            raise DecodeError("Corrupt", "class")
+        if not cl:
+            return 0
+        neg = self.raw(1)
+        mag = (1 << (cl - 1)) | self.raw(cl - 1)
+        if neg == 0 and mag == 1 << 31:
+            raise DecodeError("Corrupt", "+2^31")
+        return -mag if neg else mag
+
+    def finish(self):
+        if self.wi != len(self.words) or self.x != 1 << 16:
+            raise DecodeError("Corrupt", "rANS end")
+        b = self.bitpos
+        if (b + 7) // 8 != len(self.rawb) or (b % 8 and self.rawb[-1] & ((1 << (8 - b % 8)) - 1)):
+            raise DecodeError("Corrupt", "raw bits end")
 
 
 def mclass(v):
@@ -618,17 +674,25 @@ class File:
         eR = [r.i8() for _ in range(P)]
         self.K = K; self.kstep = S
         vals = [[None] * 6 for _ in range(P)]  # decoded float knot values
-        if r.p < len(r.b) and r.b[r.p] == 3:
-            r.u8()
-            self.motion_coding = 3
-            rd = RangeDecoder(r.rest())
-            predctx = [ValueCtx(), ValueCtx()]
-            resctx = [ValueCtx() for _ in range(800)]
+        if r.p < len(r.b) and r.b[r.p] in (3, 4):
+            self.motion_coding = r.u8()
+            if self.motion_coding == 4 and (self.vmaj, self.vmin) < (2, 4):
+                raise DecodeError("Corrupt", "Motion_Coding 4 before 2.4")
+            if self.motion_coding == 3:  # Motion_Stream (2.2)
+                rd = RangeDecoder(r.rest())
+                predctx = [ValueCtx(), ValueCtx()]
+                resctx = [ValueCtx() for _ in range(800)]
+                predictor = lambda kap: rd.value(predctx[kap])
+                residual = lambda c: rd.value(resctx[c])
+            else:  # Motion_Rans (2.4, §8.11)
+                rd = RansReader(r.rest())
+                predictor = lambda kap: rd.raw(2)
+                residual = lambda c: rd.value(M_FREQ[c])
             dall = [[None] * 6 for _ in range(P)]
             for p in range(P):
                 for c in range(6):
                     kap = 0 if c < 3 else 1
-                    o = rd.value(predctx[kap])
+                    o = predictor(kap)
                     if not 0 <= o <= 3:
                         raise DecodeError("Corrupt", "motion predictor")
                     ds = []
@@ -644,7 +708,7 @@ class File:
                             D = Nn
                         else:
                             D = 9
-                        ds.append(rd.value(resctx[((kap * 4 + o) * 10 + A) * 10 + D]))
+                        ds.append(residual(((kap * 4 + o) * 10 + A) * 10 + D))
                     dall[p][c] = ds
                     vals[p][c] = self._motion_q(o, ds, eR[p] if c < 3 else eT)
             rd.finish()
@@ -818,54 +882,12 @@ class File:
     def _qrans(self, data, terms):
         # §8.15 Q_Rans: the q values in _qstream's order and contexts; the class by static rANS
         order, context = self._q_order(terms)
-        r = R(data)
-        rsize = r.varint()
-        if rsize < 4 or rsize % 2 or rsize > len(data) - r.p:
-            raise DecodeError("Corrupt", "Rans_Size")
-        words = data[r.p:r.p + rsize]
-        raw = data[r.p + rsize:]
-        x = struct.unpack_from('<I', words, 0)[0]
-        if x < 1 << 16:
-            raise DecodeError("Corrupt", "rANS initial state")
-        wi = 4
-        bitpos = [0]
-
-        def bits(n):
-            v = 0
-            for _ in range(n):
-                i = bitpos[0]
-                if i >= 8 * len(raw):
-                    raise DecodeError("Corrupt", "raw bits end")
-                v = (v << 1) | ((raw[i >> 3] >> (7 - (i & 7))) & 1)
-                bitpos[0] += 1
-            return v
+        rd = RansReader(data)
         for (t, j) in order:
-            f = Q_FREQ[context(t, j)]
-            slot = x & 4095
-            sym, start = 0, 0
-            while start + f[sym] <= slot:
-                start += f[sym]; sym += 1
-            x = f[sym] * (x >> 12) + slot - start
-            if x < 1 << 16:
-                if wi + 2 > len(words):
-                    raise DecodeError("Corrupt", "rANS words end")
-                x = (x << 16) | struct.unpack_from('<H', words, wi)[0]; wi += 2
-            cl = sym + (bits(5) if sym == 15 else 0)
-            if cl > 32:
-                raise DecodeError("Corrupt", "class")
-            v = 0
-            if cl:
-                neg = bits(1)
-                mag = (1 << (cl - 1)) | bits(cl - 1)
-                if neg == 0 and mag == 1 << 31:
-                    raise DecodeError("Corrupt", "+2^31")
-                v = -mag if neg else mag
+            v = rd.value(Q_FREQ[context(t, j)])
             t['sv'][j] = v
             t['q'][j] = v
-        if wi != len(words) or x != 1 << 16:
-            raise DecodeError("Corrupt", "rANS end")
-        if (bitpos[0] + 7) // 8 != len(raw) or (bitpos[0] % 8 and raw[-1] & ((1 << (8 - bitpos[0] % 8)) - 1)):
-            raise DecodeError("Corrupt", "raw bits end")
+        rd.finish()
 
     def _finish_seg(self, s, terms, counts):
         # undo Q_Prediction

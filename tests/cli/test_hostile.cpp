@@ -302,13 +302,13 @@ TEST_F(Hostile, ANanMddFrameTimeIsRefused) {
 // A damaged 'SEGR' or 'SEGQ' (its t0 differs from the seek table; checksums valid): every
 // command names the chunk by its type.
 TEST_F(Hostile, ReaderErrorsNameTheRealChunkType) {
-  for (const SegqCoding q : {SegqCoding::Never, SegqCoding::Auto}) {
-    const uint32_t type = q == SegqCoding::Never ? kChunkSegr : kChunkSegq;
-    const std::string name = q == SegqCoding::Never ? "'SEGR'" : "'SEGQ'";
+  for (const RansCoding q : {RansCoding::Never, RansCoding::Auto}) {
+    const uint32_t type = q == RansCoding::Never ? kChunkSegr : kChunkSegq;
+    const std::string name = q == RansCoding::Never ? "'SEGR'" : "'SEGQ'";
     WriteOptions o;
     o.zstd_level = 0;
     o.segr_coding = SegrCoding::Always;
-    o.segq_coding = q;
+    o.rans_coding = q;
     std::vector<uint8_t> f;
     ASSERT_TRUE(writeEncoded(fixtures::streamsEncoded(), o, &f).ok());
     const size_t at = fixtures::chunkOffset(f, type);

@@ -117,7 +117,8 @@ TEST(ClipCuts, EncodeWithCutsMeetsTheBoundAtEveryFrame) {
       EXPECT_EQ(r.stats.cuts, (std::vector<uint32_t>{9, 31, 32, 46, 47}));
       Encoded e;
       ASSERT_TRUE(readEncoded(r.bytes.data(), r.bytes.size(), &e).ok());
-      EXPECT_EQ(r.bytes[10], 3) << "an encoded file interpolates between frames: version 2.3";
+      EXPECT_GE(r.bytes[10], 3) << "an encoded file interpolates between frames: version 2.3 or later";
+      EXPECT_NE(e.header.flags & kHeaderFlagFrameInterpolation, 0u);
       EXPECT_EQ(e.cuts, (std::vector<uint32_t>{9, 31, 32, 46, 47})) << "the source's cuts are the file's 'CUTS'";
       EXPECT_GT(countJumps(e), 0u);
       Evaluator ev;

@@ -258,6 +258,7 @@ TEST(FormatChains, ChainOrderPartsInFiles) {
   WriteOptions o;
   o.zstd_level = 0;
   o.part_order = PartOrder::Chains;
+  o.rans_coding = RansCoding::Never;  // the 2.2 codings only
   std::vector<uint8_t> bytes;
   ASSERT_TRUE(writeEncoded(motion, o, &bytes).ok());
   EXPECT_EQ(bytes[10], 2);

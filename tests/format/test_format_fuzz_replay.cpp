@@ -113,12 +113,12 @@ TEST(FormatFuzzReplay, DISABLED_RegenerateSeedCorpus) {
     o.zstd_level = 0;
     o.motn_coding = MotionCodingChoice::Stream;
     o.segr_coding = SegrCoding::Always;
-    o.segq_coding = SegqCoding::Never;
+    o.rans_coding = RansCoding::Never;
     std::vector<uint8_t> f;
     ASSERT_TRUE(writeEncoded(streamsEncoded(), o, &f).ok());
     put("valid-streams-raw", f);
     // 2.4: the same with every segment as 'SEGQ' (the 2.4 golden file's bytes).
-    o.segq_coding = SegqCoding::Auto;
+    o.rans_coding = RansCoding::Auto;
     ASSERT_TRUE(writeEncoded(streamsEncoded(), o, &f).ok());
     put("valid-segq-raw", f);
   }

@@ -223,7 +223,7 @@ std::vector<uint8_t> chainOrderPartsBytes() {
   WriteOptions o;
   o.zstd_level = 0;
   o.part_order = PartOrder::Chains;
-  o.segq_coding = SegqCoding::Never;  // the 2.2 file
+  o.rans_coding = RansCoding::Never;  // the 2.2 file
   std::vector<uint8_t> bytes;
   if (!writeEncoded(fixtures::motionEncoded(), o, &bytes).ok()) bytes.clear();
   return bytes;

@@ -8,6 +8,7 @@
 #include <limits>
 #include <random>
 
+#include "format/motion_coding.h"
 #include "format/payloads.h"
 #include "format/pdeanim_format.h"
 #include "format/q_coding.h"
@@ -132,12 +133,12 @@ bool sameTerms(const Segment& a, const Segment& b) {
   return a.frame_begin == b.frame_begin && a.frame_end == b.frame_end;
 }
 
-std::vector<uint8_t> writeSegq(const Encoded& e, int zstd_level, SegqCoding q = SegqCoding::Auto) {
+std::vector<uint8_t> writeSegq(const Encoded& e, int zstd_level, RansCoding q = RansCoding::Auto) {
   WriteOptions o;
   o.zstd_level = zstd_level;
   o.motn_coding = MotionCodingChoice::Stream;
   o.segr_coding = SegrCoding::Always;
-  o.segq_coding = q;
+  o.rans_coding = q;
   std::vector<uint8_t> out;
   if (!writeEncoded(e, o, &out).ok()) out.clear();
   return out;
@@ -180,16 +181,22 @@ TEST(FormatRans, SegqRoundTripsFixturesAndNeedsVersion24) {
     StreamDecoder dec;
     ASSERT_TRUE(dec.feed(file.data(), file.size()).ok());
     EXPECT_TRUE(dec.finish().ok());
-    // Labelled 2.3: 'SEGQ' is Corrupt there.
+    // Labelled 2.3: 'SEGQ' is Corrupt there (and a "Motion_Coding" 4 'MOTN' in the static
+    // part, which random access reads at open).
     std::vector<uint8_t> old = file;
     old[10] = 3;
     EXPECT_EQ(readEncoded(old.data(), old.size(), &back).code(), ErrorCode::Corrupt);
     Segment seg;
-    ASSERT_TRUE(index.open(old.data(), old.size()).ok());
-    EXPECT_EQ(index.loadSegment(0, &seg).code(), ErrorCode::Corrupt);
+    const Status opened = index.open(old.data(), old.size());
+    if (e.motion.empty()) {
+      ASSERT_TRUE(opened.ok()) << opened.toString();
+      EXPECT_EQ(index.loadSegment(0, &seg).code(), ErrorCode::Corrupt);
+    } else {
+      EXPECT_EQ(opened.code(), ErrorCode::Corrupt) << opened.toString();
+    }
   }
   // A 2.4 label on a file without 'SEGQ': Corrupt (it must say 2.3 or lower).
-  std::vector<uint8_t> f = writeSegq(fixtures::tinyEncoded(), 0, SegqCoding::Never);
+  std::vector<uint8_t> f = writeSegq(fixtures::tinyEncoded(), 0, RansCoding::Never);
   ASSERT_LE(f[10], 3);
   f[10] = 4;
   Encoded back;
@@ -213,6 +220,37 @@ TEST(FormatRans, WriterKeepsTheSmallerSegmentChunk) {
       ASSERT_TRUE(readEncoded(b.data(), b.size(), &back).ok());
       EXPECT_TRUE(encodedEqual(back, e));
     }
+}
+
+TEST(FormatRans, MotionRansAloneMakesA24File) {
+  // "Motion_Coding" 4 without any 'SEGQ' (every segment byte planes): a valid 2.4 file;
+  // with the 2.4 codings off the same content is 2.2 ("Motion_Coding" 3).
+  const Encoded e = fixtures::motionEncoded();
+  WriteOptions o;
+  o.zstd_level = 0;
+  o.motn_coding = MotionCodingChoice::Stream;
+  o.segr_coding = SegrCoding::Never;
+  std::vector<uint8_t> f;
+  ASSERT_TRUE(writeEncoded(e, o, &f).ok());
+  EXPECT_EQ(f[10], 4);
+  EXPECT_EQ(fixtures::chunkOffset(f, kChunkSegq), 0u);
+  const size_t motn = fixtures::chunkOffset(f, kChunkMotn);
+  ASSERT_GT(motn, 0u);
+  EXPECT_EQ(f[motn + kChunkHeaderSize + 9 + e.motion.part_count], kMotionCodingRans);  // after "Rot_Exps"
+  Encoded back;
+  ASSERT_TRUE(readEncoded(f.data(), f.size(), &back).ok());
+  EXPECT_TRUE(encodedEqual(back, e));
+  RandomAccessReader index;
+  ASSERT_TRUE(index.open(f.data(), f.size()).ok());
+  Motion knots;
+  ASSERT_TRUE(index.loadMotionKnots(&knots).ok());
+  EXPECT_EQ(knots.rot, e.motion.rot);
+  EXPECT_EQ(knots.trans, e.motion.trans);
+  o.rans_coding = RansCoding::Never;
+  std::vector<uint8_t> v22;
+  ASSERT_TRUE(writeEncoded(e, o, &v22).ok());
+  EXPECT_EQ(v22[10], 2);
+  EXPECT_EQ(v22[motn + kChunkHeaderSize + 9 + e.motion.part_count], kMotionCodingStream);
 }
 
 std::string dataPath24(const std::string& name) { return std::string(PDEANIM_TEST_DATA_DIR) + "/v2.4/" + name; }

@@ -30,7 +30,7 @@ std::vector<uint8_t> write22(const Encoded& e, int zstd_level, MotionCodingChoic
   o.zstd_level = zstd_level;
   o.motn_coding = motn;
   o.segr_coding = segr;
-  o.segq_coding = SegqCoding::Never;  // the 2.2 'SEGR'
+  o.rans_coding = RansCoding::Never;  // the 2.2 'SEGR'
   std::vector<uint8_t> out;
   if (!writeEncoded(e, o, &out).ok()) out.clear();
   return out;
@@ -61,24 +61,35 @@ Motion makeMotion(uint32_t parts, uint32_t frames, uint32_t step, Gen gen) {
   return m;
 }
 
+// A decoder of 2.4, which reads both coded layouts ("Motion_Coding" 3 and 4).
+Status decodeCoded(const uint8_t* p, size_t n, const Header& h, Motion* m, bool* used_stream = nullptr,
+                   bool* used_rans = nullptr) {
+  return decodeMotion(p, n, h, m, true, used_stream, Limits(), nullptr, true, used_rans);
+}
+
 void expectMotionRoundTrip(const Motion& m, uint32_t frames, const char* what) {
+  for (const MotionCoding coding : {MotionCoding::Stream, MotionCoding::Rans}) {
   std::vector<uint8_t> payload;
-  encodeMotion(m, MotionCoding::Stream, &payload);
+  encodeMotion(m, coding, &payload);
   Motion back;
   back.part_count = m.part_count;
-  bool used = false;
-  const Status s = decodeMotion(payload.data(), payload.size(), headerFor(m.part_count, frames), &back, true, &used);
+  bool used = false, used_rans = false;
+  const Status s = decodeCoded(payload.data(), payload.size(), headerFor(m.part_count, frames), &back, &used, &used_rans);
   ASSERT_TRUE(s.ok()) << what << ": " << s.toString();
-  EXPECT_TRUE(used) << what;
+  EXPECT_EQ(used, coding == MotionCoding::Stream) << what;
+  EXPECT_EQ(used_rans, coding == MotionCoding::Rans) << what;
   EXPECT_EQ(back.rot, m.rot) << what;
   EXPECT_EQ(back.trans, m.trans) << what;
   EXPECT_EQ(back.rot_exp, m.rot_exp) << what;
   EXPECT_EQ(back.trans_exp, m.trans_exp) << what;
-  // A 2.1 decoder's view: "Motion_Coding" 3 is not a predictor.
+  // A 2.1 decoder's view: "Motion_Coding" 3 is not a predictor; a 2.3 one's: 4 is Corrupt.
   Motion old;
   old.part_count = m.part_count;
   const Status s21 = decodeMotion(payload.data(), payload.size(), headerFor(m.part_count, frames), &old, false);
   EXPECT_EQ(s21.code(), ErrorCode::Corrupt) << what;
+  const Status s23 = decodeMotion(payload.data(), payload.size(), headerFor(m.part_count, frames), &old, true);
+  EXPECT_EQ(s23.code(), coding == MotionCoding::Rans ? ErrorCode::Corrupt : ErrorCode::Ok) << what;
+  }
 }
 
 TEST(FormatStreams, MotionStreamRoundTrips) {
@@ -98,33 +109,34 @@ TEST(FormatStreams, MotionStreamRoundTrips) {
 
 TEST(FormatStreams, MotionStreamRejectsOutOfRangeValues) {
   // A stream may code a knot value beyond 2^24 (the coder codes any int32): Corrupt.
-  for (int32_t bad : {kMotionMaxQ + 1, -kMotionMaxQ - 1, INT32_MAX, INT32_MIN}) {
-    Motion m = makeMotion(2, 6, 1, [](size_t, int) { return 0; });
-    m.trans[7] = bad;
-    std::vector<uint8_t> payload;
-    encodeMotion(m, MotionCoding::Stream, &payload);
-    Motion back;
-    back.part_count = 2;
-    EXPECT_EQ(decodeMotion(payload.data(), payload.size(), headerFor(2, 6), &back, true).code(), ErrorCode::Corrupt)
-        << bad;
-  }
+  for (const MotionCoding coding : {MotionCoding::Stream, MotionCoding::Rans})
+    for (int32_t bad : {kMotionMaxQ + 1, -kMotionMaxQ - 1, INT32_MAX, INT32_MIN}) {
+      Motion m = makeMotion(2, 6, 1, [](size_t, int) { return 0; });
+      m.trans[7] = bad;
+      std::vector<uint8_t> payload;
+      encodeMotion(m, coding, &payload);
+      Motion back;
+      back.part_count = 2;
+      EXPECT_EQ(decodeCoded(payload.data(), payload.size(), headerFor(2, 6), &back).code(), ErrorCode::Corrupt) << bad;
+    }
 }
 
 TEST(FormatStreams, MotionStreamTruncationAndGarbageAreCleanErrors) {
   const Encoded e = streamsEncoded();
+  for (const MotionCoding coding : {MotionCoding::Stream, MotionCoding::Rans}) {
   std::vector<uint8_t> payload;
-  encodeMotion(e.motion, MotionCoding::Stream, &payload);
+  encodeMotion(e.motion, coding, &payload);
   const Header& h = e.header;
   for (size_t n = 0; n < payload.size(); ++n) {
     Motion back;
     back.part_count = e.motion.part_count;
-    EXPECT_FALSE(decodeMotion(payload.data(), n, h, &back, true).ok()) << "prefix " << n;
+    EXPECT_FALSE(decodeCoded(payload.data(), n, h, &back).ok()) << "prefix " << n;
   }
   std::vector<uint8_t> longer = payload;
   longer.push_back(0);
   Motion back;
   back.part_count = e.motion.part_count;
-  EXPECT_EQ(decodeMotion(longer.data(), longer.size(), h, &back, true).code(), ErrorCode::Corrupt);
+  EXPECT_EQ(decodeCoded(longer.data(), longer.size(), h, &back).code(), ErrorCode::Corrupt);
   std::mt19937 rng(11);
   const size_t stream_begin = 9 + e.motion.part_count + 1;
   for (int trial = 0; trial < 300; ++trial) {  // any stream bytes: ok or a clean error
@@ -133,13 +145,14 @@ TEST(FormatStreams, MotionStreamTruncationAndGarbageAreCleanErrors) {
       if (rng() % 4 == 0) g[i] = static_cast<uint8_t>(rng());
     Motion m;
     m.part_count = e.motion.part_count;
-    const Status s = decodeMotion(g.data(), g.size(), h, &m, true);
+    const Status s = decodeCoded(g.data(), g.size(), h, &m);
     if (s.ok()) {
       for (int32_t v : m.rot) EXPECT_LE(std::abs(v), kMotionMaxQ);
       for (int32_t v : m.trans) EXPECT_LE(std::abs(v), kMotionMaxQ);
     } else {
       EXPECT_EQ(s.code(), ErrorCode::Corrupt) << s.toString();
     }
+  }
   }
 }
 

@@ -132,8 +132,9 @@ enum class MotionCodingChoice : uint8_t { Auto, Varints, Stream };
 enum class SegrCoding : uint8_t { Auto, Never, Always };
 
 // The 2.4 codings: Auto writes a 'SEGQ' (its q values rANS coded, spec §8.15) where
-// segr_coding would write a 'SEGR', and a "Motion_Coding" 4 'MOTN' ("Motion_Rans",
-// §8.11) where motn_coding would write a range-coded one; Never writes those as 2.2 did.
+// segr_coding would write a 'SEGR', and offers a "Motion_Coding" 4 'MOTN' ("Motion_Rans",
+// §8.11) beside the range-coded one (the smallest 'MOTN' is kept;
+// MotionCodingChoice::Stream forces it); Never writes both as 2.2 did.
 enum class RansCoding : uint8_t { Auto, Never };
 
 // How 'TOPO' stores the triangles (2.2): Auto writes "Topology_Method" 0 and, when

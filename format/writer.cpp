@@ -206,7 +206,7 @@ Status SegmentedWriter::begin(const Encoded& e, const WriteOptions& options) {
   if (!e.motion.empty()) {  // 2.0 motion frames: 'PART' then 'MOTN'
     total_raw += part.raw;
     file.insert(file.end(), part.chunk.begin(), part.chunk.end());
-    // Varint residuals (+ zstd) or the range-coded stream (2.2; 2.4 rANS), whichever chunk is
+    // Varint residuals (+ zstd), the range-coded stream (2.2) or rANS (2.4), whichever chunk is
     // smaller (ties: varints).
     ChunkChoice motn;
     std::vector<uint8_t> varints, coded;
@@ -214,12 +214,19 @@ Status SegmentedWriter::begin(const Encoded& e, const WriteOptions& options) {
       encodeMotion(e.motion, MotionCoding::Varints, &varints);
       PDEANIM_RETURN_IF_ERROR(motn.offer(0, kChunkMotn, varints, false, options, ctx, total_raw));
     }
-    if (options.motn_coding != MotionCodingChoice::Varints) {
-      // (2.4) "Motion_Rans" in the range-coded stream's place unless options.rans_coding is Never.
-      const bool rans = options.rans_coding != RansCoding::Never;
-      encodeMotion(e.motion, rans ? MotionCoding::Rans : MotionCoding::Stream, &coded);
-      PDEANIM_RETURN_IF_ERROR(motn.offer(rans ? 2 : 1, kChunkMotn, coded,
-                                         options.motn_coding == MotionCodingChoice::Stream, options, ctx, total_raw));
+    // (2.4) "Motion_Rans" too unless options.rans_coding is Never; forced (Stream), it is
+    // the one written. On PBD scenes the range-coded stream is often the smaller.
+    const bool rans = options.rans_coding != RansCoding::Never;
+    if (options.motn_coding == MotionCodingChoice::Auto || (options.motn_coding == MotionCodingChoice::Stream && !rans)) {
+      encodeMotion(e.motion, MotionCoding::Stream, &coded);
+      PDEANIM_RETURN_IF_ERROR(motn.offer(1, kChunkMotn, coded, options.motn_coding == MotionCodingChoice::Stream,
+                                         options, ctx, total_raw));
+    }
+    if (options.motn_coding != MotionCodingChoice::Varints && rans) {
+      std::vector<uint8_t> rans_coded;
+      encodeMotion(e.motion, MotionCoding::Rans, &rans_coded);
+      PDEANIM_RETURN_IF_ERROR(motn.offer(2, kChunkMotn, rans_coded, options.motn_coding == MotionCodingChoice::Stream,
+                                         options, ctx, total_raw));
     }
     any_v22 = any_v22 || motn.kept == 1;
     state->any_v24 = state->any_v24 || motn.kept == 2;

@@ -4,6 +4,8 @@
 // chunk and the writer's choice, the version rules, and the 2.4 golden file.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -251,6 +253,64 @@ TEST(FormatRans, MotionRansAloneMakesA24File) {
   ASSERT_TRUE(writeEncoded(e, o, &v22).ok());
   EXPECT_EQ(v22[10], 2);
   EXPECT_EQ(v22[motn + kChunkHeaderSize + 9 + e.motion.part_count], kMotionCodingStream);
+}
+
+// motionEncoded() over 400 frames: 3 parts, a knot a frame, smooth rotations and
+// translations with small noise (so that no coding wins by default).
+Encoded longMotionEncoded() {
+  Encoded e = fixtures::motionEncoded();
+  Header& h = e.header;
+  h.frame_count = 400;
+  h.fps = 50.0;
+  h.t_end = h.t_start + (h.frame_count - 1) / h.fps;
+  e.segments[0].frame_end = h.frame_count - 1;
+  e.segments[0].t1 = h.t_end;
+  Motion& m = e.motion;
+  m.part_count = 3;
+  m.vertex_part = {0, 1, 2};
+  m.pivot = {{{0.0f, 0.0f, 0.0f}}, {{1.0f, 1.0f, 0.0f}}, {{0.5f, 0.0f, 0.0f}}};
+  m.rot_exp = {-12, -12, -12};
+  m.trans_exp = -10;
+  m.knot_step = 1;
+  m.knot_count = motionKnotCount(h.frame_count, 1);
+  m.rot.resize(m.at(m.part_count, 0));
+  m.trans.resize(m.rot.size());
+  std::mt19937 rng(3);
+  for (uint32_t p = 0; p < m.part_count; ++p)
+    for (uint32_t k = 0; k < m.knot_count; ++k)
+      for (int a = 0; a < 3; ++a) {
+        const double x = 0.02 * k + p + 0.7 * a;
+        m.rot[m.at(p, k) + a] = static_cast<int32_t>(std::lround(3000 * std::sin(x))) + static_cast<int32_t>(rng() % 5) - 2;
+        m.trans[m.at(p, k) + a] = static_cast<int32_t>(std::lround(800 * std::cos(1.3 * x))) + static_cast<int32_t>(rng() % 3) - 1;
+      }
+  return e;
+}
+
+// The 'MOTN' chunk's stored size in a file written with these options.
+uint32_t motnSize(const Encoded& e, MotionCodingChoice motn, RansCoding rans, int level) {
+  WriteOptions o;
+  o.zstd_level = level;
+  o.motn_coding = motn;
+  o.rans_coding = rans;
+  std::vector<uint8_t> f;
+  if (!writeEncoded(e, o, &f).ok()) return 0;
+  const size_t at = fixtures::chunkOffset(f, kChunkMotn);
+  return at ? loadLE32(f.data() + at + 8) : 0;
+}
+
+TEST(FormatRans, WriterKeepsTheSmallestMotn) {
+  // Auto offers varints, "Motion_Stream" and "Motion_Rans" and keeps the smallest chunk.
+  for (const Encoded& e : {fixtures::motionEncoded(), fixtures::streamsEncoded(), longMotionEncoded()})
+    for (int level : {0, 19}) {
+      const uint32_t varints = motnSize(e, MotionCodingChoice::Varints, RansCoding::Auto, level);
+      const uint32_t stream = motnSize(e, MotionCodingChoice::Stream, RansCoding::Never, level);
+      const uint32_t rans = motnSize(e, MotionCodingChoice::Stream, RansCoding::Auto, level);
+      ASSERT_GT(varints, 0u);
+      ASSERT_GT(stream, 0u);
+      ASSERT_GT(rans, 0u);
+      EXPECT_EQ(motnSize(e, MotionCodingChoice::Auto, RansCoding::Auto, level), std::min({varints, stream, rans}))
+          << varints << " " << stream << " " << rans;
+    }
 }
 
 std::string dataPath24(const std::string& name) { return std::string(PDEANIM_TEST_DATA_DIR) + "/v2.4/" + name; }

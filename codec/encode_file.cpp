@@ -246,12 +246,22 @@ Status encodeFile(const Animation& anim, const EncodeOptions& options, const std
     const size_t pick = smallestCandidate(sample, o, parts, triangles, metadata_json, &candidates);
     if (pick < parts.size()) {
       // The estimate's smallest first, then every candidate within kEstimateMargin of it
-      // (those of exactly its size, typically every segment a grid segment, add nothing).
+      // (those of exactly its size, typically every segment a grid segment, add nothing),
+      // or within kEstimateMargin of the smallest without the grid fallback: on the
+      // sample's faster motion the fallback can pick grid segments that the whole
+      // animation's frames do not (spec/rationale.md "Part counts").
       const uint64_t smallest = candidates[pick].size3;
+      uint64_t smallest_plain = UINT64_MAX;
+      for (const Candidate& c : candidates)
+        if (c.status.ok()) smallest_plain = std::min(smallest_plain, c.plain_size3);
+      const auto within = [](uint64_t size, uint64_t best) {
+        return static_cast<double>(size) <= kEstimateMargin * static_cast<double>(best);
+      };
       std::vector<int> close = {parts[pick]};
       for (size_t i = 0; i < parts.size(); ++i)
-        if (i != pick && candidates[i].status.ok() && candidates[i].size3 > smallest &&
-            static_cast<double>(candidates[i].size3) <= kEstimateMargin * static_cast<double>(smallest))
+        if (i != pick && candidates[i].status.ok() &&
+            ((candidates[i].size3 > smallest && within(candidates[i].size3, smallest)) ||
+             within(candidates[i].plain_size3, smallest_plain)))
           close.push_back(parts[i]);
       // The estimate's smallest from every frame; if every segment of it is then a grid
       // segment, another part count could only change its static part and the

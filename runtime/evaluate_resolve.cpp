@@ -26,11 +26,17 @@ void choosePacking(const std::vector<double>& v, int* width, int* exp) {
   int lo = INT_MAX, hi = INT_MIN;
   for (double x : v) {
     if (x == 0.0) continue;
-    int e = 0;
-    const double f = std::frexp(std::fabs(x), &e);  // |x| = f 2^e, 0.5 <= f < 1
-    const uint64_t m = static_cast<uint64_t>(std::ldexp(f, 53));  // exact: 53-bit mantissa
-    lo = std::min(lo, e - 53 + __builtin_ctzll(m));
-    hi = std::max(hi, e);  // |x| < 2^e
+    // |x| = m 2^b with m the binary64 significand as an integer (the hidden bit included
+    // for a normal x); lo is the exponent of its lowest set bit, |x| < 2^e.
+    uint64_t bits;
+    std::memcpy(&bits, &x, sizeof bits);
+    const int field = static_cast<int>((bits >> 52) & 0x7FF);
+    const uint64_t frac = bits & ((uint64_t{1} << 52) - 1);
+    const uint64_t m = field ? frac | (uint64_t{1} << 52) : frac;
+    const int b = field ? field - 1075 : -1074;
+    const int e = b + 64 - __builtin_clzll(m);
+    lo = std::min(lo, b + __builtin_ctzll(m));
+    hi = std::max(hi, e);
   }
   *width = 2;
   *exp = 0;

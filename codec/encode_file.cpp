@@ -37,7 +37,7 @@ Status checkReadsBack(const std::vector<uint8_t>& bytes, const Encoded& encoded)
   return Status();
 }
 
-// The total size of each segment's chunk ('SEGM', 'SEGR' or 'SEGG'), in segment order, of
+// The total size of each segment's chunk ('SEGM', 'SEGR', 'SEGQ' or 'SEGG'), in segment order, of
 // `e` written at zstd `level`, and the file's size.
 Status segmentChunkSizes(const Encoded& e, int level, std::vector<uint64_t>* sizes, uint64_t* file_size) {
   WriteOptions w;

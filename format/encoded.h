@@ -16,17 +16,16 @@
 namespace pdeanim {
 
 // Format version (spec/pdeanim-format.md, "Versions"). Writers write 2.4 when a segment
-// is a 'SEGQ' (rANS-coded q values), else 2.3 when the header
-// sets kHeaderFlagFrameInterpolation (the reference encoder always does), 2.2 when it
-// sets a coding flag, 'TOPO' uses "Topology_Method" 1 (meshoptimizer), 'MOTN' is range
-// coded, a segment is a 'SEGR' or holds a HermiteJump term or value-only knots (time
-// kinds 8-10), else 2.1 when a 'SEGM' is range coded, else 2.0 (the lowest minor version
-// that defines the content). A reader
-// accepts 2.x files whose minor version is <= its own, and 1.0 files (a 1.0 file is a
-// 2.0 file without motion frames: the same chunks, 'PART' and 'MOTN' absent; a 2.0 file
-// is a 2.1 file whose 'SEGM' chunks all store byte planes; a 2.1 file is a 2.2 file
-// without any of the 2.2 features; a 2.2 file is a 2.3 file without header flag bit 3; a 2.3 file is a 2.4 file without
-// 'SEGQ').
+// is a 'SEGQ' or 'MOTN' is rANS coded ("Motion_Coding" 4), else 2.3 when the header sets
+// kHeaderFlagFrameInterpolation (the reference encoder always does), 2.2 when it sets a
+// coding flag, 'TOPO' uses "Topology_Method" 1 (meshoptimizer), 'MOTN' is range coded, a
+// segment is a 'SEGR' or holds a HermiteJump term or value-only knots (time kinds 8-10),
+// else 2.1 when a 'SEGM' is range coded, else 2.0 (the lowest minor version that defines
+// the content). A reader accepts 2.x files whose minor version is <= its own, and 1.0
+// files (a 1.0 file is a 2.0 file without motion frames: the same chunks, 'PART' and
+// 'MOTN' absent; a 2.0 file is a 2.1 file whose 'SEGM' chunks all store byte planes; a
+// 2.1 file is a 2.2 file without any of the 2.2 features; a 2.2 file is a 2.3 file
+// without header flag bit 3; a 2.3 file is a 2.4 file without the 2.4 codings).
 constexpr uint16_t kFormatVersionMajor = 2;
 constexpr uint16_t kFormatVersionMinor = 4;
 constexpr uint16_t kFormatVersionOldestMajor = 1;  // 1.0 files still decode

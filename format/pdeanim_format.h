@@ -1,5 +1,5 @@
-// pdeanim format — the public header of format/: the .pdeanim container, format 2.2
-// (spec/pdeanim-format.md; readers accept 1.0 to 2.2). format/ moves bytes: chunks, checksums, zstd and the
+// pdeanim format — the public header of format/: the .pdeanim container, format 2.4
+// (spec/pdeanim-format.md; readers accept 1.0 to 2.4). format/ moves bytes: chunks, checksums, zstd and the
 // quantized arrays of an Encoded (format/encoded.h). It never includes codec/.
 //
 // Safety: every reader here (readEncoded, listChunks, RandomAccessReader, StreamReader,
@@ -160,11 +160,11 @@ struct WriteOptions {
 // exceeds the default Limits a reader applies). Each chunk is zstd-compressed only if
 // that makes it smaller; each 'SEGM' stores its q values as byte planes or range coded,
 // whichever chunk is smaller (options.segm_q_coding); 'TOPO' keeps the smaller of its two
-// methods (options.topo_coding); 'MOTN' stores its knots as varints or range coded
-// (options.motn_coding) and each segment may be a 'SEGR' instead (options.segr_coding),
-// each where smaller. The file is version 2.2 if the header sets a coding flag, 'TOPO'
-// uses method 1, or it holds a range-coded 'MOTN', a 'SEGR' or a HermiteJump term, else
-// 2.1 if a 'SEGM' is range coded, else 2.0. Deterministic for a given zstd version,
+// methods (options.topo_coding); 'MOTN' stores its knots as varints, range coded or
+// (2.4) rANS coded (options.motn_coding, options.rans_coding) and each segment may be a
+// 'SEGQ' (2.4) or 'SEGR' instead (options.segr_coding, options.rans_coding), each where
+// smaller. The file has the lowest version that defines what it holds (encoded.h
+// kFormatVersionMinor). Deterministic for a given zstd version,
 // meshoptimizer version and level.
 // Fields an Encoded ignores are not stored and read back as 0: Term::m unless the time
 // kind is Exp, Trig or HermiteEnd; SpaceBasis::k of Poly bases; Curve::offset_exp of a
@@ -194,8 +194,8 @@ class SegmentedWriter {
   struct State;
   std::unique_ptr<State> st_;
 };
-// The bytes of the chunk writeEncoded would write for this segment ('SEGM', 'SEGR' or
-// 'SEGG', header and checksum included; the segment is not validated), so that an
+// The bytes of the chunk writeEncoded would write for this segment ('SEGM', 'SEGR', 'SEGQ'
+// or 'SEGG', header and checksum included; the segment is not validated), so that an
 // encoder can compare ways of storing one segment without writing the file. chunk (if
 // given) gets the chunk itself.
 Status segmentChunkBytes(const Segment& segment, const WriteOptions& options, uint64_t* bytes,
@@ -251,7 +251,7 @@ struct FileBytes {
   uint64_t detail = 0;        // 'DETL': static per-point offsets (the detail layer)
   uint64_t motion = 0;        // 'PART' + 'MOTN': motion frames (2.0)
   uint64_t cuts = 0;          // 'CUTS': clip cuts (2.3)
-  uint64_t coefficients = 0;  // every segment chunk: 'SEGM', 'SEGR', 'SEGG'
+  uint64_t coefficients = 0;  // every segment chunk: 'SEGM', 'SEGR', 'SEGQ', 'SEGG'
   uint64_t metadata = 0;      // 'meta'
   uint64_t seek = 0;          // 'SEEK'
   uint64_t other = 0;         // unknown skippable chunks
@@ -266,7 +266,7 @@ Status measureFile(const uint8_t* data, size_t size, FileBytes* out, const Limit
 
 struct SeekEntry {
   double t0 = 0.0, t1 = 0.0;  // the segment's time range, equal to its chunk's t0, t1
-  uint64_t offset = 0;        // file offset of the segment's chunk ('SEGM', 'SEGR' or 'SEGG')
+  uint64_t offset = 0;        // file offset of the segment's chunk ('SEGM', 'SEGR', 'SEGQ' or 'SEGG')
   uint32_t size = 0;          // the chunk's total bytes (header + payload + checksum)
 };
 

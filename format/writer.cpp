@@ -291,7 +291,7 @@ Status SegmentedWriter::finish(float max_error, std::vector<uint8_t>* out) {
   PDEANIM_RETURN_IF_ERROR(emit(&file, kChunkSeek, payload, st.options, st.cctx.get(), &st.total_raw));
   appendFooter(&file, seek_offset, static_cast<uint32_t>(file.size() - seek_offset));
   // A file has the lowest minor version that defines what it holds (spec "Versions"):
-  // 2.4 with a 'SEGQ', else 2.3 with header flag bit 3 (frame interpolation; 'CUTS' needs it), else 2.2 with a header coding flag (neighbour-rank chains, chain-order parts), a method-1
+  // 2.4 with a 'SEGQ' or a "Motion_Coding" 4 'MOTN', else 2.3 with header flag bit 3 (frame interpolation; 'CUTS' needs it), else 2.2 with a header coding flag (neighbour-rank chains, chain-order parts), a method-1
   // 'TOPO', a range-coded 'MOTN', a 'SEGR' or a 2.2 time kind (HermiteJump, value-only
   // knots), else 2.1 if a 'SEGM' is range coded, else 2.0. ("Version_Minor" is outside
   // every checksum.)

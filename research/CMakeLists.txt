@@ -53,6 +53,6 @@ target_link_libraries(pdeanim_load_bench PRIVATE pdeanim_format)
 # The q values alone: the reference range decoder against the fast path (README.md "Segment load speed").
 add_executable(pdeanim_q_decode_ab q_decode_ab.cpp)
 target_link_libraries(pdeanim_q_decode_ab PRIVATE pdeanim_format)
-# The format's "Q_Rans" class frequencies from finished files (README.md "The q coder of 2.4").
+# The format's "Q_Rans" and "Motion_Rans" class frequencies from finished files (README.md "The rANS codings of 2.4").
 add_executable(pdeanim_q_table_train q_table_train.cpp)
 target_link_libraries(pdeanim_q_table_train PRIVATE pdeanim_format)

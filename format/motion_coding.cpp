@@ -75,82 +75,60 @@ inline auto channelOf(M& m, uint32_t p, int c) -> decltype(m.rot.data()) {
   return (c < 3 ? m.rot.data() : m.trans.data()) + m.at(p, 0) + (c % 3);
 }
 
-}  // namespace
-
-void encodeMotionStream(const Motion& m, std::vector<uint8_t>* out) {
+// The coded values of m in "Motion_Stream" order: per part and channel its predictor
+// (on_predictor(kind, order)), then its K residuals (on_residual(context, d)).
+template <class OnPredictor, class OnResidual>
+void forEachMotionValue(const Motion& m, OnPredictor on_predictor, OnResidual on_residual) {
   const uint32_t K = m.knot_count;
-  std::vector<IntContext> ctx(kMotionContexts);
-  IntContext pred_ctx[2];
   // Residuals of the current and the previous part, [channel][knot].
   std::vector<int32_t> cur(6 * static_cast<size_t>(K)), prev(6 * static_cast<size_t>(K));
-  RangeEncoder rc;
   for (uint32_t p = 0; p < m.part_count; ++p) {
     for (int c = 0; c < 6; ++c) {
       const int32_t* q = channelOf(m, p, c);
       const int order = choosePredictor(q, K);
-      encodeInt(&rc, &pred_ctx[c < 3 ? 0 : 1], order);  // "Motion_Predictor"
+      on_predictor(c < 3 ? 0 : 1, order);
       for (uint32_t k = 0; k < K; ++k) {
         const int32_t d = static_cast<int32_t>(q[3 * k] - predictStreamKnot(q, k, order));
         const int a = k > 0 ? capClass(cur[c * K + k - 1]) : kClassNone;
         const int b = c % 3 != 0 ? capClass(cur[(c - 1) * K + k]) : kClassNone;
         const int n = p > 0 ? capClass(prev[c * K + k]) : kClassNone;
-        encodeInt(&rc, &ctx[static_cast<size_t>(motionContext(c, order, a, b, n))], d);
+        on_residual(motionContext(c, order, a, b, n), d);
         cur[c * K + k] = d;
       }
     }
     cur.swap(prev);
   }
-  rc.finish(out);
 }
 
-void encodeMotionRans(const Motion& m, std::vector<uint8_t>* out) {
-  const uint32_t K = m.knot_count;
-  const RansTable& t = motionTable();
-  std::vector<int32_t> cur(6 * static_cast<size_t>(K)), prev(6 * static_cast<size_t>(K));
-  RansValueWriter w;
-  for (uint32_t p = 0; p < m.part_count; ++p) {
-    for (int c = 0; c < 6; ++c) {
-      const int32_t* q = channelOf(m, p, c);
-      const int order = choosePredictor(q, K);
-      w.raw(static_cast<uint32_t>(order), 2);  // "Motion_Predictor"
-      for (uint32_t k = 0; k < K; ++k) {
-        const int32_t d = static_cast<int32_t>(q[3 * k] - predictStreamKnot(q, k, order));
-        const int a = k > 0 ? capClass(cur[c * K + k - 1]) : kClassNone;
-        const int b = c % 3 != 0 ? capClass(cur[(c - 1) * K + k]) : kClassNone;
-        const int n = p > 0 ? capClass(prev[c * K + k]) : kClassNone;
-        w.put(t.row(motionContext(c, order, a, b, n)), d);
-        cur[c * K + k] = d;
-      }
-    }
-    cur.swap(prev);
-  }
-  w.finish(out);
-}
-
-Status decodeMotionRans(const uint8_t* data, size_t size, Motion* m, DecodeBuffers* buffers) {
-  DecodeBuffers local;
-  DecodeBuffers* bf = buffers ? buffers : &local;
-  RansValueReader rd;
-  PDEANIM_RETURN_IF_ERROR(rd.open(data, size));
-  const RansTable& t = motionTable();
+// Decodes m's knots in "Motion_Stream" order from `source` (a Motion_Stream or a
+// Motion_Rans reader): predictor(kind, &order) and residual(context, &d) return false
+// on a value the format does not allow; overrun() stops the loops early, so the work
+// stays bounded by the stream's size; finish() gives the stream's end Status.
+template <class Source>
+Status decodeMotionValues(Source* source, Motion* m, DecodeBuffers* bf) {
   const uint32_t K = m->knot_count;
+  // The capped classes of the residuals of the current and the previous part, [channel][knot]
+  // (what motionContext() reads, kept instead of the residuals).
   const size_t part = 6 * static_cast<size_t>(K);
-  bf->cls.assign(2 * part, 0);  // capped classes of the current and the previous part's residuals
+  bf->cls.assign(2 * part, 0);
   uint8_t* cur = bf->cls.data();
   uint8_t* prev = cur + part;
-  for (uint32_t p = 0; p < m->part_count && !rd.overrun(); ++p) {
-    for (int c = 0; c < 6 && !rd.overrun(); ++c) {
+  for (uint32_t p = 0; p < m->part_count && !source->overrun(); ++p) {
+    for (int c = 0; c < 6 && !source->overrun(); ++c) {
       int32_t* q = channelOf(*m, p, c);
-      const int order = static_cast<int>(rd.raw(2));
+      int32_t order = 0;
+      if (!source->predictor(c < 3 ? 0 : 1, &order))
+        return Status(ErrorCode::Corrupt, "part " + std::to_string(p) + " channel " + std::to_string(c) +
+                                              ": predictor " + std::to_string(order) + " is not 0..3");
       uint8_t* row = cur + c * K;
       const uint8_t* same_kind = c % 3 != 0 ? cur + (c - 1) * K : nullptr;
       const uint8_t* before = p > 0 ? prev + c * K : nullptr;
-      for (uint32_t k = 0; k < K && !rd.overrun(); ++k) {  // an overrun stops early: work bounded by size
+      for (uint32_t k = 0; k < K && !source->overrun(); ++k) {
         const int a = k > 0 ? row[k - 1] : kClassNone;
         const int b = same_kind ? same_kind[k] : kClassNone;
         const int n = before ? before[k] : kClassNone;
-        int32_t d;
-        if (!rd.value(t.row(motionContext(c, order, a, b, n)), &d))
+        int32_t d = 0;
+        if (!source->residual(motionContext(c, order, a, b, n), &d))
           return Status(ErrorCode::Corrupt, "part " + std::to_string(p) + " knot " + std::to_string(k) +
                                                 ": a class above 32 or the value +2^31");
         const int64_t v = predictStreamKnot(q, k, order) + d;
@@ -163,71 +141,84 @@ Status decodeMotionRans(const uint8_t* data, size_t size, Motion* m, DecodeBuffe
     }
     std::swap(cur, prev);
   }
-  return rd.finish();
+  return source->finish();
+}
+
+// "Motion_Stream": the residual contexts, then the two "Motion_Predictor" contexts.
+struct StreamSource {
+  PaddedRangeDecoder rc;
+  DecodeBuffers* bf;
+  bool predictor(int kind, int32_t* order) {
+    *order = rc.decodeInt(bf->context(static_cast<size_t>(kMotionContexts + kind)));
+    return *order >= 0 && *order < kMotionStreamPredictors;
+  }
+  bool residual(int context, int32_t* d) {
+    *d = rc.decodeInt(bf->context(static_cast<size_t>(context)));
+    return true;
+  }
+  bool overrun() const { return rc.overrun(); }
+  Status finish() const { return rc.finish(); }
+};
+
+// "Motion_Rans" (2.4): the predictor as 2 raw bits.
+struct RansSource {
+  RansValueReader rd;
+  const RansTable* table;
+  bool predictor(int, int32_t* order) {
+    *order = static_cast<int32_t>(rd.raw(2));
+    return true;
+  }
+  bool residual(int context, int32_t* d) { return rd.value(table->row(context), d); }
+  bool overrun() const { return rd.overrun(); }
+  Status finish() const { return rd.finish(); }
+};
+
+}  // namespace
+
+void encodeMotionStream(const Motion& m, std::vector<uint8_t>* out) {
+  std::vector<IntContext> ctx(kMotionContexts);
+  IntContext pred_ctx[2];
+  RangeEncoder rc;
+  forEachMotionValue(
+      m, [&](int kind, int order) { encodeInt(&rc, &pred_ctx[kind], order); },  // "Motion_Predictor"
+      [&](int context, int32_t d) { encodeInt(&rc, &ctx[static_cast<size_t>(context)], d); });
+  rc.finish(out);
+}
+
+void encodeMotionRans(const Motion& m, std::vector<uint8_t>* out) {
+  const RansTable& t = motionTable();
+  RansValueWriter w;
+  forEachMotionValue(
+      m, [&](int, int order) { w.raw(static_cast<uint32_t>(order), 2); },  // "Motion_Predictor"
+      [&](int context, int32_t d) { w.put(t.row(context), d); });
+  w.finish(out);
 }
 
 void countMotionClasses(const Motion& m, std::vector<std::array<uint64_t, 16>>* counts, uint64_t* raw_bits) {
-  const uint32_t K = m.knot_count;
   if (counts->size() != static_cast<size_t>(kMotionContexts)) counts->assign(kMotionContexts, {});
-  std::vector<int32_t> cur(6 * static_cast<size_t>(K)), prev(6 * static_cast<size_t>(K));
-  for (uint32_t p = 0; p < m.part_count; ++p) {
-    for (int c = 0; c < 6; ++c) {
-      const int32_t* q = channelOf(m, p, c);
-      const int order = choosePredictor(q, K);
-      for (uint32_t k = 0; k < K; ++k) {
-        const int32_t d = static_cast<int32_t>(q[3 * k] - predictStreamKnot(q, k, order));
-        const int a = k > 0 ? capClass(cur[c * K + k - 1]) : kClassNone;
-        const int b = c % 3 != 0 ? capClass(cur[(c - 1) * K + k]) : kClassNone;
-        const int n = p > 0 ? capClass(prev[c * K + k]) : kClassNone;
+  forEachMotionValue(
+      m, [](int, int) {},
+      [&](int context, int32_t d) {
         const int cl = magnitudeClass(d);
-        ++(*counts)[static_cast<size_t>(motionContext(c, order, a, b, n))][cl < 15 ? cl : 15];
+        ++(*counts)[static_cast<size_t>(context)][cl < 15 ? cl : 15];
         *raw_bits += (cl >= 15 ? 5 : 0) + static_cast<uint64_t>(cl);
-        cur[c * K + k] = d;
-      }
-    }
-    cur.swap(prev);
-  }
+      });
 }
 
 Status decodeMotionStream(const uint8_t* data, size_t size, Motion* m, DecodeBuffers* buffers) {
   DecodeBuffers local;
   DecodeBuffers* bf = buffers ? buffers : &local;
-  const uint32_t K = m->knot_count;
-  // The residual contexts, then the two "Motion_Predictor" contexts.
   bf->resetContexts(kMotionContexts + 2);
-  // The capped classes of the residuals of the current and the previous part, [channel][knot]
-  // (what motionContext() reads, kept instead of the residuals).
-  const size_t part = 6 * static_cast<size_t>(K);
-  bf->cls.assign(2 * part, 0);
-  uint8_t* cur = bf->cls.data();
-  uint8_t* prev = cur + part;
-  PaddedRangeDecoder rc(padRangeStream(data, size, &bf->bytes), size);
-  for (uint32_t p = 0; p < m->part_count && !rc.overrun(); ++p) {
-    for (int c = 0; c < 6 && !rc.overrun(); ++c) {
-      int32_t* q = channelOf(*m, p, c);
-      const int32_t order = rc.decodeInt(bf->context(kMotionContexts + (c < 3 ? 0 : 1)));
-      if (order < 0 || order >= kMotionStreamPredictors)
-        return Status(ErrorCode::Corrupt, "part " + std::to_string(p) + " channel " + std::to_string(c) +
-                                              ": predictor " + std::to_string(order) + " is not 0..3");
-      uint8_t* row = cur + c * K;
-      const uint8_t* same_kind = c % 3 != 0 ? cur + (c - 1) * K : nullptr;
-      const uint8_t* before = p > 0 ? prev + c * K : nullptr;
-      for (uint32_t k = 0; k < K && !rc.overrun(); ++k) {  // an overrun stops early: work bounded by size
-        const int a = k > 0 ? row[k - 1] : kClassNone;
-        const int b = same_kind ? same_kind[k] : kClassNone;
-        const int n = before ? before[k] : kClassNone;
-        const int32_t d = rc.decodeInt(bf->context(static_cast<size_t>(motionContext(c, order, a, b, n))));
-        const int64_t v = predictStreamKnot(q, k, order) + d;
-        if (v > kMotionMaxQ || v < -kMotionMaxQ)
-          return Status(ErrorCode::Corrupt, "part " + std::to_string(p) + " knot " + std::to_string(k) +
-                                                ": quantized value " + std::to_string(v) + " exceeds 2^24");
-        q[3 * k] = static_cast<int32_t>(v);
-        row[k] = static_cast<uint8_t>(capClass(d));
-      }
-    }
-    std::swap(cur, prev);
-  }
-  return rc.finish();
+  StreamSource source{PaddedRangeDecoder(padRangeStream(data, size, &bf->bytes), size), bf};
+  return decodeMotionValues(&source, m, bf);
+}
+
+Status decodeMotionRans(const uint8_t* data, size_t size, Motion* m, DecodeBuffers* buffers) {
+  DecodeBuffers local;
+  DecodeBuffers* bf = buffers ? buffers : &local;
+  RansSource source{RansValueReader(), &motionTable()};
+  PDEANIM_RETURN_IF_ERROR(source.rd.open(data, size));
+  return decodeMotionValues(&source, m, bf);
 }
 
 }  // namespace pdeanim

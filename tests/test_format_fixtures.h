@@ -479,7 +479,7 @@ inline std::vector<uint8_t> joinFile(const std::vector<RawChunk>& chunks, bool f
   appendFooter(&file, seek_offset, seek_size);
   ZSTD_freeCCtx(cctx);
   // The lowest minor version for the content, as the writer does: 2.4 if there is a
-  // 'SEGQ', 2.3 if the header sets
+  // 'SEGQ' or a "Motion_Coding" 4 'MOTN', 2.3 if the header sets
   // frame interpolation (flag bit 3), 2.2 if the header
   // sets a coding flag, 'TOPO' uses "Topology_Method" 1, there is a 'SEGR', a range-coded
   // 'MOTN' ("Motion_Coding" 3 after "Rot_Exps") or a HermiteJump, else 2.1 only if a
@@ -496,8 +496,10 @@ inline std::vector<uint8_t> joinFile(const std::vector<RawChunk>& chunks, bool f
     if (c.type == kChunkPart && c.payload.size() >= 4) part_count = loadLE32(c.payload.data());
     if (c.type == kChunkSegr) any_v22 = true;
     if (c.type == kChunkSegq) v24 = true;
-    if (c.type == kChunkMotn && c.payload.size() > 9 + size_t(part_count) && c.payload[9 + part_count] == 3)
-      any_v22 = true;
+    if (c.type == kChunkMotn && c.payload.size() > 9 + size_t(part_count)) {
+      any_v22 = any_v22 || c.payload[9 + part_count] == 3;
+      v24 = v24 || c.payload[9 + part_count] == 4;
+    }
     if (c.type != kChunkSegm) continue;
     Segment s;
     bool coded = false;

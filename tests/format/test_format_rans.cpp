@@ -239,6 +239,8 @@ TEST(FormatRans, MotionRansAloneMakesA24File) {
   const size_t motn = fixtures::chunkOffset(f, kChunkMotn);
   ASSERT_GT(motn, 0u);
   EXPECT_EQ(f[motn + kChunkHeaderSize + 9 + e.motion.part_count], kMotionCodingRans);  // after "Rot_Exps"
+  // The test fixtures' chunk splicer labels such a file as the writer does.
+  EXPECT_EQ(fixtures::joinFile(fixtures::splitFile(f)), f);
   Encoded back;
   ASSERT_TRUE(readEncoded(f.data(), f.size(), &back).ok());
   EXPECT_TRUE(encodedEqual(back, e));

@@ -192,14 +192,10 @@ Status Assembler::onChunk(const ChunkInfo& info, const uint8_t* payload) {
       bool coded = false;
       if (type == kChunkSegg) {
         PDEANIM_RETURN_IF_ERROR(withContext(decodeGridSegment(payload, size, h, &s), where));
-      } else if (type == kChunkSegr) {
-        PDEANIM_RETURN_IF_ERROR(
-            withContext(decodeSegrChecked(payload, size, h.curve_count, limits_, version_minor_, &s, &buffers_), where));
-        any_v22_ = true;
-      } else if (type == kChunkSegq) {
-        PDEANIM_RETURN_IF_ERROR(
-            withContext(decodeSegqChecked(payload, size, h.curve_count, limits_, version_minor_, &s, &buffers_), where));
-        any_v24_ = true;
+      } else if (type == kChunkSegr || type == kChunkSegq) {
+        PDEANIM_RETURN_IF_ERROR(withContext(
+            decodeCodedSegmentChecked(type, payload, size, h.curve_count, limits_, version_minor_, &s, &buffers_), where));
+        (type == kChunkSegr ? any_v22_ : any_v24_) = true;
       } else
         PDEANIM_RETURN_IF_ERROR(withContext(
             decodeSegment(payload, size, h.curve_count, limits_, version_minor_, &s, &coded, &buffers_), where));

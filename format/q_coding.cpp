@@ -68,24 +68,10 @@ void decodeQValues(PaddedRangeDecoder* rc, const std::vector<QTermInfo>& info, D
   // byte it reads, a char, could alias it: the compiler would store and reload it).
   PaddedRangeDecoder d = *rc;
   for (int j = 0; j < 8; ++j) {
-    const uint8_t* row = cls + j * n;
-    const uint8_t* above = j > 0 ? cls + (j - 1) * n : nullptr;
     for (size_t k = 0; k < n; ++k) {
       if (j >= in[k].count) continue;
       if (d.overrun()) break;  // stops early: the work stays bounded by the size
-      int qa = 7, qb = 7;
-      if (above) qa = above[k] > 6 ? 6 : above[k];
-      const int64_t nb = in[k].neighbour;
-      if (nb >= 0) {
-        const int c = row[nb];
-        if (c == 0) {
-          qb = 0;
-        } else {
-          const int shifted = c + in[nb].step - in[k].step;
-          qb = shifted < 1 ? 1 : (shifted > 6 ? 6 : shifted);
-        }
-      }
-      const int32_t v = d.decodeInt(sc->context(static_cast<size_t>((j * 8 + qa) * 8 + qb)));
+      const int32_t v = d.decodeInt(sc->context(static_cast<size_t>(qContextFromClasses(cls, in, n, j, k))));
       res[j * n + k] = v;
       cls[j * n + k] = static_cast<uint8_t>(magnitudeClass(v));
     }

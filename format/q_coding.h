@@ -24,6 +24,28 @@ struct QTermInfo {
   uint8_t count = 8;       // values the term stores (j < count): 4 for ValueStart/ValueKnot (2.2)
 };
 
+// "Q_Context" of value j of coded term k (spec §8.7) from the magnitude classes of the
+// values decoded before it, kept in cls[j' * n + k'] (n = coded terms): this term's value
+// j-1 and the neighbour's value j at this term's step.
+inline int qContextFromClasses(const uint8_t* cls, const QTermInfo* in, size_t n, int j, size_t k) {
+  int qa = 7, qb = 7;
+  if (j > 0) {
+    const int a = cls[(j - 1) * n + k];
+    qa = a > 6 ? 6 : a;
+  }
+  const int64_t nb = in[k].neighbour;
+  if (nb >= 0) {
+    const int c = cls[j * n + static_cast<size_t>(nb)];
+    if (c == 0) {
+      qb = 0;
+    } else {
+      const int shifted = c + in[nb].step - in[k].step;
+      qb = shifted < 1 ? 1 : (shifted > 6 ? 6 : shifted);
+    }
+  }
+  return (j * 8 + qa) * 8 + qb;
+}
+
 // Appends the coded stream of `residuals` (8 * info.size() values, coefficient-major:
 // residuals[j * n + k]; value j of term k is coded only if j < info[k].count, the others
 // must be 0 and count as 0 where a context reads them).

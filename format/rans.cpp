@@ -72,9 +72,8 @@ Status RansValueReader::open(const uint8_t* p, size_t size) {
   wp_ = words + 4;
   wend_ = words + rans_size;
   const size_t raw_size = r.remaining();
-  r.bytes(raw_size, &rbegin_);
-  rp_ = rbegin_;
-  rend_ = rbegin_ + raw_size;
+  r.bytes(raw_size, &rp_);
+  rend_ = rp_ + raw_size;
   return Status();
 }
 

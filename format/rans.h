@@ -71,29 +71,26 @@ class RansValueReader {
       }
     }
     int cl = s;
-    if (s == kRansSymbols - 1) cl += static_cast<int>(bits(5));
+    if (s == kRansSymbols - 1) cl += static_cast<int>(raw(5));
     if (cl > 32) return false;
     if (cl == 0) {
       *v = 0;
       return true;
     }
-    const uint32_t neg = bits(1);
+    const uint32_t neg = raw(1);
     const int e = cl - 1;
-    const uint32_t mag = e > 0 ? (1u << e) | bits(e) : 1u;
+    const uint32_t mag = e > 0 ? (1u << e) | raw(e) : 1u;
     if (e == 31 && !neg) return false;
     *v = static_cast<int32_t>(neg ? 0u - mag : mag);
     return true;
   }
-  // The next `count` (1..32) raw bits, most significant first.
-  uint32_t raw(int count) { return bits(count); }
   bool overrun() const { return words_overrun_ || bits_overrun_; }
   // Ok when every word and raw byte was read, the state is back at 2^16 and the unread
   // bits of the last raw byte are 0.
   Status finish() const;
 
- private:
-  static constexpr uint32_t kLow = 1u << 16;
-  uint32_t bits(int count) {  // count 1..32, most significant first
+  // The next `count` (1..32) raw bits, most significant first.
+  uint32_t raw(int count) {
     if (have_ < count) {
       while (have_ <= 56 && rp_ < rend_) {
         window_ |= uint64_t{*rp_++} << (56 - have_);
@@ -109,10 +106,12 @@ class RansValueReader {
     have_ -= count;
     return v;
   }
+
+ private:
+  static constexpr uint32_t kLow = 1u << 16;
   uint32_t x_ = 0;
   const uint8_t* wp_ = nullptr;
   const uint8_t* wend_ = nullptr;
-  const uint8_t* rbegin_ = nullptr;
   const uint8_t* rp_ = nullptr;
   const uint8_t* rend_ = nullptr;
   uint64_t window_ = 0;

@@ -356,12 +356,10 @@ Status RandomAccessReader::loadSegment(size_t index, Segment* out, DecodeScratch
   Segment s;
   if (h.type == kChunkSegg)
     PDEANIM_RETURN_IF_ERROR(withContext(decodeGridSegment(payload, h.raw_size, static_.header, &s), where));
-  else if (h.type == kChunkSegr)
-    PDEANIM_RETURN_IF_ERROR(withContext(decodeSegrChecked(payload, h.raw_size, static_.header.curve_count, limits_,
-                                                          version_minor_, &s, scratch->buffers()), where));
-  else if (h.type == kChunkSegq)
-    PDEANIM_RETURN_IF_ERROR(withContext(decodeSegqChecked(payload, h.raw_size, static_.header.curve_count, limits_,
-                                                          version_minor_, &s, scratch->buffers()), where));
+  else if (h.type == kChunkSegr || h.type == kChunkSegq)
+    PDEANIM_RETURN_IF_ERROR(withContext(decodeCodedSegmentChecked(h.type, payload, h.raw_size, static_.header.curve_count,
+                                                                  limits_, version_minor_, &s, scratch->buffers()),
+                                        where));
   else
     PDEANIM_RETURN_IF_ERROR(withContext(decodeSegment(payload, h.raw_size, static_.header.curve_count, limits_, version_minor_,
                                                       &s, nullptr, scratch->buffers()), where));

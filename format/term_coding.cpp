@@ -343,20 +343,15 @@ Status decodeSegmentRans(const uint8_t* p, size_t size, uint32_t curve_count, co
   return decodeTermSegment(p, size, curve_count, limits, true, s, buffers);
 }
 
-Status decodeSegrChecked(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits,
-                         uint16_t version_minor, Segment* out, DecodeBuffers* buffers) {
-  if (version_minor < 2)
-    return Status(ErrorCode::Corrupt, "'SEGR' is defined from version 2.2; this file is version 2." +
+Status decodeCodedSegmentChecked(uint32_t type, const uint8_t* p, size_t size, uint32_t curve_count,
+                                 const Limits& limits, uint16_t version_minor, Segment* out, DecodeBuffers* buffers) {
+  const bool rans = type == kChunkSegq;
+  const uint16_t since = rans ? 4 : 2;
+  if (version_minor < since)
+    return Status(ErrorCode::Corrupt, std::string(rans ? "'SEGQ'" : "'SEGR'") + " is defined from version 2." +
+                                          std::to_string(since) + "; this file is version 2." +
                                           std::to_string(version_minor) + " or 1.0");
-  return decodeSegmentStream(p, size, curve_count, limits, out, buffers);
-}
-
-Status decodeSegqChecked(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits,
-                         uint16_t version_minor, Segment* out, DecodeBuffers* buffers) {
-  if (version_minor < 4)
-    return Status(ErrorCode::Corrupt, "'SEGQ' is defined from version 2.4; this file is version 2." +
-                                          std::to_string(version_minor) + " or 1.0");
-  return decodeSegmentRans(p, size, curve_count, limits, out, buffers);
+  return decodeTermSegment(p, size, curve_count, limits, rans, out, buffers);
 }
 
 }  // namespace pdeanim

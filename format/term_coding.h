@@ -39,11 +39,10 @@ Status decodeSegmentStream(const uint8_t* p, size_t size, uint32_t curve_count, 
                            DecodeBuffers* buffers = nullptr);
 Status decodeSegmentRans(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits, Segment* out,
                          DecodeBuffers* buffers = nullptr);
-// decodeSegmentRans in a file of this "Version_Minor": 'SEGQ' before 2.4 is Corrupt.
-Status decodeSegqChecked(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits,
-                         uint16_t version_minor, Segment* out, DecodeBuffers* buffers = nullptr);
-// decodeSegmentStream in a file of this "Version_Minor": 'SEGR' before 2.2 is Corrupt.
-Status decodeSegrChecked(const uint8_t* p, size_t size, uint32_t curve_count, const Limits& limits,
-                         uint16_t version_minor, Segment* out, DecodeBuffers* buffers = nullptr);
+// A 'SEGR' (decodeSegmentStream) or 'SEGQ' (decodeSegmentRans) chunk of `type` in a file of
+// this "Version_Minor": 'SEGR' before 2.2 and 'SEGQ' before 2.4 are Corrupt.
+Status decodeCodedSegmentChecked(uint32_t type, const uint8_t* p, size_t size, uint32_t curve_count,
+                                 const Limits& limits, uint16_t version_minor, Segment* out,
+                                 DecodeBuffers* buffers = nullptr);
 
 }  // namespace pdeanim
